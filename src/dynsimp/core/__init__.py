@@ -1,0 +1,1 @@
+"""Numeric core: DeNOC matrices and the compiled recursions."""

@@ -1,0 +1,226 @@
+"""Public numeric dynamics: GIM, inverse and forward dynamics, Coriolis matrix, gravity, energy.
+
+Every function takes ``q`` of shape ``(n,)`` for one configuration or ``(N, n)`` for a batch
+(and ``qd``, ``qdd``, ``tau`` shaped alike) and returns ``(n, n)`` / ``(N, n, n)`` matrices or
+``(n,)`` / ``(N, n)`` vectors, in float64. The work is done by the compiled DeNOC recursions of
+:mod:`dynsimp.core.kernels`; a batch runs in parallel over configurations.
+
+The equation of motion is ``I(q) qdd + C(q, qd) qd + g(q) = tau`` (seed eq. 1, with gravity
+written apart), joint torques in N·m for revolute and forces in N for prismatic joints.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model import ModelError, Robot
+from . import kernels as K
+from .packing import packed
+
+
+def _states(robot: Robot, *arrays, names: tuple[str, ...]) -> tuple[bool, list[np.ndarray]]:
+    """Check shapes; return whether the input was one configuration and 2-D float64 arrays."""
+    n = robot.dof
+    first = np.asarray(arrays[0], dtype=np.float64)
+    single = first.ndim == 1
+    out = []
+    for name, a in zip(names, arrays, strict=True):
+        x = np.asarray(a, dtype=np.float64)
+        if x.shape != first.shape or x.shape[-1:] != (n,) or x.ndim not in (1, 2):
+            raise ValueError(
+                f"{name} has shape {x.shape}; expected ({n},) or (N, {n}) for {robot.name} "
+                f"(and the same shape as {names[0]})"
+            )
+        out.append(np.ascontiguousarray(x[None, :] if single else x))
+    return single, out
+
+
+def gim(robot: Robot, q) -> np.ndarray:
+    """Generalized Inertia Matrix by the composite-body recursion (seed eqs. 7-11), O(n^2).
+
+    ``i_ij = p_i^T M~_i A_ij p_j`` for ``i >= j``, with ``M~_i`` the mass matrix of composite body
+    ``i`` (bodies ``i..n`` welded together) about ``O_i``; the armature is added to the diagonal.
+
+    Example:
+        >>> import dynsimp
+        >>> arm = dynsimp.models.planar2r()
+        >>> M = dynsimp.gim(arm, [0.0, 0.5])
+        >>> M.shape, bool(np.allclose(M, M.T))
+        ((2, 2), True)
+    """
+    pk = packed(robot)
+    single, (Q,) = _states(robot, q, names=("q",))
+    if single:
+        return K.gim_single(pk.jtype, pk.P, Q[0])
+    out = np.empty((Q.shape[0], robot.dof, robot.dof))
+    K.gim_batch(pk.jtype, pk.P, Q, out)
+    return out
+
+
+def gravity_torques(robot: Robot, q) -> np.ndarray:
+    """Joint torques that hold the arm still against gravity, ``g(q)``.
+
+    Joint ``i`` carries composite body ``i``: ``g_i = -e_i . (d~_i x g)`` for a revolute joint
+    with ``d~_i`` its first moment about ``O_i`` (eq. 11b), ``-e_i . (m~_i g)`` for a prismatic.
+
+    Example:
+        >>> import dynsimp
+        >>> arm = dynsimp.models.planar2r()
+        >>> dynsimp.gravity_torques(arm, [0.0, 0.0]).shape
+        (2,)
+    """
+    pk = packed(robot)
+    single, (Q,) = _states(robot, q, names=("q",))
+    if single:
+        return K.gravity_single(pk.jtype, pk.P, pk.gravity, Q[0])
+    out = np.empty_like(Q)
+    K.gravity_batch(pk.jtype, pk.P, pk.gravity, Q, out)
+    return out
+
+
+def inverse_dynamics(robot: Robot, q, qd, qdd) -> np.ndarray:
+    """Joint torques for a motion: recursive O(n) DeNOC Newton-Euler, gravity included.
+
+    Twists propagate by seed eq. (4), wrenches return by its transpose, ``tau_i = p_i^T w_i``.
+
+    Example:
+        >>> import dynsimp
+        >>> arm = dynsimp.models.planar2r()
+        >>> q, qd, qdd = [0.1, 0.2], [0.3, -0.1], [1.0, 0.5]
+        >>> tau = dynsimp.inverse_dynamics(arm, q, qd, qdd)
+        >>> bool(np.allclose(tau, dynsimp.gim(arm, q) @ qdd
+        ...      + dynsimp.coriolis_matrix(arm, q, qd) @ qd + dynsimp.gravity_torques(arm, q)))
+        True
+    """
+    pk = packed(robot)
+    single, (Q, Qd, Qdd) = _states(robot, q, qd, qdd, names=("q", "qd", "qdd"))
+    if single:
+        return K.inverse_dynamics_single(pk.jtype, pk.P, pk.gravity, Q[0], Qd[0], Qdd[0])
+    out = np.empty_like(Q)
+    K.inverse_dynamics_batch(pk.jtype, pk.P, pk.gravity, Q, Qd, Qdd, out)
+    return out
+
+
+def forward_dynamics(robot: Robot, q, qd, tau) -> np.ndarray:
+    """Joint accelerations under torques ``tau``: a recursive O(n) algorithm, no dense solve.
+
+    It is the DeNOC forward recursion in articulated-body form (see
+    :func:`dynsimp.core.kernels.forward_dynamics_one`), gravity included.
+
+    Example:
+        >>> import dynsimp
+        >>> arm = dynsimp.models.planar2r()
+        >>> q, qd, tau = [0.1, 0.2], [0.3, -0.1], [1.0, 0.5]
+        >>> qdd = dynsimp.forward_dynamics(arm, q, qd, tau)
+        >>> bool(np.allclose(dynsimp.inverse_dynamics(arm, q, qd, qdd), tau))
+        True
+    """
+    pk = packed(robot)
+    _check_invertible(robot)
+    single, (Q, Qd, T) = _states(robot, q, qd, tau, names=("q", "qd", "tau"))
+    if single:
+        return K.forward_dynamics_single(pk.jtype, pk.P, pk.gravity, Q[0], Qd[0], T[0])
+    out = np.empty_like(Q)
+    K.forward_dynamics_batch(pk.jtype, pk.P, pk.gravity, Q, Qd, T, out)
+    return out
+
+
+def coriolis_matrix(robot: Robot, q, qd) -> np.ndarray:
+    """Convective-inertia matrix ``C(q, qd)`` from Christoffel symbols of the first kind.
+
+    ``C @ qd`` are the Coriolis and centrifugal torques and ``dI/dt - 2C`` is skew-symmetric.
+    The partial derivatives of the GIM come analytically from the composite bodies, eq. (8).
+
+    Example:
+        >>> import dynsimp
+        >>> arm = dynsimp.models.planar2r()
+        >>> C = dynsimp.coriolis_matrix(arm, [0.0, 0.7], [1.0, 0.0])
+        >>> round(float(C[0, 0]), 12)
+        0.0
+    """
+    pk = packed(robot)
+    single, (Q, Qd) = _states(robot, q, qd, names=("q", "qd"))
+    if single:
+        return K.coriolis_single(pk.jtype, pk.P, Q[0], Qd[0])
+    out = np.empty((Q.shape[0], robot.dof, robot.dof))
+    K.coriolis_batch(pk.jtype, pk.P, Q, Qd, out)
+    return out
+
+
+def gim_derivatives(robot: Robot, q) -> np.ndarray:
+    """Partial derivatives ``D[k, i, j] = d i_ij / d q_k`` of the GIM, shape ``(n, n, n)``
+    (or ``(N, n, n, n)``).
+
+    Example:
+        >>> import dynsimp
+        >>> arm = dynsimp.models.planar2r()
+        >>> float(dynsimp.gim_derivatives(arm, [0.0, 0.3])[0].max())  # nothing depends on q1
+        0.0
+    """
+    pk = packed(robot)
+    single, (Q,) = _states(robot, q, names=("q",))
+    out = np.empty((Q.shape[0], robot.dof, robot.dof, robot.dof))
+    K.gim_derivatives_batch(pk.jtype, pk.P, Q, out)
+    return out[0] if single else out
+
+
+def kinetic_energy(robot: Robot, q, qd) -> np.ndarray | float:
+    """Kinetic energy ``qd^T I(q) qd / 2`` (J).
+
+    Example:
+        >>> import dynsimp
+        >>> arm = dynsimp.models.planar2r()
+        >>> dynsimp.kinetic_energy(arm, [0.0, 0.0], [0.0, 0.0])
+        0.0
+    """
+    M = gim(robot, q)
+    v = np.asarray(qd, dtype=np.float64)
+    energy = 0.5 * np.einsum("...i,...ij,...j->...", v, M, v)
+    return float(energy) if energy.ndim == 0 else energy
+
+
+def potential_energy(robot: Robot, q) -> np.ndarray | float:
+    """Gravitational potential energy ``-sum_k m_k g . c_k`` (J), zero at the world origin.
+
+    Example:
+        >>> import dynsimp
+        >>> arm = dynsimp.models.planar2r()   # moves in a vertical plane
+        >>> bool(dynsimp.potential_energy(arm, [1.5708, 0.0]) > dynsimp.potential_energy(arm, [0.0, 0.0]))
+        True
+    """
+    pk = packed(robot)
+    single, (Q,) = _states(robot, q, names=("q",))
+    masses = pk.P[:, K.MASS]
+    energy = np.empty(Q.shape[0])
+    for s, qs in enumerate(Q):
+        _, O, _, c, _ = K.kinematics_single(pk.jtype, pk.P, qs)
+        energy[s] = -float(masses @ ((O + c) @ pk.gravity))
+    return float(energy[0]) if single else energy
+
+
+def mass_centres(robot: Robot, q) -> np.ndarray:
+    """World positions of the links' mass centres, shape ``(n, 3)`` for one configuration.
+
+    Example:
+        >>> import dynsimp
+        >>> dynsimp.core.dynamics.mass_centres(dynsimp.models.planar2r(), [0.0, 0.0]).shape
+        (2, 3)
+    """
+    pk = packed(robot)
+    _, (Q,) = _states(robot, q, names=("q",))
+    _, O, _, c, _ = K.kinematics_single(pk.jtype, pk.P, Q[0])
+    return O + c
+
+
+def _check_invertible(robot: Robot) -> None:
+    """Forward dynamics needs a positive-definite GIM: no tip subchain of massless links that a
+    joint could move without inertia (unless armature gives it some)."""
+    inertia_beyond = 0.0
+    for joint, link in zip(reversed(robot.joints), reversed(robot.links), strict=True):
+        inertia_beyond += link.inertial.mass + sum(link.inertial.inertia[:3])
+        if inertia_beyond == 0.0 and joint.armature == 0.0:
+            raise ModelError(
+                "joint moves only massless links, so its acceleration is undetermined",
+                joint=joint.name,
+                field="inertial",
+            )

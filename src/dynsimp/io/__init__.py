@@ -1,0 +1,68 @@
+"""Model input and output: URDF and the dynsimp model file (YAML).
+
+Example:
+    >>> import tempfile, pathlib, dynsimp
+    >>> arm = dynsimp.models.planar2r()
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "arm.yaml"
+    >>> dynsimp.save(arm, path)
+    >>> dynsimp.load(path) == arm
+    True
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..model import ModelError, Robot
+
+URDF_SUFFIXES = (".urdf", ".xml")
+MODEL_SUFFIXES = (".yaml", ".yml")
+
+
+def load(path: str | Path, tip: str | None = None) -> Robot:
+    """Read a robot from a ``.urdf`` file or a dynsimp model file (``.yaml``/``.yml``).
+
+    ``tip`` picks the chain from the root to that link when a URDF is a tree.
+    A name of a built-in model (see :func:`dynsimp.models.names`) is accepted too.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix in URDF_SUFFIXES:
+        from .urdf import load_urdf
+
+        return load_urdf(path, tip=tip)
+    if suffix in MODEL_SUFFIXES:
+        from .modelfile import load_model
+
+        if tip is not None:
+            raise ModelError("--tip applies to URDF trees; a model file is already a chain", file=str(path), field="tip")
+        return load_model(path)
+    if not path.exists() and not suffix:
+        from .. import models
+
+        if str(path) in models.names():
+            return models.get(str(path))
+    if not path.exists():
+        raise ModelError("no such file (nor a built-in model name)", file=str(path))
+    raise ModelError(f"unknown file type {suffix!r}: use .urdf or .yaml", file=str(path))
+
+
+def save(robot: Robot, path: str | Path, *, overwrite: bool = False) -> None:
+    """Write a robot as URDF (``.urdf``) or model file (``.yaml``), by the file's suffix.
+
+    An existing file is kept unless ``overwrite=True``.
+    """
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise FileExistsError(f"{path} exists; pass overwrite=True (CLI: --force) to replace it")
+    suffix = path.suffix.lower()
+    if suffix in URDF_SUFFIXES:
+        from .urdf import save_urdf
+
+        save_urdf(robot, path)
+    elif suffix in MODEL_SUFFIXES:
+        from .modelfile import save_model
+
+        save_model(robot, path)
+    else:
+        raise ValueError(f"{path}: unknown file type {suffix!r}; use .urdf or .yaml")

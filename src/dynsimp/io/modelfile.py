@@ -1,0 +1,315 @@
+"""The dynsimp model file (YAML): a DH table or URDF-style placements plus inertial data.
+
+Schema (every length in m, mass in kg, inertia in kg·m², angle in rad or as a string such as
+``"90deg"``)::
+
+    name: planar2r                  # required
+    convention: standard            # required: standard | modified (DH) | urdf (origin + axis)
+    gravity: [0, 0, -9.81]          # optional, world frame, m/s^2
+    base: {xyz: [0, 0, 0], rpy: [0, 0, 0]}   # optional: link-0 frame in the world frame
+    base_link: base                 # optional name of link 0
+    description: free text          # optional, kept only in the file
+    joints:                         # root to tip
+      - name: joint1
+        type: revolute              # revolute | prismatic
+        dh: {a: 0.5, alpha: 0, b: 0, theta: 0}    # standard: (a_k, alpha_k, b_k, theta_k)
+                                                  # modified: (a_{k-1}, alpha_{k-1}, b_k, theta_k)
+        # or, with convention urdf:
+        # origin: {xyz: [0, 0, 0.1], rpy: [0, 0, 0]}
+        # axis: [0, 0, 1]
+        limits: {lower: -170deg, upper: 170deg, velocity: 3.0, effort: 50.0}   # optional
+        armature: 0.0               # optional reflected rotor inertia
+        link:
+          name: link1
+          mass: 2.0
+          com: [-0.25, 0, 0]        # mass centre in the link frame
+          inertia: {ixx: 0.001, iyy: 0.04, izz: 0.04, ixy: 0, ixz: 0, iyz: 0}  # about the mass centre
+
+The link frame is the frame the joint's motion ends in after ``post`` (see :mod:`dynsimp.model`):
+for standard DH the distal frame ``k+1`` of link ``k`` (the one whose x axis runs along the
+common normal ``a_k`` and whose origin sits on the joint-``k+1`` axis); for modified DH the
+proximal frame ``k`` on the joint-``k`` axis; for ``urdf`` the joint's child frame. The joint
+variable adds to ``theta`` (revolute) or ``b`` (prismatic).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ..model import (
+    DEFAULT_GRAVITY,
+    INERTIA_KEYS,
+    DHRow,
+    Inertial,
+    Joint,
+    Limits,
+    Link,
+    ModelError,
+    Origin,
+    Robot,
+    check_robot,
+)
+
+_ANGLE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|rad)\s*$")
+_ANGLE_FIELDS = {"alpha", "theta", "rpy", "lower", "upper"}
+
+
+class _Reader:
+    """Reads one model file, naming the file, joint/link and field in every error."""
+
+    def __init__(self, file: str) -> None:
+        self.file = file
+
+    def fail(self, message: str, *, link: str | None = None, joint: str | None = None, field: str | None = None):
+        raise ModelError(message, file=self.file, link=link, joint=joint, field=field)
+
+    def number(self, value: Any, field: str, *, angle: bool = False, **where) -> float:
+        if isinstance(value, bool):
+            self.fail(f"expected a number, got {value!r}", field=field, **where)
+        if isinstance(value, int | float):
+            result = float(value)
+        elif isinstance(value, str):
+            m = _ANGLE.match(value)
+            if m and angle:
+                result = float(m.group(1)) * (math.pi / 180.0 if m.group(2) == "deg" else 1.0)
+            else:
+                try:
+                    result = float(value)
+                except ValueError:
+                    what = "a number (angles may be written as '90deg')" if angle else "a number"
+                    self.fail(f"expected {what}, got {value!r}", field=field, **where)
+        else:
+            self.fail(f"expected a number, got {value!r}", field=field, **where)
+        if not math.isfinite(result):
+            self.fail(f"{value!r} is not a finite number", field=field, **where)
+        return result
+
+    def vector(self, value: Any, field: str, *, angle: bool = False, **where) -> tuple[float, float, float]:
+        if not isinstance(value, list | tuple) or len(value) != 3:
+            self.fail(f"expected a list of 3 numbers, got {value!r}", field=field, **where)
+        return tuple(self.number(v, f"{field}[{i}]", angle=angle, **where) for i, v in enumerate(value))
+
+    def mapping(self, value: Any, field: str, allowed: set[str], **where) -> dict:
+        if not isinstance(value, dict):
+            self.fail(f"expected a mapping, got {value!r}", field=field, **where)
+        unknown = set(value) - allowed
+        if unknown:
+            self.fail(f"unknown key(s) {sorted(unknown)}; allowed: {sorted(allowed)}", field=field, **where)
+        return value
+
+    def origin(self, value: Any, field: str, **where) -> Origin:
+        spec = self.mapping(value, field, {"xyz", "rpy"}, **where)
+        return Origin(
+            self.vector(spec.get("xyz", [0, 0, 0]), f"{field}.xyz", **where),
+            self.vector(spec.get("rpy", [0, 0, 0]), f"{field}.rpy", angle=True, **where),
+        )
+
+    def inertial(self, spec: Any, link: str) -> Inertial:
+        spec = self.mapping(spec, "link", {"name", "mass", "com", "inertia"}, link=link)
+        mass = self.number(spec.get("mass", 0.0), "mass", link=link)
+        com = self.vector(spec.get("com", [0, 0, 0]), "com", link=link)
+        raw = spec.get("inertia", {})
+        if isinstance(raw, list | tuple):
+            if len(raw) != 6:
+                self.fail("expected 6 numbers [ixx, iyy, izz, ixy, ixz, iyz] or a mapping", link=link, field="inertia")
+            raw = dict(zip(INERTIA_KEYS, raw, strict=True))
+        raw = self.mapping(raw, "inertia", set(INERTIA_KEYS), link=link)
+        inertia = tuple(self.number(raw.get(k, 0.0), f"inertia.{k}", link=link) for k in INERTIA_KEYS)
+        return Inertial(mass, com, inertia)
+
+    def joint(self, spec: Any, index: int, convention: str) -> tuple[Joint, Link]:
+        if not isinstance(spec, dict):
+            self.fail(f"joint {index} must be a mapping, got {spec!r}", field=f"joints[{index}]")
+        name = str(spec.get("name", f"joint{index}"))
+        allowed = {"name", "type", "dh", "origin", "axis", "limits", "armature", "link"}
+        self.mapping(spec, "joint", allowed, joint=name)
+        jtype = spec.get("type")
+        if jtype == "continuous":
+            jtype = "revolute"
+        if jtype not in ("revolute", "prismatic"):
+            self.fail(f"unsupported joint type {jtype!r}; use revolute or prismatic", joint=name, field="type")
+        dh = origin = None
+        axis = (0.0, 0.0, 1.0)
+        if convention in ("standard", "modified"):
+            if "origin" in spec or "axis" in spec:
+                self.fail(f"'origin'/'axis' need convention urdf, the file says {convention}", joint=name, field="origin")
+            if "dh" not in spec:
+                self.fail(f"{convention} DH model: the joint needs a 'dh' row", joint=name, field="dh")
+            row = self.mapping(spec["dh"], "dh", {"a", "alpha", "b", "theta", "d"}, joint=name)
+            if "d" in row and "b" in row:
+                self.fail("give the joint offset as 'b' (or its alias 'd'), not both", joint=name, field="dh.b")
+            dh = DHRow(
+                a=self.number(row.get("a", 0.0), "dh.a", joint=name),
+                alpha=self.number(row.get("alpha", 0.0), "dh.alpha", angle=True, joint=name),
+                b=self.number(row.get("b", row.get("d", 0.0)), "dh.b", joint=name),
+                theta=self.number(row.get("theta", 0.0), "dh.theta", angle=True, joint=name),
+            )
+        else:
+            if "dh" in spec:
+                self.fail("a 'dh' row needs convention standard or modified", joint=name, field="dh")
+            origin = self.origin(spec.get("origin", {}), "origin", joint=name)
+            axis = self.vector(spec.get("axis", [0, 0, 1]), "axis", joint=name)
+        limits = Limits()
+        if "limits" in spec:
+            lim = self.mapping(spec["limits"], "limits", {"lower", "upper", "velocity", "effort"}, joint=name)
+            angular = jtype == "revolute"
+            limits = Limits(
+                **{
+                    k: None if lim.get(k) is None else self.number(lim[k], f"limits.{k}", angle=angular and k in ("lower", "upper"), joint=name)
+                    for k in ("lower", "upper", "velocity", "effort")
+                }
+            )
+        armature = self.number(spec.get("armature", 0.0), "armature", joint=name)
+        link_spec = spec.get("link", {})
+        link_name = str(link_spec.get("name", f"link{index}")) if isinstance(link_spec, dict) else f"link{index}"
+        link = Link(link_name, self.inertial(link_spec, link_name))
+        return Joint(name, jtype, origin=origin, axis=axis, dh=dh, limits=limits, armature=armature), link
+
+
+def parse_model(text: str, *, file: str = "<string>") -> Robot:
+    """Read a model file's text (schema in the module docstring).
+
+    Example:
+        >>> arm = parse_model('''
+        ... name: slider
+        ... convention: urdf
+        ... joints:
+        ...   - {name: j1, type: prismatic, axis: [1, 0, 0], link: {name: cart, mass: 2.0}}
+        ... ''')
+        >>> arm.dof, arm.joints[0].axis
+        (1, (1.0, 0.0, 0.0))
+    """
+    reader = _Reader(file)
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        reader.fail(f"not valid YAML{where}: {getattr(exc, 'problem', exc)}")
+    if not isinstance(data, dict):
+        reader.fail("a model file must be a YAML mapping with 'name', 'convention' and 'joints'")
+    allowed = {"name", "convention", "gravity", "base", "base_link", "joints", "description", "source", "dynsimp"}
+    reader.mapping(data, "model", allowed)
+    convention = data.get("convention")
+    if convention not in ("standard", "modified", "urdf"):
+        reader.fail(
+            f"convention must be given as 'standard' or 'modified' (DH) or 'urdf' (origins); got {convention!r}",
+            field="convention",
+        )
+    joints = data.get("joints")
+    if not isinstance(joints, list) or not joints:
+        reader.fail("expected a non-empty list of joints", field="joints")
+    pairs = [reader.joint(spec, i + 1, convention) for i, spec in enumerate(joints)]
+    for kind, names in (("joint", [j.name for j, _ in pairs]), ("link", [lk.name for _, lk in pairs])):
+        dup = sorted({x for x in names if names.count(x) > 1})
+        if dup:
+            reader.fail(f"duplicate {kind} name(s) {dup}", field="name")
+    robot = Robot(
+        name=str(data.get("name", Path(file).stem)),
+        joints=tuple(j for j, _ in pairs),
+        links=tuple(lk for _, lk in pairs),
+        convention=convention,
+        gravity=reader.vector(data.get("gravity", list(DEFAULT_GRAVITY)), "gravity"),
+        base=reader.origin(data.get("base", {}), "base"),
+        base_link=str(data.get("base_link", "base")),
+    )
+    return check_robot(robot, file)
+
+
+def load_model(path: str | Path) -> Robot:
+    """Read a model file from disk."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ModelError(f"cannot read: {exc.strerror}", file=str(path)) from None
+    return parse_model(text, file=str(path))
+
+
+# ---------------------------------------------------------------------------------------------
+# writing
+
+
+def _num(x: float) -> float | int:
+    return int(x) if float(x).is_integer() and abs(x) < 1e15 else float(x)
+
+
+def _angle(x: float) -> float | str | int:
+    """Write an angle as ``'90deg'`` when that string reads back as the very same float."""
+    deg = round(math.degrees(x), 9)
+    if deg != 0 and float(deg) * (math.pi / 180.0) == x:
+        return f"{deg:g}deg"
+    return _num(x)
+
+
+def model_dict(robot: Robot) -> dict:
+    """The model file content of a robot as plain data (round-trips exactly)."""
+    joints = []
+    for joint, link in zip(robot.joints, robot.links, strict=True):
+        spec: dict[str, Any] = {"name": joint.name, "type": joint.type}
+        if joint.dh is not None and robot.convention != "urdf":
+            spec["dh"] = {"a": _num(joint.dh.a), "alpha": _angle(joint.dh.alpha), "b": _num(joint.dh.b), "theta": _angle(joint.dh.theta)}
+        else:
+            spec["origin"] = {"xyz": [_num(v) for v in joint.origin.xyz], "rpy": [_angle(v) for v in joint.origin.rpy]}
+            spec["axis"] = [_num(v) for v in joint.axis]
+        lim = {k: v for k, v in vars(joint.limits).items() if v is not None}
+        if lim:
+            angular = joint.is_revolute
+            spec["limits"] = {k: _angle(v) if angular and k in ("lower", "upper") else _num(v) for k, v in lim.items()}
+        if joint.armature:
+            spec["armature"] = _num(joint.armature)
+        inertial = link.inertial
+        spec["link"] = {
+            "name": link.name,
+            "mass": _num(inertial.mass),
+            "com": [_num(v) for v in inertial.com],
+            "inertia": {k: _num(v) for k, v in zip(INERTIA_KEYS, inertial.inertia, strict=True)},
+        }
+        joints.append(spec)
+    data: dict[str, Any] = {"name": robot.name, "convention": robot.convention}
+    data["gravity"] = [_num(v) for v in robot.gravity]
+    if not robot.base.is_identity:
+        data["base"] = {"xyz": [_num(v) for v in robot.base.xyz], "rpy": [_angle(v) for v in robot.base.rpy]}
+    data["base_link"] = robot.base_link
+    data["joints"] = joints
+    return data
+
+
+class _FlowLists(yaml.SafeDumper):
+    """Short lists and small mappings on one line, as people write model files."""
+
+
+def _represent_list(dumper: yaml.SafeDumper, value: list):
+    return dumper.represent_sequence("tag:yaml.org,2002:seq", value, flow_style=True)
+
+
+def _represent_dict(dumper: yaml.SafeDumper, value: dict):
+    flow = all(not isinstance(v, dict | list) for v in value.values()) and len(value) <= 6
+    return dumper.represent_mapping("tag:yaml.org,2002:map", value.items(), flow_style=flow)
+
+
+_FlowLists.add_representer(list, _represent_list)
+_FlowLists.add_representer(dict, _represent_dict)
+
+
+def to_model_text(robot: Robot) -> str:
+    """The model file text of a robot.
+
+    Example:
+        >>> from dynsimp import models
+        >>> arm = models.planar2r()
+        >>> parse_model(to_model_text(arm)) == arm
+        True
+    """
+    header = "# dynsimp model file (schema: dynsimp.io.modelfile)\n"
+    return header + yaml.dump(model_dict(robot), Dumper=_FlowLists, sort_keys=False, width=120)
+
+
+def save_model(robot: Robot, path: str | Path) -> None:
+    """Write a model file."""
+    Path(path).write_text(to_model_text(robot))

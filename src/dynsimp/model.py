@@ -1,0 +1,441 @@
+"""The immutable robot model: a serial chain of revolute and prismatic joints.
+
+A :class:`Robot` holds ``n`` joints and the ``n`` links they move, numbered 1..n in everything a
+user reads (Python tuples are 0-based). Joint ``k`` connects link ``k-1`` (link 0 is the fixed
+base) to link ``k``.
+
+Each joint places its axis with respect to the frame of the previous link in one of three ways:
+
+* ``origin`` (URDF style): ``pre = Trans(xyz) · Rot(rpy)``, any unit ``axis``, ``post = 1``;
+* a standard (distal) DH row ``(a, alpha, b, theta)``:
+  ``frame_{k+1} = frame_k · Rz(theta_k) Tz(b_k) Tx(a_k) Rx(alpha_k)``, so
+  ``pre = Tz(b) Rz(theta)``, the motion is about/along ``z`` and ``post = Tx(a) Rx(alpha)``;
+* a modified (proximal, Craig/Khalil) DH row ``(a_{k-1}, alpha_{k-1}, b_k, theta_k)``:
+  ``pre = Tx(a) Rx(alpha) Tz(b) Rz(theta)``, motion about/along ``z``, ``post = 1``.
+
+The pose of link ``k`` is ``pose_{k-1} · pre_k · motion_k(q_k) · post_k``, and the link's mass
+centre and inertia tensor are expressed in that *link frame*: for URDF the joint's child frame,
+for standard DH the distal frame ``k+1`` (as in Saha's textbook and Corke's toolbox), for
+modified DH the proximal frame ``k`` on the joint-``k`` axis. The joint variable ``q_k`` adds to
+``theta`` (revolute) or ``b`` (prismatic) of the DH row.
+
+Example:
+    >>> from dynsimp.model import Inertial
+    >>> Inertial(2.0, (0.1, 0.0, 0.0), (0.01, 0.02, 0.02, 0.0, 0.0, 0.0)).mass
+    2.0
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from typing import Literal
+
+import numpy as np
+
+JointType = Literal["revolute", "prismatic"]
+Convention = Literal["standard", "modified", "urdf"]
+DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
+INERTIA_KEYS = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
+
+
+class ModelError(ValueError):
+    """Bad robot description: says which file, which link or joint and which field.
+
+    Example:
+        >>> str(ModelError("mass must be positive", file="arm.urdf", link="link2", field="mass"))
+        'arm.urdf: link link2: mass: mass must be positive'
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        file: str | None = None,
+        link: str | None = None,
+        joint: str | None = None,
+        field: str | None = None,
+    ) -> None:
+        self.message, self.file, self.link, self.joint, self.field = message, file, link, joint, field
+        super().__init__(self._text())
+
+    def _text(self) -> str:
+        parts = [self.file] if self.file else []
+        if self.link:
+            parts.append(f"link {self.link}")
+        if self.joint:
+            parts.append(f"joint {self.joint}")
+        if self.field:
+            parts.append(self.field)
+        return ": ".join([*parts, self.message])
+
+    def located(self, file: str) -> ModelError:
+        """The same error, naming ``file`` if it named none."""
+        if self.file:
+            return self
+        return ModelError(self.message, file=file, link=self.link, joint=self.joint, field=self.field)
+
+    def __reduce__(self):  # keep keyword fields through pickling (multiprocessing, pytest-xdist)
+        return (_rebuild_model_error, (self.message, self.file, self.link, self.joint, self.field))
+
+
+def _rebuild_model_error(message, file, link, joint, field) -> ModelError:
+    return ModelError(message, file=file, link=link, joint=joint, field=field)
+
+
+# ---------------------------------------------------------------------------------------------
+# elementary transforms (4x4 homogeneous)
+
+
+def rot_x(angle: float) -> np.ndarray:
+    """3x3 rotation about x.
+
+    Example:
+        >>> bool(np.allclose(rot_x(math.pi / 2) @ [0, 1, 0], [0, 0, 1]))
+        True
+    """
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def rot_y(angle: float) -> np.ndarray:
+    """3x3 rotation about y."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def rot_z(angle: float) -> np.ndarray:
+    """3x3 rotation about z."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rpy_matrix(rpy: tuple[float, float, float]) -> np.ndarray:
+    """URDF roll-pitch-yaw: ``Rz(yaw) Ry(pitch) Rx(roll)`` (fixed axes x, y, z).
+
+    Example:
+        >>> bool(np.allclose(rpy_matrix((0, 0, math.pi / 2)), rot_z(math.pi / 2)))
+        True
+    """
+    return rot_z(rpy[2]) @ rot_y(rpy[1]) @ rot_x(rpy[0])
+
+
+def matrix_rpy(rotation: np.ndarray) -> tuple[float, float, float]:
+    """Roll-pitch-yaw of a rotation matrix, the inverse of :func:`rpy_matrix`.
+
+    Example:
+        >>> [round(v, 12) for v in matrix_rpy(rpy_matrix((0.1, -0.2, 0.3)))]
+        [0.1, -0.2, 0.3]
+    """
+    r = np.asarray(rotation, dtype=float)
+    pitch = math.atan2(-r[2, 0], math.hypot(r[0, 0], r[1, 0]))
+    if math.hypot(r[0, 0], r[1, 0]) < 1e-12:  # gimbal lock: put all of the z rotation in yaw
+        return (0.0, pitch, math.atan2(-r[0, 1], r[1, 1]))
+    return (math.atan2(r[2, 1], r[2, 2]), pitch, math.atan2(r[1, 0], r[0, 0]))
+
+
+def homogeneous(rotation: np.ndarray, translation) -> np.ndarray:
+    """4x4 homogeneous transform ``[[R, p], [0, 1]]``."""
+    t = np.eye(4)
+    t[:3, :3] = rotation
+    t[:3, 3] = translation
+    return t
+
+
+# ---------------------------------------------------------------------------------------------
+# model pieces
+
+
+@dataclass(frozen=True)
+class Origin:
+    """A URDF-style placement: translate by ``xyz``, then rotate by roll-pitch-yaw ``rpy``.
+
+    Example:
+        >>> Origin((0.0, 0.0, 0.333)).matrix[2, 3]
+        0.333
+    """
+
+    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    @property
+    def matrix(self) -> np.ndarray:
+        return homogeneous(rpy_matrix(self.rpy), self.xyz)
+
+    @property
+    def is_identity(self) -> bool:
+        return not any(self.xyz) and not any(self.rpy)
+
+    @staticmethod
+    def from_matrix(transform: np.ndarray) -> Origin:
+        """The placement of a 4x4 homogeneous transform."""
+        t = np.asarray(transform, dtype=float)
+        return Origin(tuple(float(v) for v in t[:3, 3]), matrix_rpy(t[:3, :3]))
+
+
+@dataclass(frozen=True)
+class DHRow:
+    """One row of a DH table; the joint variable adds to ``theta`` (revolute) or ``b`` (prismatic).
+
+    For ``convention="standard"`` the row of joint k is ``(a_k, alpha_k, b_k, theta_k)``; for
+    ``"modified"`` it is ``(a_{k-1}, alpha_{k-1}, b_k, theta_k)`` as in Craig's tables. ``b`` is
+    the joint offset that many texts call ``d``.
+    """
+
+    a: float = 0.0
+    alpha: float = 0.0
+    b: float = 0.0
+    theta: float = 0.0
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Joint limits in SI units (rad or m, rad/s or m/s, N·m or N); ``None`` when not given."""
+
+    lower: float | None = None
+    upper: float | None = None
+    velocity: float | None = None
+    effort: float | None = None
+
+
+@dataclass(frozen=True)
+class Inertial:
+    """A link's mass, mass centre and inertia tensor about the mass centre, in the link frame.
+
+    ``inertia`` is ``(ixx, iyy, izz, ixy, ixz, iyz)`` with the tensor convention
+    ``[[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]`` (products of inertia enter with the
+    sign URDF uses, i.e. ``ixy = -∫ x y dm``).
+
+    Example:
+        >>> Inertial(1.0, (0, 0, 0), (1, 2, 3, 0, 0, 0)).tensor.diagonal().tolist()
+        [1.0, 2.0, 3.0]
+    """
+
+    mass: float = 0.0
+    com: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    inertia: tuple[float, float, float, float, float, float] = (0.0,) * 6
+
+    @property
+    def tensor(self) -> np.ndarray:
+        ixx, iyy, izz, ixy, ixz, iyz = (float(v) for v in self.inertia)
+        return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+    @staticmethod
+    def from_tensor(mass: float, com, tensor: np.ndarray) -> Inertial:
+        t = np.asarray(tensor, dtype=float)
+        return Inertial(
+            float(mass),
+            tuple(float(v) for v in com),
+            (t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2]),
+        )
+
+    @property
+    def is_massless(self) -> bool:
+        return self.mass == 0.0 and not any(self.inertia)
+
+
+@dataclass(frozen=True)
+class Link:
+    """A moving link: its name and inertial data (in its link frame)."""
+
+    name: str
+    inertial: Inertial = field(default_factory=Inertial)
+
+
+@dataclass(frozen=True)
+class Joint:
+    """A joint: its type, the placement of its axis, limits and armature.
+
+    Exactly one of ``origin`` (URDF style, with ``axis``) and ``dh`` (a DH row, axis ``z``) is set.
+    ``armature`` is the reflected rotor inertia (kg·m² or kg) added to the GIM diagonal.
+    """
+
+    name: str
+    type: JointType
+    origin: Origin | None = None
+    axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    dh: DHRow | None = None
+    limits: Limits = field(default_factory=Limits)
+    armature: float = 0.0
+
+    @property
+    def is_revolute(self) -> bool:
+        return self.type == "revolute"
+
+
+@dataclass(frozen=True)
+class Robot:
+    """An immutable serial manipulator: ``joints[k]`` moves ``links[k]``.
+
+    ``convention`` says how joints are placed: ``"standard"`` or ``"modified"`` DH, or ``"urdf"``
+    for origin/axis placements. ``base`` places the frame of link 0 (the fixed base) in the world
+    frame, in which ``gravity`` is given.
+
+    Example:
+        >>> from dynsimp import models
+        >>> robot = models.planar2r()
+        >>> robot.dof, robot.joint_types
+        (2, ('revolute', 'revolute'))
+    """
+
+    name: str
+    joints: tuple[Joint, ...]
+    links: tuple[Link, ...]
+    convention: Convention = "urdf"
+    gravity: tuple[float, float, float] = DEFAULT_GRAVITY
+    base: Origin = field(default_factory=Origin)
+    base_link: str = "base"
+
+    def __post_init__(self) -> None:
+        if len(self.joints) != len(self.links):
+            raise ModelError(f"{len(self.joints)} joints but {len(self.links)} links", field="links")
+        if not self.joints:
+            raise ModelError("a robot needs at least one moving joint", field="joints")
+
+    @property
+    def dof(self) -> int:
+        """Number of joints ``n``."""
+        return len(self.joints)
+
+    @property
+    def joint_types(self) -> tuple[str, ...]:
+        return tuple(j.type for j in self.joints)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(j.name for j in self.joints)
+
+    @property
+    def link_names(self) -> tuple[str, ...]:
+        return tuple(lk.name for lk in self.links)
+
+    def replace(self, **changes) -> Robot:
+        """A copy with some fields changed (the model itself never changes)."""
+        return replace(self, **changes)
+
+    def with_inertials(self, inertials) -> Robot:
+        """A copy whose links carry ``inertials`` (one :class:`Inertial` per link)."""
+        links = tuple(replace(lk, inertial=i) for lk, i in zip(self.links, inertials, strict=True))
+        return replace(self, links=links)
+
+    @cached_property
+    def placements(self) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]:
+        """Per joint ``(pre, axis, post)``: 4x4 transforms around the motion and the unit axis.
+
+        ``pose_k = pose_{k-1} · pre_k · motion_k(q_k) · post_k`` with the motion a rotation about
+        or a translation along ``axis`` (in the frame after ``pre``).
+        """
+        return tuple(joint_placement(j, self.convention) for j in self.joints)
+
+    def __repr__(self) -> str:
+        kinds = "".join("R" if j.is_revolute else "P" for j in self.joints)
+        mass = sum(lk.inertial.mass for lk in self.links)
+        return (
+            f"Robot({self.name!r}, dof={self.dof}, joints={kinds}, convention={self.convention!r}, "
+            f"mass={mass:.6g} kg, gravity={self.gravity})"
+        )
+
+
+def joint_placement(joint: Joint, convention: Convention) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(pre, axis, post)`` of a joint under a placement convention (see the module docstring).
+
+    Example:
+        >>> pre, axis, post = joint_placement(Joint("j", "revolute", dh=DHRow(a=0.5)), "standard")
+        >>> post[0, 3], axis.tolist()
+        (0.5, [0.0, 0.0, 1.0])
+    """
+    if convention == "urdf":
+        if joint.origin is None:
+            raise ModelError("URDF-style joint without an origin", joint=joint.name, field="origin")
+        return joint.origin.matrix, np.asarray(joint.axis, dtype=float), np.eye(4)
+    if joint.dh is None:
+        raise ModelError(f"{convention} DH robot, but the joint has no DH row", joint=joint.name, field="dh")
+    row, z = joint.dh, np.array([0.0, 0.0, 1.0])
+    if convention == "standard":
+        return homogeneous(rot_z(row.theta), (0.0, 0.0, row.b)), z, homogeneous(rot_x(row.alpha), (row.a, 0.0, 0.0))
+    if convention == "modified":
+        tx_rx = homogeneous(rot_x(row.alpha), (row.a, 0.0, 0.0))
+        return tx_rx @ homogeneous(rot_z(row.theta), (0.0, 0.0, row.b)), z, np.eye(4)
+    raise ModelError(f"unknown convention {convention!r}", field="convention")
+
+
+# ---------------------------------------------------------------------------------------------
+# physical validity
+
+#: Relative slack for the physical-consistency checks, so that rounded published numbers (a
+#: triangle inequality met with equality, printed to 6 digits) are accepted.
+VALIDATION_TOLERANCE = 1e-9
+
+
+def check_inertial(inertial: Inertial, *, link: str, file: str | None = None) -> None:
+    """Raise :class:`ModelError` unless the inertial data is physical.
+
+    A massless link (mass 0 and inertia 0) is accepted; otherwise the mass must be positive, the
+    rotational inertia about the mass centre positive semidefinite and its principal moments must
+    obey the triangle inequalities (the pseudo-inertia condition of Wensing et al., 2017).
+
+    Example:
+        >>> check_inertial(Inertial(1.0, (0, 0, 0), (1, 1, 3, 0, 0, 0)), link="l1")
+        Traceback (most recent call last):
+        ...
+        dynsimp.model.ModelError: link l1: inertia: principal moments [1, 1, 3] break the triangle inequality (3 > 1 + 1)
+    """
+
+    def fail(message: str, fld: str) -> None:
+        raise ModelError(message, file=file, link=link, field=fld)
+
+    values = [inertial.mass, *inertial.com, *inertial.inertia]
+    if not all(math.isfinite(float(v)) for v in values):
+        fld = "mass" if not math.isfinite(inertial.mass) else "com" if not all(map(math.isfinite, inertial.com)) else "inertia"
+        fail("values must be finite numbers", fld)
+    if inertial.mass < 0:
+        fail(f"mass {inertial.mass:g} is negative", "mass")
+    if inertial.mass == 0:
+        if any(inertial.inertia):
+            fail("inertia without mass: a massless link must have zero inertia", "inertia")
+        return
+    moments = np.linalg.eigvalsh(inertial.tensor)
+    scale = max(abs(moments).max(), 1e-300)
+    slack = VALIDATION_TOLERANCE * scale
+    shown = ", ".join(f"{v:.6g}" for v in moments)
+    if moments[0] < -slack:
+        fail(f"inertia tensor is not positive semidefinite (principal moments [{shown}])", "inertia")
+    big = moments[2]
+    if big > moments[0] + moments[1] + slack:
+        fail(
+            f"principal moments [{shown}] break the triangle inequality "
+            f"({big:.6g} > {moments[0]:.6g} + {moments[1]:.6g})",
+            "inertia",
+        )
+
+
+def check_robot(robot: Robot, file: str | None = None) -> Robot:
+    """Validate a whole robot (joint types, unit axes, finite numbers, physical inertia).
+
+    Returns the robot, so loaders can ``return check_robot(robot, path)``.
+
+    Example:
+        >>> from dynsimp import models
+        >>> check_robot(models.planar2r()).dof
+        2
+    """
+    for joint, link in zip(robot.joints, robot.links, strict=True):
+        if joint.type not in ("revolute", "prismatic"):
+            raise ModelError(f"unsupported joint type {joint.type!r}", file=file, joint=joint.name, field="type")
+        axis = np.asarray(joint.axis, dtype=float)
+        if not np.all(np.isfinite(axis)) or abs(np.linalg.norm(axis) - 1.0) > 1e-9:
+            raise ModelError(f"axis {tuple(joint.axis)} is not a unit vector", file=file, joint=joint.name, field="axis")
+        numbers = [joint.armature]
+        if joint.origin is not None:
+            numbers += [*joint.origin.xyz, *joint.origin.rpy]
+        if joint.dh is not None:
+            numbers += [joint.dh.a, joint.dh.alpha, joint.dh.b, joint.dh.theta]
+        if not all(math.isfinite(float(v)) for v in numbers):
+            raise ModelError("placement values must be finite numbers", file=file, joint=joint.name, field="origin")
+        if joint.armature < 0:
+            raise ModelError(f"armature {joint.armature:g} is negative", file=file, joint=joint.name, field="armature")
+        check_inertial(link.inertial, link=link.name, file=file)
+    if not all(math.isfinite(float(g)) for g in robot.gravity):
+        raise ModelError("gravity must be finite", file=file, field="gravity")
+    return robot
