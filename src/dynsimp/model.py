@@ -152,7 +152,7 @@ class Origin:
     """A URDF-style placement: translate by ``xyz``, then rotate by roll-pitch-yaw ``rpy``.
 
     Example:
-        >>> Origin((0.0, 0.0, 0.333)).matrix[2, 3]
+        >>> float(Origin((0.0, 0.0, 0.333)).matrix[2, 3])
         0.333
     """
 
@@ -342,7 +342,7 @@ def joint_placement(joint: Joint, convention: Convention) -> tuple[np.ndarray, n
 
     Example:
         >>> pre, axis, post = joint_placement(Joint("j", "revolute", dh=DHRow(a=0.5)), "standard")
-        >>> post[0, 3], axis.tolist()
+        >>> float(post[0, 3]), axis.tolist()
         (0.5, [0.0, 0.0, 1.0])
     """
     if convention == "urdf":
@@ -376,10 +376,10 @@ def check_inertial(inertial: Inertial, *, link: str, file: str | None = None) ->
     obey the triangle inequalities (the pseudo-inertia condition of Wensing et al., 2017).
 
     Example:
-        >>> check_inertial(Inertial(1.0, (0, 0, 0), (1, 1, 3, 0, 0, 0)), link="l1")
+        >>> check_inertial(Inertial(1.0, (0, 0, 0), (1, 1, 3, 0, 0, 0)), link="l1")  # doctest: +ELLIPSIS
         Traceback (most recent call last):
         ...
-        dynsimp.model.ModelError: link l1: inertia: principal moments [1, 1, 3] break the triangle inequality (3 > 1 + 1)
+        dynsimp.model.ModelError: link l1: inertia: principal moments [1, 1, 3] break the triangle ...
     """
 
     def fail(message: str, fld: str) -> None:
@@ -387,7 +387,13 @@ def check_inertial(inertial: Inertial, *, link: str, file: str | None = None) ->
 
     values = [inertial.mass, *inertial.com, *inertial.inertia]
     if not all(math.isfinite(float(v)) for v in values):
-        fld = "mass" if not math.isfinite(inertial.mass) else "com" if not all(map(math.isfinite, inertial.com)) else "inertia"
+        fld = (
+            "mass"
+            if not math.isfinite(inertial.mass)
+            else "com"
+            if not all(map(math.isfinite, inertial.com))
+            else "inertia"
+        )
         fail("values must be finite numbers", fld)
     if inertial.mass < 0:
         fail(f"mass {inertial.mass:g} is negative", "mass")
@@ -425,7 +431,9 @@ def check_robot(robot: Robot, file: str | None = None) -> Robot:
             raise ModelError(f"unsupported joint type {joint.type!r}", file=file, joint=joint.name, field="type")
         axis = np.asarray(joint.axis, dtype=float)
         if not np.all(np.isfinite(axis)) or abs(np.linalg.norm(axis) - 1.0) > 1e-9:
-            raise ModelError(f"axis {tuple(joint.axis)} is not a unit vector", file=file, joint=joint.name, field="axis")
+            raise ModelError(
+                f"axis {tuple(joint.axis)} is not a unit vector", file=file, joint=joint.name, field="axis"
+            )
         numbers = [joint.armature]
         if joint.origin is not None:
             numbers += [*joint.origin.xyz, *joint.origin.rpy]

@@ -27,6 +27,12 @@ def load(path: str | Path, tip: str | None = None) -> Robot:
     """
     path = Path(path)
     suffix = path.suffix.lower()
+    if not path.exists():
+        from .. import models
+
+        if not suffix and str(path) in models.names():
+            return models.get(str(path))
+        raise ModelError("no such file (nor a built-in model name)", file=str(path))
     if suffix in URDF_SUFFIXES:
         from .urdf import load_urdf
 
@@ -35,15 +41,10 @@ def load(path: str | Path, tip: str | None = None) -> Robot:
         from .modelfile import load_model
 
         if tip is not None:
-            raise ModelError("--tip applies to URDF trees; a model file is already a chain", file=str(path), field="tip")
+            raise ModelError(
+                "--tip applies to URDF trees; a model file is already a chain", file=str(path), field="tip"
+            )
         return load_model(path)
-    if not path.exists() and not suffix:
-        from .. import models
-
-        if str(path) in models.names():
-            return models.get(str(path))
-    if not path.exists():
-        raise ModelError("no such file (nor a built-in model name)", file=str(path))
     raise ModelError(f"unknown file type {suffix!r}: use .urdf or .yaml", file=str(path))
 
 

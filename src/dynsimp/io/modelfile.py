@@ -137,7 +137,9 @@ class _Reader:
         axis = (0.0, 0.0, 1.0)
         if convention in ("standard", "modified"):
             if "origin" in spec or "axis" in spec:
-                self.fail(f"'origin'/'axis' need convention urdf, the file says {convention}", joint=name, field="origin")
+                self.fail(
+                    f"'origin'/'axis' need convention urdf, the file says {convention}", joint=name, field="origin"
+                )
             if "dh" not in spec:
                 self.fail(f"{convention} DH model: the joint needs a 'dh' row", joint=name, field="dh")
             row = self.mapping(spec["dh"], "dh", {"a", "alpha", "b", "theta", "d"}, joint=name)
@@ -160,7 +162,9 @@ class _Reader:
             angular = jtype == "revolute"
             limits = Limits(
                 **{
-                    k: None if lim.get(k) is None else self.number(lim[k], f"limits.{k}", angle=angular and k in ("lower", "upper"), joint=name)
+                    k: None
+                    if lim.get(k) is None
+                    else self.number(lim[k], f"limits.{k}", angle=angular and k in ("lower", "upper"), joint=name)
                     for k in ("lower", "upper", "velocity", "effort")
                 }
             )
@@ -253,7 +257,12 @@ def model_dict(robot: Robot) -> dict:
     for joint, link in zip(robot.joints, robot.links, strict=True):
         spec: dict[str, Any] = {"name": joint.name, "type": joint.type}
         if joint.dh is not None and robot.convention != "urdf":
-            spec["dh"] = {"a": _num(joint.dh.a), "alpha": _angle(joint.dh.alpha), "b": _num(joint.dh.b), "theta": _angle(joint.dh.theta)}
+            spec["dh"] = {
+                "a": _num(joint.dh.a),
+                "alpha": _angle(joint.dh.alpha),
+                "b": _num(joint.dh.b),
+                "theta": _angle(joint.dh.theta),
+            }
         else:
             spec["origin"] = {"xyz": [_num(v) for v in joint.origin.xyz], "rpy": [_angle(v) for v in joint.origin.rpy]}
             spec["axis"] = [_num(v) for v in joint.axis]

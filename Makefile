@@ -1,0 +1,38 @@
+# The two commands a newcomer runs: `make demo` and `make test`. Both create .venv if missing
+# and install what they need into it (PyPI only).
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+DYNSIMP := $(VENV)/bin/dynsimp
+
+.PHONY: demo test lint bench docs clean
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+
+$(VENV)/.installed: pyproject.toml | $(PY)
+	$(PY) -m pip install -q -e .
+	@touch $@
+
+$(VENV)/.installed-test: pyproject.toml $(VENV)/.installed
+	$(PY) -m pip install -q -e '.[test]'
+	@touch $@
+
+demo: $(VENV)/.installed
+	$(DYNSIMP) info saha3
+	$(DYNSIMP) gim saha3 --q 0.1,0.2,0.3
+
+lint: $(VENV)/.installed-test
+	$(PY) -m ruff check src tests benchmarks docs/scripts
+
+test: lint
+	$(PY) -m pytest
+
+bench: $(VENV)/.installed-test
+	$(PY) benchmarks/bench_dynamics.py
+	$(PY) benchmarks/bench_analysis.py
+
+clean:
+	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .ruff_cache
+	find . -name __pycache__ -type d -prune -exec rm -rf {} +

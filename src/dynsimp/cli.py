@@ -1,0 +1,148 @@
+"""The ``dynsimp`` command line. Heavy modules are imported inside the commands, so that
+``dynsimp --help`` answers at once.
+
+Exit codes: 0 success, 2 bad input (a one-line message on stderr), 1 an unexpected failure.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+from collections.abc import Callable
+from typing import Annotated, Any
+
+import typer
+
+app = typer.Typer(
+    name="dynsimp",
+    help="Dynamics of serial manipulators (DeNOC) and dynamic-model simplification.\n\n"
+    "MODEL is a .urdf file, a dynsimp model file (.yaml) or a built-in name (saha3, puma560, ...).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+ModelArg = Annotated[str, typer.Argument(help="A .urdf file, a .yaml model file or a built-in model name.")]
+TipOpt = Annotated[str | None, typer.Option("--tip", help="For a URDF tree: the link that ends the chain.")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object instead of tables.")]
+
+
+def fail(message: str) -> None:
+    """Bad input: one line on stderr, exit code 2."""
+    typer.echo(f"dynsimp: error: {message}", err=True)
+    raise typer.Exit(2)
+
+
+def handles_bad_input(command: Callable[..., Any]) -> Callable[..., Any]:
+    """Turn the errors a user can cause into a one-line message and exit code 2."""
+
+    @functools.wraps(command)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from .model import ModelError
+
+        try:
+            return command(*args, **kwargs)
+        except (ModelError, ValueError, FileExistsError, KeyError) as exc:
+            fail(str(exc).strip("'\""))
+
+    return wrapper
+
+
+def load_robot(model: str, tip: str | None):
+    from .io import load
+
+    return load(model, tip=tip)
+
+
+def parse_vector(text: str, n: int, what: str):
+    import numpy as np
+
+    try:
+        values = [float(v) for v in text.replace(" ", "").split(",") if v != ""]
+    except ValueError:
+        fail(f"--{what} must be {n} comma-separated numbers, got {text!r}")
+    if len(values) != n:
+        fail(f"--{what} needs {n} values (one per joint), got {len(values)}")
+    return np.array(values)
+
+
+def console():
+    """A Rich console; when printing to a file or pipe it is 120 columns wide, not 80."""
+    from rich.console import Console
+
+    con = Console()
+    return con if con.is_terminal else Console(width=120)
+
+
+def print_json(data: Any) -> None:
+    sys.stdout.write(json.dumps(data, indent=2) + "\n")
+
+
+@app.command()
+@handles_bad_input
+def info(model: ModelArg, tip: TipOpt = None, as_json: JsonOpt = False) -> None:
+    """Print the model: joints, placements (DH or origins), limits and inertial data."""
+    from .report.tables import model_dict, model_tables
+
+    robot = load_robot(model, tip)
+    if as_json:
+        print_json(model_dict(robot))
+        return
+    out = console()
+    for table in model_tables(robot):
+        out.print(table)
+
+
+@app.command()
+@handles_bad_input
+def gim(
+    model: ModelArg,
+    q: Annotated[
+        str | None, typer.Option("--q", help="Joint values, comma-separated (rad, m). Default: zeros.")
+    ] = None,
+    tip: TipOpt = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """Print the Generalized Inertia Matrix at one configuration."""
+    import numpy as np
+
+    from .core.dynamics import gim as compute_gim
+
+    robot = load_robot(model, tip)
+    qv = np.zeros(robot.dof) if q is None else parse_vector(q, robot.dof, "q")
+    M = compute_gim(robot, qv)
+    if as_json:
+        print_json({"robot": robot.name, "dof": robot.dof, "q": qv.tolist(), "gim": M.tolist()})
+        return
+    from .report.tables import matrix_table
+
+    console().print(matrix_table(M, title=f"GIM of {robot.name} at q = [{', '.join(f'{v:g}' for v in qv)}]"))
+
+
+@app.command()
+@handles_bad_input
+def analyze(
+    model: ModelArg,
+    tip: TipOpt = None,
+    symbolic: Annotated[
+        str | None, typer.Option("--symbolic", help="Parameters kept symbolic: a comma-separated list, or 'all'.")
+    ] = None,
+    as_json: JsonOpt = False,
+    latex: Annotated[bool, typer.Option("--latex", help="Print the elements as LaTeX.")] = False,
+) -> None:
+    """Every GIM element and gravity torque as a formula, with the joints it depends on."""
+    from .analysis.cli import analyze_command
+
+    code = analyze_command(model, tip, symbolic, as_json, latex)
+    if code:
+        raise typer.Exit(code)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1 @@
+"""Reporting: tables, LaTeX, figures and HTML for people to read."""
