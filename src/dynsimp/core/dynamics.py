@@ -18,6 +18,13 @@ from . import kernels as K
 from .packing import packed
 
 
+def _one(robot: Robot, x) -> np.ndarray | None:
+    """``x`` itself when it already is one contiguous float64 configuration (the fast path)."""
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (robot.dof,) and x.flags.c_contiguous:
+        return x
+    return None
+
+
 def _states(robot: Robot, *arrays, names: tuple[str, ...]) -> tuple[bool, list[np.ndarray]]:
     """Check shapes; return whether the input was one configuration and 2-D float64 arrays."""
     n = robot.dof
@@ -49,6 +56,8 @@ def gim(robot: Robot, q) -> np.ndarray:
         ((2, 2), True)
     """
     pk = packed(robot)
+    if (q1 := _one(robot, q)) is not None:
+        return K.gim_single(pk.jtype, pk.P, q1)
     single, (Q,) = _states(robot, q, names=("q",))
     if single:
         return K.gim_single(pk.jtype, pk.P, Q[0])
@@ -93,6 +102,12 @@ def inverse_dynamics(robot: Robot, q, qd, qdd) -> np.ndarray:
         True
     """
     pk = packed(robot)
+    if (
+        (q1 := _one(robot, q)) is not None
+        and (v1 := _one(robot, qd)) is not None
+        and (a1 := _one(robot, qdd)) is not None
+    ):
+        return K.inverse_dynamics_single(pk.jtype, pk.P, pk.gravity, q1, v1, a1)
     single, (Q, Qd, Qdd) = _states(robot, q, qd, qdd, names=("q", "qd", "qdd"))
     if single:
         return K.inverse_dynamics_single(pk.jtype, pk.P, pk.gravity, Q[0], Qd[0], Qdd[0])
@@ -116,7 +131,18 @@ def forward_dynamics(robot: Robot, q, qd, tau) -> np.ndarray:
         True
     """
     pk = packed(robot)
-    _check_invertible(robot)
+    if pk.massless_tip_joint is not None:
+        raise ModelError(
+            "the joint moves only massless links (and has no armature), so its acceleration is undetermined",
+            joint=pk.massless_tip_joint,
+            field="inertial",
+        )
+    if (
+        (q1 := _one(robot, q)) is not None
+        and (v1 := _one(robot, qd)) is not None
+        and (t1 := _one(robot, tau)) is not None
+    ):
+        return K.forward_dynamics_single(pk.jtype, pk.P, pk.gravity, q1, v1, t1)
     single, (Q, Qd, T) = _states(robot, q, qd, tau, names=("q", "qd", "tau"))
     if single:
         return K.forward_dynamics_single(pk.jtype, pk.P, pk.gravity, Q[0], Qd[0], T[0])
@@ -210,17 +236,3 @@ def mass_centres(robot: Robot, q) -> np.ndarray:
     _, (Q,) = _states(robot, q, names=("q",))
     _, O, _, c, _ = K.kinematics_single(pk.jtype, pk.P, Q[0])
     return O + c
-
-
-def _check_invertible(robot: Robot) -> None:
-    """Forward dynamics needs a positive-definite GIM: no tip subchain of massless links that a
-    joint could move without inertia (unless armature gives it some)."""
-    inertia_beyond = 0.0
-    for joint, link in zip(reversed(robot.joints), reversed(robot.links), strict=True):
-        inertia_beyond += link.inertial.mass + sum(link.inertial.inertia[:3])
-        if inertia_beyond == 0.0 and joint.armature == 0.0:
-            raise ModelError(
-                "joint moves only massless links, so its acceleration is undetermined",
-                joint=joint.name,
-                field="inertial",
-            )

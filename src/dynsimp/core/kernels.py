@@ -12,8 +12,8 @@ and its transpose carries wrenches back. Because every vector is in one frame, `
 a translation, so each shift costs a few cross products.
 
 The robot arrives packed (see :mod:`dynsimp.core.packing`): ``jtype[k]`` is 0 (revolute) or 1
-(prismatic) and ``P[k]`` holds the fixed placement, the axis and the inertial data of joint and
-body ``k``; ``gravity`` is the 3-vector in the world frame. Functions named ``*_one`` handle one
+(prismatic) and ``P[k]`` holds the fixed placement (whose local ``z`` is the joint axis) and the
+inertial data of joint and body ``k``; ``gravity`` is the 3-vector in the world frame. Functions named ``*_one`` handle one
 configuration with caller-provided work arrays; ``*_batch`` loop over rows in parallel chunks.
 """
 
@@ -22,9 +22,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-# column layout of the packed parameter matrix P (one row per joint)
-ROT, POS, AXIS, MASS, COM, INERTIA, ARMATURE = 0, 9, 12, 15, 16, 19, 25
-WIDTH = 26
+# column layout of the packed parameter matrix P (one row per joint); the joint axis is the
+# local z of the frame the placement ends in
+ROT, POS, MASS, COM, INERTIA, ARMATURE = 0, 9, 12, 13, 16, 22
+WIDTH = 23
 CHUNK = 64  # configurations per parallel task: amortizes work-array allocation
 
 _opts = {"cache": True, "nogil": True, "error_model": "numpy"}
@@ -33,7 +34,11 @@ _opts = {"cache": True, "nogil": True, "error_model": "numpy"}
 @njit(**_opts)
 def forward_kinematics_one(jtype, P, q, Rw, O, e, c, Ic):
     """World rotation ``Rw[k]``, origin ``O[k]``, axis ``e[k]``, mass-centre offset ``c[k]``
-    (from ``O[k]``) and central inertia ``Ic[k]`` of every body, for one configuration."""
+    (from ``O[k]``) and central inertia ``Ic[k]`` of every body, for one configuration.
+
+    Packing turned every joint frame so that its axis is the local ``z`` (see
+    :mod:`dynsimp.core.packing`), so the motion is ``Rz(q)`` or ``Tz(q)``.
+    """
     n = q.shape[0]
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
     ox, oy, oz = 0.0, 0.0, 0.0
@@ -52,32 +57,17 @@ def forward_kinematics_one(jtype, P, q, Rw, O, e, c, Ic):
         a20 = r20 * row[0] + r21 * row[3] + r22 * row[6]
         a21 = r20 * row[1] + r21 * row[4] + r22 * row[7]
         a22 = r20 * row[2] + r21 * row[5] + r22 * row[8]
-        ux, uy, uz = row[AXIS], row[AXIS + 1], row[AXIS + 2]
-        ex = a00 * ux + a01 * uy + a02 * uz
-        ey = a10 * ux + a11 * uy + a12 * uz
-        ez = a20 * ux + a21 * uy + a22 * uz
-        e[k, 0], e[k, 1], e[k, 2] = ex, ey, ez
-        if jtype[k] == 0:
-            # Rodrigues rotation about the world axis applied on the left: R = Rot(e, q) A
+        e[k, 0], e[k, 1], e[k, 2] = a02, a12, a22
+        if jtype[k] == 0:  # R = A Rz(q)
             cq, sq = np.cos(q[k]), np.sin(q[k])
-            vq = 1.0 - cq
-            b00, b01, b02 = cq + vq * ex * ex, vq * ex * ey - sq * ez, vq * ex * ez + sq * ey
-            b10, b11, b12 = vq * ey * ex + sq * ez, cq + vq * ey * ey, vq * ey * ez - sq * ex
-            b20, b21, b22 = vq * ez * ex - sq * ey, vq * ez * ey + sq * ex, cq + vq * ez * ez
-            r00 = b00 * a00 + b01 * a10 + b02 * a20
-            r01 = b00 * a01 + b01 * a11 + b02 * a21
-            r02 = b00 * a02 + b01 * a12 + b02 * a22
-            r10 = b10 * a00 + b11 * a10 + b12 * a20
-            r11 = b10 * a01 + b11 * a11 + b12 * a21
-            r12 = b10 * a02 + b11 * a12 + b12 * a22
-            r20 = b20 * a00 + b21 * a10 + b22 * a20
-            r21 = b20 * a01 + b21 * a11 + b22 * a21
-            r22 = b20 * a02 + b21 * a12 + b22 * a22
-        else:
+            r00, r01, r02 = a00 * cq + a01 * sq, a01 * cq - a00 * sq, a02
+            r10, r11, r12 = a10 * cq + a11 * sq, a11 * cq - a10 * sq, a12
+            r20, r21, r22 = a20 * cq + a21 * sq, a21 * cq - a20 * sq, a22
+        else:  # R = A, origin moves along the axis
             r00, r01, r02, r10, r11, r12, r20, r21, r22 = a00, a01, a02, a10, a11, a12, a20, a21, a22
-            ox += ex * q[k]
-            oy += ey * q[k]
-            oz += ez * q[k]
+            ox += a02 * q[k]
+            oy += a12 * q[k]
+            oz += a22 * q[k]
         Rw[k, 0, 0], Rw[k, 0, 1], Rw[k, 0, 2] = r00, r01, r02
         Rw[k, 1, 0], Rw[k, 1, 1], Rw[k, 1, 2] = r10, r11, r12
         Rw[k, 2, 0], Rw[k, 2, 1], Rw[k, 2, 2] = r20, r21, r22
@@ -101,72 +91,78 @@ def forward_kinematics_one(jtype, P, q, Rw, O, e, c, Ic):
 
 
 @njit(**_opts)
-def body_inertia_about_origin(k, P, c, Ic, out):
-    """Rotational inertia of body ``k`` about its origin ``O_k``: ``I_c + m(|c|^2 1 - c c^T)``."""
+def body_inertia_about_origin(k, P, c, Ic):
+    """Rotational inertia of body ``k`` about its origin ``O_k``, ``I_c + m(|c|^2 1 - c c^T)``,
+    as its six independent entries ``(xx, xy, xz, yy, yz, zz)``."""
     m = P[k, MASS]
     cx, cy, cz = c[k, 0], c[k, 1], c[k, 2]
     cc = cx * cx + cy * cy + cz * cz
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = Ic[k, i, j] - m * c[k, i] * c[k, j]
-        out[i, i] += m * cc
+    return (
+        Ic[k, 0, 0] + m * (cc - cx * cx),
+        Ic[k, 0, 1] - m * cx * cy,
+        Ic[k, 0, 2] - m * cx * cz,
+        Ic[k, 1, 1] + m * (cc - cy * cy),
+        Ic[k, 1, 2] - m * cy * cz,
+        Ic[k, 2, 2] + m * (cc - cz * cz),
+    )
 
 
 @njit(**_opts)
 def gim_one(jtype, P, q, M, Rw, O, e, c, Ic):
-    """GIM of one configuration by the composite-body recursion (seed eqs. 7-11).
+    """GIM of one configuration by the composite-body recursion (seed eqs. 6-11).
 
-    Walking from the tip, the composite body ``i`` (bodies ``i..n``) is kept as its mass
-    ``mt``, first moment ``d`` about ``O_i`` and inertia ``It`` about ``O_i`` (eqs. 10-11); eq. (8),
-    ``M~_i = M_i + A_{i+1,i}^T M~_{i+1} A_{i+1,i}``, is the shift of the previous composite from
-    ``O_{i+1}`` to ``O_i`` plus body ``i``. Row ``i`` is then eq. (7), ``i_ij = p_i^T M~_i A_ij p_j``.
+    Walking from the tip, composite body ``i`` (bodies ``i..n`` welded) is kept as its mass
+    ``mt``, first moment ``d`` and inertia ``I`` about ``O_i`` (eqs. 10-11; six scalars for the
+    symmetric ``I``). Eq. (8), ``M~_i = M_i + A_{i+1,i}^T M~_{i+1} A_{i+1,i}``, shifts the previous
+    composite from ``O_{i+1}`` to ``O_i`` and adds body ``i``. Then eq. (7),
+    ``i_ij = p_i^T M~_i A_ij p_j = p_j^T (A_ij^T M~_i p_i)``: the wrench ``M~_i p_i`` at ``O_i`` is
+    carried back joint by joint (``A_ij = A_{i,i-1} ... A_{j+1,j}``, eq. 6) and projected on
+    each ``p_j``.
     """
     n = q.shape[0]
     forward_kinematics_one(jtype, P, q, Rw, O, e, c, Ic)
-    mt = 0.0
-    dx, dy, dz = 0.0, 0.0, 0.0
-    It = np.zeros((3, 3))
+    mt, dx, dy, dz = 0.0, 0.0, 0.0, 0.0
+    i00, i01, i02, i11, i12, i22 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     for i in range(n - 1, -1, -1):
-        if i < n - 1:  # eq. (8): shift composite i+1 from O_{i+1} to O_i
+        if i < n - 1:  # eq. (8): shift composite i+1 from O_{i+1} to O_i (parallel axes)
             rx, ry, rz = O[i + 1, 0] - O[i, 0], O[i + 1, 1] - O[i, 1], O[i + 1, 2] - O[i, 2]
-            rd = rx * dx + ry * dy + rz * dz
-            rr = rx * rx + ry * ry + rz * rz
-            r = (rx, ry, rz)
-            d = (dx, dy, dz)
-            for a in range(3):
-                for b in range(3):
-                    It[a, b] -= d[a] * r[b] + r[a] * d[b] + mt * r[a] * r[b]
-                It[a, a] += 2.0 * rd + mt * rr
+            diag = 2.0 * (rx * dx + ry * dy + rz * dz) + mt * (rx * rx + ry * ry + rz * rz)
+            i00 += diag - 2.0 * dx * rx - mt * rx * rx
+            i11 += diag - 2.0 * dy * ry - mt * ry * ry
+            i22 += diag - 2.0 * dz * rz - mt * rz * rz
+            i01 -= dx * ry + rx * dy + mt * rx * ry
+            i02 -= dx * rz + rx * dz + mt * rx * rz
+            i12 -= dy * rz + ry * dz + mt * ry * rz
             dx, dy, dz = dx + mt * rx, dy + mt * ry, dz + mt * rz
         m = P[i, MASS]
         cx, cy, cz = c[i, 0], c[i, 1], c[i, 2]
         cc = cx * cx + cy * cy + cz * cz
-        cv = (cx, cy, cz)
-        for a in range(3):
-            for b in range(3):
-                It[a, b] += Ic[i, a, b] - m * cv[a] * cv[b]
-            It[a, a] += m * cc
+        i00 += Ic[i, 0, 0] + m * (cc - cx * cx)
+        i11 += Ic[i, 1, 1] + m * (cc - cy * cy)
+        i22 += Ic[i, 2, 2] + m * (cc - cz * cz)
+        i01 += Ic[i, 0, 1] - m * cx * cy
+        i02 += Ic[i, 0, 2] - m * cx * cz
+        i12 += Ic[i, 1, 2] - m * cy * cz
         mt += m
         dx, dy, dz = dx + m * cx, dy + m * cy, dz + m * cz
-        eix, eiy, eiz = e[i, 0], e[i, 1], e[i, 2]
-        for j in range(i + 1):
-            ejx, ejy, ejz = e[j, 0], e[j, 1], e[j, 2]
-            if jtype[j] == 0:  # A_ij p_j = [e_j; e_j x (O_i - O_j)]
-                wx, wy, wz = ejx, ejy, ejz
-                sx, sy, sz = O[i, 0] - O[j, 0], O[i, 1] - O[j, 1], O[i, 2] - O[j, 2]
-                vx, vy, vz = ejy * sz - ejz * sy, ejz * sx - ejx * sz, ejx * sy - ejy * sx
-            else:  # A_ij p_j = [0; e_j]
-                wx, wy, wz = 0.0, 0.0, 0.0
-                vx, vy, vz = ejx, ejy, ejz
-            if jtype[i] == 0:  # e_i . (It w + d x v)
-                hx = It[0, 0] * wx + It[0, 1] * wy + It[0, 2] * wz + dy * vz - dz * vy
-                hy = It[1, 0] * wx + It[1, 1] * wy + It[1, 2] * wz + dz * vx - dx * vz
-                hz = It[2, 0] * wx + It[2, 1] * wy + It[2, 2] * wz + dx * vy - dy * vx
-            else:  # e_i . (mt v - d x w)
-                hx = mt * vx - (dy * wz - dz * wy)
-                hy = mt * vy - (dz * wx - dx * wz)
-                hz = mt * vz - (dx * wy - dy * wx)
-            value = eix * hx + eiy * hy + eiz * hz
+        # wrench M~_i p_i about O_i: [I e + 0; -d x e] (revolute) or [d x e; mt e] (prismatic)
+        ex, ey, ez = e[i, 0], e[i, 1], e[i, 2]
+        if jtype[i] == 0:
+            nx = i00 * ex + i01 * ey + i02 * ez
+            ny = i01 * ex + i11 * ey + i12 * ez
+            nz = i02 * ex + i12 * ey + i22 * ez
+            fx, fy, fz = ey * dz - ez * dy, ez * dx - ex * dz, ex * dy - ey * dx
+        else:
+            nx, ny, nz = dy * ez - dz * ey, dz * ex - dx * ez, dx * ey - dy * ex
+            fx, fy, fz = mt * ex, mt * ey, mt * ez
+        for j in range(i, -1, -1):
+            if j < i:  # A_{j+1,j}^T: the moment gains (O_{j+1} - O_j) x f
+                rx, ry, rz = O[j + 1, 0] - O[j, 0], O[j + 1, 1] - O[j, 1], O[j + 1, 2] - O[j, 2]
+                nx, ny, nz = nx + ry * fz - rz * fy, ny + rz * fx - rx * fz, nz + rx * fy - ry * fx
+            if jtype[j] == 0:
+                value = e[j, 0] * nx + e[j, 1] * ny + e[j, 2] * nz
+            else:
+                value = e[j, 0] * fx + e[j, 1] * fy + e[j, 2] * fz
             M[i, j] = value
             M[j, i] = value
         M[i, i] += P[i, ARMATURE]
@@ -215,7 +211,6 @@ def inverse_dynamics_one(jtype, P, gravity, q, qd, qdd, tau, Rw, O, e, c, Ic, W)
     px, py, pz = 0.0, 0.0, 0.0
     if n > 0:
         px, py, pz = O[0, 0], O[0, 1], O[0, 2]  # the base origin's offset does not matter
-    IO = np.empty((3, 3))
     for i in range(n):
         rx, ry, rz = O[i, 0] - px, O[i, 1] - py, O[i, 2] - pz
         # acceleration of O_i as a point of the previous body: l + alpha x r + w x (w x r)
@@ -235,15 +230,15 @@ def inverse_dynamics_one(jtype, P, gravity, q, qd, qdd, tau, Rw, O, e, c, Ic, W)
             lz += ez * qdd[i] + 2.0 * (wx * ey - wy * ex) * qd[i]
         px, py, pz = O[i, 0], O[i, 1], O[i, 2]
         # Newton-Euler of body i about O_i: n = I_O alpha + w x I_O w + d x l, f = m l + alpha x d + w x (w x d)
-        body_inertia_about_origin(i, P, c, Ic, IO)
+        j00, j01, j02, j11, j12, j22 = body_inertia_about_origin(i, P, c, Ic)
         m = P[i, MASS]
         dx, dy, dz = m * c[i, 0], m * c[i, 1], m * c[i, 2]
-        hx = IO[0, 0] * wx + IO[0, 1] * wy + IO[0, 2] * wz
-        hy = IO[1, 0] * wx + IO[1, 1] * wy + IO[1, 2] * wz
-        hz = IO[2, 0] * wx + IO[2, 1] * wy + IO[2, 2] * wz
-        W[i, 0] = IO[0, 0] * ax_ + IO[0, 1] * ay_ + IO[0, 2] * az_ + wy * hz - wz * hy + dy * lz - dz * ly
-        W[i, 1] = IO[1, 0] * ax_ + IO[1, 1] * ay_ + IO[1, 2] * az_ + wz * hx - wx * hz + dz * lx - dx * lz
-        W[i, 2] = IO[2, 0] * ax_ + IO[2, 1] * ay_ + IO[2, 2] * az_ + wx * hy - wy * hx + dx * ly - dy * lx
+        hx = j00 * wx + j01 * wy + j02 * wz
+        hy = j01 * wx + j11 * wy + j12 * wz
+        hz = j02 * wx + j12 * wy + j22 * wz
+        W[i, 0] = j00 * ax_ + j01 * ay_ + j02 * az_ + wy * hz - wz * hy + dy * lz - dz * ly
+        W[i, 1] = j01 * ax_ + j11 * ay_ + j12 * az_ + wz * hx - wx * hz + dz * lx - dx * lz
+        W[i, 2] = j02 * ax_ + j12 * ay_ + j22 * az_ + wx * hy - wy * hx + dx * ly - dy * lx
         wdx, wdy, wdz = wy * dz - wz * dy, wz * dx - wx * dz, wx * dy - wy * dx
         W[i, 3] = m * lx + ay_ * dz - az_ * dy + wy * wdz - wz * wdy
         W[i, 4] = m * ly + az_ * dx - ax_ * dz + wz * wdx - wx * wdz
@@ -265,14 +260,15 @@ def inverse_dynamics_one(jtype, P, gravity, q, qd, qdd, tau, Rw, O, e, c, Ic, W)
 
 
 @njit(**_opts)
-def _shift_add(X, r, out):
-    """``out += A^T X A`` for ``A = [[1, 0], [-[r]x, 1]]`` (6x6 about one point to another)."""
-    S = np.empty((3, 3))
+def _shift_add(X, r, out, scratch):
+    """``out += A^T X A`` for ``A = [[1, 0], [-[r]x, 1]]`` (6x6 about one point to another);
+    ``scratch`` is a (6, 6) work array."""
+    S, QS, RS = scratch[:3, :3], scratch[:3, 3:], scratch[3:, :3]
     S[0, 0], S[0, 1], S[0, 2] = 0.0, -r[2], r[1]
     S[1, 0], S[1, 1], S[1, 2] = r[2], 0.0, -r[0]
     S[2, 0], S[2, 1], S[2, 2] = -r[1], r[0], 0.0
-    QS = np.zeros((3, 3))  # Q S, Q = top-right block
-    RS = np.zeros((3, 3))  # R S, R = bottom-right block
+    QS[:, :] = 0.0  # Q S, Q = top-right block
+    RS[:, :] = 0.0  # R S, R = bottom-right block
     for a in range(3):
         for b in range(3):
             for k in range(3):
@@ -292,18 +288,18 @@ def _shift_add(X, r, out):
 
 
 @njit(**_opts)
-def forward_dynamics_one(jtype, P, gravity, q, qd, tau, qdd, Rw, O, e, c, Ic, IA, bA, U, Z, Wk):
+def forward_dynamics_one(jtype, P, gravity, q, qd, tau, qdd, Rw, O, e, c, Ic, IA, bA, U, Z, Wk, scratch):
     """Recursive O(n) forward dynamics: the articulated-body form of the DeNOC recursion.
 
     The DeNOC forward algorithm factors the GIM recursively; written with the twist-propagation
     matrices it is the articulated-body recursion about the points ``O_i``: a backward pass
     reduces each subtree to an articulated inertia ``IA_i`` and bias ``bA_i`` (shifted with
     ``A_{i,i-1}^T (.) A_{i,i-1}``), a forward pass solves one joint at a time. ``Z`` holds the
-    velocity-product twist rates, ``Wk`` the angular velocities, ``U`` the columns ``IA_i p_i``.
+    velocity-product twist rates, ``Wk`` the angular velocities, ``U`` the columns ``IA_i p_i``;
+    ``scratch`` is a (3, 6, 6) work array.
     """
     n = q.shape[0]
     forward_kinematics_one(jtype, P, q, Rw, O, e, c, Ic)
-    IO = np.empty((3, 3))
     wx, wy, wz = 0.0, 0.0, 0.0
     for i in range(n):
         rx, ry, rz = 0.0, 0.0, 0.0
@@ -325,12 +321,14 @@ def forward_dynamics_one(jtype, P, gravity, q, qd, tau, qdd, Rw, O, e, c, Ic, IA
             Z[i, 5] += 2.0 * cz_
         Wk[i, 0], Wk[i, 1], Wk[i, 2] = wx, wy, wz
         # body mass matrix about O_i (eq. 10) and its bias W M E t
-        body_inertia_about_origin(i, P, c, Ic, IO)
+        j00, j01, j02, j11, j12, j22 = body_inertia_about_origin(i, P, c, Ic)
         m = P[i, MASS]
         dx, dy, dz = m * c[i, 0], m * c[i, 1], m * c[i, 2]
+        IA[i, 0, 0], IA[i, 0, 1], IA[i, 0, 2] = j00, j01, j02
+        IA[i, 1, 0], IA[i, 1, 1], IA[i, 1, 2] = j01, j11, j12
+        IA[i, 2, 0], IA[i, 2, 1], IA[i, 2, 2] = j02, j12, j22
         for a in range(3):
             for b in range(3):
-                IA[i, a, b] = IO[a, b]
                 IA[i, 3 + a, 3 + b] = 0.0
             IA[i, 3 + a, 3 + a] = m
         IA[i, 0, 3], IA[i, 0, 4], IA[i, 0, 5] = 0.0, -dz, dy
@@ -339,15 +337,13 @@ def forward_dynamics_one(jtype, P, gravity, q, qd, tau, qdd, Rw, O, e, c, Ic, IA
         for a in range(3):
             for b in range(3):
                 IA[i, 3 + a, b] = IA[i, b, 3 + a]
-        hx = IO[0, 0] * wx + IO[0, 1] * wy + IO[0, 2] * wz
-        hy = IO[1, 0] * wx + IO[1, 1] * wy + IO[1, 2] * wz
-        hz = IO[2, 0] * wx + IO[2, 1] * wy + IO[2, 2] * wz
+        hx = j00 * wx + j01 * wy + j02 * wz
+        hy = j01 * wx + j11 * wy + j12 * wz
+        hz = j02 * wx + j12 * wy + j22 * wz
         bA[i, 0], bA[i, 1], bA[i, 2] = wy * hz - wz * hy, wz * hx - wx * hz, wx * hy - wy * hx
         wdx, wdy, wdz = wy * dz - wz * dy, wz * dx - wx * dz, wx * dy - wy * dx
         bA[i, 3], bA[i, 4], bA[i, 5] = wy * wdz - wz * wdy, wz * wdx - wx * wdz, wx * wdy - wy * wdx
-    Ia = np.empty((6, 6))
-    ba = np.empty(6)
-    r = np.empty(3)
+    Ia, ba, r, tw = scratch[0], scratch[1, 0], scratch[1, 1, :3], scratch[1, 2]
     for i in range(n - 1, -1, -1):
         off = 0 if jtype[i] == 0 else 3
         for a in range(6):
@@ -366,7 +362,7 @@ def forward_dynamics_one(jtype, P, gravity, q, qd, tau, qdd, Rw, O, e, c, Ic, IA
                 ba[a] = s
             for a in range(3):
                 r[a] = O[i, a] - O[i - 1, a]
-            _shift_add(Ia, r, IA[i - 1])
+            _shift_add(Ia, r, IA[i - 1], scratch[2])
             # A^T ba: the moment gains r x force
             bA[i - 1, 0] += ba[0] + r[1] * ba[5] - r[2] * ba[4]
             bA[i - 1, 1] += ba[1] + r[2] * ba[3] - r[0] * ba[5]
@@ -375,7 +371,7 @@ def forward_dynamics_one(jtype, P, gravity, q, qd, tau, qdd, Rw, O, e, c, Ic, IA
                 bA[i - 1, a] += ba[a]
         Wk[i, 0] = D  # the angular velocities are no longer needed: keep D_i
     # forward pass: the base accelerates at -g
-    tw = np.zeros(6)
+    tw[0], tw[1], tw[2] = 0.0, 0.0, 0.0
     tw[3], tw[4], tw[5] = -gravity[0], -gravity[1], -gravity[2]
     for i in range(n):
         if i > 0:  # A_{i,i-1} tdot_{i-1}: v gains alpha x r
@@ -403,7 +399,7 @@ def forward_dynamics_one(jtype, P, gravity, q, qd, tau, qdd, Rw, O, e, c, Ic, IA
 def gim_batch(jtype, P, Q, out):
     n, N = Q.shape[1], Q.shape[0]
     for chunk in prange((N + CHUNK - 1) // CHUNK):
-        Rw, O, e, c, Ic = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3, 3))
+        Rw, O, e, c, Ic = _work(n)
         for s in range(chunk * CHUNK, min(N, (chunk + 1) * CHUNK)):
             gim_one(jtype, P, Q[s], out[s], Rw, O, e, c, Ic)
 
@@ -412,7 +408,7 @@ def gim_batch(jtype, P, Q, out):
 def gravity_batch(jtype, P, gravity, Q, out):
     n, N = Q.shape[1], Q.shape[0]
     for chunk in prange((N + CHUNK - 1) // CHUNK):
-        Rw, O, e, c, Ic = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3, 3))
+        Rw, O, e, c, Ic = _work(n)
         for s in range(chunk * CHUNK, min(N, (chunk + 1) * CHUNK)):
             gravity_one(jtype, P, gravity, Q[s], out[s], Rw, O, e, c, Ic)
 
@@ -421,7 +417,7 @@ def gravity_batch(jtype, P, gravity, Q, out):
 def inverse_dynamics_batch(jtype, P, gravity, Q, Qd, Qdd, out):
     n, N = Q.shape[1], Q.shape[0]
     for chunk in prange((N + CHUNK - 1) // CHUNK):
-        Rw, O, e, c, Ic = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3, 3))
+        Rw, O, e, c, Ic = _work(n)
         W = np.empty((n, 6))
         for s in range(chunk * CHUNK, min(N, (chunk + 1) * CHUNK)):
             inverse_dynamics_one(jtype, P, gravity, Q[s], Qd[s], Qdd[s], out[s], Rw, O, e, c, Ic, W)
@@ -431,10 +427,13 @@ def inverse_dynamics_batch(jtype, P, gravity, Q, Qd, Qdd, out):
 def forward_dynamics_batch(jtype, P, gravity, Q, Qd, Tau, out):
     n, N = Q.shape[1], Q.shape[0]
     for chunk in prange((N + CHUNK - 1) // CHUNK):
-        Rw, O, e, c, Ic = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3, 3))
+        Rw, O, e, c, Ic = _work(n)
         IA, bA, U, Z, Wk = np.empty((n, 6, 6)), np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 3))
+        scratch = np.empty((3, 6, 6))
         for s in range(chunk * CHUNK, min(N, (chunk + 1) * CHUNK)):
-            forward_dynamics_one(jtype, P, gravity, Q[s], Qd[s], Tau[s], out[s], Rw, O, e, c, Ic, IA, bA, U, Z, Wk)
+            forward_dynamics_one(
+                jtype, P, gravity, Q[s], Qd[s], Tau[s], out[s], Rw, O, e, c, Ic, IA, bA, U, Z, Wk, scratch
+            )
 
 
 @njit(**_opts)
@@ -553,7 +552,7 @@ def coriolis_one(jtype, P, q, qd, C, Rw, O, e, c, Ic, dM):
 def coriolis_batch(jtype, P, Q, Qd, out):
     n, N = Q.shape[1], Q.shape[0]
     for chunk in prange((N + CHUNK - 1) // CHUNK):
-        Rw, O, e, c, Ic = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3, 3))
+        Rw, O, e, c, Ic = _work(n)
         dM = np.empty((n, n, n))
         for s in range(chunk * CHUNK, min(N, (chunk + 1) * CHUNK)):
             coriolis_one(jtype, P, Q[s], Qd[s], out[s], Rw, O, e, c, Ic, dM)
@@ -563,7 +562,7 @@ def coriolis_batch(jtype, P, Q, Qd, out):
 def gim_derivatives_batch(jtype, P, Q, out):
     n, N = Q.shape[1], Q.shape[0]
     for chunk in prange((N + CHUNK - 1) // CHUNK):
-        Rw, O, e, c, Ic = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3, 3))
+        Rw, O, e, c, Ic = _work(n)
         for s in range(chunk * CHUNK, min(N, (chunk + 1) * CHUNK)):
             gim_derivatives_one(jtype, P, Q[s], out[s], Rw, O, e, c, Ic)
 
@@ -610,7 +609,7 @@ def forward_dynamics_single(jtype, P, gravity, q, qd, tau):
     qdd = np.empty(n)
     Rw, O, e, c, Ic = _work(n)
     IA, bA, U, Z, Wk = np.empty((n, 6, 6)), np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 3))
-    forward_dynamics_one(jtype, P, gravity, q, qd, tau, qdd, Rw, O, e, c, Ic, IA, bA, U, Z, Wk)
+    forward_dynamics_one(jtype, P, gravity, q, qd, tau, qdd, Rw, O, e, c, Ic, IA, bA, U, Z, Wk, np.empty((3, 6, 6)))
     return qdd
 
 

@@ -1,9 +1,10 @@
 """Pack a :class:`~dynsimp.model.Robot` into the flat arrays the compiled kernels read.
 
-Each body is described in its *joint frame* ``J_k = pose_{k-1} · pre_k · motion_k(q_k)``, the
-frame right after the motion; the link frame of the model is ``J_k · post_k``, so the link's
-inertial data is carried into ``J_k`` once here, and the placement of joint ``k+1`` seen from
-``J_k`` is ``post_k · pre_{k+1}`` (``base · pre_1`` for the first joint).
+Each body is described in its *joint frame* ``J_k = pose_{k-1} · pre_k · R_k · motion(q_k)``,
+where the constant rotation ``R_k`` turns ``z`` onto the joint axis, so that every motion is a
+plain ``Rz(q)`` or ``Tz(q)``. The link frame of the model is ``J_k · R_k^T · post_k``, so the
+link's inertial data is carried into ``J_k`` once here, and the placement of joint ``k+1`` seen
+from ``J_k`` is ``R_k^T · post_k · pre_{k+1} · R_{k+1}`` (with ``base · pre_1 · R_1`` first).
 """
 
 from __future__ import annotations
@@ -18,15 +19,37 @@ from . import kernels as K
 
 @dataclass(frozen=True)
 class Packed:
-    """Kernel inputs: joint types (0 revolute, 1 prismatic), parameter rows, world gravity."""
+    """Kernel inputs: joint types (0 revolute, 1 prismatic), parameter rows, world gravity, and
+    the name of a joint that moves no inertia at all (then the GIM is singular), if any."""
 
     jtype: np.ndarray
     P: np.ndarray
     gravity: np.ndarray
+    massless_tip_joint: str | None = None
 
     @property
     def dof(self) -> int:
         return int(self.jtype.shape[0])
+
+
+def z_onto(axis) -> np.ndarray:
+    """A rotation taking ``z`` onto the unit vector ``axis`` (identity when they coincide).
+
+    Example:
+        >>> bool(np.allclose(z_onto([1.0, 0.0, 0.0]) @ [0, 0, 1], [1, 0, 0]))
+        True
+    """
+    u = np.asarray(axis, dtype=float)
+    u = u / np.linalg.norm(u)
+    z = np.array([0.0, 0.0, 1.0])
+    cos = float(u @ z)
+    if cos > 1.0 - 1e-15:
+        return np.eye(3)
+    if cos < -1.0 + 1e-15:  # half turn about x
+        return np.diag([1.0, -1.0, -1.0])
+    w = np.cross(z, u)
+    W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    return np.eye(3) + W + W @ W / (1.0 + cos)
 
 
 def pack(robot: Robot) -> Packed:
@@ -35,26 +58,38 @@ def pack(robot: Robot) -> Packed:
     Example:
         >>> from dynsimp import models
         >>> pack(models.planar2r()).P.shape
-        (2, 26)
+        (2, 23)
     """
     n = robot.dof
     P = np.zeros((n, K.WIDTH))
     previous_post = robot.base.matrix
     for k, ((pre, axis, post), link) in enumerate(zip(robot.placements, robot.links, strict=True)):
-        place = previous_post @ pre
+        align = np.eye(4)
+        align[:3, :3] = z_onto(axis)
+        place = previous_post @ pre @ align
         P[k, K.ROT : K.ROT + 9] = place[:3, :3].reshape(9)
         P[k, K.POS : K.POS + 3] = place[:3, 3]
-        P[k, K.AXIS : K.AXIS + 3] = axis / np.linalg.norm(axis)
+        to_joint = align.T @ post  # link frame -> joint frame J_k (align is a pure rotation)
+        rot = to_joint[:3, :3]
         inertial = link.inertial
-        rot = post[:3, :3]
         P[k, K.MASS] = inertial.mass
-        P[k, K.COM : K.COM + 3] = rot @ np.asarray(inertial.com, dtype=float) + post[:3, 3]
+        P[k, K.COM : K.COM + 3] = rot @ np.asarray(inertial.com, dtype=float) + to_joint[:3, 3]
         t = rot @ inertial.tensor @ rot.T
         P[k, K.INERTIA : K.INERTIA + 6] = (t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2])
         P[k, K.ARMATURE] = robot.joints[k].armature
-        previous_post = post
+        previous_post = to_joint
     jtype = np.array([0 if j.is_revolute else 1 for j in robot.joints], dtype=np.int64)
-    return Packed(jtype, P, np.asarray(robot.gravity, dtype=float))
+    return Packed(jtype, P, np.asarray(robot.gravity, dtype=float), _massless_tip_joint(robot))
+
+
+def _massless_tip_joint(robot: Robot) -> str | None:
+    """The innermost joint whose distal links are all massless and that has no armature."""
+    inertia_beyond, found = 0.0, None
+    for joint, link in zip(reversed(robot.joints), reversed(robot.links), strict=True):
+        inertia_beyond += link.inertial.mass + sum(link.inertial.inertia[:3])
+        if inertia_beyond == 0.0 and joint.armature == 0.0:
+            found = joint.name
+    return found
 
 
 _CACHE: dict[int, tuple[Robot, Packed]] = {}
