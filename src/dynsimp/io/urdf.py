@@ -1,0 +1,642 @@
+"""URDF input and output: read a serial chain out of a URDF file, write any :class:`Robot` as URDF.
+
+Reading (:func:`load_urdf`, :func:`parse_urdf`)
+    Only the top-level ``<link>`` and ``<joint>`` children of ``<robot>`` count (``<transmission>``
+    blocks also contain ``<joint name=...>`` elements; they are ignored). The robot model is the
+    chain of moving joints (``revolute``, ``continuous``, ``prismatic``) from the root link to a
+    tip link, in root-to-tip order:
+
+    * ``continuous`` becomes ``"revolute"`` without position limits (``lower = upper = None``);
+      a missing ``<limit>`` attribute is ``None``; ``<dynamics>`` damping and friction are ignored,
+      its non-standard ``armature="..."`` attribute (written by :func:`to_urdf`, which other tools
+      ignore) is read.
+    * ``links[k]`` is the child link of moving joint ``k``; its :class:`Inertial` is expressed in
+      that link's frame (the joint frame after the motion). An ``<inertial><origin rpy>`` is
+      rotated into the link frame (``I_link = R I R^T``, ``com = xyz``).
+    * Fixed joints inside the chain weld their child to the moving link above them: the child's
+      mass and inertia are added (parallel-axis theorem) to that link, which keeps its name and
+      frame, and the fixed placement is folded into the next moving joint's ``origin``.
+      Fixed joints between the root and the first moving joint are folded into joint 1's
+      ``origin``; the links on that fixed base carry no dynamics and are dropped.
+    * A tree needs ``tip=`` (a link name). The joints off the root-to-tip path, and all joints
+      below the tip, are locked at ``q = 0`` and their subtrees' inertia is lumped into the chain
+      link they hang from (a locked ``mimic`` joint is locked too, even if it follows a chain
+      joint). Without ``tip`` the moving joints must form a single chain; branches of fixed
+      joints only (sensors, tool frames) are merged.
+    * Gravity is ``(0, 0, -9.81)`` in the root-link frame, ``base = Origin()`` and ``base_link``
+      is the root link's name. The result passes :func:`dynsimp.model.check_robot`.
+
+Writing (:func:`to_urdf`, :func:`save_urdf`)
+    The chain is written as one link per moving joint below a massless root link named
+    ``robot.base_link``. For ``convention="urdf"`` the joints' origins are written as they are; for
+    DH robots each joint's origin is ``post_{k-1} · pre_k`` of :attr:`Robot.placements` and each
+    link's inertial data is moved from the DH link frame into the joint frame (the DH frame
+    itself, e.g. the distal frame ``n+1`` of standard DH, is not written). A non-identity
+    ``robot.base`` is folded into the first joint's origin. Numbers are written with ``repr``, so
+    ``parse_urdf(to_urdf(robot)) == robot`` for every URDF-convention robot with identity ``base``
+    and default gravity. URDF has no gravity: a non-default gravity is lost (it is noted in an
+    XML comment).
+
+    URDF parsers (urdfdom, hence Pinocchio) require ``effort`` and ``velocity`` on every
+    ``<limit>`` and a ``<limit>`` on every revolute and prismatic joint. Where the robot does not
+    know them, ``0`` is written and the attribute is listed in ``dynsimp:unset`` (namespace
+    ``urn:dynsimp``), which reads back as ``None``. A revolute joint without position limits is
+    written as ``continuous``; a prismatic joint without them gets no ``lower``/``upper``, which
+    other tools read as 0.
+
+Example:
+    >>> robot = parse_urdf('''
+    ... <robot name="pendulum">
+    ...   <link name="base"/>
+    ...   <joint name="hinge" type="continuous">
+    ...     <parent link="base"/> <child link="rod"/> <axis xyz="0 1 0"/>
+    ...   </joint>
+    ...   <link name="rod">
+    ...     <inertial>
+    ...       <origin xyz="0 0 -0.5"/> <mass value="2"/>
+    ...       <inertia ixx="0.1" iyy="0.1" izz="0.001" ixy="0" ixz="0" iyz="0"/>
+    ...     </inertial>
+    ...   </link>
+    ... </robot>''')
+    >>> robot.joint_types, robot.links[0].inertial.com
+    (('revolute',), (0.0, 0.0, -0.5))
+    >>> parse_urdf(to_urdf(robot)) == robot
+    True
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..model import (
+    DEFAULT_GRAVITY,
+    INERTIA_KEYS,
+    Inertial,
+    Joint,
+    Limits,
+    Link,
+    ModelError,
+    Origin,
+    Robot,
+    check_inertial,
+    check_robot,
+    rpy_matrix,
+)
+
+__all__ = ["AXIS_TOLERANCE", "load_urdf", "parse_urdf", "save_urdf", "to_urdf"]
+
+#: An axis whose length differs from 1 by at most this much is normalized; beyond it is an error.
+#: Real files round axes (``0 0.7071 0.7071`` is 2e-5 too long), so this is generous.
+AXIS_TOLERANCE = 1e-3
+
+#: Namespace of the marker attribute ``dynsimp:unset`` on ``<limit>`` (see the module docstring).
+DYNSIMP_NS = "urn:dynsimp"
+_UNSET = f"{{{DYNSIMP_NS}}}unset"
+
+_MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
+_UNSUPPORTED = {"floating", "planar"}  # accepted off the chain only (locked at their zero pose)
+_TYPES = {*_MOVING, *_UNSUPPORTED, "fixed"}
+
+
+# ---------------------------------------------------------------------------------------------
+# reading
+
+
+@dataclass(frozen=True)
+class _ULink:
+    name: str
+    inertial: Inertial | None  # in the link frame; None without <inertial>
+
+
+@dataclass(frozen=True)
+class _UJoint:
+    name: str
+    type: str  # the URDF type
+    parent: str
+    child: str
+    origin: Origin
+    axis: tuple[float, float, float]
+    limits: Limits
+    armature: float
+    mimic: bool
+
+    @property
+    def moves(self) -> bool:
+        return self.type != "fixed"
+
+
+def load_urdf(path: str | Path, tip: str | None = None) -> Robot:
+    """Read the serial chain of a URDF file (see the module docstring for the rules).
+
+    ``tip`` names the last link of the chain when the URDF is a tree. Errors are
+    :class:`~dynsimp.model.ModelError` naming the file, the link or joint and the field.
+
+    Example:
+        >>> import tempfile
+        >>> text = ('<robot name="r"><link name="b"/><link name="c"/><joint name="j" type="prismatic">'
+        ...         '<parent link="b"/><child link="c"/><axis xyz="0 0 1"/></joint></robot>')
+        >>> with tempfile.TemporaryDirectory() as tmp:
+        ...     _ = (Path(tmp) / "r.urdf").write_text(text)
+        ...     load_urdf(Path(tmp) / "r.urdf").joints[0].type
+        'prismatic'
+    """
+    # bytes, so that the XML parser honours the file's own encoding declaration
+    return _parse(Path(path).read_bytes(), file=str(path), tip=tip)
+
+
+def parse_urdf(text: str | bytes, *, file: str = "<string>", tip: str | None = None) -> Robot:
+    """Read the serial chain of a URDF document given as text; ``file`` is used in error messages.
+
+    Example:
+        >>> parse_urdf('<robot name="r"><link name="b"/></robot>', file="r.urdf")
+        Traceback (most recent call last):
+        ...
+        dynsimp.model.ModelError: r.urdf: joints: no moving joint (revolute, continuous or prismatic) in the model
+    """
+    return _parse(text, file=file, tip=tip)
+
+
+def _parse(text: str | bytes, *, file: str, tip: str | None) -> Robot:
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise ModelError(f"not a valid XML document ({exc})", file=file) from None
+    if root.tag != "robot":
+        raise ModelError(f"not a URDF file: the root element is <{root.tag}>, not <robot>", file=file)
+
+    links: dict[str, _ULink] = {}
+    for number, elem in enumerate(root.findall("link"), start=1):
+        name = elem.get("name")
+        if not name:
+            raise ModelError(f"<link> number {number} has no name", file=file, field="name")
+        if name in links:
+            raise ModelError("two links have this name", file=file, link=name, field="name")
+        links[name] = _ULink(name, _read_inertial(elem.find("inertial"), file=file, link=name))
+
+    joints: list[_UJoint] = []
+    names: set[str] = set()
+    for number, elem in enumerate(root.findall("joint"), start=1):
+        name = elem.get("name")
+        if not name:
+            raise ModelError(f"<joint> number {number} has no name", file=file, field="name")
+        if name in names:
+            raise ModelError("two joints have this name", file=file, joint=name, field="name")
+        names.add(name)
+        joints.append(_read_joint(elem, name, links, file=file))
+
+    hint = "; this looks like an unexpanded xacro file, run xacro first" if _has_xacro(root) else ""
+    if not links:
+        raise ModelError(f"no <link> in the model{hint}", file=file, field="links")
+    tree = _Tree(links, joints, file)
+    if not any(j.moves for j in joints):
+        raise ModelError(
+            f"no moving joint (revolute, continuous or prismatic) in the model{hint}", file=file, field="joints"
+        )
+    path = tree.path_to(tip) if tip is not None else tree.single_chain()
+    robot = _build(root.get("name") or (Path(file).stem if file != "<string>" else "") or "robot", tree, path)
+    return check_robot(robot, file)
+
+
+def _has_xacro(root: ET.Element) -> bool:
+    return any("xacro" in elem.tag for elem in root.iter() if isinstance(elem.tag, str))
+
+
+def _numbers(text: str, count: int, *, fld: str, where: dict) -> tuple[float, ...]:
+    parts = text.split()
+    if len(parts) != count:
+        raise ModelError(f"expected {count} numbers, got {text!r}", field=fld, **where)
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise ModelError(
+            f"{text!r} is not {'a number' if count == 1 else f'{count} numbers'}", field=fld, **where
+        ) from None
+    if not all(math.isfinite(v) for v in values):
+        raise ModelError(f"{text!r}: values must be finite", field=fld, **where)
+    return values
+
+
+def _number(elem: ET.Element, attr: str, *, fld: str, where: dict, default: float | None = None) -> float | None:
+    text = elem.get(attr)
+    if text is None:
+        return default
+    return _numbers(text, 1, fld=fld, where=where)[0]
+
+
+def _origin(elem: ET.Element | None, *, prefix: str, where: dict) -> Origin:
+    if elem is None:
+        return Origin()
+    xyz = _numbers(elem.get("xyz", "0 0 0"), 3, fld=f"{prefix}.xyz", where=where)
+    rpy = _numbers(elem.get("rpy", "0 0 0"), 3, fld=f"{prefix}.rpy", where=where)
+    return Origin(xyz, rpy)  # type: ignore[arg-type]
+
+
+def _read_inertial(elem: ET.Element | None, *, file: str, link: str) -> Inertial | None:
+    if elem is None:
+        return None
+    where = {"file": file, "link": link}
+    origin = _origin(elem.find("origin"), prefix="inertial.origin", where=where)
+    mass_elem = elem.find("mass")
+    if mass_elem is None or mass_elem.get("value") is None:
+        raise ModelError("<inertial> without <mass value=...>", field="inertial.mass", **where)
+    mass = _number(mass_elem, "value", fld="inertial.mass", where=where)
+    inertia_elem = elem.find("inertia")
+    if inertia_elem is None:
+        raise ModelError("<inertial> without <inertia .../>", field="inertia", **where)
+    values = []
+    for key in INERTIA_KEYS:
+        if inertia_elem.get(key) is None:
+            raise ModelError(f"<inertia> has no {key}", field=f"inertia.{key}", **where)
+        values.append(_number(inertia_elem, key, fld=f"inertia.{key}", where=where))
+    inertial = Inertial(mass, origin.xyz, tuple(values))  # type: ignore[arg-type]
+    # validate as written, so the message names this URDF link even if it is merged into another
+    check_inertial(inertial, link=link, file=file)
+    if any(origin.rpy):  # the <origin rpy> rotates the principal axes away from the link axes
+        r = rpy_matrix(origin.rpy)
+        inertial = Inertial.from_tensor(mass, origin.xyz, r @ inertial.tensor @ r.T)
+    return inertial
+
+
+def _read_joint(elem: ET.Element, name: str, links: dict[str, _ULink], *, file: str) -> _UJoint:
+    where = {"file": file, "joint": name}
+    kind = elem.get("type")
+    if kind is None:
+        raise ModelError("joint without a type", field="type", **where)
+    if kind not in _TYPES:
+        raise ModelError(
+            f"unknown joint type {kind!r} (expected one of {', '.join(sorted(_TYPES))})", field="type", **where
+        )
+    ends = {}
+    for end in ("parent", "child"):
+        e = elem.find(end)
+        target = None if e is None else e.get("link")
+        if not target:
+            raise ModelError(f"joint without <{end} link=...>", field=end, **where)
+        if target not in links:
+            raise ModelError(f"unknown {end} link {target!r}", field=end, **where)
+        ends[end] = target
+    origin = _origin(elem.find("origin"), prefix="origin", where=where)
+
+    axis: tuple[float, float, float] = (1.0, 0.0, 0.0)  # the URDF default
+    axis_elem = elem.find("axis")
+    if axis_elem is not None and kind not in ("fixed", "floating"):  # the only types that have no axis
+        axis = _numbers(axis_elem.get("xyz", "1 0 0"), 3, fld="axis", where=where)  # type: ignore[assignment]
+        norm = math.sqrt(sum(v * v for v in axis))
+        if abs(norm - 1.0) > AXIS_TOLERANCE:
+            raise ModelError(
+                f"axis {axis_elem.get('xyz')!r} has length {norm:.9g}, not 1 (within {AXIS_TOLERANCE:g})",
+                field="axis",
+                **where,
+            )
+        if abs(norm - 1.0) > 1e-12:  # leave axes that are unit up to rounding bit-for-bit as written
+            axis = tuple(v / norm for v in axis)  # type: ignore[assignment]
+
+    limits = Limits()
+    limit_elem = elem.find("limit")
+    if limit_elem is not None:
+        unset = set(limit_elem.get(_UNSET, "").split())
+        values = {
+            attr: None if attr in unset else _number(limit_elem, attr, fld=f"limit.{attr}", where=where)
+            for attr in ("lower", "upper", "velocity", "effort")
+        }
+        if kind == "continuous":  # urdfdom ignores position limits of continuous joints; so do we
+            values["lower"] = values["upper"] = None
+        limits = Limits(**values)
+
+    armature = 0.0
+    dynamics = elem.find("dynamics")
+    if dynamics is not None:
+        armature = _number(dynamics, "armature", fld="dynamics.armature", where=where, default=0.0)
+    return _UJoint(
+        name, kind, ends["parent"], ends["child"], origin, axis, limits, armature, elem.find("mimic") is not None
+    )
+
+
+class _Tree:
+    """The kinematic tree of a URDF: checks that it is one tree and finds the chain in it."""
+
+    def __init__(self, links: dict[str, _ULink], joints: list[_UJoint], file: str) -> None:
+        self.links, self.file = links, file
+        self.children: dict[str, list[_UJoint]] = {name: [] for name in links}
+        self.parent: dict[str, _UJoint] = {}
+        for j in joints:
+            if j.child in self.parent:
+                raise ModelError(
+                    f"link {j.child!r} is already the child of joint {self.parent[j.child].name!r}",
+                    file=file,
+                    joint=j.name,
+                    field="child",
+                )
+            self.parent[j.child] = j
+            self.children[j.parent].append(j)
+        roots = [name for name in links if name not in self.parent]
+        reached = set(self._below(roots[0])) if roots else set()
+        loop = [name for name in links if name not in reached and name not in roots]
+        if loop:
+            raise ModelError(
+                f"the joints form a cycle through links {', '.join(loop)}",
+                file=file,
+                link=loop[0],
+                joint=self.parent[loop[0]].name,
+                field="child",
+            )
+        if len(roots) > 1:
+            raise ModelError(
+                f"several root links ({', '.join(roots)}): all links but one must be the child of a joint",
+                file=file,
+                link=roots[1],
+                field="parent",
+            )
+        self.root = roots[0]
+        # whether a moving joint lies below each link (children before parents: reversed preorder)
+        self.moving_below: dict[str, bool] = {}
+        for name in reversed(list(self._below(self.root))):
+            self.moving_below[name] = any(j.moves or self.moving_below[j.child] for j in self.children[name])
+
+    def _below(self, top: str) -> Iterator[str]:
+        """``top`` and every link below it, parents before children (preorder)."""
+        stack = [top]
+        while stack:
+            name = stack.pop()
+            yield name
+            stack.extend(j.child for j in reversed(self.children[name]))
+
+    def tips(self) -> list[str]:
+        """Leaf links with a moving joint between them and the root: the sensible ``tip`` values."""
+        found = []
+        for name in self._below(self.root):
+            if self.children[name]:
+                continue
+            joint = self.parent.get(name)
+            while joint is not None and not joint.moves:
+                joint = self.parent.get(joint.parent)
+            if joint is not None:
+                found.append(name)
+        return found
+
+    def single_chain(self) -> list[_UJoint]:
+        """The joints from the root down the only branch that holds moving joints."""
+        path, name = [], self.root
+        while True:
+            onward = [j for j in self.children[name] if j.moves or self.moving_below[j.child]]
+            if len(onward) > 1:
+                raise ModelError(
+                    f"the robot is a tree that branches here into {', '.join(j.name for j in onward)}; "
+                    f"choose the chain with tip= one of: {', '.join(self.tips())}",
+                    file=self.file,
+                    link=name,
+                    field="tip",
+                )
+            if not onward:
+                return path
+            path.append(onward[0])
+            name = onward[0].child
+
+    def path_to(self, tip: str) -> list[_UJoint]:
+        """The joints from the root to link ``tip``."""
+        if tip not in self.links:
+            hint = f" ({tip!r} is a joint; its child link is {j.child!r})" if (j := self._joint(tip)) else ""
+            raise ModelError(
+                f"unknown tip link{hint}; possible tips: {', '.join(self.tips())}",
+                file=self.file,
+                link=tip,
+                field="tip",
+            )
+        path, name = [], tip
+        while name in self.parent:
+            path.append(self.parent[name])
+            name = self.parent[name].parent
+        if not any(j.moves for j in path):
+            raise ModelError(
+                f"no moving joint between the root link {self.root!r} and the tip",
+                file=self.file,
+                link=tip,
+                field="tip",
+            )
+        return path[::-1]
+
+    def _joint(self, name: str) -> _UJoint | None:
+        return next((j for js in self.children.values() for j in js if j.name == name), None)
+
+
+def _build(name: str, tree: _Tree, path: list[_UJoint]) -> Robot:
+    """Robot from the chain ``path``: weld fixed and locked joints, lump off-chain subtrees."""
+    chain = {j.name: k for k, j in enumerate((j for j in path if j.moves), start=1)}
+    joints: list[Joint] = []
+    parts: list[list[Inertial]] = [[] for _ in range(len(chain) + 1)]  # body 0 is the fixed base
+    # depth-first walk; each entry: link, its body, its pose in the body frame (None = identity)
+    stack: list[tuple[str, int, np.ndarray | None]] = [(tree.root, 0, None)]
+    while stack:
+        link, body, pose = stack.pop()
+        inertial = tree.links[link].inertial
+        if inertial is not None:
+            parts[body].append(inertial if pose is None else _transform(inertial, pose))
+        for j in reversed(tree.children[link]):
+            if j.name in chain:
+                joints.append(_chain_joint(j, pose, tree.file))
+                stack.append((j.child, chain[j.name], None))
+            else:  # fixed, or locked at q = 0 (which is the identity motion for every joint type)
+                stack.append((j.child, body, _compose(pose, j.origin)))
+    # the walk is depth-first from the root, but siblings off the chain may come first: sort
+    joints.sort(key=lambda jt: chain[jt.name])
+    links = tuple(Link(j.child, _combine(parts[chain[j.name]])) for j in path if j.name in chain)
+    return Robot(
+        name=name,
+        joints=tuple(joints),
+        links=links,
+        convention="urdf",
+        gravity=DEFAULT_GRAVITY,
+        base=Origin(),
+        base_link=tree.root,
+    )
+
+
+def _chain_joint(j: _UJoint, pose: np.ndarray | None, file: str) -> Joint:
+    where = {"file": file, "joint": j.name}
+    if j.type in _UNSUPPORTED:
+        raise ModelError(f"{j.type} joints are not supported on the chain", field="type", **where)
+    if j.mimic:
+        raise ModelError(
+            "mimic joints are not supported on the chain (choose a tip above it to lock it)", field="mimic", **where
+        )
+    # fixed joints between the previous moving link and this joint fold into its origin
+    origin = j.origin if pose is None else Origin.from_matrix(pose @ j.origin.matrix)
+    return Joint(j.name, _MOVING[j.type], origin=origin, axis=j.axis, limits=j.limits, armature=j.armature)
+
+
+def _compose(pose: np.ndarray | None, origin: Origin) -> np.ndarray | None:
+    if origin.is_identity:  # keep "identity" symbolic, so numbers pass through without rounding
+        return pose
+    return origin.matrix if pose is None else pose @ origin.matrix
+
+
+def _transform(inertial: Inertial, pose: np.ndarray) -> Inertial:
+    """Inertial data given in a frame at ``pose`` (4x4), re-expressed in the reference frame."""
+    r, p = pose[:3, :3], pose[:3, 3]
+    com = r @ np.asarray(inertial.com, dtype=float) + p
+    return Inertial.from_tensor(inertial.mass, com, r @ inertial.tensor @ r.T)
+
+
+def _combine(parts: list[Inertial]) -> Inertial:
+    """One rigid body from several, all in the same frame (parallel-axis theorem)."""
+    if len(parts) == 1:  # the common case; return it untouched so that numbers round-trip exactly
+        return parts[0]
+    massive = [p for p in parts if not p.is_massless]
+    if len(massive) <= 1:
+        return massive[0] if massive else (parts[0] if parts else Inertial())
+    mass = sum(p.mass for p in massive)
+    com = sum(p.mass * np.asarray(p.com, dtype=float) for p in massive) / mass
+    tensor = np.zeros((3, 3))
+    for p in massive:
+        d = np.asarray(p.com, dtype=float) - com
+        tensor += p.tensor + p.mass * (d @ d * np.eye(3) - np.outer(d, d))
+    return Inertial.from_tensor(mass, com, tensor)
+
+
+# ---------------------------------------------------------------------------------------------
+# writing
+
+
+def to_urdf(robot: Robot) -> str:
+    """The robot as a URDF document (see the module docstring for what is and is not kept).
+
+    Example:
+        >>> from dynsimp.model import DHRow
+        >>> arm = Robot("arm", (Joint("j1", "revolute", dh=DHRow(a=0.5)),), (Link("l1", Inertial(1.0)),),
+        ...             convention="standard")
+        >>> twin = parse_urdf(to_urdf(arm))
+        >>> twin.convention, twin.links[0].inertial.com   # the mass centre, now in the joint frame
+        ('urdf', (0.5, 0.0, 0.0))
+    """
+    _check_names(robot)
+    root = ET.Element("robot", name=robot.name)
+    if any(_unset(j.limits, _urdf_type(j)) for j in robot.joints):
+        root.set("xmlns:dynsimp", DYNSIMP_NS)
+    if tuple(robot.gravity) != DEFAULT_GRAVITY:
+        root.append(
+            # "--" may not appear inside an XML comment
+            ET.Comment(
+                f" gravity {tuple(robot.gravity)} in the frame of {robot.base_link} (not kept by URDF) ".replace(
+                    "--", "- -"
+                )
+            )
+        )
+    ET.SubElement(root, "link", name=robot.base_link)
+    parent = robot.base_link
+    for joint, link, (origin, axis, post) in zip(robot.joints, robot.links, _placements(robot), strict=True):
+        kind = _urdf_type(joint)
+        elem = ET.SubElement(root, "joint", name=joint.name, type=kind)
+        ET.SubElement(elem, "parent", link=parent)
+        ET.SubElement(elem, "child", link=link.name)
+        ET.SubElement(elem, "origin", xyz=_fmt(origin.xyz), rpy=_fmt(origin.rpy))
+        ET.SubElement(elem, "axis", xyz=_fmt(axis))
+        _write_limit(elem, joint.limits, kind)
+        if joint.armature:
+            # urdfdom rejects a <dynamics> without damping or friction; 0 is their default anyway
+            ET.SubElement(elem, "dynamics", damping="0.0", friction="0.0", armature=_fmt([joint.armature]))
+        link_elem = ET.SubElement(root, "link", name=link.name)
+        inertial = link.inertial if post is None else _transform(link.inertial, post)
+        if inertial != Inertial():  # a massless link with its com somewhere still round-trips
+            _write_inertial(link_elem, inertial)
+        parent = link.name
+    ET.indent(root, "  ")
+    return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def save_urdf(robot: Robot, path: str | Path) -> None:
+    """Write :func:`to_urdf` of the robot to ``path`` (UTF-8), replacing any file there.
+
+    Example:
+        >>> import tempfile
+        >>> robot = parse_urdf('<robot name="r"><link name="b"/><link name="c"/><joint name="j" '
+        ...                    'type="continuous"><parent link="b"/><child link="c"/></joint></robot>')
+        >>> with tempfile.TemporaryDirectory() as tmp:
+        ...     save_urdf(robot, Path(tmp) / "r.urdf")
+        ...     load_urdf(Path(tmp) / "r.urdf") == robot
+        True
+    """
+    Path(path).write_text(to_urdf(robot), encoding="utf-8")
+
+
+def _check_names(robot: Robot) -> None:
+    seen = {robot.base_link}
+    for link in robot.links:
+        if link.name in seen:
+            raise ModelError(
+                "two links have this name (the base link is named too); URDF needs unique names",
+                link=link.name,
+                field="name",
+            )
+        seen.add(link.name)
+    joint_names: set[str] = set()
+    for joint in robot.joints:
+        if joint.name in joint_names:
+            raise ModelError("two joints have this name; URDF needs unique names", joint=joint.name, field="name")
+        joint_names.add(joint.name)
+
+
+def _placements(robot: Robot) -> Iterator[tuple[Origin, tuple[float, ...], np.ndarray | None]]:
+    """Per joint: its URDF origin, axis, and the transform from joint frame to link frame (or None)."""
+    if robot.convention == "urdf":
+        for k, joint in enumerate(robot.joints):
+            origin = joint.origin
+            if origin is None:
+                raise ModelError("URDF-style joint without an origin", joint=joint.name, field="origin")
+            if k == 0 and not robot.base.is_identity:
+                origin = Origin.from_matrix(robot.base.matrix @ origin.matrix)
+            yield origin, tuple(joint.axis), None
+        return
+    before = robot.base.matrix  # what lies between the previous joint frame and this joint's pre
+    for pre, axis, post in robot.placements:
+        yield Origin.from_matrix(before @ pre), tuple(float(v) for v in axis), None if _is_eye(post) else post
+        before = post
+
+
+def _is_eye(t: np.ndarray) -> bool:
+    return bool(np.array_equal(t, np.eye(4)))
+
+
+def _urdf_type(joint: Joint) -> str:
+    if joint.is_revolute and joint.limits.lower is None and joint.limits.upper is None:
+        return "continuous"
+    return joint.type
+
+
+def _unset(limits: Limits, kind: str) -> list[str]:
+    """The ``<limit>`` attributes that urdfdom requires but the robot does not know."""
+    has_limit = kind != "continuous" or limits.velocity is not None or limits.effort is not None
+    return [a for a in ("effort", "velocity") if has_limit and getattr(limits, a) is None]
+
+
+def _write_limit(elem: ET.Element, limits: Limits, kind: str) -> None:
+    unset = _unset(limits, kind)
+    attrs = {}
+    for attr in ("lower", "upper", "effort", "velocity"):
+        value = getattr(limits, attr)
+        if value is not None and not (kind == "continuous" and attr in ("lower", "upper")):
+            attrs[attr] = _fmt([value])
+        elif attr in unset:
+            attrs[attr] = "0"
+    if not attrs:
+        return
+    if unset:
+        attrs["dynsimp:unset"] = " ".join(unset)
+    ET.SubElement(elem, "limit", attrs)
+
+
+def _write_inertial(elem: ET.Element, inertial: Inertial) -> None:
+    node = ET.SubElement(elem, "inertial")
+    ET.SubElement(node, "origin", xyz=_fmt(inertial.com), rpy="0.0 0.0 0.0")
+    ET.SubElement(node, "mass", value=_fmt([inertial.mass]))
+    ET.SubElement(node, "inertia", {key: _fmt([v]) for key, v in zip(INERTIA_KEYS, inertial.inertia, strict=True)})
+
+
+def _fmt(values) -> str:
+    # repr of a float is the shortest text that reads back as the same float
+    return " ".join(repr(float(v)) for v in values)
