@@ -38,8 +38,9 @@ _EXPORTS = {
     "potential_energy": "dynsimp.core.dynamics",
     "denoc_matrices": "dynsimp.core.denoc",
     "analyze": "dynsimp.analysis",
+    "simplify": "dynsimp.synthesis",
 }
-_SUBMODULES = {"models", "core", "io", "analysis", "model"}
+_SUBMODULES = {"models", "core", "io", "analysis", "model", "synthesis"}
 
 __all__ = sorted([*_EXPORTS, *_SUBMODULES])
 
@@ -56,7 +57,7 @@ def __getattr__(name: str) -> Any:
 
 
 if TYPE_CHECKING:  # for type checkers and IDEs
-    from . import analysis, core, io, model, models  # noqa: F401
+    from . import analysis, core, io, model, models, synthesis  # noqa: F401
     from .core.denoc import denoc_matrices  # noqa: F401
     from .core.dynamics import (  # noqa: F401
         coriolis_matrix,
@@ -69,4 +70,5 @@ if TYPE_CHECKING:  # for type checkers and IDEs
         potential_energy,
     )
     from .io import load, save  # noqa: F401
+    from .synthesis import simplify  # noqa: F401
     from .model import DHRow, Inertial, Joint, Limits, Link, ModelError, Origin, Robot  # noqa: F401

@@ -139,6 +139,48 @@ def analyze(
         raise typer.Exit(code)
 
 
+@app.command()
+@handles_bad_input
+def simplify(
+    model: ModelArg,
+    goal: Annotated[str, typer.Option("--goal", help="invariant, decoupled, balanced, or a comma-separated mix.")],
+    tip: TipOpt = None,
+    freedom: Annotated[
+        str, typer.Option("--freedom", help="redistribute (keep masses), counterweights, or free.")
+    ] = "redistribute",
+    lock: Annotated[
+        list[str] | None, typer.Option("--lock", help="A link (number or name) whose data must not change; repeatable.")
+    ] = None,
+    best_effort: Annotated[
+        bool, typer.Option("--best-effort", help="When infeasible, reduce the dependence as far as possible.")
+    ] = False,
+    out: Annotated[str | None, typer.Option("--out", help="Write the modified design (.urdf or .yaml).")] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing --out file.")] = False,
+    as_json: JsonOpt = False,
+) -> None:
+    """Find and verify the nearest realizable design with an invariant, decoupled or balanced GIM."""
+    from pathlib import Path
+
+    from .io import save
+    from .report.simplify import print_summary
+    from .synthesis import simplify as run
+
+    robot = load_robot(model, tip)
+    if out is not None and Path(out).exists() and not force:
+        fail(f"{out} exists; add --force to overwrite it")
+    locked = [item for entry in lock or [] for item in entry.split(",") if item]
+    result = run(robot, goal, freedom=freedom, lock=locked, best_effort=best_effort)
+    written = None
+    if out is not None and result.modified is not None and (result.feasible or best_effort):
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        save(result.modified, out, overwrite=force)
+        written = str(out)
+    if as_json:
+        print_json(result.to_dict(output=written))
+    else:
+        print_summary(result, written, console())
+
+
 def main() -> None:
     """Console-script entry point."""
     app()

@@ -138,7 +138,9 @@ class _Reader:
         if convention in ("standard", "modified"):
             if "origin" in spec or "axis" in spec:
                 self.fail(
-                    f"'origin'/'axis' need convention urdf, the file says {convention}", joint=name, field="origin"
+                    f"'origin'/'axis' need convention urdf, the file says {convention}",
+                    joint=name,
+                    field="origin" if "origin" in spec else "axis",
                 )
             if "dh" not in spec:
                 self.fail(f"{convention} DH model: the joint needs a 'dh' row", joint=name, field="dh")
@@ -212,7 +214,7 @@ def parse_model(text: str, *, file: str = "<string>") -> Robot:
     for kind, names in (("joint", [j.name for j, _ in pairs]), ("link", [lk.name for _, lk in pairs])):
         dup = sorted({x for x in names if names.count(x) > 1})
         if dup:
-            reader.fail(f"duplicate {kind} name(s) {dup}", field="name")
+            reader.fail(f"duplicate {kind} name(s) {dup}", field="name", **{kind: dup[0]})
     robot = Robot(
         name=str(data.get("name", Path(file).stem)),
         joints=tuple(j for j, _ in pairs),
@@ -246,8 +248,10 @@ def _num(x: float) -> float | int:
 def _angle(x: float) -> float | str | int:
     """Write an angle as ``'90deg'`` when that string reads back as the very same float."""
     deg = round(math.degrees(x), 9)
-    if deg != 0 and float(deg) * (math.pi / 180.0) == x:
-        return f"{deg:g}deg"
+    if deg != 0:
+        text = f"{_num(deg)!r}deg"  # repr, not :g (6 digits), so the check below tests what is written
+        if float(text[:-3]) * (math.pi / 180.0) == x:
+            return text
     return _num(x)
 
 
@@ -294,7 +298,8 @@ class _FlowLists(yaml.SafeDumper):
 
 
 def _represent_list(dumper: yaml.SafeDumper, value: list):
-    return dumper.represent_sequence("tag:yaml.org,2002:seq", value, flow_style=True)
+    flow = all(not isinstance(v, dict | list) for v in value)  # [x, y, z] inline; the joint list in blocks
+    return dumper.represent_sequence("tag:yaml.org,2002:seq", value, flow_style=flow)
 
 
 def _represent_dict(dumper: yaml.SafeDumper, value: dict):

@@ -1,0 +1,1 @@
+../src/dynsimp/models/data/planar2r.yaml

@@ -1,0 +1,1 @@
+../src/dynsimp/models/data/puma560.yaml

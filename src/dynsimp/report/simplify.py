@@ -1,0 +1,83 @@
+"""The terminal summary of a simplification: what varied, the conditions, the changes, and the
+verification figures before and after.
+
+Example:
+    >>> import io, dynsimp
+    >>> from rich.console import Console
+    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", configurations=500)
+    >>> out = Console(file=io.StringIO(), width=120)
+    >>> print_summary(result, None, out)
+    >>> "verified" in out.file.getvalue()
+    True
+"""
+
+from __future__ import annotations
+
+from rich.console import Console
+from rich.table import Table
+
+from ..analysis.tolerance import RELATIVE_TOLERANCE
+
+
+def _figure(value: float) -> str:
+    return f"{value:.3g}"
+
+
+def print_summary(result, written: str | None, console: Console) -> None:
+    """Print a short, readable account of a :class:`~dynsimp.synthesis.SimplifyResult`."""
+    robot = result.original
+    goal = " + ".join(result.goal.names)
+    console.print(f"[bold]{robot.name}[/bold]: goal [bold]{goal}[/bold], freedom {result.freedom}")
+    varying = [
+        f"{'g' if r.kind == 'balanced' else 'i'}_{r.row}{'' if r.kind == 'balanced' else r.col}"
+        for r in _unmet_requirements(result)
+    ]
+    if varying:
+        console.print(f"elements that violate the goal now: {', '.join(varying)}")
+    if result.conditions:
+        console.print(f"conditions on the inertial parameters ({len(result.conditions)} independent):")
+        for c in result.conditions:
+            console.print(f"  {c['equation']}")
+    if not result.feasible:
+        console.print(f"[bold red]infeasible[/bold red]: {result.reason}")
+        if not result.best_effort:
+            return
+        console.print("best effort: the closest realizable design, see the figures below")
+    if result.changes:
+        table = Table(title="changes to the inertial data (link frames)")
+        for name in ("link", "parameter", "from", "to"):
+            table.add_column(name, justify="right" if name in ("from", "to") else "left")
+        for c in result.changes:
+            table.add_row(f"{c['link']} {c['name']}", c["parameter"], f"{c['from']:.6g}", f"{c['to']:.6g}")
+        console.print(table)
+    if result.counterweights:
+        console.print(f"counterweights: {result.added_mass:.6g} kg in all")
+        for cw in result.counterweights:
+            pos = ", ".join(f"{v:.4g}" for v in cw.position)
+            console.print(f"  link {cw.link}: {cw.mass:.4g} kg at ({pos}) m")
+    before, after = result.verification_before, result.verification
+    table = Table(title=f"verification over {after.configurations} random configurations (|joint rates| <= 1)")
+    for name in ("figure", "before", "after"):
+        table.add_column(name, justify="left" if name == "figure" else "right")
+    table.add_row("max spread of a GIM element", _figure(before.max_gim_spread), _figure(after.max_gim_spread))
+    table.add_row("max |Coriolis-matrix entry|", _figure(before.max_coriolis), _figure(after.max_coriolis))
+    table.add_row("max |off-diagonal GIM element|", _figure(before.max_offdiagonal), _figure(after.max_offdiagonal))
+    table.add_row("max |gravity torque|", _figure(before.max_gravity), _figure(after.max_gravity))
+    console.print(table)
+    if result.feasible:
+        console.print(
+            f"[bold green]verified[/bold green]: the goal holds within {RELATIVE_TOLERANCE:g} of the GIM scale "
+            f"({after.gim_scale:.3g}) and of the arm's weight at reach ({after.gravity_scale:.3g})"
+        )
+    if written:
+        console.print(f"modified design written to {written}")
+
+
+def _unmet_requirements(result):
+    """Requirements the original robot does not meet (its data break the equations)."""
+    import numpy as np
+
+    from ..core.regressor import barycentric_parameters
+
+    phi = barycentric_parameters(result.original).ravel()
+    return [r for r in result.requirements if len(r.rows) and np.abs(r.rows @ phi).max() > RELATIVE_TOLERANCE]

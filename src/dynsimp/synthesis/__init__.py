@@ -1,0 +1,265 @@
+"""Simplification synthesis: what the parameters must satisfy for an invariant, decoupled or
+balanced arm, the nearest realizable design that does it, and its numerical verification.
+
+Example:
+    >>> import dynsimp
+    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant")
+    >>> result.feasible, result.verification.configurations
+    (True, 10000)
+    >>> dynsimp.simplify(dynsimp.models.planar2r(), "decoupled").reason  # doctest: +ELLIPSIS
+    'joints 1 and 2 have parallel axes: ...'
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy
+
+from ..analysis.tolerance import RELATIVE_TOLERANCE
+from ..core.regressor import inertial_from_barycentric, pseudo_inertia
+from ..model import INERTIA_KEYS, ModelError, Robot
+from .explain import explain
+from .program import FREEDOMS, solve_design
+from .requirements import Goal, Requirement, parameter_scales, requirements
+from .verify import Verification, verify
+
+__all__ = ["FREEDOMS", "Goal", "SimplifyResult", "simplify"]
+
+
+@dataclass(frozen=True)
+class Counterweight:
+    """A point mass added to link ``link`` (1-based) at ``position`` in its link frame."""
+
+    link: int
+    mass: float
+    position: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class SimplifyResult:
+    """What :func:`simplify` found. ``modified`` is ``None`` when the goal is infeasible and no
+    best effort was asked for; ``verification`` then measures the original robot."""
+
+    goal: Goal
+    freedom: str
+    feasible: bool
+    reason: str
+    conditions: list[dict]
+    alternatives: list[list[dict]]
+    original: Robot
+    modified: Robot | None
+    changes: list[dict]
+    counterweights: list[Counterweight]
+    verification: Verification
+    verification_before: Verification
+    blamed: list[str] = field(default_factory=list)
+    best_effort: bool = False
+    requirements: list[Requirement] = field(default_factory=list, repr=False)
+
+    @property
+    def added_mass(self) -> float:
+        return float(sum(c.mass for c in self.counterweights))
+
+    def to_dict(self, output: str | None = None) -> dict:
+        """The ``dynsimp simplify --json`` object."""
+        return {
+            "goal": self.goal.names,
+            "freedom": self.freedom,
+            "feasible": self.feasible,
+            "reason": self.reason,
+            "conditions": self.conditions,
+            "alternatives": self.alternatives,
+            "changes": self.changes,
+            "added_mass": self.added_mass,
+            "counterweights": [
+                {"link": c.link, "mass": c.mass, "position": list(c.position)} for c in self.counterweights
+            ],
+            "verification": self.verification.to_dict(),
+            "verification_before": self.verification_before.to_dict(),
+            "output": output,
+        }
+
+
+def _locked_links(robot: Robot, lock) -> frozenset[int]:
+    """0-based indices of the links named (by 1-based number or by name) in ``lock``."""
+    names = {lk.name: k for k, lk in enumerate(robot.links)}
+    found = set()
+    for item in lock or ():
+        text = str(item).strip()
+        if text.isdigit() and 1 <= int(text) <= robot.dof:
+            found.add(int(text) - 1)
+        elif text in names:
+            found.add(names[text])
+        else:
+            raise ModelError(
+                f"cannot lock {text!r}: give a link number 1..{robot.dof} or a link name ({', '.join(names)})",
+                field="lock",
+            )
+    return frozenset(found)
+
+
+def simplify(
+    robot: Robot,
+    goal: str | Goal,
+    freedom: str = "redistribute",
+    lock=(),
+    best_effort: bool = False,
+    configurations: int = 10_000,
+) -> SimplifyResult:
+    """Make the GIM invariant / decoupled, or gravity balanced, by changing inertial data only.
+
+    The conditions come from the linear structure of the GIM in the barycentric parameters
+    (see :mod:`dynsimp.synthesis.requirements`); the design from a convex program with
+    pseudo-inertia LMIs (:mod:`dynsimp.synthesis.program`); every claim from
+    :func:`dynsimp.synthesis.verify.verify` over ``configurations`` random states.
+    """
+    goal = goal if isinstance(goal, Goal) else Goal.parse(goal)
+    if freedom not in FREEDOMS:
+        raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
+    locked = _locked_links(robot, lock)
+    reqs = requirements(robot, goal)
+    before = verify(robot, configurations)
+    design = solve_design(robot, reqs, freedom, locked)
+    reason, blamed = "", []
+    if not design.feasible:
+        reason, blamed = explain(robot, reqs, freedom, locked)
+        if best_effort:
+            design = solve_design(robot, reqs, freedom, locked, best_effort=True)
+    modified = None
+    if design.phi is not None:
+        modified = robot.with_inertials([inertial_from_barycentric(p) for p in design.phi])
+    after = verify(modified, configurations) if modified is not None else before
+    feasible = design.feasible and after.meets(goal)
+    if design.feasible and not feasible:
+        reason = "the design found did not pass the numerical verification (solver inaccuracy)"
+    counterweights = _counterweights(design.added) if design.added is not None else []
+    return SimplifyResult(
+        goal=goal,
+        freedom=freedom,
+        feasible=feasible,
+        reason=reason,
+        conditions=conditions(robot, reqs),
+        alternatives=[],
+        original=robot,
+        modified=modified,
+        changes=_changes(robot, modified) if modified is not None else [],
+        counterweights=counterweights,
+        verification=after,
+        verification_before=before,
+        blamed=blamed,
+        best_effort=best_effort and not design.feasible,
+        requirements=reqs,
+    )
+
+
+def _changes(original: Robot, modified: Robot) -> list[dict]:
+    """Every inertial number that moved by more than the tolerance (1-based links)."""
+    scales = parameter_scales(original)[0]
+    rows = []
+    for k, (a, b) in enumerate(zip(original.links, modified.links, strict=True), start=1):
+        ia, ib = a.inertial, b.inertial
+        fields = [("mass", ia.mass, ib.mass, scales[0])]
+        fields += [(f"com.{ax}", ia.com[i], ib.com[i], scales[1] / scales[0]) for i, ax in enumerate("xyz")]
+        fields += [(f"inertia.{key}", ia.inertia[i], ib.inertia[i], scales[4]) for i, key in enumerate(INERTIA_KEYS)]
+        for name, old, new, unit in fields:
+            if abs(new - old) > RELATIVE_TOLERANCE * 1e3 * unit:
+                rows.append({"link": k, "name": a.name, "parameter": name, "from": float(old), "to": float(new)})
+    return rows
+
+
+def _counterweights(added: np.ndarray) -> list[Counterweight]:
+    """Realize each link's added parameters as four equal point masses.
+
+    Any positive-semidefinite pseudo-inertia ``J = F F^T``; an orthogonal change of the factor's
+    columns makes their last entries equal, and a column ``sqrt(mu) (p, 1)`` is a point mass
+    ``mu`` at ``p``. So four point masses reproduce the added mass, first moment and inertia.
+    """
+    found = []
+    for k, phi in enumerate(added, start=1):
+        if phi[0] <= 1e-12 * max(1.0, abs(phi).max()):
+            continue
+        w, V = np.linalg.eigh(pseudo_inertia(phi))
+        F = V * np.sqrt(np.clip(w, 0.0, None))
+        r = F[3]  # last row: sqrt of the mass, spread over the columns
+        target = np.full(4, np.linalg.norm(r) / 2.0)
+        v = r - target
+        H = np.eye(4) - 2.0 * np.outer(v, v) / (v @ v) if v @ v > 1e-30 else np.eye(4)
+        G = F @ H  # G[3] == target: every column has the same mass
+        for col in G.T:
+            mu = float(col[3] ** 2)
+            found.append(Counterweight(k, mu, tuple(float(c) for c in col[:3] / col[3])))
+    return found
+
+
+def conditions(robot: Robot, reqs: list[Requirement]) -> list[dict]:
+    """The goal's conditions as an independent set of equations in the links' masses ``m_k``,
+    mass centres ``c_k`` (link frame) and central inertias ``I_k`` (analysis names).
+
+    The stacked requirement rows are reduced to row echelon form (independent equations), then
+    the barycentric parameters are written out: ``h = m c`` and the inertia about the link
+    origin ``I_c + m (|c|^2 1 - c c^T)``.
+    """
+    active = [r.rows for r in reqs if len(r.rows)]
+    if not active:
+        return []
+    scales = parameter_scales(robot).ravel()
+    B = np.vstack(active) * scales  # natural units: comparable columns
+    _, sigma, vt = np.linalg.svd(B, full_matrices=False)
+    basis = vt[sigma > RELATIVE_TOLERANCE * sigma.max()] / scales
+    rref = _echelon(basis)
+    phi_symbols = _barycentric_symbols(robot)
+    found = []
+    for row in rref:
+        terms = [(_exact(c), s) for c, s in zip(row, phi_symbols, strict=True) if abs(c) > 1e-9 * np.abs(row).max()]
+        denominators = [c.q for c, _ in terms if isinstance(c, sympy.Rational)]
+        common = sympy.lcm_list(denominators) if denominators else 1  # integer coefficients where possible
+        expr = sympy.expand(sum(common * c * s for c, s in terms))
+        found.append({"equation": f"{sympy.sstr(expr)} = 0", "latex": f"{sympy.latex(expr)} = 0", "kind": "inertial"})
+    return found
+
+
+def _exact(value: float) -> sympy.Expr:
+    """A coefficient as the simple rational it rounds from (the model's decimals make them
+    rational), else a 10-digit float."""
+    guess = sympy.nsimplify(float(f"{value:.12g}"), rational=True, tolerance=1e-10 * max(1.0, abs(value)))
+    if isinstance(guess, sympy.Rational) and guess.q <= 10**6:
+        return guess
+    return sympy.Float(float(f"{value:.10g}"), 10)
+
+
+def _echelon(rows: np.ndarray) -> np.ndarray:
+    """Reduced row echelon form with partial pivoting, normalized pivots, tiny entries zeroed."""
+    A = rows.copy()
+    m, n = A.shape
+    pivot_row = 0
+    for col in range(n):
+        if pivot_row >= m:
+            break
+        best = pivot_row + int(np.argmax(np.abs(A[pivot_row:, col])))
+        if abs(A[best, col]) <= 1e-9 * max(np.abs(A).max(), 1e-300):
+            continue
+        A[[pivot_row, best]] = A[[best, pivot_row]]
+        A[pivot_row] /= A[pivot_row, col]
+        for other in range(m):
+            if other != pivot_row:
+                A[other] -= A[other, col] * A[pivot_row]
+        pivot_row += 1
+    A = A[:pivot_row]
+    A[np.abs(A) < 1e-12] = 0.0
+    return A
+
+
+def _barycentric_symbols(robot: Robot) -> list[sympy.Expr]:
+    """``phi`` written in the analysis names: ``(m, m c, I_c + m(|c|^2 1 - c c^T))`` per link."""
+    out: list[sympy.Expr] = []
+    for k in range(1, robot.dof + 1):
+        m = sympy.Symbol(f"m{k}")
+        c = [sympy.Symbol(f"c{k}{a}") for a in "xyz"]
+        I = {key: sympy.Symbol(f"I{k}{key[1:]}") for key in INERTIA_KEYS}
+        cc = sum(v**2 for v in c)
+        out += [m, m * c[0], m * c[1], m * c[2]]
+        out += [I["ixx"] + m * (cc - c[0] ** 2), I["iyy"] + m * (cc - c[1] ** 2), I["izz"] + m * (cc - c[2] ** 2)]
+        out += [I["ixy"] - m * c[0] * c[1], I["ixz"] - m * c[0] * c[2], I["iyz"] - m * c[1] * c[2]]
+    return out

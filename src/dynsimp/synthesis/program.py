@@ -1,0 +1,221 @@
+"""The design search as a convex program: linear equalities plus pseudo-inertia LMIs.
+
+Variables are each link's ten barycentric parameters (in natural units, see
+:func:`~dynsimp.synthesis.requirements.parameter_scales`). A body is *realizable* when its
+pseudo-inertia ``J = [[Sigma, h], [h^T, m]]`` is positive semidefinite (Wensing, Kim, Slotine
+2017); we ask a little more, ``J >= margin * m * diag(L^2, L^2, L^2, 1)`` with ``L`` the arm's
+reach, so that no body degenerates into a line or a plane of mass (a body of finite thickness,
+about ``sqrt(margin) * L``). With that margin the infeasibility of the program is a certificate:
+no redistribution of mass in real bodies meets the goal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cvxpy as cp
+import numpy as np
+
+from ..core.regressor import barycentric_parameters
+from ..model import Robot
+from .requirements import Requirement, parameter_scales
+
+FREEDOMS = ("redistribute", "counterweights", "free")
+
+#: Minimum pseudo-inertia eigenvalue, relative to the body's mass (see the module docstring).
+REALIZABILITY_MARGIN = 1e-6
+
+
+@dataclass(frozen=True)
+class Design:
+    """A solved program: ``status`` from the solver, the parameters ``phi (n, 10)`` (or
+    ``None``), the added counterweight parameters (``counterweights`` freedom) and the
+    remaining residual ``|B phi|`` in natural units."""
+
+    status: str
+    phi: np.ndarray | None
+    added: np.ndarray | None
+    residual: float
+
+    @property
+    def feasible(self) -> bool:
+        return self.phi is not None and self.status in ("optimal", "optimal_inaccurate")
+
+
+def _pseudo_inertia(phi_k, length: float):
+    """Scaled pseudo-inertia ``D J D`` with ``D = diag(1/L, 1/L, 1/L, 1)``, affine in ``phi_k``."""
+    m, hx, hy, hz, ixx, iyy, izz, ixy, ixz, iyz = (phi_k[p] for p in range(10))
+    half_trace = (ixx + iyy + izz) / 2
+    L2 = length**2
+    return cp.bmat(
+        [
+            [(half_trace - ixx) / L2, -ixy / L2, -ixz / L2, hx / length],
+            [-ixy / L2, (half_trace - iyy) / L2, -iyz / L2, hy / length],
+            [-ixz / L2, -iyz / L2, (half_trace - izz) / L2, hz / length],
+            [hx / length, hy / length, hz / length, m],
+        ]
+    )
+
+
+def _psd(expr) -> cp.Constraint:
+    return 0.5 * (expr + expr.T) >> 0
+
+
+def solve_design(
+    robot: Robot,
+    requirements: list[Requirement],
+    freedom: str = "redistribute",
+    locked: frozenset[int] = frozenset(),
+    best_effort: bool = False,
+) -> Design:
+    """Find the nearest realizable parameters that satisfy every requirement.
+
+    ``freedom``: ``redistribute`` keeps each link's mass, ``free`` lets masses change,
+    ``counterweights`` adds a rigid body of any realizable shape to each unlocked link and
+    minimizes the total added mass. ``locked`` holds 0-based link indices that keep their data.
+    With ``best_effort`` the requirements become the objective (least squares) instead of
+    constraints, so there is always an answer.
+
+    Example:
+        >>> from dynsimp import models
+        >>> from dynsimp.synthesis.requirements import Goal, requirements
+        >>> arm = models.planar2r()
+        >>> design = solve_design(arm, requirements(arm, Goal.parse("invariant")))
+        >>> design.feasible
+        True
+    """
+    if freedom not in FREEDOMS:
+        raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
+    n = robot.dof
+    phi0 = barycentric_parameters(robot)
+    scales = parameter_scales(robot)
+    reach = float(np.sqrt(scales[0, 4] / scales[0, 0]))
+    x0 = phi0 / scales
+    B = np.vstack([r.rows for r in requirements]) if requirements else np.zeros((0, 10 * n))
+    B_nat = B * scales.ravel()  # acting on natural-unit parameters x
+    masses = phi0[:, 0]
+
+    x = cp.Variable((n, 10))
+    constraints: list[cp.Constraint] = []
+    added = None
+    if freedom == "counterweights":
+        added = cp.Variable((n, 10))
+        for k in range(n):
+            if k in locked:
+                constraints.append(added[k] == 0)
+                continue
+            a = cp.multiply(added[k], scales[k])
+            constraints.append(_psd(_pseudo_inertia(a, reach)))
+            # keep the counterweight within one reach of the link origin: tr(Sigma) <= L^2 m
+            constraints.append((a[4] + a[5] + a[6]) / 2 <= reach**2 * a[0])
+        constraints.append(x == x0 + added)
+    for k in range(n):
+        if k in locked or (masses[k] == 0.0 and freedom != "free"):
+            constraints.append(x[k] == x0[k])
+            continue
+        if freedom == "redistribute":
+            constraints.append(x[k, 0] == x0[k, 0])
+        J = _pseudo_inertia(cp.multiply(x[k], scales[k]), reach)
+        margin = REALIZABILITY_MARGIN * max(masses[k], 0.0)
+        constraints.append(_psd(J - margin * np.eye(4)))
+    violation = B_nat @ cp.vec(x, order="C") if len(B_nat) else None
+    if violation is not None and not best_effort:
+        constraints.append(violation == 0)
+    centres = np.array([p[1:4] / p[0] if p[0] > 0 else np.zeros(3) for p in phi0])
+    status = "not solved"
+    for _ in range(4):  # re-linearize the central inertia about the design's mass centres
+        if added is not None:
+            objective = cp.sum(added[:, 0]) + 1e-6 * cp.sum_squares(added)
+        else:
+            objective = _design_distance(x, x0, phi0, scales, centres)
+        if best_effort and violation is not None:
+            objective = 1e6 * cp.sum_squares(violation) + objective
+        status = _solve(cp.Problem(cp.Minimize(objective), constraints))
+        if x.value is None:
+            break
+        if added is not None:
+            # a counterweight of negligible mass is no counterweight: drop it and solve again
+            negligible = [
+                k for k in range(n) if k not in locked and added.value[k, 0] * scales[k, 0] <= 1e-6 * scales[k, 0]
+            ]
+            if not negligible:
+                break
+            constraints += [added[k] == 0 for k in negligible]
+            locked = locked | frozenset(negligible)
+            continue
+        phi_now = x.value * scales
+        moved = np.array([p[1:4] / p[0] if p[0] > 0 else np.zeros(3) for p in phi_now])
+        if np.abs(moved - centres).max() <= 1e-9 * reach:
+            break
+        centres = moved
+    if x.value is None:
+        return Design(status, None, None, float("inf"))
+    fixed = _fixed_mask(n, locked, masses, freedom)
+    x_value = x.value if best_effort else _project(x.value, B_nat, x0, fixed)
+    phi = x_value * scales
+    residual = float(np.linalg.norm(B_nat @ x_value.ravel())) if len(B_nat) else 0.0
+    return Design(status, phi, phi - phi0 if added is not None else None, residual)
+
+
+def _about_point(point: np.ndarray) -> np.ndarray:
+    """The linear map ``phi -> (m, h, I_p)`` with ``I_p`` the inertia about ``point`` instead of
+    the link-frame origin: ``I_p = I_O + m(|p|^2 1 - p p^T) - 2 (h.p) 1 + h p^T + p h^T``."""
+    T = np.eye(10)
+    p = point
+    pp = p @ p
+    components = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+    for row, (a, b) in enumerate(components, start=4):
+        T[row, 0] = (pp if a == b else 0.0) - p[a] * p[b]
+        for c in range(3):  # coefficient of h_c
+            T[row, 1 + c] = (-2.0 * p[c] if a == b else 0.0) + (p[b] if c == a else 0.0) + (p[a] if c == b else 0.0)
+    return T
+
+
+def _design_distance(x, x0: np.ndarray, phi0: np.ndarray, scales: np.ndarray, centres: np.ndarray):
+    """How far a design is from the original, in natural units: its mass, first moment, and
+    its inertia about ``centres`` (the design's mass centres, as estimated so far) against the
+    original *central* inertia -- so that moving a mass centre does not by itself count as a
+    change of the body's shape. The central inertia is not linear in the parameters; the
+    caller re-solves with updated ``centres`` until they settle."""
+    terms = []
+    for k in range(len(x0)):
+        m = phi0[k, 0]
+        original_centre = phi0[k, 1:4] / m if m > 0 else np.zeros(3)
+        target = _about_point(original_centre) @ phi0[k]  # (m, h, central inertia)
+        A = _about_point(centres[k]) * scales[k][None, :]  # natural units in
+        terms.append(cp.sum_squares(cp.multiply(A @ x[k] - target, 1.0 / scales[k])))
+    return cp.sum(terms)
+
+
+def _solve(problem: cp.Problem) -> str:
+    """Clarabel first (interior point, accurate), SCS if Clarabel fails outright."""
+    for solver in ("CLARABEL", "SCS"):
+        try:
+            problem.solve(solver=solver)
+            return str(problem.status)
+        except cp.SolverError:
+            continue
+    return "solver_error"
+
+
+def _fixed_mask(n: int, locked: frozenset[int], masses: np.ndarray, freedom: str) -> np.ndarray:
+    fixed = np.zeros((n, 10), dtype=bool)
+    for k in range(n):
+        if k in locked or (masses[k] == 0.0 and freedom != "free"):
+            fixed[k] = True
+        elif freedom == "redistribute":
+            fixed[k, 0] = True
+    return fixed
+
+
+def _project(x: np.ndarray, B: np.ndarray, x0: np.ndarray, fixed: np.ndarray) -> np.ndarray:
+    """Remove the solver's round-off from the equalities: the smallest change of the free
+    parameters that makes ``B x = 0`` hold to machine precision (fixed ones stay exact)."""
+    if not len(B):
+        return x
+    x = x.copy()
+    x[fixed] = x0[fixed]
+    flat, free = x.ravel(), ~fixed.ravel()
+    correction, *_ = np.linalg.lstsq(B[:, free], B @ flat, rcond=None)
+    flat[free] -= correction
+    return flat.reshape(x.shape)

@@ -1,0 +1,167 @@
+"""What a goal asks of the inertial parameters, as linear equations ``B phi = 0``.
+
+Each GIM element and gravity torque is linear in the barycentric parameters ``phi`` (see
+:mod:`dynsimp.core.regressor`) with coefficients that are trigonometric polynomials in the
+joint angles (and polynomials in prismatic displacements). An element is constant exactly when
+``(Y_ij(q) - Y_ij(q_0)) . phi = 0`` for every ``q``, and zero when also ``Y_ij(q_0) . phi = 0``.
+Sampling ``q`` at more generic configurations than there are parameters spans the whole space
+of these equations; an SVD turns each element's samples into an orthonormal set of rows, its
+singular values below the shared relative tolerance being dependences too small to count.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..analysis.tolerance import RELATIVE_TOLERANCE
+from ..core.regressor import gim_regressor, gravity_regressor
+from ..model import Robot
+
+GOALS = ("invariant", "decoupled", "balanced")
+
+
+@dataclass(frozen=True)
+class Goal:
+    """Which simplifications are asked for: ``decoupled`` implies ``invariant``."""
+
+    invariant: bool = False
+    decoupled: bool = False
+    balanced: bool = False
+
+    @staticmethod
+    def parse(text: str | list[str] | tuple[str, ...]) -> Goal:
+        """``"invariant"``, ``"decoupled"``, ``"balanced"`` or a comma-separated combination.
+
+        Example:
+            >>> Goal.parse("decoupled,balanced").names
+            ['invariant', 'decoupled', 'balanced']
+        """
+        words = [w.strip() for w in (text.split(",") if isinstance(text, str) else text) if w.strip()]
+        unknown = [w for w in words if w not in GOALS]
+        if unknown or not words:
+            raise ValueError(
+                f"unknown goal {', '.join(unknown) or repr(text)}; use {', '.join(GOALS)} or a combination"
+            )
+        decoupled = "decoupled" in words
+        return Goal(invariant=decoupled or "invariant" in words, decoupled=decoupled, balanced="balanced" in words)
+
+    @property
+    def names(self) -> list[str]:
+        return [name for name in GOALS if getattr(self, name)]
+
+
+@dataclass(frozen=True)
+class Requirement:
+    """One element's condition: ``rows @ phi.ravel() == 0`` (rows orthonormal).
+
+    ``kind`` is ``"constant"`` or ``"zero"`` (in every configuration) for GIM element
+    ``(row, col)`` (1-based, row >= col),
+    or ``"balanced"`` for the gravity torque of joint ``row``. ``scale`` is the element's natural
+    size (kg m^2, kg m, N m), used to judge residuals.
+    """
+
+    kind: str
+    row: int
+    col: int
+    rows: np.ndarray
+    scale: float
+
+    @property
+    def label(self) -> str:
+        if self.kind == "balanced":
+            return f"g_{self.row} = 0"
+        return f"i_{self.row}{self.col} {'constant' if self.kind == 'constant' else '= 0'}"
+
+
+def sample_configurations(robot: Robot, count: int, rng: np.random.Generator) -> np.ndarray:
+    """Random configurations within the joint limits (revolute: a full turn when unlimited;
+    prismatic: +-1 m when unlimited).
+
+    Example:
+        >>> from dynsimp import models
+        >>> sample_configurations(models.saha3(), 5, np.random.default_rng(0)).shape
+        (5, 3)
+    """
+    lows, highs = [], []
+    for joint in robot.joints:
+        default = np.pi if joint.is_revolute else 1.0
+        low = joint.limits.lower if joint.limits.lower is not None else -default
+        high = joint.limits.upper if joint.limits.upper is not None else default
+        if high <= low:
+            low, high = -default, default
+        lows.append(low)
+        highs.append(high)
+    return rng.uniform(lows, highs, size=(count, robot.dof))
+
+
+def parameter_scales(robot: Robot) -> np.ndarray:
+    """``(n, 10)`` natural sizes of the barycentric parameters: mass, mass times length, mass
+    times length squared, with the arm's total mass and reach as the units."""
+    mass = max(sum(lk.inertial.mass for lk in robot.links), 1e-12)
+    reach = max(_reach(robot), 1e-3)
+    unit = np.array([1.0, reach, reach, reach, *([reach**2] * 6)]) * mass / robot.dof
+    return np.broadcast_to(unit, (robot.dof, 10)).copy()
+
+
+def _reach(robot: Robot) -> float:
+    """A characteristic length: the largest distance between joint points at q = 0, or the
+    largest mass-centre offset, whichever is larger."""
+    from ..core.regressor import joint_frames
+
+    _, o, _, L = joint_frames(robot, np.zeros((1, robot.dof)))
+    points = np.vstack([o[0], L[0]])
+    spread = float(np.ptp(points, axis=0).max()) if len(points) > 1 else 0.0
+    com = max(float(np.linalg.norm(lk.inertial.com)) for lk in robot.links)
+    return max(spread, com)
+
+
+def requirements(robot: Robot, goal: Goal, samples: int | None = None, seed: int = 0) -> list[Requirement]:
+    """The conditions a goal puts on the parameters, one :class:`Requirement` per element.
+
+    Example:
+        >>> from dynsimp import models
+        >>> reqs = requirements(models.planar2r(), Goal.parse("invariant"))
+        >>> [r.label for r in reqs if len(r.rows)]   # what must change for a constant GIM
+        ['i_21 constant', 'i_11 constant']
+    """
+    n = robot.dof
+    count = samples or max(40, 3 * 10 * n)
+    rng = np.random.default_rng(seed)
+    Q = np.vstack([np.zeros(n), sample_configurations(robot, count, rng)])
+    scales = parameter_scales(robot).ravel()
+    found: list[Requirement] = []
+    Y = gim_regressor(robot, Q).reshape(len(Q), n, n, 10 * n) * scales  # columns in natural units
+    diag_size = np.array([np.abs(Y[:, i, i]).sum(axis=1).max() for i in range(n)])
+    for i in range(n - 1, -1, -1):
+        for j in range(i, -1, -1):
+            scale = float(np.sqrt(diag_size[i] * diag_size[j]))
+            if goal.decoupled and i != j:  # zero in every configuration
+                found.append(Requirement("zero", i + 1, j + 1, _row_space(Y[:, i, j], scale, scales), scale))
+            elif goal.invariant:
+                found.append(
+                    Requirement("constant", i + 1, j + 1, _row_space(Y[1:, i, j] - Y[0, i, j], scale, scales), scale)
+                )
+    if goal.balanced:
+        Yg = gravity_regressor(robot, Q).reshape(len(Q), n, 10 * n) * scales
+        # a torque's natural size: the arm's weight at its reach (a joint along gravity has none)
+        scale = float(np.linalg.norm(robot.gravity)) * scales[0] * n * np.sqrt(scales[4] / scales[0])
+        for i in range(n - 1, -1, -1):
+            found.append(Requirement("balanced", i + 1, i + 1, _row_space(Yg[:, i], scale, scales), scale))
+    return found
+
+
+def _row_space(samples: np.ndarray, scale: float, scales: np.ndarray) -> np.ndarray:
+    """Orthonormal rows spanning the sampled equations, in the original parameter units.
+
+    Directions whose singular value is at most the shared tolerance times the element's scale
+    move the element by less than the tolerance for a parameter change of natural size: they
+    do not count. The rows returned act on ``phi`` itself (natural units are divided back out)
+    and are orthonormal in the natural-unit metric.
+    """
+    if not samples.size or scale == 0.0:
+        return np.zeros((0, scales.size))
+    _, sigma, vt = np.linalg.svd(samples, full_matrices=False)
+    keep = sigma > RELATIVE_TOLERANCE * scale * np.sqrt(len(samples))
+    return vt[keep] / scales

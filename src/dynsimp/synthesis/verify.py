@@ -1,0 +1,82 @@
+"""Numerical verification of a design with the engine, over many random configurations.
+
+Nothing is claimed before it is measured here: the spread of every GIM element, the largest
+Coriolis-matrix entry (joint rates up to 1 rad/s or 1 m/s), the largest off-diagonal element and
+the largest gravity torque, each judged against the shared relative tolerance times the
+natural size of the quantity (the largest diagonal GIM element; the arm's weight at its reach).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..analysis.tolerance import RELATIVE_TOLERANCE
+from ..core.dynamics import coriolis_matrix, gim, gravity_torques
+from ..model import Robot
+from .requirements import Goal, parameter_scales, sample_configurations
+
+CONFIGURATIONS = 10_000
+
+
+@dataclass(frozen=True)
+class Verification:
+    """Measured figures of one robot over ``configurations`` random states."""
+
+    configurations: int
+    max_gim_spread: float
+    max_coriolis: float
+    max_offdiagonal: float
+    max_gravity: float
+    gim_scale: float
+    gravity_scale: float
+
+    def meets(self, goal: Goal, tolerance: float = RELATIVE_TOLERANCE) -> bool:
+        """Whether the figures show the goal met, within ``tolerance`` of the natural sizes."""
+        ok = True
+        if goal.invariant:
+            ok &= self.max_gim_spread <= tolerance * self.gim_scale
+            ok &= self.max_coriolis <= tolerance * self.gim_scale
+        if goal.decoupled:
+            ok &= self.max_offdiagonal <= tolerance * self.gim_scale
+        if goal.balanced:
+            ok &= self.max_gravity <= tolerance * self.gravity_scale
+        return bool(ok)
+
+    def to_dict(self) -> dict:
+        data = asdict(self)
+        data.pop("gim_scale")
+        data.pop("gravity_scale")
+        return data
+
+
+def verify(robot: Robot, configurations: int = CONFIGURATIONS, seed: int = 1) -> Verification:
+    """Measure a robot's GIM variation, coupling, Coriolis terms and gravity torques.
+
+    Example:
+        >>> from dynsimp import models
+        >>> v = verify(models.planar2r(), configurations=200)
+        >>> v.max_gim_spread > 0, v.max_gravity > 0
+        (True, True)
+    """
+    rng = np.random.default_rng(seed)
+    Q = sample_configurations(robot, configurations, rng)
+    Qd = rng.uniform(-1.0, 1.0, Q.shape)
+    M = gim(robot, Q)
+    C = coriolis_matrix(robot, Q, Qd)
+    g = gravity_torques(robot, Q)
+    n = robot.dof
+    off = M[:, ~np.eye(n, dtype=bool)] if n > 1 else np.zeros((len(Q), 1))
+    scales = parameter_scales(robot)
+    reach = float(np.sqrt(scales[0, 4] / scales[0, 0]))
+    weight_at_reach = float(np.linalg.norm(robot.gravity)) * scales[0, 0] * n * reach
+    return Verification(
+        configurations=configurations,
+        max_gim_spread=float(np.ptp(M, axis=0).max()),
+        max_coriolis=float(np.abs(C).max()),
+        max_offdiagonal=float(np.abs(off).max()),
+        max_gravity=float(np.abs(g).max()),
+        gim_scale=float(np.abs(np.diagonal(M, axis1=1, axis2=2)).max()),
+        gravity_scale=weight_at_reach,
+    )
