@@ -19,9 +19,12 @@ $(VENV)/.installed-test: pyproject.toml $(VENV)/.installed
 	$(PY) -m pip install -q -e '.[test]'
 	@touch $@
 
+# The whole method on the seed's 3-link arm: the model, its analytic GIM, the invariant design
+# (verified over 10,000 configurations) written to out/.
 demo: $(VENV)/.installed
 	$(DYNSIMP) info saha3
-	$(DYNSIMP) gim saha3 --q 0.1,0.2,0.3
+	$(DYNSIMP) analyze saha3
+	$(DYNSIMP) simplify saha3 --goal invariant --out out/saha3-invariant.urdf --force
 
 lint: $(VENV)/.installed-test
 	$(PY) -m ruff check src tests benchmarks docs/scripts
