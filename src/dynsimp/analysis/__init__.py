@@ -1,0 +1,63 @@
+"""Analytic GIM elements and gravity torques, and the joints each one depends on (issue 3).
+
+:func:`analyze` writes every lower-triangle element ``i_ij`` of the Generalized Inertia Matrix and
+every gravity torque ``g_i`` of a serial arm as a compact formula, derived exactly from the DeNOC
+composite-body form (seed eqs. 7-12; see :mod:`dynsimp.analysis.derive`), classifies it as
+``zero``, ``constant`` or ``varying`` and lists the joints whose variable it contains.
+
+* Joint variables are ``q1..qn`` in expressions (``\\theta_k`` for revolute, ``b_k`` for
+  prismatic joints in LaTeX).
+* ``symbolic`` keeps model parameters as symbols: ``None``, a list of names such as
+  ``["a2", "m3", "c3", "I3"]`` (a vector or tensor name means all its components), a string of
+  names, or a keyword ``"inertial"``, ``"kinematic"`` or ``"all"``. The names are listed in
+  :mod:`dynsimp.analysis.parameters`: ``m3``; ``c3x c3y c3z`` (mass centre in the link frame);
+  ``I3xx I3yy I3zz I3xy I3xz I3yz`` (inertia about the mass centre); DH ``a3``, ``alpha3``,
+  ``b3`` (revolute), ``theta3`` (prismatic); URDF ``r3x r3y r3z`` (joint origin).
+* Numbers of the model are made exact (``0.425`` is ``17/40``; angles within
+  ``ANGLE_SNAP_TOLERANCE`` of a multiple of ``pi/12`` become that multiple) and a term counts
+  only above ``RELATIVE_TOLERANCE`` times the element's scale: see
+  :mod:`dynsimp.analysis.tolerance`.
+
+Example:
+    >>> from dynsimp import models
+    >>> from dynsimp.analysis import analyze
+    >>> a = analyze(models.saha3(), symbolic=["m3", "c3", "I3", "a3"])
+    >>> a.element(3, 3).expression
+    I3zz + a3**2*m3 + 2*a3*c3x*m3 + c3x**2*m3 + c3y**2*m3
+    >>> a.element(3, 1).classification, a.element(2, 2).depends_on
+    ('varying', (3,))
+"""
+
+from __future__ import annotations
+
+from ..model import Robot
+from .derive import SnappedAngle, derive
+from .parameters import parameter_table, resolve_symbolic
+from .result import Analysis, Element
+from .tolerance import ANGLE_SNAP_TOLERANCE, RELATIVE_TOLERANCE
+
+
+def analyze(robot: Robot, symbolic: str | list[str] | tuple[str, ...] | None = None) -> Analysis:
+    """Analyze every GIM element and gravity torque of ``robot`` (see the module docstring).
+
+    Raises :class:`~dynsimp.model.ModelError` for an unknown symbolic parameter name.
+
+    Example:
+        >>> from dynsimp import models
+        >>> analyze(models.planar2r()).coriolis_vanishes
+        False
+    """
+    names = resolve_symbolic(robot, symbolic)
+    return Analysis(robot, derive(robot, names))
+
+
+__all__ = [
+    "ANGLE_SNAP_TOLERANCE",
+    "RELATIVE_TOLERANCE",
+    "Analysis",
+    "Element",
+    "SnappedAngle",
+    "analyze",
+    "parameter_table",
+    "resolve_symbolic",
+]
