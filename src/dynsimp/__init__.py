@@ -70,5 +70,5 @@ if TYPE_CHECKING:  # for type checkers and IDEs
         potential_energy,
     )
     from .io import load, save  # noqa: F401
-    from .synthesis import simplify  # noqa: F401
     from .model import DHRow, Inertial, Joint, Limits, Link, ModelError, Origin, Robot  # noqa: F401
+    from .synthesis import simplify  # noqa: F401
