@@ -111,8 +111,9 @@ def kane_mass_matrix(robot, symbolic_names):
         inertial = link.inertial
         cx, cy, cz = (number(f"c{i1}{x}", v) for x, v in zip("xyz", inertial.com, strict=True))
         mass = number(f"m{i1}", inertial.mass)
-        ixx, iyy, izz, ixy, ixz, iyz = (number(f"I{i1}{c}", v) for c, v in
-                                        zip(("xx", "yy", "zz", "xy", "xz", "yz"), inertial.inertia, strict=True))
+        ixx, iyy, izz, ixy, ixz, iyz = (
+            number(f"I{i1}{c}", v) for c, v in zip(("xx", "yy", "zz", "xy", "xz", "yz"), inertial.inertia, strict=True)
+        )
         centre = tip.locatenew(f"C{i1}", cx * link_frame.x + cy * link_frame.y + cz * link_frame.z)
         centre.v2pt_theory(tip, world, link_frame)
         dyadic = inertia(link_frame, ixx, iyy, izz, ixy, iyz, ixz)
@@ -124,8 +125,11 @@ def kane_mass_matrix(robot, symbolic_names):
 
 
 def check_kane(robot, symbolic_names, M, q) -> float:
-    values = {sp.Symbol(p.name): p.value for p in dynsimp.analysis.parameter_table(robot).values()
-              if p.name in set(symbolic_names)}
+    values = {
+        sp.Symbol(p.name): p.value
+        for p in dynsimp.analysis.parameter_table(robot).values()
+        if p.name in set(symbolic_names)
+    }
     config = np.array([0.3, -0.8, 1.1])
     numeric = np.array(M.xreplace(values).xreplace(dict(zip(q, config, strict=True))).evalf(), dtype=float)
     return float(np.abs(numeric - dynsimp.gim(robot, config)).max())
@@ -151,8 +155,10 @@ def report(rows, kane, args, command: str) -> str:
             continue
         target = TARGETS.get(row["name"])
         verdict = "" if target is None else f"< {target:g} s: {'met' if row['median'] < target else 'MISSED'}"
-        out.append(f"| {row['name']} | {row['dof']} | {row['symbols']} | {row['terms']} | {row['cold']:.3f} | "
-                   f"{row['median']:.3f} | {verdict} |")
+        out.append(
+            f"| {row['name']} | {row['dof']} | {row['symbols']} | {row['terms']} | {row['cold']:.3f} | "
+            f"{row['median']:.3f} | {verdict} |"
+        )
     out.append("")
     if kane is not None:
         ours = next(r for r in rows if r["name"] == "3-link, all symbolic")
@@ -197,8 +203,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"timing {name} ...", file=sys.stderr, flush=True)
         cold, median, analysis = timed(lambda r=robot, s=symbolic: run_analysis(r, s), args.repeats)
         terms = sum(len(e.polynomial) for e in [*analysis.elements, *analysis.gravity])
-        rows.append({"name": name, "dof": robot.dof, "symbols": len(analysis.symbolic), "terms": terms,
-                     "cold": cold, "median": median})
+        rows.append(
+            {
+                "name": name,
+                "dof": robot.dof,
+                "symbols": len(analysis.symbolic),
+                "terms": terms,
+                "cold": cold,
+                "median": median,
+            }
+        )
     kane = None
     saha = builtin("saha3")
     if saha is not None:

@@ -15,13 +15,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import sympy
 
 from ..analysis.tolerance import RELATIVE_TOLERANCE
-from ..core.regressor import inertial_from_barycentric, pseudo_inertia
-from ..model import INERTIA_KEYS, ModelError, Robot
+from ..core.regressor import barycentric_parameters, inertial_from_barycentric, pseudo_inertia
+from ..model import INERTIA_KEYS, Inertial, ModelError, Robot
+from .conditions import goal_alternatives, goal_conditions
 from .explain import explain
-from .program import FREEDOMS, solve_design
+from .program import FREEDOMS, Design, solve_design
 from .requirements import Goal, Requirement, parameter_scales, requirements
 from .verify import Verification, verify
 
@@ -121,15 +121,20 @@ def simplify(
     locked = _locked_links(robot, lock)
     reqs = requirements(robot, goal)
     before = verify(robot, configurations)
-    design = solve_design(robot, reqs, freedom, locked)
+    if before.meets(goal):  # nothing to do: keep every number as it is
+        design = Design("already met", barycentric_parameters(robot), None, 0.0)
+    else:
+        design = solve_design(robot, reqs, freedom, locked)
     reason, blamed = "", []
     if not design.feasible:
         reason, blamed = explain(robot, reqs, freedom, locked)
         if best_effort:
             design = solve_design(robot, reqs, freedom, locked, best_effort=True)
     modified = None
-    if design.phi is not None:
-        modified = robot.with_inertials([inertial_from_barycentric(p) for p in design.phi])
+    if design.status == "already met":
+        modified = robot
+    elif design.phi is not None:
+        modified = robot.with_inertials(_inertials(robot, design.phi, locked, freedom))
     after = verify(modified, configurations) if modified is not None else before
     feasible = design.feasible and after.meets(goal)
     if design.feasible and not feasible:
@@ -140,8 +145,8 @@ def simplify(
         freedom=freedom,
         feasible=feasible,
         reason=reason,
-        conditions=conditions(robot, reqs),
-        alternatives=[],
+        conditions=[c.to_dict() for c in goal_conditions(robot, goal)],
+        alternatives=[[c.to_dict() for c in option] for option in goal_alternatives(robot, goal)],
         original=robot,
         modified=modified,
         changes=_changes(robot, modified) if modified is not None else [],
@@ -152,6 +157,22 @@ def simplify(
         best_effort=best_effort and not design.feasible,
         requirements=reqs,
     )
+
+
+def _inertials(robot: Robot, phi: np.ndarray, locked: frozenset[int], freedom: str) -> list[Inertial]:
+    """The design's inertial data; locked and massless-kept links keep their very numbers, and
+    ``redistribute`` keeps every mass exactly."""
+    out = []
+    for k, (link, p) in enumerate(zip(robot.links, phi, strict=True)):
+        original = link.inertial
+        if k in locked or (original.mass == 0.0 and freedom != "free"):
+            out.append(original)
+            continue
+        new = inertial_from_barycentric(p)
+        if freedom == "redistribute":
+            new = Inertial(original.mass, new.com, new.inertia)
+        out.append(new)
+    return out
 
 
 def _changes(original: Robot, modified: Robot) -> list[dict]:
@@ -191,75 +212,3 @@ def _counterweights(added: np.ndarray) -> list[Counterweight]:
             mu = float(col[3] ** 2)
             found.append(Counterweight(k, mu, tuple(float(c) for c in col[:3] / col[3])))
     return found
-
-
-def conditions(robot: Robot, reqs: list[Requirement]) -> list[dict]:
-    """The goal's conditions as an independent set of equations in the links' masses ``m_k``,
-    mass centres ``c_k`` (link frame) and central inertias ``I_k`` (analysis names).
-
-    The stacked requirement rows are reduced to row echelon form (independent equations), then
-    the barycentric parameters are written out: ``h = m c`` and the inertia about the link
-    origin ``I_c + m (|c|^2 1 - c c^T)``.
-    """
-    active = [r.rows for r in reqs if len(r.rows)]
-    if not active:
-        return []
-    scales = parameter_scales(robot).ravel()
-    B = np.vstack(active) * scales  # natural units: comparable columns
-    _, sigma, vt = np.linalg.svd(B, full_matrices=False)
-    basis = vt[sigma > RELATIVE_TOLERANCE * sigma.max()] / scales
-    rref = _echelon(basis)
-    phi_symbols = _barycentric_symbols(robot)
-    found = []
-    for row in rref:
-        terms = [(_exact(c), s) for c, s in zip(row, phi_symbols, strict=True) if abs(c) > 1e-9 * np.abs(row).max()]
-        denominators = [c.q for c, _ in terms if isinstance(c, sympy.Rational)]
-        common = sympy.lcm_list(denominators) if denominators else 1  # integer coefficients where possible
-        expr = sympy.expand(sum(common * c * s for c, s in terms))
-        found.append({"equation": f"{sympy.sstr(expr)} = 0", "latex": f"{sympy.latex(expr)} = 0", "kind": "inertial"})
-    return found
-
-
-def _exact(value: float) -> sympy.Expr:
-    """A coefficient as the simple rational it rounds from (the model's decimals make them
-    rational), else a 10-digit float."""
-    guess = sympy.nsimplify(float(f"{value:.12g}"), rational=True, tolerance=1e-10 * max(1.0, abs(value)))
-    if isinstance(guess, sympy.Rational) and guess.q <= 10**6:
-        return guess
-    return sympy.Float(float(f"{value:.10g}"), 10)
-
-
-def _echelon(rows: np.ndarray) -> np.ndarray:
-    """Reduced row echelon form with partial pivoting, normalized pivots, tiny entries zeroed."""
-    A = rows.copy()
-    m, n = A.shape
-    pivot_row = 0
-    for col in range(n):
-        if pivot_row >= m:
-            break
-        best = pivot_row + int(np.argmax(np.abs(A[pivot_row:, col])))
-        if abs(A[best, col]) <= 1e-9 * max(np.abs(A).max(), 1e-300):
-            continue
-        A[[pivot_row, best]] = A[[best, pivot_row]]
-        A[pivot_row] /= A[pivot_row, col]
-        for other in range(m):
-            if other != pivot_row:
-                A[other] -= A[other, col] * A[pivot_row]
-        pivot_row += 1
-    A = A[:pivot_row]
-    A[np.abs(A) < 1e-12] = 0.0
-    return A
-
-
-def _barycentric_symbols(robot: Robot) -> list[sympy.Expr]:
-    """``phi`` written in the analysis names: ``(m, m c, I_c + m(|c|^2 1 - c c^T))`` per link."""
-    out: list[sympy.Expr] = []
-    for k in range(1, robot.dof + 1):
-        m = sympy.Symbol(f"m{k}")
-        c = [sympy.Symbol(f"c{k}{a}") for a in "xyz"]
-        I = {key: sympy.Symbol(f"I{k}{key[1:]}") for key in INERTIA_KEYS}
-        cc = sum(v**2 for v in c)
-        out += [m, m * c[0], m * c[1], m * c[2]]
-        out += [I["ixx"] + m * (cc - c[0] ** 2), I["iyy"] + m * (cc - c[1] ** 2), I["izz"] + m * (cc - c[2] ** 2)]
-        out += [I["ixy"] - m * c[0] * c[1], I["ixz"] - m * c[0] * c[2], I["iyz"] - m * c[1] * c[2]]
-    return out

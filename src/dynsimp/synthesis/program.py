@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import cvxpy as cp
 import numpy as np
 
-from ..core.regressor import barycentric_parameters
+from ..core.regressor import barycentric_parameters, pseudo_inertia
 from ..model import Robot
 from .requirements import Requirement, parameter_scales
 
@@ -39,7 +39,7 @@ class Design:
 
     @property
     def feasible(self) -> bool:
-        return self.phi is not None and self.status in ("optimal", "optimal_inaccurate")
+        return self.phi is not None and self.status in ("optimal", "optimal_inaccurate", "already met")
 
 
 def _pseudo_inertia(phi_k, length: float):
@@ -153,6 +153,9 @@ def solve_design(
     fixed = _fixed_mask(n, locked, masses, freedom)
     x_value = x.value if best_effort else _project(x.value, B_nat, x0, fixed)
     phi = x_value * scales
+    if not best_effort and not _realizable(phi, fixed, masses, reach):
+        # the solver's answer sits on (or beyond) the realizability margin: not shown feasible
+        return Design("not realizable", None, None, float("inf"))
     residual = float(np.linalg.norm(B_nat @ x_value.ravel())) if len(B_nat) else 0.0
     return Design(status, phi, phi - phi0 if added is not None else None, residual)
 
@@ -187,11 +190,24 @@ def _design_distance(x, x0: np.ndarray, phi0: np.ndarray, scales: np.ndarray, ce
     return cp.sum(terms)
 
 
+def _realizable(phi: np.ndarray, fixed: np.ndarray, masses: np.ndarray, reach: float) -> bool:
+    """Every designed body keeps at least half the margin on its scaled pseudo-inertia."""
+    D = np.diag([1.0 / reach, 1.0 / reach, 1.0 / reach, 1.0])
+    for k, p in enumerate(phi):
+        if fixed[k].all():
+            continue
+        smallest = np.linalg.eigvalsh(D @ pseudo_inertia(p) @ D).min()
+        if smallest < 0.5 * REALIZABILITY_MARGIN * max(masses[k], 0.0) - 1e-14 * max(masses[k], 1.0):
+            return False
+    return True
+
+
 def _solve(problem: cp.Problem) -> str:
-    """Clarabel first (interior point, accurate), SCS if Clarabel fails outright."""
-    for solver in ("CLARABEL", "SCS"):
+    """Clarabel first (interior point, accurate); SCS, at tight tolerances, if Clarabel fails
+    outright. The caller checks realizability of whatever comes back."""
+    for solver, options in (("CLARABEL", {}), ("SCS", {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iters": 200_000})):
         try:
-            problem.solve(solver=solver)
+            problem.solve(solver=solver, **options)
             return str(problem.status)
         except cp.SolverError:
             continue

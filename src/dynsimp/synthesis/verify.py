@@ -1,9 +1,10 @@
 """Numerical verification of a design with the engine, over many random configurations.
 
 Nothing is claimed before it is measured here: the spread of every GIM element, the largest
-Coriolis-matrix entry (joint rates up to 1 rad/s or 1 m/s), the largest off-diagonal element and
-the largest gravity torque, each judged against the shared relative tolerance times the
-natural size of the quantity (the largest diagonal GIM element; the arm's weight at its reach).
+Coriolis-matrix entry (joint rates up to 1 rad/s or 1 m/s), the largest off-diagonal element,
+the largest gravity torque and the smallest GIM eigenvalue (on a subset of 500 states), each
+judged against the shared relative tolerance times the natural size of the quantity (the
+largest diagonal GIM element; the arm's weight at its reach).
 """
 
 from __future__ import annotations
@@ -29,12 +30,13 @@ class Verification:
     max_coriolis: float
     max_offdiagonal: float
     max_gravity: float
+    min_gim_eigenvalue: float
     gim_scale: float
     gravity_scale: float
 
     def meets(self, goal: Goal, tolerance: float = RELATIVE_TOLERANCE) -> bool:
         """Whether the figures show the goal met, within ``tolerance`` of the natural sizes."""
-        ok = True
+        ok = self.min_gim_eigenvalue > tolerance * self.gim_scale  # a GIM that is positive definite
         if goal.invariant:
             ok &= self.max_gim_spread <= tolerance * self.gim_scale
             ok &= self.max_coriolis <= tolerance * self.gim_scale
@@ -77,6 +79,7 @@ def verify(robot: Robot, configurations: int = CONFIGURATIONS, seed: int = 1) ->
         max_coriolis=float(np.abs(C).max()),
         max_offdiagonal=float(np.abs(off).max()),
         max_gravity=float(np.abs(g).max()),
+        min_gim_eigenvalue=float(np.linalg.eigvalsh(M[:: max(1, len(M) // 500)]).min()),
         gim_scale=float(np.abs(np.diagonal(M, axis1=1, axis2=2)).max()),
         gravity_scale=weight_at_reach,
     )
