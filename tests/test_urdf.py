@@ -478,7 +478,9 @@ def test_random_trees_match_pinocchio(seed: int) -> None:
     robot = parse_urdf(text, tip=tip)
     assert sum(lk.inertial.mass for lk in robot.links) + on_base == pytest.approx(total, rel=1e-12)
     assert_same_dynamics(robot, pin_model(text, locked), rng)
-    assert parse_urdf(to_urdf(robot)) == robot
+    # written back into its own document (every link kept), and as a fresh single chain
+    assert parse_urdf(to_urdf(robot), tip=tip) == robot
+    assert parse_urdf(to_urdf(robot.replace(source=None))) == robot
 
 
 # ---------------------------------------------------------------------------------------------
@@ -523,7 +525,8 @@ def test_example_robot_data(case: str) -> None:
     if locked:
         model = pin.buildReducedModel(model, [model.getJointId(name) for name in locked], pin.neutral(model))
     assert_same_dynamics(robot, model, np.random.default_rng(len(case)), trials=10)
-    assert parse_urdf(to_urdf(robot)) == robot
+    assert parse_urdf(to_urdf(robot), tip=tip) == robot  # written back into its own document
+    assert parse_urdf(to_urdf(robot.replace(source=None))) == robot
 
 
 def test_panda_hand_and_fingers_are_lumped_into_link7() -> None:

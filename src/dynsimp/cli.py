@@ -161,7 +161,6 @@ def simplify(
     """Find and verify the nearest realizable design with an invariant, decoupled or balanced GIM."""
     from pathlib import Path
 
-    from .io import save
     from .report.simplify import print_summary
     from .synthesis import simplify as run
 
@@ -173,7 +172,7 @@ def simplify(
     written = None
     if out is not None and result.modified is not None and (result.feasible or best_effort):
         Path(out).parent.mkdir(parents=True, exist_ok=True)
-        save(result.modified, out, overwrite=force)
+        result.save(out, overwrite=force)
         written = str(out)
     if as_json:
         print_json(result.to_dict(output=written))

@@ -265,12 +265,25 @@ class Joint:
 
 
 @dataclass(frozen=True)
+class Source:
+    """The description a robot was read from (``format`` ``"urdf"``: the document's text and
+    the ``tip`` used), so that a changed design can be written back into that same description,
+    every link and joint of it kept."""
+
+    format: str
+    text: str
+    file: str
+    tip: str | None = None
+
+
+@dataclass(frozen=True)
 class Robot:
     """An immutable serial manipulator: ``joints[k]`` moves ``links[k]``.
 
     ``convention`` says how joints are placed: ``"standard"`` or ``"modified"`` DH, or ``"urdf"``
     for origin/axis placements. ``base`` places the frame of link 0 (the fixed base) in the world
-    frame, in which ``gravity`` is given.
+    frame, in which ``gravity`` is given. ``source`` (not part of equality) remembers the file
+    the robot came from.
 
     Example:
         >>> from dynsimp import models
@@ -286,6 +299,7 @@ class Robot:
     gravity: tuple[float, float, float] = DEFAULT_GRAVITY
     base: Origin = field(default_factory=Origin)
     base_link: str = "base"
+    source: Source | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if len(self.joints) != len(self.links):

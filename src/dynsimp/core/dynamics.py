@@ -199,10 +199,9 @@ def kinetic_energy(robot: Robot, q, qd) -> np.ndarray | float:
         >>> dynsimp.kinetic_energy(arm, [0.0, 0.0], [0.0, 0.0])
         0.0
     """
-    M = gim(robot, q)
-    v = np.asarray(qd, dtype=np.float64)
-    energy = 0.5 * np.einsum("...i,...ij,...j->...", v, M, v)
-    return float(energy) if energy.ndim == 0 else energy
+    single, (Q, Qd) = _states(robot, q, qd, names=("q", "qd"))
+    energy = 0.5 * np.einsum("si,sij,sj->s", Qd, gim(robot, Q), Qd)
+    return float(energy[0]) if single else energy
 
 
 def potential_energy(robot: Robot, q) -> np.ndarray | float:

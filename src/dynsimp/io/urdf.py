@@ -84,6 +84,7 @@ from ..model import (
     ModelError,
     Origin,
     Robot,
+    Source,
     check_inertial,
     check_robot,
     rpy_matrix,
@@ -200,7 +201,8 @@ def _parse(text: str | bytes, *, file: str, tip: str | None) -> Robot:
         )
     path = tree.path_to(tip) if tip is not None else tree.single_chain()
     robot = _build(root.get("name") or (Path(file).stem if file != "<string>" else "") or "robot", tree, path)
-    return check_robot(robot, file)
+    source = Source("urdf", text.decode() if isinstance(text, bytes) else text, file, tip)
+    return check_robot(robot.replace(source=source), file)
 
 
 def _has_xacro(root: ET.Element) -> bool:
@@ -425,6 +427,20 @@ class _Tree:
         return next((j for js in self.children.values() for j in js if j.name == name), None)
 
 
+def _body_links(tree: _Tree, path: list[_UJoint]) -> list[list[str]]:
+    """The URDF links welded into each chain body (body 0 is the fixed base), the moving link
+    first: the same walk as :func:`_build`."""
+    chain = {j.name: k for k, j in enumerate((j for j in path if j.moves), start=1)}
+    bodies: list[list[str]] = [[] for _ in range(len(chain) + 1)]
+    stack: list[tuple[str, int]] = [(tree.root, 0)]
+    while stack:
+        link, body = stack.pop()
+        bodies[body].append(link)
+        for j in reversed(tree.children[link]):
+            stack.append((j.child, chain.get(j.name, body)))
+    return bodies
+
+
 def _build(name: str, tree: _Tree, path: list[_UJoint]) -> Robot:
     """Robot from the chain ``path``: weld fixed and locked joints, lump off-chain subtrees."""
     chain = {j.name: k for k, j in enumerate((j for j in path if j.moves), start=1)}
@@ -503,8 +519,15 @@ def _combine(parts: list[Inertial]) -> Inertial:
 # writing
 
 
-def to_urdf(robot: Robot) -> str:
+def to_urdf(robot: Robot, extra_bodies: tuple[tuple[int, str, Inertial], ...] = ()) -> str:
     """The robot as a URDF document (see the module docstring for what is and is not kept).
+
+    A robot read from a URDF (``robot.source``) with unchanged kinematics is written back into
+    that document: every link and joint is kept, and only the inertial data of the bodies whose
+    data changed is replaced (the whole body's data goes to its moving link, the links welded to
+    it lose theirs). ``extra_bodies`` are ``(k, name, inertial)``: a rigid body, e.g. a
+    counterweight, fixed to link ``k`` (1-based) with its data in that link's frame; each becomes
+    a link and a fixed joint of that name.
 
     Example:
         >>> from dynsimp.model import DHRow
@@ -515,6 +538,61 @@ def to_urdf(robot: Robot) -> str:
         ('urdf', (0.5, 0.0, 0.0))
     """
     _check_names(robot)
+    written = _into_source(robot)
+    root = written if written is not None else _fresh_document(robot)
+    posts = [post for _, _, post in _placements(robot)] if written is None else [None] * robot.dof
+    for k, name, inertial in extra_bodies:
+        if posts[k - 1] is not None:  # DH link frame -> the written link (joint) frame
+            inertial = _transform(inertial, posts[k - 1])
+        joint = ET.SubElement(root, "joint", name=f"{name}_joint", type="fixed")
+        ET.SubElement(joint, "parent", link=robot.links[k - 1].name)
+        ET.SubElement(joint, "child", link=name)
+        ET.SubElement(joint, "origin", xyz="0.0 0.0 0.0", rpy="0.0 0.0 0.0")
+        _write_inertial(ET.SubElement(root, "link", name=name), inertial)
+    ET.indent(root, "  ")
+    return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def _into_source(robot: Robot) -> ET.Element | None:
+    """The robot's own URDF document with the changed inertial data, or ``None`` when the robot
+    has no URDF source or its kinematics differ from it."""
+    src = robot.source
+    if src is None or src.format != "urdf":
+        return None
+    original = _parse(src.text, file=src.file, tip=src.tip)
+    if original.joints != robot.joints or original.link_names != robot.link_names or robot.base != original.base:
+        return None
+    root = ET.fromstring(src.text)
+    elements = {elem.get("name"): elem for elem in root.findall("link")}
+    links, joints = {}, []
+    for elem in root.findall("link"):
+        links[elem.get("name")] = _ULink(elem.get("name"), None)
+    for elem in root.findall("joint"):
+        joints.append(_read_joint(elem, elem.get("name"), links, file=src.file))
+    tree = _Tree(links, joints, src.file)
+    path = tree.path_to(src.tip) if src.tip is not None else tree.single_chain()
+    bodies = _body_links(tree, path)
+    for k, (before, after) in enumerate(zip(original.links, robot.links, strict=True), start=1):
+        if before.inertial == after.inertial:
+            continue
+        moving, *welded = bodies[k]
+        for name in welded:
+            old = elements[name].find("inertial")
+            if old is not None:
+                elements[name].remove(old)
+                elements[name].append(ET.Comment(f" inertial data moved into {moving} by dynsimp "))
+        target = elements[moving]
+        old = target.find("inertial")
+        index = list(target).index(old) if old is not None else 0
+        if old is not None:
+            target.remove(old)
+        node = ET.Element("inertial")
+        _write_inertial(node, after.inertial)
+        target.insert(index, node.find("inertial"))
+    return root
+
+
+def _fresh_document(robot: Robot) -> ET.Element:
     root = ET.Element("robot", name=robot.name)
     if any(_unset(j.limits, _urdf_type(j)) for j in robot.joints):
         root.set("xmlns:dynsimp", DYNSIMP_NS)
@@ -545,8 +623,7 @@ def to_urdf(robot: Robot) -> str:
         if inertial != Inertial():  # a massless link with its com somewhere still round-trips
             _write_inertial(link_elem, inertial)
         parent = link.name
-    ET.indent(root, "  ")
-    return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+    return root
 
 
 def save_urdf(robot: Robot, path: str | Path) -> None:

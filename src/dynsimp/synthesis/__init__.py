@@ -62,6 +62,33 @@ class SimplifyResult:
     def added_mass(self) -> float:
         return float(sum(c.mass for c in self.counterweights))
 
+    def save(self, path, overwrite: bool = False) -> None:
+        """Write the modified design to a ``.urdf`` or ``.yaml`` file.
+
+        A URDF read from a file is written back into that document: every link and joint kept,
+        only the changed inertial data replaced, and each counterweight added as a point-mass
+        link on a fixed joint (``<link>_counterweight<i>``). A model file has one body per joint,
+        so there the counterweights are folded into their links' data.
+        """
+        from pathlib import Path
+
+        from ..io import save
+        from ..io.urdf import to_urdf
+
+        if self.modified is None:
+            raise ValueError("there is no design to write: the goal is infeasible (try best_effort=True)")
+        path = Path(path)
+        if path.exists() and not overwrite:
+            raise FileExistsError(f"{path} exists; pass overwrite=True (CLI: --force) to replace it")
+        if path.suffix.lower() != ".urdf" or not self.counterweights:
+            save(self.modified, path, overwrite=True)
+            return
+        extra = []
+        for i, cw in enumerate(self.counterweights, start=1):
+            name = f"{self.original.links[cw.link - 1].name}_counterweight{i}"
+            extra.append((cw.link, name, Inertial(cw.mass, cw.position, (0.0,) * 6)))
+        path.write_text(to_urdf(self.original, extra_bodies=tuple(extra)))
+
     def to_dict(self, output: str | None = None) -> dict:
         """The ``dynsimp simplify --json`` object."""
         return {

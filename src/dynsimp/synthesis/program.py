@@ -11,6 +11,7 @@ no redistribution of mass in real bodies meets the goal.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import cvxpy as cp
@@ -207,7 +208,9 @@ def _solve(problem: cp.Problem) -> str:
     outright. The caller checks realizability of whatever comes back."""
     for solver, options in (("CLARABEL", {}), ("SCS", {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iters": 200_000})):
         try:
-            problem.solve(solver=solver, **options)
+            with warnings.catch_warnings():  # "may be inaccurate": the caller checks the answer itself
+                warnings.simplefilter("ignore", UserWarning)
+                problem.solve(solver=solver, **options)
             return str(problem.status)
         except cp.SolverError:
             continue
