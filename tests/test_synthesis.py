@@ -774,3 +774,26 @@ def test_to_dict_infeasible():
     assert data["goal"] == ["invariant", "decoupled", "balanced"]
     # the conditions still parse, and the original violates at least one of them
     assert max(_relative_residuals(data["conditions"], models.planar2r())) > 1e-4
+
+
+def test_counterweights_are_written_as_links_of_the_original_urdf(tmp_path):
+    """UR5, balanced by counterweights: the written file is the original document plus one
+    point-mass link per counterweight, and Pinocchio finds it balanced."""
+    import xml.etree.ElementTree as ET
+
+    from robot_data import erd_path
+
+    path = erd_path("ur_description/urdf/ur5_robot.urdf")
+    arm = dynsimp.load(path)
+    result = simplify(arm, "balanced", freedom="counterweights", configurations=CONF)
+    assert result.feasible and result.counterweights
+    out = tmp_path / "ur5_balanced.urdf"
+    result.save(out)
+    before = {(e.tag, e.get("name")) for e in ET.parse(path).getroot() if e.tag in ("link", "joint")}
+    after = {(e.tag, e.get("name")) for e in ET.parse(out).getroot() if e.tag in ("link", "joint")}
+    assert before <= after and len(after - before) == 2 * len(result.counterweights)
+    model = pin.buildModelFromUrdf(str(out))
+    fig = figures(model, arm.joint_types, total_mass(arm) + result.added_mass, np.random.default_rng(3))
+    assert_meets(fig, "balanced")
+    with pytest.raises(FileExistsError):
+        result.save(out)

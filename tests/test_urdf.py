@@ -737,3 +737,54 @@ def test_bad_inertia_of_a_merged_link_names_that_link() -> None:
     text = urdf(CHAIN + joint("weld", "fixed", "c", "tool") + link("tool", inertial(mass="-2")))
     err = error_of(text)
     assert (err.link, err.field) == ("tool", "mass")
+
+
+def _same_element(a: ET.Element, b: ET.Element) -> bool:
+    """Same tag, attributes (as written) and children, whatever the indentation."""
+    return (
+        a.tag == b.tag
+        and a.attrib == b.attrib
+        and len(a) == len(b)
+        and all(_same_element(x, y) for x, y in zip(a, b, strict=True))
+    )
+
+
+def test_changed_design_is_written_back_into_its_own_document() -> None:
+    """Only the changed bodies' inertial data moves; every link and joint of the file stays."""
+    path = erd_path("panda_description/urdf/panda.urdf")
+    robot = load_urdf(path, tip="panda_hand")
+    inertials = [lk.inertial for lk in robot.links]
+    inertials[2] = Inertial(inertials[2].mass, (0.01, -0.02, 0.05), (0.03, 0.02, 0.025, 0.001, 0.0, 0.0))
+    inertials[6] = Inertial(inertials[6].mass + 0.5, (0.0, 0.0, 0.08), (0.02, 0.02, 0.01, 0.0, 0.0, 0.0))
+    changed = robot.with_inertials(inertials)
+    extra = ((4, "counterweight_a", Inertial(0.3, (0.1, 0.0, -0.05), (0.0,) * 6)),)
+    text = to_urdf(changed, extra_bodies=extra)
+    original, written = ET.parse(path).getroot(), ET.fromstring(text)
+    names = {(e.tag, e.get("name")) for e in original if e.tag in ("link", "joint")}
+    assert names | {("link", "counterweight_a"), ("joint", "counterweight_a_joint")} == {
+        (e.tag, e.get("name")) for e in written if e.tag in ("link", "joint")
+    }
+    # bodies whose data did not change keep their elements as they were, number for number
+    for name in ("panda_link1", "panda_link2", "panda_link4", "panda_link6"):
+        before = original.find(f"link[@name='{name}']/inertial")
+        after = written.find(f"link[@name='{name}']/inertial")
+        assert _same_element(before, after)
+    # the welded links of a changed body hand their data to its moving link
+    for name in ("panda_hand", "panda_leftfinger", "panda_rightfinger"):
+        assert original.find(f"link[@name='{name}']/inertial") is not None
+    assert written.find("link[@name='panda_hand']/inertial") is None
+    # reading it back gives the changed robot plus the counterweight, and Pinocchio agrees
+    back = parse_urdf(text, tip="panda_hand")
+    assert back.links[2].inertial == changed.links[2].inertial
+    assert back.links[6].inertial == changed.links[6].inertial
+    w = Inertial(0.3, (0.1, 0.0, -0.05), (0.0,) * 6)
+    c4 = changed.links[3].inertial
+    mass = c4.mass + w.mass
+    com = (np.asarray(c4.com) * c4.mass + np.asarray(w.com) * w.mass) / mass
+    assert back.links[3].inertial.mass == pytest.approx(mass, rel=1e-14)
+    assert np.allclose(back.links[3].inertial.com, com, atol=1e-14)
+    pin = pinocchio()
+    model = pin.buildModelFromXML(text)
+    finger_ids = [model.getJointId(n) for n in ("panda_finger_joint1", "panda_finger_joint2")]
+    model = pin.buildReducedModel(model, finger_ids, pin.neutral(model))
+    assert_same_dynamics(back, model, np.random.default_rng(5), trials=5)
