@@ -711,9 +711,9 @@ def _relative_residuals(conditions: list[dict], robot: Robot) -> list[float]:
     natural = {name: big if name[0] == "m" else 1.0 if name[0] == "c" else big for name in values}
     found = []
     for c in conditions:
-        lhs, rhs = c["equation"].split("= 0")
-        assert rhs.strip() == ""
-        expr = sympy.sympify(lhs)
+        equation = sympy.sympify(c["equation"])  # the whole string parses, as issue 4 asks
+        assert isinstance(equation, sympy.Eq) and equation.rhs == 0
+        expr = equation.lhs
         assert {s.name for s in expr.free_symbols} <= set(values)
         subs = {sympy.Symbol(k): v for k, v in values.items()}
         unit = {sympy.Symbol(k): v for k, v in natural.items()}

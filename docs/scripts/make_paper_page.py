@@ -1,4 +1,5 @@
-"""Generate ``docs/paper.md``: the seed paper's Section III re-derived with dynsimp.
+"""Generate ``docs/paper.md``: the seed paper's Section III re-derived with dynsimp (Part I), and
+the tool's synthesis on the seed arm set beside the paper's Steps 1-6 (Part II).
 
 Every formula on the page is computed here: the GIM elements of the seed's 3-link arm with its
 parameters symbolic (``dynsimp.analysis.analyze``), set beside the paper's printed eqs. (13)-(16)
@@ -6,7 +7,12 @@ parameters symbolic (``dynsimp.analysis.analyze``), set beside the paper's print
 (it stops with an error if a claimed agreement or disagreement no longer holds) and numeric
 counterexamples from the numeric engine (``dynsimp.gim``) and from plain forward kinematics.
 
-Run: ``python docs/scripts/make_paper_page.py`` (writes ``docs/paper.md``).
+Part II runs ``dynsimp.simplify`` (goals ``invariant``, ``balanced``, ``decoupled``; the freedom
+``counterweights``), solves the conditions with every parameter symbolic, measures designs built
+from saha3 with the paper's conditions applied, and draws the figures in ``docs/figures/``.
+
+Run: ``.venv/bin/python docs/scripts/make_paper_page.py`` (writes ``docs/paper.md`` and the
+figures; about 8 s). ``build(out, figures_dir)`` does the same into other paths (the test uses it).
 """
 
 from __future__ import annotations
@@ -426,7 +432,661 @@ def kinematics_section(lines: list[str]) -> None:
     )
 
 
-def main() -> None:
+# =============================================================================================
+# Part II: the tool's synthesis on the seed arm (issue 4, "The paper, reproduced and corrected")
+# =============================================================================================
+
+FIGURES = OUT.parent / "figures"
+SWEEP_CONFIGURATIONS = 10_000  # random configurations for every numeric spread below
+ELEMENTS = [(1, 1), (2, 1), (2, 2), (3, 1), (3, 2), (3, 3)]
+A1, A2, A3 = (float(ARM.joints[k].dh.a) for k in range(3))
+MASS = [lk.inertial.mass for lk in ARM.links]
+LIMITS_DEG = [(math.degrees(j.limits.lower), math.degrees(j.limits.upper)) for j in ARM.joints]
+# the 12 parameters the invariant conditions fix (paper notation: d_k from O_k, central inertia)
+UNKNOWNS = [d["d3x"], d["d3y"], d["d2y"], d["d2x"], I["I3xx"], I["I2xx"], I["I3xy"], I["I2xy"],
+            I["I3xz"], I["I3yz"], I["I2yz"], I["I2xz"]]
+C = {f"c{k}{x}": sp.Symbol(f"c{k}{x}") for k in (1, 2, 3) for x in "xyz"}
+D_TO_C = {d[f"d{k}{x}"]: C[f"c{k}{x}"] + (sp.Symbol(f"a{k}") if x == "x" else 0) for k in (1, 2, 3) for x in "xyz"}
+SAHA_NUMBERS = {sp.Symbol(f"a{k}"): sp.nsimplify(ARM.joints[k - 1].dh.a) for k in (1, 2, 3)}
+
+
+def _equation(entry: dict) -> sp.Expr:
+    """The left side of one of the tool's ``"Eq(<expr>, 0)"`` condition strings."""
+    equation = sp.sympify(entry["equation"], locals={str(s): s for s in (*C.values(), *I.values(), m1, m2, m3)})
+    assert isinstance(equation, sp.Eq) and equation.rhs == 0, entry
+    return equation.lhs
+
+
+def varying_coefficients(expr: sp.Expr, *, constant_too: bool = False) -> list[sp.Expr]:
+    """The coefficients of the non-constant cos/sin products of ``expr`` (and of the constant
+    term when ``constant_too``): the element is constant (zero) exactly when they all vanish."""
+    poly = sp.Poly(canonical(expr), *TRIG)
+    return [sp.factor(c) for mono, c in poly.terms() if any(mono) or constant_too]
+
+
+def sampled(robot, count: int = SWEEP_CONFIGURATIONS, seed: int = 2) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    low = [j.limits.lower for j in robot.joints]
+    high = [j.limits.upper for j in robot.joints]
+    return rng.uniform(low, high, size=(count, robot.dof))
+
+
+def spreads(robot) -> tuple[dict[tuple[int, int], float], float]:
+    """max - min of every GIM element over the random configurations (``dynsimp.gim``), and the
+    largest diagonal element (the GIM's natural size)."""
+    M = dynsimp.gim(robot, sampled(robot))
+    out = {(i, j): float(np.ptp(M[:, i - 1, j - 1])) for i, j in ELEMENTS}
+    return out, float(np.abs(np.diagonal(M, axis1=1, axis2=2)).max())
+
+
+def is_invariant(robot) -> bool:
+    s, size = spreads(robot)
+    return max(s.values()) <= 1e-9 * size
+
+
+# --- the conditions, with every parameter symbolic --------------------------------------------
+
+def invariant_solution() -> dict[sp.Symbol, sp.Expr]:
+    """Every varying coefficient of every element (Part I's formulas) set to zero, solved."""
+    coefficients = [c for i, j in ELEMENTS for c in varying_coefficients(ours(i, j, assume=False))]
+    solutions = sp.solve(coefficients, UNKNOWNS, dict=True)
+    assert len(solutions) == 1, solutions
+    return solutions[0]
+
+
+# the readable statement of that solution, in the paper's notation: (lhs, rhs, meaning)
+READABLE = [
+    (d["d3x"], sp.Integer(0), "mass centre of link 3 on the joint-3 axis ($c_{3x} = -a_3$, $c_{3y} = 0$)"),
+    (d["d3y"], sp.Integer(0), None),
+    (d["d2y"], sp.Integer(0), "mass centre of links 2 + 3 together on the joint-2 axis"),
+    (m2 * d["d2x"] + m3 * a2, sp.Integer(0), None),
+    (I["I3xx"] - I["I3yy"], sp.Integer(0), "link 3's inertia the same about every axis in its plane of motion"),
+    (I["I3xy"], sp.Integer(0), None),
+    (I["I3xz"], sp.Integer(0), None),
+    (I["I3yz"], sp.Integer(0), None),
+    (I["I2xx"] - I["I2yy"], m2 * d["d2x"] ** 2 + m3 * a2**2,
+     "links 2 + 3 with equal second moments along and across link 2 in the plane of motion"),
+    (I["I2xy"], sp.Integer(0), None),
+    (I["I2yz"], sp.Integer(0), None),
+    (I["I2xz"], m2 * d["d2x"] * d["d2z"] + m3 * a2 * d["d3z"],
+     "only a product of inertia that the mass centres' offsets along the axes need"),
+]
+
+
+def check_readable(solution: dict) -> None:
+    """The readable set is the solution: it holds on it, and solving it gives it back."""
+    equations = [lhs - rhs for lhs, rhs, _ in READABLE]
+    for eq in equations:
+        assert sp.simplify(eq.xreplace(solution)) == 0, eq
+    back = sp.solve(equations, UNKNOWNS, dict=True)
+    assert len(back) == 1 and all(sp.simplify(back[0][k] - v) == 0 for k, v in solution.items())
+
+
+def check_tool_agrees(conditions: list[dict], solution: dict) -> None:
+    """The tool's conditions (kinematics numeric, c-parameters) have the same unique solution as
+    Part I's formulas with saha3's lengths."""
+    eqs = [_equation(c) for c in conditions]
+    unknowns = [C[f"c{u.name[1:]}"] if u.name.startswith("d") else u for u in UNKNOWNS]
+    found = sp.solve(eqs, unknowns, dict=True)
+    assert len(found) == 1, found
+    for u, cu in zip(UNKNOWNS, unknowns, strict=True):
+        ours_value = solution[u].xreplace(D_TO_C).xreplace(SAHA_NUMBERS)
+        if u.name.startswith("d") and u.name.endswith("x"):
+            ours_value -= SAHA_NUMBERS[sp.Symbol(f"a{u.name[1]}")]
+        assert sp.simplify(found[0][cu] - ours_value) == 0, (u, found[0][cu], ours_value)
+
+
+def balanced_solution() -> dict:
+    coefficients = [c for g in ANALYSIS.gravity
+                    for c in varying_coefficients(g.expression.xreplace(TO_D), constant_too=True)]
+    solutions = sp.solve(coefficients, [d["d3x"], d["d3y"], d["d2y"], d["d2x"]], dict=True)
+    assert len(solutions) == 1, solutions
+    assert canonical(ANALYSIS.gravity[0].expression) == 0  # joint 1 vertical: never any torque
+    return solutions[0]
+
+
+# --- designs built from saha3 ------------------------------------------------------------------
+
+def saha3_with(link2: dict, link3: dict, name: str):
+    """saha3 with some numbers of links 2 and 3 replaced (mass, com, inertia as 6-tuple)."""
+    inertials = [lk.inertial for lk in ARM.links]
+    for k, change in ((1, link2), (2, link3)):
+        x = inertials[k]
+        inertials[k] = Inertial(change.get("mass", x.mass), tuple(change.get("com", x.com)),
+                                tuple(change.get("inertia", x.inertia)))
+    return ARM.with_inertials(inertials).replace(name=name)
+
+
+def paper_designs() -> dict[str, tuple]:
+    """saha3 with the printed Steps 1-6 applied (as few changes as they allow), and variants."""
+    i3 = ARM.links[2].inertial.inertia
+    i3_round = ((i3[0] + i3[1]) / 2, (i3[0] + i3[1]) / 2, i3[2], 0.0, 0.0, 0.0)
+    i2 = ARM.links[1].inertial.inertia
+    mass3 = ARM.links[2].inertial.mass
+    mass2 = mass3  # Step 6's m2 d2 = -m3 a2 together with d2 = -a2 forces m2 = m3
+    d2x = -A2
+    link3 = {"com": (-A3, 0.0, 0.0), "inertia": i3_round}  # Step 2: d3 = 0; Step 6: I3xx = I3yy
+    printed = saha3_with({"mass": mass2, "com": (d2x - A2, 0.0, 0.0), "inertia": (i2[1], i2[1], i2[2], 0, 0, 0)},
+                         link3, "printed")
+    extra = mass2 * d2x**2 + mass3 * A2**2
+    i2_fixed = (i2[1] + extra, i2[1], i2[1] + extra, 0.0, 0.0, 0.0)  # I2zz raised for the triangle inequality
+    fixed = saha3_with({"mass": mass2, "com": (d2x - A2, 0.0, 0.0), "inertia": i2_fixed}, link3, "corrected")
+    off_y = saha3_with({"mass": mass2, "com": (d2x - A2, 0.02, 0.0), "inertia": i2_fixed}, link3, "d2y")
+    off_z = saha3_with({"mass": mass2, "com": (d2x - A2, 0.0, 0.03), "inertia": i2_fixed}, link3, "d2z")
+    i2xz = mass2 * d2x * 0.03 + mass3 * A2 * 0.0  # dynsimp's I2xz = m2 d2x d2z + m3 a2 d3z
+    off_z_fixed = saha3_with({"mass": mass2, "com": (d2x - A2, 0.0, 0.03),
+                              "inertia": (*i2_fixed[:4], i2xz, 0.0)}, link3, "d2z, I2xz")
+    both_z = saha3_with({"mass": mass2, "com": (d2x - A2, 0.0, 0.05), "inertia": i2_fixed},
+                        {**link3, "com": (-A3, 0.0, 0.05)}, "d2z = d3z")
+    return {
+        "D0": (printed, "the printed Steps 1–6: $d_3 = 0$, diagonal inertias, $I_2^{xx} = I_2^{yy}$, "
+                        "$I_3^{xx} = I_3^{yy}$, $m_2 d_2 = -m_3 a_2$, $d_2 = -a_2$ (so $m_2 = m_3$ = "
+                        f"{mass3:g} kg), mass centres on the link lines", False),
+        "D1": (fixed, "D0 with Step 6 corrected: $I_2^{xx} - I_2^{yy} = m_2 d_2^2 + m_3 a_2^2$ "
+                      f"(= {extra:.4g} kg m²; $I_2^{{zz}}$ raised to {i2_fixed[2]:.4g} for the triangle inequality)",
+               True),
+        "D2": (off_y, "D1 with link 2's mass centre 0.02 m off the link line, across it "
+                      "($d_{2y} = 0.02$ m; the printed list never asks $d_{2y} = 0$)", False),
+        "D3": (off_z, "D1 with link 2's mass centre 0.03 m along the joint axes ($d_{2z} = 0.03$ m), "
+                      "inertia still diagonal", False),
+        "D4": (off_z_fixed, "D3 with the product of inertia dynsimp asks: "
+                            f"$I_2^{{xz}} = m_2 d_{{2x}} d_{{2z}} + m_3 a_2 d_{{3z}}$ = {i2xz:.4g} kg m²", True),
+        "D5": (both_z, "D1 with both mass centres 0.05 m along the joint axes ($d_{2z} = d_{3z} = 0.05$ m, "
+                       "so $\\mathbf d_3 \\ne \\mathbf 0$)", True),
+    }
+
+
+# --- the figures -----------------------------------------------------------------------------
+
+def sweep_path(count: int = 241) -> tuple[np.ndarray, np.ndarray]:
+    """q1 = 0; q2 and q3 from their lower to their upper limits together."""
+    s = np.linspace(0.0, 1.0, count)
+    lo = np.array([j.limits.lower for j in ARM.joints])
+    hi = np.array([j.limits.upper for j in ARM.joints])
+    Q = lo + s[:, None] * (hi - lo)
+    Q[:, 0] = 0.0
+    return s, Q
+
+
+def _sweep_axis(ax, show_labels: bool) -> None:
+    lo = [math.degrees(j.limits.lower) for j in ARM.joints]
+    hi = [math.degrees(j.limits.upper) for j in ARM.joints]
+    ticks = np.linspace(0.0, 1.0, 5)
+    ax.set_xticks(ticks)
+    if show_labels:
+        ax.set_xticklabels([f"{lo[1] + t * (hi[1] - lo[1]):.0f}°\n{lo[2] + t * (hi[2] - lo[2]):.0f}°" for t in ticks],
+                           fontsize=8)
+        ax.set_xlabel("$q_2$ (top) and $q_3$ (bottom), swept together; $q_1 = 0$", fontsize=8)
+    else:
+        ax.set_xticklabels([])
+    ax.grid(alpha=0.3)
+
+
+def _zeroed(y: np.ndarray) -> np.ndarray:
+    """Round-off (below 1e-12 of the unit) drawn as the zero it is."""
+    return np.where(np.abs(y) < 1e-12, 0.0, y)
+
+
+def _zero_axis(ax, yb: np.ndarray, ya: np.ndarray, unit: str, span: float) -> None:
+    ax.set_ylabel(unit, fontsize=8)
+    ax.tick_params(labelsize=8)
+    if not yb.any() and not ya.any():  # identically zero in both: say so instead of a blank scale
+        ax.set_ylim(-span, span)
+        ax.set_yticks([-span, 0.0, span])
+        ax.text(0.5, 0.62, "zero in both", transform=ax.transAxes, ha="center", fontsize=9, color="0.3")
+
+
+def make_figures(before, after, designs: dict, folder: Path) -> dict[str, str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder.mkdir(parents=True, exist_ok=True)
+    s, Q = sweep_path()
+    Mb, Ma = dynsimp.gim(before, Q), dynsimp.gim(after, Q)
+    assert np.ptp(Ma, axis=0).max() < 1e-12 and min(np.ptp(Mb[:, i, j]) for i, j in [(0, 0), (1, 1), (2, 1)]) > 0.1
+    files = {}
+
+    fig, axes = plt.subplots(2, 3, figsize=(11, 6.4), sharex=True, constrained_layout=True)
+    layout = [(1, 1), (2, 2), (3, 3), (2, 1), (3, 1), (3, 2)]  # diagonal on top, couplings below
+    for ax, (i, j) in zip(axes.ravel(), layout, strict=True):
+        yb, ya = _zeroed(Mb[:, i - 1, j - 1]), _zeroed(Ma[:, i - 1, j - 1])
+        ax.plot(s, yb, color="tab:blue", lw=1.8, label="saha3 as built")
+        ax.plot(s, ya, color="tab:orange", lw=1.8, ls="--", label="dynsimp invariant design")
+        _zero_axis(ax, yb, ya, "kg m²", 0.1)
+        ax.set_title(f"$i_{{{i}{j}}}$", fontsize=11)
+        _sweep_axis(ax, show_labels=ax in axes[1])
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=2, fontsize=9)
+    fig.suptitle("GIM elements of the seed arm along a sweep of $q_2$, $q_3$ through their limits", fontsize=11)
+    files["gim"] = "saha3_gim_sweep.png"
+    fig.savefig(folder / files["gim"], dpi=110)
+    plt.close(fig)
+
+    gb, ga = dynsimp.gravity_torques(before, Q), dynsimp.gravity_torques(after, Q)
+    assert np.abs(ga).max() < 1e-12 and np.abs(gb[:, 0]).max() < 1e-12 and np.abs(gb[:, 1:]).max() > 1.0
+    fig, axes = plt.subplots(1, 3, figsize=(11, 3.4), constrained_layout=True)
+    for k, ax in enumerate(axes):
+        yb, ya = _zeroed(gb[:, k]), _zeroed(ga[:, k])
+        ax.plot(s, yb, color="tab:blue", lw=1.8, label="saha3 as built")
+        ax.plot(s, ya, color="tab:orange", lw=1.8, ls="--", label="dynsimp invariant design")
+        _zero_axis(ax, yb, ya, "N m", 1.0)
+        ax.set_title(f"gravity torque $g_{k + 1}$", fontsize=11)
+        _sweep_axis(ax, show_labels=True)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=2, fontsize=9)
+    fig.suptitle("Gravity torques of the seed arm along the same sweep", fontsize=11)
+    files["gravity"] = "saha3_gravity_sweep.png"
+    fig.savefig(folder / files["gravity"], dpi=110)
+    plt.close(fig)
+
+    q2 = np.linspace(ARM.joints[1].limits.lower, ARM.joints[1].limits.upper, 241)
+    Q2 = np.column_stack([np.zeros_like(q2), q2, np.full_like(q2, 0.5)])
+    fig, ax = plt.subplots(figsize=(6.4, 3.8), constrained_layout=True)
+    curves = [(before, "saha3 as built", "tab:blue", "-"),
+              (designs["D0"][0], "D0: the paper's printed Steps 1–6", "tab:red", "-"),
+              (designs["D1"][0], "D1: Step 6 corrected", "tab:green", "--"),
+              (after, "dynsimp invariant design", "tab:orange", ":")]
+    for robot, label, color, style in curves:
+        i11 = dynsimp.gim(robot, Q2)[:, 0, 0]
+        assert (np.ptp(i11) > 0.1) == (robot in (before, designs["D0"][0]))  # the caption's claim
+        ax.plot(np.degrees(q2), i11, color=color, ls=style, lw=1.8, label=label)
+    ax.set_xticks(np.arange(-120, 121, 30))
+    ax.set_xlabel("$q_2$ (°); $q_1 = 0$, $q_3 = 0.5$ rad (irrelevant once $d_3 = 0$)", fontsize=9)
+    ax.set_ylabel("$i_{11}$ (kg m²)", fontsize=9)
+    ax.set_title("$i_{11}$: the printed conditions leave it varying", fontsize=11)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    files["i11"] = "paper_i11.png"
+    fig.savefig(folder / files["i11"], dpi=110)
+    plt.close(fig)
+    return files
+
+
+# --- the page, part II ------------------------------------------------------------------------
+
+def _fmt(x: float) -> str:
+    return f"{x:.3g}"
+
+
+def verification_table(results: list[tuple[str, object]], lines: list[str]) -> None:
+    header = "| figure | " + " | ".join(name for name, _ in results) + " |"
+    lines += [header, "|---|" + "---|" * len(results)]
+    rows = [("configurations", "configurations", "{:d}"), ("max spread of a GIM element (kg m²)", "max_gim_spread", ""),
+            ("max \\|Coriolis-matrix entry\\| (kg m²/s, rates ≤ 1 rad/s)", "max_coriolis", ""),
+            ("max \\|off-diagonal GIM element\\| (kg m²)", "max_offdiagonal", ""),
+            ("max \\|gravity torque\\| (N m)", "max_gravity", ""),
+            ("smallest GIM eigenvalue (kg m²)", "min_gim_eigenvalue", "")]
+    for label, attr, form in rows:
+        cells = [form.format(getattr(v, attr)) if form else _fmt(getattr(v, attr)) for _, v in results]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    lines.append("")
+
+
+def conditions_section(invariant, lines: list[str]) -> dict:
+    from dynsimp.synthesis.conditions import goal_alternatives
+    from dynsimp.synthesis.requirements import Goal
+
+    lines.append("## The tool's conditions next to the paper's Steps 1–6\n")
+    lines.append(
+        f"`dynsimp.simplify(saha3, \"invariant\")` reports these {len(invariant.conditions)} independent conditions "
+        f"(kinematics numeric — saha3's $a_1 = {A1:g}$, $a_2 = {A2:g}$, $a_3 = {A3:g}$ m — and the inertial parameters "
+        "symbolic: `c3x` is link 3's mass centre in its link frame, `I3xx` its central inertia; products of "
+        "inertia are the tensor entries, $I^{xy} = -\\int xy\\,dm$):\n"
+    )
+    for c in invariant.conditions:
+        lines.append(f"- ${c['latex']}$ ({c['kind']})")
+    lines.append("")
+    solution = invariant_solution()
+    check_readable(solution)
+    check_tool_agrees(invariant.conditions, solution)
+    lines.append(
+        "With **every** parameter symbolic, Part I's elements give the same conditions in general: setting the "
+        "coefficient of every varying $\\cos/\\sin$ product of $i_{11} \\ldots i_{33}$ to zero and solving "
+        "(for $a_1, a_2 \\ne 0$) gives exactly the set below, in the paper's notation ($d_k$ from $O_k$, "
+        "$d_{kx} = c_{kx} + a_k$). The script checks that this set and the solution coincide, and that with "
+        f"saha3's lengths it is the unique solution of the tool's {len(invariant.conditions)} conditions above.\n"
+    )
+    lines.append("| condition | what it means |\n|---|---|")
+    # a row with a meaning starts a group of rows
+    groups: list[tuple[list[str], str]] = []
+    for (lhs, rhs, meaning) in READABLE:
+        cell = f"${tex(lhs)} = {tex(rhs)}$"
+        if meaning is not None:
+            groups.append(([cell], meaning))
+        else:
+            groups[-1][0].append(cell)
+    for cells, meaning in groups:
+        lines.append(f"| {', '.join(cells)} | {meaning} |")
+    lines.append("")
+    extra = sp.factor(solution[I["I2xx"]] - I["I2yy"])
+    lines.append(
+        f"Substituting $d_{{2x}} = {tex(solution[d['d2x']])}$, link 2's anisotropy is "
+        f"$I_2^{{xx}} - I_2^{{yy}} = {tex(extra)}$; for saha3's masses ($m_2 = {MASS[1]:g}$, $m_3 = {MASS[2]:g}$ kg) "
+        f"{float(extra.xreplace({a2: A2, m2: MASS[1], m3: MASS[2]})):.4g} kg m². "
+        "Nothing fixes link 1 (it turns about joint 1 only), $I_2^{zz}$, $I_3^{zz}$, $d_{2z}$ or $d_{3z}$ (the last "
+        "two only set $I_2^{xz}$).\n"
+    )
+    # alternatives, kinematics symbolic
+    alternatives = goal_alternatives(ARM, Goal.parse("invariant"))
+    text = [" and ".join(f"${c.latex} = 0$ ({c.kind})" for c in option) for option in alternatives]
+    assert any(len(o) == 1 and str(o[0].expression) == "a2" for o in alternatives)
+    coefficients = [c for i, j in ELEMENTS for c in varying_coefficients(ours(i, j, assume=False).xreplace({a2: 0}))]
+    no_a2 = sp.solve(coefficients, [u for u in UNKNOWNS if u not in (d["d2x"],)] + [d["d2x"]], dict=True)
+    assert len(no_a2) == 1 and no_a2[0][d["d3x"]] == 0 and no_a2[0][d["d3y"]] == 0
+    # with a1 = 0 as well, d3x is free (the rest can compensate)
+    coefficients = [c for i, j in ELEMENTS
+                    for c in varying_coefficients(ours(i, j, assume=False).xreplace({a1: 0, a2: 0}))]
+    rest = [u for u in UNKNOWNS if u not in (d["d3x"], d["d2x"])]
+    assert len(sp.solve(coefficients, rest, dict=True)) == 1
+    for i, j in [(2, 2), (3, 2)]:  # every varying term of these carries a2
+        assert all(sp.rem(sp.Poly(c, a2), sp.Poly(a2, a2)).is_zero
+                   for c in varying_coefficients(ours(i, j, assume=False)))
+    lines.append(
+        "`synthesis.conditions.goal_alternatives` (every kinematic parameter symbolic) finds where an "
+        "element's conditions share a factor: " + "; **or** ".join(text) + " — from $i_{22}$ and $i_{32}$, "
+        "whose varying terms all carry $a_2$. That is the paper's choice in Step 2 ($a_2 = 0$ or $d_3 = 0$). "
+        "The alternative is per element: with $a_2 = 0$ the element $i_{11}$ still needs $d_{3x} = d_{3y} = 0$ "
+        "(its terms $2 a_1 m_3 d_{3x} \\cos(\\theta_2+\\theta_3)$ and the like), unless $a_1 = 0$ too (both checked "
+        "by solving the coefficients with $a_2 = 0$, and with $a_1 = a_2 = 0$).\n"
+    )
+    return solution
+
+
+def verdicts_section(solution: dict, invariant, lines: list[str]) -> dict:
+    designs = paper_designs()
+    measured = {}
+    for key, (robot, _, expect) in designs.items():
+        s, size = spreads(robot)
+        worst = max(s, key=s.get)
+        analysis = analyze(robot)
+        invariant_now = max(s.values()) <= 1e-9 * size
+        assert invariant_now == expect == analysis.coriolis_vanishes, (key, s)
+        measured[key] = (s, size, worst, analysis)
+    tool_design = invariant.modified
+    tool_d2 = tool_design.links[1].inertial.com[0] + A2
+    assert is_invariant(tool_design) and abs(tool_d2 + A2) > 0.1  # d2 = -a2 not needed
+    assert tool_design.links[1].inertial.mass != tool_design.links[2].inertial.mass
+    # the symbolic facts each verdict rests on
+    assert solution[d["d3x"]] == 0 and solution[d["d3y"]] == 0 and d["d3z"] not in solution
+    assert sp.simplify(solution[I["I3xx"]] - I["I3yy"]) == 0
+    assert sp.simplify(solution[d["d2x"]] + m3 * a2 / m2) == 0
+    assert sp.simplify(solution[I["I2xx"]] - I["I2yy"]) != 0
+    assert solution[d["d2y"]] == 0
+    assert solution[I["I2xz"]] != 0 and all(solution[I[k]] == 0 for k in ("I2xy", "I2yz", "I3xy", "I3xz", "I3yz"))
+    assert not varying_coefficients(ours(3, 3, assume=False))  # Step 1: i_33 asks nothing
+    assert not varying_coefficients(ours(2, 2, assume=False).xreplace({d["d3x"]: 0, d["d3y"]: 0}))  # Step 4
+    assert solution[I["I2xz"]].xreplace({d["d2z"]: 0, d["d3z"]: 0}) == 0  # in-plane mass centres: diagonal
+
+    def spread_text(key: str) -> str:
+        s, size, worst, analysis = measured[key]
+        if max(s.values()) <= 1e-9 * size:
+            return f"every element constant (largest spread {max(s.values()):.1e} kg m²)"
+        e = analysis.element(*worst)
+        return (f"$i_{{{worst[0]}{worst[1]}}}$ spreads over {s[worst]:.4g} kg m² (varying in "
+                f"$\\theta_{{{', '.join(map(str, e.depends_on))}}}$)")
+
+    lines.append("### Step by step\n")
+    lines.append(
+        "Each verdict below is checked by the script, symbolically (on the solved set above) and numerically: the "
+        f"designs D0–D5, all built from saha3, are measured with `dynsimp.gim` at {SWEEP_CONFIGURATIONS:,} random "
+        "configurations within the joint limits (spread = max − min of an element), and `analyze` classifies "
+        "their elements.\n"
+    )
+    lines.append("| step | the paper asks | dynsimp asks | verdict |\n|---|---|---|---|")
+    rows = [
+        ("1 ($i_{33}$)", "nothing", "nothing", "**agree**"),
+        ("2 ($i_{32}$, $i_{22}$)", "$d_3 = 0$: $C_3$ at $O_3$ (or $a_2 = 0$)",
+         "$d_{3x} = d_{3y} = 0$: $C_3$ anywhere on the joint-3 axis (or $a_2 = 0$ for these two elements)",
+         "**dynsimp weaker**: $d_{3z} \\ne 0$ is allowed (D5: " + spread_text("D5") + ")"),
+        ("3, 5 ($i_{31}$, $i_{21}$)", "$\\mathbf I_2^C$, $\\mathbf I_3^C$ diagonal",
+         "$I_3^{xy} = I_3^{xz} = I_3^{yz} = I_2^{xy} = I_2^{yz} = 0$, "
+         "$I_2^{xz} = m_2 d_{2x} d_{2z} + m_3 a_2 d_{3z}$",
+         "**agree** when the mass centres lie in the plane of the links, as Fig. 3 draws them; otherwise "
+         "**differ**: diagonal is not sufficient (D3: " + spread_text("D3") + ") nor necessary (D4: "
+         + spread_text("D4") + ")"),
+        ("4 ($i_{22}$)", "nothing beyond Step 2", "nothing beyond Step 2", "**agree**"),
+        ("6 ($i_{11}$)", "$I_3^{xx} = I_3^{yy}$", "$I_3^{xx} = I_3^{yy}$", "**agree**"),
+        ("6", "$m_2 d_2 = -m_3 a_2$", "$m_2 d_{2x} + m_3 a_2 = 0$", "**agree**"),
+        ("6", "$d_2 = -a_2$ (with the above, $m_2 = m_3$)", "nothing",
+         f"**dynsimp weaker**: the tool's own design has $d_2 = {tool_d2:.3g}$ m, $m_2 \\ne m_3$, and is invariant"),
+        ("6", "$I_2^{xx} = I_2^{yy}$", "$I_2^{xx} - I_2^{yy} = m_2 d_{2x}^2 + m_3 a_2^2$",
+         "**differ**: the printed condition is not sufficient (D0: " + spread_text("D0") + "; D1, corrected: "
+         + spread_text("D1") + ")"),
+        ("Fig. 3 only", "(draws $C_2$ on the link line)", "$d_{2y} = 0$",
+         "**dynsimp stronger**: the printed list omits it and it is needed (D2: " + spread_text("D2") + ")"),
+    ]
+    for row in rows:
+        lines.append("| " + " | ".join(row) + " |")
+    lines.append("")
+    lines.append("The designs (saha3's link 1 and lengths throughout):\n")
+    lines.append("| design | what it satisfies | measured | `analyze`: Coriolis vanishes |\n|---|---|---|---|")
+    for key, (_, text, _) in designs.items():
+        lines.append(f"| {key} | {text} | {spread_text(key)} | {measured[key][3].coriolis_vanishes} |")
+    lines.append("")
+    s0 = measured["D0"][0]
+    lines.append(
+        "So the printed conditions are not sufficient in two places: Step 6's $I_2^{xx} = I_2^{yy}$ (D0 keeps a "
+        f"$i_{{11}}$ that swings by {s0[(1, 1)]:.4g} kg m², {100 * s0[(1, 1)] / measured['D0'][1]:.0f} % of the "
+        "largest diagonal element; Part I shows the term left over, $(m_2 d_2^2 + m_3 a_2^2)\\cos^2\\theta_2$), and "
+        "the unstated $d_{2y} = 0$ (and, for Steps 3/5, $d_{2z} = d_{3z}$ when the inertia is kept diagonal). Two "
+        "are stronger than needed: $d_2 = -a_2$ and $\\mathbf d_3 = \\mathbf 0$ (only its components across the "
+        "joint-3 axis must vanish).\n"
+    )
+    return designs
+
+
+def other_goals_section(invariant, balanced, decoupled, best, lines: list[str]) -> None:
+    lines.append("### The goals `balanced` and `decoupled`\n")
+    solution_b = balanced_solution()
+    eqs = [_equation(c) for c in balanced.conditions]
+    assert len(eqs) == 4 and balanced.feasible
+    inv_eqs = [_equation(c) for c in invariant.conditions]
+    inv_solution = sp.solve(inv_eqs, [C["c3x"], C["c3y"], C["c2y"], C["c2x"], I["I3xx"], I["I2xx"], I["I3xy"],
+                                      I["I2xy"], I["I3xz"], I["I3yz"], I["I2yz"], I["I2xz"]], dict=True)[0]
+    assert all(sp.simplify(e.xreplace(inv_solution)) == 0 for e in eqs)  # balanced follows from invariant
+    lines.append(
+        f"`balanced` (zero gravity torque everywhere) gives {len(eqs)} conditions: "
+        + ", ".join(f"${c['latex']}$" for c in balanced.conditions)
+        + ". With every parameter symbolic (Part I's gravity torques): "
+        + ", ".join(f"${tex(k)} = {tex(v)}$" for k, v in solution_b.items())
+        + " — the mass centre of link 3 on the joint-3 axis and that of links 2 + 3 on the joint-2 axis; "
+        "joint 1 is vertical and never carries a gravity torque. All four follow from the invariant conditions, "
+        "so on this arm **an invariant design is also statically balanced** (the verification below shows its "
+        f"largest gravity torque, {invariant.verification.max_gravity:.1e} N m). The paper does not treat gravity.\n"
+    )
+    assert invariant.verification.max_gravity <= 1e-9 * invariant.verification.gravity_scale
+    extra = [c for c in decoupled.conditions if c["equation"] not in {x["equation"] for x in invariant.conditions}]
+    assert len(extra) == 1 and not decoupled.feasible and decoupled.modified is None
+    target = I["I3zz"] + m3 * ((C["c3x"] + A3) ** 2 + C["c3y"] ** 2)
+    ratio = sp.simplify(_equation(extra[0]) / sp.nsimplify(target))
+    assert ratio.is_number and ratio > 0
+    assert "parallel" in decoupled.reason and decoupled.blamed == ["i_32 = 0"]
+    lines.append(
+        f"`decoupled` adds one condition, ${extra[0]['latex']}$, i.e. "
+        "$I_3^{zz} + m_3 (d_{3x}^2 + d_{3y}^2) = 0$: $i_{32}$'s constant part is link 3's moment of inertia about "
+        "the joint-3 axis, a sum of non-negative terms, zero only for a body that is a line "
+        "on the axis. The convex program (with its realizability margin) is infeasible and the tool says why:\n"
+    )
+    lines.append(f"> {decoupled.reason}\n")
+    lines.append(
+        "This is the paper's own remark in Section III (parallel axes give an element that is never zero) and "
+        "why its eq. (16) keeps $i_{23} \\ne 0$: on this arm decoupling is impossible, invariance is the best "
+        "there is.\n"
+    )
+    v0, v1 = best.verification_before, best.verification
+    assert best.modified is not None and v1.max_offdiagonal < 1e-4 * v0.max_offdiagonal
+    assert v1.min_gim_eigenvalue < 1e-3 * v0.min_gim_eigenvalue
+    i3zz = best.modified.links[2].inertial.inertia[2]
+    assert i3zz < 1e-3 * ARM.links[2].inertial.inertia[2]
+    lines.append(
+        f"With `best_effort=True` the program minimizes the coupling instead: the largest off-diagonal element "
+        f"falls from {v0.max_offdiagonal:.3g} to {v1.max_offdiagonal:.2g} kg m², by shrinking $I_3^{{zz}}$ to "
+        f"{i3zz:.2g} kg m² — link 3 squeezed onto its axis — and the smallest GIM eigenvalue falls with it, from "
+        f"{v0.min_gim_eigenvalue:.3g} to {v1.min_gim_eigenvalue:.2g} kg m²: a nearly singular arm.\n"
+    )
+
+
+def design_section(invariant, counter, figures: dict[str, str], lines: list[str]) -> None:
+    lines.append("## The verified modified arm\n")
+    assert invariant.feasible and invariant.verification.configurations >= 10_000
+    before, after = invariant.verification_before, invariant.verification
+    assert after.max_gim_spread <= 1e-9 * after.gim_scale and after.max_coriolis <= 1e-9 * after.gim_scale
+    lines.append(
+        "`dynsimp.simplify(saha3, \"invariant\")` (freedom `redistribute`: link masses kept, mass centres and "
+        "inertia tensors free) changes these numbers (link frames; inertia about the mass centre):\n"
+    )
+    lines.append("| link | parameter | from | to |\n|---|---|---|---|")
+    for c in invariant.changes:
+        lines.append(f"| {c['link']} | `{c['parameter']}` | {c['from']:.6g} | {c['to']:.6g} |")
+    lines.append("")
+    lines.append(f"Verification, {after.configurations:,} random configurations (the tool's own figures):\n")
+    verification_table([("saha3 as built", before), ("invariant design", after)], lines)
+    new = [lk.inertial for lk in invariant.modified.links]
+    old = [lk.inertial for lk in ARM.links]
+    assert all(a.mass == b.mass for a, b in zip(old, new, strict=True))
+    link1_moved = max(abs(x - y) for x, y in zip((*new[0].com, *new[0].inertia), (*old[0].com, *old[0].inertia),
+                                                 strict=True))
+    assert link1_moved < 1e-6 and new[0].mass == old[0].mass
+    c2, c3 = new[1].com, new[2].com
+    m2_, m3_ = new[1].mass, new[2].mass
+    d2_ = c2[0] + A2
+    assert abs(c3[0] + A3) < 1e-9 and abs(c3[1]) < 1e-9 and abs(c2[1]) < 1e-9
+    assert abs(m2_ * d2_ + m3_ * A2) < 1e-9
+    i2, i3 = new[1].inertia, new[2].inertia
+    anisotropy = m2_ * d2_**2 + m3_ * A2**2
+    assert abs((i2[0] - i2[1]) - anisotropy) < 1e-9 and abs(i3[0] - i3[1]) < 1e-9
+    # central second moments of link 2 (integrals of x^2, y^2, z^2 dm) from its principal moments
+    second = [(i2[1] + i2[2] - i2[0]) / 2, (i2[0] + i2[2] - i2[1]) / 2, (i2[0] + i2[1] - i2[2]) / 2]
+    assert second[1] > 1e3 * max(second[0], second[2])
+    from dynsimp.synthesis.program import REALIZABILITY_MARGIN
+    from dynsimp.synthesis.requirements import parameter_scales
+
+    reach = float(np.sqrt(parameter_scales(ARM)[0, 4] / parameter_scales(ARM)[0, 0]))
+    assert min(second) < 10 * REALIZABILITY_MARGIN * m2_ * reach**2  # on the realizability margin
+    bar = math.sqrt(12 * second[1] / m2_)
+    M = dynsimp.gim(invariant.modified, Q)
+    lines.append("What the design means:\n")
+    lines.append(
+        f"- **Link 3**: mass centre moved from $c_{{3x}} = {old[2].com[0]:g}$ to ${c3[0]:.6g}$ m $= -a_3$: "
+        "$C_3$ on the joint-3 axis, $d_3 = 0$ (Step 2). Its inertia made the same about every axis in the plane "
+        f"of motion, $I_3^{{xx}} = I_3^{{yy}} = {i3[0]:.6g}$ kg m² (the rod had {old[2].inertia[0]:g} and "
+        f"{old[2].inertia[1]:g}): the forearm turns like a disc about joint 3, so its inertia about the "
+        "vertical axis no longer depends on $\\theta_2 + \\theta_3$."
+    )
+    izz_moved = abs(i3[2] - old[2].inertia[2])
+    if izz_moved > 1e-9:
+        lines[-1] += (f" ($I_3^{{zz}}$ moved by {izz_moved:.1e} kg m² although no condition asks it: the SDP "
+                      "solver's tolerance, not a requirement.)")
+    lines.append(
+        f"- **Link 2**: mass centre moved from $c_{{2x}} = {old[1].com[0]:g}$ to ${c2[0]:.6g}$ m, i.e. "
+        f"$d_2 = {d2_:.3g}$ m — **behind** joint 2: the link extends past its joint as a counterweight, so that "
+        f"$m_2 d_2 + m_3 a_2 = {m2_:g} \\cdot ({d2_:.3g}) + {m3_:g} \\cdot {A2:g} = 0$ and links 2 + 3 have their "
+        "common mass centre on the joint-2 axis (also what static balance needs)."
+    )
+    lines.append(
+        f"- **Link 2's inertia** made anisotropic: $I_2^{{xx}} - I_2^{{yy}} = {i2[0] - i2[1]:.6g}$ kg m² "
+        f"$= m_2 d_2^2 + m_3 a_2^2$ ({m2_ * d2_**2:.4g} + {m3_ * A2**2:.4g}), the corrected Step 6. Along the "
+        "link, links 2 + 3 reach out by $m_2 d_2^2 + m_3 a_2^2$ (as point masses); link 2 must spread the same "
+        "second moment *across* itself, in the plane of motion, so that the pair looks the same to the vertical "
+        "joint-1 axis whatever $\\theta_2$. The nearest such body, in the tool's metric, has central second "
+        f"moments $\\int x^2 dm, \\int y^2 dm, \\int z^2 dm$ = {second[0]:.2g}, {second[1]:.4g}, {second[2]:.2g} "
+        "kg m²: all of link 2's mass on a thin bar across the link (along its $y$ axis), as long as a uniform "
+        f"bar of {bar:.2f} m, centred {abs(d2_):.2g} m behind joint 2 — a body on the realizability margin. "
+        "A designer would rather add mass than move it: see the `counterweights` variant below."
+    )
+    lines.append(
+        "- **Link 1** is unchanged — no condition touches it — up to the solver's round-off "
+        f"(its numbers move by at most {link1_moved:.1e}, below the tool's change threshold, so not listed)."
+    )
+    lines.append("")
+    constant = {(i, j): float(M[i - 1, j - 1]) for i, j in ELEMENTS}
+    lines.append(
+        "The constant GIM of the design: " + ", ".join(f"$i_{{{i}{j}}} = {_clean(v):.6g}$"
+                                                     for (i, j), v in constant.items())
+        + " kg m² (at any configuration); the Coriolis matrix vanishes. Joints 2 and 3 stay coupled by the "
+        "constant $i_{32} = I_3^{zz}$, and joint 1 is decoupled from both.\n"
+    )
+    assert abs(constant[(2, 1)]) < 1e-12 and abs(constant[(3, 1)]) < 1e-12
+    assert abs(constant[(3, 2)] - i3[2]) < 1e-12
+    lines.append(f"![GIM elements along a sweep, before and after](figures/{figures['gim']})\n")
+    lines.append(
+        f"Each GIM element along a sweep of $q_2$ from {LIMITS_DEG[1][0]:.0f}° to {LIMITS_DEG[1][1]:.0f}° together "
+        f"with $q_3$ from {LIMITS_DEG[2][0]:.0f}° to {LIMITS_DEG[2][1]:.0f}° "
+        "($q_1$ does not enter the GIM): saha3 as built (solid) and the invariant design (dashed, flat).\n"
+    )
+    lines.append(f"![Gravity torques along the sweep, before and after](figures/{figures['gravity']})\n")
+    lines.append(
+        "Gravity torques along the same sweep: the invariant design is statically balanced as well (joint 1 is "
+        "vertical and carries none in either).\n"
+    )
+    lines.append(f"![i11 of the paper's designs over q2](figures/{figures['i11']})\n")
+    lines.append(
+        "$i_{11}$ over $q_2$ for saha3, the printed Steps 1–6 applied to it (D0), the same with Step 6 corrected "
+        "(D1) and the tool's design.\n"
+    )
+    # counterweights
+    cv0, cv = counter.verification_before, counter.verification
+    assert counter.feasible and counter.added_mass > 0 and cv.max_gim_spread <= 1e-9 * cv.gim_scale
+    per_link: dict[int, float] = {}
+    for w in counter.counterweights:
+        per_link[w.link] = per_link.get(w.link, 0.0) + w.mass
+    for k, added in per_link.items():
+        assert abs(counter.modified.links[k - 1].inertial.mass - ARM.links[k - 1].inertial.mass - added) < 1e-9
+    far = max(float(np.linalg.norm(w.position)) for w in counter.counterweights)
+    rms = {k: math.sqrt(sum(w.mass * float(np.dot(w.position, w.position)) for w in counter.counterweights
+                            if w.link == k) / m) for k, m in per_link.items()}
+    assert all(abs(r - reach) <= 1e-3 * reach for r in rms.values())  # "at the bound"
+    for w in counter.counterweights:  # behind the link's joint, spread across the link, in the plane
+        assert w.position[0] < -float(ARM.joints[w.link - 1].dh.a) and abs(w.position[2]) < 1e-4
+    assert all(np.ptp([w.position[1] for w in counter.counterweights if w.link == k]) > 0.5 for k in per_link)
+    total = sum(lk.inertial.mass for lk in ARM.links)
+    lines.append("### With counterweights\n")
+    lines.append(
+        "`dynsimp.simplify(saha3, \"invariant\", freedom=\"counterweights\")` keeps every link as it is and adds "
+        "rigid bodies, minimizing the total added mass; each added body is reported as four equal point masses "
+        f"(link frame, to 0.1 mm). It adds **{counter.added_mass:.4g} kg** to the {total:g} kg arm: "
+        + ", ".join(f"{m:.4g} kg to link {k}" for k, m in sorted(per_link.items())) + ".\n"
+    )
+    lines.append("| link | mass (kg) | position in the link frame (m) |\n|---|---|---|")
+    for w in counter.counterweights:
+        position = ", ".join(f"{v + 0.0:.4f}" for v in np.round(w.position, 4))  # to 0.1 mm; no "-0.0000"
+        lines.append(f"| {w.link} | {w.mass:.4g} | ({position}) |")
+    lines.append("")
+    lines.append(
+        f"The bound the program uses keeps each link's added mass within one reach ({reach:g} m) of the link "
+        "origin *in the root-mean-square sense* (here "
+        + ", ".join(f"{r:.3g} m on link {k}" for k, r in sorted(rms.items()))
+        + f", at the bound); single point masses may lie farther (the farthest here, {far:.2f} m). All of them sit "
+        "behind their link's joint (link 3's behind joint 3, link 2's behind joint 2), spread across the link "
+        "in the plane of motion. Verification:\n"
+    )
+    verification_table([("saha3 as built", cv0), ("with counterweights", cv)], lines)
+
+
+def part_two(lines: list[str], figures_dir: Path) -> None:
+    invariant = dynsimp.simplify(ARM, "invariant")
+    balanced = dynsimp.simplify(ARM, "balanced")
+    decoupled = dynsimp.simplify(ARM, "decoupled")
+    best = dynsimp.simplify(ARM, "decoupled", best_effort=True)
+    counter = dynsimp.simplify(ARM, "invariant", freedom="counterweights")
+    lines.append("---\n")
+    lines.append("# Part II — the tool's synthesis on the seed arm\n")
+    lines.append(
+        "Part I checked the paper's formulas; this part runs `dynsimp.simplify` on the same arm, sets its "
+        "conditions beside the paper's Steps 1–6, shows with numbers where the printed conditions are not "
+        "sufficient, and presents the verified modified arm. See [synthesis.md](synthesis.md) for the method.\n"
+    )
+    solution = conditions_section(invariant, lines)
+    designs = verdicts_section(solution, invariant, lines)
+    other_goals_section(invariant, balanced, decoupled, best, lines)
+    files = make_figures(ARM, invariant.modified, designs, figures_dir)
+    design_section(invariant, counter, files, lines)
+
+
+def build(out: Path = OUT, figures_dir: Path = FIGURES) -> list[str]:
+    """Write the page to ``out`` and its figures into ``figures_dir``; every verdict is asserted."""
     check_assumptions_hold_for_the_numbers()
     lines = [
         "# The seed paper, reproduced",
@@ -437,7 +1097,9 @@ def main() -> None:
         "Manipulators*) with `dynsimp.analysis.analyze`: every element of the 3-link arm's GIM, eqs. (13a–f) "
         "and (14a–f), with the parameters symbolic, beside the paper's printed version. The script that writes "
         "it checks every verdict (it fails if one stops holding) and takes every number from `dynsimp.gim` or "
-        "from plain forward kinematics of the model.",
+        "from plain forward kinematics of the model. Part II, at the end, runs the tool's synthesis on the same "
+        "arm: its conditions beside the paper's Steps 1–6, with numbers wherever the printed conditions are not "
+        "sufficient, and the verified modified arm, with figures.",
         "",
         "## The arm and the notation",
         "",
@@ -463,9 +1125,15 @@ def main() -> None:
         element_section(*key, lines)
     steps_section(lines)
     kinematics_section(lines)
-    lines.append("Regenerate with `python docs/scripts/make_paper_page.py`.")
-    OUT.write_text("\n".join(lines) + "\n")
-    print(f"wrote {OUT}")
+    part_two(lines, figures_dir)
+    lines.append("Regenerate with `.venv/bin/python docs/scripts/make_paper_page.py`.")
+    out.write_text("\n".join(lines) + "\n")
+    return lines
+
+
+def main() -> None:
+    build()
+    print(f"wrote {OUT} and its figures in {FIGURES}")
 
 
 if __name__ == "__main__":

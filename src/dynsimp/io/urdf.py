@@ -562,7 +562,7 @@ def _into_source(robot: Robot) -> ET.Element | None:
     original = _parse(src.text, file=src.file, tip=src.tip)
     if original.joints != robot.joints or original.link_names != robot.link_names or robot.base != original.base:
         return None
-    root = ET.fromstring(src.text)
+    root = ET.fromstring(src.text, parser=ET.XMLParser(target=ET.TreeBuilder(insert_comments=True)))
     elements = {elem.get("name"): elem for elem in root.findall("link")}
     links, joints = {}, []
     for elem in root.findall("link"):

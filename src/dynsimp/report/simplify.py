@@ -37,12 +37,13 @@ def print_summary(result, written: str | None, console: Console) -> None:
     if result.conditions:
         console.print(f"conditions on the inertial parameters ({len(result.conditions)} independent):")
         for c in result.conditions:
-            console.print(f"  {c['equation']}")
+            console.print(f"  {_readable(c['equation'])}")
     if not result.feasible:
         console.print(f"[bold red]infeasible[/bold red]: {result.reason}")
         if not result.best_effort:
             return
-        console.print("best effort: the closest realizable design, see the figures below")
+        reduced = ", ".join(f"{name} by {100 * value:.1f}%" for name, value in result.reduction.items())
+        console.print(f"best effort: the closest realizable design reduces {reduced} (figures below)")
     if result.changes:
         table = Table(title="changes to the inertial data (link frames)")
         for name in ("link", "parameter", "from", "to"):
@@ -71,6 +72,14 @@ def print_summary(result, written: str | None, console: Console) -> None:
         )
     if written:
         console.print(f"modified design written to {written}")
+
+
+def _readable(equation: str) -> str:
+    """``Eq(lhs, 0)`` as ``lhs = 0``."""
+    import sympy
+
+    eq = sympy.sympify(equation)
+    return f"{sympy.sstr(eq.lhs)} = {sympy.sstr(eq.rhs)}"
 
 
 def _unmet_requirements(result):

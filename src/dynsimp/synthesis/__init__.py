@@ -19,7 +19,7 @@ import numpy as np
 from ..analysis.tolerance import RELATIVE_TOLERANCE
 from ..core.regressor import barycentric_parameters, inertial_from_barycentric, pseudo_inertia
 from ..model import INERTIA_KEYS, Inertial, ModelError, Robot
-from .conditions import goal_alternatives, goal_conditions
+from .conditions import element_conditions, goal_alternatives, goal_conditions
 from .explain import explain
 from .program import FREEDOMS, Design, solve_design
 from .requirements import Goal, Requirement, parameter_scales, requirements
@@ -57,6 +57,21 @@ class SimplifyResult:
     blamed: list[str] = field(default_factory=list)
     best_effort: bool = False
     requirements: list[Requirement] = field(default_factory=list, repr=False)
+    element_conditions: dict[str, list[dict]] = field(default_factory=dict, repr=False)
+
+    @property
+    def reduction(self) -> dict[str, float]:
+        """How much the design reduced each figure the goal cares about, as a fraction of the
+        original (1 = removed entirely): what ``best_effort`` reports."""
+        before, after = self.verification_before, self.verification
+        pairs = []
+        if self.goal.invariant:
+            pairs += [("max_gim_spread", before.max_gim_spread, after.max_gim_spread)]
+        if self.goal.decoupled:
+            pairs += [("max_offdiagonal", before.max_offdiagonal, after.max_offdiagonal)]
+        if self.goal.balanced:
+            pairs += [("max_gravity", before.max_gravity, after.max_gravity)]
+        return {name: (1.0 - a / b) if b > 0 else 0.0 for name, b, a in pairs}
 
     @property
     def added_mass(self) -> float:
@@ -105,6 +120,8 @@ class SimplifyResult:
             ],
             "verification": self.verification.to_dict(),
             "verification_before": self.verification_before.to_dict(),
+            "reduction": self.reduction,
+            "element_conditions": self.element_conditions,
             "output": output,
         }
 
@@ -147,14 +164,19 @@ def simplify(
         raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
     locked = _locked_links(robot, lock)
     reqs = requirements(robot, goal)
+    per_element = element_conditions(robot, goal)
     before = verify(robot, configurations)
     if before.meets(goal):  # nothing to do: keep every number as it is
         design = Design("already met", barycentric_parameters(robot), None, 0.0)
     else:
         design = solve_design(robot, reqs, freedom, locked)
     reason, blamed = "", []
-    if not design.feasible:
+    infeasible = not design.feasible
+    if infeasible:
         reason, blamed = explain(robot, reqs, freedom, locked)
+        if locked:
+            names = ", ".join(robot.links[k].name for k in sorted(locked))
+            reason += f" (with {names} locked)"
         if best_effort:
             design = solve_design(robot, reqs, freedom, locked, best_effort=True)
     modified = None
@@ -163,8 +185,8 @@ def simplify(
     elif design.phi is not None:
         modified = robot.with_inertials(_inertials(robot, design.phi, locked, freedom))
     after = verify(modified, configurations) if modified is not None else before
-    feasible = design.feasible and after.meets(goal)
-    if design.feasible and not feasible:
+    feasible = not infeasible and after.meets(goal)
+    if not infeasible and not feasible:
         reason = "the design found did not pass the numerical verification (solver inaccuracy)"
     counterweights = _counterweights(design.added) if design.added is not None else []
     return SimplifyResult(
@@ -172,7 +194,8 @@ def simplify(
         freedom=freedom,
         feasible=feasible,
         reason=reason,
-        conditions=[c.to_dict() for c in goal_conditions(robot, goal)],
+        conditions=[c.to_dict() for c in goal_conditions(robot, goal, per_element)],
+        element_conditions={label: [c.to_dict() for c in conds] for label, conds in per_element.items()},
         alternatives=[[c.to_dict() for c in option] for option in goal_alternatives(robot, goal)],
         original=robot,
         modified=modified,
@@ -181,7 +204,7 @@ def simplify(
         verification=after,
         verification_before=before,
         blamed=blamed,
-        best_effort=best_effort and not design.feasible,
+        best_effort=best_effort and infeasible,
         requirements=reqs,
     )
 

@@ -31,7 +31,12 @@ class Condition:
     source: str
 
     def to_dict(self) -> dict:
-        return {"equation": f"{sympy.sstr(self.expression)} = 0", "latex": f"{self.latex} = 0", "kind": self.kind}
+        """``equation`` is ``Eq(<expression>, 0)``, which ``sympy.sympify`` parses."""
+        return {"equation": f"Eq({sympy.sstr(self.expression)}, 0)", "latex": f"{self.latex} = 0", "kind": self.kind}
+
+    @property
+    def text(self) -> str:
+        return f"{sympy.sstr(self.expression)} = 0"
 
 
 def _coefficients(analysis, element, goal_kind: str) -> list[sympy.Expr]:
@@ -98,27 +103,44 @@ def _element_requirements(robot: Robot, goal: Goal, analysis) -> list[tuple[str,
     return [(label, [c for c in coeffs if c != 0]) for label, coeffs in found]
 
 
-def goal_conditions(robot: Robot, goal: Goal) -> list[Condition]:
-    """An independent set of exact conditions on the inertial parameters, kinematics kept.
+def element_conditions(robot: Robot, goal: Goal) -> dict[str, list[Condition]]:
+    """Per constrained element (``"i_32"``, ``"g_2"``), its exact conditions, kinematics kept.
 
     Example:
         >>> from dynsimp import models
-        >>> [c.to_dict()["equation"] for c in goal_conditions(models.planar2r(), Goal.parse("invariant"))]
-        ['c2y = 0', '5*c2x + 2 = 0']
+        >>> found = element_conditions(models.planar2r(), Goal.parse("invariant"))
+        >>> {label: [c.text for c in conds] for label, conds in found.items()}
+        {'i_11': ['c2y = 0', '5*c2x + 2 = 0'], 'i_21': ['c2y = 0', '5*c2x + 2 = 0'], 'i_22': []}
     """
     analysis = analyze(robot, symbolic="inertial")
     masses = {analysis.symbols[f"m{k}"] for k in range(1, robot.dof + 1)}
-    found: list[Condition] = []
-    seen: set[str] = set()
+    found: dict[str, list[Condition]] = {}
     for label, coefficients in _element_requirements(robot, goal, analysis):
+        kept: dict[str, Condition] = {}
         for coefficient in coefficients:
             expr, _ = _strip(coefficient, masses)
-            if not expr.free_symbols or _key(expr) in seen:
-                continue
-            seen.add(_key(expr))
-            expr = _readable(expr)
-            found.append(Condition(expr, analysis._latex(expr), "inertial", label))
-    return _independent(robot, found)
+            if expr.free_symbols and _key(expr) not in kept:
+                readable = _readable(expr)
+                kept[_key(expr)] = Condition(readable, analysis._latex(readable), "inertial", label)
+        found[label] = list(kept.values())
+    return found
+
+
+def goal_conditions(robot: Robot, goal: Goal, per_element: dict[str, list[Condition]] | None = None) -> list[Condition]:
+    """An independent set of exact conditions on the inertial parameters for the whole goal,
+    kinematics kept (``per_element``: :func:`element_conditions`, if already computed).
+
+    Example:
+        >>> from dynsimp import models
+        >>> [c.text for c in goal_conditions(models.planar2r(), Goal.parse("invariant"))]
+        ['c2y = 0', '5*c2x + 2 = 0']
+    """
+    per_element = element_conditions(robot, goal) if per_element is None else per_element
+    unique: dict[str, Condition] = {}
+    for conditions in per_element.values():
+        for c in conditions:
+            unique.setdefault(_key(c.expression), c)
+    return _independent(robot, list(unique.values()))
 
 
 def goal_alternatives(robot: Robot, goal: Goal) -> list[list[Condition]]:
@@ -131,7 +153,7 @@ def goal_alternatives(robot: Robot, goal: Goal) -> list[list[Condition]]:
     Example:
         >>> from dynsimp import models
         >>> alts = goal_alternatives(models.planar2r(), Goal.parse("invariant"))
-        >>> [[c.to_dict()["equation"] for c in alt] for alt in alts]
+        >>> [[c.text for c in alt] for alt in alts]
         [['a1 = 0'], ['c2y = 0', 'a2 + c2x = 0']]
     """
     analysis = analyze(robot, symbolic="all")

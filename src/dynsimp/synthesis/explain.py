@@ -52,6 +52,11 @@ def _joints_changing_angle(robot: Robot, i: int, j: int) -> list[int]:
     return moving
 
 
+def _links(first: int, robot: Robot) -> str:
+    """``links 3..6`` or ``link 6`` (1-based)."""
+    return f"link {first}" if first == robot.dof else f"links {first}..{robot.dof}"
+
+
 def reason(robot: Robot, requirement: Requirement) -> str:
     """A plain-words reason why one requirement cannot be met (0-based internals, 1-based text)."""
     e = _axes(robot)
@@ -64,10 +69,10 @@ def reason(robot: Robot, requirement: Requirement) -> str:
             if along > _PARALLEL * max(np.linalg.norm(g), 1.0):
                 return (
                     f"prismatic joint {i + 1} moves along gravity (in some configurations), so it must carry the "
-                    f"weight of links {i + 1}..{robot.dof}: g_{i + 1} cannot vanish without removing that mass"
+                    f"weight of {_links(i + 1, robot)}: g_{i + 1} cannot vanish without removing that mass"
                 )
         return (
-            f"no realizable mass distribution puts the mass centre of links {i + 1}..{robot.dof} on the axis of "
+            f"no realizable mass distribution puts the mass centre of {_links(i + 1, robot)} on the axis of "
             f"joint {i + 1} in every configuration (g_{i + 1} = 0)"
         )
     cos = np.einsum("sa,sa->s", e[:, i], e[:, j])
@@ -76,12 +81,12 @@ def reason(robot: Robot, requirement: Requirement) -> str:
         if both_revolute:
             return (
                 f"joints {j + 1} and {i + 1} have parallel axes: i_{i + 1}{j + 1} contains the moment of inertia of "
-                f"links {i + 1}..{robot.dof} about the joint-{i + 1} axis, which a real body cannot make zero"
+                f"{_links(i + 1, robot)} about the joint-{i + 1} axis, which a real body cannot make zero"
             )
         if types[i] == types[j] == "prismatic":
             return (
                 f"prismatic joints {j + 1} and {i + 1} move along parallel directions: i_{i + 1}{j + 1} is the mass "
-                f"of links {i + 1}..{robot.dof}, which cannot be zero"
+                f"of {_links(i + 1, robot)}, which cannot be zero"
             )
     if i != j and np.ptp(cos) > _PARALLEL and (both_revolute or requirement.kind == "constant"):
         movers = _joints_changing_angle(robot, i, j)
@@ -96,7 +101,7 @@ def reason(robot: Robot, requirement: Requirement) -> str:
                 off_axis = np.abs(1.0 - np.abs(np.einsum("sa,sa->s", e[:, k], e[:, j]))).max() > _PARALLEL
                 if off_axis:
                     return (
-                        f"prismatic joint {k + 1} moves links {k + 1}..{robot.dof} away from the axis of joint "
+                        f"prismatic joint {k + 1} moves {_links(k + 1, robot)} away from the axis of joint "
                         f"{j + 1}, so i_{i + 1}{j + 1} changes with the displacement (squared) of joint {k + 1}"
                     )
     return f"no realizable mass distribution makes {requirement.label} hold"

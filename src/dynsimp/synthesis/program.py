@@ -95,6 +95,10 @@ def solve_design(
     B = np.vstack([r.rows for r in requirements]) if requirements else np.zeros((0, 10 * n))
     B_nat = B * scales.ravel()  # acting on natural-unit parameters x
     masses = phi0[:, 0]
+    # a link that no requirement involves keeps its data exactly (nothing to gain by moving it)
+    size = np.linalg.norm(B_nat) if len(B_nat) else 0.0
+    untouched = {k for k in range(n) if np.linalg.norm(B_nat[:, 10 * k : 10 * k + 10]) <= 1e-12 * size}
+    locked = frozenset(locked | untouched)
 
     x = cp.Variable((n, 10))
     constraints: list[cp.Constraint] = []
@@ -107,7 +111,8 @@ def solve_design(
                 continue
             a = cp.multiply(added[k], scales[k])
             constraints.append(_psd(_pseudo_inertia(a, reach)))
-            # keep the counterweight within one reach of the link origin: tr(Sigma) <= L^2 m
+            # keep the counterweight near the link origin: its mass-weighted mean square distance
+            # tr(Sigma)/m is at most one reach squared
             constraints.append((a[4] + a[5] + a[6]) / 2 <= reach**2 * a[0])
         constraints.append(x == x0 + added)
     for k in range(n):
@@ -206,7 +211,9 @@ def _realizable(phi: np.ndarray, fixed: np.ndarray, masses: np.ndarray, reach: f
 def _solve(problem: cp.Problem) -> str:
     """Clarabel first (interior point, accurate); SCS, at tight tolerances, if Clarabel fails
     outright. The caller checks realizability of whatever comes back."""
-    for solver, options in (("CLARABEL", {}), ("SCS", {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iters": 200_000})):
+    tight_clarabel = {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12, "tol_ktratio": 1e-10}
+    tight_scs = {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iters": 200_000}
+    for solver, options in (("CLARABEL", tight_clarabel), ("SCS", tight_scs)):
         try:
             with warnings.catch_warnings():  # "may be inaccurate": the caller checks the answer itself
                 warnings.simplefilter("ignore", UserWarning)
@@ -235,6 +242,10 @@ def _project(x: np.ndarray, B: np.ndarray, x0: np.ndarray, fixed: np.ndarray) ->
     x = x.copy()
     x[fixed] = x0[fixed]
     flat, free = x.ravel(), ~fixed.ravel()
-    correction, *_ = np.linalg.lstsq(B[:, free], B @ flat, rcond=None)
-    flat[free] -= correction
+    # pseudo-inverse with a cutoff relative to the whole B: directions the free parameters
+    # barely reach (round-off) must not be inverted into large corrections
+    u, sigma, vt = np.linalg.svd(B[:, free], full_matrices=False)
+    keep = sigma > 1e-9 * np.linalg.norm(B, 2)
+    residual = B @ flat
+    flat[free] -= vt[keep].T @ ((u[:, keep].T @ residual) / sigma[keep])
     return flat.reshape(x.shape)

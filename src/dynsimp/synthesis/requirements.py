@@ -106,15 +106,17 @@ def parameter_scales(robot: Robot) -> np.ndarray:
 
 
 def _reach(robot: Robot) -> float:
-    """A characteristic length: the largest distance between joint points at q = 0, or the
-    largest mass-centre offset, whichever is larger."""
+    """A characteristic length: the extent of the joint points and mass centres at q = 0.
+
+    Only physical points count (not frame origins, which differ between a DH table and the
+    same arm written as URDF), so the length does not depend on the description's format.
+    """
     from ..core.regressor import joint_frames
 
-    _, o, _, L = joint_frames(robot, np.zeros((1, robot.dof)))
-    points = np.vstack([o[0], L[0]])
-    spread = float(np.ptp(points, axis=0).max()) if len(points) > 1 else 0.0
-    com = max(float(np.linalg.norm(lk.inertial.com)) for lk in robot.links)
-    return max(spread, com)
+    _, o, R, L = joint_frames(robot, np.zeros((1, robot.dof)))
+    centres = [L[0, k] + R[0, k] @ np.asarray(lk.inertial.com, dtype=float) for k, lk in enumerate(robot.links)]
+    points = np.vstack([o[0], *centres])
+    return float(np.ptp(points, axis=0).max())
 
 
 def requirements(robot: Robot, goal: Goal, samples: int | None = None, seed: int = 0) -> list[Requirement]:
