@@ -57,7 +57,7 @@ def print_summary(result, written: str | None, console: Console) -> None:
             pos = ", ".join(f"{v:.4g}" for v in cw.position)
             console.print(f"  link {cw.link}: {cw.mass:.4g} kg at ({pos}) m")
     before, after = result.verification_before, result.verification
-    table = Table(title=f"verification over {after.configurations} random configurations (|joint rates| <= 1)")
+    table = Table(title=f"verification: {after.configurations} random states, |joint rates| <= 1", min_width=60)
     for name in ("figure", "before", "after"):
         table.add_column(name, justify="left" if name == "figure" else "right")
     table.add_row("max spread of a GIM element", _figure(before.max_gim_spread), _figure(after.max_gim_spread))
