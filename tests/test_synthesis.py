@@ -797,3 +797,24 @@ def test_counterweights_are_written_as_links_of_the_original_urdf(tmp_path):
     assert_meets(fig, "balanced")
     with pytest.raises(FileExistsError):
         result.save(out)
+
+
+def test_partial_locks_keep_those_numbers():
+    """``LINK.mass``, ``LINK.com``, ``LINK.inertia``: exactly those numbers survive the design."""
+    arm = models.saha3()
+    kept_mass = simplify(arm, "invariant", freedom="free", lock=["1.mass"], configurations=CONF)
+    assert kept_mass.feasible
+    assert kept_mass.modified.links[0].inertial.mass == arm.links[0].inertial.mass
+    assert any(c["link"] == 2 and c["parameter"] == "mass" for c in kept_mass.changes)  # others may change
+    # i_32 needs link 3's mass centre on the joint-3 axis (its cos q3 coefficient is m3 a2 (c3x + a3)),
+    # which the original does not have: locking it makes the goal impossible, and the reason says so
+    assert arm.links[2].inertial.com[0] != -arm.joints[2].dh.a
+    stuck = simplify(arm, "invariant", freedom="free", lock=["link3.com"], configurations=CONF)
+    assert not stuck.feasible and "com of link3 locked" in stuck.reason
+    # keeping link 1's central inertia and mass centre costs nothing here: link 1 is on the base axis
+    shaped = simplify(arm, "invariant", lock=["1.inertia"], configurations=CONF)
+    assert shaped.feasible
+    assert shaped.modified.links[0].inertial.com == arm.links[0].inertial.com
+    assert shaped.modified.links[0].inertial.inertia == arm.links[0].inertial.inertia
+    with pytest.raises(ModelError, match="lock"):
+        simplify(arm, "invariant", lock=["2.colour"], configurations=CONF)

@@ -149,7 +149,10 @@ def simplify(
         str, typer.Option("--freedom", help="redistribute (keep masses), counterweights, or free.")
     ] = "redistribute",
     lock: Annotated[
-        list[str] | None, typer.Option("--lock", help="A link (number or name) whose data must not change; repeatable.")
+        list[str] | None,
+        typer.Option(
+            "--lock", help="Keep a link's data (number or name), or a part: LINK.mass, LINK.com, LINK.inertia."
+        ),
     ] = None,
     best_effort: Annotated[
         bool, typer.Option("--best-effort", help="When infeasible, reduce the dependence as far as possible.")

@@ -126,22 +126,35 @@ class SimplifyResult:
         }
 
 
-def _locked_links(robot: Robot, lock) -> frozenset[int]:
-    """0-based indices of the links named (by 1-based number or by name) in ``lock``."""
+LOCK_PARTS = ("mass", "com", "inertia")
+
+
+def _locks(robot: Robot, lock) -> tuple[frozenset[int], tuple[tuple[int, str], ...]]:
+    """Whole links (0-based) and ``(link, part)`` pairs named in ``lock``.
+
+    An entry is a link (1-based number or name), or ``LINK.mass``, ``LINK.com`` or
+    ``LINK.inertia`` (the central inertia; it keeps the mass centre too).
+    """
     names = {lk.name: k for k, lk in enumerate(robot.links)}
-    found = set()
+    whole, parts = set(), []
     for item in lock or ():
         text = str(item).strip()
-        if text.isdigit() and 1 <= int(text) <= robot.dof:
-            found.add(int(text) - 1)
-        elif text in names:
-            found.add(names[text])
+        link, _, part = text.rpartition(".") if text.rpartition(".")[2] in LOCK_PARTS else (text, "", "")
+        if link.isdigit() and 1 <= int(link) <= robot.dof:
+            k = int(link) - 1
+        elif link in names:
+            k = names[link]
         else:
             raise ModelError(
-                f"cannot lock {text!r}: give a link number 1..{robot.dof} or a link name ({', '.join(names)})",
+                f"cannot lock {text!r}: give a link number 1..{robot.dof} or a link name ({', '.join(names)}), "
+                f"optionally followed by .{', .'.join(LOCK_PARTS)}",
                 field="lock",
             )
-    return frozenset(found)
+        if part:
+            parts.append((k, part))
+        else:
+            whole.add(k)
+    return frozenset(whole), tuple(p for p in parts if p[0] not in whole)
 
 
 def simplify(
@@ -162,28 +175,29 @@ def simplify(
     goal = goal if isinstance(goal, Goal) else Goal.parse(goal)
     if freedom not in FREEDOMS:
         raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
-    locked = _locked_links(robot, lock)
+    locked, partial = _locks(robot, lock)
     reqs = requirements(robot, goal)
     per_element = element_conditions(robot, goal)
     before = verify(robot, configurations)
     if before.meets(goal):  # nothing to do: keep every number as it is
         design = Design("already met", barycentric_parameters(robot), None, 0.0)
     else:
-        design = solve_design(robot, reqs, freedom, locked)
+        design = solve_design(robot, reqs, freedom, locked, partial=partial)
     reason, blamed = "", []
     infeasible = not design.feasible
     if infeasible:
-        reason, blamed = explain(robot, reqs, freedom, locked)
-        if locked:
-            names = ", ".join(robot.links[k].name for k in sorted(locked))
-            reason += f" (with {names} locked)"
+        reason, blamed = explain(robot, reqs, freedom, locked, partial)
+        if locked or partial:
+            names = [robot.links[k].name for k in sorted(locked)]
+            names += [f"the {part} of {robot.links[k].name}" for k, part in partial]
+            reason += f" (with {', '.join(names)} locked)"
         if best_effort:
-            design = solve_design(robot, reqs, freedom, locked, best_effort=True)
+            design = solve_design(robot, reqs, freedom, locked, best_effort=True, partial=partial)
     modified = None
     if design.status == "already met":
         modified = robot
     elif design.phi is not None:
-        modified = robot.with_inertials(_inertials(robot, design.phi, locked, freedom))
+        modified = robot.with_inertials(_inertials(robot, design.phi, locked, freedom, partial))
     after = verify(modified, configurations) if modified is not None else before
     feasible = not infeasible and after.meets(goal)
     if not infeasible and not feasible:
@@ -209,9 +223,11 @@ def simplify(
     )
 
 
-def _inertials(robot: Robot, phi: np.ndarray, locked: frozenset[int], freedom: str) -> list[Inertial]:
+def _inertials(robot: Robot, phi: np.ndarray, locked: frozenset[int], freedom: str, partial=()) -> list[Inertial]:
     """The design's inertial data; locked and massless-kept links keep their very numbers, and
-    ``redistribute`` keeps every mass exactly."""
+    ``redistribute`` or a mass lock keeps a mass exactly (likewise locked mass centres and
+    central inertias: the program met them to round-off, this restores the very numbers)."""
+    parts = {(k, part) for k, part in partial}
     out = []
     for k, (link, p) in enumerate(zip(robot.links, phi, strict=True)):
         original = link.inertial
@@ -219,9 +235,10 @@ def _inertials(robot: Robot, phi: np.ndarray, locked: frozenset[int], freedom: s
             out.append(original)
             continue
         new = inertial_from_barycentric(p)
-        if freedom == "redistribute":
-            new = Inertial(original.mass, new.com, new.inertia)
-        out.append(new)
+        mass = original.mass if freedom == "redistribute" or (k, "mass") in parts else new.mass
+        com = original.com if (k, "com") in parts or (k, "inertia") in parts else new.com
+        inertia = original.inertia if (k, "inertia") in parts else new.inertia
+        out.append(Inertial(mass, com, inertia))
     return out
 
 

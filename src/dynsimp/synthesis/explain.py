@@ -18,15 +18,17 @@ from .requirements import Requirement, sample_configurations
 _PARALLEL = 1e-9  # |1 - |cos|| below this: parallel axes; |spread of cos| above: varying angle
 
 
-def culprits(robot: Robot, reqs: list[Requirement], freedom: str, locked: frozenset[int]) -> list[Requirement]:
+def culprits(
+    robot: Robot, reqs: list[Requirement], freedom: str, locked: frozenset[int], partial: tuple = ()
+) -> list[Requirement]:
     """Requirements that are infeasible on their own; failing that, the shortest prefix of the
     list (in its order) that is infeasible, whose last member is the one that breaks it."""
     active = [r for r in reqs if len(r.rows)]
-    alone = [r for r in active if not solve_design(robot, [r], freedom, locked).feasible]
+    alone = [r for r in active if not solve_design(robot, [r], freedom, locked, partial=partial).feasible]
     if alone:
         return alone
     for end in range(1, len(active) + 1):
-        if not solve_design(robot, active[:end], freedom, locked).feasible:
+        if not solve_design(robot, active[:end], freedom, locked, partial=partial).feasible:
             return active[:end]
     return []
 
@@ -107,12 +109,14 @@ def reason(robot: Robot, requirement: Requirement) -> str:
     return f"no realizable mass distribution makes {requirement.label} hold"
 
 
-def explain(robot: Robot, reqs: list[Requirement], freedom: str, locked: frozenset[int]) -> tuple[str, list[str]]:
+def explain(
+    robot: Robot, reqs: list[Requirement], freedom: str, locked: frozenset[int], partial: tuple = ()
+) -> tuple[str, list[str]]:
     """The reason text for an infeasible goal and the labels of the requirements behind it."""
-    blamed = culprits(robot, reqs, freedom, locked)
+    blamed = culprits(robot, reqs, freedom, locked, partial)
     if not blamed:
         return "the solver could not find a design (numerical difficulty)", []
-    if len(blamed) == 1 or all(not solve_design(robot, [r], freedom, locked).feasible for r in blamed):
+    if len(blamed) == 1 or all(not solve_design(robot, [r], freedom, locked, partial=partial).feasible for r in blamed):
         reasons = list(dict.fromkeys(reason(robot, r) for r in blamed))
         return "; ".join(reasons), [r.label for r in blamed]
     labels = ", ".join(r.label for r in blamed)

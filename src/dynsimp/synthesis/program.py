@@ -68,12 +68,15 @@ def solve_design(
     freedom: str = "redistribute",
     locked: frozenset[int] = frozenset(),
     best_effort: bool = False,
+    partial: tuple[tuple[int, str], ...] = (),
 ) -> Design:
     """Find the nearest realizable parameters that satisfy every requirement.
 
     ``freedom``: ``redistribute`` keeps each link's mass, ``free`` lets masses change,
     ``counterweights`` adds a rigid body of any realizable shape to each unlocked link and
-    minimizes the total added mass. ``locked`` holds 0-based link indices that keep their data.
+    minimizes the total added mass. ``locked`` holds 0-based link indices that keep their data;
+    ``partial`` holds ``(k, part)`` pairs that keep one part of link ``k``: ``"mass"``, ``"com"``
+    (the mass centre) or ``"inertia"`` (the central inertia, which implies the mass centre).
     With ``best_effort`` the requirements become the objective (least squares) instead of
     constraints, so there is always an answer.
 
@@ -127,6 +130,9 @@ def solve_design(
     violation = B_nat @ cp.vec(x, order="C") if len(B_nat) else None
     if violation is not None and not best_effort:
         constraints.append(violation == 0)
+    L_rows, L_rhs = _lock_rows(partial, phi0, scales)
+    if len(L_rows):
+        constraints.append(L_rows @ cp.vec(x, order="C") == L_rhs)
     centres = np.array([p[1:4] / p[0] if p[0] > 0 else np.zeros(3) for p in phi0])
     status = "not solved"
     for _ in range(4):  # re-linearize the central inertia about the design's mass centres
@@ -157,7 +163,7 @@ def solve_design(
     if x.value is None:
         return Design(status, None, None, float("inf"))
     fixed = _fixed_mask(n, locked, masses, freedom)
-    x_value = x.value if best_effort else _project(x.value, B_nat, x0, fixed)
+    x_value = _project(x.value, B_nat if not best_effort else B_nat[:0], x0, fixed, L_rows, L_rhs)
     phi = x_value * scales
     if not best_effort and not _realizable(phi, fixed, masses, reach):
         # the solver's answer sits on (or beyond) the realizability margin: not shown feasible
@@ -234,18 +240,65 @@ def _fixed_mask(n: int, locked: frozenset[int], masses: np.ndarray, freedom: str
     return fixed
 
 
-def _project(x: np.ndarray, B: np.ndarray, x0: np.ndarray, fixed: np.ndarray) -> np.ndarray:
+def _lock_rows(partial, phi0: np.ndarray, scales: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Affine equalities ``L x = l`` (natural units) that keep parts of links as they are.
+
+    With the original mass centre ``c0`` and central inertia ``I_c0``: ``h = m c0`` keeps the
+    mass centre, and ``I_O = I_c0 + m (|c0|^2 1 - c0 c0^T)`` the central inertia; both are linear
+    in the barycentric parameters for a fixed ``c0``.
+    """
+    n = len(phi0)
+    rows, rhs = [], []
+
+    def row(k: int, entries: dict[int, float], value: float) -> None:
+        r = np.zeros(10 * n)
+        for p, coefficient in entries.items():
+            r[10 * k + p] = coefficient * scales[k, p]
+        rows.append(r)
+        rhs.append(value)
+
+    for k, part in partial:
+        m0 = phi0[k, 0]
+        c0 = phi0[k, 1:4] / m0 if m0 > 0 else np.zeros(3)
+        if part == "mass":
+            row(k, {0: 1.0}, m0)
+        if part in ("com", "inertia"):
+            for a in range(3):
+                row(k, {1 + a: 1.0, 0: -c0[a]}, 0.0)
+        if part == "inertia":
+            shift = c0 @ c0 * np.eye(3) - np.outer(c0, c0)
+            central = (
+                np.array(
+                    [
+                        [phi0[k, 4], phi0[k, 7], phi0[k, 8]],
+                        [phi0[k, 7], phi0[k, 5], phi0[k, 9]],
+                        [phi0[k, 8], phi0[k, 9], phi0[k, 6]],
+                    ]
+                )
+                - m0 * shift
+            )
+            for p, (a, b) in enumerate(((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))):
+                row(k, {4 + p: 1.0, 0: -shift[a, b]}, central[a, b])
+    return (np.array(rows), np.array(rhs)) if rows else (np.zeros((0, 10 * n)), np.zeros(0))
+
+
+def _project(
+    x: np.ndarray, B: np.ndarray, x0: np.ndarray, fixed: np.ndarray, L: np.ndarray | None = None, l=None
+) -> np.ndarray:
     """Remove the solver's round-off from the equalities: the smallest change of the free
-    parameters that makes ``B x = 0`` hold to machine precision (fixed ones stay exact)."""
-    if not len(B):
-        return x
+    parameters that makes ``B x = 0`` (and the locks ``L x = l``) hold to machine precision;
+    fixed parameters stay exact."""
+    A = np.vstack([B, L]) if L is not None and len(L) else B
+    target = np.concatenate([np.zeros(len(B)), l]) if L is not None and len(L) else np.zeros(len(B))
     x = x.copy()
     x[fixed] = x0[fixed]
+    if not len(A):
+        return x
     flat, free = x.ravel(), ~fixed.ravel()
-    # pseudo-inverse with a cutoff relative to the whole B: directions the free parameters
-    # barely reach (round-off) must not be inverted into large corrections
-    u, sigma, vt = np.linalg.svd(B[:, free], full_matrices=False)
-    keep = sigma > 1e-9 * np.linalg.norm(B, 2)
-    residual = B @ flat
+    # pseudo-inverse with a cutoff relative to the whole system: directions the free
+    # parameters barely reach (round-off) must not be inverted into large corrections
+    u, sigma, vt = np.linalg.svd(A[:, free], full_matrices=False)
+    keep = sigma > 1e-9 * np.linalg.norm(A, 2)
+    residual = A @ flat - target
     flat[free] -= vt[keep].T @ ((u[:, keep].T @ residual) / sigma[keep])
     return flat.reshape(x.shape)
