@@ -39,7 +39,7 @@ import numpy as np
 import pinocchio as pin
 
 import dynsimp
-from dynsimp.core import kernels
+from dynsimp.core import kernels, lanes
 from dynsimp.core.packing import packed
 from dynsimp.model import Robot
 
@@ -260,24 +260,23 @@ def profile_single(case: Case, repeats: int) -> dict[str, tuple[float, float, fl
     return out
 
 
-def small_batch(case: Case, repeats: int, count: int = kernels.CHUNK) -> dict[str, float]:
-    """Wall time (µs) of one GIM call on a batch that fits one parallel chunk, with the thread
-    pool and with one thread: when another process holds a core, a parallel call waits for its
-    descheduled worker thread (about one scheduler time slice), however little work it has."""
+def small_batch(case: Case, repeats: int, count: int = lanes.LANES) -> dict[str, float]:
+    """Wall time (µs) of one GIM batch that fits one chunk: the public call, which then runs on
+    the calling thread, against the parallel lane kernel on the same states. A call through the
+    thread pool can wait for a worker thread to be scheduled (about one scheduler time slice when
+    another process holds a core), however little work it has."""
     q = states(case, count)[0]
-    run = {"threads": lambda: dynsimp.gim(case.robot, q)}
-    out = {}
-    pooled = timed_turns(run, {"threads": 1}, max(repeats, 15))["threads"]
-    threads = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        serial = timed_turns(run, {"threads": 1}, max(repeats, 15))["threads"]
-    finally:
-        numba.set_num_threads(threads)
-    out["pool median"], out["pool max"] = statistics.median(pooled) / 1000, max(pooled) / 1000
-    out["serial median"], out["serial max"] = statistics.median(serial) / 1000, max(serial) / 1000
-    out["count"] = count
-    return out
+    pk = packed(case.robot)
+    out = np.empty((count, case.dof, case.dof))
+    runs = {
+        "serial": lambda: dynsimp.gim(case.robot, q),
+        "pool": lambda: lanes.gim_batch(pk.jtype, pk.P, q, out),
+    }
+    times = timed_turns(runs, {"serial": 1, "pool": 1}, max(repeats, 15))
+    result: dict[str, float] = {"count": count}
+    for key, values in times.items():
+        result[f"{key} median"], result[f"{key} max"] = statistics.median(values) / 1000, max(values) / 1000
+    return result
 
 
 @numba.njit(cache=True)
@@ -407,15 +406,18 @@ def report(
     if small:
         out += [
             "",
-            f"### A small batch ({small['count']} states, one parallel chunk: Panda GIM, ms per call)",
+            f"### A small batch ({small['count']} states, one chunk: Panda GIM, ms per call)",
             "",
-            "When another process holds a core, a call through the thread pool waits for its descheduled "
-            "worker (about one scheduler time slice) however little work there is; one thread does not.",
+            "A batch that fits one chunk runs on the calling thread. Through the thread pool the same work "
+            "can wait for a worker thread to be scheduled (about one scheduler time slice when another "
+            "process holds a core), however little work there is.",
             "",
-            "| threads | median | worst |",
+            "| path | median | worst |",
             "| --- | -: | -: |",
-            f"| {threads} (pool) | {small['pool median'] / 1000:.3f} | {small['pool max'] / 1000:.3f} |",
-            f"| 1 | {small['serial median'] / 1000:.3f} | {small['serial max'] / 1000:.3f} |",
+            f"| `dynsimp.gim` (calling thread) | {small['serial median'] / 1000:.3f} "
+            f"| {small['serial max'] / 1000:.3f} |",
+            f"| parallel lane kernel, {threads} threads | {small['pool median'] / 1000:.3f} "
+            f"| {small['pool max'] / 1000:.3f} |",
         ]
     out += ["", "Sources: " + "; ".join(f"{r['case'].name}: {r['case'].source}" for r in results) + "."]
     worst = max(r["agreement"] for r in results)

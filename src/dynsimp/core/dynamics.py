@@ -3,7 +3,9 @@
 Every function takes ``q`` of shape ``(n,)`` for one configuration or ``(N, n)`` for a batch
 (and ``qd``, ``qdd``, ``tau`` shaped alike) and returns ``(n, n)`` / ``(N, n, n)`` matrices or
 ``(n,)`` / ``(N, n)`` vectors, in float64. The work is done by the compiled DeNOC recursions of
-:mod:`dynsimp.core.kernels`; a batch runs in parallel over configurations.
+:mod:`dynsimp.core.kernels`; a batch runs in parallel over configurations. Batches of the GIM and
+the inverse and forward dynamics run the lane kernels of :mod:`dynsimp.core.lanes` (the same
+recursions over a chunk of states at once), on the calling thread when they fit in one chunk.
 
 The equation of motion is ``I(q) qdd + C(q, qd) qd + g(q) = tau`` (seed eq. 1, with gravity
 written apart), joint torques in N·m for revolute and forces in N for prismatic joints.
@@ -15,14 +17,29 @@ import numpy as np
 
 from ..model import ModelError, Robot
 from . import kernels as K
+from . import lanes
 from .packing import packed
 
+_F64 = np.dtype(np.float64)
+_ARGS: dict[int, tuple] = {}
 
-def _one(robot: Robot, x) -> np.ndarray | None:
-    """``x`` itself when it already is one contiguous float64 configuration (the fast path)."""
-    if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (robot.dof,) and x.flags.c_contiguous:
-        return x
-    return None
+
+def _args(robot: Robot) -> tuple:
+    """``(robot, jtype, P, gravity, (n,), massless_tip_joint)``: the packed arrays, memoized per
+    robot object (robots are immutable) so that a single call pays one dictionary lookup."""
+    hit = _ARGS.get(id(robot))
+    if hit is None or hit[0] is not robot:
+        pk = packed(robot)
+        if len(_ARGS) > 256:
+            _ARGS.clear()
+        hit = _ARGS[id(robot)] = (robot, pk.jtype, pk.P, pk.gravity, (pk.dof,), pk.massless_tip_joint)
+    return hit
+
+
+def _one(x, shape: tuple[int]) -> bool:
+    """Whether ``x`` already is one contiguous float64 configuration (the fast path). The dtype
+    test is by identity: another float64 dtype object (say, byte-swapped) takes the slow path."""
+    return x.__class__ is np.ndarray and x.dtype is _F64 and x.shape == shape and x.flags.c_contiguous
 
 
 def _states(robot: Robot, *arrays, names: tuple[str, ...]) -> tuple[bool, list[np.ndarray]]:
@@ -55,14 +72,14 @@ def gim(robot: Robot, q) -> np.ndarray:
         >>> M.shape, bool(np.allclose(M, M.T))
         ((2, 2), True)
     """
-    pk = packed(robot)
-    if (q1 := _one(robot, q)) is not None:
-        return K.gim_single(pk.jtype, pk.P, q1)
+    _, jtype, P, _, shape, _ = _args(robot)
+    if _one(q, shape):
+        return K.gim_single(jtype, P, q)
     single, (Q,) = _states(robot, q, names=("q",))
     if single:
-        return K.gim_single(pk.jtype, pk.P, Q[0])
+        return K.gim_single(jtype, P, Q[0])
     out = np.empty((Q.shape[0], robot.dof, robot.dof))
-    K.gim_batch(pk.jtype, pk.P, Q, out)
+    (lanes.gim_serial if Q.shape[0] <= lanes.LANES else lanes.gim_batch)(jtype, P, Q, out)
     return out
 
 
@@ -101,18 +118,15 @@ def inverse_dynamics(robot: Robot, q, qd, qdd) -> np.ndarray:
         ...      + dynsimp.coriolis_matrix(arm, q, qd) @ qd + dynsimp.gravity_torques(arm, q)))
         True
     """
-    pk = packed(robot)
-    if (
-        (q1 := _one(robot, q)) is not None
-        and (v1 := _one(robot, qd)) is not None
-        and (a1 := _one(robot, qdd)) is not None
-    ):
-        return K.inverse_dynamics_single(pk.jtype, pk.P, pk.gravity, q1, v1, a1)
+    _, jtype, P, gravity, shape, _ = _args(robot)
+    if _one(q, shape) and _one(qd, shape) and _one(qdd, shape):
+        return K.inverse_dynamics_single(jtype, P, gravity, q, qd, qdd)
     single, (Q, Qd, Qdd) = _states(robot, q, qd, qdd, names=("q", "qd", "qdd"))
     if single:
-        return K.inverse_dynamics_single(pk.jtype, pk.P, pk.gravity, Q[0], Qd[0], Qdd[0])
+        return K.inverse_dynamics_single(jtype, P, gravity, Q[0], Qd[0], Qdd[0])
     out = np.empty_like(Q)
-    K.inverse_dynamics_batch(pk.jtype, pk.P, pk.gravity, Q, Qd, Qdd, out)
+    batch = lanes.inverse_dynamics_serial if Q.shape[0] <= lanes.LANES else lanes.inverse_dynamics_batch
+    batch(jtype, P, gravity, Q, Qd, Qdd, out)
     return out
 
 
@@ -130,24 +144,21 @@ def forward_dynamics(robot: Robot, q, qd, tau) -> np.ndarray:
         >>> bool(np.allclose(dynsimp.inverse_dynamics(arm, q, qd, qdd), tau))
         True
     """
-    pk = packed(robot)
-    if pk.massless_tip_joint is not None:
+    _, jtype, P, gravity, shape, massless = _args(robot)
+    if massless is not None:
         raise ModelError(
             "the joint moves only massless links (and has no armature), so its acceleration is undetermined",
-            joint=pk.massless_tip_joint,
+            joint=massless,
             field="inertial",
         )
-    if (
-        (q1 := _one(robot, q)) is not None
-        and (v1 := _one(robot, qd)) is not None
-        and (t1 := _one(robot, tau)) is not None
-    ):
-        return K.forward_dynamics_single(pk.jtype, pk.P, pk.gravity, q1, v1, t1)
+    if _one(q, shape) and _one(qd, shape) and _one(tau, shape):
+        return K.forward_dynamics_single(jtype, P, gravity, q, qd, tau)
     single, (Q, Qd, T) = _states(robot, q, qd, tau, names=("q", "qd", "tau"))
     if single:
-        return K.forward_dynamics_single(pk.jtype, pk.P, pk.gravity, Q[0], Qd[0], T[0])
+        return K.forward_dynamics_single(jtype, P, gravity, Q[0], Qd[0], T[0])
     out = np.empty_like(Q)
-    K.forward_dynamics_batch(pk.jtype, pk.P, pk.gravity, Q, Qd, T, out)
+    batch = lanes.forward_dynamics_serial if Q.shape[0] <= lanes.LANES else lanes.forward_dynamics_batch
+    batch(jtype, P, gravity, Q, Qd, T, out)
     return out
 
 

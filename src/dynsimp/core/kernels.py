@@ -15,6 +15,8 @@ The robot arrives packed (see :mod:`dynsimp.core.packing`): ``jtype[k]`` is 0 (r
 (prismatic) and ``P[k]`` holds the fixed placement (whose local ``z`` is the joint axis) and the
 inertial data of joint and body ``k``; ``gravity`` is the 3-vector in the world frame. Functions named ``*_one`` handle one
 configuration with caller-provided work arrays; ``*_batch`` loop over rows in parallel chunks.
+These are the reference recursions: the public batch paths of the GIM and the inverse and forward
+dynamics run :mod:`dynsimp.core.lanes`, the same equations over a chunk of states at once.
 """
 
 from __future__ import annotations
