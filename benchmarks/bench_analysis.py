@@ -24,13 +24,13 @@ from pathlib import Path
 
 import numpy as np
 import sympy as sp
+from doc_sections import write_section
 
 import dynsimp
 from dynsimp.analysis import analyze
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "benchmarks.md"
-START, END = "<!-- analysis-bench:start -->", "<!-- analysis-bench:end -->"
 TARGETS = {"3-link, all symbolic": 0.5, "Panda, numeric": 5.0, "UR5, inertial symbolic": 30.0}
 
 
@@ -172,22 +172,6 @@ def report(rows, kane, args, command: str) -> str:
     return "\n".join(out)
 
 
-def write_section(text: str, doc: Path = DOC) -> None:
-    """Replace the marked section of ``doc`` (create the file or the section if missing)."""
-    block = f"{START}\n{text}\n{END}"
-    if not doc.exists():
-        doc.parent.mkdir(parents=True, exist_ok=True)
-        doc.write_text(f"# Benchmarks\n\n{block}\n")
-        return
-    current = doc.read_text()
-    if START in current and END in current:
-        head, rest = current.split(START, 1)
-        _, tail = rest.split(END, 1)
-        doc.write_text(head + block + tail)
-    else:
-        doc.write_text(current.rstrip("\n") + "\n\n" + block + "\n")
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=5, help="repeats per figure; medians are reported")
@@ -223,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
     text = report(rows, kane, args, command)
     print(text)
     if not args.no_write:
-        write_section(text)
+        write_section("analysis-bench", text)
         print(f"\nwrote the analysis section of {DOC.relative_to(ROOT)}", file=sys.stderr)
     return 0
 

@@ -37,6 +37,7 @@ from pathlib import Path
 import numba
 import numpy as np
 import pinocchio as pin
+from doc_sections import write_section
 
 import dynsimp
 from dynsimp.core import kernels, lanes
@@ -45,7 +46,6 @@ from dynsimp.model import Robot
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "benchmarks.md"
-START, END = "<!-- dynamics-bench:start -->", "<!-- dynamics-bench:end -->"
 # the issue's targets on Panda
 BATCH_TARGET = 10.0  # dynsimp batch at least 10x faster than Pinocchio's Python loop
 LATENCY_TARGET = 3.0  # dynsimp single call at most 3x slower than Pinocchio's single call
@@ -425,22 +425,6 @@ def report(
     return "\n".join(out)
 
 
-def write_section(text: str, doc: Path = DOC) -> None:
-    """Replace the marked section of ``doc`` (create the file or the section if missing)."""
-    block = f"{START}\n{text}\n{END}"
-    if not doc.exists():
-        doc.parent.mkdir(parents=True, exist_ok=True)
-        doc.write_text(f"# Benchmarks\n\n{block}\n")
-        return
-    current = doc.read_text()
-    if START in current and END in current:
-        head, rest = current.split(START, 1)
-        _, tail = rest.split(END, 1)
-        doc.write_text(head + block + tail)
-    else:
-        doc.write_text(current.rstrip("\n") + "\n\n" + block + "\n")
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=9, help="repeats per figure; medians are reported")
@@ -466,7 +450,7 @@ def main(argv: list[str] | None = None) -> int:
     text = report(results, profile, small, args, command)
     print(text)
     if not args.no_write:
-        write_section(text)
+        write_section("dynamics-bench", text)
         print(f"\nwrote the dynamics section of {DOC.relative_to(ROOT)}", file=sys.stderr)
     return 0
 
