@@ -394,16 +394,7 @@ def forward_dynamics_one(jtype, P, gravity, q, qd, tau, qdd, Rw, O, e, c, Ic, IA
 
 
 # ---------------------------------------------------------------------------------------------
-# batches
-
-
-@njit(parallel=True, **_opts)
-def gim_batch(jtype, P, Q, out):
-    n, N = Q.shape[1], Q.shape[0]
-    for chunk in prange((N + CHUNK - 1) // CHUNK):
-        Rw, O, e, c, Ic = _work(n)
-        for s in range(chunk * CHUNK, min(N, (chunk + 1) * CHUNK)):
-            gim_one(jtype, P, Q[s], out[s], Rw, O, e, c, Ic)
+# batches (GIM, inverse and forward dynamics batch in SIMD lanes: see :mod:`dynsimp.core.lanes`)
 
 
 @njit(parallel=True, **_opts)
@@ -413,29 +404,6 @@ def gravity_batch(jtype, P, gravity, Q, out):
         Rw, O, e, c, Ic = _work(n)
         for s in range(chunk * CHUNK, min(N, (chunk + 1) * CHUNK)):
             gravity_one(jtype, P, gravity, Q[s], out[s], Rw, O, e, c, Ic)
-
-
-@njit(parallel=True, **_opts)
-def inverse_dynamics_batch(jtype, P, gravity, Q, Qd, Qdd, out):
-    n, N = Q.shape[1], Q.shape[0]
-    for chunk in prange((N + CHUNK - 1) // CHUNK):
-        Rw, O, e, c, Ic = _work(n)
-        W = np.empty((n, 6))
-        for s in range(chunk * CHUNK, min(N, (chunk + 1) * CHUNK)):
-            inverse_dynamics_one(jtype, P, gravity, Q[s], Qd[s], Qdd[s], out[s], Rw, O, e, c, Ic, W)
-
-
-@njit(parallel=True, **_opts)
-def forward_dynamics_batch(jtype, P, gravity, Q, Qd, Tau, out):
-    n, N = Q.shape[1], Q.shape[0]
-    for chunk in prange((N + CHUNK - 1) // CHUNK):
-        Rw, O, e, c, Ic = _work(n)
-        IA, bA, U, Z, Wk = np.empty((n, 6, 6)), np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 3))
-        scratch = np.empty((3, 6, 6))
-        for s in range(chunk * CHUNK, min(N, (chunk + 1) * CHUNK)):
-            forward_dynamics_one(
-                jtype, P, gravity, Q[s], Qd[s], Tau[s], out[s], Rw, O, e, c, Ic, IA, bA, U, Z, Wk, scratch
-            )
 
 
 @njit(**_opts)
