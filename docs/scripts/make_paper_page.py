@@ -961,9 +961,9 @@ def design_section(invariant, counter, figures: dict[str, str], lines: list[str]
     second = [(i2[1] + i2[2] - i2[0]) / 2, (i2[0] + i2[2] - i2[1]) / 2, (i2[0] + i2[1] - i2[2]) / 2]
     assert second[1] > 1e3 * max(second[0], second[2])
     from dynsimp.synthesis.program import REALIZABILITY_MARGIN
-    from dynsimp.synthesis.requirements import parameter_scales
+    from dynsimp.synthesis.requirements import reach as arm_reach
 
-    reach = float(np.sqrt(parameter_scales(ARM)[0, 4] / parameter_scales(ARM)[0, 0]))
+    reach = arm_reach(ARM)
     assert min(second) < 10 * REALIZABILITY_MARGIN * m2_ * reach**2  # on the realizability margin
     bar = math.sqrt(12 * second[1] / m2_)
     M = dynsimp.gim(invariant.modified, Q)

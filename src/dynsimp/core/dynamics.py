@@ -21,21 +21,6 @@ from . import lanes
 from .packing import packed
 
 _F64 = np.dtype(np.float64)
-_ARGS: dict[int, tuple] = {}
-
-
-def _args(robot: Robot) -> tuple:
-    """``(robot, jtype, P, gravity, (n,), massless_tip_joint)``: the packed arrays, memoized per
-    robot object (robots are immutable) so that a single call pays one dictionary lookup."""
-    hit = _ARGS.get(id(robot))
-    if hit is None or hit[0] is not robot:
-        pk = packed(robot)
-        if len(_ARGS) > 256:
-            _ARGS.clear()
-        hit = _ARGS[id(robot)] = (robot, pk.jtype, pk.P, pk.gravity, (pk.dof,), pk.massless_tip_joint)
-    return hit
-
-
 def _one(x, shape: tuple[int]) -> bool:
     """Whether ``x`` already is one contiguous float64 configuration (the fast path). The dtype
     test is by identity: another float64 dtype object (say, byte-swapped) takes the slow path."""
@@ -72,7 +57,7 @@ def gim(robot: Robot, q) -> np.ndarray:
         >>> M.shape, bool(np.allclose(M, M.T))
         ((2, 2), True)
     """
-    _, jtype, P, _, shape, _ = _args(robot)
+    jtype, P, _, shape, _ = packed(robot)
     if _one(q, shape):
         return K.gim_single(jtype, P, q)
     single, (Q,) = _states(robot, q, names=("q",))
@@ -118,7 +103,7 @@ def inverse_dynamics(robot: Robot, q, qd, qdd) -> np.ndarray:
         ...      + dynsimp.coriolis_matrix(arm, q, qd) @ qd + dynsimp.gravity_torques(arm, q)))
         True
     """
-    _, jtype, P, gravity, shape, _ = _args(robot)
+    jtype, P, gravity, shape, _ = packed(robot)
     if _one(q, shape) and _one(qd, shape) and _one(qdd, shape):
         return K.inverse_dynamics_single(jtype, P, gravity, q, qd, qdd)
     single, (Q, Qd, Qdd) = _states(robot, q, qd, qdd, names=("q", "qd", "qdd"))
@@ -144,7 +129,7 @@ def forward_dynamics(robot: Robot, q, qd, tau) -> np.ndarray:
         >>> bool(np.allclose(dynsimp.inverse_dynamics(arm, q, qd, qdd), tau))
         True
     """
-    _, jtype, P, gravity, shape, massless = _args(robot)
+    jtype, P, gravity, shape, massless = packed(robot)
     if massless is not None:
         raise ModelError(
             "the joint moves only massless links (and has no armature), so its acceleration is undetermined",

@@ -9,7 +9,7 @@ from ``J_k`` is ``R_k^T · post_k · pre_{k+1} · R_{k+1}`` (with ``base · pre_
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -17,19 +17,20 @@ from ..model import Robot
 from . import kernels as K
 
 
-@dataclass(frozen=True)
-class Packed:
-    """Kernel inputs: joint types (0 revolute, 1 prismatic), parameter rows, world gravity, and
-    the name of a joint that moves no inertia at all (then the GIM is singular), if any."""
+class Packed(NamedTuple):
+    """Kernel inputs: joint types (0 revolute, 1 prismatic), parameter rows, world gravity, the
+    shape ``(n,)`` of one configuration, and the name of a joint that moves no inertia at all
+    (then the GIM is singular), if any. A tuple, so that a single call unpacks it at once."""
 
     jtype: np.ndarray
     P: np.ndarray
     gravity: np.ndarray
+    shape: tuple[int]
     massless_tip_joint: str | None = None
 
     @property
     def dof(self) -> int:
-        return int(self.jtype.shape[0])
+        return self.shape[0]
 
 
 def z_onto(axis) -> np.ndarray:
@@ -79,7 +80,7 @@ def pack(robot: Robot) -> Packed:
         P[k, K.ARMATURE] = robot.joints[k].armature
         previous_post = to_joint
     jtype = np.array([0 if j.is_revolute else 1 for j in robot.joints], dtype=np.int64)
-    return Packed(jtype, P, np.asarray(robot.gravity, dtype=float), _massless_tip_joint(robot))
+    return Packed(jtype, P, np.asarray(robot.gravity, dtype=float), (n,), _massless_tip_joint(robot))
 
 
 def _massless_tip_joint(robot: Robot) -> str | None:

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..core.regressor import barycentric_parameters, pseudo_inertia
 from ..model import Robot
-from .requirements import Requirement, parameter_scales
+from .requirements import Requirement, parameter_scales, reach
 
 FREEDOMS = ("redistribute", "counterweights", "free")
 
@@ -93,7 +93,7 @@ def solve_design(
     n = robot.dof
     phi0 = barycentric_parameters(robot)
     scales = parameter_scales(robot)
-    reach = float(np.sqrt(scales[0, 4] / scales[0, 0]))
+    length = reach(robot)
     x0 = phi0 / scales
     B = np.vstack([r.rows for r in requirements]) if requirements else np.zeros((0, 10 * n))
     B_nat = B * scales.ravel()  # acting on natural-unit parameters x
@@ -113,10 +113,10 @@ def solve_design(
                 constraints.append(added[k] == 0)
                 continue
             a = cp.multiply(added[k], scales[k])
-            constraints.append(_psd(_pseudo_inertia(a, reach)))
+            constraints.append(_psd(_pseudo_inertia(a, length)))
             # keep the counterweight near the link origin: its mass-weighted mean square distance
             # tr(Sigma)/m is at most one reach squared
-            constraints.append((a[4] + a[5] + a[6]) / 2 <= reach**2 * a[0])
+            constraints.append((a[4] + a[5] + a[6]) / 2 <= length**2 * a[0])
         constraints.append(x == x0 + added)
     for k in range(n):
         if k in locked or (masses[k] == 0.0 and freedom != "free"):
@@ -124,7 +124,7 @@ def solve_design(
             continue
         if freedom == "redistribute":
             constraints.append(x[k, 0] == x0[k, 0])
-        J = _pseudo_inertia(cp.multiply(x[k], scales[k]), reach)
+        J = _pseudo_inertia(cp.multiply(x[k], scales[k]), length)
         margin = REALIZABILITY_MARGIN * max(masses[k], 0.0)
         constraints.append(_psd(J - margin * np.eye(4)))
     violation = B_nat @ cp.vec(x, order="C") if len(B_nat) else None
@@ -157,7 +157,7 @@ def solve_design(
             continue
         phi_now = x.value * scales
         moved = np.array([p[1:4] / p[0] if p[0] > 0 else np.zeros(3) for p in phi_now])
-        if np.abs(moved - centres).max() <= 1e-9 * reach:
+        if np.abs(moved - centres).max() <= 1e-9 * length:
             break
         centres = moved
     if x.value is None:
@@ -165,7 +165,7 @@ def solve_design(
     fixed = _fixed_mask(n, locked, masses, freedom)
     x_value = _project(x.value, B_nat if not best_effort else B_nat[:0], x0, fixed, L_rows, L_rhs)
     phi = x_value * scales
-    if not best_effort and not _realizable(phi, fixed, masses, reach):
+    if not best_effort and not _realizable(phi, fixed, masses, length):
         # the solver's answer sits on (or beyond) the realizability margin: not shown feasible
         return Design("not realizable", None, None, float("inf"))
     residual = float(np.linalg.norm(B_nat @ x_value.ravel())) if len(B_nat) else 0.0
@@ -202,9 +202,9 @@ def _design_distance(x, x0: np.ndarray, phi0: np.ndarray, scales: np.ndarray, ce
     return cp.sum(terms)
 
 
-def _realizable(phi: np.ndarray, fixed: np.ndarray, masses: np.ndarray, reach: float) -> bool:
+def _realizable(phi: np.ndarray, fixed: np.ndarray, masses: np.ndarray, length: float) -> bool:
     """Every designed body keeps at least half the margin on its scaled pseudo-inertia."""
-    D = np.diag([1.0 / reach, 1.0 / reach, 1.0 / reach, 1.0])
+    D = np.diag([1.0 / length, 1.0 / length, 1.0 / length, 1.0])
     for k, p in enumerate(phi):
         if fixed[k].all():
             continue

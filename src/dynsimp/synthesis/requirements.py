@@ -99,14 +99,24 @@ def sample_configurations(robot: Robot, count: int, rng: np.random.Generator) ->
 def parameter_scales(robot: Robot) -> np.ndarray:
     """``(n, 10)`` natural sizes of the barycentric parameters: mass, mass times length, mass
     times length squared, with the arm's total mass and reach as the units."""
-    mass = max(sum(lk.inertial.mass for lk in robot.links), 1e-12)
-    reach = max(_reach(robot), 1e-3)
-    unit = np.array([1.0, reach, reach, reach, *([reach**2] * 6)]) * mass / robot.dof
+    length = reach(robot)
+    unit = np.array([1.0, length, length, length, *([length**2] * 6)]) * total_mass(robot) / robot.dof
     return np.broadcast_to(unit, (robot.dof, 10)).copy()
 
 
-def _reach(robot: Robot) -> float:
-    """A characteristic length: the extent of the joint points and mass centres at q = 0.
+def total_mass(robot: Robot) -> float:
+    """The arm's moving mass (kg), at least 1e-12 so that it can serve as a unit."""
+    return max(sum(lk.inertial.mass for lk in robot.links), 1e-12)
+
+
+def weight_at_reach(robot: Robot) -> float:
+    """``|g| M L``: the natural size of a gravity torque (N m); zero without gravity."""
+    return float(np.linalg.norm(robot.gravity)) * total_mass(robot) * reach(robot)
+
+
+def reach(robot: Robot) -> float:
+    """A characteristic length (m, at least 1 mm): the extent of the joint points and mass
+    centres at q = 0.
 
     Only physical points count (not frame origins, which differ between a DH table and the
     same arm written as URDF), so the length does not depend on the description's format.
@@ -116,7 +126,7 @@ def _reach(robot: Robot) -> float:
     _, o, R, L = joint_frames(robot, np.zeros((1, robot.dof)))
     centres = [L[0, k] + R[0, k] @ np.asarray(lk.inertial.com, dtype=float) for k, lk in enumerate(robot.links)]
     points = np.vstack([o[0], *centres])
-    return float(np.ptp(points, axis=0).max())
+    return max(float(np.ptp(points, axis=0).max()), 1e-3)
 
 
 def requirements(robot: Robot, goal: Goal, samples: int | None = None, seed: int = 0) -> list[Requirement]:
@@ -147,8 +157,7 @@ def requirements(robot: Robot, goal: Goal, samples: int | None = None, seed: int
                 )
     if goal.balanced:
         Yg = gravity_regressor(robot, Q).reshape(len(Q), n, 10 * n) * scales
-        # a torque's natural size: the arm's weight at its reach (a joint along gravity has none)
-        scale = float(np.linalg.norm(robot.gravity)) * scales[0] * n * np.sqrt(scales[4] / scales[0])
+        scale = weight_at_reach(robot)  # a torque's natural size
         for i in range(n - 1, -1, -1):
             found.append(Requirement("balanced", i + 1, i + 1, _row_space(Yg[:, i], scale, scales), scale))
     return found

@@ -16,7 +16,7 @@ import numpy as np
 from ..analysis.tolerance import RELATIVE_TOLERANCE
 from ..core.dynamics import coriolis_matrix, gim, gravity_torques
 from ..model import Robot
-from .requirements import Goal, parameter_scales, sample_configurations
+from .requirements import Goal, sample_configurations, weight_at_reach
 
 CONFIGURATIONS = 10_000
 
@@ -70,9 +70,6 @@ def verify(robot: Robot, configurations: int = CONFIGURATIONS, seed: int = 1) ->
     g = gravity_torques(robot, Q)
     n = robot.dof
     off = M[:, ~np.eye(n, dtype=bool)] if n > 1 else np.zeros((len(Q), 1))
-    scales = parameter_scales(robot)
-    reach = float(np.sqrt(scales[0, 4] / scales[0, 0]))
-    weight_at_reach = float(np.linalg.norm(robot.gravity)) * scales[0, 0] * n * reach
     return Verification(
         configurations=configurations,
         max_gim_spread=float(np.ptp(M, axis=0).max()),
@@ -81,5 +78,5 @@ def verify(robot: Robot, configurations: int = CONFIGURATIONS, seed: int = 1) ->
         max_gravity=float(np.abs(g).max()),
         min_gim_eigenvalue=float(np.linalg.eigvalsh(M[:: max(1, len(M) // 500)]).min()),
         gim_scale=float(np.abs(np.diagonal(M, axis1=1, axis2=2)).max()),
-        gravity_scale=weight_at_reach,
+        gravity_scale=weight_at_reach(robot),
     )
