@@ -39,8 +39,9 @@ _EXPORTS = {
     "denoc_matrices": "dynsimp.core.denoc",
     "analyze": "dynsimp.analysis",
     "simplify": "dynsimp.synthesis",
+    "ClosedLoopRobot": "dynsimp.loops",
 }
-_SUBMODULES = {"models", "core", "io", "analysis", "model", "synthesis"}
+_SUBMODULES = {"models", "core", "io", "analysis", "model", "synthesis", "loops"}
 
 __all__ = sorted([*_EXPORTS, *_SUBMODULES])
 

@@ -9,6 +9,11 @@ recursions over a chunk of states at once), on the calling thread when they fit 
 
 The equation of motion is ``I(q) qdd + C(q, qd) qd + g(q) = tau`` (seed eq. 1, with gravity
 written apart), joint torques in N·m for revolute and forces in N for prismatic joints.
+
+A model that is not a serial :class:`~dynsimp.model.Robot` (a closed-loop arm of
+:mod:`dynsimp.loops`) brings its own algorithms as ``robot.reduced_dynamics``, a namespace with
+these same functions; each function here hands such a model over to it in its first line, so the
+core never imports the layers built on it and the serial path pays one class test.
 """
 
 from __future__ import annotations
@@ -57,6 +62,8 @@ def gim(robot: Robot, q) -> np.ndarray:
         >>> M.shape, bool(np.allclose(M, M.T))
         ((2, 2), True)
     """
+    if robot.__class__ is not Robot:  # a closed-loop arm: its own algorithms
+        return robot.reduced_dynamics.gim(robot, q)
     jtype, P, _, shape, _ = packed(robot)
     if _one(q, shape):
         return K.gim_single(jtype, P, q)
@@ -80,6 +87,8 @@ def gravity_torques(robot: Robot, q) -> np.ndarray:
         >>> dynsimp.gravity_torques(arm, [0.0, 0.0]).shape
         (2,)
     """
+    if robot.__class__ is not Robot:  # a closed-loop arm: its own algorithms
+        return robot.reduced_dynamics.gravity_torques(robot, q)
     pk = packed(robot)
     single, (Q,) = _states(robot, q, names=("q",))
     if single:
@@ -103,6 +112,8 @@ def inverse_dynamics(robot: Robot, q, qd, qdd) -> np.ndarray:
         ...      + dynsimp.coriolis_matrix(arm, q, qd) @ qd + dynsimp.gravity_torques(arm, q)))
         True
     """
+    if robot.__class__ is not Robot:  # a closed-loop arm: its own algorithms
+        return robot.reduced_dynamics.inverse_dynamics(robot, q, qd, qdd)
     jtype, P, gravity, shape, _ = packed(robot)
     if _one(q, shape) and _one(qd, shape) and _one(qdd, shape):
         return K.inverse_dynamics_single(jtype, P, gravity, q, qd, qdd)
@@ -129,6 +140,8 @@ def forward_dynamics(robot: Robot, q, qd, tau) -> np.ndarray:
         >>> bool(np.allclose(dynsimp.inverse_dynamics(arm, q, qd, qdd), tau))
         True
     """
+    if robot.__class__ is not Robot:  # a closed-loop arm: its own algorithms
+        return robot.reduced_dynamics.forward_dynamics(robot, q, qd, tau)
     jtype, P, gravity, shape, massless = packed(robot)
     if massless is not None:
         raise ModelError(
@@ -160,6 +173,8 @@ def coriolis_matrix(robot: Robot, q, qd) -> np.ndarray:
         >>> round(float(C[0, 0]), 12)
         0.0
     """
+    if robot.__class__ is not Robot:  # a closed-loop arm: its own algorithms
+        return robot.reduced_dynamics.coriolis_matrix(robot, q, qd)
     pk = packed(robot)
     single, (Q, Qd) = _states(robot, q, qd, names=("q", "qd"))
     if single:
@@ -179,6 +194,8 @@ def gim_derivatives(robot: Robot, q) -> np.ndarray:
         >>> float(dynsimp.gim_derivatives(arm, [0.0, 0.3])[0].max())  # nothing depends on q1
         0.0
     """
+    if robot.__class__ is not Robot:  # a closed-loop arm: its own algorithms
+        return robot.reduced_dynamics.gim_derivatives(robot, q)
     pk = packed(robot)
     single, (Q,) = _states(robot, q, names=("q",))
     out = np.empty((Q.shape[0], robot.dof, robot.dof, robot.dof))
@@ -195,6 +212,8 @@ def kinetic_energy(robot: Robot, q, qd) -> np.ndarray | float:
         >>> dynsimp.kinetic_energy(arm, [0.0, 0.0], [0.0, 0.0])
         0.0
     """
+    if robot.__class__ is not Robot:  # a closed-loop arm: its own algorithms
+        return robot.reduced_dynamics.kinetic_energy(robot, q, qd)
     single, (Q, Qd) = _states(robot, q, qd, names=("q", "qd"))
     energy = 0.5 * np.einsum("si,sij,sj->s", Qd, gim(robot, Q), Qd)
     return float(energy[0]) if single else energy
@@ -209,6 +228,8 @@ def potential_energy(robot: Robot, q) -> np.ndarray | float:
         >>> bool(dynsimp.potential_energy(arm, [1.5708, 0.0]) > dynsimp.potential_energy(arm, [0.0, 0.0]))
         True
     """
+    if robot.__class__ is not Robot:  # a closed-loop arm: its own algorithms
+        return robot.reduced_dynamics.potential_energy(robot, q)
     pk = packed(robot)
     single, (Q,) = _states(robot, q, names=("q",))
     masses = pk.P[:, K.MASS]

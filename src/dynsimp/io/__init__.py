@@ -30,7 +30,7 @@ def load(path: str | Path, tip: str | None = None) -> Robot:
     if not path.exists():
         from .. import models
 
-        if not suffix and str(path) in models.names():
+        if not suffix and str(path) in models.names() + models.loop_names():
             return models.get(str(path))
         raise ModelError("no such file (nor a built-in model name)", file=str(path))
     if suffix in URDF_SUFFIXES:
@@ -61,6 +61,10 @@ def save(robot: Robot, path: str | Path, *, overwrite: bool = False) -> None:
         from .urdf import save_urdf
 
         save_urdf(robot, path)
+    elif suffix in MODEL_SUFFIXES and not isinstance(robot, Robot):  # a closed-loop arm
+        from .loops import save_loop_model
+
+        save_loop_model(robot, path)
     elif suffix in MODEL_SUFFIXES:
         from .modelfile import save_model
 

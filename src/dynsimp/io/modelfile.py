@@ -199,6 +199,10 @@ def parse_model(text: str, *, file: str = "<string>") -> Robot:
         reader.fail(f"not valid YAML{where}: {getattr(exc, 'problem', exc)}")
     if not isinstance(data, dict):
         reader.fail("a model file must be a YAML mapping with 'name', 'convention' and 'joints'")
+    if {"loops", "actuated", "reference"} & data.keys():  # a closed-loop arm: dynsimp.io.loops
+        from .loops import parse_loop_model
+
+        return parse_loop_model(data, file=file)
     allowed = {"name", "convention", "gravity", "base", "base_link", "joints", "description", "source", "dynsimp"}
     reader.mapping(data, "model", allowed)
     convention = data.get("convention")

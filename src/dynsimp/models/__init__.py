@@ -13,27 +13,40 @@ from __future__ import annotations
 
 from functools import cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..model import Robot
+
+if TYPE_CHECKING:
+    from ..loops import ClosedLoopRobot
 
 DATA = Path(__file__).parent / "data"
 
 
 def names() -> list[str]:
-    """Names of the built-in models."""
-    return sorted(p.stem for p in DATA.glob("*.yaml"))
+    """Names of the built-in serial models."""
+    return sorted(p.stem for p in DATA.glob("*.yaml") if not _closed_loop(p))
+
+
+def loop_names() -> list[str]:
+    """Names of the built-in closed-loop models (see :mod:`dynsimp.loops`)."""
+    return sorted(p.stem for p in DATA.glob("*.yaml") if _closed_loop(p))
+
+
+def _closed_loop(file: Path) -> bool:
+    return "\nloops:" in file.read_text()
 
 
 def path(name: str) -> Path:
     """The model file of a built-in model."""
     file = DATA / f"{name}.yaml"
     if not file.exists():
-        raise KeyError(f"no built-in model {name!r}; available: {', '.join(names())}")
+        raise KeyError(f"no built-in model {name!r}; available: {', '.join(names() + loop_names())}")
     return file
 
 
 @cache
-def get(name: str) -> Robot:
+def get(name: str) -> Robot | ClosedLoopRobot:
     """A built-in model by name (the same immutable object on every call)."""
     from ..io.modelfile import load_model
 
@@ -63,3 +76,13 @@ def stanford() -> Robot:
 def scara() -> Robot:
     """A SCARA arm (RRPR), standard DH."""
     return get("scara")
+
+
+def fivebar() -> ClosedLoopRobot:
+    """A five-bar parallel-drive arm with two coaxial base motors (a parallelogram), closed loop."""
+    return get("fivebar")
+
+
+def palletizer() -> ClosedLoopRobot:
+    """A palletizer: base yaw plus a parallelogram-driven shoulder and elbow, closed loop."""
+    return get("palletizer")

@@ -1,0 +1,1 @@
+../src/dynsimp/models/data/fivebar.yaml

@@ -1,0 +1,1 @@
+../src/dynsimp/models/data/palletizer.yaml
