@@ -49,10 +49,15 @@ def handles_bad_input(command: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
-def load_robot(model: str, tip: str | None):
+def load_robot(model: str, tip: str | None, *, closed_loop: bool = False):
+    """Load a model; a closed-loop arm (dynsimp.loops) only where the command handles one."""
     from .io import load
+    from .model import Robot
 
-    return load(model, tip=tip)
+    robot = load(model, tip=tip)
+    if not closed_loop and not isinstance(robot, Robot):
+        raise ValueError(f"{model}: {robot.name} is a closed-loop arm; this command handles serial chains only so far")
+    return robot
 
 
 def parse_vector(text: str, n: int, what: str):
@@ -109,8 +114,9 @@ def gim(
 
     from .core.dynamics import gim as compute_gim
 
-    robot = load_robot(model, tip)
-    qv = np.zeros(robot.dof) if q is None else parse_vector(q, robot.dof, "q")
+    robot = load_robot(model, tip, closed_loop=True)
+    start = getattr(robot, "reference_actuated", np.zeros(robot.dof))  # a closed-loop arm: its reference
+    qv = np.asarray(start, dtype=float) if q is None else parse_vector(q, robot.dof, "q")
     M = compute_gim(robot, qv)
     if as_json:
         print_json({"robot": robot.name, "dof": robot.dof, "q": qv.tolist(), "gim": M.tolist()})

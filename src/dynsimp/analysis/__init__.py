@@ -47,6 +47,8 @@ def analyze(robot: Robot, symbolic: str | list[str] | tuple[str, ...] | None = N
         >>> analyze(models.planar2r()).coriolis_vanishes
         False
     """
+    if not isinstance(robot, Robot):  # dynsimp.loops: a closed-loop arm
+        raise ValueError(f"{robot.name} is a closed-loop arm; analyze handles serial chains only so far")
     names = resolve_symbolic(robot, symbolic)
     return Analysis(robot, derive(robot, names))
 

@@ -98,6 +98,11 @@ class ClosedLoopRobot:
     def gravity(self) -> tuple[float, float, float]:
         return self.tree.gravity
 
+    @property
+    def reference_actuated(self) -> np.ndarray:
+        """The actuated coordinates of the reference configuration."""
+        return np.asarray(self.reference, dtype=float)[self.active_index]
+
     @cached_property
     def active_index(self) -> np.ndarray:
         return np.array([self.tree.joint_names.index(a) for a in self.actuated])
