@@ -47,8 +47,10 @@ def analyze(robot: Robot, symbolic: str | list[str] | tuple[str, ...] | None = N
         >>> analyze(models.planar2r()).coriolis_vanishes
         False
     """
-    if not isinstance(robot, Robot):  # dynsimp.loops: a closed-loop arm
-        raise ValueError(f"{robot.name} is a closed-loop arm; analyze handles serial chains only so far")
+    if not isinstance(robot, Robot):  # a closed-loop arm (dynsimp.loops) brings its own analysis
+        if symbolic:
+            raise ValueError(f"{robot.name} is a closed-loop arm: symbolic parameters are not supported for it yet")
+        return robot.analyze()
     names = resolve_symbolic(robot, symbolic)
     return Analysis(robot, derive(robot, names))
 

@@ -130,6 +130,13 @@ class ClosedLoopRobot:
 
         return reduced
 
+    def analyze(self):
+        """Every element of ``M_r`` and ``g_r`` classified (:mod:`dynsimp.loops.analysis`);
+        ``dynsimp.analyze`` hands a closed-loop robot over to this."""
+        from .analysis import analyze_closed_loop
+
+        return analyze_closed_loop(self)
+
     def _check_reference(self) -> None:
         q = np.asarray(self.reference, dtype=float)[None, :]
         closure = self.closure
