@@ -173,7 +173,11 @@ def simplify(
     from .report.simplify import print_summary
     from .synthesis import simplify as run
 
-    robot = load_robot(model, tip)
+    robot = load_robot(model, tip, closed_loop=True)
+    if robot.__class__.__name__ == "ClosedLoopRobot":  # dynsimp.loops has its own simplify
+        from .loops.cli import simplify_command
+
+        raise typer.Exit(simplify_command(robot, goal, freedom, lock or [], out, force, as_json))
     if out is not None and Path(out).exists() and not force:
         fail(f"{out} exists; add --force to overwrite it")
     locked = [item for entry in lock or [] for item in entry.split(",") if item]

@@ -1,0 +1,77 @@
+"""``dynsimp simplify`` on a closed-loop arm: the body the CLI hands such a model to.
+
+Example:
+    >>> from dynsimp import models
+    >>> simplify_command(models.fivebar(), "decoupled", "redistribute", [], None, False, as_json=False,
+    ...                  configurations=300)  # doctest: +ELLIPSIS
+    fivebar (closed loop): goal invariant + decoupled, freedom redistribute
+    ...
+    0
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from .robot import ClosedLoopRobot
+
+
+def simplify_command(
+    robot: ClosedLoopRobot,
+    goal: str,
+    freedom: str,
+    lock: list[str],
+    out: str | None,
+    force: bool,
+    as_json: bool,
+    configurations: int = 10_000,
+) -> int:
+    """Run :func:`dynsimp.loops.synthesis.simplify_closed_loop`, print, write ``out``; the exit code."""
+    from .synthesis import simplify_closed_loop
+
+    if out is not None and Path(out).suffix.lower() not in (".yaml", ".yml"):
+        raise ValueError(f"{out}: a closed-loop design is written as a model file (.yaml)")
+    if out is not None and Path(out).exists() and not force:
+        raise FileExistsError(f"{out} exists; add --force to overwrite it")
+    result = simplify_closed_loop(robot, goal, freedom=freedom, lock=lock, configurations=configurations)
+    written = None
+    if out is not None and result.feasible and result.modified is not None:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        result.save(out, overwrite=force)
+        written = str(out)
+    if as_json:
+        sys.stdout.write(json.dumps(result.to_dict(output=written), indent=2) + "\n")
+        return 0
+    from rich.console import Console
+    from rich.table import Table
+
+    con = Console() if Console().is_terminal else Console(width=120)
+    goals = " + ".join(result.goal.names)
+    con.print(f"[bold]{robot.name}[/bold] (closed loop): goal {goals}, freedom {result.freedom}")
+    if result.conditions:
+        con.print("conditions on the barycentric parameters (link frames; h = m c, inertia about the frame origin):")
+        for label, equations in result.conditions.items():
+            for equation in equations:
+                con.print(f"  {label}:  {equation}")
+    if not result.feasible:
+        con.print(f"[bold red]infeasible[/bold red]: {result.reason}")
+        return 0
+    if result.changes:
+        table = Table(title="changes to the inertial data (barycentric, link frames)")
+        for name in ("link", "parameter", "from", "to"):
+            table.add_column(name)
+        for c in result.changes:
+            table.add_row(c["link"], c["parameter"], f"{c['from']:.6g}", f"{c['to']:.6g}")
+        con.print(table)
+    v = result.verification
+    con.print(
+        f"verified over {v['configurations']} assembled states within {v['spread']} of the reference "
+        f"(Coriolis at {v['coriolis_configurations']}): max spread of M_r {v['max_gim_spread']:.3g}, "
+        f"max off-diagonal {v['max_offdiagonal']:.3g}, max Coriolis {v['max_coriolis']:.3g}, "
+        f"max gravity torque {v['max_gravity']:.3g}"
+    )
+    if written:
+        con.print(f"design written to {written}")
+    return 0

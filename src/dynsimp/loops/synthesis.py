@@ -1,0 +1,303 @@
+"""``simplify`` for closed-loop arms: the serial convex program fed with *reduced* regressors.
+
+``G = dq/dq_a`` depends on the kinematics only, so ``M_r = G^T M G`` and ``g_r = G^T g`` are
+linear in the links' barycentric parameters ``phi`` (all links of the tree) with the regressors
+
+    Y_r(q_a) = G^T Y_tree(q) G,     Yg_r(q_a) = G^T Yg_tree(q),
+
+``Y_tree`` summed from the covering chains (each link's columns from the chain that counts its
+mass). The requirements (an element constant / zero, a torque zero) are then the same linear
+equations as for a serial arm (:mod:`dynsimp.synthesis.requirements`), sampled at assembled
+states within ``SPREAD`` of the reference: ``M_r`` is analytic on the assembly branch, so an
+identity on an open set of it holds on the whole branch. The design is
+:func:`dynsimp.synthesis.program.solve_design` on a serial stand-in that carries the tree's links
+(the program reads only their inertial data and the arm's size), and every claim is verified
+numerically on 10,000 assembled states.
+
+Conditions are printed as equations between named barycentric parameters (reduced row-echelon
+form of each requirement's rows): for the five-bar, decoupling is
+``h_x(forearm) = (l2 / l1) h_x(coupler)``, i.e. ``m_f c_f l1 = m_c c_c l2``. When the program is
+infeasible and a loop's passive joints are not linear in the actuated ones, the reason says that
+the transmission ratio of that loop changes with the configuration, with the measured spread of
+its ``G`` entries.
+
+Example:
+    >>> from dynsimp import models
+    >>> result = simplify_closed_loop(models.fivebar(), "decoupled", configurations=500)
+    >>> result.feasible, result.verification["max_offdiagonal"] < 1e-9
+    (True, True)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..analysis.tolerance import RELATIVE_TOLERANCE
+from ..core import dynamics
+from ..core.regressor import (
+    PARAMETER_NAMES,
+    barycentric_parameters,
+    gim_regressor,
+    gravity_regressor,
+    inertial_from_barycentric,
+)
+from ..model import Inertial, ModelError, Robot
+from ..synthesis.program import FREEDOMS, solve_design
+from ..synthesis.requirements import Goal, Requirement, _row_space, parameter_scales
+from .analysis import samples
+from .robot import ClosedLoopRobot
+
+
+def stand_in(robot: ClosedLoopRobot) -> Robot:
+    """A serial :class:`~dynsimp.model.Robot` with the tree's joints and links, for the program's
+    bookkeeping of link parameters (its kinematics are not the arm's)."""
+    t = robot.tree
+    return Robot(t.name, t.joints, t.links, t.convention, t.gravity, t.base, t.base_link)
+
+
+def reduced_regressors(robot: ClosedLoopRobot, Qa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``Y_r (S, n_a, n_a, n_links * 10)`` and ``Yg_r (S, n_a, n_links * 10)``."""
+    tree = robot.tree
+    Q = robot.assemble(Qa)
+    G = robot.velocity_map(Q)
+    S, n = Q.shape
+    Y = np.zeros((S, n, n, n, 10))
+    Yg = np.zeros((S, n, n, 10))
+    counted: set[int] = set()
+    for idx, chain in tree.chains:
+        own = [k for k, t in enumerate(idx) if int(t) not in counted]
+        counted |= {int(idx[k]) for k in own}
+        Yc = gim_regressor(chain, Q[:, idx])  # (S, i, j, k, p), chain-local
+        Ygc = gravity_regressor(chain, Q[:, idx])
+        for k in own:
+            Y[:, idx[:, None], idx[None, :], idx[k]] += Yc[:, :, :, k]
+            Yg[:, idx, idx[k]] += Ygc[:, :, k]
+    Yr = np.einsum("sia,sijq,sjb->sabq", G, Y.reshape(S, n, n, n * 10), G)
+    Ygr = np.einsum("sia,siq->saq", G, Yg.reshape(S, n, n * 10))
+    return Yr, Ygr
+
+
+def reduced_requirements(robot: ClosedLoopRobot, goal: Goal, count: int | None = None) -> list[Requirement]:
+    """The goal's linear conditions on the tree's parameters (as for a serial arm)."""
+    na, nl = robot.dof, robot.tree.dof
+    Qa, _ = samples(robot, count or max(60, 40 * nl), seed=3)
+    Qa = np.vstack([robot.reference_actuated, Qa])
+    scales = parameter_scales(stand_in(robot)).ravel()
+    Yr, Ygr = reduced_regressors(robot, Qa)
+    Y = Yr * scales
+    diag = np.array([np.abs(Y[:, i, i]).sum(axis=1).max() for i in range(na)])
+    found = []
+    for i in range(na - 1, -1, -1):
+        for j in range(i, -1, -1):
+            scale = float(np.sqrt(diag[i] * diag[j]))
+            if goal.decoupled and i != j:
+                found.append(Requirement("zero", i + 1, j + 1, _row_space(Y[:, i, j], scale, scales), scale))
+            elif goal.invariant:
+                rows = _row_space(Y[1:, i, j] - Y[0, i, j], scale, scales)
+                found.append(Requirement("constant", i + 1, j + 1, rows, scale))
+    if goal.balanced:
+        Yg = Ygr * scales
+        mass = sum(lk.inertial.mass for lk in robot.tree.links)
+        scale = float(np.linalg.norm(robot.gravity)) * mass * robot.length
+        for i in range(na - 1, -1, -1):
+            found.append(Requirement("balanced", i + 1, i + 1, _row_space(Yg[:, i], scale, scales), scale))
+    return found
+
+
+def condition_equations(robot: ClosedLoopRobot, requirement: Requirement, digits: int = 6) -> list[str]:
+    """A requirement as equations between named parameters (reduced row-echelon form).
+
+    ``h_x(forearm)`` is the forearm's first moment ``m c_x`` in its link frame, ``ixx(...)`` its
+    inertia about the link-frame origin, ``m(...)`` its mass.
+    """
+    rows = requirement.rows.copy()
+    if not len(rows):
+        return []
+    names = [
+        f"{'h_' + p[1] if p.startswith('h') else p}({link.name})" for link in robot.tree.links for p in PARAMETER_NAMES
+    ]
+    # reduced row-echelon form with pivoting on the largest entry: one leading parameter per equation
+    R = rows / np.abs(rows).max(axis=1, keepdims=True)
+    pivots = []
+    for r in range(len(R)):
+        free = [c for c in range(R.shape[1]) if c not in pivots]
+        c = max(free, key=lambda col: abs(R[r, col]))
+        R[r] /= R[r, c]
+        for other in range(len(R)):
+            if other != r:
+                R[other] -= R[other, c] * R[r]
+        pivots.append(c)
+    out = []
+    for r, c in enumerate(pivots):
+        terms = [(-R[r, k], names[k]) for k in range(R.shape[1]) if k != c and abs(R[r, k]) > 1e-9]
+        rhs = " + ".join(f"{v:.{digits}g} {name}" for v, name in terms).replace("+ -", "- ") or "0"
+        out.append(f"{names[c]} = {rhs}")
+    return out
+
+
+@dataclass
+class LoopSimplifyResult:
+    """What ``simplify`` found for a closed-loop arm (conditions, design, verification, reason)."""
+
+    goal: Goal
+    freedom: str
+    feasible: bool
+    reason: str
+    conditions: dict[str, list[str]]
+    original: ClosedLoopRobot
+    modified: ClosedLoopRobot | None
+    changes: list[dict] = field(default_factory=list)
+    verification: dict = field(default_factory=dict)
+    verification_before: dict = field(default_factory=dict)
+
+    def to_dict(self, output: str | None = None) -> dict[str, Any]:
+        return {
+            "robot": self.original.name,
+            "closed_loop": True,
+            "goal": self.goal.names,
+            "freedom": self.freedom,
+            "feasible": self.feasible,
+            "reason": self.reason,
+            "conditions": self.conditions,
+            "changes": self.changes,
+            "verification_before": self.verification_before,
+            "verification": self.verification,
+            "output": output,
+        }
+
+    def save(self, path, *, overwrite: bool = False) -> None:
+        """Write the modified design in the input's format (a closed-loop model file)."""
+        from ..io import save
+
+        if self.modified is None:
+            raise ValueError("no design to write")
+        save(self.modified, path, overwrite=overwrite)
+
+
+def verify_closed_loop(robot: ClosedLoopRobot, configurations: int = 10_000, seed: int = 1) -> dict:
+    """Measured figures over assembled states within the sampled region of the reference."""
+    Qa, spread = samples(robot, configurations, seed=seed)
+    rng = np.random.default_rng(seed)
+    Qd = rng.uniform(-1.0, 1.0, Qa.shape)
+    M = dynamics.gim(robot, Qa)
+    C = dynamics.coriolis_matrix(robot, Qa[:500], Qd[:500])
+    g = dynamics.gravity_torques(robot, Qa)
+    n = robot.dof
+    off = M[:, ~np.eye(n, dtype=bool)] if n > 1 else np.zeros((len(Qa), 1))
+    return {
+        "configurations": len(Qa),
+        "spread": spread,
+        "coriolis_configurations": len(C),
+        "max_gim_spread": float(np.ptp(M, axis=0).max()),
+        "max_coriolis": float(np.abs(C).max()),
+        "max_offdiagonal": float(np.abs(off).max()),
+        "max_gravity": float(np.abs(g).max()),
+        "gim_scale": float(np.abs(np.diagonal(M, axis1=1, axis2=2)).max()),
+        "gravity_scale": float(np.linalg.norm(robot.gravity)) * _mass(robot) * robot.length,
+    }
+
+
+def _mass(robot: ClosedLoopRobot) -> float:
+    return sum(lk.inertial.mass for lk in robot.tree.links)
+
+
+def meets(v: dict, goal: Goal, tolerance: float = RELATIVE_TOLERANCE) -> bool:
+    ok = True
+    if goal.invariant:
+        ok &= v["max_gim_spread"] <= tolerance * v["gim_scale"] and v["max_coriolis"] <= tolerance * v["gim_scale"]
+    if goal.decoupled:
+        ok &= v["max_offdiagonal"] <= tolerance * v["gim_scale"]
+    if goal.balanced:
+        ok &= v["max_gravity"] <= tolerance * v["gravity_scale"]
+    return bool(ok)
+
+
+def varying_transmissions(robot: ClosedLoopRobot) -> list[tuple[str, float]]:
+    """Loops whose passive joints are not linear in the actuated ones: ``(loop, spread of the
+    loop's rows of G over the samples)``."""
+    Qa, _ = samples(robot, 64, seed=5)
+    G = robot.velocity_map(robot.assemble(Qa))
+    A = robot.tree.ancestors
+    names = robot.tree.link_names
+    out = []
+    for loop in robot.loops:
+        a, b = names.index(loop.link_a), names.index(loop.link_b)
+        in_loop = [k for k in robot.passive_index if A[k, a] != A[k, b]]
+        spread = float(np.ptp(G[:, in_loop], axis=0).max()) if in_loop else 0.0
+        if spread > 1e-9:
+            out.append((loop.name, spread))
+    return out
+
+
+def simplify_closed_loop(
+    robot: ClosedLoopRobot, goal: str | Goal, freedom: str = "redistribute", lock=(), configurations: int = 10_000
+) -> LoopSimplifyResult:
+    """Make ``M_r`` invariant / decoupled or ``g_r`` balanced by changing inertial data only."""
+    goal = goal if isinstance(goal, Goal) else Goal.parse(goal)
+    if freedom not in FREEDOMS or freedom == "counterweights":
+        raise ValueError(f"freedom {freedom!r}: closed-loop arms take 'redistribute' or 'free' so far")
+    names = robot.tree.link_names
+    locked = set()
+    for item in lock:
+        if item not in names:
+            raise ModelError(f"no link named {item!r} (links: {', '.join(names)})", field="lock")
+        locked.add(names.index(item))
+    reqs = reduced_requirements(robot, goal)
+    conditions = {r.label: condition_equations(robot, r) for r in reqs if len(r.rows)}
+    before = verify_closed_loop(robot, configurations)
+    serial = stand_in(robot)
+    if meets(before, goal):
+        return LoopSimplifyResult(goal, freedom, True, "", conditions, robot, robot, [], before, before)
+    design = solve_design(serial, reqs, freedom, frozenset(locked))
+    reason, modified, changes, after = "", None, [], before
+    if design.phi is not None and design.feasible:
+        inertials = _inertials(robot, design.phi, locked, freedom)
+        modified = ClosedLoopRobot(
+            robot.name, robot.tree.with_inertials(inertials), robot.loops, robot.actuated, robot.reference
+        )
+        after = verify_closed_loop(modified, configurations)
+        changes = _changes(robot, modified)
+    feasible = modified is not None and meets(after, goal)
+    if not feasible:
+        varying = varying_transmissions(robot)
+        if modified is not None:
+            reason = "the design found did not pass the numerical verification (solver inaccuracy)"
+        elif varying and (goal.invariant or goal.decoupled):
+            reason = "; ".join(
+                f"the transmission ratio of loop {name} changes with the configuration (its entries of "
+                f"dq/dq_a vary by {spread:.3g} over the samples), and no realizable mass distribution makes "
+                "the inertia it reflects constant (the convex program is infeasible)"
+                for name, spread in varying
+            )
+        else:
+            reason = "no physically realizable mass distribution meets these equations (the program is infeasible)"
+    return LoopSimplifyResult(goal, freedom, feasible, reason, conditions, robot, modified, changes, after, before)
+
+
+def _inertials(robot: ClosedLoopRobot, phi: np.ndarray, locked: set[int], freedom: str) -> list[Inertial]:
+    out = []
+    for k, (link, p) in enumerate(zip(robot.tree.links, phi, strict=True)):
+        original = link.inertial
+        if k in locked or (original.mass == 0.0 and freedom != "free"):
+            out.append(original)
+            continue
+        new = inertial_from_barycentric(p)
+        mass = original.mass if freedom == "redistribute" else new.mass
+        out.append(Inertial(mass, new.com, new.inertia))
+    return out
+
+
+def _changes(original: ClosedLoopRobot, modified: ClosedLoopRobot) -> list[dict]:
+    before = barycentric_parameters(stand_in(original))
+    after = barycentric_parameters(stand_in(modified))
+    scales = parameter_scales(stand_in(original))
+    rows = []
+    for k, link in enumerate(original.tree.links):
+        for p, name in enumerate(PARAMETER_NAMES):
+            if abs(after[k, p] - before[k, p]) > RELATIVE_TOLERANCE * 1e3 * scales[k, p]:
+                change = {"from": float(before[k, p]), "to": float(after[k, p])}
+                rows.append({"link": link.name, "parameter": name, **change})
+    return rows
