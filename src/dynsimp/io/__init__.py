@@ -33,6 +33,10 @@ def load(path: str | Path, tip: str | None = None) -> Robot:
         if not suffix and str(path) in models.names() + models.loop_names():
             return models.get(str(path))
         raise ModelError("no such file (nor a built-in model name)", file=str(path))
+    if suffix == ".mjcf" or (suffix == ".xml" and _is_mjcf(path)):  # MuJoCo's format
+        from .mjcf import load_mjcf
+
+        return load_mjcf(path)
     if suffix in URDF_SUFFIXES:
         from .urdf import load_urdf
 
@@ -57,7 +61,11 @@ def save(robot: Robot, path: str | Path, *, overwrite: bool = False) -> None:
     if path.exists() and not overwrite:
         raise FileExistsError(f"{path} exists; pass overwrite=True (CLI: --force) to replace it")
     suffix = path.suffix.lower()
-    if suffix in URDF_SUFFIXES:
+    if suffix in (".xml", ".mjcf") and getattr(robot.source, "format", None) == "mjcf":  # back into its MJCF
+        from .mjcf import save_mjcf
+
+        save_mjcf(robot, path)
+    elif suffix in URDF_SUFFIXES:
         from .urdf import save_urdf
 
         save_urdf(robot, path)
@@ -71,3 +79,12 @@ def save(robot: Robot, path: str | Path, *, overwrite: bool = False) -> None:
         save_model(robot, path)
     else:
         raise ValueError(f"{path}: unknown file type {suffix!r}; use .urdf or .yaml")
+
+
+def _is_mjcf(path: Path) -> bool:
+    """Whether an ``.xml`` file is MJCF (root element ``<mujoco>``) rather than URDF."""
+    try:
+        head = path.read_text(errors="replace")[:4096]
+    except OSError:
+        return False
+    return "<mujoco" in head and "<robot" not in head

@@ -31,8 +31,9 @@ def simplify_command(
     """Run :func:`dynsimp.loops.synthesis.simplify_closed_loop`, print, write ``out``; the exit code."""
     from .synthesis import simplify_closed_loop
 
-    if out is not None and Path(out).suffix.lower() not in (".yaml", ".yml"):
-        raise ValueError(f"{out}: a closed-loop design is written as a model file (.yaml)")
+    formats = (".yaml", ".yml") + ((".xml", ".mjcf") if getattr(robot.source, "format", None) == "mjcf" else ())
+    if out is not None and Path(out).suffix.lower() not in formats:
+        raise ValueError(f"{out}: a closed-loop design is written as {' or '.join(formats)} (the input's format)")
     if out is not None and Path(out).exists() and not force:
         raise FileExistsError(f"{out} exists; add --force to overwrite it")
     result = simplify_closed_loop(robot, goal, freedom=freedom, lock=lock, configurations=configurations)

@@ -256,7 +256,7 @@ def simplify_closed_loop(
     if design.phi is not None and design.feasible:
         inertials = _inertials(robot, design.phi, locked, freedom)
         modified = ClosedLoopRobot(
-            robot.name, robot.tree.with_inertials(inertials), robot.loops, robot.actuated, robot.reference
+            robot.name, robot.tree.with_inertials(inertials), robot.loops, robot.actuated, robot.reference, robot.source
         )
         after = verify_closed_loop(modified, configurations)
         changes = _changes(robot, modified)
