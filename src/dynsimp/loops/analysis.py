@@ -175,15 +175,15 @@ def _decimals(expr: sympy.Expr, digits: int = 6) -> sympy.Expr:
 # ---------------------------------------------------------------------------------------------
 
 
-def samples(robot: ClosedLoopRobot, count: int = SAMPLES, spread: float = SPREAD, seed: int = 0):
+def samples(robot: ClosedLoopRobot, count: int = SAMPLES, spread: float = SPREAD, seed: int = 0, *, assembled=False):
     """Random actuated states within ``spread`` of the reference that assemble (the spread is
-    halved until they do); returns ``(Qa, spread)``."""
+    halved until they do); returns ``(Qa, spread)``, and the assembled ``Q`` with ``assembled``."""
     rng = np.random.default_rng(seed)
     for _ in range(6):
         Qa = robot.reference_actuated + rng.uniform(-spread, spread, (count, robot.dof))
         try:
-            robot.assemble(Qa)
-            return Qa, spread
+            Q = robot.assemble(Qa)
+            return (Qa, spread, Q) if assembled else (Qa, spread)
         except ModelError:
             spread /= 2
     raise ModelError("no assembled states near the reference to analyze", field="reference")

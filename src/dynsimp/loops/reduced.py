@@ -51,9 +51,9 @@ def _actuated(robot: ClosedLoopRobot, *arrays, names: tuple[str, ...]) -> tuple[
 class State:
     """An assembled batch: tree configurations ``Q``, closure Jacobian ``J`` and ``G``."""
 
-    def __init__(self, robot: ClosedLoopRobot, Qa: np.ndarray) -> None:
+    def __init__(self, robot: ClosedLoopRobot, Qa: np.ndarray, Q: np.ndarray | None = None) -> None:
         self.robot = robot
-        self.Q = robot.assemble(Qa)
+        self.Q = robot.assemble(Qa) if Q is None else Q  # Q: already assembled
         self.kin = robot.tree.kinematics(self.Q)
         self.J = robot.closure.jacobian(self.Q, self.kin)
         self.G = robot._velocity_map(self.Q, self.J)

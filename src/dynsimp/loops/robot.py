@@ -191,16 +191,17 @@ class ClosedLoopRobot:
         Q = np.repeat(ref[None, :], Qa.shape[0], axis=0)
         start = Q[:, act].copy()
         steps = max(1, int(np.ceil(np.abs(Qa - start).max(initial=0.0) / CONTINUATION_STEP)))
-        orientation = self._orientation(Q)
+        J = self.closure.jacobian(Q)
+        orientation = self._orientation(J)
         for step in range(1, steps + 1):
             target = start + (Qa - start) * (step / steps)
             # predictor: follow the tangent qd = G qd_a
-            G = self._velocity_map(Q)
+            G = self._velocity_map(Q, J)
             previous = Q[:, act].copy()
             Q = Q + np.einsum("nij,nj->ni", G, target - Q[:, act])
             Q[:, act] = target
-            Q = self._newton(Q, final=step == steps)
-            flipped = self._orientation(Q) != orientation
+            Q, J = self._newton(Q, final=step == steps)
+            flipped = self._orientation(J) != orientation
             if np.any(flipped):
                 s = int(np.flatnonzero(flipped)[0])
                 raise ModelError(
@@ -218,22 +219,22 @@ class ClosedLoopRobot:
         U = np.linalg.svd(Jp)[0]
         return U[:, : len(self.passive_index)].T
 
-    def _orientation(self, Q: np.ndarray) -> np.ndarray:
+    def _orientation(self, J: np.ndarray) -> np.ndarray:
         """Sign of ``det(U^T J_p)``: it changes where the path crosses a singularity of ``J_p``."""
-        Jp = self.closure.jacobian(Q)[:, :, self.passive_index]
-        return np.sign(np.linalg.det(self._passive_row_space @ Jp))
+        return np.sign(np.linalg.det(self._passive_row_space @ J[:, :, self.passive_index]))
 
-    def _newton(self, Q: np.ndarray, *, final: bool, iterations: int = 12) -> np.ndarray:
+    def _newton(self, Q: np.ndarray, *, final: bool, iterations: int = 12) -> tuple[np.ndarray, np.ndarray]:
+        """Newton on the passive joints; returns ``Q`` and the closure Jacobian there."""
         act, pas = self.active_index, self.passive_index
         closure = self.closure
         tol = CLOSURE_TOLERANCE * max(1.0, self.length)
         for _ in range(iterations):
             kin = self.tree.kinematics(Q)
             r = closure.residual(Q, kin)
+            J = closure.jacobian(Q, kin)
             if np.abs(r).max() <= tol:
-                return Q
-            Jp = closure.jacobian(Q, kin)[:, :, pas]
-            Q[:, pas] -= _least_squares(Jp, r[:, :, None], self)[:, :, 0]
+                return Q, J
+            Q[:, pas] -= _least_squares(J[:, :, pas], r[:, :, None], self)[:, :, 0]
         r = closure.residual(Q)
         bad = np.abs(r).max(axis=1) > (tol if final else 1e-6 * self.length)
         if np.any(bad):
@@ -243,7 +244,7 @@ class ClosedLoopRobot:
                 f"(closure gap {np.abs(r[s]).max():.3g} m): outside the workspace of the reference's branch",
                 field="q",
             )
-        return Q
+        return Q, closure.jacobian(Q)
 
     def _velocity_map(self, Q: np.ndarray, J: np.ndarray | None = None) -> np.ndarray:
         """``G = dq/dq_a`` ``(N, n, n_a)`` at assembled configurations ``Q``."""

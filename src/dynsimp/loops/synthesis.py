@@ -48,6 +48,7 @@ from ..model import Inertial, ModelError, Robot
 from ..synthesis.program import FREEDOMS, solve_design
 from ..synthesis.requirements import Goal, Requirement, _row_space, parameter_scales
 from .analysis import samples
+from .reduced import State
 from .robot import ClosedLoopRobot
 
 
@@ -179,12 +180,13 @@ class LoopSimplifyResult:
 
 def verify_closed_loop(robot: ClosedLoopRobot, configurations: int = 10_000, seed: int = 1) -> dict:
     """Measured figures over assembled states within the sampled region of the reference."""
-    Qa, spread = samples(robot, configurations, seed=seed)
+    Qa, spread, Q = samples(robot, configurations, seed=seed, assembled=True)
     rng = np.random.default_rng(seed)
     Qd = rng.uniform(-1.0, 1.0, Qa.shape)
-    M = dynamics.gim(robot, Qa)
+    state = State(robot, Qa, Q)  # assembled once for M_r and g_r
+    M = state.project(robot.tree.mass_matrix(state.Q))
+    g = np.einsum("nia,ni->na", state.G, robot.tree.gravity_torques(state.Q))
     C = dynamics.coriolis_matrix(robot, Qa[:500], Qd[:500])
-    g = dynamics.gravity_torques(robot, Qa)
     n = robot.dof
     off = M[:, ~np.eye(n, dtype=bool)] if n > 1 else np.zeros((len(Qa), 1))
     return {
