@@ -205,7 +205,8 @@ def build(out: Path = OUT) -> str:
         "",
         *changes_table(pal_result),
         "",
-        verification_line(pal_result) + " Re-derived symbolically, the design's `M_r` is constant and diagonal (asserted).",
+        verification_line(pal_result)
+        + " Re-derived symbolically, the design's `M_r` is constant and diagonal (asserted).",
         "",
     ]
     # ---- 4. a four-bar-driven elbow
