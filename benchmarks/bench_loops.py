@@ -10,6 +10,8 @@ the tree, the constraint Jacobian from its joint Jacobians, its null space (SciP
 projection ``G^T M G`` (tests/pin_loops.py, built from the model's description only). Medians of
 ``--repeats`` runs; the two results are compared before anything is timed.
 
+It also times ``simplify palletizer --goal decoupled`` (target under 10 s).
+
 Only the section between the ``loops-bench`` markers of docs/benchmarks.md is rewritten.
 """
 
@@ -80,6 +82,21 @@ def main() -> None:
         lines.append(
             f"| {name} | {na} | {n} | {t_ours * 1e3:.1f} | {t_pin * 1e3:.1f} | {t_pin / t_ours:.1f}x | {check:.1e} |"
         )
+    # the synthesis target: simplify palletizer --goal decoupled (in-process: imports and compiled
+    # kernels are warm), including both verifications over 10,000 assembled states
+    from dynsimp.loops.synthesis import simplify_closed_loop
+
+    simplify_closed_loop(dynsimp.models.fivebar(), "decoupled", configurations=100)  # warm
+    start = time.perf_counter()
+    result = simplify_closed_loop(dynsimp.models.palletizer(), "decoupled")
+    t_simplify = time.perf_counter() - start
+    assert result.feasible
+    print(f"simplify palletizer --goal decoupled: {t_simplify:.1f} s")
+    lines += [
+        "",
+        f"`simplify palletizer --goal decoupled` (feasible, verified over 10,000 states twice): "
+        f"{t_simplify:.1f} s in-process (target < 10 s; the command line adds its start-up).",
+    ]
     if not args.no_write:
         write_section("loops-bench", "\n".join(lines))
 
