@@ -1,0 +1,140 @@
+"""Closed-loop simulation: the arm's forward dynamics under a controller, integrated by SciPy.
+
+The state is ``x = (q, qd)`` and ``dx/dt = (qd, FD(q, qd, tau))`` with ``FD`` the engine's
+:func:`~dynsimp.forward_dynamics` and ``tau`` the controller's torque at ``(t, q, qd)``. The
+integrator is ``solve_ivp``'s DOP853 (explicit Runge-Kutta of order 8) with the relative and
+absolute tolerances given (default ``rtol = 1e-10``, ``atol = 1e-12``); the controllers are
+memoryless state feedback, so the torques reported at the output times are re-evaluated there
+exactly. The arm starts on the reference (``q = q_d(0)``, ``qd = qd_d(0)``) unless told otherwise.
+
+Example:
+    >>> import dynsimp
+    >>> from dynsimp.control import make_controller, min_jerk, simulate
+    >>> arm = dynsimp.models.planar2r()
+    >>> run = simulate(arm, make_controller("computed-torque", arm), min_jerk([0, 0], [0.5, 0.5], 0.5))
+    >>> bool(run.peak_error.max() < 1e-7)     # a perfect model tracks to the integration tolerance
+    True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.dynamics import forward_dynamics
+from ..model import Robot
+from .controllers import Controller
+from .trajectory import Trajectory
+
+RTOL = 1e-10
+ATOL = 1e-12
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """One closed-loop run: output times ``t`` (N,), and (N, n) arrays of the state, the
+    reference and the torques."""
+
+    robot: Robot
+    controller: Controller
+    trajectory: Trajectory
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    q_ref: np.ndarray
+    tau: np.ndarray
+    evaluations: int
+
+    @property
+    def error(self) -> np.ndarray:
+        """Tracking error ``q_d - q`` at the output times."""
+        return self.q_ref - self.q
+
+    @property
+    def rms_error(self) -> np.ndarray:
+        """Per-joint root-mean-square tracking error over the run (output times equally spaced)."""
+        return np.sqrt(np.mean(self.error**2, axis=0))
+
+    @property
+    def peak_error(self) -> np.ndarray:
+        return np.abs(self.error).max(axis=0)
+
+    @property
+    def peak_torque(self) -> np.ndarray:
+        return np.abs(self.tau).max(axis=0)
+
+
+def simulate(
+    robot: Robot,
+    controller: Controller,
+    trajectory: Trajectory,
+    duration: float | None = None,
+    q0=None,
+    qd0=None,
+    rtol: float = RTOL,
+    atol: float = ATOL,
+    samples: int | None = None,
+    progress: bool = False,
+) -> SimulationResult:
+    """Integrate the closed loop for ``duration`` seconds (default: the trajectory's).
+
+    ``samples`` output times, equally spaced (default 500 per second, at least 201);
+    ``progress=True`` shows a Rich progress bar on stderr (for long runs).
+    """
+    from scipy.integrate import solve_ivp
+
+    T = float(trajectory.duration if duration is None else duration)
+    if not T > 0:
+        raise ValueError(f"the duration must be positive, got {T}")
+    n = robot.dof
+    q_start, qd_start, _ = trajectory(0.0)
+    q_start = np.asarray(q_start if q0 is None else q0, dtype=float)
+    qd_start = np.asarray(qd_start if qd0 is None else qd0, dtype=float)
+    evaluations = 0
+    bar = _progress(T) if progress else None
+
+    def rhs(t: float, x: np.ndarray) -> np.ndarray:
+        nonlocal evaluations
+        evaluations += 1
+        q, qd = np.ascontiguousarray(x[:n]), np.ascontiguousarray(x[n:])
+        tau = np.ascontiguousarray(controller.torque(q, qd, trajectory(t)), dtype=float)
+        if bar is not None and evaluations % 50 == 0:
+            bar[0].update(bar[1], completed=min(t, T))
+        return np.concatenate([qd, forward_dynamics(robot, q, qd, tau)])
+
+    count = samples if samples is not None else max(201, int(500 * T) + 1)
+    times = np.linspace(0.0, T, count)
+    try:
+        if bar is not None:
+            bar[0].start()
+        solution = solve_ivp(
+            rhs, (0.0, T), np.concatenate([q_start, qd_start]), method="DOP853", t_eval=times, rtol=rtol, atol=atol
+        )
+    finally:
+        if bar is not None:
+            bar[0].update(bar[1], completed=T)
+            bar[0].stop()
+    if not solution.success:
+        raise RuntimeError(f"the integration failed at t = {solution.t[-1]:.4g} s: {solution.message}")
+    q, qd = solution.y[:n].T.copy(), solution.y[n:].T.copy()
+    q_ref, _, _ = trajectory.sample(times)
+    tau = np.array([controller.torque(q[k], qd[k], trajectory(t)) for k, t in enumerate(times)])
+    return SimulationResult(robot, controller, trajectory, times, q, qd, q_ref, tau, evaluations)
+
+
+def _progress(total: float):
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    console = Console(stderr=True)
+    bar = Progress(
+        TextColumn("simulating"),
+        BarColumn(),
+        TextColumn("{task.completed:.2f} / {task.total:.2f} s"),
+        TimeElapsedColumn(),
+        console=console,
+        transient=True,
+        disable=not console.is_terminal,
+    )
+    return bar, bar.add_task("simulate", total=total)

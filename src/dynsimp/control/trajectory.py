@@ -1,0 +1,201 @@
+"""Reference motions for the closed loop: a minimum-jerk move (the default) or a CSV file.
+
+A :class:`Trajectory` gives the desired joint positions, rates and accelerations at any time
+``t``; after its last time it holds the last position at rest.
+
+The minimum-jerk move from ``q0`` to ``q1`` in time ``T`` minimises ``∫ (d³q/dt³)² dt`` with rest
+at both ends (zero rate and acceleration). Its Euler-Lagrange equation ``d⁶q/dt⁶ = 0`` makes it a
+quintic, and the six boundary conditions fix it as ``q0 + (q1 - q0) s(τ)``, ``τ = t/T``, with
+``s(τ) = 10τ³ - 15τ⁴ + 6τ⁵`` (``s(0) = 0``, ``s(1) = 1``, ``s'`` and ``s''`` zero at both ends).
+
+CSV format (one header line, then one row per time sample, comma-separated)::
+
+    t,q1,q2,q3          # or the joint names instead of q1..qn, in the arm's joint order
+    0.0,0.0,0.1,0.2
+    0.5,0.1,0.2,0.3
+    ...
+
+``t`` in seconds, starting at 0 and strictly increasing; one position column per joint (rad or
+m). Lines starting with ``#`` and blank lines are skipped. Rates and accelerations come from a
+cubic spline through the samples with zero end rates (``bc_type="clamped"``), so the reference
+starts and ends at rest and its acceleration is continuous. Anything else (a missing or extra
+column, a value that is not a finite number, a time that does not increase, a position outside
+the joint's limits) is a :class:`~dynsimp.model.ModelError` naming the file, the line and the
+field.
+
+Example:
+    >>> import dynsimp
+    >>> from dynsimp.control.trajectory import min_jerk
+    >>> ref = min_jerk([0.0, 0.0], [1.0, -2.0], duration=2.0)
+    >>> q, qd, qdd = ref(1.0)          # half-way: half the move, the peak rate 15/8 * Δq / T
+    >>> q.tolist(), qd.tolist()
+    ([0.5, -1.0], [0.9375, -1.875])
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..model import ModelError, Robot
+
+State = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A reference motion: ``trajectory(t) -> (q, qd, qdd)``, each ``(n,)``.
+
+    ``name`` is what reports call it (``"min-jerk"`` or the CSV path), ``duration`` its length (s).
+    """
+
+    name: str
+    duration: float
+    evaluate: Callable[[float], State]
+
+    def __call__(self, t: float) -> State:
+        t = float(t)
+        if t <= self.duration:
+            return self.evaluate(max(t, 0.0))
+        q, qd, _ = self.evaluate(self.duration)  # after the end: at rest where it ended
+        return q, np.zeros_like(qd), np.zeros_like(qd)
+
+    def sample(self, times) -> State:
+        """Positions, rates and accelerations at each of ``times``: three ``(N, n)`` arrays."""
+        states = [self(t) for t in np.asarray(times, dtype=float)]
+        return tuple(np.array([s[i] for s in states]) for i in range(3))
+
+
+def min_jerk(q0, q1, duration: float) -> Trajectory:
+    """The minimum-jerk move from rest at ``q0`` to rest at ``q1`` in ``duration`` seconds."""
+    start, delta = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float) - np.asarray(q0, dtype=float)
+    T = float(duration)
+    if not T > 0:
+        raise ValueError(f"the duration must be positive, got {duration}")
+
+    def evaluate(t: float) -> State:
+        s = t / T
+        shape = 10 * s**3 - 15 * s**4 + 6 * s**5
+        rate = (30 * s**2 - 60 * s**3 + 30 * s**4) / T
+        accel = (60 * s - 180 * s**2 + 120 * s**3) / T**2
+        return start + delta * shape, delta * rate, delta * accel
+
+    return Trajectory("min-jerk", T, evaluate)
+
+
+def hold(q, duration: float, name: str = "hold") -> Trajectory:
+    """A constant reference (a step when the arm starts elsewhere)."""
+    target = np.asarray(q, dtype=float)
+    zero = np.zeros_like(target)
+    return Trajectory(name, float(duration), lambda t: (target.copy(), zero.copy(), zero.copy()))
+
+
+def joint_ranges(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """Each joint's range: its limits, or a full turn (revolute) / ±1 m (prismatic) when unlimited
+    (the same ranges the synthesis samples)."""
+    lows, highs = [], []
+    for joint in robot.joints:
+        default = math.pi if joint.is_revolute else 1.0
+        low = joint.limits.lower if joint.limits.lower is not None else -default
+        high = joint.limits.upper if joint.limits.upper is not None else default
+        if high <= low:
+            low, high = -default, default
+        lows.append(low)
+        highs.append(high)
+    return np.array(lows), np.array(highs)
+
+
+def default_motion(robot: Robot, duration: float) -> Trajectory:
+    """The default reference: a minimum-jerk move of every joint from a quarter to three quarters
+    of its range (half the range, centred), so that the arm crosses its workspace.
+
+    Example:
+        >>> import dynsimp
+        >>> ref = default_motion(dynsimp.models.planar2r(), 1.0)
+        >>> ref.name, ref.duration
+        ('min-jerk', 1.0)
+    """
+    low, high = joint_ranges(robot)
+    return min_jerk(low + 0.25 * (high - low), low + 0.75 * (high - low), duration)
+
+
+def load_csv(path, robot: Robot) -> Trajectory:
+    """A reference read from a CSV file (format in the module docstring)."""
+    from scipy.interpolate import CubicSpline
+
+    file = str(path)
+    names = [f"q{k}" for k in range(1, robot.dof + 1)]
+    joint_names = [j.name for j in robot.joints]
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise ModelError(f"cannot read the trajectory: {exc.strerror or exc}", file=file) from None
+    rows = [
+        (number, row)
+        for number, row in enumerate(csv.reader(text.splitlines()), start=1)
+        if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
+    ]
+    if not rows:
+        raise ModelError("the trajectory file is empty; expected a header line t,q1,...,qn", file=file)
+    header_line, header = rows[0]
+    header = [c.strip() for c in header]
+    if header not in (["t", *names], ["t", *joint_names]):
+        raise ModelError(
+            f"line {header_line}: the header must be t,{','.join(names)} (or t and the joint names "
+            f"{','.join(joint_names)}), got {','.join(header)}",
+            file=file,
+            field="header",
+        )
+    low, high = joint_ranges(robot)
+    limited = [j.limits.lower is not None or j.limits.upper is not None for j in robot.joints]
+    samples = []
+    for number, row in rows[1:]:
+        if len(row) != robot.dof + 1:
+            raise ModelError(
+                f"line {number}: {len(row)} values, expected {robot.dof + 1} (t and one per joint)",
+                file=file,
+                field="row",
+            )
+        values = []
+        for column, cell in zip(header, row, strict=True):
+            try:
+                value = float(cell)
+            except ValueError:
+                value = math.nan
+            if not math.isfinite(value):
+                raise ModelError(f"line {number}: {cell.strip()!r} is not a finite number", file=file, field=column)
+            values.append(value)
+        samples.append((number, values))
+    if len(samples) < 2:
+        raise ModelError("the trajectory needs at least two time samples", file=file, field="t")
+    first_line, first = samples[0]
+    if first[0] != 0.0:
+        raise ModelError(f"line {first_line}: the first time must be 0, got {first[0]:g}", file=file, field="t")
+    for (_, before), (number, after) in itertools.pairwise(samples):
+        if not after[0] > before[0]:
+            raise ModelError(
+                f"line {number}: time {after[0]:g} does not increase (previous {before[0]:g})", file=file, field="t"
+            )
+    for number, values in samples:
+        for k, value in enumerate(values[1:]):
+            if limited[k] and not low[k] - 1e-12 <= value <= high[k] + 1e-12:
+                raise ModelError(
+                    f"line {number}: {value:g} is outside the joint's limits [{low[k]:g}, {high[k]:g}]",
+                    file=file,
+                    joint=joint_names[k],
+                    field=header[k + 1],
+                )
+    table = np.array([values for _, values in samples])
+    spline = CubicSpline(table[:, 0], table[:, 1:], bc_type="clamped")
+    rate, accel = spline.derivative(1), spline.derivative(2)
+
+    def evaluate(t: float) -> State:
+        return spline(t), rate(t), accel(t)
+
+    return Trajectory(file, float(table[-1, 0]), evaluate)
