@@ -183,6 +183,35 @@ def simplify(
         print_summary(result, written, console())
 
 
+@app.command()
+@handles_bad_input
+def simulate(
+    model: ModelArg,
+    tip: TipOpt = None,
+    controller: Annotated[
+        str, typer.Option("--controller", help="pd, pd-gravity or computed-torque.")
+    ] = "pd",
+    trajectory: Annotated[
+        str, typer.Option("--trajectory", help="min-jerk, or a CSV file with columns t,q1,...,qn.")
+    ] = "min-jerk",
+    duration: Annotated[
+        float | None, typer.Option("--duration", help="Seconds (default: 2 for min-jerk, the CSV's last time).")
+    ] = None,
+    compare: Annotated[
+        str | None, typer.Option("--compare", help="A second arm (e.g. a design written by simplify).")
+    ] = None,
+    out: Annotated[str | None, typer.Option("--out", help="Write tracking-error and torque plots here.")] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite existing plots in --out.")] = False,
+    as_json: JsonOpt = False,
+) -> None:
+    """Track a reference in closed loop (PD, PD+gravity, computed torque); compare with a design."""
+    from .control.cli import simulate_command
+
+    code = simulate_command(model, tip, controller, trajectory, duration, compare, out, force, as_json)
+    if code:
+        raise typer.Exit(code)
+
+
 def main() -> None:
     """Console-script entry point."""
     app()

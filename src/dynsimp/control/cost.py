@@ -1,0 +1,109 @@
+"""What a controller costs per cycle: the operation count of the code it evaluates and the
+measured time of one call.
+
+The count is the control law's own arithmetic plus, for the model-based controllers, the
+operation count (multiplications, additions, sin/cos, divisions) of the arm's generated code
+(:func:`dynsimp.codegen`) for the model function the law calls:
+
+- ``pd``: ``e = q_d - q``, ``ė = qd_d - qd``, ``Kp e + Kd ė``: ``2n`` multiplications, ``3n``
+  additions, no model;
+- ``pd-gravity``: the same plus ``n`` additions and the generated ``gravity``;
+- ``computed-torque``: the servo acceleration ``qdd_d + Kp e + Kd ė`` (``2n`` multiplications,
+  ``4n`` additions) and the generated inverse dynamics ``id`` at it. With a :class:`ConstantModel`
+  the model is ``M v + g``: ``n²`` multiplications and ``n(n-1)`` additions (``n`` more when
+  ``g`` is not zero).
+
+The generated code of a simplified design drops every term the analysis finds zero, so the count
+shows what simplification buys. The time is the median over repeated calls of the controller's
+``torque`` as the simulator calls it (Python and the compiled engine), in microseconds.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import Robot
+from .controllers import ConstantModel, Controller
+
+MODEL_FUNCTION = {"pd": None, "pd-gravity": "gravity", "computed-torque": "id"}
+
+
+@dataclass(frozen=True)
+class Cost:
+    """Per-cycle cost of a controller: operation counts and the measured time of one call."""
+
+    mul: int
+    add: int
+    trig: int
+    div: int
+    time_us: float
+
+    @property
+    def ops(self) -> int:
+        return self.mul + self.add + self.trig + self.div
+
+
+def law_counts(name: str, n: int) -> dict[str, int]:
+    """Arithmetic of the control law itself, without the model (see the module docstring).
+
+    Example:
+        >>> law_counts("computed-torque", 3)
+        {'mul': 6, 'add': 12, 'trig': 0, 'div': 0}
+    """
+    adds = {"pd": 3 * n, "pd-gravity": 4 * n, "computed-torque": 4 * n}[name]
+    return {"mul": 2 * n, "add": adds, "trig": 0, "div": 0}
+
+
+def model_counts(robot: Robot, controller: Controller) -> dict[str, int]:
+    """Operation counts of the model function the controller evaluates (zero for ``pd``)."""
+    what = MODEL_FUNCTION[controller.name]
+    if what is None:
+        return {"mul": 0, "add": 0, "trig": 0, "div": 0}
+    n = robot.dof
+    if isinstance(controller.model, ConstantModel):
+        if what == "gravity":
+            return {"mul": 0, "add": 0, "trig": 0, "div": 0}  # a constant: nothing to compute
+        extra = n if np.any(controller.model.g) else 0
+        return {"mul": n * n, "add": n * (n - 1) + extra, "trig": 0, "div": 0}
+    return generated_counts(robot, what)
+
+
+def generated_counts(robot: Robot, what: str) -> dict[str, int]:
+    """Operation counts of the generated code of ``what`` (``gravity`` or ``id``) for ``robot``."""
+    from ..codegen import codegen
+
+    generated = codegen(robot, what, "python")
+    functions = generated.functions if hasattr(generated, "functions") else generated["functions"]
+    totals = {"mul": 0, "add": 0, "trig": 0, "div": 0}
+    for function in functions:
+        entry = function if isinstance(function, dict) else vars(function)
+        if entry.get("what") != what:
+            continue
+        for key in totals:
+            totals[key] += int(entry[key])
+    return totals
+
+
+def time_per_call(robot: Robot, controller: Controller, calls: int = 2000, repeats: int = 5) -> float:
+    """Median time of one ``controller.torque`` call in microseconds, at random states."""
+    rng = np.random.default_rng(0)
+    n = robot.dof
+    states = [tuple(np.ascontiguousarray(v) for v in rng.uniform(-1, 1, (5, n))) for _ in range(16)]
+    controller.torque(states[0][0], states[0][1], states[0][2:])  # compile and warm the caches
+    best = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for k in range(calls):
+            q, qd, *reference = states[k % 16]
+            controller.torque(q, qd, reference)
+        best.append((time.perf_counter() - start) / calls)
+    return float(np.median(best) * 1e6)
+
+
+def controller_cost(robot: Robot, controller: Controller) -> Cost:
+    """Operation counts (law plus generated model code) and measured time per call."""
+    law, model = law_counts(controller.name, robot.dof), model_counts(robot, controller)
+    return Cost(**{k: law[k] + model[k] for k in law}, time_us=time_per_call(robot, controller))

@@ -1,0 +1,60 @@
+"""Figures of closed-loop runs: tracking error and joint torque over time, one panel per joint,
+one line per arm (the original and the simplified design on the same reference).
+
+Example:
+    >>> import dynsimp, tempfile, pathlib
+    >>> from dynsimp.control import make_controller, default_motion, simulate
+    >>> arm = dynsimp.models.planar2r()
+    >>> run = simulate(arm, make_controller("pd", arm), default_motion(arm, 0.2))
+    >>> out = pathlib.Path(tempfile.mkdtemp())
+    >>> sorted(p.name for p in save_figures([("planar2r", run)], out))
+    ['torque.png', 'torque.svg', 'tracking_error.png', 'tracking_error.svg']
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .simulate import SimulationResult
+
+FIGURES = ("tracking_error", "torque")
+
+
+def figure_paths(out: Path) -> list[Path]:
+    """The files :func:`save_figures` writes into ``out``."""
+    return [Path(out) / f"{name}.{ext}" for name in FIGURES for ext in ("png", "svg")]
+
+
+def save_figures(runs: list[tuple[str, SimulationResult]], out: Path) -> list[Path]:
+    """Write ``tracking_error`` and ``torque`` as PNG and SVG into ``out``; return the paths."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    first = runs[0][1]
+    n = first.robot.dof
+    written = []
+    for name, label, unit_of in (
+        ("tracking_error", "tracking error", lambda j: "rad" if j.is_revolute else "m"),
+        ("torque", "torque", lambda j: "N·m" if j.is_revolute else "N"),
+    ):
+        fig, axes = plt.subplots(n, 1, figsize=(7.0, 1.6 + 1.5 * n), sharex=True, squeeze=False)
+        for k, (ax, joint) in enumerate(zip(axes[:, 0], first.robot.joints, strict=True)):
+            for arm, run in runs:
+                values = run.error[:, k] if name == "tracking_error" else run.tau[:, k]
+                ax.plot(run.t, values, label=arm, linewidth=1.2)
+            ax.set_ylabel(f"joint {k + 1} [{unit_of(joint)}]")
+            ax.grid(alpha=0.3)
+        axes[0, 0].set_title(f"{label}: {first.controller.name}, {first.trajectory.name} reference")
+        axes[0, 0].legend(loc="best", fontsize="small")
+        axes[-1, 0].set_xlabel("t [s]")
+        fig.tight_layout()
+        for ext in ("png", "svg"):
+            path = out / f"{name}.{ext}"
+            fig.savefig(path, dpi=110)
+            written.append(path)
+        plt.close(fig)
+    return written

@@ -1,0 +1,104 @@
+"""``dynsimp simulate``: the JSON contract, the figures, --compare with a design written by
+``simplify``, and bad input (exit 2, one line naming the file, line and field)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import dynsimp
+from dynsimp.cli import app
+from pin_reference import PinReference
+
+runner = CliRunner()
+ARM_KEYS = {"name", "rms_error", "peak_error", "peak_torque", "controller_ops", "controller_time_us", "pole_spread"}
+
+
+def invoke(*args: str):
+    return runner.invoke(app, list(args))
+
+
+def error_text(result) -> str:
+    try:
+        return result.stderr
+    except ValueError:  # older Click mixes stderr into output
+        return result.output
+
+
+@pytest.fixture(scope="module")
+def design(tmp_path_factory):
+    """saha3 made invariant and balanced by simplify, written as a URDF."""
+    path = tmp_path_factory.mktemp("design") / "saha3-invariant-balanced.urdf"
+    result = dynsimp.simplify(dynsimp.models.saha3(), "invariant,balanced")
+    assert result.feasible
+    result.save(path)
+    return path
+
+
+def test_json_has_exactly_the_documented_fields_and_compares_the_design(design, tmp_path):
+    out = tmp_path / "plots"
+    result = invoke("simulate", "saha3", "--duration", "0.4", "--compare", str(design), "--out", str(out), "--json")
+    assert result.exit_code == 0, error_text(result)
+    data = json.loads(result.stdout)
+    assert set(data) == {"controller", "trajectory", "duration", "arms"}
+    assert (data["controller"], data["trajectory"], data["duration"]) == ("pd", "min-jerk", 0.4)
+    assert len(data["arms"]) == 2
+    for arm in data["arms"]:
+        assert set(arm) == ARM_KEYS
+        assert all(len(arm[key]) == 3 for key in ("rms_error", "peak_error", "peak_torque"))
+        assert all(0 <= rms <= peak for rms, peak in zip(arm["rms_error"], arm["peak_error"], strict=True))
+        assert arm["controller_ops"] == 5 * 3  # PD: 2n multiplications, 3n additions, no model
+        assert arm["controller_time_us"] > 0
+    original, simplified = data["arms"]
+    # The design's GIM diagonal is constant (Pinocchio, here), so its PD poles do not move.
+    ref = PinReference(dynsimp.load(str(design)))
+    diagonals = [np.diagonal(ref.gim(q)) for q in np.random.default_rng(0).uniform(-1.5, 1.5, (20, 3))]
+    assert np.ptp(diagonals, axis=0).max() < 1e-9
+    assert simplified["pole_spread"] < 1e-6 < original["pole_spread"]
+    for name in ("tracking_error", "torque"):
+        assert (out / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert "<svg" in (out / f"{name}.svg").read_text()[:500]
+
+
+def test_existing_plots_are_kept_without_force(tmp_path):
+    (tmp_path / "torque.svg").write_text("mine")
+    result = invoke("simulate", "planar2r", "--duration", "0.1", "--out", str(tmp_path))
+    assert result.exit_code == 2
+    assert "torque.svg exists" in error_text(result)
+    assert (tmp_path / "torque.svg").read_text() == "mine"
+    result = invoke("simulate", "planar2r", "--duration", "0.1", "--out", str(tmp_path), "--force")
+    assert result.exit_code == 0, error_text(result)
+    assert (tmp_path / "torque.svg").read_text() != "mine"
+
+
+def test_a_csv_reference_is_followed_and_a_bad_one_is_exit_2(tmp_path):
+    good = tmp_path / "ref.csv"
+    good.write_text("t,q1,q2\n0,0,0\n0.2,0.1,0.1\n0.4,0.2,0.0\n")
+    result = invoke("simulate", "planar2r", "--trajectory", str(good), "--json")
+    assert result.exit_code == 0, error_text(result)
+    data = json.loads(result.stdout)
+    assert data["trajectory"] == str(good) and data["duration"] == 0.4
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,q1,q2\n0,0,0\n0.2,0.1,x\n")
+    result = invoke("simulate", "planar2r", "--trajectory", str(bad))
+    assert result.exit_code == 2
+    message = error_text(result).strip()
+    assert message.count("\n") == 0
+    assert str(bad) in message and "line 3" in message and "q2" in message
+
+
+@pytest.mark.parametrize(
+    ("args", "piece"),
+    [
+        (["--controller", "lqr"], "--controller must be one of"),
+        (["--duration", "0"], "--duration must be positive"),
+        (["--compare", "planar2r"], "joints"),
+    ],
+)
+def test_bad_options_are_exit_2(args, piece):
+    result = invoke("simulate", "saha3", *args)
+    assert result.exit_code == 2
+    assert piece in error_text(result)
