@@ -42,10 +42,9 @@ def simulate_command(
 ) -> int:
     """Run the closed loop on the arm (and the ``compare`` arm), print, write figures."""
     from ..io import load
-    from .controllers import CONTROLLERS, make_controller, pole_spread
-    from .cost import controller_cost
+    from .controllers import CONTROLLERS
     from .plots import figure_paths, save_figures
-    from .simulate import ATOL, RTOL, simulate
+    from .simulate import ATOL, RTOL
     from .trajectory import default_motion, load_csv
 
     if controller not in CONTROLLERS:
@@ -72,11 +71,26 @@ def simulate_command(
     else:
         reference = load_csv(trajectory, robot)
     T = duration or reference.duration
-    show_progress = not as_json
+    result, runs = compare_arms(arms, controller, reference, T, progress=not as_json)
+    written = save_figures(runs, Path(out)) if out is not None else []
+    if as_json:
+        sys.stdout.write(json.dumps(result) + "\n")
+        return 0
+    _print_tables(result, runs, RTOL, ATOL, written)
+    return 0
+
+
+def compare_arms(arms, controller: str, reference, duration: float, progress: bool = False):
+    """Run ``controller`` (tuned for each arm) along ``reference`` on each ``(label, robot)`` of
+    ``arms``; return the JSON object of the module docstring and the ``(label, run)`` pairs."""
+    from .controllers import make_controller, pole_spread
+    from .cost import controller_cost
+    from .simulate import simulate
+
     runs, rows = [], []
     for label, arm in arms:
         law = make_controller(controller, arm)
-        run = simulate(arm, law, reference, duration=T, progress=show_progress)
+        run = simulate(arm, law, reference, duration=duration, progress=progress)
         cost = controller_cost(arm, law)
         runs.append((label, run))
         rows.append(
@@ -90,13 +104,8 @@ def simulate_command(
                 "pole_spread": float(pole_spread(arm, law)),
             }
         )
-    written = save_figures(runs, Path(out)) if out is not None else []
-    result = {"controller": controller, "trajectory": reference.name, "duration": float(T), "arms": rows}
-    if as_json:
-        sys.stdout.write(json.dumps(result) + "\n")
-        return 0
-    _print_tables(result, runs, RTOL, ATOL, written)
-    return 0
+    result = {"controller": controller, "trajectory": reference.name, "duration": float(duration), "arms": rows}
+    return result, runs
 
 
 def _print_tables(result: dict, runs, rtol: float, atol: float, written) -> None:
