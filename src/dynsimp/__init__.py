@@ -39,6 +39,7 @@ _EXPORTS = {
     "denoc_matrices": "dynsimp.core.denoc",
     "analyze": "dynsimp.analysis",
     "simplify": "dynsimp.synthesis",
+    "codegen": "dynsimp.codegen",
 }
 _SUBMODULES = {"models", "core", "io", "analysis", "model", "synthesis"}
 
@@ -58,6 +59,7 @@ def __getattr__(name: str) -> Any:
 
 if TYPE_CHECKING:  # for type checkers and IDEs
     from . import analysis, core, io, model, models, synthesis  # noqa: F401
+    from .codegen import codegen  # noqa: F401
     from .core.denoc import denoc_matrices  # noqa: F401
     from .core.dynamics import (  # noqa: F401
         coriolis_matrix,

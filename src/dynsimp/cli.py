@@ -183,6 +183,33 @@ def simplify(
         print_summary(result, written, console())
 
 
+@app.command()
+@handles_bad_input
+def codegen(
+    model: ModelArg,
+    what: Annotated[
+        str, typer.Option("--what", help="Comma-separated: gim, gravity, id, fd, coriolis.")
+    ] = "gim,gravity,id,fd,coriolis",
+    lang: Annotated[str, typer.Option("--lang", help="c or python.")] = "c",
+    tip: TipOpt = None,
+    prefix: Annotated[
+        str | None, typer.Option("--prefix", help="C name prefix. Default: the robot's name as a C identifier.")
+    ] = None,
+    out: Annotated[str | None, typer.Option("--out", help="Directory for the files. Default: here.")] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite existing files.")] = False,
+    as_json: JsonOpt = False,
+    count_only: Annotated[
+        bool, typer.Option("--count-only", help="Write nothing; print only the operation counts.")
+    ] = False,
+) -> None:
+    """Straight-line C or Python dynamics specialized to the arm, with operation counts."""
+    from .codegen.cli import codegen_command
+
+    code = codegen_command(model, tip, what, lang, prefix, out, force, as_json, count_only)
+    if code:
+        raise typer.Exit(code)
+
+
 def main() -> None:
     """Console-script entry point."""
     app()

@@ -1,0 +1,222 @@
+"""``dynsimp.codegen(robot, what, lang)``: straight-line dynamics code specialized to one arm.
+
+The result is stable API (other features read its counts):
+
+* ``Generated.functions`` -- one :class:`FunctionCount` per generated function, in the order
+  asked, each with ``name`` (the C or Python function name), ``what`` (``gim``, ``gravity``,
+  ``id``, ``fd``, ``coriolis``), ``mul``, ``add``, ``trig``, ``div`` (operations per state) and
+  ``form`` (which derivation was cheapest: see :mod:`dynsimp.codegen.forms`);
+* ``Generated.function(what)`` -- the count of one of them; ``Generated.files`` -- ``{file name:
+  text}``; ``Generated.write(directory, force=False)``; ``Generated.to_dict()`` -- the JSON of
+  ``dynsimp codegen --json``; ``Generated.model`` -- the robot the code describes exactly (the
+  input with its angles snapped as the analysis snaps them).
+
+Example:
+    >>> import dynsimp
+    >>> code = dynsimp.codegen(dynsimp.models.planar2r(), "gim,id", "python")
+    >>> [(f.name, f.what) for f in code.functions]
+    [('gim', 'gim'), ('inverse_dynamics', 'id')]
+    >>> code.function("gim").trig   # cos(q2), as the analysis says i_11, i_21 depend on q2 only
+    1
+"""
+
+from __future__ import annotations
+
+import keyword
+import re
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from ..model import ModelError, Robot
+from .c import c_files
+from .forms import ArmGraph
+from .program import FUNCTIONS, Program
+from .python import python_module
+
+WHATS = tuple(FUNCTIONS)
+LANGS = ("c", "python")
+
+
+@dataclass(frozen=True)
+class FunctionCount:
+    """Operations of one generated function per state (sign changes are free)."""
+
+    name: str
+    what: str
+    mul: int
+    add: int
+    trig: int
+    div: int
+    form: str = "recursive"
+
+    @property
+    def total(self) -> int:
+        """``mul + add + trig + div``."""
+        return self.mul + self.add + self.trig + self.div
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d.pop("form")
+        return d
+
+
+@dataclass
+class Generated:
+    """Generated code and its operation counts (see the module docstring)."""
+
+    robot: str
+    lang: str
+    prefix: str
+    files: dict[str, str]
+    functions: list[FunctionCount]
+    model: Robot
+    programs: list[Program] = field(default_factory=list, repr=False)
+
+    def function(self, what: str) -> FunctionCount:
+        for f in self.functions:
+            if f.what == what:
+                return f
+        raise KeyError(f"{what!r} was not generated (generated: {', '.join(f.what for f in self.functions)})")
+
+    def write(self, directory: str | Path, force: bool = False) -> list[Path]:
+        """Write the files into ``directory``; an existing file is kept unless ``force``."""
+        out = Path(directory)
+        paths = [out / name for name in self.files]
+        existing = [str(p) for p in paths if p.exists()]
+        if existing and not force:
+            raise FileExistsError(f"{', '.join(existing)} already exist; add --force to overwrite")
+        out.mkdir(parents=True, exist_ok=True)
+        for path in paths:
+            path.write_text(self.files[path.name])
+        return paths
+
+    def verify(self, states: int = 100, seed: int = 0) -> dict[str, float]:
+        """Largest deviation, per ``what``, of the generated expressions (run as the generated
+        NumPy code) from dynsimp's engine on :attr:`model` over random states, relative to the
+        batch's scale of that quantity: the largest GIM entry for ``gim``, the largest
+        inverse-dynamics torque at the same states for ``gravity``, ``id`` (and divided by the
+        largest rate for ``coriolis``), the largest acceleration for ``fd``.
+
+        Example:
+            >>> import dynsimp
+            >>> code = dynsimp.codegen(dynsimp.models.planar2r(), "id", "c")
+            >>> code.verify()["id"] < 1e-12
+            True
+        """
+        import numpy as np
+
+        from ..core import dynamics as D
+
+        namespace: dict = {}
+        exec(compile(python_module(self.programs, self.robot, self.model.dof), "<generated>", "exec"), namespace)
+        rng = np.random.default_rng(seed)
+        q, qd, x = rng.uniform(-np.pi, np.pi, (3, states, self.model.dof))
+        m = self.model
+        torque = np.abs(D.inverse_dynamics(m, q, qd, x)).max()
+        engine = {
+            "gim": lambda: (namespace["gim"](q), D.gim(m, q), None),
+            "gravity": lambda: (namespace["gravity"](q), D.gravity_torques(m, q), torque),
+            "id": lambda: (namespace["inverse_dynamics"](q, qd, x), D.inverse_dynamics(m, q, qd, x), torque),
+            "fd": lambda: (namespace["forward_dynamics"](q, qd, x), D.forward_dynamics(m, q, qd, x), None),
+            "coriolis": lambda: (namespace["coriolis"](q, qd), D.coriolis_matrix(m, q, qd), torque / np.pi),
+        }
+        out = {}
+        for p in self.programs:
+            ours, reference, scale = engine[p.what]()
+            scale = np.abs(reference).max() if scale is None else scale
+            out[p.what] = float(np.abs(ours - reference).max() / max(scale, 1e-300))
+        return out
+
+    def to_dict(self, files: list[str] | None = None) -> dict:
+        """``{"robot", "lang", "files", "functions": [{"name", "what", "mul", "add", "trig", "div"}]}``."""
+        return {
+            "robot": self.robot,
+            "lang": self.lang,
+            "files": list(self.files) if files is None else files,
+            "functions": [f.to_dict() for f in self.functions],
+        }
+
+
+def parse_what(what: str | list[str] | tuple[str, ...]) -> list[str]:
+    """Validated ``what`` names in the order given (a comma-separated string or a list)."""
+    items = [w.strip().lower() for w in (what.split(",") if isinstance(what, str) else what)]
+    items = [w for w in items if w]
+    bad = [w for w in items if w not in FUNCTIONS]
+    if bad or not items:
+        raise ValueError(f"--what: unknown {', '.join(map(repr, bad)) or 'empty list'}; choose from "
+                         f"{', '.join(WHATS)}")
+    return list(dict.fromkeys(items))
+
+
+def c_identifier(name: str) -> str:
+    """A robot name made a C identifier.
+
+    Example:
+        >>> c_identifier("ur5-robot 2"), c_identifier("7dof")
+        ('ur5_robot_2', 'arm_7dof')
+    """
+    text = re.sub(r"\W", "_", name, flags=re.ASCII).strip("_") or "arm"
+    return f"arm_{text}" if text[0].isdigit() else text
+
+
+def codegen(robot: Robot, what: str | list[str] | tuple[str, ...] = WHATS, lang: str = "c",
+            prefix: str | None = None) -> Generated:
+    """Generate straight-line code of ``what`` (``gim``, ``gravity``, ``id``, ``fd``,
+    ``coriolis``) for ``robot`` in ``lang`` (``"c"`` or ``"python"``).
+
+    The arm's numbers are folded in, products with structural zeros dropped and common
+    subexpressions shared; terms the analysis classes as negligible are dropped (see
+    :mod:`dynsimp.codegen.forms`). ``prefix`` (C only) starts every C name; default: the
+    robot's name made a C identifier.
+
+    Example:
+        >>> import dynsimp
+        >>> code = dynsimp.codegen(dynsimp.models.saha3(), ["gravity"], "c", prefix="saha")
+        >>> sorted(code.files)
+        ['saha.h', 'saha_gravity.c']
+    """
+    items = parse_what(what)
+    if lang not in LANGS:
+        raise ValueError(f"--lang: unknown {lang!r}; choose from {', '.join(LANGS)}")
+    prefix = c_identifier(robot.name) if prefix is None else prefix
+    if not re.fullmatch(r"[A-Za-z_]\w*", prefix, flags=re.ASCII) or keyword.iskeyword(prefix):
+        raise ValueError(f"--prefix: {prefix!r} is not a C identifier")
+    arm = ArmGraph(robot)
+    programs = [_program(arm, w) for w in items]
+    n = robot.dof
+    if lang == "c":
+        files = c_files(programs, prefix, robot.name, n)
+        names = [f"{prefix}_{p.function}" for p in programs]
+    else:
+        files = {f"{prefix}.py": python_module(programs, robot.name, n)}
+        names = [p.function for p in programs]
+    functions = [FunctionCount(name, p.what, **p.counts, form=p.form) for name, p in zip(names, programs, strict=True)]
+    return Generated(robot.name, lang, prefix, files, functions, described_model(robot), programs)
+
+
+def _program(arm: ArmGraph, what: str) -> Program:
+    n, g = arm.n, arm.g
+    if what == "gim":
+        M = arm.gim
+        return Program(what, g, ("q",), "M", (n, n), [x for row in M for x in row], arm.form_of("gim"))
+    if what == "gravity":
+        return Program(what, g, ("q",), "g", (n,), arm.gravity, arm.form_of("gravity"))
+    if what == "id":
+        return Program(what, g, ("q", "qd", "qdd"), "tau", (n,), arm.inverse_dynamics(), arm.form_of("id"))
+    if what == "fd":
+        try:
+            qdd = arm.forward_dynamics()
+        except ModelError as exc:
+            raise (exc.located(arm.robot.source.file) if arm.robot.source else exc) from None
+        return Program(what, g, ("q", "qd", "tau"), "qdd", (n,), qdd, arm.form_of("fd"))
+    C = arm.coriolis()
+    return Program(what, g, ("q", "qd"), "C", (n, n), [x for row in C for x in row], arm.form_of("coriolis"))
+
+
+def described_model(robot: Robot) -> Robot:
+    """``robot`` with the angles the analysis snaps to multiples of ``pi/12`` made exact: the
+    model that the generated code computes (to rounding)."""
+    from ..analysis.derive import _Builder, snapped_robot
+
+    snapped = tuple(_Builder(robot, ()).snapped)
+    return snapped_robot(robot, snapped) if snapped else robot
