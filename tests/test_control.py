@@ -224,3 +224,26 @@ def test_csv_position_outside_the_joint_limits_names_the_joint(tmp_path):
     file = write(tmp_path / "far.csv", "t,q1,q2,q3\n0,0,0,0\n1,0,2.5,0\n")
     with pytest.raises(ModelError, match=r"joint joint2: q2: line 3: 2.5 is outside"):
         load_csv(file, arm)
+
+
+def test_controller_cost_of_a_decoupled_balanced_design_is_the_law_and_a_diagonal_product():
+    from dynsimp.control.cost import controller_cost
+
+    robot, n = perpendicular_arm(), 2
+    # By hand: the servo acceleration v = qdd_d + Kp e + Kd ė takes 2n multiplications and 4n
+    # additions; the design's inverse dynamics is M v with M constant and diagonal (n products);
+    # its gravity is zero, so PD + gravity costs the PD law and the n additions of a zero vector.
+    assert controller_cost(robot, make_controller("computed-torque", robot)).ops == 2 * n + 4 * n + n
+    assert controller_cost(robot, make_controller("pd-gravity", robot)).ops == 2 * n + 4 * n
+    assert controller_cost(robot, make_controller("pd", robot)).ops == 2 * n + 3 * n
+    original = dynsimp.models.saha3()
+    assert controller_cost(original, make_controller("computed-torque", original)).trig > 0  # cos, sin of q
+
+
+def test_computed_torque_on_the_generated_code_tracks_the_engine_plant():
+    from dynsimp.control.cost import GeneratedModel
+
+    robot = dynsimp.models.saha3()
+    controller = make_controller("computed-torque", robot, model=GeneratedModel(robot))
+    run = simulate(robot, controller, default_motion(robot, 0.3), samples=61)
+    assert run.peak_error.max() < TIGHT

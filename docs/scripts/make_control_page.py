@@ -25,6 +25,7 @@ import dynsimp
 from dynsimp.control import make_controller, simulate
 from dynsimp.control.cli import compare_arms
 from dynsimp.control.controllers import CONTROLLERS
+from dynsimp.control.cost import generated_counts
 from dynsimp.control.plots import save_figures
 from dynsimp.control.trajectory import default_motion
 
@@ -95,6 +96,7 @@ def arm_section(
     assert ct_design["controller_ops"] <= law + n * n + n * (n - 1)  # M v with a constant M
     pdg_original, pdg_design = measured["pd-gravity"]["arms"]
     assert pdg_design["controller_ops"] <= pd_design["controller_ops"] + n  # nothing to compute for g = 0
+    assert sum(generated_counts(design, "gravity").values()) == 0  # the generated gravity code is empty
     assert pdg_design["controller_ops"] < pdg_original["controller_ops"]
     # On the balanced design, gravity compensation adds nothing: the two runs coincide.
     runs = {}

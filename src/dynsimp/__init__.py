@@ -42,6 +42,7 @@ _EXPORTS = {
     "codegen": "dynsimp.codegen",
 }
 _SUBMODULES = {"models", "core", "io", "analysis", "model", "synthesis"}
+_SUBMODULES |= {"control"}  # dynsimp.control: controllers and closed-loop simulation
 
 __all__ = sorted([*_EXPORTS, *_SUBMODULES])
 

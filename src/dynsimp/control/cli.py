@@ -144,7 +144,8 @@ def _print_tables(result: dict, runs, rtol: float, atol: float, written) -> None
     console.print(
         f"How measured: solve_ivp DOP853 (rtol {rtol:g}, atol {atol:g}) on the engine's forward dynamics, "
         f"errors at {len(first.t)} equally spaced times; ops = the control law plus the generated code of the model "
-        "it evaluates (dynsimp.codegen); time = median of 5×2000 calls; pole spread = the largest diameter of a "
+        "it evaluates (dynsimp.codegen); time = median of 5×2000 calls, the model run as that generated NumPy code; "
+        "pole spread = the largest diameter of a "
         "joint's PD poles over the GIM diagonal's range (2000 configurations), in units of ω."
     )
     for path in written:

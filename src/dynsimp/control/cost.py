@@ -15,7 +15,8 @@ operation count (multiplications, additions, sin/cos, divisions) of the arm's ge
 
 The generated code of a simplified design drops every term the analysis finds zero, so the count
 shows what simplification buys. The time is the median over repeated calls of the controller's
-``torque`` as the simulator calls it (Python and the compiled engine), in microseconds.
+``torque``, its model evaluated by that generated NumPy code (:class:`GeneratedModel`), in
+microseconds. (This module is the one place where control uses code generation.)
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import Robot
-from .controllers import ConstantModel, Controller
+from .controllers import ConstantModel, Controller, FullModel
 
 MODEL_FUNCTION = {"pd": None, "pd-gravity": "gravity", "computed-torque": "id"}
 
@@ -75,16 +76,40 @@ def generated_counts(robot: Robot, what: str) -> dict[str, int]:
     """Operation counts of the generated code of ``what`` (``gravity`` or ``id``) for ``robot``."""
     from ..codegen import codegen
 
-    generated = codegen(robot, what, "python")
-    functions = generated.functions if hasattr(generated, "functions") else generated["functions"]
-    totals = {"mul": 0, "add": 0, "trig": 0, "div": 0}
-    for function in functions:
-        entry = function if isinstance(function, dict) else vars(function)
-        if entry.get("what") != what:
-            continue
-        for key in totals:
-            totals[key] += int(entry[key])
-    return totals
+    count = codegen(robot, what, "python").function(what)
+    return {"mul": count.mul, "add": count.add, "trig": count.trig, "div": count.div}
+
+
+class GeneratedModel:
+    """The arm's full model evaluated by its generated NumPy code (``dynsimp.codegen``), the code
+    whose operations :func:`generated_counts` counts: what the cost per cycle is timed on.
+
+    Example:
+        >>> import numpy as np, dynsimp
+        >>> arm = dynsimp.models.planar2r()
+        >>> q = np.array([0.1, 0.2])
+        >>> bool(np.allclose(GeneratedModel(arm).gravity(q), dynsimp.gravity_torques(arm, q)))
+        True
+    """
+
+    kind = "generated"
+
+    def __init__(self, robot: Robot) -> None:
+        from ..codegen import codegen
+
+        code = codegen(robot, "gim,gravity,id", "python")
+        (text,) = code.files.values()
+        self._functions: dict = {}
+        exec(compile(text, f"<generated code of {robot.name}>", "exec"), self._functions)
+
+    def gim(self, q: np.ndarray) -> np.ndarray:
+        return self._functions["gim"](q)
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        return self._functions["gravity"](q)
+
+    def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        return self._functions["inverse_dynamics"](q, qd, qdd)
 
 
 def time_per_call(robot: Robot, controller: Controller, calls: int = 2000, repeats: int = 5) -> float:
@@ -104,6 +129,18 @@ def time_per_call(robot: Robot, controller: Controller, calls: int = 2000, repea
 
 
 def controller_cost(robot: Robot, controller: Controller) -> Cost:
-    """Operation counts (law plus generated model code) and measured time per call."""
+    """Operation counts (law plus generated model code) and measured time per call, the full
+    model evaluated by the generated code those counts describe.
+
+    Example:
+        >>> import dynsimp
+        >>> from dynsimp.control import make_controller
+        >>> arm = dynsimp.models.planar2r()
+        >>> controller_cost(arm, make_controller("pd", arm)).ops   # 2n multiplications, 3n additions
+        10
+    """
     law, model = law_counts(controller.name, robot.dof), model_counts(robot, controller)
-    return Cost(**{k: law[k] + model[k] for k in law}, time_us=time_per_call(robot, controller))
+    timed = controller
+    if isinstance(controller.model, FullModel):
+        timed = Controller(controller.name, controller.gains, GeneratedModel(controller.model.robot))
+    return Cost(**{k: law[k] + model[k] for k in law}, time_us=time_per_call(robot, timed))
