@@ -102,3 +102,24 @@ def test_bad_options_are_exit_2(args, piece):
     result = invoke("simulate", "saha3", *args)
     assert result.exit_code == 2
     assert piece in error_text(result)
+
+
+def test_computed_torque_is_cheaper_on_the_design_and_both_track(design):
+    result = invoke("simulate", "saha3", "--controller", "computed-torque", "--duration", "0.3",
+                    "--compare", str(design), "--json")
+    assert result.exit_code == 0, error_text(result)
+    original, simplified = json.loads(result.stdout)["arms"]
+    for arm in (original, simplified):
+        assert max(arm["peak_error"]) < 1e-7  # the arm's own model: tracks to integration tolerance
+        assert arm["pole_spread"] == 0.0
+    n = 3
+    # The design's inverse dynamics is M v with a constant M: at most n^2 products and n(n-1) sums,
+    # after the servo law's 2n products and 4n sums.
+    assert simplified["controller_ops"] <= 2 * n + 4 * n + n * n + n * (n - 1) < original["controller_ops"]
+
+
+def test_tables_say_how_each_figure_was_measured():
+    result = invoke("simulate", "planar2r", "--controller", "pd-gravity", "--duration", "0.2")
+    assert result.exit_code == 0, error_text(result)
+    for piece in ("tracking per joint", "per arm", "How measured", "DOP853", "rtol 1e-10", "dynsimp.codegen"):
+        assert piece in result.stdout
