@@ -14,7 +14,10 @@ DOCS = Path(__file__).resolve().parents[1] / "docs"
 SCRIPT = DOCS / "scripts" / "make_control_page.py"
 
 
-def test_the_control_page_builds_and_its_claims_hold(tmp_path):
+def test_the_control_page_builds_and_its_claims_hold(tmp_path, monkeypatch):
+    import dynsimp.control.cost
+
+    monkeypatch.setattr(dynsimp.control.cost, "TIMED_CALLS", 50)  # no claim rests on the times
     erd_path("ur_description/urdf/ur5_robot.urdf")  # skips when example-robot-data is missing
     spec = importlib.util.spec_from_file_location("make_control_page", SCRIPT)
     module = importlib.util.module_from_spec(spec)
@@ -25,6 +28,7 @@ def test_the_control_page_builds_and_its_claims_hold(tmp_path):
     text = page.read_text()
     assert "## The seed arm: saha3" in text and "## A real arm: UR5's major axes" in text
     linked = re.findall(r"\]\((figures/control/[^)]+\.png)\)", text)
-    assert len(linked) == 4
+    assert "## A decoupled design: the same PD response everywhere" in text
+    assert len(linked) == 5
     for name in linked:
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -14,6 +14,7 @@ into other paths (the test uses it).
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import sys
@@ -143,6 +144,98 @@ def arm_section(
     return measured
 
 
+def shoulder2r() -> dynsimp.Robot:
+    """A 2-joint shoulder: a vertical joint 1 and a horizontal joint 2 whose axes intersect
+    (standard DH, alpha_1 = 90 deg), link 2 a rod with its mass centre half-way along it. Its
+    architecture allows a decoupled, balanced design (the axes are perpendicular, not parallel)."""
+    from dynsimp.model import DHRow, Inertial, Joint, Limits, Link
+
+    limits = Limits(-math.pi, math.pi, 2.0, 50.0)
+    joints = (
+        Joint("j1", "revolute", dh=DHRow(a=0.0, alpha=math.pi / 2, b=0.3), limits=limits),
+        Joint("j2", "revolute", dh=DHRow(a=0.4, alpha=0.0, b=0.0), limits=limits),
+    )
+    links = (
+        Link("l1", Inertial(3.0, (0.0, -0.15, 0.0), (0.03, 0.005, 0.03, 0.0, 0.0, 0.0))),
+        Link("l2", Inertial(2.0, (-0.2, 0.0, 0.0), (0.002, 0.03, 0.03, 0.0, 0.0, 0.0))),
+    )
+    return dynsimp.Robot("shoulder2r", joints, links, convention="standard")
+
+
+def decoupled_section(figures_dir: Path, page_dir: Path, lines: list[str]) -> None:
+    """PD step responses from several starts: identical on a decoupled, balanced design."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from dynsimp.control import hold
+
+    robot = shoulder2r()
+    result = dynsimp.simplify(robot, "decoupled,balanced")
+    assert result.feasible and result.verification.meets(result.goal)
+    design = result.modified
+    link2 = design.links[1].inertial
+    assert np.allclose(link2.com, (-0.4, 0.0, 0.0), atol=1e-9)  # the joint-2 origin, on both axes
+    assert abs(link2.inertia[0] - link2.inertia[1]) < 1e-9 and np.allclose(link2.inertia[3:], 0.0, atol=1e-9)
+    rng = np.random.default_rng(0)
+    for other in (dynsimp.models.saha3(), ur5_major_axes()):  # joints 2 and 3 parallel everywhere
+        for q in rng.uniform(-np.pi, np.pi, (20, 3)):
+            axes = dynsimp.denoc_matrices(other, q).axes
+            assert np.linalg.norm(np.cross(axes[1], axes[2])) < 1e-9
+    omega, step, T = 20.0, np.array([0.3, -0.2]), 0.5
+    starts = np.array([[0.0, 0.0], [1.0, 1.2], [-2.0, -0.8], [2.5, 2.0]])
+    responses = {}
+    for label, arm in (("original", robot), ("decoupled, balanced design", design)):
+        pd = make_controller("pd", arm, omega=omega)
+        responses[label] = [
+            simulate(arm, pd, hold(q0 + step, T), q0=q0, qd0=np.zeros(2), samples=201) for q0 in starts
+        ]
+    t = responses["original"][0].t
+    closed_form = step[None, :] * ((1 + omega * t) * np.exp(-omega * t))[:, None]
+    design_runs, original_runs = responses["decoupled, balanced design"], responses["original"]
+    design_gap = max(float(np.abs(run.error - closed_form).max()) for run in design_runs)
+    original_gap = max(float(np.abs(run.error - original_runs[0].error).max()) for run in original_runs)
+    assert design_gap < TRACKS and original_gap > 1e-3, (design_gap, original_gap)
+    lines += [
+        "## A decoupled design: the same PD response everywhere\n",
+        "saha3 and UR5 have parallel axes (joints 2 and 3, at every configuration), and two parallel revolute "
+        "axes never give a zero coupling element, so no design of theirs is decoupled. A "
+        "shoulder with perpendicular, intersecting axes can be: `shoulder2r` (built in the script: a "
+        "vertical joint 1, a horizontal joint 2, link 2 a rod) and its `simplify --goal decoupled,balanced` "
+        "design (link 2's mass centre moved onto the axes' intersection, its inertia made symmetric about "
+        "joint 2). A PD step of "
+        f"({step[0]:g}, {step[1]:g}) rad from {len(starts)} starting configurations, gains critically damped "
+        f"at ω = {omega:g} rad/s for the nominal inertia (asserted):\n",
+        f"- on the design every response equals the closed form `e(t) = Δ (1 + ωt) e^(−ωt)` of a "
+        f"critically damped joint, wherever it starts (largest difference {design_gap:.1e} rad);",
+        f"- on the original the responses depend on where the arm starts (they differ by up to "
+        f"{original_gap:.3g} rad): coupling, a changing inertia and gravity.",
+        "",
+    ]
+    fig, axes = plt.subplots(2, 2, figsize=(9.0, 5.0), sharex=True)
+    for col, label in enumerate(("original", "decoupled, balanced design")):
+        for j in range(2):
+            ax = axes[j, col]
+            for q0, run in zip(starts, responses[label], strict=True):
+                ax.plot(run.t, run.error[:, j], label=f"from q = ({q0[0]:g}, {q0[1]:g})", linewidth=1.2)
+            ax.plot(t, closed_form[:, j], "k:", label="closed form", linewidth=1.0)
+            ax.set_title(f"{label}, joint {j + 1}", fontsize="medium")
+            ax.set_ylabel("error [rad]")
+            ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize="x-small")
+    for ax in axes[1]:
+        ax.set_xlabel("t [s]")
+    fig.tight_layout()
+    out = figures_dir / "shoulder2r"
+    out.mkdir(parents=True, exist_ok=True)
+    for ext in ("png", "svg"):
+        fig.savefig(out / f"step_responses.{ext}", dpi=110)
+    plt.close(fig)
+    rel = Path(os.path.relpath(out, page_dir)).as_posix()
+    lines.append(f"![PD step responses from four starts, original and decoupled design]({rel}/step_responses.png)\n")
+
+
 def build(page: Path = PAGE, figures_dir: Path = FIGURES) -> list[str]:
     """Rewrite the generated part of ``page`` and the figures; every claim is asserted."""
     lines: list[str] = []
@@ -164,6 +257,7 @@ def build(page: Path = PAGE, figures_dir: Path = FIGURES) -> list[str]:
         page.parent,
         lines,
     )
+    decoupled_section(figures_dir, page.parent, lines)
     text = page.read_text() if page.exists() else f"{BEGIN}\n{END}\n"
     generated = "\n".join([BEGIN, *lines, END])
     text = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: generated, text, flags=re.S)

@@ -30,6 +30,7 @@ from ..model import Robot
 from .controllers import ConstantModel, Controller, FullModel
 
 MODEL_FUNCTION = {"pd": None, "pd-gravity": "gravity", "computed-torque": "id"}
+TIMED_CALLS, TIMED_REPEATS = 2000, 5  # calls per timing, timings (the median is reported)
 
 
 @dataclass(frozen=True)
@@ -112,8 +113,10 @@ class GeneratedModel:
         return self._functions["inverse_dynamics"](q, qd, qdd)
 
 
-def time_per_call(robot: Robot, controller: Controller, calls: int = 2000, repeats: int = 5) -> float:
-    """Median time of one ``controller.torque`` call in microseconds, at random states."""
+def time_per_call(robot: Robot, controller: Controller, calls: int | None = None, repeats: int | None = None) -> float:
+    """Median time of one ``controller.torque`` call in microseconds, at random states
+    (``calls`` and ``repeats`` default to :data:`TIMED_CALLS` and :data:`TIMED_REPEATS`)."""
+    calls, repeats = calls or TIMED_CALLS, repeats or TIMED_REPEATS
     rng = np.random.default_rng(0)
     n = robot.dof
     states = [tuple(np.ascontiguousarray(v) for v in rng.uniform(-1, 1, (5, n))) for _ in range(16)]
