@@ -87,9 +87,14 @@ def built(tmp_path_factory):
     return get
 
 
-def _states(n: int, count: int = 40, seed: int = 3):
+def _states(n: int, count: int = 43, seed: int = 3):
+    """Random states: 5 blocks of the C batch's 8 lanes and 3 states left over; one angle of
+    the second block is beyond the lanes' polynomial range (that block uses the C library)."""
     rng = np.random.default_rng(seed)
-    return rng.uniform(-np.pi, np.pi, (3, count, n))
+    q, qd, x = rng.uniform(-np.pi, np.pi, (3, count, n))
+    if count > 10:
+        q[9, 0] = 3.0e5 + 0.25
+    return q, qd, x
 
 
 def _close(ours: np.ndarray, reference: np.ndarray, scale: float, tolerance: float = TOLERANCE) -> None:

@@ -31,47 +31,145 @@ def signature(program: Program, prefix: str, batch: bool = False) -> str:
     return f"void {name}({args}, double *{program.output})"
 
 
-def _operand(program: Program, i: int) -> str:
+def _operand(program: Program, i: int, lanes: bool = False) -> str:
     g = program.graph
     if g.ops[i] == "const":
         return literal(g.values[i])
     if g.ops[i] == "in":
         array, index = g.inputs[i]
-        return f"{array}[{index}]"
+        return f"{array}_{index}" if lanes else f"{array}[{index}]"
+    if lanes and g.ops[i] in ("sin", "cos"):
+        return f"{g.ops[i][0]}{g.args[i][0]}"
     return f"t{i}"
 
 
+def _statements(program: Program, lanes: bool, prefix: str) -> list[str]:
+    """The straight-line body: one ``const double`` per operation. In the lane form a sine and a
+    cosine of one argument come together from the branch-free ``PREFIX_cos_sin``."""
+    symbol = {"add": "+", "sub": "-", "mul": "*", "div": "/"}
+    lines, paired = [], set()
+    for i, op, args in program.statements():
+        x = [_operand(program, a, lanes) for a in args]
+        if op in symbol:
+            lines.append(f"const double t{i} = {x[0]} {symbol[op]} {x[1]};")
+        elif op == "neg":
+            lines.append(f"const double t{i} = -{x[0]};")
+        elif not lanes:  # sin, cos
+            lines.append(f"const double t{i} = {op}({x[0]});")
+        elif args[0] not in paired:
+            paired.add(args[0])
+            a = args[0]
+            lines.append(f"double c{a}, s{a};")
+            lines.append(f"{prefix}_cos_sin({x[0]}, &c{a}, &s{a});")
+    return lines
+
+
 def c_body(program: Program, prefix: str, n: int) -> str:
-    """The single-state function and its batch loop."""
+    """The single-state function, its lane form (``LANES`` states at once, for SIMD) and the
+    batch entry point (lanes over blocks of states, the single function for the rest)."""
     lines = [signature(program, prefix), "{"]
     used = {a for a, _ in program.used_inputs()}
     lines += [f"    (void){a};" for a in program.inputs if a not in used]
-    symbol = {"add": "+", "sub": "-", "mul": "*", "div": "/"}
-    for i, op, args in program.statements():
-        x = [_operand(program, a) for a in args]
-        if op in symbol:
-            expr = f"{x[0]} {symbol[op]} {x[1]}"
-        elif op == "neg":
-            expr = f"-{x[0]}"
-        else:  # sin, cos
-            expr = f"{op}({x[0]})"
-        lines.append(f"    const double t{i} = {expr};")
+    lines += ["    " + line for line in _statements(program, False, prefix)]
     for k, node in enumerate(program.outputs):
         lines.append(f"    {program.output}[{k}] = {_operand(program, node.id)};")
     lines.append("}")
     size_out = 1
     for d in program.shape:
         size_out *= d
+    name = f"{prefix}_{program.function}"
+    lanes = f"{prefix.upper()}_LANES"
+    args = ", ".join(f"const double *{a}" for a in program.inputs)
+    # lane form: inputs transposed to [index][lane], every statement a lane-wide operation
+    lines += ["", f"static void {name}_lanes({args}, double *{program.output})", "{"]
+    lines += [f"    (void){a};" for a in program.inputs if a not in used]
+    for array, index in program.used_inputs():
+        lines.append(f"    double {array}T{index}[{lanes}];")
+    lines.append(f"    double outT[{size_out}][{lanes}];")
+    lines.append(f"    for (int l = 0; l < {lanes}; ++l) {{")
+    for array, index in program.used_inputs():
+        lines.append(f"        {array}T{index}[l] = {array}[l * {n} + {index}];")
+    lines.append("    }")
+    lines.append(f"    for (int l = 0; l < {lanes}; ++l) {{")
+    for array, index in program.used_inputs():
+        lines.append(f"        const double {array}_{index} = {array}T{index}[l];")
+    lines += ["        " + line for line in _statements(program, True, prefix)]
+    for k, node in enumerate(program.outputs):
+        lines.append(f"        outT[{k}][l] = {_operand(program, node.id, True)};")
+    lines.append("    }")
+    lines.append(f"    for (int l = 0; l < {lanes}; ++l)")
+    lines.append(f"        for (int k = 0; k < {size_out}; ++k)")
+    lines.append(f"            {program.output}[l * {size_out} + k] = outT[k][l];")
+    lines.append("}")
     call = ", ".join(f"{a} + s * {n}" for a in program.inputs)
+    block_call = ", ".join(f"{a} + b * {lanes} * {n}" for a in program.inputs)
+    trig = program.counts["trig"] > 0
     lines += [
         "",
         signature(program, prefix, batch=True),
         "{",
-        "    for (long s = 0; s < N; ++s)",
-        f"        {prefix}_{program.function}({call}, {program.output} + s * {size_out});",
+        f"    const long blocks = N / {lanes};",
+        "#ifdef _OPENMP",
+        "#pragma omp parallel for schedule(static)",
+        "#endif",
+        "    for (long b = 0; b < blocks; ++b) {",
+    ]
+    if trig:
+        lines += [
+            f"        if ({prefix}_in_range(q + b * {lanes} * {n}, {lanes} * {n})) {{",
+            f"            {name}_lanes({block_call}, {program.output} + b * {lanes} * {size_out});",
+            "        } else {",
+            f"            for (long s = b * {lanes}; s < (b + 1) * {lanes}; ++s)",
+            f"                {name}({call}, {program.output} + s * {size_out});",
+            "        }",
+        ]
+    else:
+        lines.append(f"        {name}_lanes({block_call}, {program.output} + b * {lanes} * {size_out});")
+    lines += [
+        "    }",
+        f"    for (long s = blocks * {lanes}; s < N; ++s)",
+        f"        {name}({call}, {program.output} + s * {size_out});",
         "}",
     ]
     return "\n".join(lines) + "\n"
+
+
+def trig_helpers(prefix: str) -> str:
+    """Branch-free ``cos``/``sin`` for the lane form: Cody-Waite reduction by the nearest multiple
+    of pi/2 and fdlibm's minimax kernels on [-pi/4, pi/4] (the polynomials of
+    :func:`dynsimp.core.lanes.cos_sin`, within about 1e-16 of the C library), for
+    ``|x| <= 1e5``; blocks with larger angles go through the C library's ``cos``/``sin``."""
+    return f"""static int {prefix}_in_range(const double *q, int count)
+{{
+    int ok = 1;
+    for (int i = 0; i < count; ++i)
+        ok &= fabs(q[i]) <= 1e5;
+    return ok;
+}}
+
+static inline void {prefix}_cos_sin(double x, double *c, double *s)
+{{
+    /* round to the nearest integer by the 1.5 * 2^52 trick: exact, and vectorizes */
+    const double k = (x * 0.636619772367581343076 + 6755399441055744.0) - 6755399441055744.0;
+    const double r = ((x - k * 1.57079632673412561417e00) - k * 6.07710050630396597660e-11)
+                     - k * 2.02226624871116645580e-21;
+    const double z = r * r;
+    const double sr = r + r * z * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
+                     + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06
+                     + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))));
+    const double hz = 0.5 * z;
+    const double w = 1.0 - hz;
+    const double cr = w + (((1.0 - w) - hz) + z * z * (4.16666666666666019037e-02
+                     + z * (-1.38888888888741095749e-03 + z * (2.48015872894767294178e-05
+                     + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09
+                     + z * -1.13596475577881948265e-11))))));
+    const int quadrant = (int)k & 3;
+    const double sn = (quadrant & 1) ? cr : sr;
+    const double cs = (quadrant & 1) ? sr : cr;
+    *c = cs * (1.0 - (double)((quadrant + 1) & 2));
+    *s = sn * (1.0 - (double)(quadrant & 2));
+}}
+"""
 
 
 def c_files(programs: list[Program], prefix: str, robot_name: str, n: int) -> dict[str, str]:
@@ -85,6 +183,10 @@ def c_files(programs: list[Program], prefix: str, robot_name: str, n: int) -> di
         f"#define {guard}",
         "",
         f"#define {prefix.upper()}_DOF {n}",
+        "/* states per block of the batch functions' SIMD-friendly lane form */",
+        f"#ifndef {prefix.upper()}_LANES",
+        f"#define {prefix.upper()}_LANES 8",
+        "#endif",
         "",
     ]
     for p in programs:
@@ -101,5 +203,7 @@ def c_files(programs: list[Program], prefix: str, robot_name: str, n: int) -> di
             "",
             c_body(p, prefix, n),
         ]
+        if p.counts["trig"]:
+            text.insert(5, trig_helpers(prefix))
         files[f"{prefix}_{p.function}.c"] = "\n".join(text)
     return files
