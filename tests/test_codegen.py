@@ -5,6 +5,7 @@ text with a tokenizer written here, independent of the generator's own count."""
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import json
 import re
 import shutil
@@ -219,6 +220,26 @@ def test_structural_zeros_drop_out():
     assert "q[0]" not in code.files["puma560_gim.c"].split("void puma560_gim_batch")[0]
     ident = code.function("id")
     assert 200 <= ident.mul + ident.add <= 600
+
+
+def test_rounded_angles_count_as_structural_zeros_and_generic_ones_do_not():
+    """A twist of 1.5708 (URDF-style rounding) snaps to a quarter turn and costs nothing more than
+    an exact one; a twist of 1.5 is a real rotation and costs multiplications."""
+    from dynsimp.model import DHRow
+
+    arm = dynsimp.models.saha3()
+
+    def with_alpha(alpha):
+        joints = list(arm.joints)
+        joints[0] = dataclasses.replace(joints[0], dh=dataclasses.replace(joints[0].dh, alpha=alpha))
+        return arm.replace(joints=tuple(joints))
+
+    assert isinstance(arm.joints[0].dh, DHRow)
+    exact = dynsimp.codegen(with_alpha(np.pi / 2), "id", analytic=False).function("id")
+    rounded = dynsimp.codegen(with_alpha(1.5708), "id", analytic=False).function("id")
+    generic = dynsimp.codegen(with_alpha(1.5), "id", analytic=False).function("id")
+    assert rounded == exact
+    assert generic.mul > exact.mul + 5
 
 
 def test_python_module_is_numpy_only():

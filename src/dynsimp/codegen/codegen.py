@@ -160,14 +160,16 @@ def c_identifier(name: str) -> str:
 
 
 def codegen(robot: Robot, what: str | list[str] | tuple[str, ...] = WHATS, lang: str = "c",
-            prefix: str | None = None) -> Generated:
+            prefix: str | None = None, *, analytic: bool = True) -> Generated:
     """Generate straight-line code of ``what`` (``gim``, ``gravity``, ``id``, ``fd``,
     ``coriolis``) for ``robot`` in ``lang`` (``"c"`` or ``"python"``).
 
     The arm's numbers are folded in, products with structural zeros dropped and common
     subexpressions shared; terms the analysis classes as negligible are dropped (see
     :mod:`dynsimp.codegen.forms`). ``prefix`` (C only) starts every C name; default: the
-    robot's name made a C identifier.
+    robot's name made a C identifier. ``analytic=False`` uses the recursions only (no analysis,
+    no negligible terms dropped); by default the analysis' formulas are also tried for arms of up
+    to ``ANALYTIC_MAX_DOF`` joints and the cheaper program kept.
 
     Example:
         >>> import dynsimp
@@ -181,7 +183,7 @@ def codegen(robot: Robot, what: str | list[str] | tuple[str, ...] = WHATS, lang:
     prefix = c_identifier(robot.name) if prefix is None else prefix
     if not re.fullmatch(r"[A-Za-z_]\w*", prefix, flags=re.ASCII) or keyword.iskeyword(prefix):
         raise ValueError(f"--prefix: {prefix!r} is not a C identifier")
-    arm = ArmGraph(robot)
+    arm = ArmGraph(robot, analytic=analytic)
     programs = [_program(arm, w) for w in items]
     n = robot.dof
     if lang == "c":

@@ -80,8 +80,9 @@ class _Joint:
 class ArmGraph:
     """The arm's dynamics as graph nodes; inputs are ``q``, ``qd``, ``qdd``, ``tau`` arrays."""
 
-    def __init__(self, robot: Robot, graph: Graph | None = None) -> None:
+    def __init__(self, robot: Robot, graph: Graph | None = None, analytic: bool = True) -> None:
         self.robot = robot
+        self.analytic = analytic
         self.n = robot.dof
         self.g = graph or Graph()
         g = self.g
@@ -383,7 +384,7 @@ class ArmGraph:
     @property
     def analytic_allowed(self) -> bool:
         """Whether to try the analysis' expanded polynomials (their size grows fast with ``n``)."""
-        return self.n <= ANALYTIC_MAX_DOF
+        return self.analytic and self.n <= ANALYTIC_MAX_DOF
 
     def convective(self) -> list[Sym]:
         """``C(q, qd) qd`` from the chosen GIM: ``dI/dt qd - 1/2 d(qd^T I qd)/dq``."""

@@ -24,6 +24,14 @@ FUNCTIONS: dict[str, tuple[str, tuple[str, ...], str]] = {
     "coriolis": ("coriolis", ("q", "qd"), "C"),
 }
 
+DESCRIPTIONS = {
+    "gim": "generalized inertia matrix I(q)",
+    "gravity": "gravity torques g(q)",
+    "id": "inverse dynamics tau = I qdd + C qd + g",
+    "fd": "forward dynamics qdd = I^-1 (tau - C qd - g)",
+    "coriolis": "Coriolis matrix C(q, qd)",
+}
+
 
 @dataclass
 class Program:
@@ -41,6 +49,11 @@ class Program:
     def __post_init__(self) -> None:
         self.outputs = [o if isinstance(o, Sym) else self.graph.const(float(o)) for o in self.outputs]
         self.counts = self.graph.count(self.outputs)
+
+    @property
+    def title(self) -> str:
+        """What the function computes, in words."""
+        return DESCRIPTIONS[self.what]
 
     @property
     def function(self) -> str:

@@ -39,7 +39,7 @@ def python_function(program: Program, n: int) -> str:
     shape = ", ".join(str(d) for d in program.shape)
     lines = [
         f"def {program.function}({args}):",
-        f'    """{program.what} ({program.form} form); {program.comment()} per state."""',
+        f'    """The {program.title}, from the {program.form}; {program.comment()} per state."""',
     ]
     for a in program.inputs:
         lines.append(f"    {a} = np.asarray({a}, dtype=np.float64)")
