@@ -18,6 +18,7 @@ from typer.testing import CliRunner
 
 import dynsimp
 from dynsimp.cli import app
+from random_robots import random_robot, random_state
 from robot_data import erd_path
 
 WHAT = "gim,gravity,id,fd,coriolis"
@@ -51,7 +52,7 @@ class Built:
         self.code.write(directory)
         sources = [str(directory / f) for f in self.code.files if f.endswith(".c")]
         library = directory / "libarm.so"
-        subprocess.run([CC, "-std=c99", "-O1", "-Wall", "-Wextra", "-Werror", "-pedantic", "-shared", "-fPIC",
+        subprocess.run([CC, "-std=c99", "-O0", "-Wall", "-Wextra", "-Werror", "-pedantic", "-shared", "-fPIC",
                         "-o", str(library), *sources, "-lm"], check=True, capture_output=True, text=True)
         self.lib = ctypes.CDLL(str(library))
         self.namespace: dict = {}
@@ -147,6 +148,40 @@ def test_generated_c_and_python_match_the_engine(built, name):
     # the snapped model is the file's model to the rounding of its angles
     if model is not b.robot:
         _close(dynsimp.gim(b.robot, q), reference["gim"][0], np.abs(reference["gim"][0]).max(), 1e-6)
+
+
+def _check_python(robot, count: int = 7, seed: int = 5) -> None:
+    code = dynsimp.codegen(robot, WHAT, "python", prefix="arm")
+    namespace: dict = {}
+    exec(code.files["arm.py"], namespace)
+    rng = np.random.default_rng(seed)
+    q, qd, x = random_state(rng, code.model, count)
+    inputs = {"gim": (q,), "gravity": (q,), "inverse_dynamics": (q, qd, x), "forward_dynamics": (q, qd, x),
+              "coriolis": (q, qd)}
+    for function, (expected, scale) in _reference(code.model, q, qd, x).items():
+        scale = np.abs(expected).max() if scale is None else scale
+        _close(namespace[function](*inputs[function]), expected, scale)
+
+
+@pytest.mark.parametrize("convention", ["urdf", "standard", "modified"])
+@pytest.mark.parametrize("n", [1, 3, 5])
+def test_random_robots_python(convention, n):
+    """Any axis direction, prismatic joints, massless links, armature, base placement, gravity."""
+    rng = np.random.default_rng(100 * n + len(convention))
+    _check_python(random_robot(rng, n, convention))
+
+
+@needs_cc
+@pytest.mark.parametrize("convention", ["urdf", "modified"])
+def test_random_robots_c(tmp_path, convention):
+    rng = np.random.default_rng(11 + len(convention))
+    b = Built(random_robot(rng, 4, convention), tmp_path)
+    q, qd, x = random_state(rng, b.code.model, 19)
+    inputs = {"gim": (q,), "gravity": (q,), "inverse_dynamics": (q, qd, x), "forward_dynamics": (q, qd, x),
+              "coriolis": (q, qd)}
+    for function, (expected, scale) in _reference(b.code.model, q, qd, x).items():
+        scale = np.abs(expected).max() if scale is None else scale
+        _close(b.call(function, *inputs[function], out_shape=expected.shape[1:]), expected, scale)
 
 
 # --- operation counts, counted again from the C text ------------------------------------------

@@ -93,6 +93,7 @@ class ArmGraph:
         self.joints, self.bodies = self._geometry()
         self._motion: dict[int, Mat] = {}
         self.forms: dict[str, str] = {}
+        self._products: dict[tuple[int, ...], Sym] = {}
 
     # --- numbers of the model ------------------------------------------------------------
 
@@ -303,42 +304,79 @@ class ArmGraph:
 
         return analyze(self.robot)
 
-    def polynomial(self, polynomial) -> Sym:
-        """An expanded polynomial of the analysis (terms above the tolerance) as a node."""
-        algebra = self.analysis._derivation.algebra
-        g = self.g
-        values: list[Sym] = []
-        for gen in algebra.generators:
+    @cached_property
+    def _generator_values(self) -> list[Sym | float]:
+        """Each generator of the analysis' ring as a node (joint variables) or a number (radicals)."""
+        values: list[Sym | float] = []
+        for gen in self.analysis._derivation.algebra.generators:
             if gen.kind == "cos":
-                values.append(self.cos_of(gen.joint))
+                values.append(self.g.cos(self.q[gen.joint]))
             elif gen.kind == "sin":
-                values.append(self.sin_of(gen.joint))
+                values.append(self.g.sin(self.q[gen.joint]))
             elif gen.kind == "disp":
                 values.append(self.q[gen.joint])
             elif gen.kind == "sqrt":
-                values.append(g.const(math.sqrt(gen.value)))
+                values.append(math.sqrt(gen.value))
             else:  # pragma: no cover - the analysis of a numeric arm has no parameters
                 raise ValueError(f"symbolic parameter {gen.name} in generated code")
-        powers: dict[tuple[int, int], Sym] = {}
+        return values
 
-        def power(i: int, e: int) -> Sym:
-            if (i, e) not in powers:
-                powers[(i, e)] = values[i] if e == 1 else power(i, e - 1) * values[i]
-            return powers[(i, e)]
+    def _terms(self, polynomial) -> dict[tuple[int, ...], float]:
+        """``{exponents of the joint variables: coefficient}``, radicals multiplied in."""
+        values = self._generator_values
+        terms: dict[tuple[int, ...], float] = {}
+        for monomial, coeff in polynomial.items():
+            c = float(Fraction(int(coeff.numerator), int(coeff.denominator)))
+            key = []
+            for v, e in zip(values, monomial, strict=True):
+                if isinstance(v, float):
+                    c *= v**e
+                    key.append(0)
+                else:
+                    key.append(e)
+            terms[tuple(key)] = terms.get(tuple(key), 0.0) + c
+        return terms
 
+    def polynomial(self, polynomial, horner: bool = False) -> Sym:
+        """An expanded polynomial of the analysis (the terms above the tolerance) as a node: a sum
+        of coefficient times product (products shared between terms and elements), or with
+        ``horner`` nested by the most frequent variable first (multivariate Horner)."""
+        terms = self._terms(polynomial)
+        return self._horner(terms) if horner else self._monomials(terms)
+
+    def _monomials(self, terms: dict[tuple[int, ...], float]) -> Sym:
+        g, values = self.g, self._generator_values
         out = g.const(0.0)
-        products: dict[tuple[int, ...], Sym] = {}
-        for monomial, coeff in sorted(polynomial.items()):
+        for monomial, c in sorted(terms.items()):
             term = g.const(1.0)
             key: tuple[int, ...] = ()
             for i, e in enumerate(monomial):
-                if e:
-                    key = (*key, i, e)
-                    if key not in products:
-                        products[key] = term * power(i, e)
-                    term = products[key]
-            out = out + term * float(Fraction(int(coeff.numerator), int(coeff.denominator)))
+                for _ in range(e):
+                    key = (*key, i)
+                    if key not in self._products:
+                        self._products[key] = term * values[i]
+                    term = self._products[key]
+            out = out + term * c
         return out
+
+    def _horner(self, terms: dict[tuple[int, ...], float]) -> Sym:
+        g, values = self.g, self._generator_values
+        if not terms:
+            return g.const(0.0)
+        width = len(next(iter(terms)))
+        counts = [sum(1 for m in terms if m[i]) for i in range(width)]
+        best = max(range(width), key=counts.__getitem__)
+        if counts[best] == 0:
+            return g.const(sum(terms.values()))
+        inner: dict[tuple[int, ...], float] = {}
+        rest: dict[tuple[int, ...], float] = {}
+        for m, c in terms.items():
+            if m[best]:
+                lower = (*m[:best], m[best] - 1, *m[best + 1:])
+                inner[lower] = inner.get(lower, 0.0) + c
+            else:
+                rest[m] = c
+        return self._horner(rest) + values[best] * self._horner(inner)
 
     def cos_of(self, k: int) -> Sym:
         return self.g.cos(self.q[k])
@@ -346,15 +384,15 @@ class ArmGraph:
     def sin_of(self, k: int) -> Sym:
         return self.g.sin(self.q[k])
 
-    def gim_analytic(self) -> list[list[Sym]]:
+    def gim_analytic(self, horner: bool = False) -> list[list[Sym]]:
         n = self.n
         M = [[None] * n for _ in range(n)]
         for (i, j), element in self.analysis.gim.items():
-            M[i - 1][j - 1] = M[j - 1][i - 1] = self.polynomial(element.polynomial)
+            M[i - 1][j - 1] = M[j - 1][i - 1] = self.polynomial(element.polynomial, horner)
         return M
 
-    def gravity_analytic(self) -> list[Sym]:
-        return [self.polynomial(e.polynomial) for e in self.analysis.gravity]
+    def gravity_analytic(self, horner: bool = False) -> list[Sym]:
+        return [self.polynomial(e.polynomial, horner) for e in self.analysis.gravity]
 
     # --- choices -------------------------------------------------------------------------
 
@@ -370,8 +408,9 @@ class ArmGraph:
         constant = {(i - 1, j - 1) for (i, j), e in self.analysis.gim.items() if e.classification != "varying"}
         mixed = [[analytic[i][j] if (max(i, j), min(i, j)) in constant else recursive[i][j]
                   for j in range(self.n)] for i in range(self.n)]
-        return self.cheapest("gim", {"recursive": recursive, "analytic": analytic, "mixed": mixed},
-                             flat=lambda M: [x for row in M for x in row])
+        candidates = {"recursive": recursive, "analytic": analytic, "analytic (Horner)": self.gim_analytic(True),
+                      "mixed": mixed}
+        return self.cheapest("gim", candidates, flat=lambda M: [x for row in M for x in row])
 
     @cached_property
     def gravity(self) -> list[Sym]:
@@ -379,12 +418,17 @@ class ArmGraph:
         self.forms["gravity"] = "recursive"
         if not self.analytic_allowed:
             return recursive
-        return self.cheapest("gravity", {"recursive": recursive, "analytic": self.gravity_analytic()})
+        return self.cheapest("gravity", {"recursive": recursive, "analytic": self.gravity_analytic(),
+                                         "analytic (Horner)": self.gravity_analytic(True)})
 
-    @property
+    @cached_property
     def analytic_allowed(self) -> bool:
-        """Whether to try the analysis' expanded polynomials (their size grows fast with ``n``)."""
-        return self.analytic and self.n <= ANALYTIC_MAX_DOF
+        """Whether to try the analysis' expanded polynomials. Their size grows fast with ``n``,
+        and fastest when angles are generic (no cosine or sine is 0 or 1): beyond 3 joints they
+        are tried only when every angle of the model is a multiple of 15 degrees."""
+        if not self.analytic or self.n > ANALYTIC_MAX_DOF:
+            return False
+        return self.n <= 3 or all(exact_angle(a).step is not None for a in model_angles(self.robot))
 
     def convective(self) -> list[Sym]:
         """``C(q, qd) qd`` from the chosen GIM: ``dI/dt qd - 1/2 d(qd^T I qd)/dq``."""
@@ -478,6 +522,17 @@ class ArmGraph:
             bias = {"recursive": "recursive Newton-Euler"}.get(self.forms["bias"], f"C qd + g of the {gim_form} GIM")
             return f"LDL^T of the {gim_form} GIM, bias by {bias}"
         return f"Christoffel symbols of the {gim_form} GIM"
+
+
+def model_angles(robot: Robot) -> list[float]:
+    """Every constant angle of the model: base and URDF roll-pitch-yaw, DH twists and offsets."""
+    angles = list(robot.base.rpy)
+    for joint in robot.joints:
+        if joint.origin is not None:
+            angles += list(joint.origin.rpy)
+        if joint.dh is not None:
+            angles += [joint.dh.alpha, joint.dh.theta]
+    return angles
 
 
 #: The analytic (expanded) forms are tried up to this many joints; beyond, the recursions win.
