@@ -40,7 +40,7 @@ from doc_sections import write_section
 import dynsimp
 from dynsimp.model import DHRow, Inertial, Joint, Link, Robot
 
-FLAGS = ["-std=c99", "-O3", "-march=native", "-ffp-contract=fast"]
+FLAGS = ["-std=c99", "-O3", "-march=native", "-mprefer-vector-width=512", "-ffp-contract=fast"]
 TARGET = 2.0  # generated C at least 2x faster than dynsimp's batch kernels (Panda)
 PANDA = ("panda_description/urdf/panda.urdf", "panda_hand")
 UR5 = ("ur_description/urdf/ur5_robot.urdf", "tool0")
@@ -90,8 +90,8 @@ def c_calls(lib: ctypes.CDLL, q, qd, x):
     )
 
 
-def turns(calls: dict, count: int, repeats: int) -> dict[str, float]:
-    """Median ns per state of each call, the calls timed in turns within every repeat."""
+def turns(calls: dict, count: int, repeats: int) -> dict[str, tuple[float, float]]:
+    """(median, best) ns per state of each call, the calls timed in turns within every repeat."""
     import time
 
     times = {k: [] for k in calls}
@@ -102,7 +102,7 @@ def turns(calls: dict, count: int, repeats: int) -> dict[str, float]:
             start = time.perf_counter_ns()
             call()
             times[key].append((time.perf_counter_ns() - start) / count)
-    return {k: statistics.median(v) for k, v in times.items()}
+    return {k: (statistics.median(v), min(v)) for k, v in times.items()}
 
 
 def child(directory: str, count: int, repeats: int) -> None:
@@ -111,7 +111,7 @@ def child(directory: str, count: int, repeats: int) -> None:
     lib = ctypes.CDLL(str(Path(directory) / "libarm_omp.so"))
     q, qd, x = states(robot.dof, count)
     calls, _, _ = c_calls(lib, q, qd, x)
-    print(json.dumps(turns(calls, count, repeats)))
+    print(json.dumps(turns(calls, count, repeats)))  # keys GIM, ID
 
 
 def speed(count: int, repeats: int) -> dict:
@@ -197,11 +197,15 @@ def counts() -> list[dict]:
 
 
 def _row(name: str, variant: str, robot: Robot, analytic: bool = True) -> dict:
+    import time
+
+    start = time.perf_counter()
     code = dynsimp.codegen(robot, "gim,gravity,id,fd,coriolis", "c", analytic=analytic)
+    seconds = time.perf_counter() - start
     deviation = max(code.verify(states=50).values())
     if deviation > 1e-9:
         sys.exit(f"{name} {variant}: generated code deviates by {deviation:.2e}")
-    return {"arm": name, "n": robot.dof, "variant": variant, "deviation": deviation,
+    return {"arm": name, "n": robot.dof, "variant": variant, "deviation": deviation, "seconds": seconds,
             **{f.what: (f.mul, f.add, f.trig, f.div) for f in code.functions}}
 
 
@@ -220,19 +224,27 @@ def render(speed_data: dict, rows: list[dict], repeats: int, count: int) -> str:
         "contenders in turns); the generated C agrees with dynsimp to "
         f"{speed_data['agreement']:.1e} (relative) on these states before timing",
         "",
+        "",
+        "Speed-up = dynsimp / generated C at the same number of threads, from the medians; in brackets the same "
+        "from each contender's fastest repeat (what the code does when no other process wants the cores).",
+        "",
         "| op | generated C, 1 thread | dynsimp batch, 1 thread | speed-up | generated C, 2 threads (OpenMP) | "
-        f"dynsimp batch, {speed_data['threads']} threads | speed-up | Pinocchio Python loop | C vs Pinocchio |",
+        f"dynsimp batch, {speed_data['threads']} threads | speed-up | Pinocchio Python loop | "
+        "C (2 threads) vs Pinocchio |",
         "| --- | -: | -: | -: | -: | -: | -: | -: | -: |",
     ]
     verdicts = []
     for op in ("GIM", "ID"):
-        s = {k: v / 1000 for k, v in speed_data[op].items()}
-        one, two = s["dynsimp1"] / s["c1"], s["dynsimp"] / s["c2"]
-        lines.append(f"| {op} | {s['c1']:.3f} | {s['dynsimp1']:.3f} | {one:.1f}x | {s['c2']:.3f} | "
-                     f"{s['dynsimp']:.3f} | {two:.1f}x | {s['pin']:.3f} | {s['pin'] / s['c2']:.0f}x |")
+        med = {k: v[0] / 1000 for k, v in speed_data[op].items()}
+        best = {k: v[1] / 1000 for k, v in speed_data[op].items()}
+        one, two = med["dynsimp1"] / med["c1"], med["dynsimp"] / med["c2"]
+        one_b, two_b = best["dynsimp1"] / best["c1"], best["dynsimp"] / best["c2"]
+        lines.append(f"| {op} | {med['c1']:.3f} | {med['dynsimp1']:.3f} | {one:.1f}x ({one_b:.1f}x) | "
+                     f"{med['c2']:.3f} | {med['dynsimp']:.3f} | {two:.1f}x ({two_b:.1f}x) | {med['pin']:.3f} | "
+                     f"{med['pin'] / med['c2']:.0f}x |")
         worst = min(one, two)
         verdicts.append(f"- {op}: generated C {one:.1f}x (1 thread) and {two:.1f}x (2 threads) faster than dynsimp's "
-                        f"batch kernels (target >= {TARGET:g}x): **{'met' if worst >= TARGET else 'missed'}**")
+                        f"batch kernels, medians (target >= {TARGET:g}x): **{'met' if worst >= TARGET else 'missed'}**")
     lines += ["", *verdicts, ""]
     lines += [
         "### Operations per state (mul / add / sin+cos / div)",
@@ -244,11 +256,12 @@ def render(speed_data: dict, rows: list[dict], repeats: int, count: int) -> str:
         "Newton-Euler (SYMORO) computes PUMA 560's full inverse dynamics in on the order of a few hundred "
         "multiplications and additions; the `puma560` rows are ours for that arm (dynsimp's built-in "
         "PUMA 560 data, see docs/models.md). Every program was checked against dynsimp's engine on 50 random "
-        "states (largest deviation in the last column, relative to the batch's GIM, torque or acceleration scale).",
+        "states (largest deviation, relative to the batch's GIM, torque or acceleration scale); the last column "
+        "is the time `dynsimp.codegen` took for all five functions (the analysis included when it is tried).",
         "",
         "| arm | n | variant | GIM | gravity | inverse dynamics | ID flops per joint | forward dynamics | Coriolis "
-        "matrix | deviation |",
-        "| --- | -: | --- | --- | --- | --- | -: | --- | --- | -: |",
+        "matrix | deviation | generated in |",
+        "| --- | -: | --- | --- | --- | --- | -: | --- | --- | -: | -: |",
     ]
 
     def cell(c):
@@ -259,7 +272,7 @@ def render(speed_data: dict, rows: list[dict], repeats: int, count: int) -> str:
         per_joint = (ident[0] + ident[1] + ident[3]) / r["n"]
         lines.append(f"| {r['arm']} | {r['n']} | {r['variant']} | {cell(r['gim'])} | {cell(r['gravity'])} | "
                      f"{cell(ident)} | {per_joint:.0f} | {cell(r['fd'])} | {cell(r['coriolis'])} | "
-                     f"{r['deviation']:.0e} |")
+                     f"{r['deviation']:.0e} | {r['seconds']:.2f} s |")
     return "\n".join(lines)
 
 

@@ -90,8 +90,8 @@ def built(tmp_path_factory):
 
 
 def _states(n: int, count: int = 43, seed: int = 3):
-    """Random states: 5 blocks of the C batch's 8 lanes and 3 states left over; one angle of
-    the second block is beyond the lanes' polynomial range (that block uses the C library)."""
+    """Random states: 2 blocks of the C batch's 16 lanes and 11 states left over; one angle of
+    the first block is beyond the lanes' polynomial range (that block uses the C library)."""
     rng = np.random.default_rng(seed)
     q, qd, x = rng.uniform(-np.pi, np.pi, (3, count, n))
     if count > 10:

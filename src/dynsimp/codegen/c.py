@@ -149,8 +149,7 @@ def trig_helpers(prefix: str) -> str:
 
 static inline void {prefix}_cos_sin(double x, double *c, double *s)
 {{
-    /* round to the nearest integer by the 1.5 * 2^52 trick: exact, and vectorizes */
-    const double k = (x * 0.636619772367581343076 + 6755399441055744.0) - 6755399441055744.0;
+    const double k = rint(x * 0.636619772367581343076); /* the nearest multiple of pi/2 */
     const double r = ((x - k * 1.57079632673412561417e00) - k * 6.07710050630396597660e-11)
                      - k * 2.02226624871116645580e-21;
     const double z = r * r;
@@ -185,7 +184,7 @@ def c_files(programs: list[Program], prefix: str, robot_name: str, n: int) -> di
         f"#define {prefix.upper()}_DOF {n}",
         "/* states per block of the batch functions' SIMD-friendly lane form */",
         f"#ifndef {prefix.upper()}_LANES",
-        f"#define {prefix.upper()}_LANES 8",
+        f"#define {prefix.upper()}_LANES 16",
         "#endif",
         "",
     ]

@@ -194,8 +194,42 @@ class ArmGraph:
         """``R I R^T`` for ``R = R_left motion`` (a symmetric ``I`` of ``F_k`` seen in ``F_{k-1}``)."""
         joint = self.joints[k]
         if joint.revolute:
-            inertia = sandwich(self.motion(k), inertia)
+            plane = self._rotation_plane(k)
+            inertia = self._turn_symmetric(k, plane, inertia) if plane else sandwich(self.motion(k), inertia)
         return sandwich(joint.R_left, inertia)
+
+    def _rotation_plane(self, k: int) -> tuple[int, int, float] | None:
+        """``(b, d, sign)`` when joint ``k`` turns about the signed coordinate axis ``sign e_a``
+        (the plane ``e_b, e_d`` with ``(a, b, d)`` cyclic), else ``None``."""
+        u = self.joints[k].axis
+        nonzero = np.flatnonzero(u)
+        if len(nonzero) != 1 or abs(u[nonzero[0]]) != 1.0:
+            return None
+        a = int(nonzero[0])
+        return (a + 1) % 3, (a + 2) % 3, float(u[a])
+
+    def _turn_symmetric(self, k: int, plane: tuple[int, int, float], inertia: Mat) -> Mat:
+        """``R I R^T`` for a turn about a coordinate axis, by the double angle: the in-plane block
+        is ``a 1 + [[b, x], [x, -b]]`` rotated by ``2q`` (``a``, ``b`` its mean and half difference),
+        the out-of-plane column turns by ``q``."""
+        b, d, _ = plane
+        R = self.motion(k)
+        c, s = R[b][b], R[d][b]  # s carries the axis' sign
+        c2 = c * c - s * s
+        s2 = (c * s) * 2.0
+        mean = (inertia[b][b] + inertia[d][d]) * 0.5
+        half = (inertia[b][b] - inertia[d][d]) * 0.5
+        x = inertia[b][d]
+        a_axis = 3 - b - d
+        out = [[None] * 3 for _ in range(3)]
+        out[a_axis][a_axis] = inertia[a_axis][a_axis]
+        turned = half * c2 - x * s2
+        out[b][b] = mean + turned
+        out[d][d] = mean - turned
+        out[b][d] = out[d][b] = half * s2 + x * c2
+        out[b][a_axis] = out[a_axis][b] = c * inertia[b][a_axis] - s * inertia[d][a_axis]
+        out[d][a_axis] = out[a_axis][d] = s * inertia[b][a_axis] + c * inertia[d][a_axis]
+        return out
 
     # --- the recursions ------------------------------------------------------------------
 
