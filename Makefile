@@ -35,6 +35,7 @@ test: lint
 bench: $(VENV)/.installed-test
 	$(PY) benchmarks/bench_dynamics.py
 	$(PY) benchmarks/bench_analysis.py
+	$(PY) benchmarks/bench_codegen.py
 
 clean:
 	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .ruff_cache
