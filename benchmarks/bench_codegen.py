@@ -59,14 +59,16 @@ def load(spec: tuple[str, str]) -> Robot:
     return dynsimp.load(robots_dir() / spec[0], tip=spec[1])
 
 
-def build(robot: Robot, directory: Path, openmp: bool) -> ctypes.CDLL:
+def build(robot: Robot, directory: Path, openmp: bool) -> ctypes.CDLL | None:
+    """Generate and compile; load the library unless it is the OpenMP one (timed in a child
+    process, so that its runtime never shares this process with Numba's threads)."""
     code = dynsimp.codegen(robot, "gim,id", "c", prefix="arm", analytic=False)
     code.write(directory, force=True)
     library = directory / ("libarm_omp.so" if openmp else "libarm.so")
     sources = [str(directory / f) for f in code.files if f.endswith(".c")]
     subprocess.run(["cc", *FLAGS, *(["-fopenmp"] if openmp else []), "-shared", "-fPIC", "-o", str(library),
                     *sources, "-lm"], check=True)
-    return ctypes.CDLL(str(library))
+    return None if openmp else ctypes.CDLL(str(library))
 
 
 def states(n: int, count: int, seed: int = 0):
@@ -125,7 +127,7 @@ def speed(count: int, repeats: int) -> dict:
                                   pin.neutral(model))
     data = model.createData()
     q, qd, x = states(robot.dof, count)
-    out: dict = {"threads": numba.get_num_threads()}
+    out: dict = {"threads": numba.get_num_threads(), "load_before": os.getloadavg()[0]}
     with tempfile.TemporaryDirectory() as tmp:
         lib = build(robot, Path(tmp), openmp=False)
         build(robot, Path(tmp), openmp=True)
@@ -155,9 +157,12 @@ def speed(count: int, repeats: int) -> dict:
         timed1 = turns({("GIM", "dynsimp1"): lambda: dynsimp.gim(robot, q),
                         ("ID", "dynsimp1"): lambda: dynsimp.inverse_dynamics(robot, q, qd, x)}, count, repeats)
         numba.set_num_threads(out["threads"])
+        # passive waiting: on a shared machine a spinning OpenMP thread only takes a core from the other
+        env = {**os.environ, "OMP_NUM_THREADS": str(out["threads"]), "OMP_WAIT_POLICY": "passive"}
         result = subprocess.run([sys.executable, __file__, "--child", tmp, "--states", str(count),
-                                 "--repeats", str(repeats)], check=True, capture_output=True, text=True)
+                                 "--repeats", str(repeats)], check=True, capture_output=True, text=True, env=env)
         omp = json.loads(result.stdout.strip().splitlines()[-1])
+    out["load_after"] = os.getloadavg()[0]
     for op in ("GIM", "ID"):
         out[op] = {"c1": timed[(op, "c1")], "c2": omp[op], "dynsimp": timed[(op, "dynsimp")],
                    "dynsimp1": timed1[(op, "dynsimp1")], "pin": timed[(op, "pin")]}
@@ -222,29 +227,32 @@ def render(speed_data: dict, rows: list[dict], repeats: int, count: int) -> str:
         f"({_cc_version()}); Python {platform.python_version()}, Pinocchio {pin.__version__}",
         f"- one call on a batch of {count} random Panda states (µs per state, median of {repeats} repeats, "
         "contenders in turns); the generated C agrees with dynsimp to "
-        f"{speed_data['agreement']:.1e} (relative) on these states before timing",
+        f"{speed_data['agreement']:.1e} (relative) on these states before timing; 1-minute load average "
+        f"{speed_data['load_before']:.2f} before, {speed_data['load_after']:.2f} after (other processes share the "
+        "cores: at two threads a contender waits for whichever thread is descheduled)",
         "",
         "",
-        "Speed-up = dynsimp / generated C at the same number of threads, from the medians; in brackets the same "
-        "from each contender's fastest repeat (what the code does when no other process wants the cores).",
+        "µs per state, median of the repeats (in brackets: the fastest repeat, what the code does when no other "
+        "process wants the cores). Speed-up = dynsimp's batch kernels / generated C, from the medians.",
         "",
-        "| op | generated C, 1 thread | dynsimp batch, 1 thread | speed-up | generated C, 2 threads (OpenMP) | "
-        f"dynsimp batch, {speed_data['threads']} threads | speed-up | Pinocchio Python loop | "
-        "C (2 threads) vs Pinocchio |",
-        "| --- | -: | -: | -: | -: | -: | -: | -: | -: |",
+        f"| op | generated C, 1 thread | generated C, {speed_data['threads']} threads (OpenMP) | dynsimp batch, "
+        f"1 thread | dynsimp batch, {speed_data['threads']} threads | Pinocchio Python loop | speed-up, 1 thread "
+        f"each | speed-up, {speed_data['threads']} threads each | C 1 thread vs dynsimp {speed_data['threads']} "
+        "threads | C vs Pinocchio |",
+        "| --- | -: | -: | -: | -: | -: | -: | -: | -: | -: |",
     ]
     verdicts = []
     for op in ("GIM", "ID"):
         med = {k: v[0] / 1000 for k, v in speed_data[op].items()}
         best = {k: v[1] / 1000 for k, v in speed_data[op].items()}
-        one, two = med["dynsimp1"] / med["c1"], med["dynsimp"] / med["c2"]
-        one_b, two_b = best["dynsimp1"] / best["c1"], best["dynsimp"] / best["c2"]
-        lines.append(f"| {op} | {med['c1']:.3f} | {med['dynsimp1']:.3f} | {one:.1f}x ({one_b:.1f}x) | "
-                     f"{med['c2']:.3f} | {med['dynsimp']:.3f} | {two:.1f}x ({two_b:.1f}x) | {med['pin']:.3f} | "
-                     f"{med['pin'] / med['c2']:.0f}x |")
-        worst = min(one, two)
-        verdicts.append(f"- {op}: generated C {one:.1f}x (1 thread) and {two:.1f}x (2 threads) faster than dynsimp's "
-                        f"batch kernels, medians (target >= {TARGET:g}x): **{'met' if worst >= TARGET else 'missed'}**")
+        one, two, cross = med["dynsimp1"] / med["c1"], med["dynsimp"] / med["c2"], med["dynsimp"] / med["c1"]
+        fastest_c = min(med["c1"], med["c2"])
+
+        cells = " | ".join(f"{med[k]:.3f} ({best[k]:.3f})" for k in ("c1", "c2", "dynsimp1", "dynsimp", "pin"))
+        lines.append(f"| {op} | {cells} | {one:.1f}x | {two:.1f}x | {cross:.1f}x | {med['pin'] / fastest_c:.0f}x |")
+        verdicts.append(f"- {op}: generated C {one:.1f}x faster than dynsimp's batch kernels at one thread each, "
+                        f"{two:.1f}x at {speed_data['threads']} threads each (target >= {TARGET:g}x): "
+                        f"**{_verdict(one, two)}**")
     lines += ["", *verdicts, ""]
     lines += [
         "### Operations per state (mul / add / sin+cos / div)",
@@ -274,6 +282,12 @@ def render(speed_data: dict, rows: list[dict], repeats: int, count: int) -> str:
                      f"{cell(ident)} | {per_joint:.0f} | {cell(r['fd'])} | {cell(r['coriolis'])} | "
                      f"{r['deviation']:.0e} | {r['seconds']:.2f} s |")
     return "\n".join(lines)
+
+
+def _verdict(one: float, two: float) -> str:
+    if min(one, two) >= TARGET:
+        return "met"
+    return "met at one thread, missed at two" if one >= TARGET else "missed"
 
 
 def _cpu() -> str:
