@@ -120,7 +120,7 @@ def _tolerance(b: Built) -> float:
     """1e-12, plus the terms the analysis dropped as negligible when its formulas were used (a
     design from ``simplify`` keeps residual couplings of about 1e-10 of an element's scale)."""
     analytic = any("analytic" in f.form or "mixed" in f.form for f in b.code.functions)
-    if not analytic or b.robot.dof > 6:
+    if not analytic:
         return TOLERANCE
     analysis = dynsimp.analyze(b.robot)
     residual = max(e.residual / e.scale if e.scale else 0.0 for e in [*analysis.elements, *analysis.gravity])

@@ -570,7 +570,7 @@ def model_angles(robot: Robot) -> list[float]:
 
 
 #: The analytic (expanded) forms are tried up to this many joints; beyond, the recursions win.
-ANALYTIC_MAX_DOF = 6
+ANALYTIC_MAX_DOF = 7
 
 
 # ---------------------------------------------------------------------------------------------
