@@ -150,8 +150,8 @@ def test_generated_c_and_python_match_the_engine(built, name):
         _close(dynsimp.gim(b.robot, q), reference["gim"][0], np.abs(reference["gim"][0]).max(), 1e-6)
 
 
-def _check_python(robot, count: int = 7, seed: int = 5) -> None:
-    code = dynsimp.codegen(robot, WHAT, "python", prefix="arm")
+def _check_python(robot, count: int = 7, seed: int = 5, analytic: bool = True) -> None:
+    code = dynsimp.codegen(robot, WHAT, "python", prefix="arm", analytic=analytic)
     namespace: dict = {}
     exec(code.files["arm.py"], namespace)
     rng = np.random.default_rng(seed)
@@ -169,6 +169,14 @@ def test_random_robots_python(convention, n):
     """Any axis direction, prismatic joints, massless links, armature, base placement, gravity."""
     rng = np.random.default_rng(100 * n + len(convention))
     _check_python(random_robot(rng, n, convention))
+
+
+@pytest.mark.parametrize("analytic", [True, False])
+def test_armature_and_base_placement(analytic):
+    arm = dynsimp.models.saha3()
+    joints = tuple(dataclasses.replace(j, armature=0.01 * (k + 1)) for k, j in enumerate(arm.joints))
+    moved = arm.replace(joints=joints, base=dynsimp.Origin((0.1, -0.2, 0.3), (0.4, 0.0, -0.3)))
+    _check_python(moved, analytic=analytic)
 
 
 @needs_cc

@@ -9,11 +9,13 @@ Two derivations of each quantity are built and the one with fewer operations is 
   wrenches back by its transpose, the base accelerated by ``-g`` for gravity). Structural zeros
   (DH twists of 0 or +-90 deg, zero offsets, zero products of inertia, massless links) vanish
   from every product as the graph is built.
-* **analytic** -- the exact expanded polynomials of :func:`dynsimp.analysis.analyze`, with the
-  terms the analysis classes as negligible (``RELATIVE_TOLERANCE``) dropped: an element it
-  finds constant is a constant, so the code of a design written by ``simplify`` shows the
-  simplification. Inverse dynamics is then ``I qdd + C qd + g`` with the convective terms from
-  the Christoffel symbols of this GIM, which vanish for an invariant GIM.
+* **analytic** -- the exact expanded polynomials of :func:`dynsimp.analysis.analyze` (as sums
+  of shared products, or in multivariate Horner form), with the terms the analysis classes as
+  negligible (``RELATIVE_TOLERANCE``) dropped: an element it finds constant is a constant, so
+  the code of a design written by ``simplify`` shows the simplification. Inverse dynamics is
+  then ``I qdd + C qd + g`` with the convective terms from the Christoffel symbols of this GIM,
+  which vanish for an invariant GIM. A *mixed* GIM takes the analysis' constant elements and the
+  recursion's varying ones.
 
 Frames are those of :mod:`dynsimp.analysis.derive`: ``F_k`` is joint ``k``'s frame after its
 motion, ``F_0`` the world; ``x_{k-1} = L_k(motion_k(q_k) x_k)`` with ``L_k`` the constant part
@@ -36,7 +38,7 @@ from functools import cached_property
 import numpy as np
 
 from ..analysis.algebra import exact_angle
-from ..model import ModelError, Robot, rot_x, rot_z
+from ..model import ModelError, Robot
 from .graph import Graph, Sym, total
 
 Vec = list  # three nodes or floats
@@ -655,4 +657,4 @@ def sandwich(R, S):
     return out
 
 
-__all__ = ["ANALYTIC_MAX_DOF", "ArmGraph", "rot_x", "rot_z"]
+__all__ = ["ANALYTIC_MAX_DOF", "ArmGraph"]
