@@ -5,6 +5,7 @@ text with a tokenizer written here, independent of the generator's own count."""
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import json
 import re
 import shutil
@@ -17,6 +18,7 @@ from typer.testing import CliRunner
 
 import dynsimp
 from dynsimp.cli import app
+from random_robots import random_robot, random_state
 from robot_data import erd_path
 
 WHAT = "gim,gravity,id,fd,coriolis"
@@ -50,7 +52,7 @@ class Built:
         self.code.write(directory)
         sources = [str(directory / f) for f in self.code.files if f.endswith(".c")]
         library = directory / "libarm.so"
-        subprocess.run([CC, "-std=c99", "-O1", "-Wall", "-Wextra", "-Werror", "-pedantic", "-shared", "-fPIC",
+        subprocess.run([CC, "-std=c99", "-O0", "-Wall", "-Wextra", "-Werror", "-pedantic", "-shared", "-fPIC",
                         "-o", str(library), *sources, "-lm"], check=True, capture_output=True, text=True)
         self.lib = ctypes.CDLL(str(library))
         self.namespace: dict = {}
@@ -87,9 +89,14 @@ def built(tmp_path_factory):
     return get
 
 
-def _states(n: int, count: int = 40, seed: int = 3):
+def _states(n: int, count: int = 43, seed: int = 3):
+    """Random states: 2 blocks of the C batch's 16 lanes and 11 states left over; one angle of
+    the first block is beyond the lanes' polynomial range (that block uses the C library)."""
     rng = np.random.default_rng(seed)
-    return rng.uniform(-np.pi, np.pi, (3, count, n))
+    q, qd, x = rng.uniform(-np.pi, np.pi, (3, count, n))
+    if count > 10:
+        q[9, 0] = 3.0e5 + 0.25
+    return q, qd, x
 
 
 def _close(ours: np.ndarray, reference: np.ndarray, scale: float, tolerance: float = TOLERANCE) -> None:
@@ -113,7 +120,7 @@ def _tolerance(b: Built) -> float:
     """1e-12, plus the terms the analysis dropped as negligible when its formulas were used (a
     design from ``simplify`` keeps residual couplings of about 1e-10 of an element's scale)."""
     analytic = any("analytic" in f.form or "mixed" in f.form for f in b.code.functions)
-    if not analytic or b.robot.dof > 6:
+    if not analytic:
         return TOLERANCE
     analysis = dynsimp.analyze(b.robot)
     residual = max(e.residual / e.scale if e.scale else 0.0 for e in [*analysis.elements, *analysis.gravity])
@@ -141,6 +148,48 @@ def test_generated_c_and_python_match_the_engine(built, name):
     # the snapped model is the file's model to the rounding of its angles
     if model is not b.robot:
         _close(dynsimp.gim(b.robot, q), reference["gim"][0], np.abs(reference["gim"][0]).max(), 1e-6)
+
+
+def _check_python(robot, count: int = 7, seed: int = 5, analytic: bool = True) -> None:
+    code = dynsimp.codegen(robot, WHAT, "python", prefix="arm", analytic=analytic)
+    namespace: dict = {}
+    exec(code.files["arm.py"], namespace)
+    rng = np.random.default_rng(seed)
+    q, qd, x = random_state(rng, code.model, count)
+    inputs = {"gim": (q,), "gravity": (q,), "inverse_dynamics": (q, qd, x), "forward_dynamics": (q, qd, x),
+              "coriolis": (q, qd)}
+    for function, (expected, scale) in _reference(code.model, q, qd, x).items():
+        scale = np.abs(expected).max() if scale is None else scale
+        _close(namespace[function](*inputs[function]), expected, scale)
+
+
+@pytest.mark.parametrize("convention", ["urdf", "standard", "modified"])
+@pytest.mark.parametrize("n", [1, 3, 5])
+def test_random_robots_python(convention, n):
+    """Any axis direction, prismatic joints, massless links, armature, base placement, gravity."""
+    rng = np.random.default_rng(100 * n + len(convention))
+    _check_python(random_robot(rng, n, convention))
+
+
+@pytest.mark.parametrize("analytic", [True, False])
+def test_armature_and_base_placement(analytic):
+    arm = dynsimp.models.saha3()
+    joints = tuple(dataclasses.replace(j, armature=0.01 * (k + 1)) for k, j in enumerate(arm.joints))
+    moved = arm.replace(joints=joints, base=dynsimp.Origin((0.1, -0.2, 0.3), (0.4, 0.0, -0.3)))
+    _check_python(moved, analytic=analytic)
+
+
+@needs_cc
+@pytest.mark.parametrize("convention", ["urdf", "modified"])
+def test_random_robots_c(tmp_path, convention):
+    rng = np.random.default_rng(11 + len(convention))
+    b = Built(random_robot(rng, 4, convention), tmp_path)
+    q, qd, x = random_state(rng, b.code.model, 19)
+    inputs = {"gim": (q,), "gravity": (q,), "inverse_dynamics": (q, qd, x), "forward_dynamics": (q, qd, x),
+              "coriolis": (q, qd)}
+    for function, (expected, scale) in _reference(b.code.model, q, qd, x).items():
+        scale = np.abs(expected).max() if scale is None else scale
+        _close(b.call(function, *inputs[function], out_shape=expected.shape[1:]), expected, scale)
 
 
 # --- operation counts, counted again from the C text ------------------------------------------
@@ -214,6 +263,26 @@ def test_structural_zeros_drop_out():
     assert "q[0]" not in code.files["puma560_gim.c"].split("void puma560_gim_batch")[0]
     ident = code.function("id")
     assert 200 <= ident.mul + ident.add <= 600
+
+
+def test_rounded_angles_count_as_structural_zeros_and_generic_ones_do_not():
+    """A twist of 1.5708 (URDF-style rounding) snaps to a quarter turn and costs nothing more than
+    an exact one; a twist of 1.5 is a real rotation and costs multiplications."""
+    from dynsimp.model import DHRow
+
+    arm = dynsimp.models.saha3()
+
+    def with_alpha(alpha):
+        joints = list(arm.joints)
+        joints[0] = dataclasses.replace(joints[0], dh=dataclasses.replace(joints[0].dh, alpha=alpha))
+        return arm.replace(joints=tuple(joints))
+
+    assert isinstance(arm.joints[0].dh, DHRow)
+    exact = dynsimp.codegen(with_alpha(np.pi / 2), "id", analytic=False).function("id")
+    rounded = dynsimp.codegen(with_alpha(1.5708), "id", analytic=False).function("id")
+    generic = dynsimp.codegen(with_alpha(1.5), "id", analytic=False).function("id")
+    assert rounded == exact
+    assert generic.mul > exact.mul + 5
 
 
 def test_python_module_is_numpy_only():

@@ -9,11 +9,13 @@ Two derivations of each quantity are built and the one with fewer operations is 
   wrenches back by its transpose, the base accelerated by ``-g`` for gravity). Structural zeros
   (DH twists of 0 or +-90 deg, zero offsets, zero products of inertia, massless links) vanish
   from every product as the graph is built.
-* **analytic** -- the exact expanded polynomials of :func:`dynsimp.analysis.analyze`, with the
-  terms the analysis classes as negligible (``RELATIVE_TOLERANCE``) dropped: an element it
-  finds constant is a constant, so the code of a design written by ``simplify`` shows the
-  simplification. Inverse dynamics is then ``I qdd + C qd + g`` with the convective terms from
-  the Christoffel symbols of this GIM, which vanish for an invariant GIM.
+* **analytic** -- the exact expanded polynomials of :func:`dynsimp.analysis.analyze` (as sums
+  of shared products, or in multivariate Horner form), with the terms the analysis classes as
+  negligible (``RELATIVE_TOLERANCE``) dropped: an element it finds constant is a constant, so
+  the code of a design written by ``simplify`` shows the simplification. Inverse dynamics is
+  then ``I qdd + C qd + g`` with the convective terms from the Christoffel symbols of this GIM,
+  which vanish for an invariant GIM. A *mixed* GIM takes the analysis' constant elements and the
+  recursion's varying ones.
 
 Frames are those of :mod:`dynsimp.analysis.derive`: ``F_k`` is joint ``k``'s frame after its
 motion, ``F_0`` the world; ``x_{k-1} = L_k(motion_k(q_k) x_k)`` with ``L_k`` the constant part
@@ -36,7 +38,7 @@ from functools import cached_property
 import numpy as np
 
 from ..analysis.algebra import exact_angle
-from ..model import ModelError, Robot, rot_x, rot_z
+from ..model import ModelError, Robot
 from .graph import Graph, Sym, total
 
 Vec = list  # three nodes or floats
@@ -80,8 +82,9 @@ class _Joint:
 class ArmGraph:
     """The arm's dynamics as graph nodes; inputs are ``q``, ``qd``, ``qdd``, ``tau`` arrays."""
 
-    def __init__(self, robot: Robot, graph: Graph | None = None) -> None:
+    def __init__(self, robot: Robot, graph: Graph | None = None, analytic: bool = True) -> None:
         self.robot = robot
+        self.analytic = analytic
         self.n = robot.dof
         self.g = graph or Graph()
         g = self.g
@@ -92,6 +95,7 @@ class ArmGraph:
         self.joints, self.bodies = self._geometry()
         self._motion: dict[int, Mat] = {}
         self.forms: dict[str, str] = {}
+        self._products: dict[tuple[int, ...], Sym] = {}
 
     # --- numbers of the model ------------------------------------------------------------
 
@@ -192,8 +196,42 @@ class ArmGraph:
         """``R I R^T`` for ``R = R_left motion`` (a symmetric ``I`` of ``F_k`` seen in ``F_{k-1}``)."""
         joint = self.joints[k]
         if joint.revolute:
-            inertia = sandwich(self.motion(k), inertia)
+            plane = self._rotation_plane(k)
+            inertia = self._turn_symmetric(k, plane, inertia) if plane else sandwich(self.motion(k), inertia)
         return sandwich(joint.R_left, inertia)
+
+    def _rotation_plane(self, k: int) -> tuple[int, int, float] | None:
+        """``(b, d, sign)`` when joint ``k`` turns about the signed coordinate axis ``sign e_a``
+        (the plane ``e_b, e_d`` with ``(a, b, d)`` cyclic), else ``None``."""
+        u = self.joints[k].axis
+        nonzero = np.flatnonzero(u)
+        if len(nonzero) != 1 or abs(u[nonzero[0]]) != 1.0:
+            return None
+        a = int(nonzero[0])
+        return (a + 1) % 3, (a + 2) % 3, float(u[a])
+
+    def _turn_symmetric(self, k: int, plane: tuple[int, int, float], inertia: Mat) -> Mat:
+        """``R I R^T`` for a turn about a coordinate axis, by the double angle: the in-plane block
+        is ``a 1 + [[b, x], [x, -b]]`` rotated by ``2q`` (``a``, ``b`` its mean and half difference),
+        the out-of-plane column turns by ``q``."""
+        b, d, _ = plane
+        R = self.motion(k)
+        c, s = R[b][b], R[d][b]  # s carries the axis' sign
+        c2 = c * c - s * s
+        s2 = (c * s) * 2.0
+        mean = (inertia[b][b] + inertia[d][d]) * 0.5
+        half = (inertia[b][b] - inertia[d][d]) * 0.5
+        x = inertia[b][d]
+        a_axis = 3 - b - d
+        out = [[None] * 3 for _ in range(3)]
+        out[a_axis][a_axis] = inertia[a_axis][a_axis]
+        turned = half * c2 - x * s2
+        out[b][b] = mean + turned
+        out[d][d] = mean - turned
+        out[b][d] = out[d][b] = half * s2 + x * c2
+        out[b][a_axis] = out[a_axis][b] = c * inertia[b][a_axis] - s * inertia[d][a_axis]
+        out[d][a_axis] = out[a_axis][d] = s * inertia[b][a_axis] + c * inertia[d][a_axis]
+        return out
 
     # --- the recursions ------------------------------------------------------------------
 
@@ -302,42 +340,79 @@ class ArmGraph:
 
         return analyze(self.robot)
 
-    def polynomial(self, polynomial) -> Sym:
-        """An expanded polynomial of the analysis (terms above the tolerance) as a node."""
-        algebra = self.analysis._derivation.algebra
-        g = self.g
-        values: list[Sym] = []
-        for gen in algebra.generators:
+    @cached_property
+    def _generator_values(self) -> list[Sym | float]:
+        """Each generator of the analysis' ring as a node (joint variables) or a number (radicals)."""
+        values: list[Sym | float] = []
+        for gen in self.analysis._derivation.algebra.generators:
             if gen.kind == "cos":
-                values.append(self.cos_of(gen.joint))
+                values.append(self.g.cos(self.q[gen.joint]))
             elif gen.kind == "sin":
-                values.append(self.sin_of(gen.joint))
+                values.append(self.g.sin(self.q[gen.joint]))
             elif gen.kind == "disp":
                 values.append(self.q[gen.joint])
             elif gen.kind == "sqrt":
-                values.append(g.const(math.sqrt(gen.value)))
+                values.append(math.sqrt(gen.value))
             else:  # pragma: no cover - the analysis of a numeric arm has no parameters
                 raise ValueError(f"symbolic parameter {gen.name} in generated code")
-        powers: dict[tuple[int, int], Sym] = {}
+        return values
 
-        def power(i: int, e: int) -> Sym:
-            if (i, e) not in powers:
-                powers[(i, e)] = values[i] if e == 1 else power(i, e - 1) * values[i]
-            return powers[(i, e)]
+    def _terms(self, polynomial) -> dict[tuple[int, ...], float]:
+        """``{exponents of the joint variables: coefficient}``, radicals multiplied in."""
+        values = self._generator_values
+        terms: dict[tuple[int, ...], float] = {}
+        for monomial, coeff in polynomial.items():
+            c = float(Fraction(int(coeff.numerator), int(coeff.denominator)))
+            key = []
+            for v, e in zip(values, monomial, strict=True):
+                if isinstance(v, float):
+                    c *= v**e
+                    key.append(0)
+                else:
+                    key.append(e)
+            terms[tuple(key)] = terms.get(tuple(key), 0.0) + c
+        return terms
 
+    def polynomial(self, polynomial, horner: bool = False) -> Sym:
+        """An expanded polynomial of the analysis (the terms above the tolerance) as a node: a sum
+        of coefficient times product (products shared between terms and elements), or with
+        ``horner`` nested by the most frequent variable first (multivariate Horner)."""
+        terms = self._terms(polynomial)
+        return self._horner(terms) if horner else self._monomials(terms)
+
+    def _monomials(self, terms: dict[tuple[int, ...], float]) -> Sym:
+        g, values = self.g, self._generator_values
         out = g.const(0.0)
-        products: dict[tuple[int, ...], Sym] = {}
-        for monomial, coeff in sorted(polynomial.items()):
+        for monomial, c in sorted(terms.items()):
             term = g.const(1.0)
             key: tuple[int, ...] = ()
             for i, e in enumerate(monomial):
-                if e:
-                    key = (*key, i, e)
-                    if key not in products:
-                        products[key] = term * power(i, e)
-                    term = products[key]
-            out = out + term * float(Fraction(int(coeff.numerator), int(coeff.denominator)))
+                for _ in range(e):
+                    key = (*key, i)
+                    if key not in self._products:
+                        self._products[key] = term * values[i]
+                    term = self._products[key]
+            out = out + term * c
         return out
+
+    def _horner(self, terms: dict[tuple[int, ...], float]) -> Sym:
+        g, values = self.g, self._generator_values
+        if not terms:
+            return g.const(0.0)
+        width = len(next(iter(terms)))
+        counts = [sum(1 for m in terms if m[i]) for i in range(width)]
+        best = max(range(width), key=counts.__getitem__)
+        if counts[best] == 0:
+            return g.const(sum(terms.values()))
+        inner: dict[tuple[int, ...], float] = {}
+        rest: dict[tuple[int, ...], float] = {}
+        for m, c in terms.items():
+            if m[best]:
+                lower = (*m[:best], m[best] - 1, *m[best + 1:])
+                inner[lower] = inner.get(lower, 0.0) + c
+            else:
+                rest[m] = c
+        return self._horner(rest) + values[best] * self._horner(inner)
 
     def cos_of(self, k: int) -> Sym:
         return self.g.cos(self.q[k])
@@ -345,15 +420,15 @@ class ArmGraph:
     def sin_of(self, k: int) -> Sym:
         return self.g.sin(self.q[k])
 
-    def gim_analytic(self) -> list[list[Sym]]:
+    def gim_analytic(self, horner: bool = False) -> list[list[Sym]]:
         n = self.n
         M = [[None] * n for _ in range(n)]
         for (i, j), element in self.analysis.gim.items():
-            M[i - 1][j - 1] = M[j - 1][i - 1] = self.polynomial(element.polynomial)
+            M[i - 1][j - 1] = M[j - 1][i - 1] = self.polynomial(element.polynomial, horner)
         return M
 
-    def gravity_analytic(self) -> list[Sym]:
-        return [self.polynomial(e.polynomial) for e in self.analysis.gravity]
+    def gravity_analytic(self, horner: bool = False) -> list[Sym]:
+        return [self.polynomial(e.polynomial, horner) for e in self.analysis.gravity]
 
     # --- choices -------------------------------------------------------------------------
 
@@ -369,8 +444,9 @@ class ArmGraph:
         constant = {(i - 1, j - 1) for (i, j), e in self.analysis.gim.items() if e.classification != "varying"}
         mixed = [[analytic[i][j] if (max(i, j), min(i, j)) in constant else recursive[i][j]
                   for j in range(self.n)] for i in range(self.n)]
-        return self.cheapest("gim", {"recursive": recursive, "analytic": analytic, "mixed": mixed},
-                             flat=lambda M: [x for row in M for x in row])
+        candidates = {"recursive": recursive, "analytic": analytic, "analytic (Horner)": self.gim_analytic(True),
+                      "mixed": mixed}
+        return self.cheapest("gim", candidates, flat=lambda M: [x for row in M for x in row])
 
     @cached_property
     def gravity(self) -> list[Sym]:
@@ -378,12 +454,17 @@ class ArmGraph:
         self.forms["gravity"] = "recursive"
         if not self.analytic_allowed:
             return recursive
-        return self.cheapest("gravity", {"recursive": recursive, "analytic": self.gravity_analytic()})
+        return self.cheapest("gravity", {"recursive": recursive, "analytic": self.gravity_analytic(),
+                                         "analytic (Horner)": self.gravity_analytic(True)})
 
-    @property
+    @cached_property
     def analytic_allowed(self) -> bool:
-        """Whether to try the analysis' expanded polynomials (their size grows fast with ``n``)."""
-        return self.n <= ANALYTIC_MAX_DOF
+        """Whether to try the analysis' expanded polynomials. Their size grows fast with ``n``,
+        and fastest when angles are generic (no cosine or sine is 0 or 1): beyond 3 joints they
+        are tried only when every angle of the model is a multiple of 15 degrees."""
+        if not self.analytic or self.n > ANALYTIC_MAX_DOF:
+            return False
+        return self.n <= 3 or all(exact_angle(a).step is not None for a in model_angles(self.robot))
 
     def convective(self) -> list[Sym]:
         """``C(q, qd) qd`` from the chosen GIM: ``dI/dt qd - 1/2 d(qd^T I qd)/dq``."""
@@ -479,8 +560,19 @@ class ArmGraph:
         return f"Christoffel symbols of the {gim_form} GIM"
 
 
+def model_angles(robot: Robot) -> list[float]:
+    """Every constant angle of the model: base and URDF roll-pitch-yaw, DH twists and offsets."""
+    angles = list(robot.base.rpy)
+    for joint in robot.joints:
+        if joint.origin is not None:
+            angles += list(joint.origin.rpy)
+        if joint.dh is not None:
+            angles += [joint.dh.alpha, joint.dh.theta]
+    return angles
+
+
 #: The analytic (expanded) forms are tried up to this many joints; beyond, the recursions win.
-ANALYTIC_MAX_DOF = 6
+ANALYTIC_MAX_DOF = 7
 
 
 # ---------------------------------------------------------------------------------------------
@@ -565,4 +657,4 @@ def sandwich(R, S):
     return out
 
 
-__all__ = ["ANALYTIC_MAX_DOF", "ArmGraph", "rot_x", "rot_z"]
+__all__ = ["ANALYTIC_MAX_DOF", "ArmGraph"]
