@@ -27,7 +27,7 @@ from dynsimp.control import make_controller, simulate
 from dynsimp.control.cli import compare_arms
 from dynsimp.control.controllers import CONTROLLERS
 from dynsimp.control.cost import generated_counts
-from dynsimp.control.plots import save_figures
+from dynsimp.control.plots import save, save_figures
 from dynsimp.control.trajectory import default_motion
 
 DOCS = Path(__file__).resolve().parents[1]
@@ -230,7 +230,7 @@ def decoupled_section(figures_dir: Path, page_dir: Path, lines: list[str]) -> No
     out = figures_dir / "shoulder2r"
     out.mkdir(parents=True, exist_ok=True)
     for ext in ("png", "svg"):
-        fig.savefig(out / f"step_responses.{ext}", dpi=110)
+        save(fig, out / f"step_responses.{ext}")
     plt.close(fig)
     rel = Path(os.path.relpath(out, page_dir)).as_posix()
     lines.append(f"![PD step responses from four starts, original and decoupled design]({rel}/step_responses.png)\n")

@@ -25,6 +25,14 @@ def figure_paths(out: Path) -> list[Path]:
     return [Path(out) / f"{name}.{ext}" for name in FIGURES for ext in ("png", "svg")]
 
 
+def save(fig, path: Path) -> None:
+    """Save a figure reproducibly: the same run gives the same bytes (no date, fixed SVG ids)."""
+    import matplotlib
+
+    with matplotlib.rc_context({"svg.hashsalt": "dynsimp"}):
+        fig.savefig(path, dpi=110, metadata={"Date": None} if path.suffix == ".svg" else None)
+
+
 def save_figures(runs: list[tuple[str, SimulationResult]], out: Path) -> list[Path]:
     """Write ``tracking_error`` and ``torque`` as PNG and SVG into ``out``; return the paths."""
     import matplotlib
@@ -54,7 +62,7 @@ def save_figures(runs: list[tuple[str, SimulationResult]], out: Path) -> list[Pa
         fig.tight_layout()
         for ext in ("png", "svg"):
             path = out / f"{name}.{ext}"
-            fig.savefig(path, dpi=110)
+            save(fig, path)
             written.append(path)
         plt.close(fig)
     return written
