@@ -135,7 +135,7 @@ def arm_section(
     label = robot.name.replace(" ", "_")
     out = figures_dir / label
     pd_runs = [(arm_label, simulate(arm, make_controller("pd", arm), reference)) for arm_label, arm in arms]
-    save_figures(pd_runs, out)
+    save_figures(pd_runs, out, formats=("png",))  # the page shows PNGs; the CLI writes SVG too
     rel = Path(os.path.relpath(out, page_dir))
     lines += [
         f"![PD tracking error, {robot.name} and its design]({rel.as_posix()}/tracking_error.png)\n",
@@ -229,8 +229,7 @@ def decoupled_section(figures_dir: Path, page_dir: Path, lines: list[str]) -> No
     fig.tight_layout()
     out = figures_dir / "shoulder2r"
     out.mkdir(parents=True, exist_ok=True)
-    for ext in ("png", "svg"):
-        save(fig, out / f"step_responses.{ext}")
+    save(fig, out / "step_responses.png")
     plt.close(fig)
     rel = Path(os.path.relpath(out, page_dir)).as_posix()
     lines.append(f"![PD step responses from four starts, original and decoupled design]({rel}/step_responses.png)\n")

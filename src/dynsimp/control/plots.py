@@ -33,8 +33,10 @@ def save(fig, path: Path) -> None:
         fig.savefig(path, dpi=110, metadata={"Date": None} if path.suffix == ".svg" else None)
 
 
-def save_figures(runs: list[tuple[str, SimulationResult]], out: Path) -> list[Path]:
-    """Write ``tracking_error`` and ``torque`` as PNG and SVG into ``out``; return the paths."""
+def save_figures(
+    runs: list[tuple[str, SimulationResult]], out: Path, formats: tuple[str, ...] = ("png", "svg")
+) -> list[Path]:
+    """Write ``tracking_error`` and ``torque`` in each of ``formats`` into ``out``; return the paths."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -60,7 +62,7 @@ def save_figures(runs: list[tuple[str, SimulationResult]], out: Path) -> list[Pa
         axes[0, 0].legend(loc="best", fontsize="small")
         axes[-1, 0].set_xlabel("t [s]")
         fig.tight_layout()
-        for ext in ("png", "svg"):
+        for ext in formats:
             path = out / f"{name}.{ext}"
             save(fig, path)
             written.append(path)
