@@ -40,8 +40,9 @@ _EXPORTS = {
     "analyze": "dynsimp.analysis",
     "simplify": "dynsimp.synthesis",
     "ClosedLoopRobot": "dynsimp.loops",
+    "codegen": "dynsimp.codegen",
 }
-_SUBMODULES = {"models", "core", "io", "analysis", "model", "synthesis", "loops"}
+_SUBMODULES = {"models", "core", "io", "analysis", "model", "synthesis", "loops", "control"}
 
 __all__ = sorted([*_EXPORTS, *_SUBMODULES])
 
@@ -59,6 +60,7 @@ def __getattr__(name: str) -> Any:
 
 if TYPE_CHECKING:  # for type checkers and IDEs
     from . import analysis, core, io, model, models, synthesis  # noqa: F401
+    from .codegen import codegen  # noqa: F401
     from .core.denoc import denoc_matrices  # noqa: F401
     from .core.dynamics import (  # noqa: F401
         coriolis_matrix,

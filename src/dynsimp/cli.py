@@ -193,6 +193,62 @@ def simplify(
         print_summary(result, written, console())
 
 
+@app.command()
+@handles_bad_input
+def simulate(
+    model: ModelArg,
+    tip: TipOpt = None,
+    controller: Annotated[
+        str, typer.Option("--controller", help="pd, pd-gravity or computed-torque.")
+    ] = "pd",
+    trajectory: Annotated[
+        str, typer.Option("--trajectory", help="min-jerk, or a CSV file with columns t,q1,...,qn.")
+    ] = "min-jerk",
+    duration: Annotated[
+        float | None, typer.Option("--duration", help="Seconds (default: 2 for min-jerk, the CSV's last time).")
+    ] = None,
+    compare: Annotated[
+        str | None, typer.Option("--compare", help="A second arm (e.g. a design written by simplify).")
+    ] = None,
+    out: Annotated[str | None, typer.Option("--out", help="Write tracking-error and torque plots here.")] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite existing plots in --out.")] = False,
+    as_json: JsonOpt = False,
+) -> None:
+    """Track a reference in closed loop (PD, PD+gravity, computed torque); compare with a design."""
+    from .control.cli import simulate_command
+
+    code = simulate_command(model, tip, controller, trajectory, duration, compare, out, force, as_json)
+    if code:
+        raise typer.Exit(code)
+
+
+@app.command()
+@handles_bad_input
+def codegen(
+    model: ModelArg,
+    what: Annotated[
+        str, typer.Option("--what", help="Comma-separated: gim, gravity, id, fd, coriolis.")
+    ] = "gim,gravity,id,fd,coriolis",
+    lang: Annotated[str, typer.Option("--lang", help="c or python.")] = "c",
+    tip: TipOpt = None,
+    prefix: Annotated[
+        str | None, typer.Option("--prefix", help="C name prefix. Default: the robot's name as a C identifier.")
+    ] = None,
+    out: Annotated[str | None, typer.Option("--out", help="Directory for the files. Default: here.")] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite existing files.")] = False,
+    as_json: JsonOpt = False,
+    count_only: Annotated[
+        bool, typer.Option("--count-only", help="Write nothing; print only the operation counts.")
+    ] = False,
+) -> None:
+    """Straight-line C or Python dynamics specialized to the arm, with operation counts."""
+    from .codegen.cli import codegen_command
+
+    code = codegen_command(model, tip, what, lang, prefix, out, force, as_json, count_only)
+    if code:
+        raise typer.Exit(code)
+
+
 def main() -> None:
     """Console-script entry point."""
     app()
