@@ -153,10 +153,18 @@ def speed(count: int, repeats: int) -> dict:
             ("GIM", "pin"): pin_loop("GIM"), ("ID", "pin"): pin_loop("ID"),
         }
         timed = turns(contenders, count, repeats)
-        numba.set_num_threads(1)
-        timed1 = turns({("GIM", "dynsimp1"): lambda: dynsimp.gim(robot, q),
-                        ("ID", "dynsimp1"): lambda: dynsimp.inverse_dynamics(robot, q, qd, x)}, count, repeats)
-        numba.set_num_threads(out["threads"])
+        # one thread: the same lane kernels on the calling thread, as dynsimp runs a one-chunk batch
+        from dynsimp.core import lanes
+        from dynsimp.core.packing import packed
+
+        pk = packed(robot)
+        M1, tau1 = np.empty_like(M), np.empty_like(tau)
+        serial = {("GIM", "dynsimp1"): lambda: lanes.gim_serial(pk.jtype, pk.P, q, M1),
+                  ("ID", "dynsimp1"): lambda: lanes.inverse_dynamics_serial(pk.jtype, pk.P, pk.gravity, q, qd, x, tau1)}
+        timed1 = turns({**serial, ("GIM", "c1"): calls["GIM"], ("ID", "c1"): calls["ID"]}, count, repeats)
+        if not (np.allclose(M1, M_ref, rtol=0, atol=1e-12 * np.abs(M_ref).max())
+                and np.allclose(tau1, tau_ref, rtol=0, atol=1e-12 * np.abs(tau_ref).max())):
+            sys.exit("dynsimp's serial lane kernels disagree with dynsimp.gim / inverse_dynamics")
         # passive waiting: on a shared machine a spinning OpenMP thread only takes a core from the other
         env = {**os.environ, "OMP_NUM_THREADS": str(out["threads"]), "OMP_WAIT_POLICY": "passive"}
         result = subprocess.run([sys.executable, __file__, "--child", tmp, "--states", str(count),
@@ -164,7 +172,8 @@ def speed(count: int, repeats: int) -> dict:
         omp = json.loads(result.stdout.strip().splitlines()[-1])
     out["load_after"] = os.getloadavg()[0]
     for op in ("GIM", "ID"):
-        out[op] = {"c1": timed[(op, "c1")], "c2": omp[op], "dynsimp": timed[(op, "dynsimp")],
+        # the one-thread C is timed in both rounds; the round beside the serial kernels is used
+        out[op] = {"c1": timed1[(op, "c1")], "c2": omp[op], "dynsimp": timed[(op, "dynsimp")],
                    "dynsimp1": timed1[(op, "dynsimp1")], "pin": timed[(op, "pin")]}
     return out
 
@@ -233,7 +242,11 @@ def render(speed_data: dict, rows: list[dict], repeats: int, count: int) -> str:
         "",
         "",
         "µs per state, median of the repeats (in brackets: the fastest repeat, what the code does when no other "
-        "process wants the cores). Speed-up = dynsimp's batch kernels / generated C, from the medians.",
+        "process wants the cores). Speed-up = dynsimp's batch kernels / generated C, from the medians (in brackets: "
+        "from the fastest repeats). dynsimp at one thread is its lane kernels on the calling thread "
+        "(`lanes.gim_serial`, `lanes.inverse_dynamics_serial`: what `dynsimp.gim` runs for a one-chunk batch), "
+        "timed in turns with the one-thread C; at two threads it is `dynsimp.gim(robot, Q)` as a user calls it, "
+        "timed in turns with Pinocchio.",
         "",
         f"| op | generated C, 1 thread | generated C, {speed_data['threads']} threads (OpenMP) | dynsimp batch, "
         f"1 thread | dynsimp batch, {speed_data['threads']} threads | Pinocchio Python loop | speed-up, 1 thread "
@@ -246,13 +259,15 @@ def render(speed_data: dict, rows: list[dict], repeats: int, count: int) -> str:
         med = {k: v[0] / 1000 for k, v in speed_data[op].items()}
         best = {k: v[1] / 1000 for k, v in speed_data[op].items()}
         one, two, cross = med["dynsimp1"] / med["c1"], med["dynsimp"] / med["c2"], med["dynsimp"] / med["c1"]
+        one_b, two_b = best["dynsimp1"] / best["c1"], best["dynsimp"] / best["c2"]
+        cross_b = best["dynsimp"] / best["c1"]
         fastest_c = min(med["c1"], med["c2"])
-
         cells = " | ".join(f"{med[k]:.3f} ({best[k]:.3f})" for k in ("c1", "c2", "dynsimp1", "dynsimp", "pin"))
-        lines.append(f"| {op} | {cells} | {one:.1f}x | {two:.1f}x | {cross:.1f}x | {med['pin'] / fastest_c:.0f}x |")
-        verdicts.append(f"- {op}: generated C {one:.1f}x faster than dynsimp's batch kernels at one thread each, "
-                        f"{two:.1f}x at {speed_data['threads']} threads each (target >= {TARGET:g}x): "
-                        f"**{_verdict(one, two)}**")
+        lines.append(f"| {op} | {cells} | {one:.1f}x ({one_b:.1f}x) | {two:.1f}x ({two_b:.1f}x) | "
+                     f"{cross:.1f}x ({cross_b:.1f}x) | {med['pin'] / fastest_c:.0f}x |")
+        verdicts.append(f"- {op}: generated C {one:.1f}x (fastest repeats: {one_b:.1f}x) faster than dynsimp's batch "
+                        f"kernels at one thread each, {two:.1f}x ({two_b:.1f}x) at {speed_data['threads']} threads "
+                        f"each (target >= {TARGET:g}x): **{_verdict(min(one, one_b), min(two, two_b))}**")
     lines += ["", *verdicts, ""]
     lines += [
         "### Operations per state (mul / add / sin+cos / div)",

@@ -85,21 +85,30 @@ def c_body(program: Program, prefix: str, n: int) -> str:
     lines += [f"    (void){a};" for a in program.inputs if a not in used]
     for array, index in program.used_inputs():
         lines.append(f"    double {array}T{index}[{lanes}];")
-    lines.append(f"    double outT[{size_out}][{lanes}];")
+    # each distinct computed output once (a symmetric matrix: its lower triangle), constants at the end
+    rows: dict[int, int] = {}
+    for node in program.outputs:
+        if not node.is_const and node.id not in rows:
+            rows[node.id] = len(rows)
+    if rows:
+        lines.append(f"    double outT[{len(rows)}][{lanes}];")
     lines.append(f"    for (int l = 0; l < {lanes}; ++l) {{")
     for array, index in program.used_inputs():
         lines.append(f"        {array}T{index}[l] = {array}[l * {n} + {index}];")
     lines.append("    }")
+    if rows:
+        lines.append(f"    for (int l = 0; l < {lanes}; ++l) {{")
+        for array, index in program.used_inputs():
+            lines.append(f"        const double {array}_{index} = {array}T{index}[l];")
+        lines += ["        " + line for line in _statements(program, True, prefix)]
+        for node_id, row in rows.items():
+            lines.append(f"        outT[{row}][l] = {_operand(program, node_id, True)};")
+        lines.append("    }")
     lines.append(f"    for (int l = 0; l < {lanes}; ++l) {{")
-    for array, index in program.used_inputs():
-        lines.append(f"        const double {array}_{index} = {array}T{index}[l];")
-    lines += ["        " + line for line in _statements(program, True, prefix)]
     for k, node in enumerate(program.outputs):
-        lines.append(f"        outT[{k}][l] = {_operand(program, node.id, True)};")
+        value = _operand(program, node.id) if node.is_const else f"outT[{rows[node.id]}][l]"
+        lines.append(f"        {program.output}[l * {size_out} + {k}] = {value};")
     lines.append("    }")
-    lines.append(f"    for (int l = 0; l < {lanes}; ++l)")
-    lines.append(f"        for (int k = 0; k < {size_out}; ++k)")
-    lines.append(f"            {program.output}[l * {size_out} + k] = outT[k][l];")
     lines.append("}")
     call = ", ".join(f"{a} + s * {n}" for a in program.inputs)
     block_call = ", ".join(f"{a} + b * {lanes} * {n}" for a in program.inputs)
