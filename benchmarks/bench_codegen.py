@@ -202,11 +202,12 @@ def counts() -> list[dict]:
     rows = []
     for name, robot in arms:
         rows.append(_row(name, "original", robot))
+        for design_of, goal, freedom in designs:
+            if design_of == name:
+                result = dynsimp.simplify(robot, goal, freedom=freedom)
+                if result.feasible:
+                    rows.append(_row(name, f"simplified: {goal} ({freedom})", result.modified))
         rows.append(_row(name, "generic twin (general recursion)", generic_twin(robot), analytic=False))
-    for name, goal, freedom in designs:
-        result = dynsimp.simplify(getattr(dynsimp.models, name)(), goal, freedom=freedom)
-        if result.feasible:
-            rows.append(_row(name, f"simplified: {goal} ({freedom})", result.modified))
     return rows
 
 
@@ -269,13 +270,21 @@ def render(speed_data: dict, rows: list[dict], repeats: int, count: int) -> str:
                         f"kernels at one thread each, {two:.1f}x ({two_b:.1f}x) at {speed_data['threads']} threads "
                         f"each (target >= {TARGET:g}x): **{_verdict(min(one, one_b), min(two, two_b))}**")
     lines += ["", *verdicts, ""]
+    cores = os.cpu_count() or 1
+    if max(speed_data["load_before"], speed_data["load_after"]) > cores:
+        lines += [f"The machine was oversubscribed during this run (load average above {cores} on {cores} cores): the "
+                  "two-thread figures of both contenders mostly measure waiting for a descheduled thread, so judge "
+                  "by the one-thread columns (the section *Dynamics: dynsimp vs Pinocchio* above shows dynsimp's "
+                  "batch kernels on a quieter machine).", ""]
     lines += [
         "### Operations per state (mul / add / sin+cos / div)",
         "",
-        "Counted on the generated code (sign changes are free). The generic twin has the arm's joint types "
-        "with every placement, axis, mass centre and inertia generic, so nothing vanishes: it is what the same "
-        "recursive Newton-Euler costs without the arm's structure, to compare with the general recursion's "
-        "textbook figure of about 10^2 flops per joint. Khalil and Kleinfinger's customized symbolic "
+        "Counted on the generated code (sign changes are free); flops per joint = (mul + add + div) / n. The "
+        "generic twin has the arm's joint types in standard DH with every twist, length, offset and angle "
+        "offset generic, mass centres off every axis and full inertia tensors, so nothing vanishes: it is what "
+        "the same recursive Newton-Euler costs without the arm's structure, to compare with the general "
+        "recursion's textbook figure of about 10^2 flops per joint. Simplified designs are written by "
+        "`dynsimp.simplify` from the arm above them. Khalil and Kleinfinger's customized symbolic "
         "Newton-Euler (SYMORO) computes PUMA 560's full inverse dynamics in on the order of a few hundred "
         "multiplications and additions; the `puma560` rows are ours for that arm (dynsimp's built-in "
         "PUMA 560 data, see docs/models.md). Every program was checked against dynsimp's engine on 50 random "
