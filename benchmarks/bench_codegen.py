@@ -241,7 +241,6 @@ def render(speed_data: dict, rows: list[dict], repeats: int, count: int) -> str:
         f"{speed_data['load_before']:.2f} before, {speed_data['load_after']:.2f} after (other processes share the "
         "cores: at two threads a contender waits for whichever thread is descheduled)",
         "",
-        "",
         "µs per state, median of the repeats (in brackets: the fastest repeat, what the code does when no other "
         "process wants the cores). Speed-up = dynsimp's batch kernels / generated C, from the medians (in brackets: "
         "from the fastest repeats). dynsimp at one thread is its lane kernels on the calling thread "
