@@ -1,15 +1,18 @@
 """``dynsimp.codegen(robot, what, lang)``: straight-line dynamics code specialized to one arm.
 
-The result is stable API (other features read its counts):
+The result is stable API (other features, such as the controllers of ``dynsimp simulate``, read
+their operation counts from it; keep these names):
 
 * ``Generated.functions`` -- one :class:`FunctionCount` per generated function, in the order
   asked, each with ``name`` (the C or Python function name), ``what`` (``gim``, ``gravity``,
-  ``id``, ``fd``, ``coriolis``), ``mul``, ``add``, ``trig``, ``div`` (operations per state) and
-  ``form`` (which derivation was cheapest: see :mod:`dynsimp.codegen.forms`);
+  ``id``, ``fd``, ``coriolis``), ``mul``, ``add``, ``trig`` (sines and cosines), ``div``
+  (operations per state of the single-state function; sign changes are free), ``total`` (their
+  sum) and ``form`` (which derivation was cheapest: see :mod:`dynsimp.codegen.forms`);
 * ``Generated.function(what)`` -- the count of one of them; ``Generated.files`` -- ``{file name:
   text}``; ``Generated.write(directory, force=False)``; ``Generated.to_dict()`` -- the JSON of
   ``dynsimp codegen --json``; ``Generated.model`` -- the robot the code describes exactly (the
-  input with its angles snapped as the analysis snaps them).
+  input with its angles snapped as the analysis snaps them); ``Generated.verify()`` -- the
+  generated expressions against the engine on random states.
 
 Example:
     >>> import dynsimp
