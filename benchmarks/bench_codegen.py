@@ -153,10 +153,18 @@ def speed(count: int, repeats: int) -> dict:
             ("GIM", "pin"): pin_loop("GIM"), ("ID", "pin"): pin_loop("ID"),
         }
         timed = turns(contenders, count, repeats)
-        numba.set_num_threads(1)
-        timed1 = turns({("GIM", "dynsimp1"): lambda: dynsimp.gim(robot, q),
-                        ("ID", "dynsimp1"): lambda: dynsimp.inverse_dynamics(robot, q, qd, x)}, count, repeats)
-        numba.set_num_threads(out["threads"])
+        # one thread: the same lane kernels on the calling thread, as dynsimp runs a one-chunk batch
+        from dynsimp.core import lanes
+        from dynsimp.core.packing import packed
+
+        pk = packed(robot)
+        M1, tau1 = np.empty_like(M), np.empty_like(tau)
+        serial = {("GIM", "dynsimp1"): lambda: lanes.gim_serial(pk.jtype, pk.P, q, M1),
+                  ("ID", "dynsimp1"): lambda: lanes.inverse_dynamics_serial(pk.jtype, pk.P, pk.gravity, q, qd, x, tau1)}
+        timed1 = turns({**serial, ("GIM", "c1"): calls["GIM"], ("ID", "c1"): calls["ID"]}, count, repeats)
+        if not (np.allclose(M1, M_ref, rtol=0, atol=1e-12 * np.abs(M_ref).max())
+                and np.allclose(tau1, tau_ref, rtol=0, atol=1e-12 * np.abs(tau_ref).max())):
+            sys.exit("dynsimp's serial lane kernels disagree with dynsimp.gim / inverse_dynamics")
         # passive waiting: on a shared machine a spinning OpenMP thread only takes a core from the other
         env = {**os.environ, "OMP_NUM_THREADS": str(out["threads"]), "OMP_WAIT_POLICY": "passive"}
         result = subprocess.run([sys.executable, __file__, "--child", tmp, "--states", str(count),
@@ -164,7 +172,8 @@ def speed(count: int, repeats: int) -> dict:
         omp = json.loads(result.stdout.strip().splitlines()[-1])
     out["load_after"] = os.getloadavg()[0]
     for op in ("GIM", "ID"):
-        out[op] = {"c1": timed[(op, "c1")], "c2": omp[op], "dynsimp": timed[(op, "dynsimp")],
+        # the one-thread C is timed in both rounds; the round beside the serial kernels is used
+        out[op] = {"c1": timed1[(op, "c1")], "c2": omp[op], "dynsimp": timed[(op, "dynsimp")],
                    "dynsimp1": timed1[(op, "dynsimp1")], "pin": timed[(op, "pin")]}
     return out
 
@@ -193,11 +202,12 @@ def counts() -> list[dict]:
     rows = []
     for name, robot in arms:
         rows.append(_row(name, "original", robot))
+        for design_of, goal, freedom in designs:
+            if design_of == name:
+                result = dynsimp.simplify(robot, goal, freedom=freedom)
+                if result.feasible:
+                    rows.append(_row(name, f"simplified: {goal} ({freedom})", result.modified))
         rows.append(_row(name, "generic twin (general recursion)", generic_twin(robot), analytic=False))
-    for name, goal, freedom in designs:
-        result = dynsimp.simplify(getattr(dynsimp.models, name)(), goal, freedom=freedom)
-        if result.feasible:
-            rows.append(_row(name, f"simplified: {goal} ({freedom})", result.modified))
     return rows
 
 
@@ -231,9 +241,12 @@ def render(speed_data: dict, rows: list[dict], repeats: int, count: int) -> str:
         f"{speed_data['load_before']:.2f} before, {speed_data['load_after']:.2f} after (other processes share the "
         "cores: at two threads a contender waits for whichever thread is descheduled)",
         "",
-        "",
         "µs per state, median of the repeats (in brackets: the fastest repeat, what the code does when no other "
-        "process wants the cores). Speed-up = dynsimp's batch kernels / generated C, from the medians.",
+        "process wants the cores). Speed-up = dynsimp's batch kernels / generated C, from the medians (in brackets: "
+        "from the fastest repeats). dynsimp at one thread is its lane kernels on the calling thread "
+        "(`lanes.gim_serial`, `lanes.inverse_dynamics_serial`: what `dynsimp.gim` runs for a one-chunk batch), "
+        "timed in turns with the one-thread C; at two threads it is `dynsimp.gim(robot, Q)` as a user calls it, "
+        "timed in turns with Pinocchio.",
         "",
         f"| op | generated C, 1 thread | generated C, {speed_data['threads']} threads (OpenMP) | dynsimp batch, "
         f"1 thread | dynsimp batch, {speed_data['threads']} threads | Pinocchio Python loop | speed-up, 1 thread "
@@ -246,21 +259,31 @@ def render(speed_data: dict, rows: list[dict], repeats: int, count: int) -> str:
         med = {k: v[0] / 1000 for k, v in speed_data[op].items()}
         best = {k: v[1] / 1000 for k, v in speed_data[op].items()}
         one, two, cross = med["dynsimp1"] / med["c1"], med["dynsimp"] / med["c2"], med["dynsimp"] / med["c1"]
+        one_b, two_b = best["dynsimp1"] / best["c1"], best["dynsimp"] / best["c2"]
+        cross_b = best["dynsimp"] / best["c1"]
         fastest_c = min(med["c1"], med["c2"])
-
         cells = " | ".join(f"{med[k]:.3f} ({best[k]:.3f})" for k in ("c1", "c2", "dynsimp1", "dynsimp", "pin"))
-        lines.append(f"| {op} | {cells} | {one:.1f}x | {two:.1f}x | {cross:.1f}x | {med['pin'] / fastest_c:.0f}x |")
-        verdicts.append(f"- {op}: generated C {one:.1f}x faster than dynsimp's batch kernels at one thread each, "
-                        f"{two:.1f}x at {speed_data['threads']} threads each (target >= {TARGET:g}x): "
-                        f"**{_verdict(one, two)}**")
+        lines.append(f"| {op} | {cells} | {one:.1f}x ({one_b:.1f}x) | {two:.1f}x ({two_b:.1f}x) | "
+                     f"{cross:.1f}x ({cross_b:.1f}x) | {med['pin'] / fastest_c:.0f}x |")
+        verdicts.append(f"- {op}: generated C {one:.1f}x (fastest repeats: {one_b:.1f}x) faster than dynsimp's batch "
+                        f"kernels at one thread each, {two:.1f}x ({two_b:.1f}x) at {speed_data['threads']} threads "
+                        f"each (target >= {TARGET:g}x): **{_verdict(min(one, one_b), min(two, two_b))}**")
     lines += ["", *verdicts, ""]
+    cores = os.cpu_count() or 1
+    if max(speed_data["load_before"], speed_data["load_after"]) > cores:
+        lines += [f"The machine was oversubscribed during this run (load average above {cores} on {cores} cores): the "
+                  "two-thread figures of both contenders mostly measure waiting for a descheduled thread, so judge "
+                  "by the one-thread columns (the section *Dynamics: dynsimp vs Pinocchio* above shows dynsimp's "
+                  "batch kernels on a quieter machine).", ""]
     lines += [
         "### Operations per state (mul / add / sin+cos / div)",
         "",
-        "Counted on the generated code (sign changes are free). The generic twin has the arm's joint types "
-        "with every placement, axis, mass centre and inertia generic, so nothing vanishes: it is what the same "
-        "recursive Newton-Euler costs without the arm's structure, to compare with the general recursion's "
-        "textbook figure of about 10^2 flops per joint. Khalil and Kleinfinger's customized symbolic "
+        "Counted on the generated code (sign changes are free); flops per joint = (mul + add + div) / n. The "
+        "generic twin has the arm's joint types in standard DH with every twist, length, offset and angle "
+        "offset generic, mass centres off every axis and full inertia tensors, so nothing vanishes: it is what "
+        "the same recursive Newton-Euler costs without the arm's structure, to compare with the general "
+        "recursion's textbook figure of about 10^2 flops per joint. Simplified designs are written by "
+        "`dynsimp.simplify` from the arm above them. Khalil and Kleinfinger's customized symbolic "
         "Newton-Euler (SYMORO) computes PUMA 560's full inverse dynamics in on the order of a few hundred "
         "multiplications and additions; the `puma560` rows are ours for that arm (dynsimp's built-in "
         "PUMA 560 data, see docs/models.md). Every program was checked against dynsimp's engine on 50 random "
