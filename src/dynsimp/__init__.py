@@ -40,7 +40,7 @@ _EXPORTS = {
     "analyze": "dynsimp.analysis",
     "simplify": "dynsimp.synthesis",
 }
-_SUBMODULES = {"models", "core", "io", "analysis", "model", "synthesis"}
+_SUBMODULES = {"models", "core", "io", "analysis", "model", "synthesis", "report"}
 
 __all__ = sorted([*_EXPORTS, *_SUBMODULES])
 
@@ -57,7 +57,15 @@ def __getattr__(name: str) -> Any:
 
 
 if TYPE_CHECKING:  # for type checkers and IDEs
-    from . import analysis, core, io, model, models, synthesis  # noqa: F401
+    from . import (  # noqa: F401
+        analysis,
+        core,
+        io,
+        model,
+        models,
+        report,
+        synthesis,
+    )
     from .core.denoc import denoc_matrices  # noqa: F401
     from .core.dynamics import (  # noqa: F401
         coriolis_matrix,

@@ -183,6 +183,37 @@ def simplify(
         print_summary(result, written, console())
 
 
+@app.command()
+@handles_bad_input
+def report(
+    model: ModelArg,
+    tip: TipOpt = None,
+    goal: Annotated[
+        str | None, typer.Option("--goal", help="Add a simplification: invariant, decoupled, balanced or a mix.")
+    ] = None,
+    freedom: Annotated[
+        str, typer.Option("--freedom", help="With --goal: redistribute (keep masses), counterweights, or free.")
+    ] = "redistribute",
+    lock: Annotated[
+        list[str] | None,
+        typer.Option("--lock", help="With --goal: keep a link's data, or LINK.mass, LINK.com, LINK.inertia."),
+    ] = None,
+    best_effort: Annotated[
+        bool, typer.Option("--best-effort", help="With --goal: when infeasible, reduce the dependence.")
+    ] = False,
+    out: Annotated[
+        str | None, typer.Option("--out", help="The HTML file to write. Default: MODEL[-GOAL]-report.html.")
+    ] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing --out file.")] = False,
+) -> None:
+    """Write one self-contained HTML page: the arm, its formulas, their dependence and sweeps, and the design."""
+    from .report.cli import report_command
+
+    code = report_command(model, tip, goal, out=out, force=force, freedom=freedom, lock=lock, best_effort=best_effort)
+    if code:
+        raise typer.Exit(code)
+
+
 def main() -> None:
     """Console-script entry point."""
     app()

@@ -1,0 +1,231 @@
+"""Figures of the report as inline SVG (Matplotlib): the arm at a configuration, element sweeps.
+
+The arm drawing follows the placements of :mod:`dynsimp.model`: ``pose_k = pose_{k-1} · pre_k ·
+motion_k(q_k) · post_k``, link ``k``'s data in ``pose_k``. It shows each link as the polyline
+through its frame origins, each joint axis as a short segment through the joint, each mass
+centre as a dot, and each link's *inertia ellipsoid*: the uniform solid ellipsoid with the link's
+mass and central inertia (semi-axes ``a_i = sqrt(5 (I_j + I_k - I_i) / (2 m))`` along the
+principal axes), and a link's envelope when the model gives one.
+
+Example:
+    >>> from dynsimp import models
+    >>> svg = arm_svg(models.planar2r())
+    >>> svg.startswith("<svg") and svg.rstrip().endswith("</svg>")
+    True
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..model import Robot, homogeneous
+
+__all__ = ["arm_frames", "arm_svg", "inertia_ellipsoid", "svg_of", "sweep_svg"]
+
+#: Colours: before (the original arm) and after (the design), shared by drawings and sweeps.
+BEFORE, AFTER = "#1f5fa8", "#d9480f"
+
+
+def svg_of(figure) -> str:
+    """A Matplotlib figure as an ``<svg>`` element to inline in HTML (text as paths, no fonts)."""
+    import matplotlib
+
+    buffer = io.StringIO()
+    with matplotlib.rc_context({"svg.fonttype": "path"}):
+        figure.savefig(buffer, format="svg", bbox_inches="tight")
+    text = buffer.getvalue()
+    return text[text.index("<svg") :]
+
+
+def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    x, y, z = axis / np.linalg.norm(axis)
+    c, s, v = np.cos(angle), np.sin(angle), 1.0 - np.cos(angle)
+    return np.array(
+        [
+            [c + x * x * v, x * y * v - z * s, x * z * v + y * s],
+            [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
+            [z * x * v - y * s, z * y * v + x * s, c + z * z * v],
+        ]
+    )
+
+
+def arm_frames(robot: Robot, q: Sequence[float] | None = None):
+    """Per joint ``(joint_point, axis_direction, link_pose)`` in the world frame at ``q``
+    (zeros by default), plus the base pose.
+
+    Example:
+        >>> from dynsimp import models
+        >>> base, frames = arm_frames(models.planar2r())
+        >>> [round(float(f[2][0, 3]), 3) for f in frames]  # a1 = 0.5, a2 = 0.4: x of each link frame at q = 0
+        [0.5, 0.9]
+    """
+    q = np.zeros(robot.dof) if q is None else np.asarray(q, dtype=float)
+    pose = robot.base.matrix
+    base = pose
+    frames = []
+    for (pre, axis, post), joint, qk in zip(robot.placements, robot.joints, q, strict=True):
+        at_joint = pose @ pre
+        direction = at_joint[:3, :3] @ axis
+        if joint.is_revolute:
+            motion = homogeneous(_rotation(axis, qk), (0.0, 0.0, 0.0))
+        else:
+            motion = homogeneous(np.eye(3), axis * qk)
+        pose = at_joint @ motion @ post
+        frames.append((at_joint[:3, 3].copy(), direction / np.linalg.norm(direction), pose))
+    return base, frames
+
+
+def inertia_ellipsoid(mass: float, inertia_tensor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Semi-axes and principal directions (columns) of the uniform solid ellipsoid with this
+    mass and central inertia; zeros for a massless link.
+
+    Example:
+        >>> import numpy as np
+        >>> m, a, b, c = 2.0, 0.3, 0.2, 0.1   # a solid ellipsoid's inertia is m (b² + c²) / 5 ...
+        >>> I = np.diag([m * (b*b + c*c), m * (a*a + c*c), m * (a*a + b*b)]) / 5
+        >>> np.round(inertia_ellipsoid(m, I)[0], 6).tolist()
+        [0.3, 0.2, 0.1]
+    """
+    if mass <= 0:
+        return np.zeros(3), np.eye(3)
+    moments, axes = np.linalg.eigh(inertia_tensor)
+    total = moments.sum()
+    squares = 5.0 * (total - 2.0 * moments) / (2.0 * mass)
+    return np.sqrt(np.clip(squares, 0.0, None)), axes
+
+
+def _ellipse_lines(centre, semi, axes, points: int = 48) -> list[np.ndarray]:
+    """The three principal cross-sections of an ellipsoid, as closed 3-D polylines."""
+    t = np.linspace(0.0, 2.0 * np.pi, points)
+    lines = []
+    for i, j in ((0, 1), (1, 2), (0, 2)):
+        ring = np.outer(np.cos(t), semi[i] * axes[:, i]) + np.outer(np.sin(t), semi[j] * axes[:, j])
+        lines.append(centre + ring)
+    return lines
+
+
+def _envelope_lines(link, pose: np.ndarray) -> list[np.ndarray]:
+    """Outline of a link's envelope (when the model has one) in the world frame.
+
+    An envelope that can be written as an ellipsoid (``centre``, ``semi_axes`` and ``rotation``
+    in the link frame, or a 4x4 ``quadric`` ``Q`` with ``[x;1]ᵀ Q [x;1] >= 0`` inside) is drawn
+    as its principal cross-sections; one with ``vertices`` (a mesh or box corners) as the
+    segments of its convex hull's edges.
+    """
+    envelope = getattr(link, "envelope", None)
+    if envelope is None:
+        return []
+    R, p = pose[:3, :3], pose[:3, 3]
+    quadric = getattr(envelope, "quadric", None)
+    quadric = quadric() if callable(quadric) else quadric
+    if quadric is not None:
+        Q = np.asarray(quadric, dtype=float)
+        A, b, c = -Q[:3, :3], -Q[:3, 3], -Q[3, 3]  # inside: xᵀA x + 2bᵀx + c <= 0
+        centre = -np.linalg.solve(A, b)
+        level = centre @ A @ centre - c
+        w, V = np.linalg.eigh(A)
+        semi = np.sqrt(np.clip(level / w, 0.0, None))
+        return _ellipse_lines(p + R @ centre, semi, R @ V)
+    semi = getattr(envelope, "semi_axes", None)
+    if semi is not None:
+        centre = np.asarray(getattr(envelope, "centre", getattr(envelope, "center", (0.0, 0.0, 0.0))), dtype=float)
+        rotation = np.asarray(getattr(envelope, "rotation", np.eye(3)), dtype=float)
+        return _ellipse_lines(p + R @ centre, np.asarray(semi, dtype=float), R @ rotation)
+    vertices = getattr(envelope, "vertices", None)
+    if vertices is not None:
+        from scipy.spatial import ConvexHull
+
+        points = np.asarray(vertices, dtype=float) @ R.T + p
+        hull = ConvexHull(points)
+        return [points[[a, b]] for simplex in hull.simplices for a, b in zip(simplex, np.roll(simplex, 1), strict=True)]
+    return []
+
+
+def _draw_arm(ax, robot: Robot, colour: str, label: str | None, counterweights=()) -> np.ndarray:
+    """Draw one arm on a 3-D axes; returns every point drawn (for common limits)."""
+    base, frames = arm_frames(robot)
+    reach = max(1e-3, sum(np.linalg.norm(f[2][:3, 3] - f[0]) + 0.0 for f in frames))
+    axis_half = 0.08 * reach
+    drawn = [base[:3, 3]]
+    previous = base[:3, 3]
+    for k, ((joint_point, direction, pose), link) in enumerate(zip(frames, robot.links, strict=True), start=1):
+        path = np.array([previous, joint_point, pose[:3, 3]])
+        ax.plot(*path.T, color=colour, lw=2.5, solid_capstyle="round", label=label if k == 1 else None)
+        axis = np.array([joint_point - axis_half * direction, joint_point + axis_half * direction])
+        ax.plot(*axis.T, color="#333333", lw=1.2, ls="--")
+        ax.text(*(joint_point + 0.5 * axis_half * direction), f" {k}", color="#333333", fontsize=8)
+        inertial = link.inertial
+        if inertial.mass > 0:
+            centre = pose[:3, :3] @ np.asarray(inertial.com) + pose[:3, 3]
+            ax.scatter(*centre, color=colour, s=18, depthshade=False, edgecolors="black", linewidths=0.5)
+            semi, axes = inertia_ellipsoid(inertial.mass, inertial.tensor)
+            for line in _ellipse_lines(centre, semi, pose[:3, :3] @ axes):
+                ax.plot(*line.T, color=colour, lw=0.7, alpha=0.6)
+                drawn.extend(line)
+            drawn.append(centre)
+        for line in _envelope_lines(link, pose):
+            ax.plot(*line.T, color="#2b8a3e", lw=0.7, alpha=0.7)
+            drawn.extend(line)
+        drawn.extend(path)
+        drawn.extend(axis)
+        previous = pose[:3, 3]
+    for cw in counterweights:
+        pose = frames[cw.link - 1][2]
+        point = pose[:3, :3] @ np.asarray(cw.position) + pose[:3, 3]
+        ax.scatter(*point, color=colour, marker="s", s=10 + 40 * min(1.0, cw.mass), depthshade=False)
+        drawn.append(point)
+    return np.array(drawn)
+
+
+def arm_svg(robot: Robot, design: Robot | None = None, counterweights=(), size: float = 4.6) -> str:
+    """The arm at its zero configuration; with ``design``, the original and the design side by
+    side on the same axes limits (counterweights as squares on the design)."""
+    from matplotlib.figure import Figure
+
+    panels = [(robot, BEFORE, "original", ())]
+    if design is not None:
+        panels.append((design, AFTER, "design", counterweights))
+    figure = Figure(figsize=(size * len(panels), size))
+    axes = [figure.add_subplot(1, len(panels), i + 1, projection="3d") for i in range(len(panels))]
+    points = []
+    for ax, (arm, colour, label, cws) in zip(axes, panels, strict=True):
+        points.append(_draw_arm(ax, arm, colour, label, cws))
+        if design is not None:
+            ax.set_title(label, fontsize=10)
+    every = np.vstack(points)
+    low, high = every.min(axis=0), every.max(axis=0)
+    centre, half = (low + high) / 2, max(1e-3, float((high - low).max()) / 2 * 1.05)
+    for ax in axes:
+        ax.set_xlim(centre[0] - half, centre[0] + half)
+        ax.set_ylim(centre[1] - half, centre[1] + half)
+        ax.set_zlim(centre[2] - half, centre[2] + half)
+        ax.set_box_aspect((1, 1, 1))
+        ax.set_xlabel("x [m]", fontsize=8)
+        ax.set_ylabel("y [m]", fontsize=8)
+        ax.set_zlabel("z [m]", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.view_init(elev=22, azim=-58)
+    figure.subplots_adjust(left=0, right=1, bottom=0, top=0.95, wspace=0.05)
+    return svg_of(figure)
+
+
+def sweep_svg(title: str, curves: list[dict], unit: str, size: tuple[float, float] = (3.6, 2.3)) -> str:
+    """One element against joint values: ``curves`` are ``{"x", "y", "label", "colour", "dash"}``;
+    before/after curves share the axes."""
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=size)
+    ax = figure.add_subplot()
+    for c in curves:
+        ax.plot(c["x"], c["y"], color=c["colour"], ls="--" if c.get("dash") else "-", lw=1.4, label=c["label"])
+    ax.set_title(title, fontsize=9)
+    ax.set_xlabel("joint value [rad or m]", fontsize=8)
+    ax.set_ylabel(unit, fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, frameon=False)
+    figure.tight_layout()
+    return svg_of(figure)

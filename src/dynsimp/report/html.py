@@ -1,0 +1,689 @@
+"""The self-contained HTML report of one arm, and the HTML pieces notebooks display.
+
+:func:`report` writes ONE file that needs nothing else when opened: styles in a ``<style>``
+element, formulas as MathML (rendered natively by browsers), figures as inline SVG with their
+text drawn as paths (no fonts), no scripts, no links to anything outside the page. It holds
+
+* the arm: placements (DH table or URDF origins), inertial data, a drawing at the zero
+  configuration (:func:`dynsimp.report.figures.arm_svg`);
+* every GIM element and gravity torque in the seed's notation, in the shortest of the product
+  and sum-of-angles forms (:mod:`dynsimp.report.formulas`), each checked against the engine at
+  random configurations; the dependence grid (element x joint);
+* for each varying element its range over random configurations and sweeps over the joints it
+  depends on;
+* with a goal, the :func:`dynsimp.simplify` result: conditions, changes, drawings before/after,
+  verification figures, the price of the design (when the result carries one), sweeps
+  before/after on the same axes;
+* the dynsimp version, the command that produced the page and the SHA-256 of the input file.
+
+Example:
+    >>> import dynsimp
+    >>> page = report(dynsimp.models.planar2r(), samples=200)
+    >>> page.html.startswith("<!DOCTYPE html>"), page.html.count('class="formula"')
+    (True, 5)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import html
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import sympy
+
+from ..model import Robot
+from . import figures
+from .formulas import analysis_names, compact, mathml
+
+__all__ = ["Report", "analysis_html", "report", "result_html"]
+
+#: Random configurations for the element ranges and the check of the typeset formulas.
+SAMPLES = 2000
+#: Points of each sweep.
+SWEEP_POINTS = 121
+#: Terms per line of a typeset formula (long sums are broken into aligned lines).
+TERMS_PER_LINE = 4
+
+_CONVENTION = {"standard": "standard DH", "modified": "modified DH", "urdf": "URDF origins"}
+_LINK_FRAME = {"standard": "distal DH frame k+1", "modified": "proximal DH frame k", "urdf": "child link frame"}
+_JOINT_COLOURS = ("#1f5fa8", "#d9480f", "#2b8a3e", "#862e9c", "#e67700", "#0b7285", "#c2255c")
+
+STYLE = """
+.dynsimp { font-family: system-ui, -apple-system, "Segoe UI", Roboto, "Helvetica Neue", Arial, sans-serif;
+  color: #1b1b1b; line-height: 1.45; }
+body.dynsimp { max-width: 1100px; margin: 0 auto; padding: 1.5rem 2rem 3rem; }
+.dynsimp h1 { font-size: 1.7rem; margin: 0 0 .3rem; }
+.dynsimp h2 { font-size: 1.3rem; border-bottom: 2px solid #d0d7de; padding-bottom: .2rem; margin-top: 2.2rem; }
+.dynsimp h3 { font-size: 1.05rem; margin: 1.4rem 0 .4rem; }
+.dynsimp p.note, .dynsimp figcaption { color: #555; font-size: .9rem; }
+.dynsimp table { border-collapse: collapse; margin: .5rem 0 1rem; font-size: .88rem; }
+.dynsimp th, .dynsimp td { border: 1px solid #d0d7de; padding: .2rem .55rem; text-align: right; }
+.dynsimp th { background: #f3f5f7; }
+.dynsimp td.text, .dynsimp th.text { text-align: left; }
+.dynsimp .formula { display: flex; align-items: center; gap: .8rem; overflow-x: auto; padding: .2rem 0;
+  break-inside: avoid; }
+.dynsimp .formula .tag { flex: 0 0 auto; min-width: 7.5rem; text-align: center; }
+.dynsimp .formula math[display="block"] { margin: 0; }
+.dynsimp .formula math { font-size: 1.05rem; }
+.dynsimp .tag { display: inline-block; padding: 0 .45rem; border-radius: .6rem; font-size: .8rem; }
+.dynsimp .zero { background: #d3f9d8; } .dynsimp .constant { background: #d0ebff; }
+.dynsimp .varying { background: #ffec99; }
+.dynsimp .grid td.dep { background: #e8590c; color: white; }
+.dynsimp .grid td.nodep { background: #f8f9fa; color: #adb5bd; }
+.dynsimp .grid td { text-align: center; min-width: 2.2rem; }
+.dynsimp .sweeps { display: flex; flex-wrap: wrap; gap: .6rem; }
+.dynsimp figure { margin: .4rem 0; break-inside: avoid; }
+.dynsimp svg { max-width: 100%; height: auto; }
+.dynsimp .ok { color: #2b8a3e; font-weight: 600; } .dynsimp .bad { color: #c92a2a; font-weight: 600; }
+.dynsimp nav ol { columns: 2; font-size: .92rem; }
+.dynsimp code { font-size: .85rem; background: #f3f5f7; padding: 0 .2rem; word-break: break-all; }
+@page { size: A4; margin: 14mm; }
+@media print {
+  body.dynsimp { max-width: none; padding: 0; font-size: 10pt; }
+  .dynsimp nav { display: none; }
+  .dynsimp h2 { break-after: avoid; }
+  .dynsimp h3 { break-after: avoid; }
+  .dynsimp table, .dynsimp figure, .dynsimp .formula { break-inside: avoid; }
+  .dynsimp .formula { overflow: visible; }
+  .dynsimp .formula math { font-size: 9pt; }
+  .dynsimp .sweeps figure { width: 48%; }
+  .dynsimp a { color: inherit; text-decoration: none; }
+  .dynsimp .grid td.dep, .dynsimp .tag, .dynsimp th { print-color-adjust: exact; -webkit-print-color-adjust: exact; }
+}
+"""
+
+
+# --- small helpers -----------------------------------------------------------------------------
+
+
+def _e(text: Any) -> str:
+    return html.escape(str(text), quote=True)
+
+
+def _g(x: float | None, digits: int = 6) -> str:
+    return "–" if x is None else f"{x:.{digits}g}"
+
+
+def _table(head: list[str] | None, rows: list[list[str]], text_columns: int = 1, cls: str = "") -> str:
+    """An HTML table; the first ``text_columns`` columns are left-aligned text, cells are HTML."""
+    klass = f' class="{cls}"' if cls else ""
+    out = [f"<table{klass}>"]
+    if head:
+        out.append("<thead><tr>")
+        out += [f'<th class="text">{h}</th>' if i < text_columns else f"<th>{h}</th>" for i, h in enumerate(head)]
+        out.append("</tr></thead>")
+    out.append("<tbody>")
+    for row in rows:
+        cells = [f'<td class="text">{c}</td>' if i < text_columns else f"<td>{c}</td>" for i, c in enumerate(row)]
+        out.append("<tr>" + "".join(cells) + "</tr>")
+    out.append("</tbody></table>")
+    return "".join(out)
+
+
+def _element_lhs(name: str) -> str:
+    """``i_32`` / ``g_2`` / ``i_10,3`` as MathML."""
+    letter, index = name.split("_", 1)
+    return f"<msub><mi>{letter}</mi><mn>{_e(index)}</mn></msub>"
+
+
+def _variable_label(robot: Robot, k: int) -> str:
+    return f"θ{k}" if robot.joints[k - 1].is_revolute else f"b{k}"
+
+
+def _variable_mathml(robot: Robot, k: int) -> str:
+    letter = "&#952;" if robot.joints[k - 1].is_revolute else "b"
+    return f'<math><msub><mi>{letter}</mi><mn>{k}</mn></msub></math>'
+
+
+def formula_mathml(lhs: str, expr: sympy.Expr, names: dict, terms_per_line: int = TERMS_PER_LINE) -> str:
+    """``lhs = expr`` as one display ``<math>``; a long sum is broken into aligned lines of
+    ``terms_per_line`` terms (MathML has no automatic line breaking in browsers)."""
+    terms = expr.as_ordered_terms() if isinstance(expr, sympy.Add) else [expr]
+    if len(terms) <= terms_per_line:
+        body = _inner(expr, names)
+        return f'<math display="block"><mrow>{lhs}<mo>=</mo>{body}</mrow></math>'
+    rows = []
+    for start in range(0, len(terms), terms_per_line):
+        parts = []
+        for i, term in enumerate(terms[start : start + terms_per_line]):
+            negative = term.could_extract_minus_sign()
+            magnitude = -term if negative else term
+            if negative:
+                parts.append("<mo>−</mo>")
+            elif start + i > 0:
+                parts.append("<mo>+</mo>")
+            parts.append(_inner(magnitude, names))
+        left = f"<mrow>{lhs}<mo>=</mo></mrow>" if start == 0 else "<mrow></mrow>"
+        right = f'<mtd columnalign="left"><mrow>{"".join(parts)}</mrow></mtd>'
+        rows.append(f'<mtr><mtd columnalign="right">{left}</mtd>{right}</mtr>')
+    return f'<math display="block"><mtable columnalign="right left">{"".join(rows)}</mtable></math>'
+
+
+def _inner(expr: sympy.Expr, names: dict) -> str:
+    text = mathml(expr, names)
+    return text[text.index(">") + 1 : -len("</math>")]
+
+
+def _parameter_names(robot: Robot) -> dict[sympy.Symbol, str]:
+    """Condition symbols (``m3``, ``c3x``, ``I3xy``, ``a2``) in the seed's notation."""
+    from ..analysis.parameters import parameter_table
+
+    return {
+        sympy.Symbol(name): p.latex.replace("\\", "").replace("{", "").replace("}", "")
+        for name, p in parameter_table(robot).items()
+    }
+
+
+# --- the arm -----------------------------------------------------------------------------------
+
+
+def model_html(robot: Robot, drawing: bool = True) -> str:
+    """Placements, inertial data and the drawing at the zero configuration."""
+    out = [f"<h3>Joints ({_e(_CONVENTION[robot.convention])})</h3>"]
+    rows = []
+    for k, joint in enumerate(robot.joints, start=1):
+        lim = joint.limits
+        angular = joint.is_revolute
+
+        def bound(x, angular=angular):
+            if x is None:
+                return "–"
+            return f"{math.degrees(x):.4g}°" if angular else f"{x:.4g} m"
+
+        if robot.convention == "urdf":
+            placement = [
+                _e("(" + ", ".join(f"{v:.4g}" for v in joint.origin.xyz) + ")"),
+                _e("(" + ", ".join(f"{v:.4g}" for v in joint.origin.rpy) + ")"),
+                _e("(" + ", ".join(f"{v:.3g}" for v in joint.axis) + ")"),
+            ]
+        else:
+            row = joint.dh
+            placement = [_g(row.a), f"{math.degrees(row.alpha):.6g}°", _g(row.b), f"{math.degrees(row.theta):.6g}°"]
+        rows.append([str(k), _e(joint.name), joint.type, *placement, f"[{bound(lim.lower)}, {bound(lim.upper)}]"])
+    if robot.convention == "urdf":
+        head = ["#", "joint", "type", "origin xyz [m]", "origin rpy [rad]", "axis", "limits"]
+    else:
+        head = ["#", "joint", "type", "a<sub>k</sub> [m]", "α<sub>k</sub>", "b<sub>k</sub> [m]", "θ<sub>k</sub>"]
+        head.append("limits")
+    out.append(_table(head, rows, text_columns=3))
+    out.append(f"<h3>Inertial data (about the mass centre, in the {_e(_LINK_FRAME[robot.convention])})</h3>")
+    out.append(_inertial_table(robot))
+    out.append(
+        f'<p class="note">gravity {_e(tuple(float(v) for v in robot.gravity))} m/s² in the world frame; '
+        f"total mass {sum(lk.inertial.mass for lk in robot.links):.6g} kg.</p>"
+    )
+    if drawing:
+        out.append(
+            f"<figure>{figures.arm_svg(robot)}<figcaption>{_e(robot.name)} at its zero configuration: links "
+            "(thick), joint axes (dashed, numbered), mass centres (dots) and inertia ellipsoids (the uniform "
+            "solid ellipsoid with each link's mass and central inertia); envelopes in green where the model "
+            "gives them.</figcaption></figure>"
+        )
+    return "".join(out)
+
+
+def _inertial_table(robot: Robot) -> str:
+    rows = []
+    for k, link in enumerate(robot.links, start=1):
+        i = link.inertial
+        com = "(" + ", ".join(f"{v:.4g}" for v in i.com) + ")"
+        rows.append([str(k), _e(link.name), f"{i.mass:.5g}", com, *(f"{v:.4g}" for v in i.inertia)])
+    head = ["#", "link", "mass [kg]", "com [m]", "I<sub>xx</sub>", "I<sub>yy</sub>", "I<sub>zz</sub>",
+            "I<sub>xy</sub>", "I<sub>xz</sub>", "I<sub>yz</sub>"]
+    return _table(head, rows, text_columns=2)
+
+
+# --- formulas and dependence -----------------------------------------------------------------
+
+
+@dataclass
+class _Formulas:
+    """Compact expressions of an analysis's elements, and how they were checked."""
+
+    elements: list  # analysis Elements, GIM then gravity
+    compact: dict[str, sympy.Expr]
+    max_difference: float = 0.0
+    checked_at: int = 0
+    scale: float = 1.0
+
+
+def _compact_formulas(analysis) -> _Formulas:
+    elements = [*analysis.elements, *analysis.gravity]
+    return _Formulas(elements, {e.name: compact(e.expression) for e in elements})
+
+
+def _check_formulas(robot: Robot, formulas: _Formulas, Q: np.ndarray, M: np.ndarray, g: np.ndarray) -> None:
+    """Evaluate every compact formula at the configurations ``Q`` and compare with the engine's
+    GIM ``M`` and gravity torques ``g`` there; the largest difference is printed on the page."""
+    variables = [sympy.Symbol(f"q{k + 1}") for k in range(robot.dof)]
+    worst = 0.0
+    for e in formulas.elements:
+        expr = formulas.compact[e.name]
+        f = sympy.lambdify(variables, expr, "numpy")
+        values = np.broadcast_to(np.asarray(f(*Q.T), dtype=float), (len(Q),))
+        engine = M[:, e.row - 1, e.col - 1] if e.kind == "gim" else g[:, e.row - 1]
+        worst = max(worst, float(np.abs(values - engine).max()))
+    formulas.max_difference = worst
+    formulas.checked_at = len(Q)
+    formulas.scale = float(np.abs(np.diagonal(M, axis1=1, axis2=2)).max())
+
+
+def formulas_html(analysis, formulas: _Formulas | None = None) -> str:
+    """Every element as typeset mathematics, with its class and dependence."""
+    formulas = formulas or _compact_formulas(analysis)
+    names = analysis_names(analysis)
+    out = []
+    for kind, title in (("gim", "GIM elements"), ("gravity", "Gravity torques")):
+        out.append(f"<h3>{title}</h3>")
+        for e in formulas.elements:
+            if e.kind != kind:
+                continue
+            deps = ", ".join(_variable_label(analysis.robot, k) for k in e.depends_on)
+            tag = f'<span class="tag {e.classification}">{e.classification}{" in " + deps if deps else ""}</span>'
+            out.append(
+                f'<div class="formula" data-element="{_e(e.name)}" data-class="{e.classification}">'
+                f"{tag}{formula_mathml(_element_lhs(e.name), formulas.compact[e.name], names)}</div>"
+            )
+    return "".join(out)
+
+
+def dependence_grid_html(analysis) -> str:
+    """The dependence matrix as a coloured grid: one row per element, one column per joint."""
+    robot = analysis.robot
+    head = ["element", "class", *(_variable_mathml(robot, k) for k in range(1, robot.dof + 1))]
+    rows = []
+    for e in [*analysis.elements, *analysis.gravity]:
+        tag = f'<span class="tag {e.classification}">{e.classification}</span>'
+        cells = [f"<math>{_element_lhs(e.name)}</math>", tag]
+        for k in range(1, robot.dof + 1):
+            if k in e.depends_on:
+                cells.append(f'<td class="dep" title="{_e(e.name)} depends on joint {k}">●</td>')
+            else:
+                residual = e.residual_by_joint.get(k)
+                title = f" (terms below the tolerance: {residual:.2g})" if residual else ""
+                cells.append(f'<td class="nodep" title="independent of joint {k}{_e(title)}">·</td>')
+        rows.append(cells)
+    out = ['<table class="grid"><thead><tr>']
+    out += [f'<th class="text">{h}</th>' if i < 2 else f"<th>{h}</th>" for i, h in enumerate(head)]
+    out.append("</tr></thead><tbody>")
+    for cells in rows:
+        out.append(f'<tr><td class="text">{cells[0]}</td><td class="text">{cells[1]}</td>{"".join(cells[2:])}</tr>')
+    out.append("</tbody></table>")
+    return "".join(out)
+
+
+# --- variation: ranges and sweeps --------------------------------------------------------------
+
+
+def _joint_range(joint) -> tuple[float, float]:
+    """The range :func:`dynsimp.synthesis.requirements.sample_configurations` samples."""
+    default = math.pi if joint.is_revolute else 1.0
+    low = joint.limits.lower if joint.limits.lower is not None else -default
+    high = joint.limits.upper if joint.limits.upper is not None else default
+    return (low, high) if high > low else (-default, default)
+
+
+def _sweeps(robot: Robot, joints: set[int]) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """For each joint k: its grid, and the GIM and gravity torques with joint k swept over its
+    range and the other joints at zero (clipped into their limits)."""
+    from ..core.dynamics import gim, gravity_torques
+
+    rest = np.array([min(max(0.0, lo), hi) for lo, hi in map(_joint_range, robot.joints)])
+    out = {}
+    for k in sorted(joints):
+        lo, hi = _joint_range(robot.joints[k - 1])
+        x = np.linspace(lo, hi, SWEEP_POINTS)
+        Q = np.tile(rest, (SWEEP_POINTS, 1))
+        Q[:, k - 1] = x
+        out[k] = (x, gim(robot, Q), gravity_torques(robot, Q))
+    return out
+
+
+def _element_values(e, M: np.ndarray, g: np.ndarray) -> np.ndarray:
+    return M[:, e.row - 1, e.col - 1] if e.kind == "gim" else g[:, e.row - 1]
+
+
+def variation_html(robot: Robot, analysis, Q: np.ndarray, M: np.ndarray, g: np.ndarray,
+                   design: Robot | None = None, design_samples: tuple | None = None) -> str:
+    """Range of each varying element over the random configurations ``Q`` (engine values ``M``,
+    ``g``) and its sweeps; with ``design``, the design's values on the same axes."""
+    varying = [e for e in [*analysis.elements, *analysis.gravity] if e.classification == "varying"]
+    if not varying:
+        return '<p class="note">No element varies: the GIM is constant and there is nothing to sweep.</p>'
+    rows = []
+    for e in varying:
+        v = _element_values(e, M, g)
+        row = [f"<math>{_element_lhs(e.name)}</math>", ", ".join(_variable_label(robot, k) for k in e.depends_on),
+               f"{v.min():.4g}", f"{v.max():.4g}", f"{np.ptp(v):.4g}"]
+        if design_samples is not None:
+            w = _element_values(e, *design_samples)
+            row += [f"{w.min():.4g}", f"{w.max():.4g}", f"{np.ptp(w):.4g}"]
+        rows.append(row)
+    head = ["element", "depends on", "min", "max", "spread"]
+    if design_samples is not None:
+        head += ["design min", "design max", "design spread"]
+    out = [_table(head, rows, text_columns=2)]
+    out.append(
+        f'<p class="note">Engine values at {len(Q)} random configurations within the joint limits (the sampler '
+        "of the synthesis verification). Units: GIM elements in kg·m² (revolute–revolute), kg·m (mixed), kg "
+        "(prismatic–prismatic); gravity torques in N·m (revolute) or N (prismatic).</p>"
+    )
+    joints = {k for e in varying for k in e.depends_on}
+    before = _sweeps(robot, joints)
+    after = _sweeps(design, joints) if design is not None else None
+    out.append('<div class="sweeps">')
+    for e in varying:
+        curves = []
+        for k in e.depends_on:
+            colour = _JOINT_COLOURS[(k - 1) % len(_JOINT_COLOURS)]
+            x, Ms, gs = before[k]
+            label = _variable_label(robot, k)
+            curves.append({"x": x, "y": _element_values(e, Ms, gs), "colour": colour,
+                           "label": label + (" original" if after else "")})
+            if after is not None:
+                xd, Md, gd = after[k]
+                curves.append({"x": xd, "y": _element_values(e, Md, gd), "label": f"{label} design", "colour": colour,
+                               "dash": True})
+        unit = "GIM element" if e.kind == "gim" else "torque"
+        svg = figures.sweep_svg(e.name.replace("_", " "), curves, unit)
+        out.append(f'<figure data-sweep="{_e(e.name)}">{svg}</figure>')
+    out.append("</div>")
+    out.append(
+        '<p class="note">Each sweep moves one joint the element depends on over its range, the other joints at '
+        "zero (clipped into their limits); values from the engine."
+        + (" Solid: the original arm; dashed: the design, on the same axes." if after else "")
+        + "</p>"
+    )
+    return "".join(out)
+
+
+# --- the simplification ------------------------------------------------------------------------
+
+
+def _condition_mathml(equation: str, names: dict) -> str:
+    eq = sympy.sympify(equation)
+    lhs, rhs = (eq.lhs, eq.rhs) if isinstance(eq, sympy.Equality) else (eq, sympy.Integer(0))
+    return f'<math display="block"><mrow>{_inner(lhs, names)}<mo>=</mo>{_inner(rhs, names)}</mrow></math>'
+
+
+def price_html(result) -> str:
+    """The price of the design, rendered ONLY when the result carries one.
+
+    PRICE PLACEHOLDER (issue 7 part A): ``SimplifyResult.price`` is being added on another
+    branch; until it is merged this renders nothing. Any object with ``to_dict()`` (or a mapping)
+    is shown as a table of its figures.
+    """
+    price = getattr(result, "price", None)
+    if price is None:
+        return ""
+    data = price.to_dict() if hasattr(price, "to_dict") else dict(price)
+    rows = []
+    for key, value in data.items():
+        if isinstance(value, float):
+            text = f"{value:.6g}"
+        elif isinstance(value, (list, dict)):
+            text = f"<code>{_e(json.dumps(value, default=float))}</code>"
+        else:
+            text = _e(value)
+        rows.append([_e(key.replace("_", " ")), text])
+    return '<h3 id="price">The price of the design</h3>' + _table(["figure", "value"], rows, text_columns=2)
+
+
+def result_html(result, sweeps: bool = True, samples: tuple | None = None, analysis=None) -> str:
+    """A :class:`~dynsimp.synthesis.SimplifyResult` as HTML: conditions, changes, drawings,
+    verification, price, and (``sweeps``) the sweeps before/after."""
+    from ..analysis.tolerance import RELATIVE_TOLERANCE
+
+    robot = result.original
+    names = _parameter_names(robot)
+    goal = " + ".join(result.goal.names)
+    if result.feasible:
+        status = '<span class="ok">feasible, verified</span>'
+    else:
+        status = f'<span class="bad">infeasible</span>: {_e(result.reason)}'
+    out = [f"<p>Goal <b>{_e(goal)}</b>, freedom <b>{_e(result.freedom)}</b>: {status}</p>"]
+    if result.conditions:
+        out.append(f"<h3>Conditions on the inertial parameters ({len(result.conditions)} independent)</h3>")
+        out += [f'<div class="formula condition">{_condition_mathml(c["equation"], names)}</div>'
+                for c in result.conditions]
+        out.append('<p class="note">Parameters of link k: mass m<sub>k</sub>, mass centre c<sub>k</sub> and central '
+                   "inertia I<sub>k</sub> in its link frame; the equations are exact in the model's numbers.</p>")
+    if result.alternatives:
+        out.append("<h3>Kinematic alternatives</h3><p>Each of these options (all its equations) would also remove "
+                   "a dependence:</p><ol>")
+        for option in result.alternatives:
+            eqs = " and ".join(_condition_mathml(c["equation"], names).replace(' display="block"', "") for c in option)
+            out.append(f"<li>{eqs}</li>")
+        out.append("</ol>")
+    if result.best_effort and result.reduction:
+        reduced = ", ".join(f"{_e(k.replace('_', ' '))} by {100 * v:.1f}%" for k, v in result.reduction.items())
+        out.append(f"<p>Best effort: the closest realizable design reduces {reduced}.</p>")
+    if result.changes:
+        out.append("<h3>Changes to the inertial data (link frames)</h3>")
+        rows = [[f"{c['link']} {_e(c['name'])}", _e(c["parameter"]), f"{c['from']:.6g}", f"{c['to']:.6g}"]
+                for c in result.changes]
+        out.append(_table(["link", "parameter", "from", "to"], rows, text_columns=2))
+    elif result.modified is not None:
+        out.append("<p>No inertial number changes: the arm already meets the goal.</p>")
+    if result.counterweights:
+        out.append(f"<h3>Counterweights ({result.added_mass:.6g} kg in all)</h3>")
+        rows = [[str(cw.link), f"{cw.mass:.4g}", "(" + ", ".join(f"{v:.4g}" for v in cw.position) + ")"]
+                for cw in result.counterweights]
+        out.append(_table(["link", "mass [kg]", "position in the link frame [m]"], rows, text_columns=1))
+    if result.modified is not None:
+        svg = figures.arm_svg(robot, result.modified, result.counterweights)
+        out.append(f"<figure>{svg}<figcaption>Before and after, at the zero configuration, on the same axes "
+                   "limits: mass centres, inertia ellipsoids and counterweights (squares).</figcaption></figure>")
+    before, after = result.verification_before, result.verification
+    out.append(f"<h3>Verification ({after.configurations} random states, |joint rates| ≤ 1)</h3>")
+    figures_rows = [
+        ("max spread of a GIM element", before.max_gim_spread, after.max_gim_spread),
+        ("max |Coriolis-matrix entry|", before.max_coriolis, after.max_coriolis),
+        ("max |off-diagonal GIM element|", before.max_offdiagonal, after.max_offdiagonal),
+        ("max |gravity torque|", before.max_gravity, after.max_gravity),
+        ("min GIM eigenvalue", before.min_gim_eigenvalue, after.min_gim_eigenvalue),
+    ]
+    out.append(_table(["figure", "original", "design" if result.modified is not None else "(no design)"],
+                      [[name, f"{b:.3g}", f"{a:.3g}"] for name, b, a in figures_rows]))
+    if result.feasible:
+        out.append(f'<p><span class="ok">verified</span>: the goal holds within {RELATIVE_TOLERANCE:g} of the GIM '
+                   f"scale ({after.gim_scale:.3g}) and of the arm's weight at reach ({after.gravity_scale:.3g}), "
+                   "measured with the engine at every one of these states.</p>")
+    out.append(price_html(result))
+    if sweeps and result.modified is not None and samples is not None:
+        from ..analysis import analyze
+        from ..core.dynamics import gim, gravity_torques
+
+        analysis = analysis if analysis is not None else analyze(robot)
+
+        Q = samples[0]
+        design_samples = (gim(result.modified, Q), gravity_torques(result.modified, Q))
+        out.append("<h3>Before and after</h3>")
+        out.append(variation_html(robot, analysis, *samples, design=result.modified, design_samples=design_samples))
+    return "".join(out)
+
+
+# --- the page ----------------------------------------------------------------------------------
+
+
+def _input_identity(model, robot: Robot) -> tuple[str, str]:
+    """What the page was made from, and its SHA-256."""
+    from .. import models
+
+    if isinstance(model, (str, Path)):
+        path = Path(model)
+        if path.exists():
+            return str(path), hashlib.sha256(path.read_bytes()).hexdigest()
+        if str(model) in models.names():
+            builtin = models.path(str(model))
+            return f"built-in model {model} ({builtin.name})", hashlib.sha256(builtin.read_bytes()).hexdigest()
+    if robot.source is not None:
+        return f"{robot.source.file} (as read)", hashlib.sha256(robot.source.text.encode()).hexdigest()
+    from ..io.modelfile import model_dict
+
+    text = json.dumps(model_dict(robot), sort_keys=True, default=float)
+    return "model given in Python (hash of its model-file data)", hashlib.sha256(text.encode()).hexdigest()
+
+
+@dataclass
+class Report:
+    """A written report: its ``html`` text, where it was written (``path``), what it shows and
+    how long each part took (``seconds``)."""
+
+    html: str
+    robot: Robot
+    analysis: Any
+    result: Any = None
+    path: Path | None = None
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    def save(self, path, overwrite: bool = False) -> Path:
+        """Write the page; an existing file is kept unless ``overwrite``."""
+        path = Path(path)
+        if path.exists() and not overwrite:
+            raise FileExistsError(f"{path} exists; pass overwrite=True (CLI: --force) to replace it")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(self.html, encoding="utf-8")
+        self.path = path
+        return path
+
+    def _repr_html_(self) -> str:
+        # the page in an isolated frame, so its styles stay inside it
+        return f'<iframe srcdoc="{_e(self.html)}" style="width:100%;height:720px;border:1px solid #ccc"></iframe>'
+
+
+def report(
+    model: Robot | str | Path,
+    tip: str | None = None,
+    goal: str | None = None,
+    *,
+    out: str | Path | None = None,
+    overwrite: bool = False,
+    command: str | None = None,
+    samples: int = SAMPLES,
+    **simplify_options: Any,
+) -> Report:
+    """Build the self-contained HTML report of an arm (see the module docstring).
+
+    ``model`` is a :class:`~dynsimp.model.Robot`, a ``.urdf``/``.yaml`` path or a built-in
+    name; ``goal`` (and ``simplify_options`` such as ``freedom``, ``lock``, ``best_effort``) adds
+    the :func:`dynsimp.simplify` part. With ``out`` the page is written there (an existing file
+    only with ``overwrite=True``). ``command`` is printed on the page as what produced it.
+    """
+    from .. import __version__
+    from ..analysis import analyze
+    from ..core.dynamics import gim, gravity_torques
+    from ..io import load
+    from ..synthesis.requirements import sample_configurations
+
+    if out is not None and Path(out).exists() and not overwrite:
+        raise FileExistsError(f"{out} exists; pass overwrite=True (CLI: --force) to replace it")
+    seconds: dict[str, float] = {}
+    clock = time.perf_counter()
+
+    def lap(name: str) -> None:
+        nonlocal clock
+        now = time.perf_counter()
+        seconds[name] = now - clock
+        clock = now
+
+    robot = model if isinstance(model, Robot) else load(model, tip=tip)
+    source, digest = _input_identity(model, robot)
+    if command is None:
+        args = [repr(model if not isinstance(model, Robot) else robot.name)]
+        args += [f"{k}={v!r}" for k, v in (("tip", tip), ("goal", goal)) if v is not None]
+        args += [f"{k}={v!r}" for k, v in simplify_options.items()]
+        command = f"dynsimp.report({', '.join(args)})"
+    analysis = analyze(robot)
+    lap("analysis")
+    formulas = _compact_formulas(analysis)
+    lap("compact formulas")
+    rng = np.random.default_rng(1)
+    Q = sample_configurations(robot, samples, rng)
+    M, g = gim(robot, Q), gravity_torques(robot, Q)
+    _check_formulas(robot, formulas, Q, M, g)
+    lap("formula check")
+    result = None
+    if goal is not None:
+        from ..synthesis import simplify
+
+        result = simplify(robot, goal, **simplify_options)
+        lap("simplify")
+
+    sections: list[tuple[str, str, str]] = []
+    sections.append(("arm", "The arm", model_html(robot)))
+    counts = {c: sum(e.classification == c for e in analysis.elements) for c in ("zero", "constant", "varying")}
+    summary = (
+        f"<p>{robot.dof}×{robot.dof} GIM: {len(analysis.elements)} lower-triangle elements "
+        f"({counts['zero']} zero, {counts['constant']} constant, {counts['varying']} varying) and "
+        f"{len(analysis.gravity)} gravity torques. Coriolis and centrifugal terms vanish: "
+        f"<b>{'yes' if analysis.coriolis_vanishes else 'no'}</b>.</p>"
+    )
+    check = (
+        f'<p class="note">Each formula is the shortest of the product form and the sum-of-angles forms (SymPy Fu '
+        f"rewrites TR8, TR10i); numbers are rounded to 4 significant digits for reading. Checked: the exact "
+        f"formulas evaluated at {formulas.checked_at} random configurations differ from the engine's GIM and "
+        f"gravity torques by at most {formulas.max_difference:.2g} (largest diagonal element "
+        f"{formulas.scale:.3g}).</p>"
+    )
+    sections.append(("formulas", "GIM elements and gravity torques",
+                     summary + check + formulas_html(analysis, formulas)))
+    sections.append(("dependence", "Dependence on the joints",
+                     '<p class="note">A filled cell: the element contains that joint\'s variable (terms above '
+                     "the shared relative tolerance).</p>" + dependence_grid_html(analysis)))
+    sections.append(("variation", "How the elements vary", variation_html(robot, analysis, Q, M, g)))
+    lap("arm, formulas, sweeps")
+    if result is not None:
+        sections.append(("design", f"Simplification: {' + '.join(result.goal.names)}",
+                         result_html(result, sweeps=True, samples=(Q, M, g), analysis=analysis)))
+        lap("design section")
+    provenance = _table(
+        None,
+        [["dynsimp version", _e(__version__)], ["command", f"<code>{_e(command)}</code>"],
+         ["input", _e(source)], ["input SHA-256", f"<code>{digest}</code>"],
+         ["written", _e(time.strftime("%Y-%m-%d %H:%M:%S %Z"))]],
+        text_columns=2,
+    )
+    sections.append(("provenance", "How this page was made", provenance))
+    nav = "".join(f'<li><a href="#{key}">{_e(title)}</a></li>' for key, title, _ in sections)
+    body = "".join(f'<section id="{key}"><h2>{_e(title)}</h2>{content}</section>' for key, title, content in sections)
+    title = f"{robot.name} — dynsimp report" + (f" ({' + '.join(result.goal.names)})" if result else "")
+    page = (
+        '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">'
+        f'<meta name="generator" content="dynsimp {_e(__version__)}">'
+        f"<title>{_e(title)}</title><style>{STYLE}</style></head>"
+        f'<body class="dynsimp"><header><h1>{_e(robot.name)}</h1><p class="note">{robot.dof} joints '
+        f"({_e(''.join('R' if j.is_revolute else 'P' for j in robot.joints))}), "
+        f"{_e(_CONVENTION[robot.convention])}; dynsimp {_e(__version__)}</p></header>"
+        f"<nav><ol>{nav}</ol></nav>{body}</body></html>\n"
+    )
+    lap("page")
+    written = Report(page, robot, analysis, result, None, seconds)
+    if out is not None:
+        written.save(out, overwrite=overwrite)
+    return written
+
+
+def analysis_html(analysis) -> str:
+    """An :class:`~dynsimp.analysis.Analysis` for a notebook: summary, dependence grid and the
+    typeset elements (the report's pieces, with their styles)."""
+    counts = {c: sum(e.classification == c for e in analysis.elements) for c in ("zero", "constant", "varying")}
+    head = (
+        f"<p><b>{_e(analysis.robot.name)}</b>: {len(analysis.elements)} GIM elements ({counts['zero']} zero, "
+        f"{counts['constant']} constant, {counts['varying']} varying); Coriolis terms vanish: "
+        f"{'yes' if analysis.coriolis_vanishes else 'no'}</p>"
+    )
+    return (f'<div class="dynsimp"><style>{STYLE}</style>{head}{dependence_grid_html(analysis)}'
+            f"{formulas_html(analysis)}</div>")
+
+
+def result_fragment(result) -> str:
+    """A :class:`~dynsimp.synthesis.SimplifyResult` for a notebook (no sweeps: they need samples)."""
+    return f'<div class="dynsimp"><style>{STYLE}</style>{result_html(result, sweeps=False)}</div>'
