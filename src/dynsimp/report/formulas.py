@@ -24,8 +24,10 @@ Example:
 
 from __future__ import annotations
 
+import html.entities
 import math
 import random
+import re
 
 import sympy
 from sympy.printing.mathml import MathMLPresentationPrinter
@@ -179,6 +181,18 @@ def _simple_argument(arg: sympy.Expr) -> bool:
     return bool(arg.is_Mul and len(arg.args) == 2 and arg.args[0].is_Integer and arg.args[1].is_Symbol)
 
 
+_NAMED_ENTITY = re.compile(r"&([A-Za-z][A-Za-z0-9]*);")
+_XML_ENTITIES = {"amp", "lt", "gt", "quot", "apos"}
+
+
+def _character(match: re.Match) -> str:
+    """A named HTML entity (``&InvisibleTimes;``) as its character, so the MathML is also XML."""
+    name = match.group(1)
+    if name in _XML_ENTITIES:
+        return match.group(0)
+    return html.entities.html5.get(name + ";", match.group(0))
+
+
 def mathml(expr: sympy.Expr, names: dict[sympy.Symbol, str] | None = None, display: bool = False) -> str:
     """``expr`` as one ``<math>`` element of presentation MathML (numbers rounded).
 
@@ -188,6 +202,6 @@ def mathml(expr: sympy.Expr, names: dict[sympy.Symbol, str] | None = None, displ
     expr = sympy.sympify(expr)
     if names:
         expr = expr.xreplace({s: sympy.Symbol(n) for s, n in names.items() if s in expr.free_symbols})
-    body = _Printer().doprint(_rounded(expr))
+    body = _NAMED_ENTITY.sub(_character, _Printer().doprint(_rounded(expr)))
     mode = ' display="block"' if display else ""
     return f'<math xmlns="http://www.w3.org/1998/Math/MathML"{mode}>{body}</math>'

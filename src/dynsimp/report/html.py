@@ -637,12 +637,21 @@ def report(
     sections.append(("dependence", "Dependence on the joints",
                      '<p class="note">A filled cell: the element contains that joint\'s variable (terms above '
                      "the shared relative tolerance).</p>" + dependence_grid_html(analysis)))
-    sections.append(("variation", "How the elements vary", variation_html(robot, analysis, Q, M, g)))
-    lap("arm, formulas, sweeps")
+    lap("arm, formulas, grid")
+    design = result.modified if result is not None else None
     if result is not None:
+        link = ('<p class="note">The ranges and sweeps of the design, on the same axes as the original\'s, are in '
+                '<a href="#variation">How the elements vary</a>.</p>' if design is not None else "")
         sections.append(("design", f"Simplification: {' + '.join(result.goal.names)}",
-                         result_html(result, sweeps=True, samples=(Q, M, g), analysis=analysis)))
+                         result_html(result, sweeps=False) + link))
         lap("design section")
+    if design is None:
+        sections.append(("variation", "How the elements vary", variation_html(robot, analysis, Q, M, g)))
+    else:  # one set of sweeps: the original and the design on the same axes
+        design_samples = (gim(design, Q), gravity_torques(design, Q))
+        sections.append(("variation", "How the elements vary: original and design",
+                         variation_html(robot, analysis, Q, M, g, design=design, design_samples=design_samples)))
+    lap("sweeps")
     provenance = _table(
         None,
         [["dynsimp version", _e(__version__)], ["command", f"<code>{_e(command)}</code>"],

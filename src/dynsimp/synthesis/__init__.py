@@ -104,6 +104,23 @@ class SimplifyResult:
             extra.append((cw.link, name, Inertial(cw.mass, cw.position, (0.0,) * 6)))
         path.write_text(to_urdf(self.original, extra_bodies=tuple(extra)))
 
+    def _repr_html_(self) -> str:
+        """Notebook display: the report's design section (conditions, changes, drawings, figures)."""
+        from ..report.html import result_fragment
+
+        return result_fragment(self)
+
+    def _repr_markdown_(self) -> str:
+        from ..report.markdown import result_markdown
+
+        return result_markdown(self)
+
+    def _repr_latex_(self) -> str:
+        """The conditions as an ``aligned`` block."""
+        rows = " \\\\\n".join(c["latex"].replace(" = ", " &= ", 1) for c in self.conditions)
+        rows = rows or "\\text{no conditions}"
+        return "$$\\begin{aligned}\n" + rows + "\n\\end{aligned}$$"
+
     def to_dict(self, output: str | None = None) -> dict:
         """The ``dynsimp simplify --json`` object."""
         return {

@@ -1,0 +1,78 @@
+"""Markdown (with LaTeX) of an analysis and of a simplification, for notebooks and text.
+
+The same pieces as the HTML report: the compact formulas of :mod:`dynsimp.report.formulas`, the
+classes and dependence of the analysis, the conditions, changes and verification figures of a
+:class:`~dynsimp.synthesis.SimplifyResult`.
+
+Example:
+    >>> import dynsimp
+    >>> text = analysis_markdown(dynsimp.analyze(dynsimp.models.planar2r()))
+    >>> print(text.splitlines()[2])
+    | element | class | depends on | formula |
+"""
+
+from __future__ import annotations
+
+from .formulas import compact
+
+
+def analysis_markdown(analysis) -> str:
+    """A table of every element: class, joints, the compact formula as LaTeX."""
+    robot = analysis.robot
+    counts = {c: sum(e.classification == c for e in analysis.elements) for c in ("zero", "constant", "varying")}
+    lines = [
+        f"**{robot.name}**: {len(analysis.elements)} GIM elements ({counts['zero']} zero, {counts['constant']} "
+        f"constant, {counts['varying']} varying); Coriolis terms vanish: "
+        f"{'yes' if analysis.coriolis_vanishes else 'no'}",
+        "",
+        "| element | class | depends on | formula |",
+        "|---|---|---|---|",
+    ]
+    for e in [*analysis.elements, *analysis.gravity]:
+        deps = ", ".join(
+            f"$\\theta_{{{k}}}$" if robot.joints[k - 1].is_revolute else f"$b_{{{k}}}$" for k in e.depends_on
+        )
+        formula = analysis._latex(compact(e.expression))
+        lines.append(f"| ${e.latex_name}$ | {e.classification} | {deps or '–'} | ${formula}$ |")
+    return "\n".join(lines) + "\n"
+
+
+def result_markdown(result) -> str:
+    """Goal and outcome, conditions, changes and the verification figures before/after."""
+    goal = " + ".join(result.goal.names)
+    status = "feasible, verified" if result.feasible else f"infeasible: {result.reason}"
+    lines = [f"**{result.original.name}**: goal **{goal}**, freedom {result.freedom} — {status}", ""]
+    if result.conditions:
+        lines.append(f"Conditions on the inertial parameters ({len(result.conditions)} independent):")
+        lines.append("")
+        lines += [f"- ${c['latex']}$" for c in result.conditions]
+        lines.append("")
+    if result.changes:
+        lines += ["| link | parameter | from | to |", "|---|---|---:|---:|"]
+        lines += [f"| {c['link']} {c['name']} | {c['parameter']} | {c['from']:.6g} | {c['to']:.6g} |"
+                  for c in result.changes]
+        lines.append("")
+    before, after = result.verification_before, result.verification
+    lines += [f"Verification over {after.configurations} random states:", "",
+              "| figure | original | design |", "|---|---:|---:|"]
+    figures = (
+        ("max spread of a GIM element", "max_gim_spread"),
+        ("max \\|Coriolis entry\\|", "max_coriolis"),
+        ("max \\|off-diagonal element\\|", "max_offdiagonal"),
+        ("max \\|gravity torque\\|", "max_gravity"),
+    )
+    for name, key in figures:
+        lines.append(f"| {name} | {getattr(before, key):.3g} | {getattr(after, key):.3g} |")
+    price = getattr(result, "price", None)  # issue 7's price, shown only when the result has one
+    if price is not None:
+        data = price.to_dict() if hasattr(price, "to_dict") else dict(price)
+        figures = ", ".join(f"{k.replace('_', ' ')} {_short(v)}" for k, v in data.items())
+        lines += ["", f"Price of the design: {figures}"]
+    return "\n".join(lines) + "\n"
+
+
+def _short(value) -> str:
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
+__all__ = ["analysis_markdown", "result_markdown"]
