@@ -5,7 +5,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 DYNSIMP := $(VENV)/bin/dynsimp
 
-.PHONY: demo test lint bench docs clean
+.PHONY: demo test lint bench docs clean browser
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -25,12 +25,24 @@ demo: $(VENV)/.installed
 	$(DYNSIMP) info saha3
 	$(DYNSIMP) analyze saha3
 	$(DYNSIMP) simplify saha3 --goal invariant --out out/saha3-invariant.urdf --force
+	$(DYNSIMP) report saha3 --goal invariant --out out/saha3-report.html --force
 
 lint: $(VENV)/.installed-test
 	$(PY) -m ruff check src tests benchmarks docs/scripts
 
 test: lint
 	$(PY) -m pytest
+test: browser
+
+# Headless Chromium for the report's browser tests (Debian's package, driven by Playwright from
+# the test extras; no browser download). Installed with apt when missing (as root or with sudo);
+# elsewhere point DYNSIMP_CHROMIUM at a Chromium or Chrome binary.
+CHROMIUM ?= $(or $(DYNSIMP_CHROMIUM),/usr/bin/chromium)
+browser:
+	@test -x "$(CHROMIUM)" || { \
+	  echo "installing chromium for the report's browser tests (apt-get)"; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
+	  $$SUDO apt-get update -q && $$SUDO apt-get install -y -q chromium; }
 
 bench: $(VENV)/.installed-test
 	$(PY) benchmarks/bench_dynamics.py
