@@ -166,10 +166,13 @@ def simplify(
 
     from .report.simplify import print_summary
     from .synthesis import simplify as run
+    from .synthesis.price import plot_reference_torques, price_figure_path
 
     robot = load_robot(model, tip)
-    if out is not None and Path(out).exists() and not force:
-        fail(f"{out} exists; add --force to overwrite it")
+    figure = price_figure_path(out) if out is not None else None
+    for path in (out, figure):
+        if path is not None and Path(path).exists() and not force:
+            fail(f"{path} exists; add --force to overwrite it")
     locked = [item for entry in lock or [] for item in entry.split(",") if item]
     result = run(robot, goal, freedom=freedom, lock=locked, best_effort=best_effort)
     written = None
@@ -177,10 +180,15 @@ def simplify(
         Path(out).parent.mkdir(parents=True, exist_ok=True)
         result.save(out, overwrite=force)
         written = str(out)
+        plot_reference_torques(result.price, figure, title=f"{robot.name}: reference-motion torques before/after")
     if as_json:
-        print_json(result.to_dict(output=written))
+        data = result.to_dict(output=written)
+        data["price_figure"] = str(figure) if written else None
+        print_json(data)
     else:
         print_summary(result, written, console())
+        if written:
+            console().print(f"reference-motion torques before/after plotted in {figure}")
 
 
 def main() -> None:

@@ -65,6 +65,7 @@ def print_summary(result, written: str | None, console: Console) -> None:
     table.add_row("max |off-diagonal GIM element|", _figure(before.max_offdiagonal), _figure(after.max_offdiagonal))
     table.add_row("max |gravity torque|", _figure(before.max_gravity), _figure(after.max_gravity))
     console.print(table)
+    print_price(result, console)
     if result.feasible:
         console.print(
             f"[bold green]verified[/bold green]: the goal holds within {RELATIVE_TOLERANCE:g} of the GIM scale "
@@ -72,6 +73,43 @@ def print_summary(result, written: str | None, console: Console) -> None:
         )
     if written:
         console.print(f"modified design written to {written}")
+
+
+def _span(pair) -> str:
+    low, high = (float(v) for v in pair)
+    return _figure(low) if abs(high - low) <= RELATIVE_TOLERANCE * max(abs(high), 1e-300) else f"{low:.3g}..{high:.3g}"
+
+
+def print_price(result, console: Console) -> None:
+    """The price table: mass, each joint's reflected inertia (range over the verified states),
+    largest gravity torque, peak and RMS torque along the reference motion, before and after."""
+    price = result.price
+    has_after = price.total_mass[1] is not None
+    table = Table(
+        title="the price of the design",
+        caption=f"reflected inertia: range over the {result.verification.configurations} verified states; torques: "
+        f"the {price.duration:g} s reference motion (docs/synthesis.md), inverse dynamics with gravity",
+        min_width=60,
+    )
+    for name in ("figure", "before", "after"):
+        table.add_column(name, justify="left" if name == "figure" else "right")
+
+    def row(name: str, before: str, after) -> None:
+        table.add_row(name, before, after if has_after else "-")
+
+    row("total mass (kg)", _figure(price.total_mass[0]), has_after and _figure(price.total_mass[1]))
+    if price.added_mass:
+        row("added mass (kg)", "0", _figure(price.added_mass))
+    row("max |gravity torque|", _figure(price.max_gravity[0]), has_after and _figure(price.max_gravity[1]))
+    inertia_before, inertia_after = price.reflected_inertia
+    peak_before, peak_after = price.peak_torque
+    rms_before, rms_after = price.rms_torque
+    for j in range(len(inertia_before)):
+        after = has_after and _span(inertia_after[j])
+        row(f"joint {j + 1} reflected inertia i_{j + 1}{j + 1}", _span(inertia_before[j]), after)
+        after = has_after and f"{peak_after[j]:.3g} | {rms_after[j]:.3g}"
+        row(f"joint {j + 1} peak | RMS torque", f"{peak_before[j]:.3g} | {rms_before[j]:.3g}", after)
+    console.print(table)
 
 
 def _readable(equation: str) -> str:

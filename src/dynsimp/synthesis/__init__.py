@@ -13,6 +13,7 @@ Example:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -21,11 +22,12 @@ from ..core.regressor import barycentric_parameters, inertial_from_barycentric, 
 from ..model import INERTIA_KEYS, Inertial, ModelError, Robot
 from .conditions import element_conditions, goal_alternatives, goal_conditions
 from .explain import explain
+from .price import Price, design_price
 from .program import FREEDOMS, Design, solve_design
 from .requirements import Goal, Requirement, parameter_scales, requirements
 from .verify import Verification, verify
 
-__all__ = ["FREEDOMS", "Goal", "SimplifyResult", "simplify"]
+__all__ = ["FREEDOMS", "Goal", "Price", "SimplifyResult", "simplify"]
 
 
 @dataclass(frozen=True)
@@ -77,6 +79,12 @@ class SimplifyResult:
     def added_mass(self) -> float:
         return float(sum(c.mass for c in self.counterweights))
 
+    @cached_property
+    def price(self) -> Price:
+        """What the design costs against the original (:mod:`dynsimp.synthesis.price`),
+        measured once on first use; its ``after`` figures are ``None`` without a design."""
+        return design_price(self.original, self.modified, self.added_mass, self.verification.configurations)
+
     def save(self, path, overwrite: bool = False) -> None:
         """Write the modified design to a ``.urdf`` or ``.yaml`` file.
 
@@ -121,6 +129,7 @@ class SimplifyResult:
             "verification": self.verification.to_dict(),
             "verification_before": self.verification_before.to_dict(),
             "reduction": self.reduction,
+            "price": self.price.to_dict(),
             "element_conditions": self.element_conditions,
             "output": output,
         }

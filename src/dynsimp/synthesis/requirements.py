@@ -75,25 +75,37 @@ class Requirement:
         return f"i_{self.row}{self.col} {'constant' if self.kind == 'constant' else '= 0'}"
 
 
-def sample_configurations(robot: Robot, count: int, rng: np.random.Generator) -> np.ndarray:
-    """Random configurations within the joint limits (revolute: a full turn when unlimited;
-    prismatic: +-1 m when unlimited).
+def joint_ranges(robot: Robot) -> np.ndarray:
+    """``(n, 2)`` lower and upper value of each joint: its limits, or a full turn (revolute,
+    ``+-pi``) and ``+-1 m`` (prismatic) when it has none.
 
     Example:
         >>> from dynsimp import models
-        >>> sample_configurations(models.saha3(), 5, np.random.default_rng(0)).shape
-        (5, 3)
+        >>> joint_ranges(models.planar2r()).shape
+        (2, 2)
     """
-    lows, highs = [], []
+    ranges = []
     for joint in robot.joints:
         default = np.pi if joint.is_revolute else 1.0
         low = joint.limits.lower if joint.limits.lower is not None else -default
         high = joint.limits.upper if joint.limits.upper is not None else default
         if high <= low:
             low, high = -default, default
-        lows.append(low)
-        highs.append(high)
-    return rng.uniform(lows, highs, size=(count, robot.dof))
+        ranges.append((low, high))
+    return np.array(ranges, dtype=float).reshape(robot.dof, 2)
+
+
+def sample_configurations(robot: Robot, count: int, rng: np.random.Generator) -> np.ndarray:
+    """Random configurations within the joint limits (revolute: a full turn when unlimited;
+    prismatic: +-1 m when unlimited), see :func:`joint_ranges`.
+
+    Example:
+        >>> from dynsimp import models
+        >>> sample_configurations(models.saha3(), 5, np.random.default_rng(0)).shape
+        (5, 3)
+    """
+    ranges = joint_ranges(robot)
+    return rng.uniform(ranges[:, 0], ranges[:, 1], size=(count, robot.dof))
 
 
 def parameter_scales(robot: Robot) -> np.ndarray:
