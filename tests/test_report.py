@@ -192,3 +192,39 @@ def test_report_with_a_goal_shows_the_design(tmp_path):
     assert "Changes to the inertial data" in page and "design spread" in page
     assert page.count("data-sweep=") == 4  # i_11, i_21, g_1, g_2 vary: one figure each, before and after
     assert "verified" in page
+
+
+def test_price_is_shown_with_the_results_figures(tmp_path):
+    written = report("planar2r", goal="invariant", out=tmp_path / "p.html", samples=200, configurations=500)
+    price = written.result.price
+    page = written.html
+    assert 'id="price"' in page and "reflected inertia" in page
+    for j in range(written.robot.dof):
+        assert f"{price.peak_torque[0][j]:.4g} | {price.rms_torque[0][j]:.4g}" in page
+        assert f"{price.peak_torque[1][j]:.4g} | {price.rms_torque[1][j]:.4g}" in page
+
+
+def test_envelopes_are_drawn_where_links_have_them():
+    """A box envelope is drawn as its 12 edges, between the corners placed by the link pose."""
+    from types import SimpleNamespace
+
+    from dynsimp.model import rpy_matrix
+    from dynsimp.report.figures import _envelope_lines
+
+    rotation = rpy_matrix((0.3, -0.2, 0.5))
+    box = SimpleNamespace(kind="box", size=(0.2, 0.1, 0.4), rotation=rotation, centre=np.array([0.1, 0.0, -0.05]),
+                          semi_axes=np.sqrt(3) * np.array([0.1, 0.05, 0.2]))
+    pose = np.eye(4)
+    pose[:3, :3] = rpy_matrix((0.0, 0.0, 1.0))
+    pose[:3, 3] = (1.0, 2.0, 3.0)
+    lines = _envelope_lines(SimpleNamespace(envelope=box), pose)
+    assert len(lines) == 12
+    corners = {tuple(np.round(p, 12)) for line in lines for p in line}
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    expected = {tuple(np.round(pose[:3, :3] @ (box.centre + rotation @ (s * np.array(box.size) / 2)) + pose[:3, 3], 12))
+                for s in signs}
+    assert corners == expected
+    lengths = sorted(float(np.linalg.norm(a - b)) for a, b in lines)
+    assert lengths == pytest.approx(sorted(list(box.size) * 4))
+    assert _envelope_lines(SimpleNamespace(envelope=None), pose) == []
+    assert _envelope_lines(SimpleNamespace(inertial=None), pose) == []

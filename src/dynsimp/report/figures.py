@@ -110,40 +110,33 @@ def _ellipse_lines(centre, semi, axes, points: int = 48) -> list[np.ndarray]:
 
 
 def _envelope_lines(link, pose: np.ndarray) -> list[np.ndarray]:
-    """Outline of a link's envelope (when the model has one) in the world frame.
-
-    An envelope that can be written as an ellipsoid (``centre``, ``semi_axes`` and ``rotation``
-    in the link frame, or a 4x4 ``quadric`` ``Q`` with ``[x;1]ᵀ Q [x;1] >= 0`` inside) is drawn
-    as its principal cross-sections; one with ``vertices`` (a mesh or box corners) as the
-    segments of its convex hull's edges.
-    """
+    """Outline of a link's envelope (:class:`dynsimp.envelope.Envelope`, when the model has one)
+    in the world frame: a box's edges, a cylinder's rims and four generators, an ellipsoid's or a
+    sphere's principal cross-sections; any other kind (a mesh) as its bounding ellipsoid."""
     envelope = getattr(link, "envelope", None)
     if envelope is None:
         return []
-    R, p = pose[:3, :3], pose[:3, 3]
-    quadric = getattr(envelope, "quadric", None)
-    quadric = quadric() if callable(quadric) else quadric
-    if quadric is not None:
-        Q = np.asarray(quadric, dtype=float)
-        A, b, c = -Q[:3, :3], -Q[:3, 3], -Q[3, 3]  # inside: xᵀA x + 2bᵀx + c <= 0
-        centre = -np.linalg.solve(A, b)
-        level = centre @ A @ centre - c
-        w, V = np.linalg.eigh(A)
-        semi = np.sqrt(np.clip(level / w, 0.0, None))
-        return _ellipse_lines(p + R @ centre, semi, R @ V)
-    semi = getattr(envelope, "semi_axes", None)
-    if semi is not None:
-        centre = np.asarray(getattr(envelope, "centre", getattr(envelope, "center", (0.0, 0.0, 0.0))), dtype=float)
-        rotation = np.asarray(getattr(envelope, "rotation", np.eye(3)), dtype=float)
-        return _ellipse_lines(p + R @ centre, np.asarray(semi, dtype=float), R @ rotation)
-    vertices = getattr(envelope, "vertices", None)
-    if vertices is not None:
-        from scipy.spatial import ConvexHull
-
-        points = np.asarray(vertices, dtype=float) @ R.T + p
-        hull = ConvexHull(points)
-        return [points[[a, b]] for simplex in hull.simplices for a, b in zip(simplex, np.roll(simplex, 1), strict=True)]
-    return []
+    R = pose[:3, :3] @ np.asarray(envelope.rotation, dtype=float)
+    centre = pose[:3, :3] @ np.asarray(envelope.centre, dtype=float) + pose[:3, 3]
+    kind, size = getattr(envelope, "kind", ""), np.asarray(getattr(envelope, "size", ()), dtype=float)
+    if kind == "box":
+        half = size / 2
+        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+        edges = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]
+        world = corners @ R.T + centre
+        return [world[[a, b]] for a, b in edges]
+    if kind == "cylinder":
+        radius, half = size[0], size[1] / 2
+        t = np.linspace(0.0, 2.0 * np.pi, 48)
+        lines = []
+        for z in (-half, half):
+            ring = np.column_stack([radius * np.cos(t), radius * np.sin(t), np.full_like(t, z)])
+            lines.append(ring @ R.T + centre)
+        for angle in np.arange(4) * np.pi / 2:
+            x, y = radius * np.cos(angle), radius * np.sin(angle)
+            lines.append(np.array([[x, y, -half], [x, y, half]]) @ R.T + centre)
+        return lines
+    return _ellipse_lines(centre, np.asarray(envelope.semi_axes, dtype=float), R)
 
 
 def _draw_arm(ax, robot: Robot, colour: str, label: str | None, counterweights=()) -> np.ndarray:
@@ -229,5 +222,32 @@ def sweep_svg(title: str, curves: list[dict], unit: str, size: tuple[float, floa
     ax.tick_params(labelsize=7)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, frameon=False)
+    figure.tight_layout()
+    return svg_of(figure)
+
+
+def torques_svg(t: np.ndarray, before: np.ndarray, after: np.ndarray | None) -> str:
+    """Each joint's torque along a motion, the original (grey) and the design, one panel per joint."""
+    from matplotlib.figure import Figure
+
+    n = before.shape[1]
+    columns = min(n, 3)
+    rows = -(-n // columns)
+    figure = Figure(figsize=(3.4 * columns, 2.1 * rows))
+    axes = figure.subplots(rows, columns, squeeze=False, sharex=True)
+    for j in range(rows * columns):
+        ax = axes[j // columns][j % columns]
+        if j >= n:
+            ax.set_visible(False)
+            continue
+        ax.plot(t, before[:, j], color="0.5", lw=1.4, label="original")
+        if after is not None:
+            ax.plot(t, after[:, j], color=AFTER, lw=1.4, label="design")
+        ax.set_title(f"joint {j + 1}", fontsize=9)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+        if j // columns == rows - 1:
+            ax.set_xlabel("time [s]", fontsize=8)
+    axes[0][0].legend(fontsize=7, frameon=False)
     figure.tight_layout()
     return svg_of(figure)

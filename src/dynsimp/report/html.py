@@ -412,27 +412,46 @@ def _condition_mathml(equation: str, names: dict) -> str:
     return f'<math display="block"><mrow>{_inner(lhs, names)}<mo>=</mo>{_inner(rhs, names)}</mrow></math>'
 
 
-def price_html(result) -> str:
-    """The price of the design, rendered ONLY when the result carries one.
+def _span(pair) -> str:
+    """``[min, max]`` of a reflected inertia: one number when it is constant."""
+    from ..analysis.tolerance import RELATIVE_TOLERANCE
 
-    PRICE PLACEHOLDER (issue 7 part A): ``SimplifyResult.price`` is being added on another
-    branch; until it is merged this renders nothing. Any object with ``to_dict()`` (or a mapping)
-    is shown as a table of its figures.
-    """
-    price = getattr(result, "price", None)
-    if price is None:
-        return ""
-    data = price.to_dict() if hasattr(price, "to_dict") else dict(price)
-    rows = []
-    for key, value in data.items():
-        if isinstance(value, float):
-            text = f"{value:.6g}"
-        elif isinstance(value, (list, dict)):
-            text = f"<code>{_e(json.dumps(value, default=float))}</code>"
-        else:
-            text = _e(value)
-        rows.append([_e(key.replace("_", " ")), text])
-    return '<h3 id="price">The price of the design</h3>' + _table(["figure", "value"], rows, text_columns=2)
+    low, high = (float(v) for v in pair)
+    return f"{low:.4g}" if abs(high - low) <= RELATIVE_TOLERANCE * max(abs(high), 1e-300) else f"{low:.4g} … {high:.4g}"
+
+
+def price_html(result) -> str:
+    """The price of the design (:mod:`dynsimp.synthesis.price`): mass, each joint's reflected
+    inertia over the verified states, the largest gravity torque, and peak and RMS torques along
+    the reference motion, before and after; with a figure of those torques."""
+    price = result.price
+    has_after = price.total_mass[1] is not None
+
+    def after(text: str) -> str:
+        return text if has_after else "–"
+
+    rows = [["total mass [kg]", f"{price.total_mass[0]:.5g}", after(has_after and f"{price.total_mass[1]:.5g}")]]
+    if price.added_mass:
+        rows.append(["added mass [kg]", "0", after(f"{price.added_mass:.5g}")])
+    gravity = price.max_gravity
+    rows.append(["max |gravity torque|", f"{gravity[0]:.4g}", after(has_after and f"{gravity[1]:.4g}")])
+    inertia, peak, rms = price.reflected_inertia, price.peak_torque, price.rms_torque
+    for j in range(len(inertia[0])):
+        rows.append([f"joint {j + 1}: reflected inertia i<sub>{j + 1}{j + 1}</sub>", _span(inertia[0][j]),
+                     after(has_after and _span(inertia[1][j]))])
+        rows.append([f"joint {j + 1}: peak | RMS torque", f"{peak[0][j]:.4g} | {rms[0][j]:.4g}",
+                     after(has_after and f"{peak[1][j]:.4g} | {rms[1][j]:.4g}")])
+    out = ['<h3 id="price">The price of the design</h3>',
+           _table(["figure", "original", "design"], rows, text_columns=1)]
+    before_tau, after_tau = price.torques
+    svg = figures.torques_svg(price.motion.t, before_tau, after_tau)
+    out.append(
+        f"<figure>{svg}<figcaption>Joint torques (N·m or N) along the {price.duration:g} s reference motion — every "
+        "joint from 10% to 90% of its range and back, minimum-jerk — by the engine's inverse dynamics with "
+        "gravity: the original (grey) and the design. Reflected inertia: the range of i<sub>jj</sub> over "
+        f"the {result.verification.configurations} verified states.</figcaption></figure>"
+    )
+    return "".join(out)
 
 
 def result_html(result, sweeps: bool = True, samples: tuple | None = None, analysis=None) -> str:

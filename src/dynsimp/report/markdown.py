@@ -63,16 +63,12 @@ def result_markdown(result) -> str:
     )
     for name, key in figures:
         lines.append(f"| {name} | {getattr(before, key):.3g} | {getattr(after, key):.3g} |")
-    price = getattr(result, "price", None)  # issue 7's price, shown only when the result has one
-    if price is not None:
-        data = price.to_dict() if hasattr(price, "to_dict") else dict(price)
-        figures = ", ".join(f"{k.replace('_', ' ')} {_short(v)}" for k, v in data.items())
-        lines += ["", f"Price of the design: {figures}"]
+    price = result.price
+    if price.total_mass[1] is not None:
+        lines += ["", f"Price: total mass {price.total_mass[0]:.4g} → {price.total_mass[1]:.4g} kg; peak torques along "
+                  f"the {price.duration:g} s reference motion "
+                  + ", ".join(f"{b:.3g} → {a:.3g}" for b, a in zip(*price.peak_torque, strict=True))]
     return "\n".join(lines) + "\n"
-
-
-def _short(value) -> str:
-    return f"{value:.4g}" if isinstance(value, float) else str(value)
 
 
 __all__ = ["analysis_markdown", "result_markdown"]
