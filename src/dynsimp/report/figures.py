@@ -36,7 +36,8 @@ def svg_of(figure) -> str:
 
     buffer = io.StringIO()
     with matplotlib.rc_context({"svg.fonttype": "path"}):
-        figure.savefig(buffer, format="svg", bbox_inches="tight")
+        # fixed margins set by each figure: a "tight" box would lay the figure out twice
+        figure.savefig(buffer, format="svg")
     text = buffer.getvalue()
     text = re.sub(r"<metadata>.*?</metadata>", "", text, flags=re.S)  # RDF boilerplate
     return text[text.index("<svg") :]
@@ -203,11 +204,11 @@ def arm_svg(robot: Robot, design: Robot | None = None, counterweights=(), size: 
         ax.set_zlabel("z [m]", fontsize=8)
         ax.tick_params(labelsize=7)
         ax.view_init(elev=22, azim=-58)
-    figure.subplots_adjust(left=0, right=1, bottom=0, top=0.95, wspace=0.05)
+    figure.subplots_adjust(left=0.02, right=0.95, bottom=0.03, top=0.95, wspace=0.1)
     return svg_of(figure)
 
 
-def sweep_svg(title: str, curves: list[dict], unit: str, size: tuple[float, float] = (3.6, 2.3)) -> str:
+def sweep_svg(title: str, curves: list[dict], unit: str, size: tuple[float, float] = (3.3, 2.3)) -> str:
     """One element against joint values: ``curves`` are ``{"x", "y", "label", "colour", "dash"}``;
     before/after curves share the axes."""
     from matplotlib.figure import Figure
@@ -222,7 +223,7 @@ def sweep_svg(title: str, curves: list[dict], unit: str, size: tuple[float, floa
     ax.tick_params(labelsize=7)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, frameon=False)
-    figure.tight_layout()
+    figure.subplots_adjust(left=0.19, right=0.97, bottom=0.2, top=0.88)
     return svg_of(figure)
 
 
@@ -249,5 +250,6 @@ def torques_svg(t: np.ndarray, before: np.ndarray, after: np.ndarray | None) -> 
         if j // columns == rows - 1:
             ax.set_xlabel("time [s]", fontsize=8)
     axes[0][0].legend(fontsize=7, frameon=False)
-    figure.tight_layout()
+    figure.subplots_adjust(left=0.07, right=0.98, bottom=0.22 / rows, top=1 - 0.12 / rows, wspace=0.25,
+                           hspace=0.35)
     return svg_of(figure)
