@@ -228,3 +228,23 @@ def test_envelopes_are_drawn_where_links_have_them():
     assert lengths == pytest.approx(sorted(list(box.size) * 4))
     assert _envelope_lines(SimpleNamespace(envelope=None), pose) == []
     assert _envelope_lines(SimpleNamespace(inertial=None), pose) == []
+
+
+def test_fast_term_printer_writes_what_sympys_printer_writes():
+    """Term by term, the cached-factor printer and SymPy's whole-term printer give the same
+    symbols, numbers and operators (compared as multisets of MathML leaves)."""
+    from dynsimp.report.formulas import TermPrinter
+
+    analysis = analyze(dynsimp.models.get("stanford"), symbolic=["m3"])
+    printer = TermPrinter(analysis_names(analysis))
+
+    def leaves(text: str) -> list[str]:
+        tree = ET.fromstring(f'<math xmlns="{MATHML[1:-1]}">{text}</math>')
+        return sorted((node.tag, (node.text or "").strip()) for node in tree.iter()
+                      if node.tag.split("}")[1] in ("mi", "mn") and (node.text or "").strip())
+
+    for e in [*analysis.elements, *analysis.gravity]:
+        for term in sympy.Add.make_args(e.expression):
+            negative, fast = printer.term(term)
+            assert negative == term.could_extract_minus_sign()
+            assert leaves(fast) == leaves(printer.whole(-term if negative else term)), term

@@ -33,7 +33,7 @@ import sympy
 from sympy.printing.mathml import MathMLPresentationPrinter
 from sympy.simplify.fu import TR8, TR10i
 
-__all__ = ["analysis_names", "compact", "mathml", "printed_length"]
+__all__ = ["TermPrinter", "analysis_names", "compact", "mathml", "printed_length"]
 
 #: Significant digits of the numbers typeset in formulas (the JSON output keeps them exact).
 DIGITS = 4
@@ -42,7 +42,7 @@ DIGITS = 4
 #: ``FOURIER_MAX_TERMS`` are not tried in Fourier form: the rewrites grow quickly with the number
 #: of terms (measured on PUMA 560: the Fourier form won only on short elements) and the report
 #: must stay fast on 6- and 7-joint arms.
-COMPACT_MAX_TERMS = 80
+COMPACT_MAX_TERMS = 24
 FOURIER_MAX_TERMS = 12
 
 
@@ -205,3 +205,54 @@ def mathml(expr: sympy.Expr, names: dict[sympy.Symbol, str] | None = None, displ
     body = _NAMED_ENTITY.sub(_character, _Printer().doprint(_rounded(expr)))
     mode = ' display="block"' if display else ""
     return f'<math xmlns="http://www.w3.org/1998/Math/MathML"{mode}>{body}</math>'
+
+
+class TermPrinter:
+    """Presentation MathML of the terms of a sum, fast on sums of hundreds of terms.
+
+    SymPy's printer builds a DOM per call (a few milliseconds per term: 3 s for the 805 terms
+    of Panda's ``i_11``). The terms here are products of a number and a few factors (``cos θ2``,
+    ``sin² θ3``, ``b_3``, ``m_3``) that recur from term to term, so each distinct factor is
+    printed once by the SymPy printer above and the products are joined with invisible times;
+    any other term is printed whole by SymPy.
+
+    Example:
+        >>> import sympy
+        >>> q2 = sympy.Symbol("q2")
+        >>> printer = TermPrinter({q2: "theta_2"})
+        >>> negative, text = printer.term(-3 * sympy.cos(q2) ** 2)
+        >>> negative, text.count("<mn>3</mn>"), len(printer.cache)
+        (True, 1, 1)
+    """
+
+    def __init__(self, names: dict[sympy.Symbol, str] | None = None) -> None:
+        self.names = names or {}
+        self.cache: dict[sympy.Expr, str] = {}
+
+    def whole(self, expr: sympy.Expr) -> str:
+        """Any expression, by SymPy's printer, without the ``<math>`` wrapper."""
+        text = mathml(expr, self.names)
+        return text[text.index(">") + 1 : -len("</math>")]
+
+    def factor(self, f: sympy.Expr) -> str:
+        if f not in self.cache:
+            self.cache[f] = self.whole(f)
+        return self.cache[f]
+
+    def term(self, term: sympy.Expr) -> tuple[bool, str]:
+        """``(negative, mathml of |term|)``."""
+        coeff, rest = term.as_coeff_Mul()
+        negative = bool(coeff < 0)
+        coeff = -coeff if negative else coeff
+        factors = [] if rest == 1 else list(sympy.Mul.make_args(rest))
+        simple = all(f.is_Symbol or isinstance(f, (sympy.cos, sympy.sin))
+                     or (f.is_Pow and f.exp.is_Integer and f.exp > 0) for f in factors)
+        if not simple:
+            return negative, self.whole(-term if negative else term)
+        parts = [] if coeff == 1 and factors else [f"<mn>{_number(coeff)}</mn>"]
+        parts += [self.factor(f) for f in sorted(factors, key=sympy.default_sort_key)]
+        return negative, "<mrow>" + "<mo>\u2062</mo>".join(parts) + "</mrow>"
+
+
+def _number(x: sympy.Expr) -> str:
+    return str(int(x)) if x.is_Integer else f"{float(x):.{DIGITS}g}"

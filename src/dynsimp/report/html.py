@@ -39,7 +39,7 @@ import sympy
 
 from ..model import Robot
 from . import figures
-from .formulas import analysis_names, compact, mathml
+from .formulas import COMPACT_MAX_TERMS, TermPrinter, analysis_names, compact, mathml
 
 __all__ = ["Report", "analysis_html", "report", "result_html"]
 
@@ -141,26 +141,30 @@ def _variable_mathml(robot: Robot, k: int) -> str:
     return f'<math><msub><mi>{letter}</mi><mn>{k}</mn></msub></math>'
 
 
-def formula_mathml(lhs: str, expr: sympy.Expr, names: dict, terms_per_line: int = TERMS_PER_LINE) -> str:
+def formula_mathml(lhs: str, expr: sympy.Expr, names: dict, terms_per_line: int = TERMS_PER_LINE,
+                   printer: TermPrinter | None = None) -> str:
     """``lhs = expr`` as one display ``<math>``; a long sum is broken into aligned lines of
-    ``terms_per_line`` terms (MathML has no automatic line breaking in browsers)."""
+    ``terms_per_line`` terms (MathML has no automatic line breaking in browsers). ``printer``
+    (a :class:`~dynsimp.report.formulas.TermPrinter`) may be shared between formulas."""
+    printer = printer or TermPrinter(names)
     terms = expr.as_ordered_terms() if isinstance(expr, sympy.Add) else [expr]
-    if len(terms) <= terms_per_line:
-        body = _inner(expr, names)
-        return f'<math display="block"><mrow>{lhs}<mo>=</mo>{body}</mrow></math>'
-    rows = []
+    lines = []
     for start in range(0, len(terms), terms_per_line):
         parts = []
         for i, term in enumerate(terms[start : start + terms_per_line]):
-            negative = term.could_extract_minus_sign()
-            magnitude = -term if negative else term
+            negative, text = printer.term(term)
             if negative:
                 parts.append("<mo>−</mo>")
             elif start + i > 0:
                 parts.append("<mo>+</mo>")
-            parts.append(_inner(magnitude, names))
-        left = f"<mrow>{lhs}<mo>=</mo></mrow>" if start == 0 else "<mrow></mrow>"
-        right = f'<mtd columnalign="left"><mrow>{"".join(parts)}</mrow></mtd>'
+            parts.append(text)
+        lines.append("".join(parts))
+    if len(lines) == 1:
+        return f'<math display="block"><mrow>{lhs}<mo>=</mo>{lines[0]}</mrow></math>'
+    rows = []
+    for k, line in enumerate(lines):
+        left = f"<mrow>{lhs}<mo>=</mo></mrow>" if k == 0 else "<mrow></mrow>"
+        right = f'<mtd columnalign="left"><mrow>{line}</mrow></mtd>'
         rows.append(f'<mtr><mtd columnalign="right">{left}</mtd>{right}</mtr>')
     return f'<math display="block"><mtable columnalign="right left">{"".join(rows)}</mtable></math>'
 
@@ -258,16 +262,24 @@ def _compact_formulas(analysis) -> _Formulas:
     return _Formulas(elements, {e.name: compact(e.expression) for e in elements})
 
 
-def _check_formulas(robot: Robot, formulas: _Formulas, Q: np.ndarray, M: np.ndarray, g: np.ndarray) -> None:
-    """Evaluate every compact formula at the configurations ``Q`` and compare with the engine's
-    GIM ``M`` and gravity torques ``g`` there; the largest difference is printed on the page."""
+def _check_formulas(robot: Robot, formulas: _Formulas, Q: np.ndarray, M: np.ndarray, g: np.ndarray,
+                    product_form_points: int = 20) -> None:
+    """Evaluate every typeset formula and compare with the engine's GIM ``M`` and gravity
+    torques ``g`` at the configurations ``Q``; the largest difference is printed on the page.
+    A rewritten (sum-of-angles) form is evaluated at every configuration; a formula left in the
+    analysis's product form by its polynomial at the first ``product_form_points``."""
     variables = [sympy.Symbol(f"q{k + 1}") for k in range(robot.dof)]
     worst = 0.0
     for e in formulas.elements:
         expr = formulas.compact[e.name]
-        f = sympy.lambdify(variables, expr, "numpy")
-        values = np.broadcast_to(np.asarray(f(*Q.T), dtype=float), (len(Q),))
         engine = M[:, e.row - 1, e.col - 1] if e.kind == "gim" else g[:, e.row - 1]
+        if expr is e.expression:
+            points = Q[:product_form_points]
+            values = np.array([e.evaluate(q) for q in points])
+            engine = engine[: len(points)]
+        else:
+            f = sympy.lambdify(variables, expr, "numpy")
+            values = np.broadcast_to(np.asarray(f(*Q.T), dtype=float), (len(Q),))
         worst = max(worst, float(np.abs(values - engine).max()))
     formulas.max_difference = worst
     formulas.checked_at = len(Q)
@@ -278,6 +290,7 @@ def formulas_html(analysis, formulas: _Formulas | None = None) -> str:
     """Every element as typeset mathematics, with its class and dependence."""
     formulas = formulas or _compact_formulas(analysis)
     names = analysis_names(analysis)
+    printer = TermPrinter(names)
     out = []
     for kind, title in (("gim", "GIM elements"), ("gravity", "Gravity torques")):
         out.append(f"<h3>{title}</h3>")
@@ -288,7 +301,7 @@ def formulas_html(analysis, formulas: _Formulas | None = None) -> str:
             tag = f'<span class="tag {e.classification}">{e.classification}{" in " + deps if deps else ""}</span>'
             out.append(
                 f'<div class="formula" data-element="{_e(e.name)}" data-class="{e.classification}">'
-                f"{tag}{formula_mathml(_element_lhs(e.name), formulas.compact[e.name], names)}</div>"
+                f"{tag}{formula_mathml(_element_lhs(e.name), formulas.compact[e.name], names, printer=printer)}</div>"
             )
     return "".join(out)
 
@@ -646,9 +659,10 @@ def report(
     )
     check = (
         f'<p class="note">Each formula is the shortest of the product form and the sum-of-angles forms (SymPy Fu '
-        f"rewrites TR8, TR10i); numbers are rounded to 4 significant digits for reading. Checked: the exact "
-        f"formulas evaluated at {formulas.checked_at} random configurations differ from the engine's GIM and "
-        f"gravity torques by at most {formulas.max_difference:.2g} (largest diagonal element "
+        f"rewrites TR8, TR10i; elements of more than {COMPACT_MAX_TERMS} terms stay in product form); numbers "
+        f"are rounded to 4 significant digits for reading. Checked: the exact formulas, evaluated at "
+        f"{formulas.checked_at} random configurations (product forms at the first 20), differ from the engine's "
+        f"GIM and gravity torques by at most {formulas.max_difference:.2g} (largest diagonal element "
         f"{formulas.scale:.3g}).</p>"
     )
     sections.append(("formulas", "GIM elements and gravity torques",
