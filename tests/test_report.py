@@ -248,3 +248,15 @@ def test_fast_term_printer_writes_what_sympys_printer_writes():
             negative, fast = printer.term(term)
             assert negative == term.could_extract_minus_sign()
             assert leaves(fast) == leaves(printer.whole(-term if negative else term)), term
+
+
+@pytest.mark.parametrize("name", ["saha3", "stanford", "scara"])
+def test_report_samples_as_the_verification_does(name):
+    import numpy as np
+
+    from dynsimp.report.html import sample_configurations
+    from dynsimp.synthesis.requirements import sample_configurations as verification_sampler
+
+    robot = dynsimp.models.get(name)
+    mine = sample_configurations(robot, 50, np.random.default_rng(4))
+    np.testing.assert_array_equal(mine, verification_sampler(robot, 50, np.random.default_rng(4)))

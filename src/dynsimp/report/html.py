@@ -342,6 +342,15 @@ def _joint_range(joint) -> tuple[float, float]:
     return (low, high) if high > low else (-default, default)
 
 
+def sample_configurations(robot: Robot, count: int, rng: np.random.Generator) -> np.ndarray:
+    """Random configurations within the joint limits, drawn as
+    :func:`dynsimp.synthesis.requirements.sample_configurations` draws them (the same numbers
+    for the same generator; a test holds them equal), without importing the synthesis and its
+    convex solver when the page has no goal."""
+    lows, highs = zip(*map(_joint_range, robot.joints), strict=True)
+    return rng.uniform(lows, highs, size=(count, robot.dof))
+
+
 def _sweeps(robot: Robot, joints: set[int]) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """For each joint k: its grid, and the GIM and gravity torques with joint k swept over its
     range and the other joints at zero (clipped into their limits)."""
@@ -612,7 +621,6 @@ def report(
     from ..analysis import analyze
     from ..core.dynamics import gim, gravity_torques
     from ..io import load
-    from ..synthesis.requirements import sample_configurations
 
     if out is not None and Path(out).exists() and not overwrite:
         raise FileExistsError(f"{out} exists; pass overwrite=True (CLI: --force) to replace it")
