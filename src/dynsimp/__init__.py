@@ -57,15 +57,7 @@ def __getattr__(name: str) -> Any:
 
 
 if TYPE_CHECKING:  # for type checkers and IDEs
-    from . import (  # noqa: F401
-        analysis,
-        core,
-        io,
-        model,
-        models,
-        report,
-        synthesis,
-    )
+    from . import analysis, core, io, model, models, report, synthesis  # noqa: F401
     from .core.denoc import denoc_matrices  # noqa: F401
     from .core.dynamics import (  # noqa: F401
         coriolis_matrix,
