@@ -42,7 +42,7 @@ _EXPORTS = {
     "ClosedLoopRobot": "dynsimp.loops",
     "codegen": "dynsimp.codegen",
 }
-_SUBMODULES = {"models", "core", "io", "analysis", "model", "synthesis", "loops", "control"}
+_SUBMODULES = {"models", "core", "io", "analysis", "model", "synthesis", "loops", "control", "report"}
 
 __all__ = sorted([*_EXPORTS, *_SUBMODULES])
 
@@ -59,7 +59,7 @@ def __getattr__(name: str) -> Any:
 
 
 if TYPE_CHECKING:  # for type checkers and IDEs
-    from . import analysis, core, io, model, models, synthesis  # noqa: F401
+    from . import analysis, core, io, model, models, report, synthesis  # noqa: F401
     from .codegen import codegen  # noqa: F401
     from .core.denoc import denoc_matrices  # noqa: F401
     from .core.dynamics import (  # noqa: F401

@@ -172,14 +172,17 @@ def simplify(
 
     from .report.simplify import print_summary
     from .synthesis import simplify as run
+    from .synthesis.price import plot_reference_torques, price_figure_path
 
     robot = load_robot(model, tip, closed_loop=True)
     if robot.__class__.__name__ == "ClosedLoopRobot":  # dynsimp.loops has its own simplify
         from .loops.cli import simplify_command
 
         raise typer.Exit(simplify_command(robot, goal, freedom, lock or [], out, force, as_json))
-    if out is not None and Path(out).exists() and not force:
-        fail(f"{out} exists; add --force to overwrite it")
+    figure = price_figure_path(out) if out is not None else None
+    for path in (out, figure):
+        if path is not None and Path(path).exists() and not force:
+            fail(f"{path} exists; add --force to overwrite it")
     locked = [item for entry in lock or [] for item in entry.split(",") if item]
     result = run(robot, goal, freedom=freedom, lock=locked, best_effort=best_effort)
     written = None
@@ -187,10 +190,46 @@ def simplify(
         Path(out).parent.mkdir(parents=True, exist_ok=True)
         result.save(out, overwrite=force)
         written = str(out)
+        plot_reference_torques(result.price, figure, title=f"{robot.name}: reference-motion torques before/after")
     if as_json:
-        print_json(result.to_dict(output=written))
+        data = result.to_dict(output=written)
+        data["price_figure"] = str(figure) if written else None
+        print_json(data)
     else:
         print_summary(result, written, console())
+        if written:
+            console().print(f"reference-motion torques before/after plotted in {figure}")
+
+
+@app.command()
+@handles_bad_input
+def report(
+    model: ModelArg,
+    tip: TipOpt = None,
+    goal: Annotated[
+        str | None, typer.Option("--goal", help="Add a simplification: invariant, decoupled, balanced or a mix.")
+    ] = None,
+    freedom: Annotated[
+        str, typer.Option("--freedom", help="With --goal: redistribute (keep masses), counterweights, or free.")
+    ] = "redistribute",
+    lock: Annotated[
+        list[str] | None,
+        typer.Option("--lock", help="With --goal: keep a link's data, or LINK.mass, LINK.com, LINK.inertia."),
+    ] = None,
+    best_effort: Annotated[
+        bool, typer.Option("--best-effort", help="With --goal: when infeasible, reduce the dependence.")
+    ] = False,
+    out: Annotated[
+        str | None, typer.Option("--out", help="The HTML file to write. Default: MODEL[-GOAL]-report.html.")
+    ] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing --out file.")] = False,
+) -> None:
+    """Write one self-contained HTML page: the arm, its formulas, their dependence and sweeps, and the design."""
+    from .report.cli import report_command
+
+    code = report_command(model, tip, goal, out=out, force=force, freedom=freedom, lock=lock, best_effort=best_effort)
+    if code:
+        raise typer.Exit(code)
 
 
 @app.command()
