@@ -671,6 +671,9 @@ def _check_schema(data: dict) -> None:
     assert isinstance(data["feasible"], bool)
     assert isinstance(data["reason"], str)
     assert data["feasible"] or data["reason"]
+    if data.get("structural"):  # ruled out by the kinematics: the symbolic conditions are not computed
+        assert data["conditions"] is None and data["alternatives"] is None
+        return
     for c in data["conditions"]:
         assert set(c) >= {"equation", "latex", "kind"}
         assert isinstance(c["equation"], str) and isinstance(c["latex"], str)
@@ -772,8 +775,10 @@ def test_to_dict_infeasible():
     assert data["feasible"] is False and data["reason"]
     assert data["changes"] == [] and data["added_mass"] == 0.0
     assert data["goal"] == ["invariant", "decoupled", "balanced"]
-    # the conditions still parse, and the original violates at least one of them
-    assert max(_relative_residuals(data["conditions"], models.planar2r())) > 1e-4
+    # the conditions (JSON null: the kinematics rules the goal out; the attribute computes them)
+    # still parse, and the original violates at least one of them
+    assert data["structural"] and data["conditions"] is None
+    assert max(_relative_residuals(result.conditions, models.planar2r())) > 1e-4
 
 
 def test_counterweights_are_written_as_links_of_the_original_urdf(tmp_path):

@@ -160,6 +160,24 @@ def simplify(
     out: Annotated[str | None, typer.Option("--out", help="Write the modified design (.urdf or .yaml).")] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing --out file.")] = False,
     as_json: JsonOpt = False,
+    certify: Annotated[
+        bool,
+        typer.Option(
+            "--certify/--no-certify",
+            help="Confirm a goal the kinematics rules out with the convex program (default) or skip it.",
+        ),
+    ] = True,
+    objective: Annotated[
+        str | None,
+        typer.Option(
+            "--objective",
+            help="nearest (closest design), inertia (smallest largest diagonal GIM element), mass (least added "
+            "mass). Default: nearest; mass with counterweights.",
+        ),
+    ] = None,
+    max_added_mass: Annotated[
+        float | None, typer.Option("--max-added-mass", help="Upper bound on the added mass (kg).")
+    ] = None,
 ) -> None:
     """Find and verify the nearest realizable design with an invariant, decoupled or balanced GIM."""
     from pathlib import Path
@@ -174,7 +192,16 @@ def simplify(
         if path is not None and Path(path).exists() and not force:
             fail(f"{path} exists; add --force to overwrite it")
     locked = [item for entry in lock or [] for item in entry.split(",") if item]
-    result = run(robot, goal, freedom=freedom, lock=locked, best_effort=best_effort)
+    result = run(
+        robot,
+        goal,
+        freedom=freedom,
+        lock=locked,
+        best_effort=best_effort,
+        certify=certify,
+        objective=objective,
+        max_added_mass=max_added_mass,
+    )
     written = None
     if out is not None and result.modified is not None and (result.feasible or best_effort):
         Path(out).parent.mkdir(parents=True, exist_ok=True)
@@ -193,6 +220,12 @@ def simplify(
 
 def main() -> None:
     """Console-script entry point."""
+    import os
+
+    # the dense linear algebra here is on small matrices (SVDs of 200 x 70), where BLAS threads
+    # only cost: 50x slower on a busy 2-core machine. Set before NumPy loads; a user's setting wins.
+    for name in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(name, "1")
     app()
 
 

@@ -34,12 +34,19 @@ def print_summary(result, written: str | None, console: Console) -> None:
     ]
     if varying:
         console.print(f"elements that violate the goal now: {', '.join(varying)}")
-    if result.conditions:
+    if not result.structural and result.conditions:
         console.print(f"conditions on the inertial parameters ({len(result.conditions)} independent):")
         for c in result.conditions:
             console.print(f"  {_readable(c['equation'])}")
     if not result.feasible:
         console.print(f"[bold red]infeasible[/bold red]: {result.reason}")
+        if result.structural:
+            how = (
+                "each obstacle confirmed infeasible by the convex program on its own"
+                if result.certified
+                else "not certified by the convex program (--no-certify)"
+            )
+            console.print(f"recognized from the kinematics; {how}")
         if not result.best_effort:
             return
         reduced = ", ".join(f"{name} by {100 * value:.1f}%" for name, value in result.reduction.items())

@@ -25,6 +25,7 @@ from .explain import explain
 from .price import Price, design_price
 from .program import FREEDOMS, Design, solve_design
 from .requirements import Goal, Requirement, parameter_scales, requirements
+from .structure import obstacles
 from .verify import Verification, verify
 
 __all__ = ["FREEDOMS", "Goal", "Price", "SimplifyResult", "simplify"]
@@ -48,8 +49,6 @@ class SimplifyResult:
     freedom: str
     feasible: bool
     reason: str
-    conditions: list[dict]
-    alternatives: list[list[dict]]
     original: Robot
     modified: Robot | None
     changes: list[dict]
@@ -59,7 +58,30 @@ class SimplifyResult:
     blamed: list[str] = field(default_factory=list)
     best_effort: bool = False
     requirements: list[Requirement] = field(default_factory=list, repr=False)
-    element_conditions: dict[str, list[dict]] = field(default_factory=dict, repr=False)
+    #: the verdict "infeasible" was recognized from the kinematics (:mod:`.structure`)
+    structural: bool = False
+    #: the verdict was confirmed by the convex program (infeasible) or the verification (feasible)
+    certified: bool = True
+
+    @cached_property
+    def element_conditions(self) -> dict[str, list[dict]]:
+        """Per constrained element, its exact symbolic conditions (computed on first use: the
+        symbolic work takes tens of seconds on a 6-joint arm)."""
+        return {label: [c.to_dict() for c in conds] for label, conds in self._per_element.items()}
+
+    @cached_property
+    def conditions(self) -> list[dict]:
+        """An independent set of exact conditions for the whole goal (computed on first use)."""
+        return [c.to_dict() for c in goal_conditions(self.original, self.goal, self._per_element)]
+
+    @cached_property
+    def alternatives(self) -> list[list[dict]]:
+        """Alternative ways to meet the conditions, kinematics symbolic (computed on first use)."""
+        return [[c.to_dict() for c in option] for option in goal_alternatives(self.original, self.goal)]
+
+    @cached_property
+    def _per_element(self):
+        return element_conditions(self.original, self.goal)
 
     @property
     def reduction(self) -> dict[str, float]:
@@ -113,14 +135,20 @@ class SimplifyResult:
         path.write_text(to_urdf(self.original, extra_bodies=tuple(extra)))
 
     def to_dict(self, output: str | None = None) -> dict:
-        """The ``dynsimp simplify --json`` object."""
+        """The ``dynsimp simplify --json`` object. When the kinematics rules the goal out
+        (``structural``), the symbolic conditions are not computed (they cannot be met, and
+        they take tens of seconds on a 6-joint arm): ``conditions``, ``alternatives`` and
+        ``element_conditions`` are then ``null``; the attributes still compute them."""
+        symbolic = not self.structural
         return {
             "goal": self.goal.names,
             "freedom": self.freedom,
             "feasible": self.feasible,
             "reason": self.reason,
-            "conditions": self.conditions,
-            "alternatives": self.alternatives,
+            "structural": self.structural,
+            "certified": self.certified,
+            "conditions": self.conditions if symbolic else None,
+            "alternatives": self.alternatives if symbolic else None,
             "changes": self.changes,
             "added_mass": self.added_mass,
             "counterweights": [
@@ -130,7 +158,7 @@ class SimplifyResult:
             "verification_before": self.verification_before.to_dict(),
             "reduction": self.reduction,
             "price": self.price.to_dict(),
-            "element_conditions": self.element_conditions,
+            "element_conditions": self.element_conditions if symbolic else None,
             "output": output,
         }
 
@@ -173,6 +201,9 @@ def simplify(
     lock=(),
     best_effort: bool = False,
     configurations: int = 10_000,
+    certify: bool = True,
+    objective: str | None = None,
+    max_added_mass: float | None = None,
 ) -> SimplifyResult:
     """Make the GIM invariant / decoupled, or gravity balanced, by changing inertial data only.
 
@@ -180,28 +211,47 @@ def simplify(
     (see :mod:`dynsimp.synthesis.requirements`); the design from a convex program with
     pseudo-inertia LMIs (:mod:`dynsimp.synthesis.program`); every claim from
     :func:`dynsimp.synthesis.verify.verify` over ``configurations`` random states.
+
+    A goal the architecture rules out (:mod:`dynsimp.synthesis.structure`) is recognized from
+    the kinematics first; with ``certify`` each such obstacle is then confirmed by the convex
+    program on its own (a feasibility problem), and ``certified`` says whether that happened.
+    ``objective`` and ``max_added_mass``: see :func:`~dynsimp.synthesis.program.solve_design`.
     """
     goal = goal if isinstance(goal, Goal) else Goal.parse(goal)
     if freedom not in FREEDOMS:
         raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
     locked, partial = _locks(robot, lock)
+    options = {"objective": objective, "max_added_mass": max_added_mass}
     reqs = requirements(robot, goal)
-    per_element = element_conditions(robot, goal)
     before = verify(robot, configurations)
-    if before.meets(goal):  # nothing to do: keep every number as it is
+    met = before.meets(goal)
+    found = [] if met else obstacles(robot, reqs)
+    if found and certify:  # each obstacle alone must be infeasible for the program too
+        found = [
+            (r, text)
+            for r, text in found
+            if not solve_design(robot, [r], freedom, objective="feasibility").feasible
+        ]
+    structural, certified = bool(found), bool(found) and certify
+    if met:  # nothing to do: keep every number as it is
         design = Design("already met", barycentric_parameters(robot), None, 0.0)
+    elif structural:
+        design = Design("structurally infeasible", None, None, float("inf"))
     else:
-        design = solve_design(robot, reqs, freedom, locked, partial=partial)
+        design = solve_design(robot, reqs, freedom, locked, partial=partial, **options)
+        certified = True
     reason, blamed = "", []
     infeasible = not design.feasible
-    if infeasible:
+    if structural:
+        reason, blamed = "; ".join(dict.fromkeys(text for _, text in found)), [r.label for r, _ in found]
+    elif infeasible:
         reason, blamed = explain(robot, reqs, freedom, locked, partial)
         if locked or partial:
             names = [robot.links[k].name for k in sorted(locked)]
             names += [f"the {part} of {robot.links[k].name}" for k, part in partial]
             reason += f" (with {', '.join(names)} locked)"
-        if best_effort:
-            design = solve_design(robot, reqs, freedom, locked, best_effort=True, partial=partial)
+    if infeasible and best_effort:
+        design = solve_design(robot, reqs, freedom, locked, best_effort=True, partial=partial, **options)
     modified = None
     if design.status == "already met":
         modified = robot
@@ -217,9 +267,6 @@ def simplify(
         freedom=freedom,
         feasible=feasible,
         reason=reason,
-        conditions=[c.to_dict() for c in goal_conditions(robot, goal, per_element)],
-        element_conditions={label: [c.to_dict() for c in conds] for label, conds in per_element.items()},
-        alternatives=[[c.to_dict() for c in option] for option in goal_alternatives(robot, goal)],
         original=robot,
         modified=modified,
         changes=_changes(robot, modified) if modified is not None else [],
@@ -229,6 +276,8 @@ def simplify(
         blamed=blamed,
         best_effort=best_effort and infeasible,
         requirements=reqs,
+        structural=structural,
+        certified=certified,
     )
 
 

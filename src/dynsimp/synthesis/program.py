@@ -22,6 +22,9 @@ from ..model import Robot
 from .requirements import Requirement, parameter_scales, reach
 
 FREEDOMS = ("redistribute", "counterweights", "free")
+#: What the program minimizes (see :func:`solve_design`); ``feasibility`` only asks whether a
+#: design exists (the certificate of an impossible goal).
+OBJECTIVES = ("nearest", "inertia", "mass", "feasibility")
 
 #: Minimum pseudo-inertia eigenvalue, relative to the body's mass (see the module docstring).
 REALIZABILITY_MARGIN = 1e-6
@@ -69,6 +72,9 @@ def solve_design(
     locked: frozenset[int] = frozenset(),
     best_effort: bool = False,
     partial: tuple[tuple[int, str], ...] = (),
+    objective: str | None = None,
+    max_added_mass: float | None = None,
+    inertia_joints: tuple[int, ...] | None = None,
 ) -> Design:
     """Find the nearest realizable parameters that satisfy every requirement.
 
@@ -80,6 +86,15 @@ def solve_design(
     With ``best_effort`` the requirements become the objective (least squares) instead of
     constraints, so there is always an answer.
 
+    ``objective``: ``nearest`` (the design closest to the original, see
+    :func:`_design_distance`; the default except with counterweights), ``mass`` (the least
+    added mass: the default with ``counterweights``; with ``free``, the least total mass),
+    ``inertia`` (the smallest largest diagonal GIM element ``i_jj(0)`` over ``inertia_joints``,
+    0-based, default all: with a constant GIM the fastest arm that meets the goal), or
+    ``feasibility`` (no objective: only whether a design exists). ``mass`` and ``inertia`` keep
+    ``1e-6`` times the nearest-design distance as a tie-break. ``max_added_mass`` (kg) bounds
+    the added mass (counterweights) or the growth of the total mass (``free``).
+
     Example:
         >>> from dynsimp import models
         >>> from dynsimp.synthesis.requirements import Goal, requirements
@@ -90,6 +105,11 @@ def solve_design(
     """
     if freedom not in FREEDOMS:
         raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
+    objective = objective or ("mass" if freedom == "counterweights" else "nearest")
+    if objective not in OBJECTIVES:
+        raise ValueError(f"unknown objective {objective!r}; use one of {', '.join(OBJECTIVES[:3])}")
+    if objective == "mass" and freedom == "redistribute":
+        raise ValueError("objective mass needs --freedom counterweights or free (redistribute keeps every mass)")
     n = robot.dof
     phi0 = barycentric_parameters(robot)
     scales = parameter_scales(robot)
@@ -133,17 +153,28 @@ def solve_design(
     L_rows, L_rhs = _lock_rows(partial, phi0, scales)
     if len(L_rows):
         constraints.append(L_rows @ cp.vec(x, order="C") == L_rhs)
+    if max_added_mass is not None:
+        growth = cp.sum(cp.multiply(x[:, 0] - x0[:, 0], scales[:, 0]))
+        constraints.append(growth <= float(max_added_mass))
+    largest_diagonal = _largest_diagonal(robot, x, scales, inertia_joints) if objective == "inertia" else None
     centres = np.array([p[1:4] / p[0] if p[0] > 0 else np.zeros(3) for p in phi0])
     status = "not solved"
     for _ in range(4):  # re-linearize the central inertia about the design's mass centres
-        if added is not None:
-            objective = cp.sum(added[:, 0]) + 1e-6 * cp.sum_squares(added)
+        distance = _design_distance(x, x0, phi0, scales, centres) if objective != "feasibility" else None
+        if objective == "feasibility":
+            cost = cp.Constant(0.0)
+        elif objective == "mass" and added is not None:
+            cost = cp.sum(added[:, 0]) + 1e-6 * cp.sum_squares(added)
+        elif objective == "mass":
+            cost = cp.sum(x[:, 0]) + 1e-6 * distance
+        elif objective == "inertia":
+            cost = largest_diagonal + 1e-6 * distance
         else:
-            objective = _design_distance(x, x0, phi0, scales, centres)
+            cost = distance
         if best_effort and violation is not None:
-            objective = 1e6 * cp.sum_squares(violation) + objective
-        status = _solve(cp.Problem(cp.Minimize(objective), constraints))
-        if x.value is None:
+            cost = 1e6 * cp.sum_squares(violation) + cost
+        status = _solve(cp.Problem(cp.Minimize(cost), constraints))
+        if x.value is None or objective == "feasibility":
             break
         if added is not None:
             # a counterweight of negligible mass is no counterweight: drop it and solve again
@@ -155,6 +186,8 @@ def solve_design(
             constraints += [added[k] == 0 for k in negligible]
             locked = locked | frozenset(negligible)
             continue
+        if objective != "nearest":
+            break
         phi_now = x.value * scales
         moved = np.array([p[1:4] / p[0] if p[0] > 0 else np.zeros(3) for p in phi_now])
         if np.abs(moved - centres).max() <= 1e-9 * length:
@@ -170,6 +203,19 @@ def solve_design(
         return Design("not realizable", None, None, float("inf"))
     residual = float(np.linalg.norm(B_nat @ x_value.ravel())) if len(B_nat) else 0.0
     return Design(status, phi, phi - phi0 if added is not None else None, residual)
+
+
+def _largest_diagonal(robot: Robot, x, scales: np.ndarray, joints: tuple[int, ...] | None):
+    """``max_j i_jj(q = 0)`` over ``joints`` (0-based), affine in the natural-unit parameters,
+    divided by the original's largest one so that the objective is of order one."""
+    from ..core.regressor import gim_regressor
+
+    n = robot.dof
+    Y = gim_regressor(robot, np.zeros((1, n))).reshape(n, n, 10 * n) * scales.ravel()
+    joints = tuple(range(n)) if joints is None else tuple(joints)
+    rows = np.array([Y[j, j] for j in joints])
+    size = max(float(np.abs(rows @ (barycentric_parameters(robot) / scales).ravel()).max()), 1e-300)
+    return cp.max(rows @ cp.vec(x, order="C")) / size
 
 
 def _about_point(point: np.ndarray) -> np.ndarray:
