@@ -178,6 +178,17 @@ def simplify(
     max_added_mass: Annotated[
         float | None, typer.Option("--max-added-mass", help="Upper bound on the added mass (kg).")
     ] = None,
+    joints: Annotated[
+        str | None,
+        typer.Option("--joints", help="Apply the goal to this block of joints only, e.g. 1-3 or 1,2,3."),
+    ] = None,
+    elements: Annotated[
+        str | None, typer.Option("--elements", help="Apply the goal to these elements only, e.g. i11,i22,i21,g2.")
+    ] = None,
+    payload: Annotated[
+        str | None,
+        typer.Option("--payload", help="MASS[@x,y,z]: a point payload of 0..MASS kg on the last link (its frame)."),
+    ] = None,
 ) -> None:
     """Find and verify the nearest realizable design with an invariant, decoupled or balanced GIM."""
     from pathlib import Path
@@ -201,6 +212,9 @@ def simplify(
         certify=certify,
         objective=objective,
         max_added_mass=max_added_mass,
+        joints=joints,
+        elements=elements,
+        payload=payload,
     )
     written = None
     if out is not None and result.modified is not None and (result.feasible or best_effort):

@@ -26,8 +26,9 @@ def _figure(value: float) -> str:
 def print_summary(result, written: str | None, console: Console) -> None:
     """Print a short, readable account of a :class:`~dynsimp.synthesis.SimplifyResult`."""
     robot = result.original
-    goal = " + ".join(result.goal.names)
-    console.print(f"[bold]{robot.name}[/bold]: goal [bold]{goal}[/bold], freedom {result.freedom}")
+    goal = result.goal.label
+    carried = "" if result.payload is None else f", payload 0..{result.payload.mass:g} kg"
+    console.print(f"[bold]{robot.name}[/bold]: goal [bold]{goal}[/bold], freedom {result.freedom}{carried}")
     varying = [
         f"{'g' if r.kind == 'balanced' else 'i'}_{r.row}{'' if r.kind == 'balanced' else r.col}"
         for r in _unmet_requirements(result)
@@ -40,13 +41,8 @@ def print_summary(result, written: str | None, console: Console) -> None:
             console.print(f"  {_readable(c['equation'])}")
     if not result.feasible:
         console.print(f"[bold red]infeasible[/bold red]: {result.reason}")
-        if result.structural:
-            how = (
-                "each obstacle confirmed infeasible by the convex program on its own"
-                if result.certified
-                else "not certified by the convex program (--no-certify)"
-            )
-            console.print(f"recognized from the kinematics; {how}")
+        if result.certificate:
+            console.print(f"certificate: {result.certificate}")
         if not result.best_effort:
             return
         reduced = ", ".join(f"{name} by {100 * value:.1f}%" for name, value in result.reduction.items())
@@ -73,6 +69,9 @@ def print_summary(result, written: str | None, console: Console) -> None:
     table.add_row("max |gravity torque|", _figure(before.max_gravity), _figure(after.max_gravity))
     console.print(table)
     print_price(result, console)
+    for check in result.payload_checks:
+        verdict = "meets the goal" if check["meets"] else "[bold red]misses the goal[/bold red]"
+        console.print(f"with a payload of {check['mass']:g} kg the design {verdict} (verified)")
     if result.feasible:
         console.print(
             f"[bold green]verified[/bold green]: the goal holds within {RELATIVE_TOLERANCE:g} of the GIM scale "

@@ -22,6 +22,7 @@ from ..core.regressor import barycentric_parameters, inertial_from_barycentric, 
 from ..model import INERTIA_KEYS, Inertial, ModelError, Robot
 from .conditions import element_conditions, goal_alternatives, goal_conditions
 from .explain import explain
+from .payload import Payload, unit_point_mass, with_payload
 from .price import Price, design_price
 from .program import FREEDOMS, Design, solve_design
 from .requirements import Goal, Requirement, parameter_scales, requirements
@@ -62,6 +63,11 @@ class SimplifyResult:
     structural: bool = False
     #: the verdict was confirmed by the convex program (infeasible) or the verification (feasible)
     certified: bool = True
+    #: what backs an infeasible verdict, in words (empty when feasible)
+    certificate: str = ""
+    payload: Payload | None = None
+    #: the verification of the design at payload masses 0, mass/2 and mass
+    payload_checks: list[dict] = field(default_factory=list)
 
     @cached_property
     def element_conditions(self) -> dict[str, list[dict]]:
@@ -147,6 +153,10 @@ class SimplifyResult:
             "reason": self.reason,
             "structural": self.structural,
             "certified": self.certified,
+            "certificate": self.certificate,
+            "joints": list(self.goal.joints) or None,
+            "elements": [f"{k}{r}{c}" if k == "i" else f"g{r}" for k, r, c in self.goal.elements] or None,
+            "payload": None if self.payload is None else {**self.payload.to_dict(), "checks": self.payload_checks},
             "conditions": self.conditions if symbolic else None,
             "alternatives": self.alternatives if symbolic else None,
             "changes": self.changes,
@@ -204,6 +214,9 @@ def simplify(
     certify: bool = True,
     objective: str | None = None,
     max_added_mass: float | None = None,
+    joints: str | None = None,
+    elements: str | None = None,
+    payload: Payload | str | None = None,
 ) -> SimplifyResult:
     """Make the GIM invariant / decoupled, or gravity balanced, by changing inertial data only.
 
@@ -216,11 +229,21 @@ def simplify(
     the kinematics first; with ``certify`` each such obstacle is then confirmed by the convex
     program on its own (a feasibility problem), and ``certified`` says whether that happened.
     ``objective`` and ``max_added_mass``: see :func:`~dynsimp.synthesis.program.solve_design`.
+
+    ``joints`` (``"1-3"``) and ``elements`` (``"i11,i21,g2"``) make the goal partial
+    (:class:`~dynsimp.synthesis.requirements.Goal`); with ``joints``, the links of the joints
+    outside the block keep their data (they are the block's payload). ``payload``
+    (:class:`~dynsimp.synthesis.payload.Payload` or ``"MASS@x,y,z"``): the goal must hold for
+    every payload mass from 0 to its mass (see :mod:`dynsimp.synthesis.payload`).
     """
-    goal = goal if isinstance(goal, Goal) else Goal.parse(goal)
+    goal = goal if isinstance(goal, Goal) else Goal.parse(goal, joints=joints, elements=elements)
+    payload = Payload.parse(payload) if isinstance(payload, str) else payload
     if freedom not in FREEDOMS:
         raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
     locked, partial = _locks(robot, lock)
+    goal.entries(robot.dof)  # joint numbers in range
+    if goal.joints:  # the links outside the block keep their data: the block's payload
+        locked = locked | frozenset(k for k in range(robot.dof) if k + 1 not in goal.joints)
     options = {"objective": objective, "max_added_mass": max_added_mass}
     reqs = requirements(robot, goal)
     before = verify(robot, configurations)
@@ -233,6 +256,19 @@ def simplify(
             if not solve_design(robot, [r], freedom, objective="feasibility").feasible
         ]
     structural, certified = bool(found), bool(found) and certify
+    confirmed = "each obstacle confirmed infeasible by the convex program on its own"
+    certificate = (
+        f"recognized from the kinematics; {confirmed if certify else 'not certified (--no-certify)'}"
+        if found
+        else "the convex program has no realizable design"
+    )
+    if payload is not None:  # what the payload itself does, no design can undo (linearity: exact)
+        carried = payload.mass * unit_point_mass(robot, payload.position).ravel()
+        broken = [r for r in reqs if len(r.rows) and np.abs(r.rows @ carried).max() > RELATIVE_TOLERANCE]
+        if broken:
+            found = [(r, _payload_reason(r, payload)) for r in broken]
+            met, structural, certified = False, True, True
+            certificate = "exact: each element is linear in the payload mass, and the payload alone changes it"
     if met:  # nothing to do: keep every number as it is
         design = Design("already met", barycentric_parameters(robot), None, 0.0)
     elif structural:
@@ -259,6 +295,12 @@ def simplify(
         modified = robot.with_inertials(_inertials(robot, design.phi, locked, freedom, partial))
     after = verify(modified, configurations) if modified is not None else before
     feasible = not infeasible and after.meets(goal)
+    payload_checks = []
+    if payload is not None and modified is not None:
+        for mu in (0.0, payload.mass / 2, payload.mass):
+            check = verify(with_payload(modified, mu, payload.position), configurations)
+            payload_checks.append({"mass": mu, "meets": check.meets(goal), **check.to_dict()})
+        feasible = feasible and all(c["meets"] for c in payload_checks)
     if not infeasible and not feasible:
         reason = "the design found did not pass the numerical verification (solver inaccuracy)"
     counterweights = _counterweights(design.added) if design.added is not None else []
@@ -278,6 +320,16 @@ def simplify(
         requirements=reqs,
         structural=structural,
         certified=certified,
+        payload=payload,
+        payload_checks=payload_checks,
+        certificate=certificate if not feasible else "",
+    )
+
+
+def _payload_reason(requirement: Requirement, payload: Payload) -> str:
+    return (
+        f"the payload itself breaks {requirement.label}: its contribution is linear in its mass, so no design of the "
+        f"links cancels it for every payload mass from 0 to {payload.mass:g} kg"
     )
 
 

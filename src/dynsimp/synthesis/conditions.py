@@ -92,14 +92,14 @@ def _key(expr: sympy.Expr) -> str:
 
 def _element_requirements(robot: Robot, goal: Goal, analysis) -> list[tuple[str, list[sympy.Expr]]]:
     """Per element that the goal constrains: its label and the coefficients that must vanish."""
+    entries = goal.entries(robot.dof)  # a partial goal: only its part
+    asked = {(row, col): kind for kind, row, col in entries if kind != "balanced"}
+    balanced = {row for kind, row, _ in entries if kind == "balanced"}
     found = []
     for (i, j), element in analysis.gim.items():
-        if goal.decoupled and i != j:
-            found.append((element.name, _coefficients(analysis, element, "zero")))
-        elif goal.invariant:
-            found.append((element.name, _coefficients(analysis, element, "constant")))
-    if goal.balanced:
-        found += [(g.name, _coefficients(analysis, g, "zero")) for g in analysis.gravity]
+        if (i, j) in asked:
+            found.append((element.name, _coefficients(analysis, element, asked[(i, j)])))
+    found += [(g.name, _coefficients(analysis, g, "zero")) for k, g in enumerate(analysis.gravity, 1) if k in balanced]
     return [(label, [c for c in coeffs if c != 0]) for label, coeffs in found]
 
 

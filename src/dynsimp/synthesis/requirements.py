@@ -24,19 +24,31 @@ GOALS = ("invariant", "decoupled", "balanced")
 
 @dataclass(frozen=True)
 class Goal:
-    """Which simplifications are asked for: ``decoupled`` implies ``invariant``."""
+    """Which simplifications are asked for: ``decoupled`` implies ``invariant``.
+
+    A *partial* goal names the part of the GIM and gravity vector it applies to: ``joints``
+    (1-based) restricts it to that block of the GIM and those gravity torques; ``elements``
+    lists single ones, ``("i", 2, 1)`` for ``i_21`` (its kind from the goal: zero when decoupled
+    and off the diagonal, else constant) and ``("g", 2, 2)`` for ``g_2 = 0``.
+    """
 
     invariant: bool = False
     decoupled: bool = False
     balanced: bool = False
+    joints: tuple[int, ...] = ()
+    elements: tuple[tuple[str, int, int], ...] = ()
 
     @staticmethod
-    def parse(text: str | list[str] | tuple[str, ...]) -> Goal:
-        """``"invariant"``, ``"decoupled"``, ``"balanced"`` or a comma-separated combination.
+    def parse(text: str | list[str] | tuple[str, ...], joints: str | None = None, elements: str | None = None) -> Goal:
+        """``"invariant"``, ``"decoupled"``, ``"balanced"`` or a comma-separated combination;
+        ``joints`` like ``"1-3"`` or ``"1,2,3"``; ``elements`` like ``"i11,i22,i21,g2"``
+        (``i_10_2`` for two-digit joint numbers).
 
         Example:
             >>> Goal.parse("decoupled,balanced").names
             ['invariant', 'decoupled', 'balanced']
+            >>> Goal.parse("invariant", joints="1-3").joints, Goal.parse("invariant", elements="i21,g2").elements
+            ((1, 2, 3), (('i', 2, 1), ('g', 2, 2)))
         """
         words = [w.strip() for w in (text.split(",") if isinstance(text, str) else text) if w.strip()]
         unknown = [w for w in words if w not in GOALS]
@@ -45,11 +57,87 @@ class Goal:
                 f"unknown goal {', '.join(unknown) or repr(text)}; use {', '.join(GOALS)} or a combination"
             )
         decoupled = "decoupled" in words
-        return Goal(invariant=decoupled or "invariant" in words, decoupled=decoupled, balanced="balanced" in words)
+        return Goal(
+            invariant=decoupled or "invariant" in words,
+            decoupled=decoupled,
+            balanced="balanced" in words,
+            joints=_parse_joints(joints) if joints else (),
+            elements=tuple(_parse_element(e) for e in elements.split(",") if e.strip()) if elements else (),
+        )
 
     @property
     def names(self) -> list[str]:
         return [name for name in GOALS if getattr(self, name)]
+
+    @property
+    def partial(self) -> bool:
+        return bool(self.joints or self.elements)
+
+    def entries(self, n: int) -> list[tuple[str, int, int]]:
+        """What the goal asks of an ``n``-joint arm: ``(kind, row, col)`` 1-based, ``kind`` one of
+        ``constant``, ``zero``, ``balanced`` (in the order :func:`requirements` uses).
+
+        Example:
+            >>> Goal.parse("decoupled", joints="2-3").entries(3)
+            [('constant', 3, 3), ('zero', 3, 2), ('constant', 2, 2)]
+        """
+        for number in (*self.joints, *(k for e in self.elements for k in e[1:])):
+            if not 1 <= number <= n:
+                raise ValueError(f"joint {number} does not exist: the arm has joints 1..{n}")
+        block = set(self.joints) if self.joints else set(range(1, n + 1))
+        out = []
+        for i in range(n, 0, -1):
+            for j in range(i, 0, -1):
+                kind = "zero" if self.decoupled and i != j else "constant" if self.invariant else None
+                if self.elements:
+                    if ("i", i, j) in self.elements:
+                        out.append(("zero" if self.decoupled and i != j else "constant", i, j))
+                elif kind and i in block and j in block:
+                    out.append((kind, i, j))
+        for i in range(n, 0, -1):
+            if (("g", i, i) in self.elements) if self.elements else (self.balanced and i in block):
+                out.append(("balanced", i, i))
+        return out
+
+    @property
+    def label(self) -> str:
+        """``invariant`` or ``invariant (joints 1-3)`` or ``invariant (i11, g2)``."""
+        text = " + ".join(self.names)
+        if self.joints:
+            text += f" (joints {','.join(str(j) for j in self.joints)})"
+        if self.elements:
+            text += f" ({', '.join(f'{k}{r}{c}' if k == 'i' else f'g{r}' for k, r, c in self.elements)})"
+        return text
+
+
+def _parse_joints(text: str) -> tuple[int, ...]:
+    found: list[int] = []
+    try:
+        for part in text.replace(" ", "").split(","):
+            if "-" in part:
+                first, last = (int(v) for v in part.split("-"))
+                found += range(first, last + 1)
+            elif part:
+                found.append(int(part))
+    except ValueError:
+        raise ValueError(f"--joints must look like 1-3 or 1,2,3, got {text!r}") from None
+    if not found:
+        raise ValueError(f"--joints names no joint: {text!r}")
+    return tuple(sorted(set(found)))
+
+
+def _parse_element(text: str) -> tuple[str, int, int]:
+    word = text.strip().lower().replace("i_", "i").replace("g_", "g")
+    kind, rest = word[:1], word[1:]
+    try:
+        if kind == "g":
+            return ("g", int(rest), int(rest))
+        if kind == "i":
+            row, col = (int(v) for v in rest.split("_")) if "_" in rest else (int(rest[0]), int(rest[1:]))
+            return ("i", max(row, col), min(row, col))
+    except ValueError:
+        pass
+    raise ValueError(f"--elements: cannot read {text!r}; use i11, i21, ... (GIM elements) or g2 (a gravity torque)")
 
 
 @dataclass(frozen=True)
@@ -158,20 +246,20 @@ def requirements(robot: Robot, goal: Goal, samples: int | None = None, seed: int
     found: list[Requirement] = []
     Y = gim_regressor(robot, Q).reshape(len(Q), n, n, 10 * n) * scales  # columns in natural units
     diag_size = np.array([np.abs(Y[:, i, i]).sum(axis=1).max() for i in range(n)])
-    for i in range(n - 1, -1, -1):
-        for j in range(i, -1, -1):
-            scale = float(np.sqrt(diag_size[i] * diag_size[j]))
-            if goal.decoupled and i != j:  # zero in every configuration
-                found.append(Requirement("zero", i + 1, j + 1, _row_space(Y[:, i, j], scale, scales), scale))
-            elif goal.invariant:
-                found.append(
-                    Requirement("constant", i + 1, j + 1, _row_space(Y[1:, i, j] - Y[0, i, j], scale, scales), scale)
-                )
-    if goal.balanced:
+    entries = goal.entries(n)
+    for kind, row, col in entries:
+        i, j = row - 1, col - 1
+        scale = float(np.sqrt(diag_size[i] * diag_size[j]))
+        if kind == "zero":  # zero in every configuration
+            found.append(Requirement("zero", row, col, _row_space(Y[:, i, j], scale, scales), scale))
+        elif kind == "constant":
+            found.append(Requirement("constant", row, col, _row_space(Y[1:, i, j] - Y[0, i, j], scale, scales), scale))
+    if any(kind == "balanced" for kind, _, _ in entries):
         Yg = gravity_regressor(robot, Q).reshape(len(Q), n, 10 * n) * scales
         scale = weight_at_reach(robot)  # a torque's natural size
-        for i in range(n - 1, -1, -1):
-            found.append(Requirement("balanced", i + 1, i + 1, _row_space(Yg[:, i], scale, scales), scale))
+        for kind, row, _ in entries:
+            if kind == "balanced":
+                found.append(Requirement("balanced", row, row, _row_space(Yg[:, row - 1], scale, scales), scale))
     return found
 
 

@@ -9,7 +9,7 @@ largest diagonal GIM element; the arm's weight at its reach).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -33,10 +33,27 @@ class Verification:
     min_gim_eigenvalue: float
     gim_scale: float
     gravity_scale: float
+    #: per element ``(n, n)``: spread and largest magnitude of ``i_ij``; per joint: largest ``|g_i|``
+    element_spread: np.ndarray | None = field(default=None, repr=False, compare=False)
+    element_max: np.ndarray | None = field(default=None, repr=False, compare=False)
+    gravity_max: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     def meets(self, goal: Goal, tolerance: float = RELATIVE_TOLERANCE) -> bool:
-        """Whether the figures show the goal met, within ``tolerance`` of the natural sizes."""
+        """Whether the figures show the goal met, within ``tolerance`` of the natural sizes.
+
+        A partial goal is judged on its own elements (:meth:`Goal.entries`); the Coriolis
+        matrix then is not asked to vanish (the rest of the GIM may vary)."""
         ok = self.min_gim_eigenvalue > tolerance * self.gim_scale  # a GIM that is positive definite
+        if goal.partial:
+            for kind, row, col in goal.entries(len(self.gravity_max)):
+                i, j = row - 1, col - 1
+                if kind == "constant":
+                    ok &= self.element_spread[i, j] <= tolerance * self.gim_scale
+                elif kind == "zero":
+                    ok &= self.element_max[i, j] <= tolerance * self.gim_scale
+                else:
+                    ok &= self.gravity_max[i] <= tolerance * self.gravity_scale
+            return bool(ok)
         if goal.invariant:
             ok &= self.max_gim_spread <= tolerance * self.gim_scale
             ok &= self.max_coriolis <= tolerance * self.gim_scale
@@ -48,8 +65,8 @@ class Verification:
 
     def to_dict(self) -> dict:
         data = asdict(self)
-        data.pop("gim_scale")
-        data.pop("gravity_scale")
+        for name in ("gim_scale", "gravity_scale", "element_spread", "element_max", "gravity_max"):
+            data.pop(name)
         return data
 
 
@@ -79,4 +96,7 @@ def verify(robot: Robot, configurations: int = CONFIGURATIONS, seed: int = 1) ->
         min_gim_eigenvalue=float(np.linalg.eigvalsh(M[:: max(1, len(M) // 500)]).min()),
         gim_scale=float(np.abs(np.diagonal(M, axis1=1, axis2=2)).max()),
         gravity_scale=weight_at_reach(robot),
+        element_spread=np.ptp(M, axis=0),
+        element_max=np.abs(M).max(axis=0),
+        gravity_max=np.abs(g).max(axis=0),
     )
