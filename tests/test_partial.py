@@ -117,3 +117,22 @@ def test_payload_off_the_axis_is_infeasible_and_really_varies(tmp_path):
     M0, _ = sweep(model)
     M1, _ = sweep(carrying(model, 1.0, arm.placements[-1][2][:3, 3]))  # the last link frame's origin
     assert np.ptp(M1[:, 0, 0] - M0[:, 0, 0]) > 0.1
+
+
+@pytest.mark.parametrize(
+    ("option", "message"),
+    [
+        (["--payload", "heavy"], "--payload must be MASS"),
+        (["--payload", "-1"], "positive"),
+        (["--joints", "1-9"], "joint 4 does not exist"),
+        (["--elements", "q12"], "--elements"),
+        (["--objective", "fastest"], "unknown objective"),
+    ],
+)
+def test_cli_bad_partial_options(option, message):
+    from typer.testing import CliRunner
+
+    from dynsimp.cli import app
+
+    res = CliRunner().invoke(app, ["simplify", "saha3", "--goal", "invariant", *option])
+    assert res.exit_code == 2 and message in res.output, res.output
