@@ -152,3 +152,20 @@ def test_bad_objective():
         simplify(models.planar2r(), "invariant", objective="fastest")
     with pytest.raises(ValueError, match="counterweights or free"):
         simplify(models.planar2r(), "balanced", objective="mass")
+
+
+def test_kept_links_obstacle_is_true(tmp_path):
+    # saha3, goal on joints 1-2: link 3 is kept, and i_11 depends on q3 through link 3 alone
+    arm = models.saha3()
+    result = simplify(arm, "invariant", joints="1-2", configurations=CONF)
+    assert not result.feasible and result.structural and "i_11" in " ".join(result.blamed)
+    assert "kept" in result.reason and "no solution with the kept data" in result.certificate
+    # Pinocchio: with links 1 and 2 replaced by random bodies, i_11 still moves with q3 alone
+    rng = np.random.default_rng(8)
+    for _ in range(3):
+        links = (*(Link(lk.name, random_inertial(rng)) for lk in arm.links[:2]), arm.links[2])
+        other = check_robot(Robot(arm.name, arm.joints, links, convention=arm.convention))
+        model = pin_model(other)
+        data = model.createData()
+        values = [pin.crba(model, data, np.array([0.3, 0.5, q3]))[0, 0] for q3 in (-1.0, 0.0, 1.0)]
+        assert np.ptp(values) > 1e-4

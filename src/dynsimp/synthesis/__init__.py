@@ -24,9 +24,9 @@ from .conditions import element_conditions, goal_alternatives, goal_conditions
 from .explain import explain
 from .payload import Payload, unit_point_mass, with_payload
 from .price import Price, design_price
-from .program import FREEDOMS, Design, solve_design
+from .program import FREEDOMS, Design, _fixed_mask, solve_design
 from .requirements import Goal, Requirement, parameter_scales, requirements
-from .structure import obstacles
+from .structure import kept_data_obstacles, obstacles
 from .verify import Verification, verify
 
 __all__ = ["FREEDOMS", "Goal", "Price", "SimplifyResult", "simplify"]
@@ -244,7 +244,9 @@ def simplify(
     goal.entries(robot.dof)  # joint numbers in range
     if goal.joints:  # the links outside the block keep their data: the block's payload
         locked = locked | frozenset(k for k in range(robot.dof) if k + 1 not in goal.joints)
-    options = {"objective": objective, "max_added_mass": max_added_mass}
+    # "inertia": the largest of the diagonal elements the goal makes constant (all when none is)
+    constant_diagonal = tuple(r - 1 for kind, r, c in goal.entries(robot.dof) if kind == "constant" and r == c)
+    options = {"objective": objective, "max_added_mass": max_added_mass, "inertia_joints": constant_diagonal or None}
     reqs = requirements(robot, goal)
     before = verify(robot, configurations)
     met = before.meets(goal)
@@ -262,6 +264,13 @@ def simplify(
         if found
         else "the convex program has no realizable design"
     )
+    if not found and not met and (locked or freedom == "redistribute"):  # kept data no design can offset
+        fixed = _fixed_mask(robot.dof, locked, barycentric_parameters(robot)[:, 0], freedom)
+        kept = [robot.links[k].name for k in sorted(locked)] or ["the masses"]
+        found = kept_data_obstacles(robot, reqs, fixed, kept)
+        if found:
+            structural, certified = True, True
+            certificate = "exact: the requirement's linear equations have no solution with the kept data"
     if payload is not None:  # what the payload itself does, no design can undo (linearity: exact)
         carried = payload.mass * unit_point_mass(robot, payload.position).ravel()
         broken = [r for r in reqs if len(r.rows) and np.abs(r.rows @ carried).max() > RELATIVE_TOLERANCE]

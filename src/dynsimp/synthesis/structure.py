@@ -91,3 +91,45 @@ def obstacles(robot: Robot, reqs: list[Requirement], samples: int = 64) -> list[
         if _blocked(robot, r, e):
             found.append((r, reason(robot, r)))
     return found
+
+
+#: Least-squares residual (natural units) above which kept data make a requirement unsolvable.
+UNREACHABLE = 1e-6
+
+
+def kept_data_obstacles(
+    robot: Robot, reqs: list[Requirement], fixed: np.ndarray, kept: list[str]
+) -> list[tuple[Requirement, str]]:
+    """Requirements the parameters that stay fixed (``fixed``: an ``(n, 10)`` mask) make
+    unsolvable as linear equations alone: no value of the free parameters cancels what the
+    fixed ones contribute. Exact (a least-squares residual), and independent of the LMIs, so
+    the convex program is infeasible too. ``kept``: the names of the kept links, for the reason.
+
+    Example:
+        >>> from dynsimp import models
+        >>> from dynsimp.synthesis.requirements import Goal, requirements
+        >>> arm = models.saha3()
+        >>> fixed = np.zeros((3, 10), dtype=bool); fixed[2] = True   # link 3 kept
+        >>> [r.label for r, _ in kept_data_obstacles(arm, requirements(arm, Goal.parse("invariant")), fixed, ["link3"])]
+        ['i_11 constant']
+    """
+    from .requirements import parameter_scales
+
+    scales = parameter_scales(robot).ravel()
+    x0 = barycentric_parameters(robot).ravel() / scales
+    free = ~fixed.ravel()
+    found = []
+    for r in reqs:
+        if not len(r.rows):
+            continue
+        A = r.rows * scales  # acting on natural-unit parameters
+        target = -A[:, ~free] @ x0[~free]
+        if np.linalg.norm(target) <= UNREACHABLE:
+            continue
+        solution, *_ = np.linalg.lstsq(A[:, free], target, rcond=None)
+        residual = float(np.linalg.norm(A[:, free] @ solution - target))
+        if residual > UNREACHABLE:
+            found.append((r, f"with {', '.join(kept)} kept as they are, {r.label} cannot hold: what the kept data "
+                             f"contribute to it changes with the configuration, and no change of the other links "
+                             f"cancels it"))
+    return found
