@@ -22,9 +22,11 @@ from ..core.regressor import barycentric_parameters, inertial_from_barycentric, 
 from ..model import INERTIA_KEYS, Inertial, ModelError, Robot
 from .conditions import element_conditions, goal_alternatives, goal_conditions
 from .explain import explain
+from .payload import Payload, unit_point_mass, with_payload
 from .price import Price, design_price
-from .program import FREEDOMS, Design, solve_design
+from .program import FREEDOMS, Design, _fixed_mask, solve_design
 from .requirements import Goal, Requirement, parameter_scales, requirements
+from .structure import kept_data_obstacles, obstacles
 from .verify import Verification, verify
 
 __all__ = ["FREEDOMS", "Goal", "Price", "SimplifyResult", "simplify"]
@@ -48,8 +50,6 @@ class SimplifyResult:
     freedom: str
     feasible: bool
     reason: str
-    conditions: list[dict]
-    alternatives: list[list[dict]]
     original: Robot
     modified: Robot | None
     changes: list[dict]
@@ -59,7 +59,35 @@ class SimplifyResult:
     blamed: list[str] = field(default_factory=list)
     best_effort: bool = False
     requirements: list[Requirement] = field(default_factory=list, repr=False)
-    element_conditions: dict[str, list[dict]] = field(default_factory=dict, repr=False)
+    #: the verdict "infeasible" was recognized from the kinematics (:mod:`.structure`)
+    structural: bool = False
+    #: the verdict was confirmed by the convex program (infeasible) or the verification (feasible)
+    certified: bool = True
+    #: what backs an infeasible verdict, in words (empty when feasible)
+    certificate: str = ""
+    payload: Payload | None = None
+    #: the verification of the design at payload masses 0, mass/2 and mass
+    payload_checks: list[dict] = field(default_factory=list)
+
+    @cached_property
+    def element_conditions(self) -> dict[str, list[dict]]:
+        """Per constrained element, its exact symbolic conditions (computed on first use: the
+        symbolic work takes tens of seconds on a 6-joint arm)."""
+        return {label: [c.to_dict() for c in conds] for label, conds in self._per_element.items()}
+
+    @cached_property
+    def conditions(self) -> list[dict]:
+        """An independent set of exact conditions for the whole goal (computed on first use)."""
+        return [c.to_dict() for c in goal_conditions(self.original, self.goal, self._per_element)]
+
+    @cached_property
+    def alternatives(self) -> list[list[dict]]:
+        """Alternative ways to meet the conditions, kinematics symbolic (computed on first use)."""
+        return [[c.to_dict() for c in option] for option in goal_alternatives(self.original, self.goal)]
+
+    @cached_property
+    def _per_element(self):
+        return element_conditions(self.original, self.goal)
 
     @property
     def reduction(self) -> dict[str, float]:
@@ -130,14 +158,24 @@ class SimplifyResult:
         return "$$\\begin{aligned}\n" + rows + "\n\\end{aligned}$$"
 
     def to_dict(self, output: str | None = None) -> dict:
-        """The ``dynsimp simplify --json`` object."""
+        """The ``dynsimp simplify --json`` object. When the kinematics rules the goal out
+        (``structural``), the symbolic conditions are not computed (they cannot be met, and
+        they take tens of seconds on a 6-joint arm): ``conditions``, ``alternatives`` and
+        ``element_conditions`` are then ``null``; the attributes still compute them."""
+        symbolic = not self.structural
         return {
             "goal": self.goal.names,
             "freedom": self.freedom,
             "feasible": self.feasible,
             "reason": self.reason,
-            "conditions": self.conditions,
-            "alternatives": self.alternatives,
+            "structural": self.structural,
+            "certified": self.certified,
+            "certificate": self.certificate,
+            "joints": list(self.goal.joints) or None,
+            "elements": [f"{k}{r}{c}" if k == "i" else f"g{r}" for k, r, c in self.goal.elements] or None,
+            "payload": None if self.payload is None else {**self.payload.to_dict(), "checks": self.payload_checks},
+            "conditions": self.conditions if symbolic else None,
+            "alternatives": self.alternatives if symbolic else None,
             "changes": self.changes,
             "added_mass": self.added_mass,
             "counterweights": [
@@ -147,7 +185,7 @@ class SimplifyResult:
             "verification_before": self.verification_before.to_dict(),
             "reduction": self.reduction,
             "price": self.price.to_dict(),
-            "element_conditions": self.element_conditions,
+            "element_conditions": self.element_conditions if symbolic else None,
             "output": output,
         }
 
@@ -190,6 +228,12 @@ def simplify(
     lock=(),
     best_effort: bool = False,
     configurations: int = 10_000,
+    certify: bool = True,
+    objective: str | None = None,
+    max_added_mass: float | None = None,
+    joints: str | None = None,
+    elements: str | None = None,
+    payload: Payload | str | None = None,
 ) -> SimplifyResult:
     """Make the GIM invariant / decoupled, or gravity balanced, by changing inertial data only.
 
@@ -197,28 +241,79 @@ def simplify(
     (see :mod:`dynsimp.synthesis.requirements`); the design from a convex program with
     pseudo-inertia LMIs (:mod:`dynsimp.synthesis.program`); every claim from
     :func:`dynsimp.synthesis.verify.verify` over ``configurations`` random states.
+
+    A goal the architecture rules out (:mod:`dynsimp.synthesis.structure`) is recognized from
+    the kinematics first; with ``certify`` each such obstacle is then confirmed by the convex
+    program on its own (a feasibility problem), and ``certified`` says whether that happened.
+    ``objective`` and ``max_added_mass``: see :func:`~dynsimp.synthesis.program.solve_design`.
+
+    ``joints`` (``"1-3"``) and ``elements`` (``"i11,i21,g2"``) make the goal partial
+    (:class:`~dynsimp.synthesis.requirements.Goal`); with ``joints``, the links of the joints
+    outside the block keep their data (they are the block's payload). ``payload``
+    (:class:`~dynsimp.synthesis.payload.Payload` or ``"MASS@x,y,z"``): the goal must hold for
+    every payload mass from 0 to its mass (see :mod:`dynsimp.synthesis.payload`).
     """
-    goal = goal if isinstance(goal, Goal) else Goal.parse(goal)
+    goal = goal if isinstance(goal, Goal) else Goal.parse(goal, joints=joints, elements=elements)
+    payload = Payload.parse(payload) if isinstance(payload, str) else payload
     if freedom not in FREEDOMS:
         raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
     locked, partial = _locks(robot, lock)
+    goal.entries(robot.dof)  # joint numbers in range
+    if goal.joints:  # the links outside the block keep their data: the block's payload
+        locked = locked | frozenset(k for k in range(robot.dof) if k + 1 not in goal.joints)
+    # "inertia": the largest of the diagonal elements the goal makes constant (all when none is)
+    constant_diagonal = tuple(r - 1 for kind, r, c in goal.entries(robot.dof) if kind == "constant" and r == c)
+    options = {"objective": objective, "max_added_mass": max_added_mass, "inertia_joints": constant_diagonal or None}
     reqs = requirements(robot, goal)
-    per_element = element_conditions(robot, goal)
     before = verify(robot, configurations)
-    if before.meets(goal):  # nothing to do: keep every number as it is
+    met = before.meets(goal)
+    found = [] if met else obstacles(robot, reqs)
+    if found and certify:  # each obstacle alone must be infeasible for the program too
+        found = [
+            (r, text)
+            for r, text in found
+            if not solve_design(robot, [r], freedom, objective="feasibility").feasible
+        ]
+    structural, certified = bool(found), bool(found) and certify
+    confirmed = "each obstacle confirmed infeasible by the convex program on its own"
+    certificate = (
+        f"recognized from the kinematics; {confirmed if certify else 'not certified (--no-certify)'}"
+        if found
+        else "the convex program has no realizable design"
+    )
+    if not found and not met and (locked or freedom == "redistribute"):  # kept data no design can offset
+        fixed = _fixed_mask(robot.dof, locked, barycentric_parameters(robot)[:, 0], freedom)
+        kept = [robot.links[k].name for k in sorted(locked)] or ["the masses"]
+        found = kept_data_obstacles(robot, reqs, fixed, kept)
+        if found:
+            structural, certified = True, True
+            certificate = "exact: the requirement's linear equations have no solution with the kept data"
+    if payload is not None:  # what the payload itself does, no design can undo (linearity: exact)
+        carried = payload.mass * unit_point_mass(robot, payload.position).ravel()
+        broken = [r for r in reqs if len(r.rows) and np.abs(r.rows @ carried).max() > RELATIVE_TOLERANCE]
+        if broken:
+            found = [(r, _payload_reason(r, payload)) for r in broken]
+            met, structural, certified = False, True, True
+            certificate = "exact: each element is linear in the payload mass, and the payload alone changes it"
+    if met:  # nothing to do: keep every number as it is
         design = Design("already met", barycentric_parameters(robot), None, 0.0)
+    elif structural:
+        design = Design("structurally infeasible", None, None, float("inf"))
     else:
-        design = solve_design(robot, reqs, freedom, locked, partial=partial)
+        design = solve_design(robot, reqs, freedom, locked, partial=partial, **options)
+        certified = True
     reason, blamed = "", []
     infeasible = not design.feasible
-    if infeasible:
+    if structural:
+        reason, blamed = "; ".join(dict.fromkeys(text for _, text in found)), [r.label for r, _ in found]
+    elif infeasible:
         reason, blamed = explain(robot, reqs, freedom, locked, partial)
         if locked or partial:
             names = [robot.links[k].name for k in sorted(locked)]
             names += [f"the {part} of {robot.links[k].name}" for k, part in partial]
             reason += f" (with {', '.join(names)} locked)"
-        if best_effort:
-            design = solve_design(robot, reqs, freedom, locked, best_effort=True, partial=partial)
+    if infeasible and best_effort:
+        design = solve_design(robot, reqs, freedom, locked, best_effort=True, partial=partial, **options)
     modified = None
     if design.status == "already met":
         modified = robot
@@ -226,6 +321,12 @@ def simplify(
         modified = robot.with_inertials(_inertials(robot, design.phi, locked, freedom, partial))
     after = verify(modified, configurations) if modified is not None else before
     feasible = not infeasible and after.meets(goal)
+    payload_checks = []
+    if payload is not None and modified is not None:
+        for mu in (0.0, payload.mass / 2, payload.mass):
+            check = verify(with_payload(modified, mu, payload.position), configurations)
+            payload_checks.append({"mass": mu, "meets": check.meets(goal), **check.to_dict()})
+        feasible = feasible and all(c["meets"] for c in payload_checks)
     if not infeasible and not feasible:
         reason = "the design found did not pass the numerical verification (solver inaccuracy)"
     counterweights = _counterweights(design.added) if design.added is not None else []
@@ -234,9 +335,6 @@ def simplify(
         freedom=freedom,
         feasible=feasible,
         reason=reason,
-        conditions=[c.to_dict() for c in goal_conditions(robot, goal, per_element)],
-        element_conditions={label: [c.to_dict() for c in conds] for label, conds in per_element.items()},
-        alternatives=[[c.to_dict() for c in option] for option in goal_alternatives(robot, goal)],
         original=robot,
         modified=modified,
         changes=_changes(robot, modified) if modified is not None else [],
@@ -246,6 +344,18 @@ def simplify(
         blamed=blamed,
         best_effort=best_effort and infeasible,
         requirements=reqs,
+        structural=structural,
+        certified=certified,
+        payload=payload,
+        payload_checks=payload_checks,
+        certificate=certificate if not feasible else "",
+    )
+
+
+def _payload_reason(requirement: Requirement, payload: Payload) -> str:
+    return (
+        f"the payload itself breaks {requirement.label}: its contribution is linear in its mass, so no design of the "
+        f"links cancels it for every payload mass from 0 to {payload.mass:g} kg"
     )
 
 
