@@ -159,6 +159,20 @@ def simplify(
     ] = False,
     out: Annotated[str | None, typer.Option("--out", help="Write the modified design (.urdf or .yaml).")] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing --out file.")] = False,
+    envelope_margin: Annotated[
+        float, typer.Option("--envelope-margin", help="Grow every link's envelope by M metres.", metavar="M")
+    ] = 0.0,
+    envelope: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--envelope",
+            help="Override a link's envelope: LINK:box:X,Y,Z | LINK:cylinder:R,LENGTH | LINK:sphere:R | "
+            "LINK:ellipsoid:A,B,C, then optionally :X,Y,Z (centre) and :ROLL,PITCH,YAW; or LINK:none.",
+        ),
+    ] = None,
+    no_envelope: Annotated[
+        bool, typer.Option("--no-envelope", help="Let mass go anywhere (no envelopes).")
+    ] = False,
     as_json: JsonOpt = False,
 ) -> None:
     """Find and verify the nearest realizable design with an invariant, decoupled or balanced GIM."""
@@ -171,7 +185,19 @@ def simplify(
     if out is not None and Path(out).exists() and not force:
         fail(f"{out} exists; add --force to overwrite it")
     locked = [item for entry in lock or [] for item in entry.split(",") if item]
-    result = run(robot, goal, freedom=freedom, lock=locked, best_effort=best_effort)
+    from .envelope import parse_envelope_option
+
+    overrides = dict(parse_envelope_option(text) for text in envelope or [])
+    result = run(
+        robot,
+        goal,
+        freedom=freedom,
+        lock=locked,
+        best_effort=best_effort,
+        envelopes=not no_envelope,
+        envelope_margin=envelope_margin,
+        envelope_overrides=overrides,
+    )
     written = None
     if out is not None and result.modified is not None and (result.feasible or best_effort):
         Path(out).parent.mkdir(parents=True, exist_ok=True)

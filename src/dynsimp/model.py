@@ -30,9 +30,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from functools import cached_property
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .envelope import Envelope
 
 JointType = Literal["revolute", "prismatic"]
 Convention = Literal["standard", "modified", "urdf"]
@@ -237,10 +240,13 @@ class Inertial:
 
 @dataclass(frozen=True)
 class Link:
-    """A moving link: its name and inertial data (in its link frame)."""
+    """A moving link: its name and inertial data (in its link frame), and optionally the region
+    of the link frame its mass may occupy (:class:`dynsimp.envelope.Envelope`, from a model file's
+    ``envelope:`` entry; ``None``: none given)."""
 
     name: str
     inertial: Inertial = field(default_factory=Inertial)
+    envelope: Envelope | None = None
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,8 @@ Schema (every length in m, mass in kg, inertia in kg·m², angle in rad or as a 
           mass: 2.0
           com: [-0.25, 0, 0]        # mass centre in the link frame
           inertia: {ixx: 0.001, iyy: 0.04, izz: 0.04, ixy: 0, ixz: 0, iyz: 0}  # about the mass centre
+          envelope: {type: cylinder, radius: 0.04, length: 0.5,   # optional: where the link's mass
+                     origin: {xyz: [-0.25, 0, 0], rpy: [0, 90deg, 0]}}   # may be (link frame)
 
 The link frame is the frame the joint's motion ends in after ``post`` (see :mod:`dynsimp.model`):
 for standard DH the distal frame ``k+1`` of link ``k`` (the one whose x axis runs along the
@@ -110,7 +112,7 @@ class _Reader:
         )
 
     def inertial(self, spec: Any, link: str) -> Inertial:
-        spec = self.mapping(spec, "link", {"name", "mass", "com", "inertia"}, link=link)
+        spec = self.mapping(spec, "link", {"name", "mass", "com", "inertia", "envelope"}, link=link)
         mass = self.number(spec.get("mass", 0.0), "mass", link=link)
         com = self.vector(spec.get("com", [0, 0, 0]), "com", link=link)
         raw = spec.get("inertia", {})
@@ -121,6 +123,14 @@ class _Reader:
         raw = self.mapping(raw, "inertia", set(INERTIA_KEYS), link=link)
         inertia = tuple(self.number(raw.get(k, 0.0), f"inertia.{k}", link=link) for k in INERTIA_KEYS)
         return Inertial(mass, com, inertia)
+
+    def envelope(self, spec: Any, link: str):
+        from ..envelope import envelope_from_spec
+
+        if isinstance(spec, dict) and isinstance(spec.get("origin"), dict):  # angles may be '90deg'
+            origin = self.origin(spec["origin"], "envelope.origin", link=link)
+            spec = {**spec, "origin": {"xyz": list(origin.xyz), "rpy": list(origin.rpy)}}
+        return envelope_from_spec(spec, file=self.file, link=link)
 
     def joint(self, spec: Any, index: int, convention: str) -> tuple[Joint, Link]:
         if not isinstance(spec, dict):
@@ -174,6 +184,8 @@ class _Reader:
         link_spec = spec.get("link", {})
         link_name = str(link_spec.get("name", f"link{index}")) if isinstance(link_spec, dict) else f"link{index}"
         link = Link(link_name, self.inertial(link_spec, link_name))
+        if isinstance(link_spec, dict) and link_spec.get("envelope") is not None:
+            link = Link(link_name, link.inertial, self.envelope(link_spec["envelope"], link_name))
         return Joint(name, jtype, origin=origin, axis=axis, dh=dh, limits=limits, armature=armature), link
 
 
@@ -283,6 +295,8 @@ def model_dict(robot: Robot) -> dict:
             "com": [_num(v) for v in inertial.com],
             "inertia": {k: _num(v) for k, v in zip(INERTIA_KEYS, inertial.inertia, strict=True)},
         }
+        if link.envelope is not None:
+            spec["link"]["envelope"] = _envelope_spec(link.envelope)
         joints.append(spec)
     data: dict[str, Any] = {"name": robot.name, "convention": robot.convention}
     data["gravity"] = [_num(v) for v in robot.gravity]
@@ -291,6 +305,23 @@ def model_dict(robot: Robot) -> dict:
     data["base_link"] = robot.base_link
     data["joints"] = joints
     return data
+
+
+def _envelope_spec(envelope) -> dict:
+    spec = envelope.to_spec()
+    for key in ("size", "semi_axes"):
+        if key in spec:
+            spec[key] = [_num(v) for v in spec[key]]
+    for key in ("radius", "length"):
+        if key in spec:
+            spec[key] = _num(spec[key])
+    for holder in (spec, spec.get("box", {})):
+        if "origin" in holder:
+            o = holder["origin"]
+            holder["origin"] = {"xyz": [_num(v) for v in o["xyz"]], "rpy": [_angle(v) for v in o["rpy"]]}
+    if "box" in spec:
+        spec["box"]["size"] = [_num(v) for v in spec["box"]["size"]]
+    return spec
 
 
 class _FlowLists(yaml.SafeDumper):

@@ -38,6 +38,7 @@ def print_summary(result, written: str | None, console: Console) -> None:
         console.print(f"conditions on the inertial parameters ({len(result.conditions)} independent):")
         for c in result.conditions:
             console.print(f"  {_readable(c['equation'])}")
+    print_envelopes(result, console)
     if not result.feasible:
         console.print(f"[bold red]infeasible[/bold red]: {result.reason}")
         if not result.best_effort:
@@ -72,6 +73,31 @@ def print_summary(result, written: str | None, console: Console) -> None:
         )
     if written:
         console.print(f"modified design written to {written}")
+
+
+def print_envelopes(result, console: Console) -> None:
+    """The envelopes the design was kept in, and how the original and the design sit in them."""
+    rows = result.envelope_rows()
+    if rows is None:
+        console.print("envelopes: off (--no-envelope)")
+        return
+    if not rows:
+        return
+    from ..envelope import envelope_from_spec
+
+    table = Table(title="envelopes (link frames): where each link's mass may be", min_width=60)
+    for name in ("link", "from", "shape", "constraints", "original", "design"):
+        table.add_column(name, justify="right" if name in ("original", "design") else "left")
+    for row in rows:
+        shape = envelope_from_spec(row["envelope"]).describe()
+        design = f"{row['scale_design']:.3g}" if "scale_design" in row else "-"
+        exact = "exact" if row["exact"] else "necessary"
+        original = f"{row['scale_original']:.3g}"
+        table.add_row(f"{row['link']} {row['name']}", row["source"], shape, exact, original, design)
+    table.caption = (
+        "original, design: the smallest scale of the envelope that admits the body, from tr(J Q) (<= 1: inside)"
+    )
+    console.print(table)
 
 
 def _readable(equation: str) -> str:

@@ -58,6 +58,8 @@ class SimplifyResult:
     best_effort: bool = False
     requirements: list[Requirement] = field(default_factory=list, repr=False)
     element_conditions: dict[str, list[dict]] = field(default_factory=dict, repr=False)
+    envelopes: tuple | None = field(default=None, repr=False)  # per link Envelope | None; None: off
+    envelope_growth: dict | None = None  # when only bigger envelopes admit the goal (see simplify)
 
     @property
     def reduction(self) -> dict[str, float]:
@@ -122,8 +124,20 @@ class SimplifyResult:
             "verification_before": self.verification_before.to_dict(),
             "reduction": self.reduction,
             "element_conditions": self.element_conditions,
+            "envelopes": self.envelope_rows(),
+            "envelope_growth": self.envelope_growth,
             "output": output,
         }
+
+    def envelope_rows(self) -> list[dict] | None:
+        """The envelopes used (``None`` with envelopes off), per link: source, shape, whether its
+        constraints are exact, and the scale the original and the design need (``<= 1``: inside,
+        from ``tr(J Q)`` of the pseudo-inertia; see :mod:`dynsimp.synthesis.envelopes`)."""
+        if self.envelopes is None:
+            return None
+        from .envelopes import envelope_report
+
+        return envelope_report(self.original, self.envelopes, self.modified)
 
 
 LOCK_PARTS = ("mass", "com", "inertia")
@@ -164,6 +178,9 @@ def simplify(
     lock=(),
     best_effort: bool = False,
     configurations: int = 10_000,
+    envelopes: bool = True,
+    envelope_margin: float = 0.0,
+    envelope_overrides=None,
 ) -> SimplifyResult:
     """Make the GIM invariant / decoupled, or gravity balanced, by changing inertial data only.
 
@@ -171,28 +188,46 @@ def simplify(
     (see :mod:`dynsimp.synthesis.requirements`); the design from a convex program with
     pseudo-inertia LMIs (:mod:`dynsimp.synthesis.program`); every claim from
     :func:`dynsimp.synthesis.verify.verify` over ``configurations`` random states.
+
+    With ``envelopes`` (the default) every designed body, and every counterweight, stays inside
+    its link's envelope (:func:`dynsimp.synthesis.envelopes.link_envelopes`: collision geometry,
+    model file, or the default ellipsoid; ``envelope_margin`` metres larger;
+    ``envelope_overrides`` maps a link number or name to an :class:`~dynsimp.envelope.Envelope`
+    or ``None``). When the goal can be met only with mass outside them, the result is infeasible
+    and ``envelope_growth`` says by how much each link's envelope would have to grow.
     """
     goal = goal if isinstance(goal, Goal) else Goal.parse(goal)
     if freedom not in FREEDOMS:
         raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
     locked, partial = _locks(robot, lock)
+    envs = None
+    if envelopes:
+        from .envelopes import link_envelopes
+
+        envs = link_envelopes(robot, envelope_margin, envelope_overrides)
     reqs = requirements(robot, goal)
     per_element = element_conditions(robot, goal)
     before = verify(robot, configurations)
     if before.meets(goal):  # nothing to do: keep every number as it is
         design = Design("already met", barycentric_parameters(robot), None, 0.0)
     else:
-        design = solve_design(robot, reqs, freedom, locked, partial=partial)
+        design = solve_design(robot, reqs, freedom, locked, partial=partial, envelopes=envs)
     reason, blamed = "", []
     infeasible = not design.feasible
-    if infeasible:
+    growth = None
+    if infeasible and envs is not None:
+        grown = solve_design(robot, reqs, freedom, locked, partial=partial, envelopes=envs, growth=True)
+        if grown.feasible and grown.growth is not None:
+            growth = _growth_report(robot, envs, grown.growth, freedom)
+            reason = growth["reason"]
+    if infeasible and growth is None:
         reason, blamed = explain(robot, reqs, freedom, locked, partial)
         if locked or partial:
             names = [robot.links[k].name for k in sorted(locked)]
             names += [f"the {part} of {robot.links[k].name}" for k, part in partial]
             reason += f" (with {', '.join(names)} locked)"
         if best_effort:
-            design = solve_design(robot, reqs, freedom, locked, best_effort=True, partial=partial)
+            design = solve_design(robot, reqs, freedom, locked, best_effort=True, partial=partial, envelopes=envs)
     modified = None
     if design.status == "already met":
         modified = robot
@@ -220,7 +255,42 @@ def simplify(
         blamed=blamed,
         best_effort=best_effort and infeasible,
         requirements=reqs,
+        envelopes=envs,
+        envelope_growth=growth,
     )
+
+
+def _growth_report(robot: Robot, envelopes, scales: np.ndarray, freedom: str) -> dict:
+    """What the growth program found: the smallest uniform scale of the envelopes about their
+    centres that admits a design, and per link the scale its part of that design needs."""
+    links = []
+    for k, (envelope, s) in enumerate(zip(envelopes, scales, strict=True)):
+        if envelope is None or s <= 1.0 + 1e-6:
+            continue
+        links.append(
+            {
+                "link": k + 1,
+                "name": robot.links[k].name,
+                "scale": float(s),
+                "envelope": envelope.to_spec(),
+                "envelope_needed": envelope.scaled(float(s)).to_spec(),
+                "said": f"{envelope.describe()} -> {envelope.scaled(float(s)).describe()}",
+            }
+        )
+    links.sort(key=lambda row: -row["scale"])
+    largest = max((row["scale"] for row in links), default=1.0)
+    said = "; ".join(
+        f"link {row['link']} ({row['name']}) needs its envelope scaled {row['scale']:.3g}x about its centre "
+        f"({row.pop('said')})"
+        for row in links
+    )
+    reason = "the goal needs mass outside the envelopes" + (f": {said}" if links else "")
+    return {
+        "scale": float(largest),
+        "links": links,
+        "minimal": freedom == "redistribute",
+        "reason": reason,
+    }
 
 
 def _inertials(robot: Robot, phi: np.ndarray, locked: frozenset[int], freedom: str, partial=()) -> list[Inertial]:

@@ -37,6 +37,7 @@ class Design:
     phi: np.ndarray | None
     added: np.ndarray | None
     residual: float
+    growth: np.ndarray | None = None  # per link, the envelope scale the design needs (growth=True)
 
     @property
     def feasible(self) -> bool:
@@ -69,6 +70,8 @@ def solve_design(
     locked: frozenset[int] = frozenset(),
     best_effort: bool = False,
     partial: tuple[tuple[int, str], ...] = (),
+    envelopes: tuple | None = None,
+    growth: bool = False,
 ) -> Design:
     """Find the nearest realizable parameters that satisfy every requirement.
 
@@ -79,6 +82,14 @@ def solve_design(
     (the mass centre) or ``"inertia"`` (the central inertia, which implies the mass centre).
     With ``best_effort`` the requirements become the objective (least squares) instead of
     constraints, so there is always an answer.
+
+    ``envelopes`` (one :class:`~dynsimp.envelope.Envelope` or ``None`` per link) keeps each
+    designed body -- with ``counterweights``, each added body -- inside its link's envelope:
+    ``tr(J Q) >= 0`` for every quadric of the envelope (Wensing, Kim, Slotine 2018). With
+    ``growth`` the envelopes may grow: link ``k``'s quadrics get ``+ (t_k - 1) m_k`` (``m_k`` the
+    link's own mass; for ``redistribute`` exactly the scale ``s_k = sqrt(t_k)`` about the centre)
+    and the program minimizes the largest ``t_k`` (plus ``1e-3`` times their sum, so each link
+    reports its own); ``Design.growth`` is then the scale each link's design needs.
 
     Example:
         >>> from dynsimp import models
@@ -106,6 +117,7 @@ def solve_design(
     x = cp.Variable((n, 10))
     constraints: list[cp.Constraint] = []
     added = None
+    stretch = cp.Variable(n) if growth and envelopes is not None else None  # t_k: squared scales
     if freedom == "counterweights":
         added = cp.Variable((n, 10))
         for k in range(n):
@@ -114,6 +126,7 @@ def solve_design(
                 continue
             a = cp.multiply(added[k], scales[k])
             constraints.append(_psd(_pseudo_inertia(a, length)))
+            constraints += _inside(_pseudo_inertia(a, length), envelopes, k, length, masses, stretch)
             # keep the counterweight near the link origin: its mass-weighted mean square distance
             # tr(Sigma)/m is at most one reach squared
             constraints.append((a[4] + a[5] + a[6]) / 2 <= length**2 * a[0])
@@ -127,6 +140,8 @@ def solve_design(
         J = _pseudo_inertia(cp.multiply(x[k], scales[k]), length)
         margin = REALIZABILITY_MARGIN * max(masses[k], 0.0)
         constraints.append(_psd(J - margin * np.eye(4)))
+        if added is None:
+            constraints += _inside(J, envelopes, k, length, masses, stretch)
     violation = B_nat @ cp.vec(x, order="C") if len(B_nat) else None
     if violation is not None and not best_effort:
         constraints.append(violation == 0)
@@ -135,6 +150,10 @@ def solve_design(
         constraints.append(L_rows @ cp.vec(x, order="C") == L_rhs)
     centres = np.array([p[1:4] / p[0] if p[0] > 0 else np.zeros(3) for p in phi0])
     status = "not solved"
+    largest = None
+    if stretch is not None:
+        largest = cp.Variable()
+        constraints += [stretch >= 1, stretch <= largest]
     for _ in range(4):  # re-linearize the central inertia about the design's mass centres
         if added is not None:
             objective = cp.sum(added[:, 0]) + 1e-6 * cp.sum_squares(added)
@@ -142,8 +161,10 @@ def solve_design(
             objective = _design_distance(x, x0, phi0, scales, centres)
         if best_effort and violation is not None:
             objective = 1e6 * cp.sum_squares(violation) + objective
+        if largest is not None:  # the smallest growth of the envelopes that admits a design
+            objective = largest + 1e-3 * cp.sum(stretch)
         status = _solve(cp.Problem(cp.Minimize(objective), constraints))
-        if x.value is None:
+        if x.value is None or largest is not None:
             break
         if added is not None:
             # a counterweight of negligible mass is no counterweight: drop it and solve again
@@ -169,7 +190,32 @@ def solve_design(
         # the solver's answer sits on (or beyond) the realizability margin: not shown feasible
         return Design("not realizable", None, None, float("inf"))
     residual = float(np.linalg.norm(B_nat @ x_value.ravel())) if len(B_nat) else 0.0
-    return Design(status, phi, phi - phi0 if added is not None else None, residual)
+    scales_needed = None
+    if stretch is not None:
+        from .envelopes import needed_scale
+
+        body = phi - phi0 if added is not None else phi
+        scales_needed = np.array(
+            [needed_scale(body[k], e) if e is not None and not fixed[k].all() else 0.0 for k, e in enumerate(envelopes)]
+        )
+    return Design(status, phi, phi - phi0 if added is not None else None, residual, scales_needed)
+
+
+def _inside(J, envelopes, k: int, length: float, masses: np.ndarray, stretch) -> list[cp.Constraint]:
+    """``tr(J Q) >= 0`` for each quadric of link ``k``'s envelope, with ``J`` the program's scaled
+    pseudo-inertia ``D J D`` (so ``Q`` is scaled by ``D^-1``); with ``stretch`` (growth) the
+    quadric's constant grows by ``(t_k - 1)`` times the link's mass."""
+    envelope = None if envelopes is None else envelopes[k]
+    if envelope is None:
+        return []
+    D_inv = np.diag([length, length, length, 1.0])
+    out = []
+    for Q, _ in envelope.quadrics():
+        form = cp.sum(cp.multiply(J, D_inv @ Q @ D_inv))
+        if stretch is not None:
+            form = form + (stretch[k] - 1.0) * max(masses[k], 0.0)
+        out.append(form >= 0)
+    return out
 
 
 def _about_point(point: np.ndarray) -> np.ndarray:
