@@ -201,7 +201,7 @@ def test_malformed_yaml(tmp_path):
 
 def test_simplify_writes_and_refuses_to_overwrite(tmp_path):
     out = tmp_path / "x.urdf"
-    result = invoke("simplify", "saha3", "--goal", "invariant", "--json", "--out", str(out))
+    result = invoke("simplify", "saha3", "--goal", "invariant", "--json", "--out", str(out), "--no-envelope")
     assert result.exit_code == 0, result.output
     data = json.loads(result.output)
     assert data["feasible"] is True and data["goal"] == ["invariant"]
@@ -219,7 +219,9 @@ def test_simplify_writes_and_refuses_to_overwrite(tmp_path):
     assert_bad_input(again, "x.urdf", "--force")
     assert out.read_bytes() == before_bytes and out.stat().st_mtime_ns == before_mtime
 
-    forced = invoke("simplify", "saha3", "--goal", "invariant,balanced", "--json", "--out", str(out), "--force")
+    forced = invoke(
+        "simplify", "saha3", "--goal", "invariant,balanced", "--json", "--out", str(out), "--force", "--no-envelope"
+    )
     assert forced.exit_code == 0, forced.output
     assert json.loads(forced.output)["goal"] == ["invariant", "balanced"]
     assert out.read_bytes() != before_bytes
@@ -227,7 +229,7 @@ def test_simplify_writes_and_refuses_to_overwrite(tmp_path):
 
 def test_simplify_yaml_out(tmp_path):
     out = tmp_path / "sub" / "arm.yaml"
-    result = invoke("simplify", "planar2r", "--goal", "balanced", "--out", str(out))
+    result = invoke("simplify", "planar2r", "--goal", "balanced", "--out", str(out), "--no-envelope")
     assert result.exit_code == 0, result.output
     arm = dynsimp.load(out)
     g = [PinReference(arm).gravity(q) for q in np.random.default_rng(1).uniform(-3, 3, (20, 2))]

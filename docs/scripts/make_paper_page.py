@@ -934,8 +934,9 @@ def design_section(invariant, counter, figures: dict[str, str], lines: list[str]
     before, after = invariant.verification_before, invariant.verification
     assert after.max_gim_spread <= 1e-9 * after.gim_scale and after.max_coriolis <= 1e-9 * after.gim_scale
     lines.append(
-        "`dynsimp.simplify(saha3, \"invariant\")` (freedom `redistribute`: link masses kept, mass centres and "
-        "inertia tensors free) changes these numbers (link frames; inertia about the mass centre):\n"
+        "`dynsimp.simplify(saha3, \"invariant\", envelopes=False)` (freedom `redistribute`: link masses kept, "
+        "mass centres and inertia tensors free, no envelopes) changes these numbers (link frames; inertia about the "
+        "mass centre):\n"
     )
     lines.append("| link | parameter | from | to |\n|---|---|---|---|")
     for c in invariant.changes:
@@ -1044,9 +1045,9 @@ def design_section(invariant, counter, figures: dict[str, str], lines: list[str]
     total = sum(lk.inertial.mass for lk in ARM.links)
     lines.append("### With counterweights\n")
     lines.append(
-        "`dynsimp.simplify(saha3, \"invariant\", freedom=\"counterweights\")` keeps every link as it is and adds "
-        "rigid bodies, minimizing the total added mass; each added body is reported as four equal point masses "
-        f"(link frame, to 0.1 mm). It adds **{counter.added_mass:.4g} kg** to the {total:g} kg arm: "
+        "`dynsimp.simplify(saha3, \"invariant\", freedom=\"counterweights\", envelopes=False)` keeps every link as "
+        "it is and adds rigid bodies, minimizing the total added mass; each added body is reported as four equal "
+        f"point masses (link frame, to 0.1 mm). It adds **{counter.added_mass:.4g} kg** to the {total:g} kg arm: "
         + ", ".join(f"{m:.4g} kg to link {k}" for k, m in sorted(per_link.items())) + ".\n"
     )
     lines.append("| link | mass (kg) | position in the link frame (m) |\n|---|---|---|")
@@ -1066,11 +1067,12 @@ def design_section(invariant, counter, figures: dict[str, str], lines: list[str]
 
 
 def part_two(lines: list[str], figures_dir: Path) -> None:
-    invariant = dynsimp.simplify(ARM, "invariant")
-    balanced = dynsimp.simplify(ARM, "balanced")
-    decoupled = dynsimp.simplify(ARM, "decoupled")
-    best = dynsimp.simplify(ARM, "decoupled", best_effort=True)
-    counter = dynsimp.simplify(ARM, "invariant", freedom="counterweights")
+    # the paper puts no bound on where mass may go: no envelopes (docs/synthesis.md, "Envelopes")
+    invariant = dynsimp.simplify(ARM, "invariant", envelopes=False)
+    balanced = dynsimp.simplify(ARM, "balanced", envelopes=False)
+    decoupled = dynsimp.simplify(ARM, "decoupled", envelopes=False)
+    best = dynsimp.simplify(ARM, "decoupled", best_effort=True, envelopes=False)
+    counter = dynsimp.simplify(ARM, "invariant", freedom="counterweights", envelopes=False)
     lines.append("---\n")
     lines.append("# Part II — the tool's synthesis on the seed arm\n")
     lines.append(

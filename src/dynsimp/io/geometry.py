@@ -241,14 +241,14 @@ def _polytope(envelope: Envelope) -> np.ndarray:
     return local @ R.T + c
 
 
-def minimum_volume_ellipsoid(points: np.ndarray, tolerance: float = 1e-4) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def minimum_volume_ellipsoid(points: np.ndarray, tolerance: float = 1e-3) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(centre, rotation, semi_axes)`` of the smallest-volume ellipsoid holding ``points``.
 
     Khachiyan's algorithm (the dual of ``max log det A`` subject to ``|A p + b| <= 1``: weights on
     the points, each step moving weight to the point farthest out) on the convex hull's vertices,
     run until the relative step is below ``tolerance``; the result is then scaled so that every
     point is inside to round-off, so it always bounds the points and is at most a factor
-    ``1 + tolerance`` larger in volume than the true minimum (0.04 % on the Panda's links).
+    a little larger in volume than the true minimum (at most 0.5 % on the Panda's links, at the default).
     Flat point sets get a thickness of ``1e-3`` of their extent.
 
     Example:

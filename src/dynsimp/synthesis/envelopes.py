@@ -55,7 +55,7 @@ def link_envelopes(
         raise ModelError(f"must be a non-negative number of metres, got {margin!r}", field="--envelope-margin")
     chosen: dict[int, Envelope | None] = {}
     for name, envelope in (overrides or {}).items():
-        chosen[resolve_link(robot, str(name)) if not isinstance(name, int) else name] = envelope
+        chosen[resolve_link(robot, str(name))] = envelope  # a number is 1-based, as users write it
     collision = collision_envelopes(robot) if len(chosen) < robot.dof else (None,) * robot.dof
     length = reach(robot)
     out = []
