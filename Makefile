@@ -25,6 +25,7 @@ demo: $(VENV)/.installed
 	$(DYNSIMP) info saha3
 	$(DYNSIMP) analyze saha3
 	$(DYNSIMP) simplify saha3 --goal invariant --out out/saha3-invariant.urdf --force
+	$(DYNSIMP) simplify saha3 --goal invariant --envelope 2:box:0.96,0.72,0.12:-0.4,0,0 --out out/saha3-invariant-box.urdf --force
 
 lint: $(VENV)/.installed-test
 	$(PY) -m ruff check src tests benchmarks docs/scripts

@@ -465,15 +465,21 @@ def test_bad_envelope_options(args, words):
     _bad(["simplify", "saha3", "--goal", "invariant", *args], *words)
 
 
-def test_cli_json_envelopes_and_no_envelope():
+def test_cli_json_envelopes_and_no_envelope(tmp_path):
     on = runner.invoke(app, ["simplify", "saha3", "--goal", "invariant", "--json"])
     assert on.exit_code == 0, on.output
     data = json.loads(on.stdout)
     assert data["feasible"] is False and data["envelope_growth"]["links"][0]["link"] == 2
     assert [row["link"] for row in data["envelopes"]] == [1, 2, 3]
-    grown = runner.invoke(app, ["simplify", "saha3", "--goal", "invariant", "--json", "--envelope", LINK2_BOX])
+    out = tmp_path / "boxed.yaml"
+    args = ["simplify", "saha3", "--goal", "invariant", "--json", "--envelope", LINK2_BOX, "--out", str(out)]
+    grown = runner.invoke(app, args)
     data = json.loads(grown.stdout)
     assert data["feasible"] is True and data["envelopes"][1]["source"] == "command line"
+    # the model file written keeps the command-line envelope of link 2, not the defaults
+    written = dynsimp.load(out)
+    assert written.links[1].envelope == parse_envelope_option(LINK2_BOX)[1]
+    assert written.links[0].envelope is None and written.links[2].envelope is None
     off = runner.invoke(app, ["simplify", "saha3", "--goal", "invariant", "--json", "--no-envelope"])
     data = json.loads(off.stdout)
     assert data["feasible"] is True and data["envelopes"] is None and data["envelope_growth"] is None

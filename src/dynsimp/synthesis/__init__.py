@@ -98,13 +98,26 @@ class SimplifyResult:
         if path.exists() and not overwrite:
             raise FileExistsError(f"{path} exists; pass overwrite=True (CLI: --force) to replace it")
         if path.suffix.lower() != ".urdf" or not self.counterweights:
-            save(self.modified, path, overwrite=True)
+            save(self._with_envelopes(path), path, overwrite=True)
             return
         extra = []
         for i, cw in enumerate(self.counterweights, start=1):
             name = f"{self.original.links[cw.link - 1].name}_counterweight{i}"
             extra.append((cw.link, name, Inertial(cw.mass, cw.position, (0.0,) * 6)))
         path.write_text(to_urdf(self.original, extra_bodies=tuple(extra)))
+
+    def _with_envelopes(self, path) -> Robot:
+        """The design to write; a model file also gets the envelopes that came from the URDF or
+        the command line as ``envelope:`` entries (a URDF keeps its own collision geometry)."""
+        from dataclasses import replace
+
+        if self.envelopes is None or path.suffix.lower() not in (".yaml", ".yml"):
+            return self.modified
+        links = tuple(
+            replace(lk, envelope=e) if e is not None and not e.source.startswith("default") else lk
+            for lk, e in zip(self.modified.links, self.envelopes, strict=True)
+        )
+        return self.modified.replace(links=links)
 
     def to_dict(self, output: str | None = None) -> dict:
         """The ``dynsimp simplify --json`` object."""
