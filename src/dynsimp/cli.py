@@ -165,6 +165,20 @@ def simplify(
     ] = False,
     out: Annotated[str | None, typer.Option("--out", help="Write the modified design (.urdf or .yaml).")] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing --out file.")] = False,
+    envelope_margin: Annotated[
+        float, typer.Option("--envelope-margin", help="Grow every link's envelope by M metres.", metavar="M")
+    ] = 0.0,
+    envelope: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--envelope",
+            help="Override a link's envelope: LINK:box:X,Y,Z | LINK:cylinder:R,LENGTH | LINK:sphere:R | "
+            "LINK:ellipsoid:A,B,C, then optionally :X,Y,Z (centre) and :ROLL,PITCH,YAW; or LINK:none.",
+        ),
+    ] = None,
+    no_envelope: Annotated[
+        bool, typer.Option("--no-envelope", help="Let mass go anywhere (no envelopes).")
+    ] = False,
     as_json: JsonOpt = False,
     certify: Annotated[
         bool,
@@ -213,6 +227,9 @@ def simplify(
         if path is not None and Path(path).exists() and not force:
             fail(f"{path} exists; add --force to overwrite it")
     locked = [item for entry in lock or [] for item in entry.split(",") if item]
+    from .envelope import parse_envelope_option
+
+    overrides = dict(parse_envelope_option(text) for text in envelope or [])
     result = run(
         robot,
         goal,
@@ -225,6 +242,9 @@ def simplify(
         joints=joints,
         elements=elements,
         payload=payload,
+        envelopes=not no_envelope,
+        envelope_margin=envelope_margin,
+        envelope_overrides=overrides,
     )
     written = None
     if out is not None and result.modified is not None and (result.feasible or best_effort):
@@ -260,6 +280,11 @@ def report(
     best_effort: Annotated[
         bool, typer.Option("--best-effort", help="With --goal: when infeasible, reduce the dependence.")
     ] = False,
+    envelope: Annotated[
+        list[str] | None,
+        typer.Option("--envelope", help="With --goal: override a link's envelope (syntax as in simplify)."),
+    ] = None,
+    no_envelope: Annotated[bool, typer.Option("--no-envelope", help="With --goal: no envelopes.")] = False,
     out: Annotated[
         str | None, typer.Option("--out", help="The HTML file to write. Default: MODEL[-GOAL]-report.html.")
     ] = None,
@@ -268,7 +293,10 @@ def report(
     """Write one self-contained HTML page: the arm, its formulas, their dependence and sweeps, and the design."""
     from .report.cli import report_command
 
-    code = report_command(model, tip, goal, out=out, force=force, freedom=freedom, lock=lock, best_effort=best_effort)
+    code = report_command(
+        model, tip, goal, out=out, force=force, freedom=freedom, lock=lock, best_effort=best_effort,
+        envelope=envelope, no_envelope=no_envelope,
+    )
     if code:
         raise typer.Exit(code)
 

@@ -38,6 +38,8 @@ def report_command(
     freedom: str = "redistribute",
     lock: list[str] | None = None,
     best_effort: bool = False,
+    envelope: list[str] | None = None,
+    no_envelope: bool = False,
     samples: int | None = None,
 ) -> int:
     """Build and write the report; returns the exit code. Bad input raises
@@ -49,8 +51,11 @@ def report_command(
         raise FileExistsError(f"{path} exists; add --force to overwrite it")
     options = {}
     if goal is not None:
+        from ..envelope import parse_envelope_option
+
         options = {"freedom": freedom, "lock": [i for entry in lock or [] for i in entry.split(",") if i],
-                   "best_effort": best_effort}
+                   "best_effort": best_effort, "envelopes": not no_envelope,
+                   "envelope_overrides": dict(parse_envelope_option(text) for text in envelope or [])}
     command = "dynsimp " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["report"] else None
     if command is None:  # called from Python: say what the equivalent command line is
         command = f"dynsimp report {shlex.quote(model)}" + (f" --goal {shlex.quote(goal)}" if goal else "")

@@ -88,6 +88,8 @@ class SimplifyResult:
     @cached_property
     def _per_element(self):
         return element_conditions(self.original, self.goal)
+    envelopes: tuple | None = field(default=None, repr=False)  # per link Envelope | None; None: off
+    envelope_growth: dict | None = None  # when only bigger envelopes admit the goal (see simplify)
 
     @property
     def reduction(self) -> dict[str, float]:
@@ -132,7 +134,7 @@ class SimplifyResult:
         if path.exists() and not overwrite:
             raise FileExistsError(f"{path} exists; pass overwrite=True (CLI: --force) to replace it")
         if path.suffix.lower() != ".urdf" or not self.counterweights:
-            save(self.modified, path, overwrite=True)
+            save(self._with_envelopes(path), path, overwrite=True)
             return
         extra = []
         for i, cw in enumerate(self.counterweights, start=1):
@@ -156,6 +158,19 @@ class SimplifyResult:
         rows = " \\\\\n".join(c["latex"].replace(" = ", " &= ", 1) for c in self.conditions)
         rows = rows or "\\text{no conditions}"
         return "$$\\begin{aligned}\n" + rows + "\n\\end{aligned}$$"
+
+    def _with_envelopes(self, path) -> Robot:
+        """The design to write; a model file also gets the envelopes that came from the URDF or
+        the command line as ``envelope:`` entries (a URDF keeps its own collision geometry)."""
+        from dataclasses import replace
+
+        if not self.envelopes or path.suffix.lower() not in (".yaml", ".yml"):
+            return self.modified
+        links = tuple(
+            replace(lk, envelope=e) if e is not None and not e.source.startswith("default") else lk
+            for lk, e in zip(self.modified.links, self.envelopes, strict=True)
+        )
+        return self.modified.replace(links=links)
 
     def to_dict(self, output: str | None = None) -> dict:
         """The ``dynsimp simplify --json`` object. When the kinematics rules the goal out
@@ -186,8 +201,20 @@ class SimplifyResult:
             "reduction": self.reduction,
             "price": self.price.to_dict(),
             "element_conditions": self.element_conditions if symbolic else None,
+            "envelopes": self.envelope_rows(),
+            "envelope_growth": self.envelope_growth,
             "output": output,
         }
+
+    def envelope_rows(self) -> list[dict] | None:
+        """The envelopes used (``None`` with envelopes off), per link: source, shape, whether its
+        constraints are exact, and the scale the original and the design need (``<= 1``: inside,
+        from ``tr(J Q)`` of the pseudo-inertia; see :mod:`dynsimp.synthesis.envelopes`)."""
+        if not self.envelopes:
+            return None if self.envelopes is None else []
+        from .envelopes import envelope_report
+
+        return envelope_report(self.original, self.envelopes, self.modified)
 
 
 LOCK_PARTS = ("mass", "com", "inertia")
@@ -234,6 +261,9 @@ def simplify(
     joints: str | None = None,
     elements: str | None = None,
     payload: Payload | str | None = None,
+    envelopes: bool = True,
+    envelope_margin: float = 0.0,
+    envelope_overrides=None,
 ) -> SimplifyResult:
     """Make the GIM invariant / decoupled, or gravity balanced, by changing inertial data only.
 
@@ -252,6 +282,13 @@ def simplify(
     outside the block keep their data (they are the block's payload). ``payload``
     (:class:`~dynsimp.synthesis.payload.Payload` or ``"MASS@x,y,z"``): the goal must hold for
     every payload mass from 0 to its mass (see :mod:`dynsimp.synthesis.payload`).
+
+    With ``envelopes`` (the default) every designed body, and every counterweight, stays inside
+    its link's envelope (:func:`dynsimp.synthesis.envelopes.link_envelopes`: collision geometry,
+    model file, or the default ellipsoid; ``envelope_margin`` metres larger;
+    ``envelope_overrides`` maps a link number or name to an :class:`~dynsimp.envelope.Envelope`
+    or ``None``). When the goal can be met only with mass outside them, the result is infeasible
+    and ``envelope_growth`` says by how much each link's envelope would have to grow.
     """
     goal = goal if isinstance(goal, Goal) else Goal.parse(goal, joints=joints, elements=elements)
     payload = Payload.parse(payload) if isinstance(payload, str) else payload
@@ -295,25 +332,39 @@ def simplify(
             found = [(r, _payload_reason(r, payload)) for r in broken]
             met, structural, certified = False, True, True
             certificate = "exact: each element is linear in the payload mass, and the payload alone changes it"
+    envs = None  # envelopes off; () on, but no design sought (reading meshes takes a while)
+    if envelopes:
+        from .envelopes import link_envelopes
+
+        sought = not met and (not structural or best_effort)
+        envs = link_envelopes(robot, envelope_margin, envelope_overrides) if sought else ()
     if met:  # nothing to do: keep every number as it is
         design = Design("already met", barycentric_parameters(robot), None, 0.0)
     elif structural:
         design = Design("structurally infeasible", None, None, float("inf"))
     else:
-        design = solve_design(robot, reqs, freedom, locked, partial=partial, **options)
+        design = solve_design(robot, reqs, freedom, locked, partial=partial, envelopes=envs or None, **options)
         certified = True
     reason, blamed = "", []
     infeasible = not design.feasible
+    growth = None
     if structural:
         reason, blamed = "; ".join(dict.fromkeys(text for _, text in found)), [r.label for r, _ in found]
-    elif infeasible:
+    elif infeasible and envs:  # is it only the envelopes? the smallest growth that admits a design
+        grown = solve_design(robot, reqs, freedom, locked, partial=partial, envelopes=envs, growth=True, **options)
+        if grown.feasible and grown.growth is not None:
+            growth = _growth_report(robot, envs, grown.growth, freedom)
+            reason = growth["reason"]
+    if infeasible and not structural and growth is None:
         reason, blamed = explain(robot, reqs, freedom, locked, partial)
         if locked or partial:
             names = [robot.links[k].name for k in sorted(locked)]
             names += [f"the {part} of {robot.links[k].name}" for k, part in partial]
             reason += f" (with {', '.join(names)} locked)"
     if infeasible and best_effort:
-        design = solve_design(robot, reqs, freedom, locked, best_effort=True, partial=partial, **options)
+        design = solve_design(
+            robot, reqs, freedom, locked, best_effort=True, partial=partial, envelopes=envs or None, **options
+        )
     modified = None
     if design.status == "already met":
         modified = robot
@@ -349,6 +400,8 @@ def simplify(
         payload=payload,
         payload_checks=payload_checks,
         certificate=certificate if not feasible else "",
+        envelopes=envs,
+        envelope_growth=growth,
     )
 
 
@@ -357,6 +410,39 @@ def _payload_reason(requirement: Requirement, payload: Payload) -> str:
         f"the payload itself breaks {requirement.label}: its contribution is linear in its mass, so no design of the "
         f"links cancels it for every payload mass from 0 to {payload.mass:g} kg"
     )
+
+
+def _growth_report(robot: Robot, envelopes, scales: np.ndarray, freedom: str) -> dict:
+    """What the growth program found: the smallest uniform scale of the envelopes about their
+    centres that admits a design, and per link the scale its part of that design needs."""
+    links = []
+    for k, (envelope, s) in enumerate(zip(envelopes, scales, strict=True)):
+        if envelope is None or s <= 1.0 + 1e-6:
+            continue
+        links.append(
+            {
+                "link": k + 1,
+                "name": robot.links[k].name,
+                "scale": float(s),
+                "envelope": envelope.to_spec(),
+                "envelope_needed": envelope.scaled(float(s)).to_spec(),
+                "said": f"{envelope.describe()} -> {envelope.scaled(float(s)).describe()}",
+            }
+        )
+    links.sort(key=lambda row: -row["scale"])
+    largest = max((row["scale"] for row in links), default=1.0)
+    said = "; ".join(
+        f"link {row['link']} ({row['name']}) needs its envelope scaled {row['scale']:.3g}x about its centre "
+        f"({row.pop('said')})"
+        for row in links
+    )
+    reason = "the goal needs mass outside the envelopes" + (f": {said}" if links else "")
+    return {
+        "scale": float(largest),
+        "links": links,
+        "minimal": freedom == "redistribute",
+        "reason": reason,
+    }
 
 
 def _inertials(robot: Robot, phi: np.ndarray, locked: frozenset[int], freedom: str, partial=()) -> list[Inertial]:
