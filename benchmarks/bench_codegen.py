@@ -204,7 +204,7 @@ def counts() -> list[dict]:
         rows.append(_row(name, "original", robot))
         for design_of, goal, freedom in designs:
             if design_of == name:
-                result = dynsimp.simplify(robot, goal, freedom=freedom)
+                result = dynsimp.simplify(robot, goal, freedom=freedom, envelopes=False)
                 if result.feasible:
                     rows.append(_row(name, f"simplified: {goal} ({freedom})", result.modified))
         rows.append(_row(name, "generic twin (general recursion)", generic_twin(robot), analytic=False))

@@ -18,6 +18,7 @@ from typer.testing import CliRunner
 
 import dynsimp
 from dynsimp.cli import app
+from no_envelopes import simplify
 from random_robots import random_robot, random_state
 from robot_data import erd_path
 
@@ -33,7 +34,7 @@ def _robot(name: str):
     if name == "panda":
         return dynsimp.load(str(erd_path("panda_description/urdf/panda.urdf")), tip="panda_hand")
     if name == "planar2r-simplified":  # invariant and balanced: I constant, g = 0
-        result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant,balanced", freedom="counterweights")
+        result = simplify(dynsimp.models.planar2r(), "invariant,balanced", freedom="counterweights")
         assert result.feasible
         return result.modified
     return getattr(dynsimp.models, name)()

@@ -23,6 +23,7 @@ from dynsimp.control import (
     simulate,
 )
 from dynsimp.model import DHRow, Inertial, Joint, Limits, Link, ModelError, Robot
+from no_envelopes import simplify
 from pin_reference import PinReference
 
 TIGHT = 1e-7  # what an rtol 1e-10 integration tracks to, with margin
@@ -116,7 +117,7 @@ def test_computed_torque_with_a_perfect_model_tracks_to_integration_tolerance(na
 
 def test_computed_torque_with_the_constant_gim_of_a_simplified_design_is_exact_for_it():
     original = dynsimp.models.saha3()
-    design = dynsimp.simplify(original, "invariant,balanced").modified
+    design = simplify(original, "invariant,balanced").modified
     ref = PinReference(design)
     constant = ConstantModel(ref.gim(np.zeros(3)), np.zeros(3))  # Pinocchio's GIM at q = 0
     trajectory = default_motion(original, 0.4)

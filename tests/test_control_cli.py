@@ -11,6 +11,7 @@ from typer.testing import CliRunner
 
 import dynsimp
 from dynsimp.cli import app
+from no_envelopes import simplify
 from pin_reference import PinReference
 
 runner = CliRunner()
@@ -32,7 +33,7 @@ def error_text(result) -> str:
 def design(tmp_path_factory):
     """saha3 made invariant and balanced by simplify, written as a URDF."""
     path = tmp_path_factory.mktemp("design") / "saha3-invariant-balanced.urdf"
-    result = dynsimp.simplify(dynsimp.models.saha3(), "invariant,balanced")
+    result = simplify(dynsimp.models.saha3(), "invariant,balanced")
     assert result.feasible
     result.save(path)
     return path

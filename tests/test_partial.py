@@ -17,8 +17,8 @@ import pinocchio as pin
 import pytest
 
 from dynsimp import models
-from dynsimp.synthesis import simplify
 from dynsimp.synthesis.requirements import Goal
+from no_envelopes import simplify
 
 CONF = 500
 TOL = 1e-8

@@ -21,9 +21,9 @@ from typer.testing import CliRunner
 
 from dynsimp import models
 from dynsimp.cli import app
-from dynsimp.synthesis import simplify
 from dynsimp.synthesis.price import REFERENCE_DURATION, design_price, reference_motion
 from dynsimp.synthesis.requirements import sample_configurations
+from no_envelopes import simplify
 from pin_reference import PinReference
 
 CONF = 300
@@ -129,7 +129,9 @@ def test_price_without_a_design():
 
 def test_price_json_schema_and_figure(tmp_path):
     out = tmp_path / "saha3.urdf"
-    res = CliRunner().invoke(app, ["simplify", "saha3", "--goal", "invariant", "--out", str(out), "--json"])
+    res = CliRunner().invoke(
+        app, ["simplify", "saha3", "--goal", "invariant", "--no-envelope", "--out", str(out), "--json"]
+    )
     assert res.exit_code == 0, res.output
     data = json.loads(res.output)
     price = data["price"]
@@ -142,9 +144,9 @@ def test_price_json_schema_and_figure(tmp_path):
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # a second run does not overwrite the figure without --force
     out.unlink()
-    res = CliRunner().invoke(app, ["simplify", "saha3", "--goal", "invariant", "--out", str(out)])
+    res = CliRunner().invoke(app, ["simplify", "saha3", "--goal", "invariant", "--no-envelope", "--out", str(out)])
     assert res.exit_code == 2 and "torques.png exists" in res.output
-    table = CliRunner().invoke(app, ["simplify", "saha3", "--goal", "invariant"])
+    table = CliRunner().invoke(app, ["simplify", "saha3", "--goal", "invariant", "--no-envelope"])
     assert "the price" in table.output and "peak | RMS torque" in table.output
 
 

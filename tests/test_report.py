@@ -25,6 +25,7 @@ from dynsimp.cli import app
 from dynsimp.report.figures import arm_frames, inertia_ellipsoid
 from dynsimp.report.formulas import analysis_names, compact, mathml, printed_length
 from dynsimp.report.html import formula_mathml, report
+from no_envelopes import simplify
 
 sys.path.insert(0, str(Path(__file__).parent))
 from pin_reference import PinReference, pin_model
@@ -182,7 +183,7 @@ def test_notebook_display_uses_the_report_pieces():
     assert "<math" in html and 'class="grid"' in html
     markdown = analysis._repr_markdown_()
     assert markdown.count("\n| $") == len(analysis.elements) + len(analysis.gravity)
-    result = dynsimp.simplify(robot, "invariant", configurations=300)
+    result = simplify(robot, "invariant", configurations=300)
     assert "verified" in result._repr_html_() and "<svg" in result._repr_html_()
     assert "c_{2y}" in result._repr_latex_() and "| 2 forearm | com.x |" in result._repr_markdown_()
 

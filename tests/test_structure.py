@@ -18,10 +18,10 @@ import pytest
 
 from dynsimp import models
 from dynsimp.model import DHRow, Inertial, Joint, Link, Robot, check_robot
-from dynsimp.synthesis import simplify
 from dynsimp.synthesis.program import solve_design
 from dynsimp.synthesis.requirements import Goal, requirements
 from dynsimp.synthesis.structure import obstacles
+from no_envelopes import simplify
 from pin_reference import pin_model
 from random_robots import random_inertial
 

@@ -26,15 +26,9 @@ import sympy
 import dynsimp
 from dynsimp import models
 from dynsimp.model import DHRow, Inertial, Joint, Link, ModelError, Origin, Robot, check_robot, rot_x, rpy_matrix
-from dynsimp.synthesis import simplify as simplify_with_envelopes
+from no_envelopes import simplify
 from pin_reference import pin_model
 from random_robots import random_inertial, random_origin, random_unit_vector
-
-
-def simplify(*args, **kwargs):
-    """The synthesis without envelopes, what these tests are about (tests/test_envelopes.py has them)."""
-    kwargs.setdefault("envelopes", False)
-    return simplify_with_envelopes(*args, **kwargs)
 
 CONF = 2000  # dynsimp's own verification; Pinocchio checks below use their own samples
 TOL = 1e-8  # relative: spread / coupling / torque against the natural size

@@ -39,7 +39,8 @@ import numpy as np
 from ..analysis.tolerance import RELATIVE_TOLERANCE
 from ..core.dynamics import gim, gravity_torques, inverse_dynamics
 from ..model import Robot
-from .trajectory import State, joint_ranges
+from ..motion import joint_ranges
+from .trajectory import State
 
 CONTROLLERS = ("pd", "pd-gravity", "computed-torque")
 DEFAULT_OMEGA = 20.0  # rad/s: the closed-loop natural frequency the gains are tuned for
@@ -48,7 +49,7 @@ WORKSPACE_SAMPLES = 2000  # configurations over which the GIM diagonal's range i
 
 def workspace_samples(robot: Robot, count: int = WORKSPACE_SAMPLES, seed: int = 0) -> np.ndarray:
     """``(count, n)`` configurations drawn uniformly within the joint ranges, ``q = 0`` first."""
-    low, high = joint_ranges(robot)
+    low, high = joint_ranges(robot).T
     Q = np.random.default_rng(seed).uniform(low, high, size=(count, robot.dof))
     Q[0] = 0.0
     return Q

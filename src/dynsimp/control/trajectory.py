@@ -44,6 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import ModelError, Robot
+from ..motion import joint_ranges, min_jerk_profile
 
 State = tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -80,11 +81,8 @@ def min_jerk(q0, q1, duration: float) -> Trajectory:
         raise ValueError(f"the duration must be positive, got {duration}")
 
     def evaluate(t: float) -> State:
-        s = t / T
-        shape = 10 * s**3 - 15 * s**4 + 6 * s**5
-        rate = (30 * s**2 - 60 * s**3 + 30 * s**4) / T
-        accel = (60 * s - 180 * s**2 + 120 * s**3) / T**2
-        return start + delta * shape, delta * rate, delta * accel
+        shape, rate, accel = min_jerk_profile(t / T)
+        return start + delta * shape, delta * rate / T, delta * accel / T**2
 
     return Trajectory("min-jerk", T, evaluate)
 
@@ -94,21 +92,6 @@ def hold(q, duration: float, name: str = "hold") -> Trajectory:
     target = np.asarray(q, dtype=float)
     zero = np.zeros_like(target)
     return Trajectory(name, float(duration), lambda t: (target.copy(), zero.copy(), zero.copy()))
-
-
-def joint_ranges(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """Each joint's range: its limits, or a full turn (revolute) / ±1 m (prismatic) when unlimited
-    (the same ranges the synthesis samples)."""
-    lows, highs = [], []
-    for joint in robot.joints:
-        default = math.pi if joint.is_revolute else 1.0
-        low = joint.limits.lower if joint.limits.lower is not None else -default
-        high = joint.limits.upper if joint.limits.upper is not None else default
-        if high <= low:
-            low, high = -default, default
-        lows.append(low)
-        highs.append(high)
-    return np.array(lows), np.array(highs)
 
 
 def default_motion(robot: Robot, duration: float) -> Trajectory:
@@ -121,7 +104,7 @@ def default_motion(robot: Robot, duration: float) -> Trajectory:
         >>> ref.name, ref.duration
         ('min-jerk', 1.0)
     """
-    low, high = joint_ranges(robot)
+    low, high = joint_ranges(robot).T
     return min_jerk(low + 0.25 * (high - low), low + 0.75 * (high - low), duration)
 
 
@@ -152,7 +135,7 @@ def load_csv(path, robot: Robot) -> Trajectory:
             file=file,
             field="header",
         )
-    low, high = joint_ranges(robot)
+    low, high = joint_ranges(robot).T
     limited = [j.limits.lower is not None or j.limits.upper is not None for j in robot.joints]
     samples = []
     for number, row in rows[1:]:

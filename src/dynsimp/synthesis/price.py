@@ -34,7 +34,8 @@ import numpy as np
 
 from ..core.dynamics import gim, gravity_torques, inverse_dynamics
 from ..model import Robot
-from .requirements import joint_ranges, sample_configurations
+from ..motion import joint_ranges, min_jerk_profile
+from .requirements import sample_configurations
 
 #: Length of the reference motion (s): out and back.
 REFERENCE_DURATION = 2.0
@@ -86,9 +87,8 @@ def reference_motion(
     half = duration / 2
     outward = t <= half
     u = np.where(outward, t / half, (t - half) / half)
-    s = 10 * u**3 - 15 * u**4 + 6 * u**5
-    ds = (30 * u**2 - 60 * u**3 + 30 * u**4) / half
-    dds = (60 * u - 180 * u**2 + 120 * u**3) / half**2
+    s, ds, dds = min_jerk_profile(u)
+    ds, dds = ds / half, dds / half**2
     sign = np.where(outward, 1.0, -1.0)
     position = np.where(outward, s, 1.0 - s)  # fraction of the stroke covered
     q = start + np.outer(position, stroke)

@@ -18,6 +18,7 @@ import numpy as np
 from ..analysis.tolerance import RELATIVE_TOLERANCE
 from ..core.regressor import gim_regressor, gravity_regressor
 from ..model import Robot
+from ..motion import joint_ranges
 
 GOALS = ("invariant", "decoupled", "balanced")
 
@@ -161,26 +162,6 @@ class Requirement:
         if self.kind == "balanced":
             return f"g_{self.row} = 0"
         return f"i_{self.row}{self.col} {'constant' if self.kind == 'constant' else '= 0'}"
-
-
-def joint_ranges(robot: Robot) -> np.ndarray:
-    """``(n, 2)`` lower and upper value of each joint: its limits, or a full turn (revolute,
-    ``+-pi``) and ``+-1 m`` (prismatic) when it has none.
-
-    Example:
-        >>> from dynsimp import models
-        >>> joint_ranges(models.planar2r()).shape
-        (2, 2)
-    """
-    ranges = []
-    for joint in robot.joints:
-        default = np.pi if joint.is_revolute else 1.0
-        low = joint.limits.lower if joint.limits.lower is not None else -default
-        high = joint.limits.upper if joint.limits.upper is not None else default
-        if high <= low:
-            low, high = -default, default
-        ranges.append((low, high))
-    return np.array(ranges, dtype=float).reshape(robot.dof, 2)
 
 
 def sample_configurations(robot: Robot, count: int, rng: np.random.Generator) -> np.ndarray:
