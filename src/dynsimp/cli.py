@@ -34,17 +34,36 @@ def fail(message: str) -> None:
     raise typer.Exit(2)
 
 
+class NonFiniteOutput(RuntimeError):
+    """A result holds NaN or an infinity: not standard JSON, and a sign of a bug (exit 1)."""
+
+
 def handles_bad_input(command: Callable[..., Any]) -> Callable[..., Any]:
-    """Turn the errors a user can cause into a one-line message and exit code 2."""
+    """Turn the errors a user can cause into a one-line message and exit code 2; warnings (a
+    non-physical link no chain uses, ...) are one line each on stderr."""
 
     @functools.wraps(command)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        import warnings
+
         from .model import ModelError
 
+        def show(message, category, *_args, **_kwargs) -> None:
+            typer.echo(f"dynsimp: warning: {message}", err=True)
+
         try:
-            return command(*args, **kwargs)
+            with warnings.catch_warnings():
+                warnings.simplefilter("default")
+                warnings.showwarning = show
+                return command(*args, **kwargs)
         except (ModelError, ValueError, FileExistsError, KeyError) as exc:
             fail(str(exc).strip("'\""))
+        except OSError as exc:  # a write that failed after all (disk full, ...)
+            where = f"{exc.filename}: " if exc.filename else ""
+            fail(f"{where}{exc.strerror or exc}")
+        except NonFiniteOutput as exc:
+            typer.echo(f"dynsimp: internal error: {exc}", err=True)
+            raise typer.Exit(1) from None
 
     return wrapper
 
@@ -55,13 +74,26 @@ def load_robot(model: str, tip: str | None):
     return load(model, tip=tip)
 
 
+def checked_out(out: str | None, force: bool) -> str | None:
+    """``--out``, checked before the computation starts (see :func:`dynsimp.io.outputs.check_output`)."""
+    if out is None:
+        return None
+    from .io import MODEL_SUFFIXES, URDF_SUFFIXES
+    from .io.outputs import check_output
+
+    check_output(out, force=force, suffixes=URDF_SUFFIXES + MODEL_SUFFIXES)
+    return out
+
+
 def parse_vector(text: str, n: int, what: str):
     import numpy as np
 
-    try:
-        values = [float(v) for v in text.replace(" ", "").split(",") if v != ""]
-    except ValueError:
-        fail(f"--{what} must be {n} comma-separated numbers, got {text!r}")
+    from .io.strict import strict_number
+
+    try:  # strict: finite decimal numbers only (no nan, inf, 1e400, 1_0)
+        values = [strict_number(v) for v in text.replace(" ", "").split(",") if v != ""]
+    except ValueError as exc:
+        fail(f"--{what} must be {n} comma-separated finite numbers, got {text!r} ({exc})")
     if len(values) != n:
         fail(f"--{what} needs {n} values (one per joint), got {len(values)}")
     return np.array(values)
@@ -76,7 +108,12 @@ def console():
 
 
 def print_json(data: Any) -> None:
-    sys.stdout.write(json.dumps(data, indent=2) + "\n")
+    """One standard JSON object on stdout (NaN and infinities are refused, not printed)."""
+    try:
+        text = json.dumps(data, indent=2, allow_nan=False)
+    except ValueError:
+        raise NonFiniteOutput("the result holds NaN or an infinity, which JSON cannot carry") from None
+    sys.stdout.write(text + "\n")
 
 
 @app.command()
@@ -167,9 +204,8 @@ def simplify(
     from .report.simplify import print_summary
     from .synthesis import simplify as run
 
+    out = checked_out(out, force)
     robot = load_robot(model, tip)
-    if out is not None and Path(out).exists() and not force:
-        fail(f"{out} exists; add --force to overwrite it")
     locked = [item for entry in lock or [] for item in entry.split(",") if item]
     result = run(robot, goal, freedom=freedom, lock=locked, best_effort=best_effort)
     written = None

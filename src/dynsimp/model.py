@@ -430,6 +430,65 @@ def check_inertial(inertial: Inertial, *, link: str, file: str | None = None) ->
         )
 
 
+#: The physical range of the numbers of a model (documented in docs/models.md): beyond these no
+#: manipulator is described, and products of such numbers (inertia ~ mass · length², the
+#: polynomials of the analysis) could overflow downstream. Lengths are positions (m), angles the
+#: placement angles (rpy, DH alpha and theta, rad), inertia in kg·m², gravity in m/s².
+MAX_LENGTH = 1e3
+MAX_MASS = 1e6
+MAX_ANGLE = 1e3
+MAX_INERTIA = MAX_MASS * MAX_LENGTH**2
+MAX_GRAVITY = 1e3
+
+
+def check_ranges(robot: Robot, file: str | None = None) -> None:
+    """Raise :class:`ModelError`, naming the field, for a number outside the physical range.
+
+    Example:
+        >>> from dynsimp import models
+        >>> arm = models.planar2r()
+        >>> heavy = arm.with_inertials([Inertial(1e308), arm.links[1].inertial])
+        >>> check_ranges(heavy)  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        dynsimp.model.ModelError: link upper_arm: mass: 1e+308 is outside the physical range |mass| <= 1e+06 kg
+    """
+
+    def bound(values, limit: float, unit: str, fld: str, **where) -> None:
+        for value in values:
+            if not abs(float(value)) <= limit:  # also catches NaN
+                raise ModelError(
+                    f"{float(value):g} is outside the physical range |{fld.split('.')[-1]}| <= {limit:g} {unit}",
+                    file=file,
+                    field=fld,
+                    **where,
+                )
+
+    for joint, link in zip(robot.joints, robot.links, strict=True):
+        where = {"joint": joint.name}
+        if joint.origin is not None:
+            bound(joint.origin.xyz, MAX_LENGTH, "m", "origin.xyz", **where)
+            bound(joint.origin.rpy, MAX_ANGLE, "rad", "origin.rpy", **where)
+        if joint.dh is not None:
+            bound((joint.dh.a,), MAX_LENGTH, "m", "dh.a", **where)
+            bound((joint.dh.b,), MAX_LENGTH, "m", "dh.b", **where)
+            bound((joint.dh.alpha,), MAX_ANGLE, "rad", "dh.alpha", **where)
+            bound((joint.dh.theta,), MAX_ANGLE, "rad", "dh.theta", **where)
+        if joint.is_revolute:
+            bound((joint.armature,), MAX_INERTIA, "kg·m²", "armature", **where)
+        else:  # a prismatic joint's limits are lengths; revolute limits such as 1e16 mean "none"
+            bound((joint.armature,), MAX_MASS, "kg", "armature", **where)
+            limits = [v for v in (joint.limits.lower, joint.limits.upper) if v is not None]
+            bound(limits, MAX_LENGTH, "m", "limits", **where)
+        inertial, at = link.inertial, {"link": link.name}
+        bound((inertial.mass,), MAX_MASS, "kg", "mass", **at)
+        bound(inertial.com, MAX_LENGTH, "m", "com", **at)
+        bound(inertial.inertia, MAX_INERTIA, "kg·m²", "inertia", **at)
+    bound(robot.gravity, MAX_GRAVITY, "m/s²", "gravity")
+    bound(robot.base.xyz, MAX_LENGTH, "m", "base.xyz")
+    bound(robot.base.rpy, MAX_ANGLE, "rad", "base.rpy")
+
+
 def check_robot(robot: Robot, file: str | None = None) -> Robot:
     """Validate a whole robot (joint types, unit axes, finite numbers, physical inertia).
 
@@ -440,6 +499,7 @@ def check_robot(robot: Robot, file: str | None = None) -> Robot:
         >>> check_robot(models.planar2r()).dof
         2
     """
+    check_ranges(robot, file)  # first: the checks below compute with the numbers
     for joint, link in zip(robot.joints, robot.links, strict=True):
         if joint.type not in ("revolute", "prismatic"):
             raise ModelError(f"unsupported joint type {joint.type!r}", file=file, joint=joint.name, field="type")

@@ -132,19 +132,56 @@ def forward_dynamics(robot: Robot, q, qd, tau) -> np.ndarray:
     jtype, P, gravity, shape, massless = packed(robot)
     if massless is not None:
         raise ModelError(
-            "the joint moves only massless links (and has no armature), so its acceleration is undetermined",
+            "the joint can never carry inertia about its axis (no mass or inertia beyond it off the axis, "
+            "and no armature), so its acceleration is undetermined",
             joint=massless,
             field="inertial",
         )
     if _one(q, shape) and _one(qd, shape) and _one(tau, shape):
-        return K.forward_dynamics_single(jtype, P, gravity, q, qd, tau)
+        qdd = K.forward_dynamics_single(jtype, P, gravity, q, qd, tau)
+        if qdd[0] != qdd[0]:  # NaN: a failed pivot reaches joint 1 (see kernels.PIVOT_TOLERANCE)
+            _refuse_singular(robot, q[None, :], qd[None, :], tau[None, :])
+        return qdd
     single, (Q, Qd, T) = _states(robot, q, qd, tau, names=("q", "qd", "tau"))
     if single:
-        return K.forward_dynamics_single(jtype, P, gravity, Q[0], Qd[0], T[0])
-    out = np.empty_like(Q)
-    batch = lanes.forward_dynamics_serial if Q.shape[0] <= lanes.LANES else lanes.forward_dynamics_batch
-    batch(jtype, P, gravity, Q, Qd, T, out)
-    return out
+        out = K.forward_dynamics_single(jtype, P, gravity, Q[0], Qd[0], T[0])[None, :]
+    else:
+        out = np.empty_like(Q)
+        batch = lanes.forward_dynamics_serial if Q.shape[0] <= lanes.LANES else lanes.forward_dynamics_batch
+        batch(jtype, P, gravity, Q, Qd, T, out)
+    if np.isnan(out[:, 0]).any():
+        _refuse_singular(robot, Q, Qd, T)
+    return out[0] if single else out
+
+
+def _refuse_singular(robot: Robot, Q: np.ndarray, Qd: np.ndarray, T: np.ndarray) -> None:
+    """Say why the forward dynamics gave NaN at some state: input that is not finite, or a GIM
+    that is singular there, naming the joint with the smallest pivot relative to its diagonal
+    (the pivots of ``M = U D U^T`` eliminated from the tip, which the recursion computes)."""
+    for name, X in (("q", Q), ("qd", Qd), ("tau", T)):
+        if not np.isfinite(X).all():
+            raise ValueError(f"{name} holds values that are not finite numbers")
+    pk = packed(robot)
+    for s in range(Q.shape[0]):
+        if not np.isnan(K.forward_dynamics_single(pk.jtype, pk.P, pk.gravity, Q[s], Qd[s], T[s])[0]):
+            continue
+        M = K.gim_single(pk.jtype, pk.P, Q[s])
+        diagonal = np.diag(M).copy()
+        pivots = np.empty(robot.dof)
+        for i in range(robot.dof - 1, -1, -1):  # Schur complements from the tip
+            pivots[i] = M[i, i]
+            if pivots[i] > 0:
+                M[:i, :i] -= np.outer(M[:i, i], M[:i, i]) / pivots[i]
+        ratio = pivots / np.maximum(np.abs(diagonal), 1e-300)
+        k = int(np.argmin(ratio))
+        shown = ", ".join(f"{v:g}" for v in Q[s])
+        raise ModelError(
+            f"the GIM is singular (or not positive definite) at q = [{shown}]: this joint's pivot is "
+            f"{pivots[k]:.3g}, at most {K.PIVOT_TOLERANCE:g} of the inertia it moves; its acceleration is undetermined",
+            joint=robot.joints[k].name,
+            field="inertial",
+        )
+    raise ValueError("the forward dynamics gave NaN")  # unreachable: a NaN state was found above
 
 
 def coriolis_matrix(robot: Robot, q, qd) -> np.ndarray:

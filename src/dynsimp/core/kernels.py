@@ -29,6 +29,11 @@ from numba import njit, prange
 ROT, POS, MASS, COM, INERTIA, ARMATURE = 0, 9, 12, 13, 16, 22
 WIDTH = 23
 CHUNK = 64  # configurations per parallel task: amortizes work-array allocation
+#: The forward dynamics refuse a state whose GIM pivot ``D_i`` (the articulated inertia about, or
+#: mass along, joint ``i``'s axis, armature included) is at most this fraction of the trace of the
+#: 3x3 block it comes from (``D_i <= trace`` always): the GIM is singular or not positive
+#: definite there, and a solve would return round-off divided by round-off.
+PIVOT_TOLERANCE = 1e-10
 
 _opts = {"cache": True, "nogil": True, "error_model": "numpy"}
 
@@ -351,6 +356,10 @@ def forward_dynamics_one(jtype, P, gravity, q, qd, tau, qdd, Rw, O, e, c, Ic, IA
         for a in range(6):
             U[i, a] = IA[i, a, off] * e[i, 0] + IA[i, a, off + 1] * e[i, 1] + IA[i, a, off + 2] * e[i, 2]
         D = U[i, off] * e[i, 0] + U[i, off + 1] * e[i, 1] + U[i, off + 2] * e[i, 2] + P[i, ARMATURE]
+        # the pivot test of the GIM (see PIVOT_TOLERANCE): NaN then reaches qdd[0], which the caller tests
+        trace = IA[i, off, off] + IA[i, off + 1, off + 1] + IA[i, off + 2, off + 2] + P[i, ARMATURE]
+        if not PIVOT_TOLERANCE * trace < D:
+            D = np.nan
         u = tau[i] - (bA[i, off] * e[i, 0] + bA[i, off + 1] * e[i, 1] + bA[i, off + 2] * e[i, 2])
         qdd[i] = u  # holds u_i until the forward pass
         if i > 0:

@@ -36,7 +36,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .kernels import ARMATURE, CHUNK, COM, INERTIA, MASS, POS, ROT
+from .kernels import ARMATURE, CHUNK, COM, INERTIA, MASS, PIVOT_TOLERANCE, POS, ROT
 
 LANES = CHUNK
 _opts = {"cache": True, "nogil": True, "error_model": "numpy", "fastmath": {"contract"}}
@@ -532,6 +532,10 @@ def _articulate(IAi, bAi, Zi, ek, tau, arm, sr, sp, Ui, Du, IAp, bAp, rk, shift,
         u4 = b01 * pw0 + b11 * pw1 + b21 * pw2 + c01 * pv0 + c11 * pv1 + c12 * pv2
         u5 = b02 * pw0 + b12 * pw1 + b22 * pw2 + c02 * pv0 + c12 * pv1 + c22 * pv2
         D = pw0 * u0 + pw1 * u1 + pw2 * u2 + pv0 * u3 + pv1 * u4 + pv2 * u5 + arm
+        # a pivot below PIVOT_TOLERANCE times the trace of its block: the GIM is singular here;
+        # NaN then runs into every joint's result (joint 1's included), as the caller tests
+        if not PIVOT_TOLERANCE * (sr * (a00 + a11 + a22) + sp * (c00 + c11 + c22) + arm) < D:
+            D = np.nan
         g0, g1, g2, g3, g4, g5 = bAi[0, l], bAi[1, l], bAi[2, l], bAi[3, l], bAi[4, l], bAi[5, l]
         u = tau[l] - (pw0 * g0 + pw1 * g1 + pw2 * g2 + pv0 * g3 + pv1 * g4 + pv2 * g5)
         Ui[0, l], Ui[1, l], Ui[2, l], Ui[3, l], Ui[4, l], Ui[5, l] = u0, u1, u2, u3, u4, u5

@@ -80,16 +80,25 @@ def pack(robot: Robot) -> Packed:
         P[k, K.ARMATURE] = robot.joints[k].armature
         previous_post = to_joint
     jtype = np.array([0 if j.is_revolute else 1 for j in robot.joints], dtype=np.int64)
-    return Packed(jtype, P, np.asarray(robot.gravity, dtype=float), (n,), _massless_tip_joint(robot))
+    return Packed(jtype, P, np.asarray(robot.gravity, dtype=float), (n,), _massless_tip_joint(robot, jtype, P))
 
 
-def _massless_tip_joint(robot: Robot) -> str | None:
-    """The innermost joint whose distal links are all massless and that has no armature."""
-    inertia_beyond, found = 0.0, None
-    for joint, link in zip(reversed(robot.joints), reversed(robot.links), strict=True):
-        inertia_beyond += link.inertial.mass + sum(link.inertial.inertia[:3])
-        if inertia_beyond == 0.0 and joint.armature == 0.0:
-            found = joint.name
+def _massless_tip_joint(robot: Robot, jtype: np.ndarray, P: np.ndarray) -> str | None:
+    """The innermost joint that can never carry inertia about its axis and has no armature: its
+    distal links are all massless, or (revolute) only its own link has mass and all of it lies
+    on the axis (a point mass or a rod on the axis), so the GIM is singular at every state."""
+    found = None
+    for k in range(len(jtype) - 1, -1, -1):
+        if P[k + 1 :, K.MASS].any() or P[k + 1 :, K.INERTIA : K.INERTIA + 3].any():
+            break
+        m, (cx, cy, cz) = P[k, K.MASS], P[k, K.COM : K.COM + 3]
+        ixx, iyy, izz = P[k, K.INERTIA : K.INERTIA + 3]
+        if jtype[k] == 0:  # about the joint axis z of the joint frame; the trace of the rotational block
+            about_axis, trace = izz + m * (cx * cx + cy * cy), ixx + iyy + izz + 2.0 * m * (cx * cx + cy * cy + cz * cz)
+        else:
+            about_axis, trace = m, 3.0 * m
+        if about_axis + P[k, K.ARMATURE] <= K.PIVOT_TOLERANCE * (trace + P[k, K.ARMATURE]):
+            found = robot.joints[k].name
     return found
 
 

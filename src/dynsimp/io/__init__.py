@@ -27,7 +27,11 @@ def load(path: str | Path, tip: str | None = None) -> Robot:
     """
     path = Path(path)
     suffix = path.suffix.lower()
-    if not path.exists():
+    try:
+        exists = path.exists()
+    except (OSError, ValueError) as exc:  # a name too long, an embedded NUL...
+        raise ModelError(f"cannot read: {getattr(exc, 'strerror', None) or exc}", file=str(path)) from None
+    if not exists:
         from .. import models
 
         if not suffix and str(path) in models.names():

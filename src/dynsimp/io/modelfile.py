@@ -54,6 +54,7 @@ from ..model import (
     Robot,
     check_robot,
 )
+from .strict import decode_yaml, load_yaml, read_bytes, strict_number
 
 _ANGLE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|rad)\s*$")
 _ANGLE_FIELDS = {"alpha", "theta", "rpy", "lower", "upper"}
@@ -69,24 +70,15 @@ class _Reader:
         raise ModelError(message, file=self.file, link=link, joint=joint, field=field)
 
     def number(self, value: Any, field: str, *, angle: bool = False, **where) -> float:
-        if isinstance(value, bool):
-            self.fail(f"expected a number, got {value!r}", field=field, **where)
-        if isinstance(value, int | float):
-            result = float(value)
-        elif isinstance(value, str):
-            m = _ANGLE.match(value)
+        m = _ANGLE.match(value) if isinstance(value, str) else None
+        try:
             if m and angle:
-                result = float(m.group(1)) * (math.pi / 180.0 if m.group(2) == "deg" else 1.0)
+                result = strict_number(m.group(1)) * (math.pi / 180.0 if m.group(2) == "deg" else 1.0)
             else:
-                try:
-                    result = float(value)
-                except ValueError:
-                    what = "a number (angles may be written as '90deg')" if angle else "a number"
-                    self.fail(f"expected {what}, got {value!r}", field=field, **where)
-        else:
-            self.fail(f"expected a number, got {value!r}", field=field, **where)
-        if not math.isfinite(result):
-            self.fail(f"{value!r} is not a finite number", field=field, **where)
+                result = strict_number(value)
+        except ValueError as exc:
+            what = "a number (angles may be written as '90deg')" if angle else "a number"
+            self.fail(f"expected {what}: {exc}", field=field, **where)
         return result
 
     def vector(self, value: Any, field: str, *, angle: bool = False, **where) -> tuple[float, float, float]:
@@ -99,7 +91,8 @@ class _Reader:
             self.fail(f"expected a mapping, got {value!r}", field=field, **where)
         unknown = set(value) - allowed
         if unknown:
-            self.fail(f"unknown key(s) {sorted(unknown)}; allowed: {sorted(allowed)}", field=field, **where)
+            shown = sorted(str(key) for key in unknown)  # keys may be of mixed types (1:, foo:)
+            self.fail(f"unknown key(s) {shown}; allowed: {sorted(allowed)}", field=field, **where)
         return value
 
     def origin(self, value: Any, field: str, **where) -> Origin:
@@ -191,12 +184,7 @@ def parse_model(text: str, *, file: str = "<string>") -> Robot:
         (1, (1.0, 0.0, 0.0))
     """
     reader = _Reader(file)
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
-        reader.fail(f"not valid YAML{where}: {getattr(exc, 'problem', exc)}")
+    data = load_yaml(text, file=file)  # strict: no aliases, bounded depth, unique keys
     if not isinstance(data, dict):
         reader.fail("a model file must be a YAML mapping with 'name', 'convention' and 'joints'")
     allowed = {"name", "convention", "gravity", "base", "base_link", "joints", "description", "source", "dynsimp"}
@@ -229,12 +217,7 @@ def parse_model(text: str, *, file: str = "<string>") -> Robot:
 
 def load_model(path: str | Path) -> Robot:
     """Read a model file from disk."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ModelError(f"cannot read: {exc.strerror}", file=str(path)) from None
-    return parse_model(text, file=str(path))
+    return parse_model(decode_yaml(read_bytes(path), file=str(path)), file=str(path))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -89,6 +89,7 @@ from ..model import (
     check_robot,
     rpy_matrix,
 )
+from .strict import decode_xml, read_bytes, strict_number
 
 __all__ = ["AXIS_TOLERANCE", "load_urdf", "parse_urdf", "save_urdf", "to_urdf"]
 
@@ -147,8 +148,8 @@ def load_urdf(path: str | Path, tip: str | None = None) -> Robot:
         ...     load_urdf(Path(tmp) / "r.urdf").joints[0].type
         'prismatic'
     """
-    # bytes, so that the XML parser honours the file's own encoding declaration
-    return _parse(Path(path).read_bytes(), file=str(path), tip=tip)
+    # bytes, decoded as the file declares (byte-order mark or XML declaration)
+    return _parse(decode_xml(read_bytes(path), file=str(path)), file=str(path), tip=tip)
 
 
 def parse_urdf(text: str | bytes, *, file: str = "<string>", tip: str | None = None) -> Robot:
@@ -164,6 +165,8 @@ def parse_urdf(text: str | bytes, *, file: str = "<string>", tip: str | None = N
 
 
 def _parse(text: str | bytes, *, file: str, tip: str | None) -> Robot:
+    if isinstance(text, bytes):
+        text = decode_xml(text, file=file)
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
@@ -201,7 +204,7 @@ def _parse(text: str | bytes, *, file: str, tip: str | None) -> Robot:
         )
     path = tree.path_to(tip) if tip is not None else tree.single_chain()
     robot = _build(root.get("name") or (Path(file).stem if file != "<string>" else "") or "robot", tree, path)
-    source = Source("urdf", text.decode() if isinstance(text, bytes) else text, file, tip)
+    source = Source("urdf", text, file, tip)
     return check_robot(robot.replace(source=source), file)
 
 
@@ -213,14 +216,12 @@ def _numbers(text: str, count: int, *, fld: str, where: dict) -> tuple[float, ..
     parts = text.split()
     if len(parts) != count:
         raise ModelError(f"expected {count} numbers, got {text!r}", field=fld, **where)
-    try:
-        values = tuple(float(p) for p in parts)
-    except ValueError:
+    try:  # strictly decimal: float() would read "1_0" as 10 and accept "nan" and "inf"
+        values = tuple(strict_number(p) for p in parts)
+    except ValueError as exc:
         raise ModelError(
-            f"{text!r} is not {'a number' if count == 1 else f'{count} numbers'}", field=fld, **where
+            f"{text!r} is not {'a number' if count == 1 else f'{count} numbers'} ({exc})", field=fld, **where
         ) from None
-    if not all(math.isfinite(v) for v in values):
-        raise ModelError(f"{text!r}: values must be finite", field=fld, **where)
     return values
 
 

@@ -1,0 +1,289 @@
+"""Hostile and odd input (issue 11): each example of the issue, as a test that failed before.
+
+A bad input is exit 2 with one line on stderr naming the file (and the link/joint and field
+where there is one); nothing is silently read as something else. Expected numbers come from
+Pinocchio (tests/pin_reference.py) or from a closed form written here.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import dynsimp
+from dynsimp import models
+from dynsimp.cli import app
+from dynsimp.model import DHRow, Inertial, Joint, Link, ModelError, Origin, Robot
+from limited import run_limited
+
+runner = CliRunner()
+DYNSIMP = Path(sys.executable).with_name("dynsimp")
+
+
+def invoke(*args: str):
+    return runner.invoke(app, list(args))
+
+
+def assert_bad_input(result, *needles: str) -> str:
+    try:
+        text = result.stderr.strip()
+    except ValueError:
+        text = result.output.strip()
+    assert result.exit_code == 2, (result.exit_code, result.output)
+    assert len(text.splitlines()) == 1, text
+    assert "Traceback" not in result.output
+    for needle in needles:
+        assert needle in text, (needle, text)
+    return text
+
+
+PLANAR = """name: arm
+convention: standard
+joints:
+  - name: j1
+    type: revolute
+    dh: {a: 0.5, alpha: 0, b: 0, theta: 0}
+    link: {name: l1, mass: MASS, com: [-0.25, 0, 0], inertia: {ixx: 0.001, iyy: 0.02, izz: 0.02}}
+"""
+
+URDF = """<?xml version="1.0" encoding="ENCODING"?>
+<robot name="NAME">
+  <link name="base"/>
+  <link name="arm">
+    <inertial><origin xyz="0 0 -0.5"/><mass value="MASS"/>
+      <inertia ixx="0.1" iyy="0.1" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial>
+  </link>
+  <joint name="hinge" type="continuous"><parent link="base"/><child link="arm"/><axis xyz="0 1 0"/></joint>
+</robot>
+"""
+
+
+def write(tmp_path: Path, name: str, text: str | bytes) -> str:
+    path = tmp_path / name
+    path.write_bytes(text if isinstance(text, bytes) else text.encode())
+    return str(path)
+
+
+# ---------------------------------------------------------------------------------------------
+# YAML: aliases, depth, duplicate keys, numbers, mixed keys, encodings
+
+
+def alias_bomb(levels: int = 9) -> str:
+    lines = ["a0: &a0 [lol, lol, lol, lol, lol, lol, lol, lol, lol]"]
+    for k in range(1, levels):
+        lines.append(f"a{k}: &a{k} [{', '.join([f'*a{k - 1}'] * 9)}]")
+    return "\n".join(lines) + f"\nname: *a{levels - 1}\nconvention: standard\njoints: []\n"
+
+
+def test_alias_bomb_is_refused_at_once(tmp_path):
+    # it used to grow past 2 GiB; in a child process limited to 1 GiB it must fail fast and cleanly
+    path = write(tmp_path, "bomb.yaml", alias_bomb())
+    run = run_limited("info", path)
+    assert run.returncode == 2, run.stderr
+    assert "bomb.yaml" in run.stderr and "alias" in run.stderr and len(run.stderr.strip().splitlines()) == 1
+
+
+def test_deep_nesting(tmp_path):
+    path = write(tmp_path, "deep.yaml", "name: " + "[" * 400 + "]" * 400 + "\nconvention: standard\n")
+    assert_bad_input(invoke("info", path), "deep.yaml", "nested deeper")
+
+
+@pytest.mark.parametrize(
+    ("first", "second", "key"),
+    [("convention: modified", "convention: standard", "convention"), ("mass: -1.0", "mass: 1.0", "mass")],
+)
+def test_duplicate_keys_are_refused(tmp_path, first, second, key):
+    if key == "convention":
+        text = PLANAR.replace("MASS", "1.0").replace("convention: standard", f"{first}\n{second}")
+        line = 3
+    else:
+        text = PLANAR.replace("mass: MASS", f"{first}, {second}")
+        line = 7
+    assert_bad_input(invoke("info", write(tmp_path, "dup.yaml", text)), "dup.yaml", f"'{key}'", f"line {line}")
+
+
+@pytest.mark.parametrize("mass", ["1" + "0" * 400, "1e400", "1_0", "0x10", ".inf", ".nan", "1:30", "!!float 1_0"])
+def test_strict_numbers_in_model_files(tmp_path, mass):
+    assert_bad_input(invoke("info", write(tmp_path, "m.yaml", PLANAR.replace("MASS", mass))), "m.yaml", "mass")
+
+
+def test_yaml_booleans_and_names_are_literal(tmp_path):
+    # YAML 1.1 reads "on" as True and "1_0" as 10; names stay what was written
+    text = PLANAR.replace("MASS", "1.0").replace("name: arm", "name: on").replace("name: l1", "name: 1_0")
+    robot = dynsimp.load(write(tmp_path, "lit.yaml", text))
+    assert (robot.name, robot.links[0].name) == ("on", "1_0")
+
+
+def test_unknown_keys_of_mixed_types(tmp_path):
+    text = PLANAR.replace("MASS", "1.0") + "1: x\nfoo: y\n"
+    assert_bad_input(invoke("info", write(tmp_path, "mixed.yaml", text)), "mixed.yaml", "'1'", "'foo'")
+
+
+def test_model_file_not_utf8(tmp_path):
+    text = PLANAR.replace("MASS", "1.0").replace("name: arm", "name: bras-é").encode("latin-1")
+    message = assert_bad_input(invoke("info", write(tmp_path, "latin.yaml", text)), "latin.yaml", "offset")
+    assert "codec" not in message and not message.endswith("'")
+
+
+def test_model_file_utf16_with_bom(tmp_path):
+    text = PLANAR.replace("MASS", "1.0").replace("name: arm", "name: bras-é")
+    robot = dynsimp.load(write(tmp_path, "u16.yaml", text.encode("utf-16")))
+    assert robot.name == "bras-é"
+
+
+# ---------------------------------------------------------------------------------------------
+# URDF: encodings, strict numbers, paths
+
+
+@pytest.mark.parametrize("encoding", ["ISO-8859-1", "UTF-16"])
+def test_urdf_declared_encodings(tmp_path, encoding):
+    text = URDF.replace("ENCODING", encoding).replace("NAME", "pendule-é").replace("MASS", "2")
+    robot = dynsimp.load(write(tmp_path, "p.urdf", text.encode(encoding)))
+    assert robot.name == "pendule-é"
+    assert robot.links[0].inertial.mass == 2.0
+    result = invoke("info", str(tmp_path / "p.urdf"), "--json")
+    assert result.exit_code == 0 and json.loads(result.stdout)["name"] == "pendule-é"
+
+
+def test_urdf_undecodable(tmp_path):
+    text = URDF.replace("ENCODING", "UTF-8").replace("NAME", "é").replace("MASS", "2").encode("latin-1")
+    assert_bad_input(invoke("info", write(tmp_path, "bad.urdf", text)), "bad.urdf", "utf-8", "offset")
+
+
+@pytest.mark.parametrize("mass", ["1_0", "nan", "inf", "1e400", "0x10", "١"])
+def test_strict_numbers_in_urdf(tmp_path, mass):
+    text = URDF.replace("ENCODING", "UTF-8").replace("NAME", "p").replace("MASS", mass)
+    assert_bad_input(invoke("info", write(tmp_path, "n.urdf", text)), "n.urdf", "arm", "mass")
+
+
+def test_path_errors(tmp_path):
+    (tmp_path / "x.urdf").mkdir()
+    assert_bad_input(invoke("info", str(tmp_path / "x.urdf")), "x.urdf", "directory")
+    locked = tmp_path / "locked.yaml"
+    locked.write_text(PLANAR.replace("MASS", "1.0"))
+    locked.chmod(0)
+    if os.access(locked, os.R_OK):  # root reads anything: nothing to test there
+        return
+    assert_bad_input(invoke("info", str(locked)), "locked.yaml", "ermission")
+
+
+# ---------------------------------------------------------------------------------------------
+# magnitudes
+
+HUGE = [
+    ("mass", "mass"),
+    ("com: [-0.25, 0, 0]", "com"),
+    ("a: 0.5", "dh.a"),
+    ("alpha: 0", "dh.alpha"),
+]
+
+
+@pytest.mark.parametrize(("where", "field"), HUGE)
+def test_huge_values_refused_with_the_field(tmp_path, where, field):
+    text = PLANAR.replace("MASS", "1.0")
+    text = {
+        "mass": text.replace("mass: 1.0", "mass: 1e308"),
+        "com": text.replace("com: [-0.25, 0, 0]", "com: [1e308, 0, 0]"),
+        "dh.a": text.replace("a: 0.5", "a: 1e308"),
+        "dh.alpha": text.replace("alpha: 0", "alpha: 1e308"),
+    }[field]
+    path = write(tmp_path, "huge.yaml", text)
+    for command in ("info", "analyze"):
+        assert_bad_input(invoke(command, path), "huge.yaml", field, "physical range")
+
+
+def test_huge_urdf_origin_and_rpy(tmp_path):
+    for attr, field in (('xyz="1e308 0 0"', "origin.xyz"), ('rpy="0 0 1e308"', "origin.rpy")):
+        text = URDF.replace("ENCODING", "UTF-8").replace("NAME", "p").replace("MASS", "2")
+        text = text.replace('<axis xyz="0 1 0"/>', f'<origin {attr}/><axis xyz="0 1 0"/>')
+        assert_bad_input(invoke("simplify", write(tmp_path, "o.urdf", text), "--goal", "invariant"), "hinge", field)
+
+
+def test_ranges_admit_real_robots():
+    for name in models.names():
+        dynsimp.model.check_ranges(models.get(name))
+
+
+# ---------------------------------------------------------------------------------------------
+# outputs
+
+
+def test_gim_q_must_be_finite():
+    for q in ("nan,0,0", "inf,0,0", "1e400,0,0", "1_0,0,0"):
+        assert_bad_input(invoke("gim", "saha3", "--q", q, "--json"), "--q")
+
+
+def test_out_checked_before_the_work(tmp_path, monkeypatch):
+    import dynsimp.synthesis
+
+    def boom(*args, **kwargs):
+        raise AssertionError("the computation ran before --out was checked")
+
+    monkeypatch.setattr(dynsimp.synthesis, "simplify", boom)
+    (tmp_path / "dir.urdf").mkdir()
+    cases = [(tmp_path / "dir.urdf", "directory"), ("/proc/x.urdf", "virtual"), (tmp_path / "a.txt", "type")]
+    for out, needle in cases:
+        result = invoke("simplify", "saha3", "--goal", "invariant", "--out", str(out), "--force")
+        assert_bad_input(result, "--out", needle)
+    (tmp_path / "file").write_text("")
+    result = invoke("simplify", "saha3", "--goal", "invariant", "--out", str(tmp_path / "file" / "a.urdf"))
+    assert_bad_input(result, "--out", "not a directory")
+
+
+def test_json_is_standard():
+    from dynsimp.cli import NonFiniteOutput, print_json
+
+    with pytest.raises(NonFiniteOutput):
+        print_json({"x": float("nan")})
+
+
+# ---------------------------------------------------------------------------------------------
+# numerical safety
+
+
+def _point_mass_arm() -> Robot:
+    """Two intersecting axes (z, then y) and one point mass 0.5 m out along x of link 2: at
+    q2 = pi/2 the mass sits on axis 1, so joint 1 carries no inertia and the GIM is singular."""
+    joints = (Joint("j1", "revolute", origin=Origin(), axis=(0.0, 0.0, 1.0)),
+              Joint("j2", "revolute", origin=Origin(), axis=(0.0, 1.0, 0.0)))  # fmt: skip
+    return Robot("rr", joints, (Link("a"), Link("b", Inertial(1.0, (0.5, 0.0, 0.0)))))
+
+
+def test_forward_dynamics_refuses_a_singular_gim():
+    arm = _point_mass_arm()
+    q = np.array([0.3, 0.2])
+    # off the singularity: M qdd = tau - g, with M in closed form (point mass m at r = 0.5)
+    m, r = 1.0, 0.5
+    M = np.array([[m * (r * math.cos(q[1])) ** 2, 0.0], [0.0, m * r * r]])
+    g = dynsimp.gravity_torques(arm, q)
+    assert np.allclose(dynsimp.forward_dynamics(arm, q, [0, 0], [1.0, 1.0]), np.linalg.solve(M, [1.0, 1.0] - g))
+    bad = np.array([0.3, math.pi / 2])
+    for states in (bad, np.vstack([np.tile(q, (3, 1)), bad]), np.vstack([np.tile(q, (300, 1)), bad])):
+        with pytest.raises(ModelError, match="singular") as info:
+            dynsimp.forward_dynamics(arm, states, np.zeros_like(states), np.ones_like(states))
+        assert info.value.joint == "j1"
+
+
+def test_forward_dynamics_refuses_a_joint_that_never_carries_inertia():
+    # point masses at the DH frame origins: the last one lies on the last joint's axis
+    rows = (DHRow(alpha=math.pi / 2, b=0.3), DHRow(a=0.4), DHRow(alpha=math.pi / 2))
+    joints = tuple(Joint(f"j{k}", "revolute", dh=row) for k, row in enumerate(rows, start=1))
+    arm = Robot("pm", joints, tuple(Link(f"l{k}", Inertial(1.0)) for k in (1, 2, 3)), convention="standard")
+    with pytest.raises(ModelError, match="never carry inertia") as info:
+        dynsimp.forward_dynamics(arm, [0.1, 0.2, 0.3], [0, 0, 0], [1, 1, 1])
+    assert info.value.joint == "j3"
+    with_armature = arm.replace(joints=(*joints[:2], Joint("j3", "revolute", dh=rows[2], armature=0.01)))
+    assert np.isfinite(dynsimp.forward_dynamics(with_armature, [0.1, 0.2, 0.3], [0, 0, 0], [1, 1, 1])).all()
+
+
+def test_forward_dynamics_nan_input():
+    arm = models.planar2r()
+    with pytest.raises(ValueError, match="q holds"):
+        dynsimp.forward_dynamics(arm, np.array([np.nan, 0.0]), np.zeros(2), np.zeros(2))
