@@ -749,6 +749,12 @@ def _same_element(a: ET.Element, b: ET.Element) -> bool:
     )
 
 
+def _assert_close_inertial(a: Inertial, b: Inertial) -> None:
+    assert a.mass == pytest.approx(b.mass, rel=1e-12)
+    assert np.allclose(a.com, b.com, rtol=0, atol=1e-12)
+    assert np.allclose(a.inertia, b.inertia, rtol=0, atol=1e-12)
+
+
 def test_changed_design_is_written_back_into_its_own_document() -> None:
     """Only the changed bodies' inertial data moves; every link and joint of the file stays."""
     path = erd_path("panda_description/urdf/panda.urdf")
@@ -769,14 +775,17 @@ def test_changed_design_is_written_back_into_its_own_document() -> None:
         before = original.find(f"link[@name='{name}']/inertial")
         after = written.find(f"link[@name='{name}']/inertial")
         assert _same_element(before, after)
-    # the welded links of a changed body hand their data to its moving link
-    for name in ("panda_hand", "panda_leftfinger", "panda_rightfinger"):
-        assert original.find(f"link[@name='{name}']/inertial") is not None
+    # the links welded by fixed joints into a changed body hand their data to its moving link;
+    # the fingers, behind locked moving joints, are bodies of their own and keep theirs (issue 11)
+    assert original.find("link[@name='panda_hand']/inertial") is not None
     assert written.find("link[@name='panda_hand']/inertial") is None
+    for name in ("panda_leftfinger", "panda_rightfinger"):
+        kept = written.find(f"link[@name='{name}']/inertial")
+        assert _same_element(original.find(f"link[@name='{name}']/inertial"), kept)
     # reading it back gives the changed robot plus the counterweight, and Pinocchio agrees
     back = parse_urdf(text, tip="panda_hand")
     assert back.links[2].inertial == changed.links[2].inertial
-    assert back.links[6].inertial == changed.links[6].inertial
+    _assert_close_inertial(back.links[6].inertial, changed.links[6].inertial)
     w = Inertial(0.3, (0.1, 0.0, -0.05), (0.0,) * 6)
     c4 = changed.links[3].inertial
     mass = c4.mass + w.mass

@@ -80,6 +80,11 @@ class ModelError(ValueError):
         return (_rebuild_model_error, (self.message, self.file, self.link, self.joint, self.field))
 
 
+class ModelWarning(UserWarning):
+    """Odd but usable input, e.g. a non-physical URDF link that no chain body uses; the CLI
+    prints it as one line on stderr."""
+
+
 def _rebuild_model_error(message, file, link, joint, field) -> ModelError:
     return ModelError(message, file=file, link=link, joint=joint, field=field)
 

@@ -67,6 +67,7 @@ Example:
 from __future__ import annotations
 
 import math
+import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -77,11 +78,16 @@ import numpy as np
 from ..model import (
     DEFAULT_GRAVITY,
     INERTIA_KEYS,
+    MAX_ANGLE,
+    MAX_INERTIA,
+    MAX_LENGTH,
+    MAX_MASS,
     Inertial,
     Joint,
     Limits,
     Link,
     ModelError,
+    ModelWarning,
     Origin,
     Robot,
     Source,
@@ -175,13 +181,14 @@ def _parse(text: str | bytes, *, file: str, tip: str | None) -> Robot:
         raise ModelError(f"not a URDF file: the root element is <{root.tag}>, not <robot>", file=file)
 
     links: dict[str, _ULink] = {}
+    problems: dict[str, ModelError] = {}  # links whose own data is not physical (see _judge)
     for number, elem in enumerate(root.findall("link"), start=1):
         name = elem.get("name")
         if not name:
             raise ModelError(f"<link> number {number} has no name", file=file, field="name")
         if name in links:
             raise ModelError("two links have this name", file=file, link=name, field="name")
-        links[name] = _ULink(name, _read_inertial(elem.find("inertial"), file=file, link=name))
+        links[name] = _ULink(name, _read_inertial(elem.find("inertial"), file=file, link=name, problems=problems))
 
     joints: list[_UJoint] = []
     names: set[str] = set()
@@ -204,6 +211,8 @@ def _parse(text: str | bytes, *, file: str, tip: str | None) -> Robot:
         )
     path = tree.path_to(tip) if tip is not None else tree.single_chain()
     robot = _build(root.get("name") or (Path(file).stem if file != "<string>" else "") or "robot", tree, path)
+    if problems:
+        _judge(problems, robot, tree, path)
     source = Source("urdf", text, file, tip)
     return check_robot(robot.replace(source=source), file)
 
@@ -237,10 +246,20 @@ def _origin(elem: ET.Element | None, *, prefix: str, where: dict) -> Origin:
         return Origin()
     xyz = _numbers(elem.get("xyz", "0 0 0"), 3, fld=f"{prefix}.xyz", where=where)
     rpy = _numbers(elem.get("rpy", "0 0 0"), 3, fld=f"{prefix}.rpy", where=where)
+    # every placement of the file (off the chain too) is composed into the bodies: bound it
+    for values, limit, unit, fld in ((xyz, MAX_LENGTH, "m", "xyz"), (rpy, MAX_ANGLE, "rad", "rpy")):
+        if not all(abs(v) <= limit for v in values):
+            raise ModelError(
+                f"{max(map(abs, values)):g} is outside the physical range |{fld}| <= {limit:g} {unit}",
+                field=f"{prefix}.{fld}",
+                **where,
+            )
     return Origin(xyz, rpy)  # type: ignore[arg-type]
 
 
-def _read_inertial(elem: ET.Element | None, *, file: str, link: str) -> Inertial | None:
+def _read_inertial(
+    elem: ET.Element | None, *, file: str, link: str, problems: dict[str, ModelError] | None = None
+) -> Inertial | None:
     if elem is None:
         return None
     where = {"file": file, "link": link}
@@ -258,8 +277,17 @@ def _read_inertial(elem: ET.Element | None, *, file: str, link: str) -> Inertial
             raise ModelError(f"<inertia> has no {key}", field=f"inertia.{key}", **where)
         values.append(_number(inertia_elem, key, fld=f"inertia.{key}", where=where))
     inertial = Inertial(mass, origin.xyz, tuple(values))  # type: ignore[arg-type]
-    # validate as written, so the message names this URDF link even if it is merged into another
-    check_inertial(inertial, link=link, file=file)
+    for fld, numbers, limit in (("inertial.mass", [mass], MAX_MASS), ("inertia", values, MAX_INERTIA)):
+        if not all(abs(v) <= limit for v in numbers):
+            raise ModelError(f"{max(map(abs, numbers)):g} is outside the physical range {limit:g}", field=fld, **where)
+    # validate as written, so the message names this URDF link even if it is merged into another;
+    # whether a non-physical link is an error depends on the body it ends up in (see _judge)
+    try:
+        check_inertial(inertial, link=link, file=file)
+    except ModelError as exc:
+        if problems is None:
+            raise
+        problems[link] = exc
     if any(origin.rpy):  # the <origin rpy> rotates the principal axes away from the link axes
         r = rpy_matrix(origin.rpy)
         inertial = Inertial.from_tensor(mass, origin.xyz, r @ inertial.tensor @ r.T)
@@ -428,18 +456,33 @@ class _Tree:
         return next((j for js in self.children.values() for j in js if j.name == name), None)
 
 
+def _judge(problems: dict[str, ModelError], robot: Robot, tree: _Tree, path: list[_UJoint]) -> None:
+    """Links whose own inertial data is not physical: an error if the chain body they are welded
+    into is not physical either (the link's own message, which says what is wrong where); a
+    warning if that body is physical or if no chain body uses them (they sit on the fixed base)."""
+    bodies = _body_links(tree, path)
+    for k, names in enumerate(bodies):
+        bad = [name for name in names if name in problems]
+        if not bad:
+            continue
+        if k == 0:
+            for name in bad:
+                warnings.warn(f"{problems[name]} (ignored: on the fixed base, no chain body uses it)", ModelWarning, 3)
+            continue
+        body = robot.links[k - 1]
+        try:
+            check_inertial(body.inertial, link=body.name, file=tree.file)
+        except ModelError:
+            raise problems[bad[0]] from None
+        for name in bad:
+            if name != body.name:
+                warnings.warn(f"{problems[name]} (welded into {body.name}, which is physical)", ModelWarning, 3)
+
+
 def _body_links(tree: _Tree, path: list[_UJoint]) -> list[list[str]]:
     """The URDF links welded into each chain body (body 0 is the fixed base), the moving link
     first: the same walk as :func:`_build`."""
-    chain = {j.name: k for k, j in enumerate((j for j in path if j.moves), start=1)}
-    bodies: list[list[str]] = [[] for _ in range(len(chain) + 1)]
-    stack: list[tuple[str, int]] = [(tree.root, 0)]
-    while stack:
-        link, body = stack.pop()
-        bodies[body].append(link)
-        for j in reversed(tree.children[link]):
-            stack.append((j.child, chain.get(j.name, body)))
-    return bodies
+    return [[name for name, _, _ in body] for body in _body_parts(tree, path)]
 
 
 def _build(name: str, tree: _Tree, path: list[_UJoint]) -> Robot:
@@ -560,37 +603,93 @@ def _into_source(robot: Robot) -> ET.Element | None:
     src = robot.source
     if src is None or src.format != "urdf":
         return None
-    original = _parse(src.text, file=src.file, tip=src.tip)
+    with warnings.catch_warnings():  # said when the file was read
+        warnings.simplefilter("ignore", ModelWarning)
+        original = _parse(src.text, file=src.file, tip=src.tip)
     if original.joints != robot.joints or original.link_names != robot.link_names or robot.base != original.base:
         return None
     root = ET.fromstring(src.text, parser=ET.XMLParser(target=ET.TreeBuilder(insert_comments=True)))
     elements = {elem.get("name"): elem for elem in root.findall("link")}
     links, joints = {}, []
     for elem in root.findall("link"):
-        links[elem.get("name")] = _ULink(elem.get("name"), None)
+        name = elem.get("name")
+        links[name] = _ULink(name, _read_inertial(elem.find("inertial"), file=src.file, link=name, problems={}))
     for elem in root.findall("joint"):
         joints.append(_read_joint(elem, elem.get("name"), links, file=src.file))
     tree = _Tree(links, joints, src.file)
     path = tree.path_to(src.tip) if src.tip is not None else tree.single_chain()
-    bodies = _body_links(tree, path)
     for k, (before, after) in enumerate(zip(original.links, robot.links, strict=True), start=1):
         if before.inertial == after.inertial:
             continue
-        moving, *welded = bodies[k]
-        for name in welded:
+        (moving, _, _), *welded = _body_parts(tree, path)[k]
+        # links behind a locked moving joint are bodies of their own in the file: they keep their
+        # data, and the moving link takes the design's body less theirs
+        kept = [(name, pose) for name, pose, locked in welded if locked and links[name].inertial is not None]
+        for name, _, locked in welded:
             old = elements[name].find("inertial")
-            if old is not None:
+            if old is not None and not locked:
                 elements[name].remove(old)
                 elements[name].append(ET.Comment(f" inertial data moved into {moving} by dynsimp "))
+        inertial = after.inertial
+        if kept:
+            parts = [links[name].inertial if pose is None else _transform(links[name].inertial, pose)
+                     for name, pose in kept]  # fmt: skip
+            inertial = _remainder(inertial, parts, link=moving, kept=[name for name, _ in kept], file=src.file)
         target = elements[moving]
         old = target.find("inertial")
         index = list(target).index(old) if old is not None else 0
         if old is not None:
             target.remove(old)
         node = ET.Element("inertial")
-        _write_inertial(node, after.inertial)
+        _write_inertial(node, inertial)
         target.insert(index, node.find("inertial"))
     return root
+
+
+def _body_parts(tree: _Tree, path: list[_UJoint]) -> list[list[tuple[str, np.ndarray | None, bool]]]:
+    """Per chain body (body 0 is the fixed base), the URDF links welded into it, the moving link
+    first: ``(name, pose in the body frame or None for identity, behind a locked moving joint)``."""
+    chain = {j.name: k for k, j in enumerate((j for j in path if j.moves), start=1)}
+    bodies: list[list[tuple[str, np.ndarray | None, bool]]] = [[] for _ in range(len(chain) + 1)]
+    stack: list[tuple[str, int, np.ndarray | None, bool]] = [(tree.root, 0, None, False)]
+    while stack:
+        link, body, pose, locked = stack.pop()
+        bodies[body].append((link, pose, locked))
+        for j in reversed(tree.children[link]):
+            if j.name in chain:
+                stack.append((j.child, chain[j.name], None, False))
+            else:
+                stack.append((j.child, body, _compose(pose, j.origin), locked or j.moves))
+    return bodies
+
+
+def _remainder(total: Inertial, parts: list[Inertial], *, link: str, kept: list[str], file: str) -> Inertial:
+    """The rigid body that, with ``parts`` (same frame), makes ``total``: the inverse of
+    :func:`_combine`; ``ModelError`` when no real body is left."""
+    mass = total.mass - sum(p.mass for p in parts)
+
+    def about_origin(p: Inertial) -> np.ndarray:
+        c = np.asarray(p.com, dtype=float)
+        return p.tensor + p.mass * (c @ c * np.eye(3) - np.outer(c, c))
+
+    first = total.mass * np.asarray(total.com, dtype=float) - sum(p.mass * np.asarray(p.com, float) for p in parts)
+    rest = about_origin(total) - sum(about_origin(p) for p in parts)
+    mass = max(mass, 0.0)
+    com = first / mass if mass > 0 else np.zeros(3)
+    remainder = Inertial.from_tensor(mass, com, rest - mass * (com @ com * np.eye(3) - np.outer(com, com)))
+    try:
+        if mass <= 1e-12 * total.mass:
+            raise ModelError("no mass left", link=link)
+        check_inertial(remainder, link=link, file=file)
+    except ModelError as exc:
+        raise ModelError(
+            f"the design cannot be written into the whole file: with the links behind locked joints "
+            f"({', '.join(kept)}) kept as they are, what is left for this link is not physical ({exc.message})",
+            file=file,
+            link=link,
+            field="inertial",
+        ) from None
+    return remainder
 
 
 def _fresh_document(robot: Robot) -> ET.Element:

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..core.regressor import barycentric_parameters, pseudo_inertia
 from ..model import Robot
+from .chatter import captured_stdout
 from .requirements import Requirement, parameter_scales, reach
 
 FREEDOMS = ("redistribute", "counterweights", "free")
@@ -129,7 +130,9 @@ def solve_design(
         constraints.append(_psd(J - margin * np.eye(4)))
     violation = B_nat @ cp.vec(x, order="C") if len(B_nat) else None
     if violation is not None and not best_effort:
-        constraints.append(violation == 0)
+        # as constraints, the rows' numerical row space: rounded input numbers (1.5708 for a right
+        # angle) make rows nearly dependent, and such a system stalls the interior-point solver
+        constraints.append(_row_basis(B_nat) @ cp.vec(x, order="C") == 0)
     L_rows, L_rhs = _lock_rows(partial, phi0, scales)
     if len(L_rows):
         constraints.append(L_rows @ cp.vec(x, order="C") == L_rhs)
@@ -170,6 +173,20 @@ def solve_design(
         return Design("not realizable", None, None, float("inf"))
     residual = float(np.linalg.norm(B_nat @ x_value.ravel())) if len(B_nat) else 0.0
     return Design(status, phi, phi - phi0 if added is not None else None, residual)
+
+
+def _row_basis(B: np.ndarray, cutoff: float = 1e-9) -> np.ndarray:
+    """Orthonormal rows spanning the row space of ``B``, directions with a singular value below
+    ``cutoff`` times the largest dropped (the cutoff :func:`_project` uses too): ``B x = 0`` and
+    ``_row_basis(B) x = 0`` then agree up to that cutoff, and the second is well conditioned.
+
+    Example:
+        >>> B = np.array([[1.0, 0.0], [1.0, 1e-13], [2.0, 0.0]])
+        >>> _row_basis(B).round(12).tolist()
+        [[-1.0, -0.0]]
+    """
+    _, sigma, vt = np.linalg.svd(B, full_matrices=False)
+    return vt[sigma > cutoff * sigma[0]] if len(sigma) and sigma[0] > 0 else B[:0]
 
 
 def _about_point(point: np.ndarray) -> np.ndarray:
@@ -221,7 +238,9 @@ def _solve(problem: cp.Problem) -> str:
     tight_scs = {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iters": 200_000}
     for solver, options in (("CLARABEL", tight_clarabel), ("SCS", tight_scs)):
         try:
-            with warnings.catch_warnings():  # "may be inaccurate": the caller checks the answer itself
+            # "may be inaccurate": the caller checks the answer itself; the solvers' own printing
+            # (SCS's C code writes to descriptor 1) must not reach a --json stdout
+            with warnings.catch_warnings(), captured_stdout():
                 warnings.simplefilter("ignore", UserWarning)
                 problem.solve(solver=solver, **options)
             return str(problem.status)
