@@ -5,7 +5,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 DYNSIMP := $(VENV)/bin/dynsimp
 
-.PHONY: demo test lint bench docs clean
+.PHONY: demo test lint bench docs clean fuzz
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -31,6 +31,10 @@ lint: $(VENV)/.installed-test
 
 test: lint
 	$(PY) -m pytest
+
+# The fuzz tests of hostile input (tests/test_fuzz.py) with many more examples than `make test` runs.
+fuzz: $(VENV)/.installed-test
+	DYNSIMP_FUZZ=long $(PY) -m pytest tests/test_fuzz.py tests/test_hostile.py -p no:cacheprovider
 
 bench: $(VENV)/.installed-test
 	$(PY) benchmarks/bench_dynamics.py

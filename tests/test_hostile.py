@@ -11,6 +11,7 @@ import json
 import math
 import os
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -287,3 +288,96 @@ def test_forward_dynamics_nan_input():
     arm = models.planar2r()
     with pytest.raises(ValueError, match="q holds"):
         dynsimp.forward_dynamics(arm, np.array([np.nan, 0.0]), np.zeros(2), np.zeros(2))
+
+
+# ---------------------------------------------------------------------------------------------
+# URDF trees: validation after welding, and designs written back into the whole file
+
+
+def test_non_physical_links_no_chain_uses_are_warnings():
+    from robot_data import erd_path
+
+    for rel, tip, names in (
+        ("tiago_description/robots/tiago_no_hand.urdf", "head_2_link", ["base_antenna_left_link"]),
+        ("pr2_description/urdf/pr2.urdf", "head_tilt_link", ["sensor_mount_link", "double_stereo_link"]),
+    ):
+        path = erd_path(rel)
+        with pytest.warns(dynsimp.model.ModelWarning) as caught:
+            robot = dynsimp.load(path, tip=tip)
+        said = " ".join(str(w.message) for w in caught)
+        assert all(name in said for name in names), said
+        result = invoke("info", str(path), "--tip", tip, "--json")
+        assert result.exit_code == 0, result.output
+        assert all(f"dynsimp: warning: {path}: link {name}" in result.stderr for name in names)
+        assert json.loads(result.stdout)["name"] == robot.name
+
+
+def test_a_non_physical_chain_body_is_still_an_error(tmp_path):
+    text = URDF.replace("ENCODING", "UTF-8").replace("NAME", "p").replace("MASS", "2")
+    text = text.replace('izz="0.001"', 'izz="0.5"')  # 0.5 > 0.1 + 0.1: the only part of the body
+    assert_bad_input(invoke("info", write(tmp_path, "t.urdf", text)), "t.urdf", "link arm", "triangle")
+
+
+WRITE_BACK = [
+    ("tiago_description/robots/tiago_no_hand.urdf", "head_2_link"),
+    ("so_arm_description/urdf/so101.urdf", "gripper_frame_link"),
+    ("talos_data/robots/talos_full_v2.urdf", "gripper_left_base_link"),
+    ("baxter_description/urdf/baxter.urdf", "left_gripper"),
+]
+
+
+@pytest.mark.parametrize(("rel", "tip"), WRITE_BACK)
+def test_design_written_back_keeps_the_links_behind_locked_joints(rel, tip):
+    import xml.etree.ElementTree as ET
+
+    pin = pytest.importorskip("pinocchio")
+    from dynsimp.io import urdf as U
+    from dynsimp.io.urdf import _body_parts, to_urdf
+    from robot_data import erd_path
+
+    path = erd_path(rel)
+    with warnings.catch_warnings():  # tiago's antennas (see the test above)
+        warnings.simplefilter("ignore", dynsimp.model.ModelWarning)
+        robot = dynsimp.load(path, tip=tip)
+    # a design: every chain body gains a 10 g point mass 1 cm off its origin (changes each body)
+    extra = Inertial(0.01, (0.01, 0.0, 0.0))
+    designed = [U._combine([lk.inertial, extra]) for lk in robot.links]
+    changed = robot.with_inertials(designed)
+    text = to_urdf(changed)
+    original, written = ET.parse(path).getroot(), ET.fromstring(text)
+    # which links belong to the design (a moving link and what fixed joints weld to it)
+    links = {e.get("name"): e for e in original.findall("link")}
+    tree_links = {n: U._ULink(n, None) for n in links}
+    joints = [U._read_joint(e, e.get("name"), tree_links, file=str(path)) for e in original.findall("joint")]
+    tree = U._Tree(tree_links, joints, str(path))
+    parts = _body_parts(tree, tree.path_to(tip))
+    designed_links = {name for body in parts[1:] for name, _, locked in body if not locked}
+    behind_locks = {name for body in parts[1:] for name, _, locked in body if locked}
+    assert behind_locks, "the case must have links behind locked joints"
+    for name, element in links.items():
+        if name in designed_links:
+            continue
+        before, after = element.find("inertial"), written.find(f"link[@name='{name}']/inertial")
+        assert (before is None) == (after is None), name
+        if before is not None:
+            assert _same(before, after), name
+    # Pinocchio reads the written file: the whole robot weighs the original plus the added masses,
+    # and its chain (other joints locked at 0) has the dynamics of the design
+    full_before = pin.buildModelFromXML(ET.tostring(original, encoding="unicode"))
+    full_after = pin.buildModelFromXML(text)
+    added = extra.mass * robot.dof
+    assert pin.computeTotalMass(full_after) == pytest.approx(pin.computeTotalMass(full_before) + added, rel=1e-12)
+    locked = [full_after.getJointId(n) for n in full_after.names[1:] if n not in robot.joint_names]
+    chain = pin.buildReducedModel(full_after, locked, pin.neutral(full_after))
+    assert tuple(chain.names)[1:] == robot.joint_names
+    data = chain.createData()
+    rng = np.random.default_rng(11)
+    for _ in range(3):
+        q = rng.uniform(-1.0, 1.0, robot.dof)
+        M = pin.crba(chain, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        np.testing.assert_allclose(M, dynsimp.gim(changed, q), rtol=1e-9, atol=1e-12)
+
+
+def _same(a, b) -> bool:
+    return a.tag == b.tag and a.attrib == b.attrib and len(a) == len(b) and all(map(_same, a, b))

@@ -248,8 +248,9 @@ def load_yaml(text: str, *, file: str = "<string>") -> Any:
     """
     if len(text) > MAX_FILE_BYTES:
         raise ModelError(f"text is longer than {MAX_FILE_BYTES // 2**20} MiB", file=file)
-    loader = _StrictLoader(text)
+    loader = None
     try:
+        loader = _StrictLoader(text)  # the reader checks the characters here already
         return loader.get_single_data()
     except yaml.YAMLError as exc:
         if isinstance(exc, _Refused):
@@ -261,4 +262,5 @@ def load_yaml(text: str, *, file: str = "<string>") -> Any:
     except RecursionError:  # the depth bound above makes this unreachable; kept as a last guard
         raise ModelError("not valid YAML: nested too deeply", file=file) from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
