@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import subprocess
 import sys
 import warnings
 from pathlib import Path
@@ -381,3 +382,36 @@ def test_design_written_back_keeps_the_links_behind_locked_joints(rel, tip):
 
 def _same(a, b) -> bool:
     return a.tag == b.tag and a.attrib == b.attrib and len(a) == len(b) and all(map(_same, a, b))
+
+
+# ---------------------------------------------------------------------------------------------
+# solver chatter and the so101 solve
+
+
+def test_chatter_from_c_on_descriptor_1_is_captured():
+    # a child process, so that descriptor 1 is a pipe we read: C's printf and a raw write to fd 1
+    code = (
+        "import ctypes, os\n"
+        "from dynsimp.synthesis.chatter import captured_stdout\n"
+        "with captured_stdout() as said:\n"
+        "    ctypes.CDLL(None).printf(b'ERROR: from C\\n')\n"
+        "    os.write(1, b'raw write\\n')\n"
+        "    print('from Python')\n"
+        "import sys; sys.stderr.write(repr(said))\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout == ""
+    assert all(text in run.stderr for text in ("ERROR: from C", "raw write", "from Python"))
+
+
+def test_so101_invariant_program_gets_a_verdict_from_clarabel():
+    """The so101's equalities are nearly dependent (its URDF rounds angles): as given, Clarabel
+    stopped at its iteration limit and the SCS fallback printed on stdout. As a well-conditioned
+    row basis the primary solver decides (infeasible: axes 1 and 5 change their angle)."""
+    from dynsimp.synthesis.program import solve_design
+    from dynsimp.synthesis.requirements import Goal, requirements
+    from robot_data import erd_path
+
+    robot = dynsimp.load(erd_path("so_arm_description/urdf/so101.urdf"), tip="gripper_frame_link")
+    assert solve_design(robot, requirements(robot, Goal.parse("invariant"))).status == "infeasible"
