@@ -46,14 +46,18 @@ def handles_bad_input(command: Callable[..., Any]) -> Callable[..., Any]:
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         import warnings
 
-        from .model import ModelError
+        from .model import ModelError, ModelWarning
 
-        def show(message, category, *_args, **_kwargs) -> None:
-            typer.echo(f"dynsimp: warning: {message}", err=True)
+        def show(message, category, *rest, **kwargs) -> None:
+            if issubclass(category, ModelWarning):
+                typer.echo(f"dynsimp: warning: {message}", err=True)
+            else:  # other libraries' warnings as Python shows them
+                original(message, category, *rest, **kwargs)
 
         try:
             with warnings.catch_warnings():
-                warnings.simplefilter("default")
+                original = warnings.showwarning
+                warnings.simplefilter("always", ModelWarning)
                 warnings.showwarning = show
                 return command(*args, **kwargs)
         except (ModelError, ValueError, FileExistsError, KeyError) as exc:
