@@ -81,7 +81,7 @@ def mutated(draw, seeds: list[str], features: list[str]) -> bytes:
                 a, b = draw(st.sampled_from(spans))
                 value = draw(st.sampled_from(HOSTILE_NUMBERS)) if kind == "number" else repr(draw(st.floats()))
                 text = text[:a] + value + text[b:]
-        elif kind == "lines":
+        elif kind == "lines" and text:
             lines = text.splitlines(keepends=True)
             i, j = draw(st.integers(0, len(lines) - 1)), draw(st.integers(0, len(lines) - 1))
             op = draw(st.sampled_from(["drop", "duplicate", "swap"]))
@@ -97,7 +97,7 @@ def mutated(draw, seeds: list[str], features: list[str]) -> bytes:
             text = text[:at] + draw(st.sampled_from(features)) + text[at:]
         elif kind == "truncate":
             text = text[: draw(st.integers(0, len(text)))]
-        else:
+        elif kind == "chars":
             at = draw(st.integers(0, len(text)))
             text = text[:at] + draw(st.text(max_size=8)) + text[at:]
     encoding = draw(st.sampled_from(ENCODINGS))
@@ -160,20 +160,20 @@ def _entity_bomb() -> str:
     return f'<?xml version="1.0"?><!DOCTYPE robot [{"".join(entities)}]><robot name="&l9;"><link name="a"/></robot>'
 
 
-HOSTILE_FILES = {
-    "alias.yaml": _alias_bomb(),
-    "entities.urdf": _entity_bomb(),
-    "deep.yaml": "name: " + "[" * 100_000 + "]" * 100_000 + "\n",
-    "deep.urdf": "<robot>" + "<a>" * 100_000 + "</a>" * 100_000 + "</robot>",
-    "huge.yaml": "name: x\n" + "# padding\n" * 4_000_000,
-    "longnumber.urdf": to_urdf(models.planar2r()).replace('value="2.0"', 'value="' + "1" * 1_000_000 + '"', 1),
+HOSTILE_FILES = {  # built when the test runs: some are tens of megabytes
+    "alias.yaml": _alias_bomb,
+    "entities.urdf": _entity_bomb,
+    "deep.yaml": lambda: "name: " + "[" * 100_000 + "]" * 100_000 + "\n",
+    "deep.urdf": lambda: "<robot>" + "<a>" * 100_000 + "</a>" * 100_000 + "</robot>",
+    "huge.yaml": lambda: "name: x\n" + "# padding\n" * 4_000_000,
+    "longnumber.urdf": lambda: to_urdf(models.planar2r()).replace('value="2.0"', 'value="' + "1" * 10**6 + '"', 1),
 }
 
 
 @pytest.mark.parametrize("name", sorted(HOSTILE_FILES))
 def test_hostile_files_in_a_bounded_child(tmp_path, name):
     path = tmp_path / name
-    path.write_text(HOSTILE_FILES[name])
+    path.write_text(HOSTILE_FILES[name]())
     run = run_limited("info", str(path), timeout=120)
     assert run.returncode == 2, (run.returncode, run.stderr[-2000:])
     lines = run.stderr.strip().splitlines()
