@@ -415,3 +415,21 @@ def test_so101_invariant_program_gets_a_verdict_from_clarabel():
 
     robot = dynsimp.load(erd_path("so_arm_description/urdf/so101.urdf"), tip="gripper_frame_link")
     assert solve_design(robot, requirements(robot, Goal.parse("invariant"))).status == "infeasible"
+
+
+def test_a_joint_that_never_carries_inertia_is_a_warning_at_load(tmp_path):
+    text = """name: pm
+convention: standard
+joints:
+  - {name: j1, type: revolute, dh: {alpha: 90deg, b: 0.3}, link: {name: l1, mass: 1.0}}
+  - {name: j2, type: revolute, dh: {a: 0.4}, link: {name: l2, mass: 1.0}}
+  - {name: j3, type: revolute, dh: {alpha: 90deg}, link: {name: l3, mass: 1.0}}
+"""
+    path = write(tmp_path, "pm.yaml", text)
+    with pytest.warns(dynsimp.model.ModelWarning, match="joint j3: can never carry inertia"):
+        robot = dynsimp.load(path)
+    from dynsimp.core.packing import pack
+
+    assert dynsimp.model.inertia_free_joint(robot) == pack(robot).massless_tip_joint == "j3"
+    result = invoke("info", path)
+    assert result.exit_code == 0 and "dynsimp: warning:" in result.stderr and "j3" in result.stderr

@@ -494,6 +494,40 @@ def check_ranges(robot: Robot, file: str | None = None) -> None:
     bound(robot.base.rpy, MAX_ANGLE, "rad", "base.rpy")
 
 
+def inertia_free_joint(robot: Robot, tolerance: float = 1e-10) -> str | None:
+    """The innermost joint that can never carry inertia about its axis, if any: every link beyond
+    it is massless and its own link's inertia about the joint axis (a line, for a revolute joint;
+    the mass, for a prismatic one) is at most ``tolerance`` of its size, and it has no armature.
+    The GIM is then singular at every configuration (forward dynamics refuse it).
+
+    Example:
+        >>> from dynsimp import models
+        >>> arm = models.planar2r()
+        >>> inertia_free_joint(arm) is None
+        True
+        >>> on_the_axis = Inertial(1.0, (-0.4, 0.0, 0.0))  # standard DH: the link frame is distal
+        >>> inertia_free_joint(arm.with_inertials([arm.links[0].inertial, on_the_axis]))
+        'elbow'
+    """
+    found = None
+    for k in range(robot.dof - 1, -1, -1):
+        if any(not lk.inertial.is_massless for lk in robot.links[k + 1 :]):
+            break
+        inertial, joint = robot.links[k].inertial, robot.joints[k]
+        _, axis, post = robot.placements[k]
+        back = np.linalg.inv(post)  # the joint frame after the motion, seen from the link frame
+        u, point = back[:3, :3] @ np.asarray(axis, dtype=float), back[:3, 3]
+        d = np.asarray(inertial.com, dtype=float) - point
+        about_line = inertial.tensor + inertial.mass * (d @ d * np.eye(3) - np.outer(d, d))
+        if joint.is_revolute:
+            carried, size = float(u @ about_line @ u), float(np.trace(about_line))
+        else:
+            carried, size = inertial.mass, 3.0 * inertial.mass
+        if carried + joint.armature <= tolerance * (size + joint.armature):
+            found = joint.name
+    return found
+
+
 def check_robot(robot: Robot, file: str | None = None) -> Robot:
     """Validate a whole robot (joint types, unit axes, finite numbers, physical inertia).
 

@@ -11,6 +11,7 @@ Example:
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 from ..model import ModelError, Robot
@@ -40,7 +41,7 @@ def load(path: str | Path, tip: str | None = None) -> Robot:
     if suffix in URDF_SUFFIXES:
         from .urdf import load_urdf
 
-        return load_urdf(path, tip=tip)
+        return _warn_inertia_free(load_urdf(path, tip=tip), path)
     if suffix in MODEL_SUFFIXES:
         from .modelfile import load_model
 
@@ -48,8 +49,19 @@ def load(path: str | Path, tip: str | None = None) -> Robot:
             raise ModelError(
                 "--tip applies to URDF trees; a model file is already a chain", file=str(path), field="tip"
             )
-        return load_model(path)
+        return _warn_inertia_free(load_model(path), path)
     raise ModelError(f"unknown file type {suffix!r}: use .urdf or .yaml", file=str(path))
+
+
+def _warn_inertia_free(robot: Robot, path: Path) -> Robot:
+    """Say at load time what forward dynamics will refuse: a joint that never carries inertia."""
+    from ..model import ModelWarning, inertia_free_joint
+
+    joint = inertia_free_joint(robot)
+    if joint is not None:
+        message = "can never carry inertia about its axis (nothing off the axis beyond it, no armature)"
+        warnings.warn(f"{path}: joint {joint}: {message}; forward dynamics are undetermined", ModelWarning, 3)
+    return robot
 
 
 def save(robot: Robot, path: str | Path, *, overwrite: bool = False) -> None:
