@@ -5,7 +5,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 DYNSIMP := $(VENV)/bin/dynsimp
 
-.PHONY: demo test lint bench docs clean browser
+.PHONY: demo test lint bench docs clean browser fuzz
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -48,6 +48,10 @@ browser:
 	  echo "installing chromium for the report's browser tests (apt-get)"; \
 	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
 	  $$SUDO apt-get update -q && $$SUDO apt-get install -y -q chromium; }
+
+# The fuzz tests of hostile input (tests/test_fuzz.py) with many more examples than `make test` runs.
+fuzz: $(VENV)/.installed-test
+	DYNSIMP_FUZZ=long $(PY) -m pytest tests/test_fuzz.py tests/test_hostile.py -p no:cacheprovider
 
 bench: $(VENV)/.installed-test
 	$(PY) benchmarks/bench_dynamics.py

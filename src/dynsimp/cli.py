@@ -34,17 +34,40 @@ def fail(message: str) -> None:
     raise typer.Exit(2)
 
 
+class NonFiniteOutput(RuntimeError):
+    """A result holds NaN or an infinity: not standard JSON, and a sign of a bug (exit 1)."""
+
+
 def handles_bad_input(command: Callable[..., Any]) -> Callable[..., Any]:
-    """Turn the errors a user can cause into a one-line message and exit code 2."""
+    """Turn the errors a user can cause into a one-line message and exit code 2; warnings (a
+    non-physical link no chain uses, ...) are one line each on stderr."""
 
     @functools.wraps(command)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        from .model import ModelError
+        import warnings
+
+        from .model import ModelError, ModelWarning
+
+        def show(message, category, *rest, **kwargs) -> None:
+            if issubclass(category, ModelWarning):
+                typer.echo(f"dynsimp: warning: {message}", err=True)
+            else:  # other libraries' warnings as Python shows them
+                original(message, category, *rest, **kwargs)
 
         try:
-            return command(*args, **kwargs)
+            with warnings.catch_warnings():
+                original = warnings.showwarning
+                warnings.simplefilter("always", ModelWarning)
+                warnings.showwarning = show
+                return command(*args, **kwargs)
         except (ModelError, ValueError, FileExistsError, KeyError) as exc:
             fail(str(exc).strip("'\""))
+        except OSError as exc:  # a write that failed after all (disk full, ...)
+            where = f"{exc.filename}: " if exc.filename else ""
+            fail(f"{where}{exc.strerror or exc}")
+        except NonFiniteOutput as exc:
+            typer.echo(f"dynsimp: internal error: {exc}", err=True)
+            raise typer.Exit(1) from None
 
     return wrapper
 
@@ -60,13 +83,26 @@ def load_robot(model: str, tip: str | None, *, closed_loop: bool = False):
     return robot
 
 
+def checked_out(out: str | None, force: bool) -> str | None:
+    """``--out``, checked before the computation starts (see :func:`dynsimp.io.outputs.check_output`)."""
+    if out is None:
+        return None
+    from .io import MODEL_SUFFIXES, URDF_SUFFIXES
+    from .io.outputs import check_output
+
+    check_output(out, force=force, suffixes=URDF_SUFFIXES + MODEL_SUFFIXES)
+    return out
+
+
 def parse_vector(text: str, n: int, what: str):
     import numpy as np
 
-    try:
-        values = [float(v) for v in text.replace(" ", "").split(",") if v != ""]
-    except ValueError:
-        fail(f"--{what} must be {n} comma-separated numbers, got {text!r}")
+    from .io.strict import strict_number
+
+    try:  # strict: finite decimal numbers only (no nan, inf, 1e400, 1_0)
+        values = [strict_number(v) for v in text.replace(" ", "").split(",") if v != ""]
+    except ValueError as exc:
+        fail(f"--{what} must be {n} comma-separated finite numbers, got {text!r} ({exc})")
     if len(values) != n:
         fail(f"--{what} needs {n} values (one per joint), got {len(values)}")
     return np.array(values)
@@ -81,7 +117,12 @@ def console():
 
 
 def print_json(data: Any) -> None:
-    sys.stdout.write(json.dumps(data, indent=2) + "\n")
+    """One standard JSON object on stdout (NaN and infinities are refused, not printed)."""
+    try:
+        text = json.dumps(data, indent=2, allow_nan=False)
+    except ValueError:
+        raise NonFiniteOutput("the result holds NaN or an infinity, which JSON cannot carry") from None
+    sys.stdout.write(text + "\n")
 
 
 @app.command()
@@ -217,15 +258,15 @@ def simplify(
     from .synthesis import simplify as run
     from .synthesis.price import plot_reference_torques, price_figure_path
 
+    out = checked_out(out, force)
     robot = load_robot(model, tip, closed_loop=True)
     if robot.__class__.__name__ == "ClosedLoopRobot":  # dynsimp.loops has its own simplify
         from .loops.cli import simplify_command
 
         raise typer.Exit(simplify_command(robot, goal, freedom, lock or [], out, force, as_json))
     figure = price_figure_path(out) if out is not None else None
-    for path in (out, figure):
-        if path is not None and Path(path).exists() and not force:
-            fail(f"{path} exists; add --force to overwrite it")
+    if figure is not None and Path(figure).exists() and not force:
+        fail(f"{figure} exists; add --force to overwrite it")
     locked = [item for entry in lock or [] for item in entry.split(",") if item]
     from .envelope import parse_envelope_option
 

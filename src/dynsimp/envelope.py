@@ -39,7 +39,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .model import ModelError, Origin, rpy_matrix
+from .model import MAX_LENGTH, ModelError, Origin, rpy_matrix
 
 if TYPE_CHECKING:
     from .model import Robot
@@ -242,12 +242,14 @@ def envelope_from_spec(spec: Any, *, file: str | None = None, link: str | None =
     def number(value: Any, fld: str) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float | str):
             fail(f"expected a number, got {value!r}", fld)
+        from .io.strict import strict_number  # decimal text only, as every reader (no "1_0")
+
         try:
-            result = float(value)
+            result = strict_number(value)
         except ValueError:
             fail(f"expected a number, got {value!r}", fld)
-        if not math.isfinite(result) or result <= 0:
-            fail(f"expected a positive finite number, got {value!r}", fld)
+        if not 0 < result <= MAX_LENGTH:
+            fail(f"expected a positive length of at most {MAX_LENGTH:g} m, got {value!r}", fld)
         return result
 
     def numbers(value: Any, fld: str, count: int) -> tuple[float, ...]:
@@ -296,8 +298,10 @@ def _spec_origin(raw: Any, fld: str, fail) -> Origin:
         value = raw.get(key, [0.0, 0.0, 0.0])
         if not isinstance(value, list | tuple) or len(value) != 3:
             fail(f"expected a list of 3 numbers, got {value!r}", f"{fld}.{key}")
+        from .io.strict import strict_number
+
         try:
-            vec = tuple(float(v) for v in value)
+            vec = tuple(strict_number(v) for v in value)
         except (TypeError, ValueError):
             fail(f"expected a list of 3 numbers, got {value!r}", f"{fld}.{key}")
         if not all(map(math.isfinite, vec)):
