@@ -15,7 +15,6 @@ Example:
 
 from __future__ import annotations
 
-import json
 import sys
 
 
@@ -38,7 +37,9 @@ def analyze_command(model_path: str, tip: str | None, symbolic: str | None, as_j
     robot = _load(model_path, tip)
     analysis = analyze(robot, symbolic or None)
     if as_json:
-        sys.stdout.write(json.dumps(analysis.to_dict()) + "\n")
+        from ..cli import print_json  # one standard JSON object (no NaN)
+
+        print_json(analysis.to_dict())
         return 0
     if as_latex:
         sys.stdout.write(analysis.to_latex() + "\n")

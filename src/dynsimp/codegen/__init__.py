@@ -10,21 +10,9 @@ Example:
 
 from __future__ import annotations
 
-import sys
-import types
-
+from .._callable import make_callable
 from .codegen import LANGS, WHATS, FunctionCount, Generated, codegen
 
 __all__ = ["LANGS", "WHATS", "FunctionCount", "Generated", "codegen"]
 
-
-class _CallableModule(types.ModuleType):
-    """``dynsimp.codegen`` is both this package and the function: importing a submodule
-    (``dynsimp.codegen.graph``) binds the package to the name ``dynsimp.codegen``, so the package
-    itself answers a call."""
-
-    def __call__(self, *args, **kwargs) -> Generated:
-        return codegen(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule
+make_callable(__name__, "dynsimp.codegen.codegen:codegen")  # dynsimp.codegen(...) is codegen(...)

@@ -16,9 +16,10 @@ Example:
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
+
+from ..cli import print_json  # one standard JSON object (no NaN)
 
 
 def codegen_command(model_path: str, tip: str | None, what: str, lang: str, prefix: str | None, out: str | None,
@@ -35,14 +36,14 @@ def codegen_command(model_path: str, tip: str | None, what: str, lang: str, pref
     code = codegen(robot, what, lang, prefix=prefix)
     if count_only:
         if as_json:
-            sys.stdout.write(json.dumps(code.to_dict(files=[])) + "\n")
+            print_json(code.to_dict(files=[]))
         else:
             for f in code.functions:
                 sys.stdout.write(f"{f.name}: {f.mul} mul, {f.add} add, {f.trig} trig, {f.div} div\n")
         return 0
     paths = code.write(Path(out or "."), force=force)
     if as_json:
-        sys.stdout.write(json.dumps(code.to_dict(files=[str(p) for p in paths])) + "\n")
+        print_json(code.to_dict(files=[str(p) for p in paths]))
         return 0
     _print_table(code, paths)
     return 0

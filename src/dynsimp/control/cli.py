@@ -20,8 +20,6 @@ counts, a duration that is not positive) is a :class:`~dynsimp.model.ModelError`
 
 from __future__ import annotations
 
-import json
-import sys
 from pathlib import Path
 
 from ..model import ModelError
@@ -74,7 +72,9 @@ def simulate_command(
     result, runs = compare_arms(arms, controller, reference, T, progress=not as_json)
     written = save_figures(runs, Path(out)) if out is not None else []
     if as_json:
-        sys.stdout.write(json.dumps(result) + "\n")
+        from ..cli import print_json  # one standard JSON object (no NaN)
+
+        print_json(result)
         return 0
     _print_tables(result, runs, RTOL, ATOL, written)
     return 0

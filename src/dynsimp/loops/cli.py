@@ -11,8 +11,6 @@ Example:
 
 from __future__ import annotations
 
-import json
-import sys
 from pathlib import Path
 
 from .robot import ClosedLoopRobot
@@ -43,7 +41,9 @@ def simplify_command(
         result.save(out, overwrite=force)
         written = str(out)
     if as_json:
-        sys.stdout.write(json.dumps(result.to_dict(output=written), indent=2) + "\n")
+        from ..cli import print_json  # one standard JSON object (no NaN)
+
+        print_json(result.to_dict(output=written))
         return 0
     from rich.console import Console
     from rich.table import Table

@@ -13,17 +13,6 @@ Example:
 
 from __future__ import annotations
 
-import sys
-import types
+from .._callable import make_callable
 
-
-class _CallableModule(types.ModuleType):
-    """This package, callable as :func:`dynsimp.report.html.report`."""
-
-    def __call__(self, *args, **kwargs):
-        from .html import report
-
-        return report(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule
+make_callable(__name__, "dynsimp.report.html:report")  # dynsimp.report(...) is report.html.report(...)
