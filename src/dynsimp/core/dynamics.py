@@ -32,8 +32,10 @@ def _one(x, shape: tuple[int]) -> bool:
     return x.__class__ is np.ndarray and x.dtype is _F64 and x.shape == shape and x.flags.c_contiguous
 
 
-def _states(robot: Robot, *arrays, names: tuple[str, ...]) -> tuple[bool, list[np.ndarray]]:
-    """Check shapes; return whether the input was one configuration and 2-D float64 arrays."""
+def states(robot, *arrays, names: tuple[str, ...], coordinates: str = "") -> tuple[bool, list[np.ndarray]]:
+    """Check shapes; return whether the input was one configuration and 2-D float64 arrays.
+    ``coordinates`` says what the ``robot.dof`` numbers are, for the error message (a
+    closed-loop arm's actuated coordinates)."""
     n = robot.dof
     first = np.asarray(arrays[0], dtype=np.float64)
     single = first.ndim == 1
@@ -42,7 +44,7 @@ def _states(robot: Robot, *arrays, names: tuple[str, ...]) -> tuple[bool, list[n
         x = np.asarray(a, dtype=np.float64)
         if x.shape != first.shape or x.shape[-1:] != (n,) or x.ndim not in (1, 2):
             raise ValueError(
-                f"{name} has shape {x.shape}; expected ({n},) or (N, {n}) for {robot.name} "
+                f"{name} has shape {x.shape}; expected ({n},) or (N, {n}){coordinates} for {robot.name} "
                 f"(and the same shape as {names[0]})"
             )
         out.append(np.ascontiguousarray(x[None, :] if single else x))
@@ -67,7 +69,7 @@ def gim(robot: Robot, q) -> np.ndarray:
     jtype, P, _, shape, _ = packed(robot)
     if _one(q, shape):
         return K.gim_single(jtype, P, q)
-    single, (Q,) = _states(robot, q, names=("q",))
+    single, (Q,) = states(robot, q, names=("q",))
     if single:
         return K.gim_single(jtype, P, Q[0])
     out = np.empty((Q.shape[0], robot.dof, robot.dof))
@@ -90,7 +92,7 @@ def gravity_torques(robot: Robot, q) -> np.ndarray:
     if robot.__class__ is not Robot:  # a closed-loop arm: its own algorithms
         return robot.reduced_dynamics.gravity_torques(robot, q)
     pk = packed(robot)
-    single, (Q,) = _states(robot, q, names=("q",))
+    single, (Q,) = states(robot, q, names=("q",))
     if single:
         return K.gravity_single(pk.jtype, pk.P, pk.gravity, Q[0])
     out = np.empty_like(Q)
@@ -117,7 +119,7 @@ def inverse_dynamics(robot: Robot, q, qd, qdd) -> np.ndarray:
     jtype, P, gravity, shape, _ = packed(robot)
     if _one(q, shape) and _one(qd, shape) and _one(qdd, shape):
         return K.inverse_dynamics_single(jtype, P, gravity, q, qd, qdd)
-    single, (Q, Qd, Qdd) = _states(robot, q, qd, qdd, names=("q", "qd", "qdd"))
+    single, (Q, Qd, Qdd) = states(robot, q, qd, qdd, names=("q", "qd", "qdd"))
     if single:
         return K.inverse_dynamics_single(jtype, P, gravity, Q[0], Qd[0], Qdd[0])
     out = np.empty_like(Q)
@@ -155,7 +157,7 @@ def forward_dynamics(robot: Robot, q, qd, tau) -> np.ndarray:
         if qdd[0] != qdd[0]:  # NaN: a failed pivot reaches joint 1 (see kernels.PIVOT_TOLERANCE)
             _refuse_singular(robot, q[None, :], qd[None, :], tau[None, :])
         return qdd
-    single, (Q, Qd, T) = _states(robot, q, qd, tau, names=("q", "qd", "tau"))
+    single, (Q, Qd, T) = states(robot, q, qd, tau, names=("q", "qd", "tau"))
     if single:
         out = K.forward_dynamics_single(jtype, P, gravity, Q[0], Qd[0], T[0])[None, :]
     else:
@@ -213,7 +215,7 @@ def coriolis_matrix(robot: Robot, q, qd) -> np.ndarray:
     if robot.__class__ is not Robot:  # a closed-loop arm: its own algorithms
         return robot.reduced_dynamics.coriolis_matrix(robot, q, qd)
     pk = packed(robot)
-    single, (Q, Qd) = _states(robot, q, qd, names=("q", "qd"))
+    single, (Q, Qd) = states(robot, q, qd, names=("q", "qd"))
     if single:
         return K.coriolis_single(pk.jtype, pk.P, Q[0], Qd[0])
     out = np.empty((Q.shape[0], robot.dof, robot.dof))
@@ -234,7 +236,7 @@ def gim_derivatives(robot: Robot, q) -> np.ndarray:
     if robot.__class__ is not Robot:  # a closed-loop arm: its own algorithms
         return robot.reduced_dynamics.gim_derivatives(robot, q)
     pk = packed(robot)
-    single, (Q,) = _states(robot, q, names=("q",))
+    single, (Q,) = states(robot, q, names=("q",))
     out = np.empty((Q.shape[0], robot.dof, robot.dof, robot.dof))
     K.gim_derivatives_batch(pk.jtype, pk.P, Q, out)
     return out[0] if single else out
@@ -251,7 +253,7 @@ def kinetic_energy(robot: Robot, q, qd) -> np.ndarray | float:
     """
     if robot.__class__ is not Robot:  # a closed-loop arm: its own algorithms
         return robot.reduced_dynamics.kinetic_energy(robot, q, qd)
-    single, (Q, Qd) = _states(robot, q, qd, names=("q", "qd"))
+    single, (Q, Qd) = states(robot, q, qd, names=("q", "qd"))
     energy = 0.5 * np.einsum("si,sij,sj->s", Qd, gim(robot, Q), Qd)
     return float(energy[0]) if single else energy
 
@@ -268,7 +270,7 @@ def potential_energy(robot: Robot, q) -> np.ndarray | float:
     if robot.__class__ is not Robot:  # a closed-loop arm: its own algorithms
         return robot.reduced_dynamics.potential_energy(robot, q)
     pk = packed(robot)
-    single, (Q,) = _states(robot, q, names=("q",))
+    single, (Q,) = states(robot, q, names=("q",))
     masses = pk.P[:, K.MASS]
     energy = np.empty(Q.shape[0])
     for s, qs in enumerate(Q):
@@ -286,6 +288,6 @@ def mass_centres(robot: Robot, q) -> np.ndarray:
         (2, 3)
     """
     pk = packed(robot)
-    _, (Q,) = _states(robot, q, names=("q",))
+    _, (Q,) = states(robot, q, names=("q",))
     _, O, _, c, _ = K.kinematics_single(pk.jtype, pk.P, Q[0])
     return O + c

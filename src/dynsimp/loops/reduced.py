@@ -29,23 +29,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.dynamics import states
 from .robot import ClosedLoopRobot, _least_squares
 
 
 def _actuated(robot: ClosedLoopRobot, *arrays, names: tuple[str, ...]) -> tuple[bool, list[np.ndarray]]:
-    n = robot.dof
-    first = np.asarray(arrays[0], dtype=np.float64)
-    single = first.ndim == 1
-    out = []
-    for name, a in zip(names, arrays, strict=True):
-        x = np.asarray(a, dtype=np.float64)
-        if x.shape != first.shape or x.shape[-1:] != (n,) or x.ndim not in (1, 2):
-            raise ValueError(
-                f"{name} has shape {x.shape}; expected ({n},) or (N, {n}) actuated coordinates "
-                f"({', '.join(robot.actuated)}) for {robot.name} (and the same shape as {names[0]})"
-            )
-        out.append(np.atleast_2d(x))
-    return single, out
+    return states(robot, *arrays, names=names, coordinates=f" actuated coordinates ({', '.join(robot.actuated)})")
 
 
 class State:
