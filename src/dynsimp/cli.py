@@ -83,14 +83,15 @@ def load_robot(model: str, tip: str | None, *, closed_loop: bool = False):
     return robot
 
 
-def checked_out(out: str | None, force: bool) -> str | None:
-    """``--out``, checked before the computation starts (see :func:`dynsimp.io.outputs.check_output`)."""
+def checked_out(out: str | None, force: bool, suffixes: tuple[str, ...] | None = None) -> str | None:
+    """``--out``, checked before the computation starts (see :func:`dynsimp.io.outputs.check_output`);
+    ``suffixes`` default to those of a design (URDF and model files)."""
     if out is None:
         return None
     from .io import MODEL_SUFFIXES, URDF_SUFFIXES
     from .io.outputs import check_output
 
-    check_output(out, force=force, suffixes=URDF_SUFFIXES + MODEL_SUFFIXES)
+    check_output(out, force=force, suffixes=suffixes or URDF_SUFFIXES + MODEL_SUFFIXES)
     return out
 
 
@@ -186,70 +187,119 @@ def analyze(
         raise typer.Exit(code)
 
 
+# --- the options of a simplification, shared by `simplify` and `report` (defined once) ---------
+
+FreedomOpt = Annotated[
+    str, typer.Option("--freedom", help="redistribute (keep masses), counterweights, or free.")
+]
+LockOpt = Annotated[
+    list[str] | None,
+    typer.Option("--lock", help="Keep a link's data (number or name), or a part: LINK.mass, LINK.com, LINK.inertia."),
+]
+BestEffortOpt = Annotated[
+    bool, typer.Option("--best-effort", help="When infeasible, reduce the dependence as far as possible.")
+]
+EnvelopeMarginOpt = Annotated[
+    float, typer.Option("--envelope-margin", help="Grow every link's envelope by M metres.", metavar="M")
+]
+EnvelopeOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--envelope",
+        help="Override a link's envelope: LINK:box:X,Y,Z | LINK:cylinder:R,LENGTH | LINK:sphere:R | "
+        "LINK:ellipsoid:A,B,C, then optionally :X,Y,Z (centre) and :ROLL,PITCH,YAW; or LINK:none.",
+    ),
+]
+NoEnvelopeOpt = Annotated[bool, typer.Option("--no-envelope", help="Let mass go anywhere (no envelopes).")]
+CertifyOpt = Annotated[
+    bool,
+    typer.Option(
+        "--certify/--no-certify",
+        help="Confirm a goal the kinematics rules out with the convex program (default) or skip it.",
+    ),
+]
+ObjectiveOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--objective",
+        help="nearest (closest design), inertia (smallest largest diagonal GIM element), mass (least added "
+        "mass). Default: nearest; mass with counterweights.",
+    ),
+]
+MaxAddedMassOpt = Annotated[float | None, typer.Option("--max-added-mass", help="Upper bound on the added mass (kg).")]
+JointsOpt = Annotated[
+    str | None, typer.Option("--joints", help="Apply the goal to this block of joints only, e.g. 1-3 or 1,2,3.")
+]
+ElementsOpt = Annotated[
+    str | None, typer.Option("--elements", help="Apply the goal to these elements only, e.g. i11,i22,i21,g2.")
+]
+PayloadOpt = Annotated[
+    str | None,
+    typer.Option("--payload", help="MASS[@x,y,z]: a point payload of 0..MASS kg on the last link (its frame)."),
+]
+ForceOpt = Annotated[bool, typer.Option("--force", help="Overwrite an existing --out file.")]
+
+
+def simplify_options(
+    freedom: str = "redistribute",
+    lock: list[str] | None = None,
+    best_effort: bool = False,
+    envelope_margin: float = 0.0,
+    envelope: list[str] | None = None,
+    no_envelope: bool = False,
+    certify: bool = True,
+    objective: str | None = None,
+    max_added_mass: float | None = None,
+    joints: str | None = None,
+    elements: str | None = None,
+    payload: str | None = None,
+) -> dict[str, Any]:
+    """The command line's simplification options as :func:`dynsimp.simplify` keywords (``--lock``
+    entries split at commas, ``--envelope`` texts parsed); the defaults are the options' defaults.
+
+    Example:
+        >>> simplify_options(lock=["1,elbow"], envelope=["2:none"])["lock"]
+        ['1', 'elbow']
+    """
+    from .envelope import parse_envelope_option
+
+    return {
+        "freedom": freedom,
+        "lock": [item for entry in lock or [] for item in entry.split(",") if item],
+        "best_effort": best_effort,
+        "certify": certify,
+        "objective": objective,
+        "max_added_mass": max_added_mass,
+        "joints": joints,
+        "elements": elements,
+        "payload": payload,
+        "envelopes": not no_envelope,
+        "envelope_margin": envelope_margin,
+        "envelope_overrides": dict(parse_envelope_option(text) for text in envelope or []),
+    }
+
+
 @app.command()
 @handles_bad_input
 def simplify(
     model: ModelArg,
     goal: Annotated[str, typer.Option("--goal", help="invariant, decoupled, balanced, or a comma-separated mix.")],
     tip: TipOpt = None,
-    freedom: Annotated[
-        str, typer.Option("--freedom", help="redistribute (keep masses), counterweights, or free.")
-    ] = "redistribute",
-    lock: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--lock", help="Keep a link's data (number or name), or a part: LINK.mass, LINK.com, LINK.inertia."
-        ),
-    ] = None,
-    best_effort: Annotated[
-        bool, typer.Option("--best-effort", help="When infeasible, reduce the dependence as far as possible.")
-    ] = False,
+    freedom: FreedomOpt = "redistribute",
+    lock: LockOpt = None,
+    best_effort: BestEffortOpt = False,
     out: Annotated[str | None, typer.Option("--out", help="Write the modified design (.urdf or .yaml).")] = None,
-    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing --out file.")] = False,
-    envelope_margin: Annotated[
-        float, typer.Option("--envelope-margin", help="Grow every link's envelope by M metres.", metavar="M")
-    ] = 0.0,
-    envelope: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--envelope",
-            help="Override a link's envelope: LINK:box:X,Y,Z | LINK:cylinder:R,LENGTH | LINK:sphere:R | "
-            "LINK:ellipsoid:A,B,C, then optionally :X,Y,Z (centre) and :ROLL,PITCH,YAW; or LINK:none.",
-        ),
-    ] = None,
-    no_envelope: Annotated[
-        bool, typer.Option("--no-envelope", help="Let mass go anywhere (no envelopes).")
-    ] = False,
+    force: ForceOpt = False,
+    envelope_margin: EnvelopeMarginOpt = 0.0,
+    envelope: EnvelopeOpt = None,
+    no_envelope: NoEnvelopeOpt = False,
     as_json: JsonOpt = False,
-    certify: Annotated[
-        bool,
-        typer.Option(
-            "--certify/--no-certify",
-            help="Confirm a goal the kinematics rules out with the convex program (default) or skip it.",
-        ),
-    ] = True,
-    objective: Annotated[
-        str | None,
-        typer.Option(
-            "--objective",
-            help="nearest (closest design), inertia (smallest largest diagonal GIM element), mass (least added "
-            "mass). Default: nearest; mass with counterweights.",
-        ),
-    ] = None,
-    max_added_mass: Annotated[
-        float | None, typer.Option("--max-added-mass", help="Upper bound on the added mass (kg).")
-    ] = None,
-    joints: Annotated[
-        str | None,
-        typer.Option("--joints", help="Apply the goal to this block of joints only, e.g. 1-3 or 1,2,3."),
-    ] = None,
-    elements: Annotated[
-        str | None, typer.Option("--elements", help="Apply the goal to these elements only, e.g. i11,i22,i21,g2.")
-    ] = None,
-    payload: Annotated[
-        str | None,
-        typer.Option("--payload", help="MASS[@x,y,z]: a point payload of 0..MASS kg on the last link (its frame)."),
-    ] = None,
+    certify: CertifyOpt = True,
+    objective: ObjectiveOpt = None,
+    max_added_mass: MaxAddedMassOpt = None,
+    joints: JointsOpt = None,
+    elements: ElementsOpt = None,
+    payload: PayloadOpt = None,
 ) -> None:
     """Find and verify the nearest realizable design with an invariant, decoupled or balanced GIM."""
     from pathlib import Path
@@ -267,26 +317,11 @@ def simplify(
     figure = price_figure_path(out) if out is not None else None
     if figure is not None and Path(figure).exists() and not force:
         fail(f"{figure} exists; add --force to overwrite it")
-    locked = [item for entry in lock or [] for item in entry.split(",") if item]
-    from .envelope import parse_envelope_option
-
-    overrides = dict(parse_envelope_option(text) for text in envelope or [])
-    result = run(
-        robot,
-        goal,
-        freedom=freedom,
-        lock=locked,
-        best_effort=best_effort,
-        certify=certify,
-        objective=objective,
-        max_added_mass=max_added_mass,
-        joints=joints,
-        elements=elements,
-        payload=payload,
-        envelopes=not no_envelope,
-        envelope_margin=envelope_margin,
-        envelope_overrides=overrides,
+    options = simplify_options(
+        freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
+        joints, elements, payload,
     )
+    result = run(robot, goal, **options)
     written = None
     if out is not None and result.modified is not None and (result.feasible or best_effort):
         Path(out).parent.mkdir(parents=True, exist_ok=True)
@@ -311,33 +346,34 @@ def report(
     goal: Annotated[
         str | None, typer.Option("--goal", help="Add a simplification: invariant, decoupled, balanced or a mix.")
     ] = None,
-    freedom: Annotated[
-        str, typer.Option("--freedom", help="With --goal: redistribute (keep masses), counterweights, or free.")
-    ] = "redistribute",
-    lock: Annotated[
-        list[str] | None,
-        typer.Option("--lock", help="With --goal: keep a link's data, or LINK.mass, LINK.com, LINK.inertia."),
-    ] = None,
-    best_effort: Annotated[
-        bool, typer.Option("--best-effort", help="With --goal: when infeasible, reduce the dependence.")
-    ] = False,
-    envelope: Annotated[
-        list[str] | None,
-        typer.Option("--envelope", help="With --goal: override a link's envelope (syntax as in simplify)."),
-    ] = None,
-    no_envelope: Annotated[bool, typer.Option("--no-envelope", help="With --goal: no envelopes.")] = False,
+    freedom: FreedomOpt = "redistribute",
+    lock: LockOpt = None,
+    best_effort: BestEffortOpt = False,
+    envelope_margin: EnvelopeMarginOpt = 0.0,
+    envelope: EnvelopeOpt = None,
+    no_envelope: NoEnvelopeOpt = False,
+    certify: CertifyOpt = True,
+    objective: ObjectiveOpt = None,
+    max_added_mass: MaxAddedMassOpt = None,
+    joints: JointsOpt = None,
+    elements: ElementsOpt = None,
+    payload: PayloadOpt = None,
     out: Annotated[
         str | None, typer.Option("--out", help="The HTML file to write. Default: MODEL[-GOAL]-report.html.")
     ] = None,
-    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing --out file.")] = False,
+    force: ForceOpt = False,
 ) -> None:
-    """Write one self-contained HTML page: the arm, its formulas, their dependence and sweeps, and the design."""
+    """Write one self-contained HTML page: the arm, its formulas, their dependence and sweeps, and the design.
+
+    With --goal, every option of `simplify` applies (--freedom, --lock, --joints, --payload, --envelope, ...).
+    """
     from .report.cli import report_command
 
-    code = report_command(
-        model, tip, goal, out=out, force=force, freedom=freedom, lock=lock, best_effort=best_effort,
-        envelope=envelope, no_envelope=no_envelope,
+    options = simplify_options(
+        freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
+        joints, elements, payload,
     )
+    code = report_command(model, tip, goal, out=out, force=force, simplify_options=options)
     if code:
         raise typer.Exit(code)
 

@@ -1,9 +1,11 @@
-"""``dynsimp report MODEL [--tip LINK] [--goal G ...] [--out FILE.html] [--force]``.
+"""``dynsimp report MODEL [--tip LINK] [--goal G ...simplify's options] [--out FILE.html] [--force]``.
 
 :func:`report_command` does the work; the Typer application in :mod:`dynsimp.cli` registers it.
 The page is written to ``--out`` (default ``MODEL-report.html`` in the current folder, or
 ``MODEL-GOAL-report.html`` with a goal), never over an existing file unless ``--force``; the
-command prints where it is and how long it took.
+command prints where it is and how long it took. With a goal, every option of ``dynsimp simplify``
+applies (``--freedom``, ``--lock``, ``--joints``, ``--payload``, ``--envelope``, ...); without one they
+are refused.
 
 Example:
     >>> import tempfile, pathlib
@@ -19,6 +21,7 @@ import shlex
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 
 def default_output(model: str, goal: str | None) -> Path:
@@ -28,6 +31,20 @@ def default_output(model: str, goal: str | None) -> Path:
     return Path("-".join(parts) + "-report.html")
 
 
+#: What a page may be written as.
+HTML_SUFFIXES = (".html", ".htm")
+
+#: The command-line flag behind each :func:`dynsimp.simplify` keyword (for "needs --goal").
+_FLAGS = {
+    "freedom": "--freedom", "lock": "--lock", "best_effort": "--best-effort", "certify": "--no-certify",
+    "objective": "--objective", "max_added_mass": "--max-added-mass", "joints": "--joints",
+    "elements": "--elements", "payload": "--payload", "envelopes": "--no-envelope",
+    "envelope_margin": "--envelope-margin", "envelope_overrides": "--envelope",
+}
+_DEFAULTS = {"freedom": "redistribute", "lock": [], "best_effort": False, "certify": True, "envelopes": True,
+             "envelope_margin": 0.0, "envelope_overrides": {}}
+
+
 def report_command(
     model: str,
     tip: str | None,
@@ -35,27 +52,23 @@ def report_command(
     *,
     out: str | None = None,
     force: bool = False,
-    freedom: str = "redistribute",
-    lock: list[str] | None = None,
-    best_effort: bool = False,
-    envelope: list[str] | None = None,
-    no_envelope: bool = False,
+    simplify_options: dict[str, Any] | None = None,
     samples: int | None = None,
 ) -> int:
-    """Build and write the report; returns the exit code. Bad input raises
-    :class:`~dynsimp.model.ModelError` / ``FileExistsError``, which the CLI turns into exit 2."""
+    """Build and write the report; returns the exit code. ``simplify_options`` are
+    :func:`dynsimp.simplify` keywords (see :func:`dynsimp.cli.simplify_options`), used with a
+    ``goal``. The output path is checked before any work (:func:`dynsimp.io.outputs.check_output`).
+    Bad input raises :class:`~dynsimp.model.ModelError` or ``ValueError``, which the CLI turns into exit 2."""
+    from ..io.outputs import check_output
     from .html import SAMPLES, report
 
-    path = Path(out) if out else default_output(model, goal)
-    if path.exists() and not force:
-        raise FileExistsError(f"{path} exists; add --force to overwrite it")
-    options = {}
-    if goal is not None:
-        from ..envelope import parse_envelope_option
-
-        options = {"freedom": freedom, "lock": [i for entry in lock or [] for i in entry.split(",") if i],
-                   "best_effort": best_effort, "envelopes": not no_envelope,
-                   "envelope_overrides": dict(parse_envelope_option(text) for text in envelope or [])}
+    options = dict(simplify_options or {})
+    if goal is None:
+        given = [_FLAGS.get(k, k) for k, v in options.items() if v != _DEFAULTS.get(k)]
+        if given:
+            raise ValueError(f"{', '.join(given)}: {'applies' if len(given) == 1 else 'apply'} to a design; add --goal")
+        options = {}
+    path = check_output(out if out else default_output(model, goal), force=force, suffixes=HTML_SUFFIXES)
     command = "dynsimp " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["report"] else None
     if command is None:  # called from Python: say what the equivalent command line is
         command = f"dynsimp report {shlex.quote(model)}" + (f" --goal {shlex.quote(goal)}" if goal else "")

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..model import Robot, homogeneous
 
-__all__ = ["arm_frames", "arm_svg", "inertia_ellipsoid", "svg_of", "sweep_svg"]
+__all__ = ["arm_frames", "arm_svg", "drawn_envelopes", "inertia_ellipsoid", "svg_of", "sweep_svg"]
 
 #: Colours: before (the original arm) and after (the design), shared by drawings and sweeps.
 BEFORE, AFTER = "#1f5fa8", "#d9480f"
@@ -110,16 +110,16 @@ def _ellipse_lines(centre, semi, axes, points: int = 48) -> list[np.ndarray]:
     return lines
 
 
-def _envelope_lines(link, pose: np.ndarray) -> list[np.ndarray]:
-    """Outline of a link's envelope (:class:`dynsimp.envelope.Envelope`, when the model has one)
-    in the world frame: a box's edges, a cylinder's rims and four generators, an ellipsoid's or a
-    sphere's principal cross-sections; any other kind (a mesh) as its bounding ellipsoid."""
-    envelope = getattr(link, "envelope", None)
+def _envelope_lines(envelope, pose: np.ndarray) -> list[np.ndarray]:
+    """Outline of an envelope (:class:`dynsimp.envelope.Envelope`; ``None``: nothing) placed in the
+    link frame of pose ``pose``, in the world frame: a box's edges, a cylinder's rims and four
+    generators, an ellipsoid's or a sphere's principal cross-sections (a mesh's envelope is its
+    bounding ellipsoid, drawn as one)."""
     if envelope is None:
         return []
     R = pose[:3, :3] @ np.asarray(envelope.rotation, dtype=float)
     centre = pose[:3, :3] @ np.asarray(envelope.centre, dtype=float) + pose[:3, 3]
-    kind, size = getattr(envelope, "kind", ""), np.asarray(getattr(envelope, "size", ()), dtype=float)
+    kind, size = envelope.kind, np.asarray(envelope.size, dtype=float)
     if kind == "box":
         half = size / 2
         corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
@@ -140,8 +140,27 @@ def _envelope_lines(link, pose: np.ndarray) -> list[np.ndarray]:
     return _ellipse_lines(centre, np.asarray(envelope.semi_axes, dtype=float), R)
 
 
-def _draw_arm(ax, robot: Robot, colour: str, label: str | None, counterweights=()) -> np.ndarray:
-    """Draw one arm on a 3-D axes; returns every point drawn (for common limits)."""
+#: Colours of envelopes: those the design keeps its mass in, and the grown ones a goal would need.
+ENVELOPE, NEEDED = "#2b8a3e", "#c92a2a"
+
+
+def drawn_envelopes(robot: Robot) -> tuple:
+    """The envelopes an arm drawing shows without a design: per link its URDF collision geometry
+    (:func:`dynsimp.io.geometry.collision_envelopes`), else its model file's ``envelope:`` entry,
+    else ``None`` (the default ellipsoids of the synthesis are drawn only with a design)."""
+    from ..io.geometry import collision_envelopes
+
+    collision = collision_envelopes(robot)
+    return tuple(c or link.envelope for c, link in zip(collision, robot.links, strict=True))
+
+
+def _draw_arm(ax, robot: Robot, colour: str, label: str | None, counterweights=(), envelopes=None,
+              needed=None) -> np.ndarray:
+    """Draw one arm on a 3-D axes; returns every point drawn (for common limits). ``envelopes``
+    (per link, default: each link's own ``envelope``) in green, ``needed`` (per link, grown
+    envelopes a goal would need) dashed in red."""
+    envelopes = tuple(link.envelope for link in robot.links) if envelopes is None else envelopes
+    needed = needed or (None,) * robot.dof
     base, frames = arm_frames(robot)
     reach = max(1e-3, sum(np.linalg.norm(f[2][:3, 3] - f[0]) + 0.0 for f in frames))
     axis_half = 0.08 * reach
@@ -162,8 +181,11 @@ def _draw_arm(ax, robot: Robot, colour: str, label: str | None, counterweights=(
                 ax.plot(*line.T, color=colour, lw=0.7, alpha=0.6)
                 drawn.extend(line)
             drawn.append(centre)
-        for line in _envelope_lines(link, pose):
-            ax.plot(*line.T, color="#2b8a3e", lw=0.7, alpha=0.7)
+        for line in _envelope_lines(envelopes[k - 1], pose):
+            ax.plot(*line.T, color=ENVELOPE, lw=0.7, alpha=0.7)
+            drawn.extend(line)
+        for line in _envelope_lines(needed[k - 1], pose):
+            ax.plot(*line.T, color=NEEDED, lw=0.8, ls="--", alpha=0.8)
             drawn.extend(line)
         drawn.extend(path)
         drawn.extend(axis)
@@ -176,20 +198,25 @@ def _draw_arm(ax, robot: Robot, colour: str, label: str | None, counterweights=(
     return np.array(drawn)
 
 
-def arm_svg(robot: Robot, design: Robot | None = None, counterweights=(), size: float = 4.6) -> str:
+def arm_svg(robot: Robot, design: Robot | None = None, counterweights=(), size: float = 4.6, envelopes=None,
+            needed=None) -> str:
     """The arm at its zero configuration; with ``design``, the original and the design side by
-    side on the same axes limits (counterweights as squares on the design)."""
+    side on the same axes limits (counterweights as squares on the design). ``envelopes`` (per
+    link, default: each link's own) are drawn on every panel; ``needed`` (per link: the grown
+    envelopes a goal would need) on one more panel of the original."""
     from matplotlib.figure import Figure
 
-    panels = [(robot, BEFORE, "original", ())]
+    panels = [(robot, BEFORE, "original", (), None)]
     if design is not None:
-        panels.append((design, AFTER, "design", counterweights))
+        panels.append((design, AFTER, "design", counterweights, None))
+    if needed is not None:
+        panels.append((robot, BEFORE, "envelopes the goal needs", (), needed))
     figure = Figure(figsize=(size * len(panels), size))
     axes = [figure.add_subplot(1, len(panels), i + 1, projection="3d") for i in range(len(panels))]
     points = []
-    for ax, (arm, colour, label, cws) in zip(axes, panels, strict=True):
-        points.append(_draw_arm(ax, arm, colour, label, cws))
-        if design is not None:
+    for ax, (arm, colour, label, cws, grown) in zip(axes, panels, strict=True):
+        points.append(_draw_arm(ax, arm, colour, label, cws, envelopes, grown))
+        if len(panels) > 1:
             ax.set_title(label, fontsize=10)
     every = np.vstack(points)
     low, high = every.min(axis=0), every.max(axis=0)

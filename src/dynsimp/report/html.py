@@ -223,11 +223,19 @@ def model_html(robot: Robot, drawing: bool = True) -> str:
         f"total mass {sum(lk.inertial.mass for lk in robot.links):.6g} kg.</p>"
     )
     if drawing:
+        from ..model import ModelError
+
+        try:
+            envelopes, unread = figures.drawn_envelopes(robot), ""
+        except ModelError as exc:  # the page is still worth having without them
+            envelopes, unread = None, f" (the collision geometry could not be read: {_e(exc)})"
+        given = sum(e is not None for e in envelopes or ())
         out.append(
-            f"<figure>{figures.arm_svg(robot)}<figcaption>{_e(robot.name)} at its zero configuration: links "
-            "(thick), joint axes (dashed, numbered), mass centres (dots) and inertia ellipsoids (the uniform "
-            "solid ellipsoid with each link's mass and central inertia); envelopes in green where the model "
-            "gives them.</figcaption></figure>"
+            f"<figure>{figures.arm_svg(robot, envelopes=envelopes)}<figcaption>{_e(robot.name)} at its zero "
+            "configuration: links (thick), joint axes (dashed, numbered), mass centres (dots) and inertia "
+            "ellipsoids (the uniform solid ellipsoid with each link's mass and central inertia); envelopes "
+            f"in green where the model gives them ({given} of {robot.dof} links: URDF collision geometry, a "
+            f"mesh as its bounding ellipsoid, or the model file's envelope entry){unread}.</figcaption></figure>"
         )
     return "".join(out)
 
@@ -476,29 +484,114 @@ def price_html(result) -> str:
     return "".join(out)
 
 
+def _verdict_html(result) -> str:
+    """The goal, the verdict and what backs it."""
+    goal = f"Goal <b>{_e(result.goal.label)}</b>, freedom <b>{_e(result.freedom)}</b>"
+    if result.payload is not None:
+        where = ", ".join(f"{v:g}" for v in result.payload.position)
+        goal += f", payload <b>0 to {result.payload.mass:g} kg</b> at ({where}) m in the last link's frame"
+    if result.feasible:
+        return f'<p>{goal}: <span class="ok">feasible, verified</span></p>'
+    out = [f'<p>{goal}: <span class="bad">infeasible</span>: {_e(result.reason)}</p>']
+    if result.certificate:
+        out.append(f'<p class="verdict">What backs the verdict: {_e(result.certificate)}.</p>')
+    return "".join(out)
+
+
+def envelopes_html(result) -> str:
+    """The envelopes the design was kept in (:meth:`~dynsimp.synthesis.SimplifyResult.envelope_rows`),
+    and, when the goal needs mass outside them, how much each must grow (``envelope_growth``)."""
+    from ..envelope import envelope_from_spec
+
+    rows = result.envelope_rows()
+    if rows is None:
+        return '<p class="note">Envelopes: off (--no-envelope): the design\'s mass may go anywhere.</p>'
+    out = []
+    if rows:
+        out.append("<h3>Envelopes: where each link's mass may be (link frames)</h3>")
+        table = []
+        for row in rows:
+            design = f"{row['scale_design']:.3g}" if "scale_design" in row else "–"
+            table.append([f"{row['link']} {_e(row['name'])}", _e(row["source"]),
+                          _e(envelope_from_spec(row["envelope"]).describe()),
+                          "exact" if row["exact"] else "necessary", f"{row['scale_original']:.3g}", design])
+        out.append(_table(["link", "from", "shape", "constraints", "original", "design"], table, text_columns=4))
+        out.append('<p class="note">original, design: the smallest scale of the envelope about its centre that '
+                   "admits the link's body, from tr(J Q) of its pseudo-inertia J and each constraint quadric Q "
+                   "(≤ 1: inside). Exact: every body meeting the constraints fits (ellipsoids); necessary: a box "
+                   "or cylinder by its bounding ellipsoid and slabs.</p>")
+    growth = result.envelope_growth
+    if growth:
+        out.append('<h3 id="envelope-growth">The goal needs mass outside the envelopes</h3>')
+        table = [[f"{row['link']} {_e(row['name'])}", _e(envelope_from_spec(row["envelope"]).describe()),
+                  _e(envelope_from_spec(row["envelope_needed"]).describe()), f"<b>{row['scale']:.3g}×</b>"]
+                 for row in growth["links"]]
+        out.append(_table(["link", "envelope", "envelope needed", "scale"], table, text_columns=3))
+        smallest = ("the smallest growth there is (freedom redistribute: the masses are fixed)" if growth["minimal"]
+                    else f"the growth the design found needs (freedom {_e(result.freedom)}: not necessarily the "
+                    "smallest)")
+        out.append(f'<p class="bad">No design keeps every link\'s mass inside its envelope. The convex program '
+                   "with the envelopes allowed to grow about their centres finds a design with them grown as in "
+                   f"the table (at most {growth['scale']:.3g}×): {smallest}.</p>"
+                   '<p class="note">To accept a bigger envelope: --envelope LINK:SHAPE:SIZES (or the model '
+                   "file's envelope entry), --envelope-margin M, or --no-envelope.</p>")
+    return "".join(out)
+
+
+def payload_html(result) -> str:
+    """The design verified at payload masses 0, half and all of the payload."""
+    if result.payload is None or not result.payload_checks:
+        return ""
+    rows = [[f"{c['mass']:g}", '<span class="ok">meets</span>' if c["meets"] else '<span class="bad">misses</span>',
+             f"{c['max_gim_spread']:.3g}", f"{c['max_offdiagonal']:.3g}", f"{c['max_gravity']:.3g}"]
+            for c in result.payload_checks]
+    head = ["payload [kg]", "the goal", "max spread of a GIM element", "max |off-diagonal GIM element|",
+            "max |gravity torque|"]
+    return ('<h3 id="payload">With the payload</h3>' + _table(head, rows, text_columns=2)
+            + f'<p class="note">The design with a point mass of each of these masses at the payload\'s position, '
+            f"verified with the engine at {result.verification.configurations} random states.</p>")
+
+
+def _needed_envelopes(result) -> tuple | None:
+    """Per link, the grown envelope the goal needs (``None`` where it needs none), from
+    ``envelope_growth``; ``None`` when the goal needs no growth."""
+    from ..envelope import envelope_from_spec
+
+    growth = result.envelope_growth
+    if not growth or not growth["links"]:
+        return None
+    needed = [None] * result.original.dof
+    for row in growth["links"]:
+        needed[row["link"] - 1] = envelope_from_spec(row["envelope_needed"])
+    return tuple(needed)
+
+
 def result_html(result, sweeps: bool = True, samples: tuple | None = None, analysis=None) -> str:
-    """A :class:`~dynsimp.synthesis.SimplifyResult` as HTML: conditions, changes, drawings,
-    verification, price, and (``sweeps``) the sweeps before/after."""
+    """A :class:`~dynsimp.synthesis.SimplifyResult` as HTML: the verdict and what backs it,
+    conditions, changes, envelopes (and the growth a goal needs), drawings, verification, payload
+    checks, price, and (``sweeps``) the sweeps before/after. A structural verdict (the
+    kinematics, the kept data or the payload rule the goal out) lists no conditions: they are not
+    computed, as in ``simplify --json`` where they are null."""
     from ..analysis.tolerance import RELATIVE_TOLERANCE
 
     robot = result.original
     names = _parameter_names(robot)
-    goal = " + ".join(result.goal.names)
-    if result.feasible:
-        status = '<span class="ok">feasible, verified</span>'
-    else:
-        status = f'<span class="bad">infeasible</span>: {_e(result.reason)}'
-    out = [f"<p>Goal <b>{_e(goal)}</b>, freedom <b>{_e(result.freedom)}</b>: {status}</p>"]
-    if result.conditions:
-        out.append(f"<h3>Conditions on the inertial parameters ({len(result.conditions)} independent)</h3>")
+    out = [_verdict_html(result)]
+    conditions = None if result.structural else result.conditions
+    if conditions:
+        out.append(f"<h3>Conditions on the inertial parameters ({len(conditions)} independent)</h3>")
         out += [f'<div class="formula condition">{_condition_mathml(c["equation"], names)}</div>'
-                for c in result.conditions]
+                for c in conditions]
         out.append('<p class="note">Parameters of link k: mass m<sub>k</sub>, mass centre c<sub>k</sub> and central '
                    "inertia I<sub>k</sub> in its link frame; the equations are exact in the model's numbers.</p>")
-    if result.alternatives:
+    elif result.structural:
+        out.append('<p class="note">No conditions on the inertial parameters are listed: no inertial data can meet '
+                   "them (the verdict above), so they are not computed.</p>")
+    alternatives = None if result.structural else result.alternatives
+    if alternatives:
         out.append("<h3>Kinematic alternatives</h3><p>Each of these options (all its equations) would also remove "
                    "a dependence:</p><ol>")
-        for option in result.alternatives:
+        for option in alternatives:
             eqs = " and ".join(_condition_mathml(c["equation"], names).replace(' display="block"', "") for c in option)
             out.append(f"<li>{eqs}</li>")
         out.append("</ol>")
@@ -517,10 +610,17 @@ def result_html(result, sweeps: bool = True, samples: tuple | None = None, analy
         rows = [[str(cw.link), f"{cw.mass:.4g}", "(" + ", ".join(f"{v:.4g}" for v in cw.position) + ")"]
                 for cw in result.counterweights]
         out.append(_table(["link", "mass [kg]", "position in the link frame [m]"], rows, text_columns=1))
-    if result.modified is not None:
-        svg = figures.arm_svg(robot, result.modified, result.counterweights)
-        out.append(f"<figure>{svg}<figcaption>Before and after, at the zero configuration, on the same axes "
-                   "limits: mass centres, inertia ellipsoids and counterweights (squares).</figcaption></figure>")
+    out.append(envelopes_html(result))
+    needed = _needed_envelopes(result)
+    if result.modified is not None or needed is not None:
+        envelopes = result.envelopes or (None,) * robot.dof
+        svg = figures.arm_svg(robot, result.modified, result.counterweights, envelopes=envelopes, needed=needed)
+        panels = "Before and after" if result.modified is not None else "The original"
+        grown = (", and on the last panel the grown envelopes the goal needs (red, dashed)" if needed is not None
+                 else "")
+        out.append(f"<figure>{svg}<figcaption>{panels}, at the zero configuration, on the same axes limits: mass "
+                   "centres, inertia ellipsoids, counterweights (squares) and the envelopes a design must keep the "
+                   f"mass in (green){grown}.</figcaption></figure>")
     before, after = result.verification_before, result.verification
     out.append(f"<h3>Verification ({after.configurations} random states, |joint rates| ≤ 1)</h3>")
     figures_rows = [
@@ -530,12 +630,14 @@ def result_html(result, sweeps: bool = True, samples: tuple | None = None, analy
         ("max |gravity torque|", before.max_gravity, after.max_gravity),
         ("min GIM eigenvalue", before.min_gim_eigenvalue, after.min_gim_eigenvalue),
     ]
-    out.append(_table(["figure", "original", "design" if result.modified is not None else "(no design)"],
-                      [[name, f"{b:.3g}", f"{a:.3g}"] for name, b, a in figures_rows]))
+    has_design = result.modified is not None
+    out.append(_table(["figure", "original", "design" if has_design else "design (none)"],
+                      [[name, f"{b:.3g}", f"{a:.3g}" if has_design else "–"] for name, b, a in figures_rows]))
     if result.feasible:
         out.append(f'<p><span class="ok">verified</span>: the goal holds within {RELATIVE_TOLERANCE:g} of the GIM '
                    f"scale ({after.gim_scale:.3g}) and of the arm's weight at reach ({after.gravity_scale:.3g}), "
                    "measured with the engine at every one of these states.</p>")
+    out.append(payload_html(result))
     out.append(price_html(result))
     if sweeps and result.modified is not None and samples is not None:
         from ..analysis import analyze
@@ -683,7 +785,7 @@ def report(
     if result is not None:
         link = ('<p class="note">The ranges and sweeps of the design, on the same axes as the original\'s, are in '
                 '<a href="#variation">How the elements vary</a>.</p>' if design is not None else "")
-        sections.append(("design", f"Simplification: {' + '.join(result.goal.names)}",
+        sections.append(("design", f"Simplification: {result.goal.label}",
                          result_html(result, sweeps=False) + link))
         lap("design section")
     if design is None:
@@ -703,7 +805,7 @@ def report(
     sections.append(("provenance", "How this page was made", provenance))
     nav = "".join(f'<li><a href="#{key}">{_e(title)}</a></li>' for key, title, _ in sections)
     body = "".join(f'<section id="{key}"><h2>{_e(title)}</h2>{content}</section>' for key, title, content in sections)
-    title = f"{robot.name} — dynsimp report" + (f" ({' + '.join(result.goal.names)})" if result else "")
+    title = f"{robot.name} — dynsimp report" + (f" ({result.goal.label})" if result else "")
     page = (
         '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
         '<meta name="viewport" content="width=device-width, initial-scale=1">'

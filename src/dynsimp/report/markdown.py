@@ -39,10 +39,14 @@ def analysis_markdown(analysis) -> str:
 
 def result_markdown(result) -> str:
     """Goal and outcome, conditions, changes and the verification figures before/after."""
-    goal = " + ".join(result.goal.names)
+    goal = result.goal.label
     status = "feasible, verified" if result.feasible else f"infeasible: {result.reason}"
     lines = [f"**{result.original.name}**: goal **{goal}**, freedom {result.freedom} — {status}", ""]
-    if result.conditions:
+    if result.certificate:
+        lines += [f"What backs the verdict: {result.certificate}.", ""]
+    if result.structural:  # no inertial data meet them: not computed (null in simplify --json)
+        lines += ["No conditions on the inertial parameters are listed: no inertial data can meet them.", ""]
+    elif result.conditions:
         lines.append(f"Conditions on the inertial parameters ({len(result.conditions)} independent):")
         lines.append("")
         lines += [f"- ${c['latex']}$" for c in result.conditions]

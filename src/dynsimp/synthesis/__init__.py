@@ -154,7 +154,10 @@ class SimplifyResult:
         return result_markdown(self)
 
     def _repr_latex_(self) -> str:
-        """The conditions as an ``aligned`` block."""
+        """The conditions as an ``aligned`` block (none for a structural verdict: not computed)."""
+        if self.structural:
+            because = self.certificate.replace("$", "")
+            return f"$$\\text{{infeasible ({because}): no inertial data meet the conditions}}$$"
         rows = " \\\\\n".join(c["latex"].replace(" = ", " &= ", 1) for c in self.conditions)
         rows = rows or "\\text{no conditions}"
         return "$$\\begin{aligned}\n" + rows + "\n\\end{aligned}$$"
