@@ -124,7 +124,8 @@ def test_report_renders_offline_in_chromium(browser, pages, which, tmp_path):
             == varying
         if which == "goal":
             assert page.locator("#design").is_visible()
-            assert "verified" in page.locator("#design").inner_text()
+            # within the default envelopes the goal needs link 2's envelope grown: the page says so
+            assert "needs mass outside the envelopes" in page.locator("#design").inner_text()
 
         shot = tmp_path / f"saha3-{which}.png"
         page.screenshot(path=str(shot), full_page=True)
