@@ -715,7 +715,8 @@ def report(
     """Build the self-contained HTML report of an arm (see the module docstring).
 
     ``model`` is a :class:`~dynsimp.model.Robot`, a ``.urdf``/``.yaml`` path or a built-in
-    name; ``goal`` (and ``simplify_options`` such as ``freedom``, ``lock``, ``best_effort``) adds
+    name; ``goal`` (and ``simplify_options``: any keyword of :func:`dynsimp.simplify`, e.g.
+    ``freedom``, ``lock``, ``joints``, ``payload``, ``envelope_overrides``, ``configurations``) adds
     the :func:`dynsimp.simplify` part. With ``out`` the page is written there (an existing file
     only with ``overwrite=True``). ``command`` is printed on the page as what produced it.
     """
