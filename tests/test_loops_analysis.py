@@ -103,7 +103,7 @@ def test_cli_analyze_and_refusals():
     result = runner.invoke(app, ["gim", "fivebar", "--q", "1.0,2.5", "--json"])
     assert result.exit_code == 0
     assert np.allclose(json.loads(result.output)["gim"], dynsimp.gim(models.fivebar(), [1.0, 2.5]))
-    refused = (["info", "fivebar"], ["gim", "fivebar", "--q", "1,0.4"], ["simplify", "fivebar", "--goal", "x"])
+    refused = (["gim", "fivebar", "--q", "1,0.4"], ["simplify", "fivebar", "--goal", "x"])
     for args in refused:
         result = runner.invoke(app, args)
         assert result.exit_code == 2, (args, result.output)

@@ -131,7 +131,10 @@ def info(model: ModelArg, tip: TipOpt = None, as_json: JsonOpt = False) -> None:
     """Print the model: joints, placements (DH or origins), limits and inertial data."""
     from .report.tables import model_dict, model_tables
 
-    robot = load_robot(model, tip)
+    robot = load_robot(model, tip, closed_loop=True)
+    if robot.__class__.__name__ == "ClosedLoopRobot":  # the tree, loops, actuated joints, reference
+        from .loops.info import info_dict as model_dict
+        from .loops.info import info_tables as model_tables
     if as_json:
         print_json(model_dict(robot))
         return
