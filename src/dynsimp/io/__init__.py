@@ -61,6 +61,8 @@ def _warn_inertia_free(robot: Robot, path: Path) -> Robot:
     """Say at load time what forward dynamics will refuse: a joint that never carries inertia."""
     from ..model import ModelWarning, inertia_free_joint
 
+    if not isinstance(robot, Robot):  # a closed-loop arm (a model file with loops): its tree is no chain
+        return robot
     joint = inertia_free_joint(robot)
     if joint is not None:
         message = "can never carry inertia about its axis (nothing off the axis beyond it, no armature)"

@@ -49,6 +49,8 @@ LOOP_KEYS = frozenset({"loops", "actuated", "reference"})
 def parse_loop_model(data: dict, *, file: str = "<string>") -> ClosedLoopRobot:
     """A closed-loop arm from a model file's parsed YAML mapping (schema in the module docstring)."""
     reader = modelfile._Reader(file)
+    if isinstance(data, dict) and "urdf" in data:  # the tree comes from a URDF
+        return _parse_urdf_loop_model(reader, data, file)
     allowed = {"name", "convention", "gravity", "base", "base_link", "joints", "description", "source", "dynsimp"}
     reader.mapping(data, "model", allowed | LOOP_KEYS)
     for key in sorted(LOOP_KEYS - data.keys()):
@@ -95,6 +97,38 @@ def parse_loop_model(data: dict, *, file: str = "<string>") -> ClosedLoopRobot:
             base_link=base_link,
         ).check(file)
         loops = tuple(_loop(reader, spec, i) for i, spec in enumerate(_list(reader, data["loops"], "loops")))
+        actuated = tuple(str(a) for a in _list(reader, data["actuated"], "actuated"))
+        reference = _reference(reader, data["reference"], tree)
+        return ClosedLoopRobot(tree.name, tree, loops, actuated, reference)
+    except ModelError as exc:
+        raise exc.located(file) from None
+
+
+def _parse_urdf_loop_model(reader, data: dict, file: str) -> ClosedLoopRobot:
+    """``urdf: arm.urdf`` (relative to the model file) gives the tree; the model file adds the
+    loops, the actuated joints, the reference and optionally ``name`` and ``gravity``."""
+    from .urdf_tree import load_urdf_tree
+
+    allowed = {"name", "urdf", "gravity", "description", "source", "dynsimp"}
+    for key in sorted(set(data) & {"joints", "convention", "base", "base_link"}):
+        reader.fail(f"'{key}' comes from the URDF named by 'urdf'; remove it from the model file", field=key)
+    reader.mapping(data, "model", allowed | LOOP_KEYS)
+    for key in sorted(LOOP_KEYS - data.keys()):
+        reader.fail(f"a closed-loop model needs 'loops', 'actuated' and 'reference'; '{key}' is missing", field=key)
+    if not isinstance(data["urdf"], str) or not data["urdf"].strip():
+        reader.fail(f"expected the path of a URDF file, got {data['urdf']!r}", field="urdf")
+    where = Path(file).parent if file != "<string>" else Path.cwd()
+    path = where / data["urdf"]
+    if not path.is_file():
+        reader.fail(f"no URDF file {str(path)!r} (the path is relative to the model file)", field="urdf")
+    gravity = reader.vector(data.get("gravity", list(DEFAULT_GRAVITY)), "gravity")
+    name = str(data["name"]) if "name" in data else None
+    found = load_urdf_tree(path, gravity=gravity, name=name)  # errors name the URDF file
+    try:
+        tree = found.tree
+        loops = tuple(
+            found.loop_in_tree(_loop(reader, spec, i)) for i, spec in enumerate(_list(reader, data["loops"], "loops"))
+        )
         actuated = tuple(str(a) for a in _list(reader, data["actuated"], "actuated"))
         reference = _reference(reader, data["reference"], tree)
         return ClosedLoopRobot(tree.name, tree, loops, actuated, reference)

@@ -173,6 +173,24 @@ def parse_urdf(text: str | bytes, *, file: str = "<string>", tip: str | None = N
 def _parse(text: str | bytes, *, file: str, tip: str | None) -> Robot:
     if isinstance(text, bytes):
         text = decode_xml(text, file=file)
+    root, tree, problems = _read_document(text, file=file)
+    hint = "; this looks like an unexpanded xacro file, run xacro first" if _has_xacro(root) else ""
+    if not any(j.moves for js in tree.children.values() for j in js):
+        raise ModelError(
+            f"no moving joint (revolute, continuous or prismatic) in the model{hint}", file=file, field="joints"
+        )
+    path = tree.path_to(tip) if tip is not None else tree.single_chain()
+    robot = _build(root.get("name") or (Path(file).stem if file != "<string>" else "") or "robot", tree, path)
+    if problems:
+        _judge(problems, robot, tree, path)
+    source = Source("urdf", text, file, tip)
+    return check_robot(robot.replace(source=source), file)
+
+
+def _read_document(text: str, *, file: str) -> tuple[ET.Element, _Tree, dict[str, ModelError]]:
+    """The root element, the kinematic tree of links and joints, and the links whose own
+    inertial data is not physical (an error or a warning depending on their body, see _judge);
+    shared by the chain reader and the tree reader (:mod:`dynsimp.io.urdf_tree`)."""
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
@@ -204,17 +222,7 @@ def _parse(text: str | bytes, *, file: str, tip: str | None) -> Robot:
     hint = "; this looks like an unexpanded xacro file, run xacro first" if _has_xacro(root) else ""
     if not links:
         raise ModelError(f"no <link> in the model{hint}", file=file, field="links")
-    tree = _Tree(links, joints, file)
-    if not any(j.moves for j in joints):
-        raise ModelError(
-            f"no moving joint (revolute, continuous or prismatic) in the model{hint}", file=file, field="joints"
-        )
-    path = tree.path_to(tip) if tip is not None else tree.single_chain()
-    robot = _build(root.get("name") or (Path(file).stem if file != "<string>" else "") or "robot", tree, path)
-    if problems:
-        _judge(problems, robot, tree, path)
-    source = Source("urdf", text, file, tip)
-    return check_robot(robot.replace(source=source), file)
+    return root, _Tree(links, joints, file), problems
 
 
 def _has_xacro(root: ET.Element) -> bool:
