@@ -66,6 +66,11 @@ def simplify_command(
         for c in result.changes:
             table.add_row(c["link"], c["parameter"], f"{c['from']:.6g}", f"{c['to']:.6g}")
         con.print(table)
+    for c in result.counterweights:
+        where = ", ".join(f"{x:.4g}" for x in c.position)
+        con.print(f"counterweight on {robot.tree.links[c.link - 1].name}: {c.mass:.4g} kg at ({where}) m (its frame)")
+    if result.counterweights:
+        con.print(f"added mass {result.added_mass:.4g} kg (folded into the links' inertial data of the design)")
     v = result.verification
     con.print(
         f"verified over {v['configurations']} assembled states within {v['spread']} of the reference "

@@ -42,9 +42,9 @@ from ..core.regressor import (
     barycentric_parameters,
     gim_regressor,
     gravity_regressor,
-    inertial_from_barycentric,
 )
-from ..model import Inertial, ModelError, Robot
+from ..model import Robot
+from ..synthesis import Counterweight, _counterweights, _inertials, _locks
 from ..synthesis.program import FREEDOMS, solve_design
 from ..synthesis.requirements import Goal, Requirement, _row_space, parameter_scales
 from .analysis import samples
@@ -153,6 +153,12 @@ class LoopSimplifyResult:
     changes: list[dict] = field(default_factory=list)
     verification: dict = field(default_factory=dict)
     verification_before: dict = field(default_factory=dict)
+    counterweights: list[Counterweight] = field(default_factory=list)  # link: 1-based tree index
+
+    @property
+    def added_mass(self) -> float:
+        """Total mass of the counterweights (kg)."""
+        return float(sum(c.mass for c in self.counterweights))
 
     def to_dict(self, output: str | None = None) -> dict[str, Any]:
         return {
@@ -164,6 +170,11 @@ class LoopSimplifyResult:
             "reason": self.reason,
             "conditions": self.conditions,
             "changes": self.changes,
+            "added_mass": self.added_mass,
+            "counterweights": [
+                {"link": self.original.tree.links[c.link - 1].name, "mass": c.mass, "position": list(c.position)}
+                for c in self.counterweights
+            ],
             "verification_before": self.verification_before,
             "verification": self.verification,
             "output": output,
@@ -237,31 +248,36 @@ def varying_transmissions(robot: ClosedLoopRobot) -> list[tuple[str, float]]:
 def simplify_closed_loop(
     robot: ClosedLoopRobot, goal: str | Goal, freedom: str = "redistribute", lock=(), configurations: int = 10_000
 ) -> LoopSimplifyResult:
-    """Make ``M_r`` invariant / decoupled or ``g_r`` balanced by changing inertial data only."""
+    """Make ``M_r`` invariant / decoupled or ``g_r`` balanced by changing inertial data only.
+
+    ``freedom``: ``redistribute`` (masses stay), ``free`` or ``counterweights`` (a rigid body of
+    any realizable shape added to each unlocked tree link, least added mass; realized as point
+    masses, :attr:`LoopSimplifyResult.counterweights`, and folded into the links' data of the
+    design). ``lock``: tree links (name or 1-based tree index) that keep their data, or
+    ``LINK.mass``, ``LINK.com``, ``LINK.inertia`` that keep one part (as for serial arms,
+    :func:`dynsimp.synthesis.simplify`).
+    """
     goal = goal if isinstance(goal, Goal) else Goal.parse(goal)
-    if freedom not in FREEDOMS or freedom == "counterweights":
-        raise ValueError(f"freedom {freedom!r}: closed-loop arms take 'redistribute' or 'free' so far")
-    names = robot.tree.link_names
-    locked = set()
-    for item in lock:
-        if item not in names:
-            raise ModelError(f"no link named {item!r} (links: {', '.join(names)})", field="lock")
-        locked.add(names.index(item))
+    if freedom not in FREEDOMS:
+        raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
+    serial = stand_in(robot)
+    locked, partial = _locks(serial, [item for entry in lock for item in str(entry).split(",") if item])
     reqs = reduced_requirements(robot, goal)
     conditions = {r.label: condition_equations(robot, r) for r in reqs if len(r.rows)}
     before = verify_closed_loop(robot, configurations)
-    serial = stand_in(robot)
     if meets(before, goal):
         return LoopSimplifyResult(goal, freedom, True, "", conditions, robot, robot, [], before, before)
-    design = solve_design(serial, reqs, freedom, frozenset(locked))
+    design = solve_design(serial, reqs, freedom, locked, partial=partial)
     reason, modified, changes, after = "", None, [], before
+    counterweights: list = []
     if design.phi is not None and design.feasible:
-        inertials = _inertials(robot, design.phi, locked, freedom)
+        inertials = _inertials(serial, design.phi, locked, freedom, partial)
         modified = ClosedLoopRobot(
             robot.name, robot.tree.with_inertials(inertials), robot.loops, robot.actuated, robot.reference, robot.source
         )
         after = verify_closed_loop(modified, configurations)
         changes = _changes(robot, modified)
+        counterweights = _counterweights(design.added) if design.added is not None else []
     feasible = modified is not None and meets(after, goal)
     if not feasible:
         varying = varying_transmissions(robot)
@@ -276,20 +292,9 @@ def simplify_closed_loop(
             )
         else:
             reason = "no physically realizable mass distribution meets these equations (the program is infeasible)"
-    return LoopSimplifyResult(goal, freedom, feasible, reason, conditions, robot, modified, changes, after, before)
-
-
-def _inertials(robot: ClosedLoopRobot, phi: np.ndarray, locked: set[int], freedom: str) -> list[Inertial]:
-    out = []
-    for k, (link, p) in enumerate(zip(robot.tree.links, phi, strict=True)):
-        original = link.inertial
-        if k in locked or (original.mass == 0.0 and freedom != "free"):
-            out.append(original)
-            continue
-        new = inertial_from_barycentric(p)
-        mass = original.mass if freedom == "redistribute" else new.mass
-        out.append(Inertial(mass, new.com, new.inertia))
-    return out
+    return LoopSimplifyResult(
+        goal, freedom, feasible, reason, conditions, robot, modified, changes, after, before, counterweights
+    )
 
 
 def _changes(original: ClosedLoopRobot, modified: ClosedLoopRobot) -> list[dict]:

@@ -1,0 +1,89 @@
+"""Closed-loop simplify with --freedom counterweights and partial locks (LINK.mass/.com/.inertia).
+
+References: Pinocchio 4's reduced GIM of each design (tests/pin_loops.py), the five-bar's hand
+derived coupling ``i_21 = (m_c l2 c_c - m_f l1 c_f) cos(q1 - q2)`` (test_loops_analysis.py), and
+the counterweights' point masses summed here into barycentric parameters by hand (mass, first
+moment ``m p``, inertia about the link origin ``m (|p|^2 1 - p p^T)``).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from typer.testing import CliRunner
+
+from dynsimp import models
+from dynsimp.cli import app
+from dynsimp.loops.synthesis import simplify_closed_loop
+from pin_loops import PinLoops
+
+
+def first_moment_and_origin_inertia(inertial) -> tuple[float, np.ndarray, np.ndarray]:
+    m, c = inertial.mass, np.asarray(inertial.com, dtype=float)
+    return m, m * c, inertial.tensor + m * (c @ c * np.eye(3) - np.outer(c, c))
+
+
+def assert_decoupled_by_pinocchio(arm) -> None:
+    ref = PinLoops(arm)
+    Qa = arm.reference_actuated + np.random.default_rng(7).uniform(-0.5, 0.5, (6, arm.dof))
+    gims = np.array([ref.reduced_gim(q) for q in arm.assemble(Qa)])
+    assert np.abs(gims[:, 1, 0]).max() < 1e-10 * np.abs(gims).max()
+    joints = {j.name: j for j in arm.tree.joints}
+    l1, l2 = joints["elbow"].origin.xyz[0], joints["knee"].origin.xyz[0]
+    link = {lk.name: lk.inertial for lk in arm.tree.links}
+    coupling = link["coupler"].mass * l2 * link["coupler"].com[0] - link["forearm"].mass * l1 * link["forearm"].com[0]
+    assert abs(coupling) < 1e-9
+
+
+def test_fivebar_counterweights_add_point_masses_only():
+    arm = models.fivebar()
+    result = simplify_closed_loop(arm, "decoupled", freedom="counterweights", configurations=1000)
+    assert result.feasible, result.reason
+    assert result.counterweights and result.added_mass > 0
+    assert_decoupled_by_pinocchio(result.modified)
+    # each link's design = its original body + the point masses on it, summed here by hand
+    for k, (old, new) in enumerate(zip(arm.tree.links, result.modified.tree.links, strict=True), start=1):
+        m0, h0, I0 = first_moment_and_origin_inertia(old.inertial)
+        m1, h1, I1 = first_moment_and_origin_inertia(new.inertial)
+        points = [(c.mass, np.asarray(c.position)) for c in result.counterweights if c.link == k]
+        dm = sum(m for m, _ in points)
+        dh = sum((m * p for m, p in points), np.zeros(3))
+        dI = sum((m * (p @ p * np.eye(3) - np.outer(p, p)) for m, p in points), np.zeros((3, 3)))
+        assert abs(m1 - m0 - dm) < 1e-8 and np.abs(h1 - h0 - dh).max() < 1e-8 and np.abs(I1 - I0 - dI).max() < 1e-8
+        assert all(m > 0 for m, _ in points)
+    original_mass = sum(lk.inertial.mass for lk in arm.tree.links)
+    assert abs(result.added_mass - sum(lk.inertial.mass for lk in result.modified.tree.links) + original_mass) < 1e-8
+    data = result.to_dict()
+    assert data["added_mass"] == result.added_mass
+    assert {c["link"] for c in data["counterweights"]} <= set(arm.tree.link_names)
+
+
+def test_fivebar_partial_locks_keep_their_part():
+    arm = models.fivebar()
+    old = {lk.name: lk.inertial for lk in arm.tree.links}
+    lock = ["forearm.mass,coupler.com"]  # comma-separated, as on the command line
+    result = simplify_closed_loop(arm, "decoupled", freedom="free", lock=lock, configurations=1000)
+    assert result.feasible, result.reason
+    new = {lk.name: lk.inertial for lk in result.modified.tree.links}
+    assert new["forearm"].mass == old["forearm"].mass and new["coupler"].com == old["coupler"].com
+    assert_decoupled_by_pinocchio(result.modified)
+    result = simplify_closed_loop(arm, "decoupled", lock=["coupler.inertia", "crank"], configurations=1000)
+    new = {lk.name: lk.inertial for lk in result.modified.tree.links}
+    assert new["coupler"] == old["coupler"] and new["crank"] == old["crank"]
+    assert_decoupled_by_pinocchio(result.modified)
+    # locking every body the condition involves leaves nothing to change: infeasible, with a reason
+    stuck = simplify_closed_loop(arm, "decoupled", lock=["forearm.com", "coupler.com"], configurations=500)
+    assert not stuck.feasible and stuck.modified is None and stuck.reason
+
+
+def test_cli_counterweights_and_bad_lock(tmp_path):
+    runner = CliRunner()
+    out = tmp_path / "design.yaml"
+    args = ["simplify", "fivebar", "--goal", "decoupled", "--freedom", "counterweights", "--out", str(out), "--json"]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output)
+    assert data["feasible"] and data["added_mass"] > 0 and out.exists()
+    bad = runner.invoke(app, ["simplify", "fivebar", "--goal", "decoupled", "--lock", "elbow.mass"])
+    assert bad.exit_code == 2 and "cannot lock 'elbow.mass'" in bad.output
