@@ -87,3 +87,28 @@ def test_cli_counterweights_and_bad_lock(tmp_path):
     assert data["feasible"] and data["added_mass"] > 0 and out.exists()
     bad = runner.invoke(app, ["simplify", "fivebar", "--goal", "decoupled", "--lock", "elbow.mass"])
     assert bad.exit_code == 2 and "cannot lock 'elbow.mass'" in bad.output
+
+
+def test_price_of_a_closed_loop_design_against_pinocchio():
+    from dynsimp.loops.analysis import samples
+
+    arm = models.fivebar()
+    result = simplify_closed_loop(arm, "decoupled", freedom="counterweights", configurations=200)
+    price = result.price
+    assert price is not None and abs(price.added_mass - result.added_mass) < 1e-12
+    Qa, _ = samples(arm, 200, seed=1)  # the verified states the price ranges over
+    for design, reflected in ((arm, price.reflected_inertia[0]), (result.modified, price.reflected_inertia[1])):
+        ref = PinLoops(design)
+        diagonal = np.array([np.diag(ref.reduced_gim(q)) for q in design.assemble(Qa)])
+        assert np.allclose(reflected, np.column_stack([diagonal.min(axis=0), diagonal.max(axis=0)]), rtol=1e-8)
+    # the reference-motion torques drive Pinocchio's constrained dynamics along the motion
+    motion = price.motion
+    for design, torques in ((arm, price.torques[0]), (result.modified, price.torques[1])):
+        ref = PinLoops(design)
+        for k in (40, 130, 250, 330):
+            q = design.assemble(motion.q[k])
+            tau = np.zeros(design.tree.dof)
+            tau[design.active_index] = torques[k]
+            qdd = ref.accelerations(q, design.velocity_map(q) @ motion.qd[k], tau)[design.active_index]
+            assert np.abs(qdd - motion.qdd[k]).max() <= 1e-5 * max(1.0, np.abs(motion.qdd[k]).max())
+    assert result.to_dict()["price"]["reference_motion"]["peak_torque"]["after"] is not None

@@ -78,6 +78,18 @@ def simplify_command(
         f"max off-diagonal {v['max_offdiagonal']:.3g}, max Coriolis {v['max_coriolis']:.3g}, "
         f"max gravity torque {v['max_gravity']:.3g}"
     )
+    if result.price is not None and result.price.reflected_inertia[1] is not None:
+        price = result.price
+        title = f"price (reflected inertia of M_r over the verified states; {price.duration:g} s reference sweep)"
+        table = Table(title=title)
+        for name in ("joint", "i_jj before", "i_jj after", "peak torque before", "peak torque after"):
+            table.add_column(name, justify="left" if name == "joint" else "right")
+        for j, name in enumerate(robot.actuated):
+            ranges = [price.reflected_inertia[s][j] for s in (0, 1)]
+            ranges = [f"{lo:.4g}" if abs(hi - lo) <= 1e-9 * abs(hi) else f"{lo:.4g}..{hi:.4g}" for lo, hi in ranges]
+            table.add_row(name, *ranges, *(f"{price.peak_torque[s][j]:.4g}" for s in (0, 1)))
+        con.print(table)
+        con.print(f"total mass {price.total_mass[0]:.4g} kg -> {price.total_mass[1]:.4g} kg")
     if written:
         con.print(f"design written to {written}")
     return 0

@@ -45,9 +45,11 @@ from ..core.regressor import (
 )
 from ..model import Robot
 from ..synthesis import Counterweight, _counterweights, _inertials, _locks
+from ..synthesis.price import Price
 from ..synthesis.program import FREEDOMS, solve_design
 from ..synthesis.requirements import Goal, Requirement, _row_space, parameter_scales
 from .analysis import samples
+from .price import closed_loop_price
 from .reduced import State
 from .robot import ClosedLoopRobot
 
@@ -154,6 +156,7 @@ class LoopSimplifyResult:
     verification: dict = field(default_factory=dict)
     verification_before: dict = field(default_factory=dict)
     counterweights: list[Counterweight] = field(default_factory=list)  # link: 1-based tree index
+    price: Price | None = None  # dynsimp.loops.price: before / after
 
     @property
     def added_mass(self) -> float:
@@ -175,6 +178,7 @@ class LoopSimplifyResult:
                 {"link": self.original.tree.links[c.link - 1].name, "mass": c.mass, "position": list(c.position)}
                 for c in self.counterweights
             ],
+            "price": None if self.price is None else self.price.to_dict(),
             "verification_before": self.verification_before,
             "verification": self.verification,
             "output": output,
@@ -266,7 +270,8 @@ def simplify_closed_loop(
     conditions = {r.label: condition_equations(robot, r) for r in reqs if len(r.rows)}
     before = verify_closed_loop(robot, configurations)
     if meets(before, goal):
-        return LoopSimplifyResult(goal, freedom, True, "", conditions, robot, robot, [], before, before)
+        price = closed_loop_price(robot, robot, 0.0, configurations)
+        return LoopSimplifyResult(goal, freedom, True, "", conditions, robot, robot, [], before, before, [], price)
     design = solve_design(serial, reqs, freedom, locked, partial=partial)
     reason, modified, changes, after = "", None, [], before
     counterweights: list = []
@@ -292,8 +297,10 @@ def simplify_closed_loop(
             )
         else:
             reason = "no physically realizable mass distribution meets these equations (the program is infeasible)"
+    added = float(sum(c.mass for c in counterweights))
+    price = closed_loop_price(robot, modified, added, configurations)
     return LoopSimplifyResult(
-        goal, freedom, feasible, reason, conditions, robot, modified, changes, after, before, counterweights
+        goal, freedom, feasible, reason, conditions, robot, modified, changes, after, before, counterweights, price
     )
 
 

@@ -82,7 +82,21 @@ def reference_motion(
         raise ValueError("reference motion: need duration > 0, 0 < fraction <= 1 and at least 3 samples")
     ranges = joint_ranges(robot)
     centre, half_span = ranges.mean(axis=1), fraction * (ranges[:, 1] - ranges[:, 0]) / 2
-    start, stroke = centre - half_span, 2 * half_span
+    return sweep_motion(centre - half_span, 2 * half_span, duration, samples)
+
+
+def sweep_motion(
+    start, stroke, duration: float = REFERENCE_DURATION, samples: int = REFERENCE_SAMPLES
+) -> ReferenceMotion:
+    """From ``start`` by ``stroke`` (per coordinate) and back in ``duration`` seconds, each half a
+    minimum-jerk profile (the motion of :func:`reference_motion`; closed-loop arms sweep their
+    actuated coordinates around the reference with it).
+
+    Example:
+        >>> sweep_motion(np.array([0.0]), np.array([1.0]), samples=3).q.ravel().tolist()
+        [0.0, 1.0, 0.0]
+    """
+    start, stroke = np.asarray(start, dtype=float), np.asarray(stroke, dtype=float)
     t = np.linspace(0.0, duration, samples)
     half = duration / 2
     outward = t <= half
