@@ -101,8 +101,15 @@ def save(robot: Robot, path: str | Path, *, overwrite: bool = False) -> None:
 
 def _is_mjcf(path: Path) -> bool:
     """Whether an ``.xml`` file is MJCF (root element ``<mujoco>``) rather than URDF."""
-    try:
-        head = path.read_text(errors="replace")[:4096]
+    from .strict import decode_xml
+
+    try:  # the first 4 KiB only, decoded as the file declares (a UTF-16 MJCF is MJCF too)
+        with open(path, "rb") as handle:
+            data = handle.read(4096)
     except OSError:
         return False
+    try:
+        head = decode_xml(data, file=str(path))
+    except ModelError:  # cut inside a character, or an undecodable head: the reader will say
+        head = data.decode("utf-8", errors="replace")
     return "<mujoco" in head and "<robot" not in head

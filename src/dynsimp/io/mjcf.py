@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import Inertial, Joint, Limits, Link, ModelError, Origin, Robot, Source, check_robot
+from .strict import decode_xml, read_bytes, strict_number
 
 FIVEBAR_EXAMPLE = """
 <mujoco model="fivebar_mjcf">
@@ -75,10 +76,8 @@ def _mujoco():
 def load_mjcf(path: str | Path):
     """Read an MJCF file (schema in the module docstring)."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ModelError(f"cannot read: {exc.strerror}", file=str(path)) from None
+    # bounded read, decoded as the file declares (byte-order mark or XML declaration), one-line errors
+    text = decode_xml(read_bytes(path), file=str(path))
     return parse_mjcf(text, file=str(path), directory=path.parent)
 
 
@@ -105,7 +104,7 @@ def parse_mjcf(text: str, *, file: str = "<string>", directory: Path | None = No
     try:
         model = _compile_in(mujoco, text, directory) if directory is not None else mujoco.MjModel.from_xml_string(text)
     except ValueError as exc:
-        fail(f"MuJoCo cannot compile it: {str(exc).strip()}")
+        fail(f"MuJoCo cannot compile it: {'; '.join(line.strip() for line in str(exc).splitlines() if line.strip())}")
     name = lambda kind, i: mujoco.mj_id2name(model, kind, i) or f"{kind.name[6:].lower()}{i}"  # noqa: E731
     OBJ = mujoco.mjtObj
     for what, count in (("tendon", model.ntendon), ("flex", model.nflex)):
@@ -282,6 +281,18 @@ def _merged_inertial(mujoco, model, parts) -> Inertial:
     return Inertial.from_tensor(mass, com, 0.5 * (central + central.T))
 
 
+def _anchor_offset(anchor: ET.Element, file: str, joint: str) -> np.ndarray:
+    """A joint's ``pos`` in its body, read strictly (finite decimal numbers only)."""
+    text = anchor.get("pos") or "0 0 0"
+    try:
+        values = [strict_number(v) for v in text.split()]
+    except ValueError as exc:
+        raise ModelError(f"{text!r} is not 3 numbers ({exc})", file=file, joint=joint, field="pos") from None
+    if len(values) != 3:
+        raise ModelError(f"expected 3 numbers, got {text!r}", file=file, joint=joint, field="pos")
+    return np.array(values)
+
+
 def save_mjcf(robot, path: str | Path) -> None:
     """Write a design into the MJCF document it was read from, replacing only the ``<inertial>``
     of links whose data changed (welded bodies merged into a link keep theirs only if unchanged)."""
@@ -301,7 +312,7 @@ def save_mjcf(robot, path: str | Path) -> None:
         if body is None:
             raise ValueError(f"{path}: body {link.name} not found in the source document")
         anchor = next((j for j in body.findall("joint") if j.get("name") == joint.name), None)
-        offset = np.array([float(v) for v in (anchor.get("pos") or "0 0 0").split()]) if anchor is not None else 0.0
+        offset = _anchor_offset(anchor, source.file, joint.name) if anchor is not None else 0.0
         for old_inertial in body.findall("inertial"):
             body.remove(old_inertial)
         i = link.inertial
