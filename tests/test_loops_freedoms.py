@@ -52,6 +52,13 @@ def test_fivebar_counterweights_add_point_masses_only():
         dI = sum((m * (p @ p * np.eye(3) - np.outer(p, p)) for m, p in points), np.zeros((3, 3)))
         assert abs(m1 - m0 - dm) < 1e-8 and np.abs(h1 - h0 - dh).max() < 1e-8 and np.abs(I1 - I0 - dI).max() < 1e-8
         assert all(m > 0 for m, _ in points)
+    # least added mass by hand: decoupling needs (m_f c_f + mu p) l1 = m_c c_c l2 with the forearm's
+    # counterweight mu at distance |p| <= L behind the elbow (the program's bound: one reach, the
+    # extent of joint points and mass centres at the reference: x from the knee at 0.2 cos 150deg
+    # to the forearm's mass centre at 0.5 cos 60deg + 0.2 cos 30deg, L = 0.25 + 0.4 cos 30deg)
+    reach = 0.25 + 0.4 * np.cos(np.radians(30))
+    needed = 1.6 * 0.2 - 1.0 * 0.25 * 0.2 / 0.5  # m_f c_f - m_c c_c l2 / l1 (examples/fivebar.yaml)
+    assert abs(result.added_mass - needed / reach) < 1e-6 * result.added_mass
     original_mass = sum(lk.inertial.mass for lk in arm.tree.links)
     assert abs(result.added_mass - sum(lk.inertial.mass for lk in result.modified.tree.links) + original_mass) < 1e-8
     data = result.to_dict()
@@ -112,3 +119,15 @@ def test_price_of_a_closed_loop_design_against_pinocchio():
             qdd = ref.accelerations(q, design.velocity_map(q) @ motion.qd[k], tau)[design.active_index]
             assert np.abs(qdd - motion.qdd[k]).max() <= 1e-5 * max(1.0, np.abs(motion.qdd[k]).max())
     assert result.to_dict()["price"]["reference_motion"]["peak_torque"]["after"] is not None
+
+
+def test_cli_refuses_options_closed_loops_do_not_take_and_bounds_added_mass():
+    runner = CliRunner()
+    for extra in (["--payload", "1"], ["--joints", "1-2"], ["--objective", "inertia"], ["--best-effort"]):
+        result = runner.invoke(app, ["simplify", "fivebar", "--goal", "decoupled", *extra])
+        assert result.exit_code == 2 and "not supported for closed-loop arms" in result.output, (extra, result.output)
+    # the least added mass is about 0.369 kg (test above): a bound below it is infeasible, above it is not
+    base = ["simplify", "fivebar", "--goal", "decoupled", "--freedom", "counterweights", "--json"]
+    tight = json.loads(runner.invoke(app, [*base, "--max-added-mass", "0.3"]).output)
+    loose = json.loads(runner.invoke(app, [*base, "--max-added-mass", "0.5"]).output)
+    assert not tight["feasible"] and loose["feasible"] and loose["added_mass"] <= 0.5

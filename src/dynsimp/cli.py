@@ -264,9 +264,23 @@ def simplify(
     out = checked_out(out, force)
     robot = load_robot(model, tip, closed_loop=True)
     if robot.__class__.__name__ == "ClosedLoopRobot":  # dynsimp.loops has its own simplify
-        from .loops.cli import simplify_command
+        from .loops.cli import refuse_unsupported, simplify_command
 
-        raise typer.Exit(simplify_command(robot, goal, freedom, lock or [], out, force, as_json))
+        refuse_unsupported(
+            best_effort=best_effort,
+            envelope_margin=envelope_margin != 0.0,
+            envelope=bool(envelope),
+            joints=joints is not None,
+            elements=elements is not None,
+            payload=payload is not None,
+            objective_inertia=objective == "inertia",
+        )
+        raise typer.Exit(
+            simplify_command(
+                robot, goal, freedom, lock or [], out, force, as_json,
+                objective=objective, max_added_mass=max_added_mass,
+            )
+        )
     figure = price_figure_path(out) if out is not None else None
     if figure is not None and Path(figure).exists() and not force:
         fail(f"{figure} exists; add --force to overwrite it")

@@ -17,6 +17,34 @@ from pathlib import Path
 
 from .robot import ClosedLoopRobot
 
+#: Options of ``dynsimp simplify`` that closed-loop arms do not take yet, as the user wrote them.
+UNSUPPORTED = {
+    "best_effort": "--best-effort",
+    "envelope_margin": "--envelope-margin",
+    "envelope": "--envelope",
+    "joints": "--joints",
+    "elements": "--elements",
+    "payload": "--payload",
+    "objective_inertia": "--objective inertia",
+}
+
+
+def refuse_unsupported(**given: bool) -> None:
+    """Refuse (``ValueError``, exit 2) an option a closed-loop ``simplify`` would otherwise ignore.
+
+    Example:
+        >>> refuse_unsupported(payload=True, joints=False)  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        ValueError: --payload is not supported for closed-loop arms yet (they take --goal, --freedom, ...)
+    """
+    used = [UNSUPPORTED[name] for name, value in given.items() if value]
+    if used:
+        raise ValueError(
+            f"{', '.join(used)} {'is' if len(used) == 1 else 'are'} not supported for closed-loop arms yet (they take "
+            "--goal, --freedom, --lock, --objective nearest|mass, --max-added-mass, --out)"
+        )
+
 
 def simplify_command(
     robot: ClosedLoopRobot,
@@ -27,6 +55,8 @@ def simplify_command(
     force: bool,
     as_json: bool,
     configurations: int = 10_000,
+    objective: str | None = None,
+    max_added_mass: float | None = None,
 ) -> int:
     """Run :func:`dynsimp.loops.synthesis.simplify_closed_loop`, print, write ``out``; the exit code."""
     from .synthesis import simplify_closed_loop
@@ -36,7 +66,15 @@ def simplify_command(
         raise ValueError(f"{out}: a closed-loop design is written as {' or '.join(formats)} (the input's format)")
     if out is not None and Path(out).exists() and not force:
         raise FileExistsError(f"{out} exists; add --force to overwrite it")
-    result = simplify_closed_loop(robot, goal, freedom=freedom, lock=lock, configurations=configurations)
+    result = simplify_closed_loop(
+        robot,
+        goal,
+        freedom=freedom,
+        lock=lock,
+        configurations=configurations,
+        objective=objective,
+        max_added_mass=max_added_mass,
+    )
     written = None
     if out is not None and result.feasible and result.modified is not None:
         Path(out).parent.mkdir(parents=True, exist_ok=True)

@@ -61,6 +61,23 @@ def stand_in(robot: ClosedLoopRobot) -> Robot:
     return Robot(t.name, t.joints, t.links, t.convention, t.gravity, t.base, t.base_link)
 
 
+def tree_reach(robot: ClosedLoopRobot) -> float:
+    """The arm's characteristic length (m, at least 1 mm) for the program (its scaling and the
+    counterweights' distance bound): the extent of the joint points and mass centres at the
+    reference, as :func:`dynsimp.synthesis.requirements.reach` measures a serial arm (the
+    stand-in's own kinematics are not the arm's).
+
+    Example:
+        >>> from dynsimp import models
+        >>> round(tree_reach(models.fivebar()), 6)   # 0.25 + 0.4 cos 30deg (x extent at the reference)
+        0.59641
+    """
+    kin = robot.tree.kinematics(np.asarray(robot.reference, dtype=float)[None, :])
+    centres = [kin.point(k, lk.inertial.com)[0] for k, lk in enumerate(robot.tree.links)]
+    points = np.vstack([kin.points[0], *centres])
+    return max(float(np.ptp(points, axis=0).max()), 1e-3)
+
+
 def reduced_regressors(robot: ClosedLoopRobot, Qa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``Y_r (S, n_a, n_a, n_links * 10)`` and ``Yg_r (S, n_a, n_links * 10)``."""
     tree = robot.tree
@@ -250,7 +267,13 @@ def varying_transmissions(robot: ClosedLoopRobot) -> list[tuple[str, float]]:
 
 
 def simplify_closed_loop(
-    robot: ClosedLoopRobot, goal: str | Goal, freedom: str = "redistribute", lock=(), configurations: int = 10_000
+    robot: ClosedLoopRobot,
+    goal: str | Goal,
+    freedom: str = "redistribute",
+    lock=(),
+    configurations: int = 10_000,
+    objective: str | None = None,
+    max_added_mass: float | None = None,
 ) -> LoopSimplifyResult:
     """Make ``M_r`` invariant / decoupled or ``g_r`` balanced by changing inertial data only.
 
@@ -259,11 +282,15 @@ def simplify_closed_loop(
     masses, :attr:`LoopSimplifyResult.counterweights`, and folded into the links' data of the
     design). ``lock``: tree links (name or 1-based tree index) that keep their data, or
     ``LINK.mass``, ``LINK.com``, ``LINK.inertia`` that keep one part (as for serial arms,
-    :func:`dynsimp.synthesis.simplify`).
+    :func:`dynsimp.synthesis.simplify`). ``objective`` (``nearest`` or ``mass``) and
+    ``max_added_mass`` (kg) as for :func:`dynsimp.synthesis.program.solve_design`; ``inertia``
+    is refused (its objective is written for a serial arm's GIM).
     """
     goal = goal if isinstance(goal, Goal) else Goal.parse(goal)
     if freedom not in FREEDOMS:
         raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
+    if objective not in (None, "nearest", "mass"):
+        raise ValueError(f"objective {objective!r}: closed-loop arms take 'nearest' or 'mass' so far")
     serial = stand_in(robot)
     locked, partial = _locks(serial, [item for entry in lock for item in str(entry).split(",") if item])
     reqs = reduced_requirements(robot, goal)
@@ -272,7 +299,16 @@ def simplify_closed_loop(
     if meets(before, goal):
         price = closed_loop_price(robot, robot, 0.0, configurations)
         return LoopSimplifyResult(goal, freedom, True, "", conditions, robot, robot, [], before, before, [], price)
-    design = solve_design(serial, reqs, freedom, locked, partial=partial)
+    design = solve_design(
+        serial,
+        reqs,
+        freedom,
+        locked,
+        partial=partial,
+        objective=objective,
+        max_added_mass=max_added_mass,
+        length=tree_reach(robot),
+    )
     reason, modified, changes, after = "", None, [], before
     counterweights: list = []
     if design.phi is not None and design.feasible:

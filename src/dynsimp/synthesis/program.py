@@ -79,6 +79,7 @@ def solve_design(
     inertia_joints: tuple[int, ...] | None = None,
     envelopes: tuple | None = None,
     growth: bool = False,
+    length: float | None = None,
 ) -> Design:
     """Find the nearest realizable parameters that satisfy every requirement.
 
@@ -125,7 +126,7 @@ def solve_design(
     n = robot.dof
     phi0 = barycentric_parameters(robot)
     scales = parameter_scales(robot)
-    length = reach(robot)
+    length = reach(robot) if length is None else float(length)  # given for a closed-loop arm's stand-in
     x0 = phi0 / scales
     B = np.vstack([r.rows for r in requirements]) if requirements else np.zeros((0, 10 * n))
     B_nat = B * scales.ravel()  # acting on natural-unit parameters x
