@@ -35,6 +35,7 @@ from dynsimp import models
 from dynsimp.cli import app
 from dynsimp.io.modelfile import to_model_text
 from dynsimp.io.urdf import to_urdf
+from dynsimp.loops import ClosedLoopRobot
 from dynsimp.model import check_robot
 from limited import run_limited
 
@@ -122,8 +123,12 @@ def assert_exit_0_valid_or_2_one_line(path: Path) -> None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             robot = dynsimp.load(path)
-        check_robot(robot)
-        M = dynsimp.gim(robot, np.zeros(robot.dof))
+        if isinstance(robot, ClosedLoopRobot):  # `info` prints closed-loop arms too: at their reference
+            robot.tree.check()
+            M = dynsimp.gim(robot, robot.reference_actuated)
+        else:
+            check_robot(robot)
+            M = dynsimp.gim(robot, np.zeros(robot.dof))
         assert np.isfinite(M).all() and np.allclose(M, M.T, rtol=1e-12, atol=1e-12 * max(1.0, abs(M).max()))
         assert np.linalg.eigvalsh(M).min() >= -1e-9 * max(1.0, abs(M).max())
         return
