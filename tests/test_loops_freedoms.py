@@ -92,6 +92,10 @@ def test_cli_counterweights_and_bad_lock(tmp_path):
     assert result.exit_code == 0, result.output
     data = json.loads(result.output)
     assert data["feasible"] and data["added_mass"] > 0 and out.exists()
+    figure = tmp_path / "design-torques.png"
+    assert data["price_figure"] == str(figure) and figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    again = runner.invoke(app, args)  # the design exists: kept without --force
+    assert again.exit_code == 2 and "--force" in again.output
     bad = runner.invoke(app, ["simplify", "fivebar", "--goal", "decoupled", "--lock", "elbow.mass"])
     assert bad.exit_code == 2 and "cannot lock 'elbow.mass'" in bad.output
 

@@ -66,6 +66,11 @@ def simplify_command(
         raise ValueError(f"{out}: a closed-loop design is written as {' or '.join(formats)} (the input's format)")
     if out is not None and Path(out).exists() and not force:
         raise FileExistsError(f"{out} exists; add --force to overwrite it")
+    from ..synthesis.price import plot_reference_torques, price_figure_path
+
+    figure = price_figure_path(out) if out is not None else None  # beside the design, as for serial arms
+    if figure is not None and figure.exists() and not force:
+        raise FileExistsError(f"{figure} exists; add --force to overwrite it")
     result = simplify_closed_loop(
         robot,
         goal,
@@ -80,8 +85,13 @@ def simplify_command(
         Path(out).parent.mkdir(parents=True, exist_ok=True)
         result.save(out, overwrite=force)
         written = str(out)
+        if result.price is not None:
+            title = f"{robot.name}: torques of the reference sweep of the actuated joints, before/after"
+            plot_reference_torques(result.price, figure, title=title)
     if as_json:
-        sys.stdout.write(json.dumps(result.to_dict(output=written), indent=2) + "\n")
+        data = result.to_dict(output=written)
+        data["price_figure"] = str(figure) if written else None
+        sys.stdout.write(json.dumps(data, indent=2) + "\n")
         return 0
     from rich.console import Console
     from rich.table import Table
@@ -129,5 +139,5 @@ def simplify_command(
         con.print(table)
         con.print(f"total mass {price.total_mass[0]:.4g} kg -> {price.total_mass[1]:.4g} kg")
     if written:
-        con.print(f"design written to {written}")
+        con.print(f"design written to {written}; reference-sweep torques plotted in {figure}")
     return 0
