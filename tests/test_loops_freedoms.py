@@ -81,7 +81,10 @@ def test_fivebar_partial_locks_keep_their_part():
     assert_decoupled_by_pinocchio(result.modified)
     # locking every body the condition involves leaves nothing to change: infeasible, with a reason
     stuck = simplify_closed_loop(arm, "decoupled", lock=["forearm.com", "coupler.com"], configurations=500)
-    assert not stuck.feasible and stuck.modified is None and stuck.reason
+    assert not stuck.feasible and stuck.modified is None
+    assert stuck.reason.endswith("with the com of forearm, the com of coupler kept as locked"), stuck.reason
+    whole = simplify_closed_loop(arm, "decoupled", lock="forearm", configurations=500)  # one name, not letters
+    assert whole.feasible and whole.modified.tree.links[1] == arm.tree.links[1]
 
 
 def test_cli_counterweights_and_bad_lock(tmp_path):
@@ -135,3 +138,4 @@ def test_cli_refuses_options_closed_loops_do_not_take_and_bounds_added_mass():
     tight = json.loads(runner.invoke(app, [*base, "--max-added-mass", "0.3"]).output)
     loose = json.loads(runner.invoke(app, [*base, "--max-added-mass", "0.5"]).output)
     assert not tight["feasible"] and loose["feasible"] and loose["added_mass"] <= 0.5
+    assert tight["reason"].endswith("within --max-added-mass 0.3 kg")

@@ -292,6 +292,7 @@ def simplify_closed_loop(
     if objective not in (None, "nearest", "mass"):
         raise ValueError(f"objective {objective!r}: closed-loop arms take 'nearest' or 'mass' so far")
     serial = stand_in(robot)
+    lock = [lock] if isinstance(lock, str) else list(lock)
     locked, partial = _locks(serial, [item for entry in lock for item in str(entry).split(",") if item])
     reqs = reduced_requirements(robot, goal)
     conditions = {r.label: condition_equations(robot, r) for r in reqs if len(r.rows)}
@@ -333,6 +334,12 @@ def simplify_closed_loop(
             )
         else:
             reason = "no physically realizable mass distribution meets these equations (the program is infeasible)"
+            kept = [robot.tree.links[k].name for k in sorted(locked)]
+            kept += [f"the {part} of {robot.tree.links[k].name}" for k, part in partial]
+            if kept and modified is None:
+                reason += f" with {', '.join(kept)} kept as locked"
+            if max_added_mass is not None and modified is None:
+                reason += f" within --max-added-mass {max_added_mass:g} kg"
     added = float(sum(c.mass for c in counterweights))
     price = closed_loop_price(robot, modified, added, configurations)
     return LoopSimplifyResult(
