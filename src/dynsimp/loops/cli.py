@@ -15,6 +15,34 @@ from pathlib import Path
 
 from .robot import ClosedLoopRobot
 
+#: Options of ``dynsimp simplify`` that closed-loop arms do not take yet, as the user wrote them.
+UNSUPPORTED = {
+    "best_effort": "--best-effort",
+    "envelope_margin": "--envelope-margin",
+    "envelope": "--envelope",
+    "joints": "--joints",
+    "elements": "--elements",
+    "payload": "--payload",
+    "objective_inertia": "--objective inertia",
+}
+
+
+def refuse_unsupported(**given: bool) -> None:
+    """Refuse (``ValueError``, exit 2) an option a closed-loop ``simplify`` would otherwise ignore.
+
+    Example:
+        >>> refuse_unsupported(payload=True, joints=False)  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        ValueError: --payload is not supported for closed-loop arms yet (they take --goal, --freedom, ...)
+    """
+    used = [UNSUPPORTED[name] for name, value in given.items() if value]
+    if used:
+        raise ValueError(
+            f"{', '.join(used)} {'is' if len(used) == 1 else 'are'} not supported for closed-loop arms yet (they take "
+            "--goal, --freedom, --lock, --objective nearest|mass, --max-added-mass, --out)"
+        )
+
 
 def simplify_command(
     robot: ClosedLoopRobot,
@@ -25,6 +53,8 @@ def simplify_command(
     force: bool,
     as_json: bool,
     configurations: int = 10_000,
+    objective: str | None = None,
+    max_added_mass: float | None = None,
 ) -> int:
     """Run :func:`dynsimp.loops.synthesis.simplify_closed_loop`, print, write ``out``; the exit code."""
     from .synthesis import simplify_closed_loop
@@ -34,16 +64,34 @@ def simplify_command(
         raise ValueError(f"{out}: a closed-loop design is written as {' or '.join(formats)} (the input's format)")
     if out is not None and Path(out).exists() and not force:
         raise FileExistsError(f"{out} exists; add --force to overwrite it")
-    result = simplify_closed_loop(robot, goal, freedom=freedom, lock=lock, configurations=configurations)
+    from ..synthesis.price import plot_reference_torques, price_figure_path
+
+    figure = price_figure_path(out) if out is not None else None  # beside the design, as for serial arms
+    if figure is not None and figure.exists() and not force:
+        raise FileExistsError(f"{figure} exists; add --force to overwrite it")
+    result = simplify_closed_loop(
+        robot,
+        goal,
+        freedom=freedom,
+        lock=lock,
+        configurations=configurations,
+        objective=objective,
+        max_added_mass=max_added_mass,
+    )
     written = None
     if out is not None and result.feasible and result.modified is not None:
         Path(out).parent.mkdir(parents=True, exist_ok=True)
         result.save(out, overwrite=force)
         written = str(out)
+        if result.price is not None:
+            title = f"{robot.name}: torques of the reference sweep of the actuated joints, before/after"
+            plot_reference_torques(result.price, figure, title=title)
     if as_json:
         from ..cli import print_json  # one standard JSON object (no NaN)
 
-        print_json(result.to_dict(output=written))
+        data = result.to_dict(output=written)
+        data["price_figure"] = str(figure) if written else None
+        print_json(data)
         return 0
     from rich.console import Console
     from rich.table import Table
@@ -66,6 +114,11 @@ def simplify_command(
         for c in result.changes:
             table.add_row(c["link"], c["parameter"], f"{c['from']:.6g}", f"{c['to']:.6g}")
         con.print(table)
+    for c in result.counterweights:
+        where = ", ".join(f"{x:.4g}" for x in c.position)
+        con.print(f"counterweight on {robot.tree.links[c.link - 1].name}: {c.mass:.4g} kg at ({where}) m (its frame)")
+    if result.counterweights:
+        con.print(f"added mass {result.added_mass:.4g} kg (folded into the links' inertial data of the design)")
     v = result.verification
     con.print(
         f"verified over {v['configurations']} assembled states within {v['spread']} of the reference "
@@ -73,6 +126,18 @@ def simplify_command(
         f"max off-diagonal {v['max_offdiagonal']:.3g}, max Coriolis {v['max_coriolis']:.3g}, "
         f"max gravity torque {v['max_gravity']:.3g}"
     )
+    if result.price is not None and result.price.reflected_inertia[1] is not None:
+        price = result.price
+        title = f"price (reflected inertia of M_r over the verified states; {price.duration:g} s reference sweep)"
+        table = Table(title=title)
+        for name in ("joint", "i_jj before", "i_jj after", "peak torque before", "peak torque after"):
+            table.add_column(name, justify="left" if name == "joint" else "right")
+        for j, name in enumerate(robot.actuated):
+            ranges = [price.reflected_inertia[s][j] for s in (0, 1)]
+            ranges = [f"{lo:.4g}" if abs(hi - lo) <= 1e-9 * abs(hi) else f"{lo:.4g}..{hi:.4g}" for lo, hi in ranges]
+            table.add_row(name, *ranges, *(f"{price.peak_torque[s][j]:.4g}" for s in (0, 1)))
+        con.print(table)
+        con.print(f"total mass {price.total_mass[0]:.4g} kg -> {price.total_mass[1]:.4g} kg")
     if written:
-        con.print(f"design written to {written}")
+        con.print(f"design written to {written}; reference-sweep torques plotted in {figure}")
     return 0

@@ -42,12 +42,14 @@ from ..core.regressor import (
     barycentric_parameters,
     gim_regressor,
     gravity_regressor,
-    inertial_from_barycentric,
 )
-from ..model import Inertial, ModelError, Robot
+from ..model import Robot
+from ..synthesis import Counterweight, _counterweights, _inertials, _locks
+from ..synthesis.price import Price
 from ..synthesis.program import FREEDOMS, solve_design
 from ..synthesis.requirements import Goal, Requirement, _row_space, parameter_scales
 from .analysis import samples
+from .price import closed_loop_price
 from .reduced import State
 from .robot import ClosedLoopRobot
 
@@ -57,6 +59,23 @@ def stand_in(robot: ClosedLoopRobot) -> Robot:
     bookkeeping of link parameters (its kinematics are not the arm's)."""
     t = robot.tree
     return Robot(t.name, t.joints, t.links, t.convention, t.gravity, t.base, t.base_link)
+
+
+def tree_reach(robot: ClosedLoopRobot) -> float:
+    """The arm's characteristic length (m, at least 1 mm) for the program (its scaling and the
+    counterweights' distance bound): the extent of the joint points and mass centres at the
+    reference, as :func:`dynsimp.synthesis.requirements.reach` measures a serial arm (the
+    stand-in's own kinematics are not the arm's).
+
+    Example:
+        >>> from dynsimp import models
+        >>> round(tree_reach(models.fivebar()), 6)   # 0.25 + 0.4 cos 30deg (x extent at the reference)
+        0.59641
+    """
+    kin = robot.tree.kinematics(np.asarray(robot.reference, dtype=float)[None, :])
+    centres = [kin.point(k, lk.inertial.com)[0] for k, lk in enumerate(robot.tree.links)]
+    points = np.vstack([kin.points[0], *centres])
+    return max(float(np.ptp(points, axis=0).max()), 1e-3)
 
 
 def reduced_regressors(robot: ClosedLoopRobot, Qa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -153,6 +172,13 @@ class LoopSimplifyResult:
     changes: list[dict] = field(default_factory=list)
     verification: dict = field(default_factory=dict)
     verification_before: dict = field(default_factory=dict)
+    counterweights: list[Counterweight] = field(default_factory=list)  # link: 1-based tree index
+    price: Price | None = None  # dynsimp.loops.price: before / after
+
+    @property
+    def added_mass(self) -> float:
+        """Total mass of the counterweights (kg)."""
+        return float(sum(c.mass for c in self.counterweights))
 
     def to_dict(self, output: str | None = None) -> dict[str, Any]:
         return {
@@ -164,6 +190,12 @@ class LoopSimplifyResult:
             "reason": self.reason,
             "conditions": self.conditions,
             "changes": self.changes,
+            "added_mass": self.added_mass,
+            "counterweights": [
+                {"link": self.original.tree.links[c.link - 1].name, "mass": c.mass, "position": list(c.position)}
+                for c in self.counterweights
+            ],
+            "price": None if self.price is None else self.price.to_dict(),
             "verification_before": self.verification_before,
             "verification": self.verification,
             "output": output,
@@ -235,33 +267,59 @@ def varying_transmissions(robot: ClosedLoopRobot) -> list[tuple[str, float]]:
 
 
 def simplify_closed_loop(
-    robot: ClosedLoopRobot, goal: str | Goal, freedom: str = "redistribute", lock=(), configurations: int = 10_000
+    robot: ClosedLoopRobot,
+    goal: str | Goal,
+    freedom: str = "redistribute",
+    lock=(),
+    configurations: int = 10_000,
+    objective: str | None = None,
+    max_added_mass: float | None = None,
 ) -> LoopSimplifyResult:
-    """Make ``M_r`` invariant / decoupled or ``g_r`` balanced by changing inertial data only."""
+    """Make ``M_r`` invariant / decoupled or ``g_r`` balanced by changing inertial data only.
+
+    ``freedom``: ``redistribute`` (masses stay), ``free`` or ``counterweights`` (a rigid body of
+    any realizable shape added to each unlocked tree link, least added mass; realized as point
+    masses, :attr:`LoopSimplifyResult.counterweights`, and folded into the links' data of the
+    design). ``lock``: tree links (name or 1-based tree index) that keep their data, or
+    ``LINK.mass``, ``LINK.com``, ``LINK.inertia`` that keep one part (as for serial arms,
+    :func:`dynsimp.synthesis.simplify`). ``objective`` (``nearest`` or ``mass``) and
+    ``max_added_mass`` (kg) as for :func:`dynsimp.synthesis.program.solve_design`; ``inertia``
+    is refused (its objective is written for a serial arm's GIM).
+    """
     goal = goal if isinstance(goal, Goal) else Goal.parse(goal)
-    if freedom not in FREEDOMS or freedom == "counterweights":
-        raise ValueError(f"freedom {freedom!r}: closed-loop arms take 'redistribute' or 'free' so far")
-    names = robot.tree.link_names
-    locked = set()
-    for item in lock:
-        if item not in names:
-            raise ModelError(f"no link named {item!r} (links: {', '.join(names)})", field="lock")
-        locked.add(names.index(item))
+    if freedom not in FREEDOMS:
+        raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
+    if objective not in (None, "nearest", "mass"):
+        raise ValueError(f"objective {objective!r}: closed-loop arms take 'nearest' or 'mass' so far")
+    serial = stand_in(robot)
+    lock = [lock] if isinstance(lock, str) else list(lock)
+    locked, partial = _locks(serial, [item for entry in lock for item in str(entry).split(",") if item])
     reqs = reduced_requirements(robot, goal)
     conditions = {r.label: condition_equations(robot, r) for r in reqs if len(r.rows)}
     before = verify_closed_loop(robot, configurations)
-    serial = stand_in(robot)
     if meets(before, goal):
-        return LoopSimplifyResult(goal, freedom, True, "", conditions, robot, robot, [], before, before)
-    design = solve_design(serial, reqs, freedom, frozenset(locked))
+        price = closed_loop_price(robot, robot, 0.0, configurations)
+        return LoopSimplifyResult(goal, freedom, True, "", conditions, robot, robot, [], before, before, [], price)
+    design = solve_design(
+        serial,
+        reqs,
+        freedom,
+        locked,
+        partial=partial,
+        objective=objective,
+        max_added_mass=max_added_mass,
+        length=tree_reach(robot),
+    )
     reason, modified, changes, after = "", None, [], before
+    counterweights: list = []
     if design.phi is not None and design.feasible:
-        inertials = _inertials(robot, design.phi, locked, freedom)
+        inertials = _inertials(serial, design.phi, locked, freedom, partial)
         modified = ClosedLoopRobot(
             robot.name, robot.tree.with_inertials(inertials), robot.loops, robot.actuated, robot.reference, robot.source
         )
         after = verify_closed_loop(modified, configurations)
         changes = _changes(robot, modified)
+        counterweights = _counterweights(design.added) if design.added is not None else []
     feasible = modified is not None and meets(after, goal)
     if not feasible:
         varying = varying_transmissions(robot)
@@ -276,20 +334,17 @@ def simplify_closed_loop(
             )
         else:
             reason = "no physically realizable mass distribution meets these equations (the program is infeasible)"
-    return LoopSimplifyResult(goal, freedom, feasible, reason, conditions, robot, modified, changes, after, before)
-
-
-def _inertials(robot: ClosedLoopRobot, phi: np.ndarray, locked: set[int], freedom: str) -> list[Inertial]:
-    out = []
-    for k, (link, p) in enumerate(zip(robot.tree.links, phi, strict=True)):
-        original = link.inertial
-        if k in locked or (original.mass == 0.0 and freedom != "free"):
-            out.append(original)
-            continue
-        new = inertial_from_barycentric(p)
-        mass = original.mass if freedom == "redistribute" else new.mass
-        out.append(Inertial(mass, new.com, new.inertia))
-    return out
+            kept = [robot.tree.links[k].name for k in sorted(locked)]
+            kept += [f"the {part} of {robot.tree.links[k].name}" for k, part in partial]
+            if kept and modified is None:
+                reason += f" with {', '.join(kept)} kept as locked"
+            if max_added_mass is not None and modified is None:
+                reason += f" within --max-added-mass {max_added_mass:g} kg"
+    added = float(sum(c.mass for c in counterweights))
+    price = closed_loop_price(robot, modified, added, configurations)
+    return LoopSimplifyResult(
+        goal, freedom, feasible, reason, conditions, robot, modified, changes, after, before, counterweights, price
+    )
 
 
 def _changes(original: ClosedLoopRobot, modified: ClosedLoopRobot) -> list[dict]:
