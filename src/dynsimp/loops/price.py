@@ -26,8 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.dynamics import gim, gravity_torques, inverse_dynamics
-from ..synthesis.price import REFERENCE_FRACTION, Price, ReferenceMotion, sweep_motion
+from ..synthesis.price import REFERENCE_FRACTION, Price, ReferenceMotion, price_over, sweep_motion
 from .analysis import samples
 from .robot import ClosedLoopRobot
 
@@ -36,19 +35,6 @@ def loop_reference_motion(robot: ClosedLoopRobot, spread: float) -> ReferenceMot
     """Every actuated coordinate from ``reference - 0.8 spread`` to ``+ 0.8 spread`` and back."""
     half_span = REFERENCE_FRACTION * spread
     return sweep_motion(robot.reference_actuated - half_span, np.full(robot.dof, 2 * half_span))
-
-
-def _measure(robot: ClosedLoopRobot, Qa: np.ndarray, motion: ReferenceMotion):
-    diagonal = np.diagonal(gim(robot, Qa), axis1=1, axis2=2)
-    tau = inverse_dynamics(robot, motion.q, motion.qd, motion.qdd)
-    return (
-        float(sum(lk.inertial.mass for lk in robot.tree.links)),
-        np.column_stack([diagonal.min(axis=0), diagonal.max(axis=0)]),
-        float(np.abs(gravity_torques(robot, Qa)).max()),
-        tau,
-        np.abs(tau).max(axis=0),
-        np.sqrt(np.mean(tau**2, axis=0)),
-    )
 
 
 def closed_loop_price(
@@ -62,16 +48,8 @@ def closed_loop_price(
     the kinematics, so the same assembled states and motion serve both."""
     Qa, spread = samples(original, configurations, seed=seed)
     motion = loop_reference_motion(original, spread)
-    before = _measure(original, Qa, motion)
-    after = _measure(modified, Qa, motion) if modified is not None else (None,) * 6
-    return Price(
-        total_mass=(before[0], after[0]),
-        added_mass=float(added_mass),
-        reflected_inertia=(before[1], after[1]),
-        max_gravity=(before[2], after[2]),
-        duration=motion.duration,
-        peak_torque=(before[4], after[4]),
-        rms_torque=(before[5], after[5]),
-        torques=(before[3], after[3]),
-        motion=motion,
-    )
+    return price_over(original, modified, Qa, motion, added_mass, _tree_mass)
+
+
+def _tree_mass(robot: ClosedLoopRobot) -> float:
+    return float(sum(lk.inertial.mass for lk in robot.tree.links))

@@ -35,7 +35,7 @@ import numpy as np
 from ..core.dynamics import gim, gravity_torques, inverse_dynamics
 from ..model import Robot
 from ..motion import joint_ranges, min_jerk_profile
-from .requirements import sample_configurations
+from .requirements import sample_configurations, total_mass
 
 #: Length of the reference motion (s): out and back.
 REFERENCE_DURATION = 2.0
@@ -160,18 +160,30 @@ class Price:
         }
 
 
-def _measure(robot: Robot, Q: np.ndarray, motion: ReferenceMotion):
+def _measure(robot, Q: np.ndarray, motion: ReferenceMotion, mass: float):
     diagonal = np.diagonal(gim(robot, Q), axis1=1, axis2=2)
     reflected = np.column_stack([diagonal.min(axis=0), diagonal.max(axis=0)])
     gravity = float(np.abs(gravity_torques(robot, Q)).max())
     tau = reference_torques(robot, motion)
-    return (
-        float(sum(lk.inertial.mass for lk in robot.links)),
-        reflected,
-        gravity,
-        tau,
-        np.abs(tau).max(axis=0),
-        np.sqrt(np.mean(tau**2, axis=0)),
+    return (mass, reflected, gravity, tau, np.abs(tau).max(axis=0), np.sqrt(np.mean(tau**2, axis=0)))
+
+
+def price_over(original, modified, Q: np.ndarray, motion: ReferenceMotion, added_mass: float, mass) -> Price:
+    """The price of ``modified`` against ``original`` over the states ``Q`` and along ``motion``,
+    through the public dynamics functions (a serial or a closed-loop arm); ``mass(robot)`` is an
+    arm's total mass."""
+    before = _measure(original, Q, motion, mass(original))
+    after = _measure(modified, Q, motion, mass(modified)) if modified is not None else (None,) * 6
+    return Price(
+        total_mass=(before[0], after[0]),
+        added_mass=float(added_mass),
+        reflected_inertia=(before[1], after[1]),
+        max_gravity=(before[2], after[2]),
+        duration=motion.duration,
+        peak_torque=(before[4], after[4]),
+        rms_torque=(before[5], after[5]),
+        torques=(before[3], after[3]),
+        motion=motion,
     )
 
 
@@ -188,20 +200,7 @@ def design_price(
     :func:`~dynsimp.synthesis.verify.verify`, so the ranges are over the verified states.
     """
     Q = sample_configurations(original, configurations, np.random.default_rng(seed))
-    motion = reference_motion(original)
-    before = _measure(original, Q, motion)
-    after = _measure(modified, Q, motion) if modified is not None else (None,) * 6
-    return Price(
-        total_mass=(before[0], after[0]),
-        added_mass=float(added_mass),
-        reflected_inertia=(before[1], after[1]),
-        max_gravity=(before[2], after[2]),
-        duration=motion.duration,
-        peak_torque=(before[4], after[4]),
-        rms_torque=(before[5], after[5]),
-        torques=(before[3], after[3]),
-        motion=motion,
-    )
+    return price_over(original, modified, Q, reference_motion(original), added_mass, total_mass)
 
 
 def price_figure_path(design_path) -> Path:
