@@ -318,8 +318,6 @@ def simplify(
 
         refuse_unsupported(
             best_effort=best_effort,
-            envelope_margin=envelope_margin != 0.0,
-            envelope=bool(envelope),
             joints=joints is not None,
             elements=elements is not None,
             payload=payload is not None,
@@ -329,6 +327,8 @@ def simplify(
             simplify_command(
                 robot, goal, freedom, lock or [], out, force, as_json,
                 objective=objective, max_added_mass=max_added_mass,
+                envelopes=not no_envelope, envelope_margin=envelope_margin,
+                envelope_overrides=simplify_options(envelope=envelope)["envelope_overrides"],
             )
         )
     figure = price_figure_path(out) if out is not None else None

@@ -375,10 +375,12 @@ def joint_points(robot: Robot, k: int) -> tuple[np.ndarray, np.ndarray | None]:
     return here, placements[k + 1][0][:3, 3].copy()
 
 
-def default_envelope(robot: Robot, k: int, length: float) -> Envelope:
+def default_envelope(robot: Robot, k: int, length: float, ends=None) -> Envelope:
     """The envelope of link ``k`` (0-based) when nothing gives one: an ellipsoid around the segment
     from the point of joint ``k`` to that of joint ``k+1`` (the last link: to the farther of its
     frame origin and its mass centre), with semi-axes ``l/2 + r`` along it and ``r`` across,
+    ``ends`` (points in link ``k``'s frame, e.g. a tree link's child joints) replaces joint
+    ``k+1``'s point: the segment goes to the farthest of them (none: as for the last link);
     ``r = DEFAULT_RADIUS_FRACTION * length`` (``length`` the arm's reach). When the link's own
     mass distribution is not inside it, the ellipsoid is scaled about its centre by the smallest
     factor that holds it (``s^2 = 1 - tr(J Q)/m``), so the original design is always admitted.
@@ -394,9 +396,10 @@ def default_envelope(robot: Robot, k: int, length: float) -> Envelope:
     radius = DEFAULT_RADIUS_FRACTION * length
     a, b = joint_points(robot, k)
     inertial = robot.links[k].inertial
-    if b is None:
+    candidates = [np.asarray(p, dtype=float) for p in ends] if ends is not None else ([] if b is None else [b])
+    if not candidates:
         candidates = [np.zeros(3), np.asarray(inertial.com, dtype=float)]
-        b = max(candidates, key=lambda p: float(np.linalg.norm(p - a)))
+    b = max(candidates, key=lambda p: float(np.linalg.norm(p - a)))
     axis = b - a
     half = float(np.linalg.norm(axis)) / 2.0
     rotation = np.eye(3) if half < 1e-12 * max(length, 1e-300) else _frame_along(axis / (2.0 * half))

@@ -124,6 +124,10 @@ def _parse_urdf_loop_model(reader, data: dict, file: str) -> ClosedLoopRobot:
     gravity = reader.vector(data.get("gravity", list(DEFAULT_GRAVITY)), "gravity")
     name = str(data["name"]) if "name" in data else None
     found = load_urdf_tree(path, gravity=gravity, name=name)  # errors name the URDF file
+    from ..model import Source
+    from .strict import decode_xml, read_bytes
+
+    urdf = Source("urdf", decode_xml(read_bytes(path), file=str(path)), str(path))  # its collision geometry
     try:
         tree = found.tree
         loops = tuple(
@@ -131,7 +135,7 @@ def _parse_urdf_loop_model(reader, data: dict, file: str) -> ClosedLoopRobot:
         )
         actuated = tuple(str(a) for a in _list(reader, data["actuated"], "actuated"))
         reference = _reference(reader, data["reference"], tree)
-        return ClosedLoopRobot(tree.name, tree, loops, actuated, reference)
+        return ClosedLoopRobot(tree.name, tree, loops, actuated, reference, urdf)
     except ModelError as exc:
         raise exc.located(file) from None
 

@@ -18,8 +18,6 @@ from .robot import ClosedLoopRobot
 #: Options of ``dynsimp simplify`` that closed-loop arms do not take yet, as the user wrote them.
 UNSUPPORTED = {
     "best_effort": "--best-effort",
-    "envelope_margin": "--envelope-margin",
-    "envelope": "--envelope",
     "joints": "--joints",
     "elements": "--elements",
     "payload": "--payload",
@@ -40,7 +38,7 @@ def refuse_unsupported(**given: bool) -> None:
     if used:
         raise ValueError(
             f"{', '.join(used)} {'is' if len(used) == 1 else 'are'} not supported for closed-loop arms yet (they take "
-            "--goal, --freedom, --lock, --objective nearest|mass, --max-added-mass, --out)"
+            "--goal, --freedom, --lock, --objective nearest|mass, --max-added-mass, --envelope*, --no-envelope, --out)"
         )
 
 
@@ -55,6 +53,9 @@ def simplify_command(
     configurations: int = 10_000,
     objective: str | None = None,
     max_added_mass: float | None = None,
+    envelopes: bool = True,
+    envelope_margin: float = 0.0,
+    envelope_overrides=None,
 ) -> int:
     """Run :func:`dynsimp.loops.synthesis.simplify_closed_loop`, print, write ``out``; the exit code."""
     from .synthesis import simplify_closed_loop
@@ -77,6 +78,9 @@ def simplify_command(
         configurations=configurations,
         objective=objective,
         max_added_mass=max_added_mass,
+        envelopes=envelopes,
+        envelope_margin=envelope_margin,
+        envelope_overrides=envelope_overrides,
     )
     written = None
     if out is not None and result.feasible and result.modified is not None:

@@ -30,7 +30,7 @@ Example:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -44,7 +44,7 @@ from ..core.regressor import (
     gravity_regressor,
 )
 from ..model import Robot
-from ..synthesis import Counterweight, _counterweights, _inertials, _locks
+from ..synthesis import Counterweight, _counterweights, _growth_report, _inertials, _locks
 from ..synthesis.price import Price
 from ..synthesis.program import FREEDOMS, solve_design
 from ..synthesis.requirements import Goal, Requirement, _row_space, parameter_scales
@@ -76,6 +76,40 @@ def tree_reach(robot: ClosedLoopRobot) -> float:
     centres = [kin.point(k, lk.inertial.com)[0] for k, lk in enumerate(robot.tree.links)]
     points = np.vstack([kin.points[0], *centres])
     return max(float(np.ptp(points, axis=0).max()), 1e-3)
+
+
+def tree_ends(robot: ClosedLoopRobot) -> list[list[np.ndarray]]:
+    """Per tree link, the points (its frame) its default envelope reaches to: the origins of its
+    child joints and the points where loops close on it (a link with neither: its frame origin
+    and mass centre, as for a serial arm's last link; :func:`dynsimp.envelope.default_envelope`).
+
+    Example:
+        >>> from dynsimp import models
+        >>> arm = models.fivebar()
+        >>> [len(points) for points in tree_ends(arm)]   # each link: one child joint or one loop point
+        [1, 1, 1, 1]
+    """
+    tree = robot.tree
+    ends: list[list[np.ndarray]] = [[] for _ in range(tree.dof)]
+    for k, parent in enumerate(tree.parents):
+        if parent >= 0:
+            ends[parent].append(tree.placements[k][0][:3, 3].copy())
+    names = tree.link_names
+    for loop in robot.loops:
+        ends[names.index(loop.link_a)].append(np.asarray(loop.point_a, dtype=float))
+        ends[names.index(loop.link_b)].append(np.asarray(loop.point_b, dtype=float))
+    return ends
+
+
+def loop_envelopes(robot: ClosedLoopRobot, margin: float = 0.0, overrides=None) -> tuple:
+    """Every tree link's envelope, as :func:`dynsimp.synthesis.envelopes.link_envelopes` chooses it
+    for a serial arm (override, URDF collision geometry, model-file ``envelope:``, default
+    ellipsoid), the default built on :func:`tree_ends` and :func:`tree_reach`."""
+    from ..synthesis.envelopes import link_envelopes
+
+    source = robot.source if getattr(robot.source, "format", None) == "urdf" else None
+    serial = replace(stand_in(robot), source=source)  # the URDF's collision geometry, per tree body
+    return link_envelopes(serial, margin, overrides, length=tree_reach(robot), ends=tree_ends(robot))
 
 
 def reduced_regressors(robot: ClosedLoopRobot, Qa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -174,6 +208,8 @@ class LoopSimplifyResult:
     verification_before: dict = field(default_factory=dict)
     counterweights: list[Counterweight] = field(default_factory=list)  # link: 1-based tree index
     price: Price | None = None  # dynsimp.loops.price: before / after
+    envelopes: tuple | None = field(default=None, repr=False)  # per tree link Envelope | None; None: off
+    envelope_growth: dict | None = None  # when only bigger envelopes admit the goal
 
     @property
     def added_mass(self) -> float:
@@ -196,10 +232,22 @@ class LoopSimplifyResult:
                 for c in self.counterweights
             ],
             "price": None if self.price is None else self.price.to_dict(),
+            "envelopes": self.envelope_rows(),
+            "envelope_growth": self.envelope_growth,
             "verification_before": self.verification_before,
             "verification": self.verification,
             "output": output,
         }
+
+    def envelope_rows(self) -> list[dict] | None:
+        """The envelopes used (``None`` with envelopes off), per tree link, as for a serial arm
+        (:func:`dynsimp.synthesis.envelopes.envelope_report`)."""
+        if self.envelopes is None:
+            return None
+        from ..synthesis.envelopes import envelope_report
+
+        designed = None if self.modified is None else stand_in(self.modified)
+        return envelope_report(stand_in(self.original), self.envelopes, designed)
 
     def save(self, path, *, overwrite: bool = False) -> None:
         """Write the modified design in the input's format (a closed-loop model file)."""
@@ -274,6 +322,9 @@ def simplify_closed_loop(
     configurations: int = 10_000,
     objective: str | None = None,
     max_added_mass: float | None = None,
+    envelopes: bool = True,
+    envelope_margin: float = 0.0,
+    envelope_overrides=None,
 ) -> LoopSimplifyResult:
     """Make ``M_r`` invariant / decoupled or ``g_r`` balanced by changing inertial data only.
 
@@ -284,7 +335,10 @@ def simplify_closed_loop(
     ``LINK.mass``, ``LINK.com``, ``LINK.inertia`` that keep one part (as for serial arms,
     :func:`dynsimp.synthesis.simplify`). ``objective`` (``nearest`` or ``mass``) and
     ``max_added_mass`` (kg) as for :func:`dynsimp.synthesis.program.solve_design`; ``inertia``
-    is refused (its objective is written for a serial arm's GIM).
+    is refused (its objective is written for a serial arm's GIM). ``envelopes``,
+    ``envelope_margin`` and ``envelope_overrides`` as for a serial arm: every designed tree link
+    (and counterweight) stays in its link's envelope (:func:`loop_envelopes`); when only larger
+    envelopes admit the goal, ``envelope_growth`` says by how much each would have to grow.
     """
     goal = goal if isinstance(goal, Goal) else Goal.parse(goal)
     if freedom not in FREEDOMS:
@@ -296,20 +350,20 @@ def simplify_closed_loop(
     locked, partial = _locks(serial, [item for entry in lock for item in str(entry).split(",") if item])
     reqs = reduced_requirements(robot, goal)
     conditions = {r.label: condition_equations(robot, r) for r in reqs if len(r.rows)}
+    envs = loop_envelopes(robot, envelope_margin, envelope_overrides) if envelopes else None
     before = verify_closed_loop(robot, configurations)
     if meets(before, goal):
         price = closed_loop_price(robot, robot, 0.0, configurations)
-        return LoopSimplifyResult(goal, freedom, True, "", conditions, robot, robot, [], before, before, [], price)
-    design = solve_design(
-        serial,
-        reqs,
-        freedom,
-        locked,
-        partial=partial,
-        objective=objective,
-        max_added_mass=max_added_mass,
-        length=tree_reach(robot),
-    )
+        return LoopSimplifyResult(
+            goal, freedom, True, "", conditions, robot, robot, [], before, before, [], price, envs
+        )
+    options = {"partial": partial, "objective": objective, "max_added_mass": max_added_mass, "length": tree_reach(robot)}
+    design = solve_design(serial, reqs, freedom, locked, envelopes=envs or None, **options)
+    growth = None
+    if not design.feasible and envs:  # is it only the envelopes? the smallest growth that admits a design
+        grown = solve_design(serial, reqs, freedom, locked, envelopes=envs, growth=True, **options)
+        if grown.feasible and grown.growth is not None:
+            growth = _growth_report(serial, envs, grown.growth, freedom)
     reason, modified, changes, after = "", None, [], before
     counterweights: list = []
     if design.phi is not None and design.feasible:
@@ -325,6 +379,8 @@ def simplify_closed_loop(
         varying = varying_transmissions(robot)
         if modified is not None:
             reason = "the design found did not pass the numerical verification (solver inaccuracy)"
+        elif growth is not None:
+            reason = growth["reason"]
         elif varying and (goal.invariant or goal.decoupled):
             reason = "; ".join(
                 f"the transmission ratio of loop {name} changes with the configuration (its entries of "
@@ -343,7 +399,8 @@ def simplify_closed_loop(
     added = float(sum(c.mass for c in counterweights))
     price = closed_loop_price(robot, modified, added, configurations)
     return LoopSimplifyResult(
-        goal, freedom, feasible, reason, conditions, robot, modified, changes, after, before, counterweights, price
+        goal, freedom, feasible, reason, conditions, robot, modified, changes, after, before, counterweights, price,
+        envs, growth,
     )
 
 

@@ -46,9 +46,19 @@ def resolve_link(robot: Robot, name: str) -> int:
 
 
 def link_envelopes(
-    robot: Robot, margin: float = 0.0, overrides: Mapping[str | int, Envelope | None] | None = None
+    robot: Robot,
+    margin: float = 0.0,
+    overrides: Mapping[str | int, Envelope | None] | None = None,
+    *,
+    length: float | None = None,
+    ends=None,
 ) -> tuple[Envelope | None, ...]:
-    """The envelope of every link (``None``: the link is massless, or an override removed it)."""
+    """The envelope of every link (``None``: the link is massless, or an override removed it).
+
+    ``length`` (default :func:`~dynsimp.synthesis.requirements.reach`) and ``ends`` (per link, the
+    points its default ellipsoid reaches to, see :func:`~dynsimp.envelope.default_envelope`) are
+    for arms whose links are not one chain (the tree of a closed-loop arm, :mod:`dynsimp.loops`).
+    """
     from ..io.geometry import collision_envelopes
 
     if not math.isfinite(margin) or margin < 0:
@@ -57,7 +67,7 @@ def link_envelopes(
     for name, envelope in (overrides or {}).items():
         chosen[resolve_link(robot, str(name))] = envelope  # a number is 1-based, as users write it
     collision = collision_envelopes(robot) if len(chosen) < robot.dof else (None,) * robot.dof
-    length = reach(robot)
+    length = reach(robot) if length is None else length
     out = []
     for k, link in enumerate(robot.links):
         if k in chosen:
@@ -69,7 +79,7 @@ def link_envelopes(
         envelope = collision[k] or link.envelope
         if envelope is not None and not envelope.source:
             envelope = replace(envelope, source="model file")
-        envelope = envelope or default_envelope(robot, k, length)
+        envelope = envelope or default_envelope(robot, k, length, None if ends is None else ends[k])
         out.append(envelope.grown(margin) if margin else envelope)
     return tuple(out)
 
