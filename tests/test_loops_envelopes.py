@@ -114,7 +114,8 @@ def test_cli_margin_from_the_growth_and_no_envelope():
     joints = {j.name: j for j in arm.tree.joints}
     forearm = arm.tree.links[1].inertial
     hx = next(c["to"] for c in off["changes"] if (c["link"], c["parameter"]) == ("coupler", "hx"))
-    assert hx == pytest.approx(forearm.mass * forearm.com[0] * joints["elbow"].origin.xyz[0] / joints["knee"].origin.xyz[0])
+    l1, l2 = joints["elbow"].origin.xyz[0], joints["knee"].origin.xyz[0]
+    assert hx == pytest.approx(forearm.mass * forearm.com[0] * l1 / l2)
     old = simplify_closed_loop(models.fivebar(), "decoupled", lock=["forearm"], envelopes=False)
     assert [(c["link"], c["parameter"]) for c in off["changes"]] == [(c["link"], c["parameter"]) for c in old.changes]
     assert np.allclose([c["to"] for c in off["changes"]], [c["to"] for c in old.changes], rtol=1e-6, atol=1e-9)

@@ -38,7 +38,7 @@ def assert_decoupled_by_pinocchio(arm) -> None:
 
 def test_fivebar_counterweights_add_point_masses_only():
     arm = models.fivebar()
-    result = simplify_closed_loop(arm, "decoupled", freedom="counterweights", configurations=1000)
+    result = simplify_closed_loop(arm, "decoupled", freedom="counterweights", configurations=1000, envelopes=False)
     assert result.feasible, result.reason
     assert result.counterweights and result.added_mass > 0
     assert_decoupled_by_pinocchio(result.modified)
@@ -83,7 +83,7 @@ def test_fivebar_partial_locks_keep_their_part():
     stuck = simplify_closed_loop(arm, "decoupled", lock=["forearm.com", "coupler.com"], configurations=500)
     assert not stuck.feasible and stuck.modified is None
     assert stuck.reason.endswith("with the com of forearm, the com of coupler kept as locked"), stuck.reason
-    whole = simplify_closed_loop(arm, "decoupled", lock="forearm", configurations=500)  # one name, not letters
+    whole = simplify_closed_loop(arm, "decoupled", lock="forearm", configurations=500, envelopes=False)  # one name
     assert whole.feasible and whole.modified.tree.links[1] == arm.tree.links[1]
 
 

@@ -138,7 +138,7 @@ def build(out: Path = OUT) -> str:
         "",
     ]
     # ---- 2. the decoupling condition and the design
-    result = simplify_closed_loop(five, "decoupled")
+    result = simplify_closed_loop(five, "decoupled", envelopes=False)
     assert result.feasible, result.reason
     ratio = v["l2"] / v["l1"]
     assert f"h_x(forearm) = {ratio:.6g} h_x(coupler)" in result.conditions["i_21 = 0"]
@@ -155,7 +155,8 @@ def build(out: Path = OUT) -> str:
         "",
         "`dynsimp simplify fivebar --goal decoupled` turns `i_21 = 0` into linear equations in the "
         "barycentric parameters (`h = m c` in the link frame) through the reduced regressor `G^T Y G` and "
-        "prints them:",
+        "prints them (the designs on this page are the unconstrained program's, `--no-envelope`: with the "
+        "default envelopes the palletizer's decoupling needs mass outside them, see loops.md):",
         "",
         *[f"    {eq}" for eq in result.conditions["i_21 = 0"]],
         "",
@@ -178,7 +179,7 @@ def build(out: Path = OUT) -> str:
     assert pal_analysis.element(2, 1).classification == "zero"
     assert pal_analysis.element(3, 2).classification == "varying"
     assert set(pal_analysis.element(1, 1).depends_on) == {2, 3}
-    pal_result = simplify_closed_loop(pal, "decoupled")
+    pal_result = simplify_closed_loop(pal, "decoupled", envelopes=False)
     assert pal_result.feasible, pal_result.reason
     pv = pal_result.verification
     assert pv["max_offdiagonal"] <= TOL * pv["gim_scale"] and pv["max_gim_spread"] <= TOL * pv["gim_scale"]
@@ -214,7 +215,7 @@ def build(out: Path = OUT) -> str:
     four_analysis = dynsimp.analyze(four)
     assert four_analysis.method == "sampled"
     assert four_analysis.element(2, 2).classification == "varying"
-    four_result = simplify_closed_loop(four, "decoupled")
+    four_result = simplify_closed_loop(four, "decoupled", envelopes=False)
     assert not four_result.feasible and four_result.modified is None
     assert "the transmission ratio of loop fourbar changes with the configuration" in four_result.reason
     lines += [

@@ -108,6 +108,9 @@ def simplify_command(
         for label, equations in result.conditions.items():
             for equation in equations:
                 con.print(f"  {label}:  {equation}")
+    from ..report.simplify import print_envelopes
+
+    print_envelopes(result, con)  # the same table as for a serial arm, per tree link
     if not result.feasible:
         con.print(f"[bold red]infeasible[/bold red]: {result.reason}")
         return 0

@@ -357,7 +357,8 @@ def simplify_closed_loop(
         return LoopSimplifyResult(
             goal, freedom, True, "", conditions, robot, robot, [], before, before, [], price, envs
         )
-    options = {"partial": partial, "objective": objective, "max_added_mass": max_added_mass, "length": tree_reach(robot)}
+    options = {"partial": partial, "objective": objective, "max_added_mass": max_added_mass}
+    options["length"] = tree_reach(robot)
     design = solve_design(serial, reqs, freedom, locked, envelopes=envs or None, **options)
     growth = None
     if not design.feasible and envs:  # is it only the envelopes? the smallest growth that admits a design
