@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+import dynsimp
 from dynsimp import models
 from dynsimp.cli import app
 from dynsimp.envelope import parse_envelope_option
@@ -119,3 +120,17 @@ def test_cli_margin_from_the_growth_and_no_envelope():
     old = simplify_closed_loop(models.fivebar(), "decoupled", lock=["forearm"], envelopes=False)
     assert [(c["link"], c["parameter"]) for c in off["changes"]] == [(c["link"], c["parameter"]) for c in old.changes]
     assert np.allclose([c["to"] for c in off["changes"]], [c["to"] for c in old.changes], rtol=1e-6, atol=1e-9)
+
+
+def test_urdf_tree_collision_geometry_is_the_envelope(tmp_path):
+    from test_loops_urdf import fivebar_urdf, model_text, write
+
+    box = '<collision><origin xyz="0.25 0 0"/><geometry><box size="0.6 0.05 0.05"/></geometry></collision>'
+    text = fivebar_urdf().replace('<link name="coupler">', f'<link name="coupler">{box}')
+    arm = dynsimp.load(write(tmp_path, text, model_text()))
+    result = simplify_closed_loop(arm, "decoupled", configurations=CONF, lock=["forearm"])
+    coupler = result.envelopes[arm.tree.link_names.index("coupler")]
+    assert coupler.kind == "box" and np.allclose(coupler.size, (0.6, 0.05, 0.05))
+    assert np.allclose(coupler.origin.xyz, (0.25, 0, 0)) and "collision" in coupler.source
+    # the box ends at x = 0.55 m: a coupler with h_x = m_f c_f l1 / l2 = 0.8 kg m cannot be in it
+    assert not result.feasible and [row["name"] for row in result.envelope_growth["links"]] == ["coupler"]

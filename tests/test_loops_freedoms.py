@@ -134,7 +134,7 @@ def test_cli_refuses_options_closed_loops_do_not_take_and_bounds_added_mass():
         result = runner.invoke(app, ["simplify", "fivebar", "--goal", "decoupled", *extra])
         assert result.exit_code == 2 and "not supported for closed-loop arms" in result.output, (extra, result.output)
     # the least added mass is about 0.369 kg (test above): a bound below it is infeasible, above it is not
-    base = ["simplify", "fivebar", "--goal", "decoupled", "--freedom", "counterweights", "--json"]
+    base = ["simplify", "fivebar", "--goal", "decoupled", "--freedom", "counterweights", "--json", "--no-envelope"]
     tight = json.loads(runner.invoke(app, [*base, "--max-added-mass", "0.3"]).output)
     loose = json.loads(runner.invoke(app, [*base, "--max-added-mass", "0.5"]).output)
     assert not tight["feasible"] and loose["feasible"] and loose["added_mass"] <= 0.5
