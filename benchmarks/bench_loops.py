@@ -10,7 +10,8 @@ the tree, the constraint Jacobian from its joint Jacobians, its null space (SciP
 projection ``G^T M G`` (tests/pin_loops.py, built from the model's description only). Medians of
 ``--repeats`` runs; the two results are compared before anything is timed.
 
-It also times ``simplify palletizer --goal decoupled`` (target under 10 s).
+It also times ``simplify palletizer --goal decoupled --no-envelope`` (target under 10 s; with the
+default envelopes that goal needs mass outside them).
 
 Only the section between the ``loops-bench`` markers of docs/benchmarks.md is rewritten.
 """
@@ -88,13 +89,13 @@ def main() -> None:
 
     simplify_closed_loop(dynsimp.models.fivebar(), "decoupled", configurations=100)  # warm
     start = time.perf_counter()
-    result = simplify_closed_loop(dynsimp.models.palletizer(), "decoupled")
+    result = simplify_closed_loop(dynsimp.models.palletizer(), "decoupled", envelopes=False)  # as docs/loops.md
     t_simplify = time.perf_counter() - start
     assert result.feasible
-    print(f"simplify palletizer --goal decoupled: {t_simplify:.1f} s")
+    print(f"simplify palletizer --goal decoupled --no-envelope: {t_simplify:.1f} s")
     lines += [
         "",
-        f"`simplify palletizer --goal decoupled` (feasible, verified over 10,000 states twice): "
+        f"`simplify palletizer --goal decoupled --no-envelope` (feasible, verified over 10,000 states twice): "
         f"{t_simplify:.1f} s in-process (target < 10 s; the command line adds its start-up).",
     ]
     if not args.no_write:
