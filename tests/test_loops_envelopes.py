@@ -134,3 +134,19 @@ def test_urdf_tree_collision_geometry_is_the_envelope(tmp_path):
     assert np.allclose(coupler.origin.xyz, (0.25, 0, 0)) and "collision" in coupler.source
     # the box ends at x = 0.55 m: a coupler with h_x = m_f c_f l1 / l2 = 0.8 kg m cannot be in it
     assert not result.feasible and [row["name"] for row in result.envelope_growth["links"]] == ["coupler"]
+
+
+def test_model_file_envelope_entry_is_used():
+    import yaml
+
+    from dynsimp.io.loops import parse_loop_model, to_loop_model_text
+
+    data = yaml.safe_load(to_loop_model_text(models.fivebar()))
+    for spec in data["joints"]:
+        if spec["link"]["name"] == "coupler":
+            spec["link"]["envelope"] = {"type": "sphere", "radius": 0.3}
+    arm = parse_loop_model(data)
+    result = simplify_closed_loop(arm, "decoupled", configurations=CONF, lock=["forearm"])
+    envelope = result.envelopes[3]
+    assert envelope.kind == "sphere" and envelope.size == (0.3,) and envelope.source == "model file"
+    assert not result.feasible and [row["name"] for row in result.envelope_growth["links"]] == ["coupler"]
