@@ -6,6 +6,8 @@ nothing of dynsimp's engine (packing, kernels) is involved.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -34,6 +36,14 @@ def pin_model(robot: Robot) -> pin.Model:
         parent, previous_post = jid, post
     model.armature = np.asarray(armature, dtype=float)
     return model
+
+
+def pin_config(model: pin.Model, q: np.ndarray) -> np.ndarray:
+    """Pinocchio configuration vector: a URDF ``continuous`` joint is (cos q, sin q)."""
+    out = []
+    for joint, qk in zip(list(model.joints)[1:], q, strict=True):
+        out += [math.cos(qk), math.sin(qk)] if joint.nq == 2 else [qk]
+    return np.array(out)
 
 
 class PinReference:

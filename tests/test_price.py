@@ -24,18 +24,10 @@ from dynsimp.cli import app
 from dynsimp.synthesis.price import REFERENCE_DURATION, design_price, reference_motion
 from dynsimp.synthesis.requirements import sample_configurations
 from no_envelopes import simplify
-from pin_reference import PinReference
+from pin_reference import PinReference, pin_config
 
 CONF = 300
 pytestmark = pytest.mark.filterwarnings("ignore:Solution may be inaccurate")
-
-
-def pin_config(model: pin.Model, q: np.ndarray) -> np.ndarray:
-    """Pinocchio configuration vector: a URDF ``continuous`` joint is (cos q, sin q)."""
-    out = []
-    for joint, qk in zip(list(model.joints)[1:], q, strict=True):
-        out += [math.cos(qk), math.sin(qk)] if joint.nq == 2 else [qk]
-    return np.array(out)
 
 
 def pin_torques(model: pin.Model, motion) -> np.ndarray:

@@ -27,7 +27,7 @@ import dynsimp
 from dynsimp import models
 from dynsimp.model import DHRow, Inertial, Joint, Link, ModelError, Origin, Robot, check_robot, rot_x, rpy_matrix
 from no_envelopes import simplify
-from pin_reference import pin_model
+from pin_reference import pin_config, pin_model
 from random_robots import random_inertial, random_origin, random_unit_vector
 
 CONF = 2000  # dynsimp's own verification; Pinocchio checks below use their own samples
@@ -40,14 +40,6 @@ pytestmark = pytest.mark.filterwarnings("ignore:Solution may be inaccurate")
 
 # ---------------------------------------------------------------------------------------------
 # Pinocchio helpers (independent engine)
-
-
-def pin_config(model: pin.Model, q: np.ndarray) -> np.ndarray:
-    """Pinocchio configuration vector: a URDF ``continuous`` joint is (cos q, sin q)."""
-    out = []
-    for joint, qk in zip(list(model.joints)[1:], q, strict=True):
-        out += [math.cos(qk), math.sin(qk)] if joint.nq == 2 else [qk]
-    return np.array(out)
 
 
 def random_q(rng: np.random.Generator, types, count: int) -> np.ndarray:
