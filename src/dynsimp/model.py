@@ -393,6 +393,14 @@ def joint_placement(joint: Joint, convention: Convention) -> tuple[np.ndarray, n
 VALIDATION_TOLERANCE = 1e-9
 
 
+def check_unique_names(joint_names, link_names, file: str | None = None) -> None:
+    """Joint names, and link names, must each be unique (the first duplicate is named)."""
+    for kind, names in (("joint", list(joint_names)), ("link", list(link_names))):
+        dup = sorted({x for x in names if names.count(x) > 1})
+        if dup:
+            raise ModelError(f"duplicate {kind} name(s) {dup}", file=file, field="name", **{kind: dup[0]})
+
+
 def check_inertial(inertial: Inertial, *, link: str, file: str | None = None) -> None:
     """Raise :class:`ModelError` unless the inertial data is physical.
 

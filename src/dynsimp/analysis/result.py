@@ -128,7 +128,41 @@ class Element:
         return f"<{self.name}: {self.classification}{f' in q{deps}' if deps else ''}, {len(self.polynomial)} terms>"
 
 
-class Analysis:
+class ClassifiedGIM:
+    """What an analysis answers from its ``robot`` and its classified lower-triangle elements
+    ``gim`` (keyed ``(i, j)``, 1-based, ``i >= j``): shared by serial and closed-loop analyses."""
+
+    robot: Any
+    gim: dict
+
+    @property
+    def dof(self) -> int:
+        return self.robot.dof
+
+    def element(self, i: int, j: int) -> Any:
+        """GIM element ``i_ij`` (1-based; ``i_ij = i_ji``)."""
+        i, j = max(i, j), min(i, j)
+        if not 1 <= j <= i <= self.dof:
+            raise IndexError(f"no element i_{i}{j} in a {self.dof}x{self.dof} GIM")
+        return self.gim[(i, j)]
+
+    @property
+    def elements(self) -> list:
+        """The lower-triangle GIM elements, row by row."""
+        return list(self.gim.values())
+
+    @property
+    def coriolis_vanishes(self) -> bool:
+        """True exactly when the whole GIM is constant, so the convective-inertia terms vanish."""
+        return all(e.classification != "varying" for e in self.gim.values())
+
+    @property
+    def is_diagonal(self) -> bool:
+        """True when every off-diagonal element is zero."""
+        return all(e.classification == "zero" for (i, j), e in self.gim.items() if i != j)
+
+
+class Analysis(ClassifiedGIM):
     """Every lower-triangle GIM element and every gravity torque of a robot, classified.
 
     Elements are addressed 1-based as in the paper: ``analysis.element(3, 2)`` is ``i_32`` (and
@@ -159,10 +193,6 @@ class Analysis:
     # --- access --------------------------------------------------------------------------
 
     @property
-    def dof(self) -> int:
-        return self.robot.dof
-
-    @property
     def symbolic(self) -> tuple[str, ...]:
         """The parameter names kept symbolic."""
         return tuple(self.parameters)
@@ -172,27 +202,6 @@ class Analysis:
         """The model's numbers for the symbolic parameters (to substitute back)."""
         return {name: p.value for name, p in self.parameters.items()}
 
-    def element(self, i: int, j: int) -> Element:
-        """GIM element ``i_ij`` (1-based; ``i_ij = i_ji``)."""
-        i, j = max(i, j), min(i, j)
-        if not 1 <= j <= i <= self.dof:
-            raise IndexError(f"no element i_{i}{j} in a {self.dof}x{self.dof} GIM")
-        return self.gim[(i, j)]
-
-    @property
-    def elements(self) -> list[Element]:
-        """The lower-triangle GIM elements, row by row."""
-        return list(self.gim.values())
-
-    @property
-    def coriolis_vanishes(self) -> bool:
-        """True exactly when the whole GIM is constant, so the convective-inertia terms vanish."""
-        return all(e.classification != "varying" for e in self.gim.values())
-
-    @property
-    def is_diagonal(self) -> bool:
-        """True when every off-diagonal element is zero."""
-        return all(e.classification == "zero" for (i, j), e in self.gim.items() if i != j)
 
     def gim_matrix(self) -> sympy.Matrix:
         """The symmetric GIM as a SymPy matrix."""

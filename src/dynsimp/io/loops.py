@@ -51,19 +51,10 @@ def parse_loop_model(data: dict, *, file: str = "<string>") -> ClosedLoopRobot:
     reader = modelfile._Reader(file)
     if isinstance(data, dict) and "urdf" in data:  # the tree comes from a URDF
         return _parse_urdf_loop_model(reader, data, file)
-    allowed = {"name", "convention", "gravity", "base", "base_link", "joints", "description", "source", "dynsimp"}
-    reader.mapping(data, "model", allowed | LOOP_KEYS)
+    reader.mapping(data, "model", modelfile.MODEL_KEYS | LOOP_KEYS)
     for key in sorted(LOOP_KEYS - data.keys()):
         reader.fail(f"a closed-loop model needs 'loops', 'actuated' and 'reference'; '{key}' is missing", field=key)
-    convention = data.get("convention")
-    if convention not in ("standard", "modified", "urdf"):
-        reader.fail(
-            f"convention must be given as 'standard' or 'modified' (DH) or 'urdf' (origins); got {convention!r}",
-            field="convention",
-        )
-    specs = data.get("joints")
-    if not isinstance(specs, list) or not specs:
-        reader.fail("expected a non-empty list of joints", field="joints")
+    convention, specs = reader.convention_and_joints(data)
     base_link = str(data.get("base_link", "base"))
     joints, links, parents = [], [], []
     for i, spec in enumerate(specs):

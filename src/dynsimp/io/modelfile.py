@@ -55,11 +55,14 @@ from ..model import (
     Origin,
     Robot,
     check_robot,
+    check_unique_names,
 )
 from .strict import decode_yaml, load_yaml, read_bytes, strict_number
 
 _ANGLE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|rad)\s*$")
 _ANGLE_FIELDS = {"alpha", "theta", "rpy", "lower", "upper"}
+#: the top-level keys of a serial model file (a closed-loop one adds dynsimp.io.loops.LOOP_KEYS)
+MODEL_KEYS = {"name", "convention", "gravity", "base", "base_link", "joints", "description", "source", "dynsimp"}
 
 
 class _Reader:
@@ -87,6 +90,19 @@ class _Reader:
         if not isinstance(value, list | tuple) or len(value) != 3:
             self.fail(f"expected a list of 3 numbers, got {value!r}", field=field, **where)
         return tuple(self.number(v, f"{field}[{i}]", angle=angle, **where) for i, v in enumerate(value))
+
+    def convention_and_joints(self, data: dict) -> tuple[str, list]:
+        """The model's ``convention`` (given, never guessed) and its non-empty ``joints`` list."""
+        convention = data.get("convention")
+        if convention not in ("standard", "modified", "urdf"):
+            self.fail(
+                f"convention must be given as 'standard' or 'modified' (DH) or 'urdf' (origins); got {convention!r}",
+                field="convention",
+            )
+        joints = data.get("joints")
+        if not isinstance(joints, list) or not joints:
+            self.fail("expected a non-empty list of joints", field="joints")
+        return convention, joints
 
     def mapping(self, value: Any, field: str, allowed: set[str], **where) -> dict:
         if not isinstance(value, dict):
@@ -203,22 +219,10 @@ def parse_model(text: str, *, file: str = "<string>") -> Robot:
         from .loops import parse_loop_model
 
         return parse_loop_model(data, file=file)
-    allowed = {"name", "convention", "gravity", "base", "base_link", "joints", "description", "source", "dynsimp"}
-    reader.mapping(data, "model", allowed)
-    convention = data.get("convention")
-    if convention not in ("standard", "modified", "urdf"):
-        reader.fail(
-            f"convention must be given as 'standard' or 'modified' (DH) or 'urdf' (origins); got {convention!r}",
-            field="convention",
-        )
-    joints = data.get("joints")
-    if not isinstance(joints, list) or not joints:
-        reader.fail("expected a non-empty list of joints", field="joints")
+    reader.mapping(data, "model", MODEL_KEYS)
+    convention, joints = reader.convention_and_joints(data)
     pairs = [reader.joint(spec, i + 1, convention) for i, spec in enumerate(joints)]
-    for kind, names in (("joint", [j.name for j, _ in pairs]), ("link", [lk.name for _, lk in pairs])):
-        dup = sorted({x for x in names if names.count(x) > 1})
-        if dup:
-            reader.fail(f"duplicate {kind} name(s) {dup}", field="name", **{kind: dup[0]})
+    check_unique_names([j.name for j, _ in pairs], [lk.name for _, lk in pairs], file=file)
     robot = Robot(
         name=str(data.get("name", Path(file).stem)),
         joints=tuple(j for j, _ in pairs),

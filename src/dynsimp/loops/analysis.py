@@ -36,6 +36,7 @@ import numpy as np
 import sympy
 from sympy.simplify.fu import TR8
 
+from ..analysis.result import ClassifiedGIM
 from ..analysis.tolerance import RELATIVE_TOLERANCE, snapped_step
 from ..core import dynamics
 from ..model import ModelError
@@ -71,30 +72,11 @@ class LoopElement:
         return out
 
 
-class LoopAnalysis:
+class LoopAnalysis(ClassifiedGIM):
     """The classified elements of ``M_r`` and ``g_r`` of a closed-loop arm."""
 
     def __init__(self, robot: ClosedLoopRobot, method: str, gim: dict, gravity: list, check: dict) -> None:
         self.robot, self.method, self.gim, self.gravity, self.verification = robot, method, gim, gravity, check
-
-    @property
-    def dof(self) -> int:
-        return self.robot.dof
-
-    def element(self, i: int, j: int) -> LoopElement:
-        return self.gim[(max(i, j), min(i, j))]
-
-    @property
-    def elements(self) -> list[LoopElement]:
-        return list(self.gim.values())
-
-    @property
-    def coriolis_vanishes(self) -> bool:
-        return all(e.classification != "varying" for e in self.gim.values())
-
-    @property
-    def is_diagonal(self) -> bool:
-        return all(e.classification == "zero" for (i, j), e in self.gim.items() if i != j)
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON object of ``dynsimp analyze --json`` for a closed-loop arm."""

@@ -48,6 +48,7 @@ from ..model import (
     Origin,
     Robot,
     check_robot,
+    check_unique_names,
     joint_placement,
 )
 
@@ -82,10 +83,7 @@ class Tree:
                     joint=self.joints[k].name,
                     field="parent",
                 )
-        for kind, names in (("joint", self.joint_names), ("link", self.link_names)):
-            dup = sorted({x for x in names if names.count(x) > 1})
-            if dup:
-                raise ModelError(f"duplicate {kind} name(s) {dup}", field="name", **{kind: dup[0]})
+        check_unique_names(self.joint_names, self.link_names)
 
     @property
     def dof(self) -> int:
