@@ -89,15 +89,24 @@ class Closure:
             pair = []
             for fld in ("link_a", "link_b"):
                 link = getattr(loop, fld)
-                if link not in names:
+                index = tree.link_index(link)
+                if index is None:
                     raise ModelError(
-                        f"loop {loop.name}: no link named {link!r} in the tree (links: {', '.join(names)})",
+                        f"loop {loop.name}: no link named {link!r} in the tree (links: {', '.join(names)}; "
+                        f"the fixed base: {tree.base_link})",
                         field=fld,
                     )
-                pair.append(names.index(link))
-            if pair[0] == pair[1]:
-                raise ModelError(f"loop {loop.name}: link_a and link_b are the same link", field="link_b")
+                pair.append(index)
+            if pair[0] < 0 and pair[1] < 0:
+                raise ModelError(f"loop {loop.name}: both ends are on the fixed base", field="link_b")
             self.link_index.append(tuple(pair))
+        # per loop: the link both branches leave from (deepest common ancestor, -1 the base); the
+        # loop's point rows are expressed in its frame for tests that must not depend on where
+        # the loop stands
+        self.roots = []
+        for a, b in self.link_index:
+            common = np.flatnonzero(tree.path(a) & tree.path(b))
+            self.roots.append(int(common[-1]) if common.size else -1)
         self.rows = sum(loop.rows for loop in loops)
         kin = tree.kinematics(np.asarray(reference, dtype=float)[None, :])
         self.frames = []  # per revolute loop: (v1, v2) in link_a, axis in link_b
@@ -106,7 +115,7 @@ class Closure:
                 v1, v2 = _perpendiculars(loop.axis)
                 u = np.asarray(loop.axis, dtype=float) / np.linalg.norm(loop.axis)
                 world = kin.direction(a, u)[0]
-                self.frames.append((v1, v2, kin.poses[0, b, :3, :3].T @ world))
+                self.frames.append((v1, v2, kin.pose(b)[0, :3, :3].T @ world))
             else:
                 self.frames.append(None)
 
@@ -118,11 +127,11 @@ class Closure:
         rev = tree.revolute
         cols = np.where(rev[None, None, :], np.cross(kin.axes, p[:, None, :] - kin.points).transpose(0, 2, 1),
                         kin.axes.transpose(0, 2, 1))
-        return cols * tree.ancestors[:, link][None, None, :]
+        return cols * tree.path(link)[None, None, :]
 
     def _axis_columns(self, kin: Kinematics, link: int) -> np.ndarray:
         """``(N, 3, n)``: ``e_j`` for the revolute joints on the path to ``link``."""
-        mask = self.tree.ancestors[:, link] & self.tree.revolute
+        mask = self.tree.path(link) & self.tree.revolute
         return kin.axes.transpose(0, 2, 1) * mask[None, None, :]
 
     def residual(self, Q, kin: Kinematics | None = None) -> np.ndarray:
@@ -154,6 +163,21 @@ class Closure:
                     out.append(self.length * np.einsum("nc,ncj->nj", s, E)[:, None, :])
         return np.concatenate(out, axis=1)
 
+    def in_loop_frames(self, J: np.ndarray, kin: Kinematics) -> np.ndarray:
+        """Closure rows ``(N, m, k)`` with each loop's point rows turned into its root link's frame.
+
+        The point rows are world vectors (the points' relative velocity), so a rigid motion of a
+        loop (its root link turning, e.g. a yawing column) turns them; in the root's frame they
+        do not change. The axis rows are dot products, already invariant.
+        """
+        out = np.array(J, dtype=float, copy=True)
+        offset = 0
+        for loop, root in zip(self.loops, self.roots, strict=True):
+            R = kin.pose(root)[:, :3, :3]
+            out[:, offset : offset + 3] = np.einsum("nca,ncj->naj", R, J[:, offset : offset + 3])
+            offset += loop.rows
+        return out
+
     def jacobian_rate(self, Q, Qd, kin: Kinematics | None = None) -> np.ndarray:
         """``dJ/dt`` ``(N, m, n)`` along joint velocities ``Qd`` ``(N, n)``."""
         tree = self.tree
@@ -164,11 +188,14 @@ class Closure:
         spin = kin.axes * (Qd * rev)[:, :, None]  # (N, n, 3): e_j qd_j of the revolute joints
         omega = np.einsum("jk,njc->nkc", A.astype(float), spin)
         omega_parent = omega - spin
+
+        def spin_of(link: int) -> np.ndarray:  # the base does not turn
+            return omega[:, link] if link >= 0 else np.zeros_like(omega[:, 0])
         axis_rate = np.cross(omega_parent, kin.axes)  # de_j/dt, (N, n, 3)
 
         def point_rate(link: int, p: np.ndarray) -> np.ndarray:
             cols = self._columns(kin, link, p)  # (N, 3, n)
-            on_path = A[:, link]
+            on_path = tree.path(link)
             # u_j = sum over joints i from j to the link of col_i qd_i: velocity of p relative to parent(j)
             distal = (A & on_path[None, :]).astype(float)  # [j, i]: j ancestor-or-equal of i, i on the path
             u = np.einsum("ji,nci->ncj", distal, cols * Qd[:, None, :])
@@ -179,7 +206,7 @@ class Closure:
             return rate.transpose(0, 2, 1) * on_path[None, None, :]
 
         def axis_cols_rate(link: int) -> np.ndarray:
-            mask = A[:, link] & rev
+            mask = tree.path(link) & rev
             return axis_rate.transpose(0, 2, 1) * mask[None, None, :]
 
         out = []
@@ -189,12 +216,12 @@ class Closure:
             if frame is not None:
                 v1, v2, wb = frame
                 wb_world = kin.direction(b, wb)
-                wb_rate = np.cross(omega[:, b], wb_world)
+                wb_rate = np.cross(spin_of(b), wb_world)
                 E = self._axis_columns(kin, a) - self._axis_columns(kin, b)
                 E_rate = axis_cols_rate(a) - axis_cols_rate(b)
                 for v in (v1, v2):
                     wa = kin.direction(a, v)
-                    wa_rate = np.cross(omega[:, a], wa)
+                    wa_rate = np.cross(spin_of(a), wa)
                     s = np.cross(wa, wb_world)
                     s_rate = np.cross(wa_rate, wb_world) + np.cross(wa, wb_rate)
                     row = np.einsum("nc,ncj->nj", s_rate, E) + np.einsum("nc,ncj->nj", s, E_rate)

@@ -171,14 +171,42 @@ class ClosedLoopRobot:
     # -----------------------------------------------------------------------------------------
     # assembly and the velocity map
 
-    def assemble(self, q_actuated) -> np.ndarray:
+    @cached_property
+    def closed_form(self):
+        """The loops' closed-form assembly (:class:`~dynsimp.loops.closed_form.ClosedForm`:
+        four-bar loops by the triangle solution, on the reference's branches), or ``None`` when
+        some loop has none (then :meth:`assemble` uses Newton).
+
+        Example:
+            >>> from dynsimp import models
+            >>> models.fivebar().closed_form is not None
+            True
+        """
+        from .closed_form import ClosedForm
+
+        return ClosedForm.of(self)
+
+    def assemble(self, q_actuated, *, method: str = "auto") -> np.ndarray:
         """Every tree joint's value for actuated coordinates ``(n_a,)`` or ``(N, n_a)``.
 
-        Newton on the closure equations, continued from the reference along a straight path in
-        the actuated coordinates (predictor: the velocity map ``G``), so the result stays on
-        the reference's assembly branch. Raises :class:`~dynsimp.model.ModelError` where a loop
-        cannot close or the path passes a singularity of the closure.
+        A straight path in the actuated coordinates is followed from the reference (predictor:
+        the velocity map ``G``), so the result stays on the reference's assembly branch; the
+        corrector is the closed form of the loops (:attr:`closed_form`) where every loop has one
+        (``method="auto"``, or ``"closed-form"`` to insist), else Newton on the closure equations
+        (``"newton"``). Raises :class:`~dynsimp.model.ModelError` where a loop cannot close or the
+        path passes a singularity of the closure (a dead centre), detected in each loop's own
+        frame so that it does not depend on where the loops stand.
+
+        Example:
+            >>> import numpy as np
+            >>> from dynsimp import models
+            >>> arm = models.palletizer()
+            >>> q = arm.assemble([-3.0, 0.3, 0.4])      # yawed far from the reference: the same loop
+            >>> bool(np.allclose(q[1:], arm.assemble([0.0, 0.3, 0.4])[1:]))
+            True
         """
+        if method not in ("auto", "newton", "closed-form"):
+            raise ValueError(f"method {method!r}: use 'auto', 'newton' or 'closed-form'")
         qa = np.asarray(q_actuated, dtype=float)
         single = qa.ndim == 1
         Qa = np.atleast_2d(qa)
@@ -186,13 +214,17 @@ class ClosedLoopRobot:
             raise ValueError(f"q has shape {qa.shape}; expected ({self.dof},) or (N, {self.dof}) for {self.name}")
         if not np.all(np.isfinite(Qa)):
             raise ValueError("actuated coordinates must be finite")
+        closed = None if method == "newton" else self.closed_form
+        if method == "closed-form" and closed is None:
+            raise ModelError(f"{self.name}: some loop has no closed form (not a planar four-bar)", field="loops")
         ref = np.asarray(self.reference, dtype=float)
         act = self.active_index
         Q = np.repeat(ref[None, :], Qa.shape[0], axis=0)
         start = Q[:, act].copy()
         steps = max(1, int(np.ceil(np.abs(Qa - start).max(initial=0.0) / CONTINUATION_STEP)))
-        J = self.closure.jacobian(Q)
-        orientation = self._orientation(J)
+        kin = self.tree.kinematics(Q)
+        J = self.closure.jacobian(Q, kin)
+        orientation = self._orientation(J, kin)
         for step in range(1, steps + 1):
             target = start + (Qa - start) * (step / steps)
             # predictor: follow the tangent qd = G qd_a
@@ -200,8 +232,17 @@ class ClosedLoopRobot:
             previous = Q[:, act].copy()
             Q = Q + np.einsum("nij,nj->ni", G, target - Q[:, act])
             Q[:, act] = target
-            Q, J = self._newton(Q, final=step == steps)
-            flipped = self._orientation(J) != orientation
+            if closed is not None:
+                Q, branches = closed.nearest(Q)
+                reference = np.array([s.branch for s in closed.steps])
+                flipped = np.any(branches != reference[None, :], axis=1) & ~np.any(np.isnan(branches), axis=1)
+                if step == steps or np.any(np.isnan(Q)):
+                    Q = self._checked_closed(Q)
+                kin = self.tree.kinematics(Q)
+                J = self.closure.jacobian(Q, kin)
+            else:
+                Q, J, kin = self._newton(Q, final=step == steps)
+                flipped = self._orientation(J, kin) != orientation
             if np.any(flipped):
                 s = int(np.flatnonzero(flipped)[0])
                 raise ModelError(
@@ -212,30 +253,49 @@ class ClosedLoopRobot:
                 )
         return Q[0] if single else Q
 
+    def _checked_closed(self, Q: np.ndarray) -> np.ndarray:
+        from .closed_form import check_closed
+
+        check_closed(self, Q, CLOSURE_TOLERANCE * max(1.0, self.length))
+        return Q
+
     @cached_property
     def _passive_row_space(self) -> np.ndarray:
-        """The rows of the closure that determine the passive joints at the reference."""
-        Jp = self.closure.jacobian(np.asarray(self.reference)[None, :])[0][:, self.passive_index]
+        """The rows of the closure (in the loops' own frames) that determine the passive joints
+        at the reference."""
+        q = np.asarray(self.reference)[None, :]
+        kin = self.tree.kinematics(q)
+        Jp = self.closure.in_loop_frames(self.closure.jacobian(q, kin), kin)[0][:, self.passive_index]
         U = np.linalg.svd(Jp)[0]
         return U[:, : len(self.passive_index)].T
 
-    def _orientation(self, J: np.ndarray) -> np.ndarray:
-        """Sign of ``det(U^T J_p)``: it changes where the path crosses a singularity of ``J_p``."""
-        return np.sign(np.linalg.det(self._passive_row_space @ J[:, :, self.passive_index]))
+    def _orientation(self, J: np.ndarray, kin) -> np.ndarray:
+        """Sign of ``det(U^T J_p)`` with ``J_p``'s point rows in each loop's root-link frame: it
+        changes where the path crosses a singularity of ``J_p``, and not when a loop only turns
+        as a whole (in world coordinates a yaw of a planar loop turns ``J_p``'s range, and the
+        sign would flip at a quarter turn with no singularity anywhere)."""
+        Jp = self.closure.in_loop_frames(J[:, :, self.passive_index], kin)
+        return np.sign(np.linalg.det(self._passive_row_space @ Jp))
 
-    def _newton(self, Q: np.ndarray, *, final: bool, iterations: int = 12) -> tuple[np.ndarray, np.ndarray]:
-        """Newton on the passive joints; returns ``Q`` and the closure Jacobian there."""
+    def _newton(self, Q: np.ndarray, *, final: bool, iterations: int = 12) -> tuple[np.ndarray, np.ndarray, object]:
+        """Newton on the passive joints; returns ``Q``, the closure Jacobian and the kinematics
+        there. The final step takes one more iteration past the tolerance (quadratic
+        convergence: the result is then exact to rounding, not just to the tolerance)."""
         act, pas = self.active_index, self.passive_index
         closure = self.closure
         tol = CLOSURE_TOLERANCE * max(1.0, self.length)
-        for _ in range(iterations):
+        polish = 1 if final else 0
+        for _ in range(iterations + polish):
             kin = self.tree.kinematics(Q)
             r = closure.residual(Q, kin)
             J = closure.jacobian(Q, kin)
             if np.abs(r).max() <= tol:
-                return Q, J
+                if polish == 0:
+                    return Q, J, kin
+                polish = 0
             Q[:, pas] -= _least_squares(J[:, :, pas], r[:, :, None], self)[:, :, 0]
-        r = closure.residual(Q)
+        kin = self.tree.kinematics(Q)
+        r = closure.residual(Q, kin)
         bad = np.abs(r).max(axis=1) > (tol if final else 1e-6 * self.length)
         if np.any(bad):
             s = int(np.flatnonzero(bad)[0])
@@ -244,7 +304,7 @@ class ClosedLoopRobot:
                 f"(closure gap {np.abs(r[s]).max():.3g} m): outside the workspace of the reference's branch",
                 field="q",
             )
-        return Q, closure.jacobian(Q)
+        return Q, closure.jacobian(Q, kin), kin
 
     def _velocity_map(self, Q: np.ndarray, J: np.ndarray | None = None) -> np.ndarray:
         """``G = dq/dq_a`` ``(N, n, n_a)`` at assembled configurations ``Q``."""

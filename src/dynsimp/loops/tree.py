@@ -97,6 +97,24 @@ class Tree:
     def link_names(self) -> tuple[str, ...]:
         return tuple(lk.name for lk in self.links)
 
+    def link_index(self, name: str) -> int | None:
+        """Index of the tree link ``name``; ``-1`` for the fixed base (its name, ``base_link``, or
+        ``"base"`` when no tree link is called so); ``None`` for no such link.
+
+        Example:
+            >>> from dynsimp import models
+            >>> tree = models.fivebar().tree
+            >>> tree.link_index("forearm"), tree.link_index("base"), tree.link_index("nowhere")
+            (1, -1, None)
+        """
+        if name in self.link_names:
+            return self.link_names.index(name)
+        return -1 if name in (self.base_link, "base") else None
+
+    def path(self, link: int) -> np.ndarray:
+        """``(n,)`` bool: the joints on the path from the base to ``link`` (none for the base, -1)."""
+        return self.ancestors[:, link] if link >= 0 else np.zeros(self.dof, dtype=bool)
+
     @cached_property
     def ancestors(self) -> np.ndarray:
         """``A[j, k]``: joint ``j`` lies on the path from the base to link ``k`` (``j == k`` too)."""
@@ -219,23 +237,30 @@ class Tree:
             poses[:, k] = frame @ motion @ post
             axes[:, k] = frame[:, :3, :3] @ u
             points[:, k] = frame[:, :3, 3]
-        return Kinematics(poses, axes, points)
+        return Kinematics(poses, axes, points, base)
 
 
 @dataclass(frozen=True)
 class Kinematics:
     """Batched world kinematics: link poses ``(N, n, 4, 4)``, joint axes ``e`` and points
-    ``o`` on the joint axes ``(N, n, 3)``."""
+    ``o`` on the joint axes ``(N, n, 3)``, and the fixed base's pose (link ``-1``)."""
 
     poses: np.ndarray
     axes: np.ndarray
     points: np.ndarray
+    base: np.ndarray = field(default_factory=lambda: np.eye(4))
+
+    def pose(self, link: int) -> np.ndarray:
+        """World pose ``(N, 4, 4)`` of a link; link ``-1`` is the fixed base."""
+        if link < 0:  # a negative index would silently pick the last link
+            return np.broadcast_to(self.base, (self.poses.shape[0], 4, 4))
+        return self.poses[:, link]
 
     def point(self, link: int, local) -> np.ndarray:
-        """World position ``(N, 3)`` of a point given in a link's frame."""
-        T = self.poses[:, link]
+        """World position ``(N, 3)`` of a point given in a link's frame (``-1``: the base's)."""
+        T = self.pose(link)
         return T[:, :3, :3] @ np.asarray(local, dtype=float) + T[:, :3, 3]
 
     def direction(self, link: int, local) -> np.ndarray:
-        """World direction ``(N, 3)`` of a vector given in a link's frame."""
-        return self.poses[:, link, :3, :3] @ np.asarray(local, dtype=float)
+        """World direction ``(N, 3)`` of a vector given in a link's frame (``-1``: the base's)."""
+        return self.pose(link)[:, :3, :3] @ np.asarray(local, dtype=float)
