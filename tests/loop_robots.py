@@ -66,3 +66,52 @@ def random_loop_arm(rng: np.random.Generator, *, parallelogram: bool, column: bo
     loop = Loop("L1", "revolute", "coupler", (lc, 0.0, 0.0), "forearm", (-float(lr), 0.0, 0.0), (0.0, 0.0, 1.0))
     actuated = ("yaw", "shoulder", "crank_motor") if column else ("shoulder", "crank_motor")
     return ClosedLoopRobot("loop_arm", tree.check(), (loop,), actuated, tuple(ref))
+
+
+def three_loop_palletizer(rng: np.random.Generator | None = None) -> ClosedLoopRobot:
+    """A palletizer with three parallelograms on a yawing column (9 tree joints, 3 loops, 3 dof).
+
+    In the arm's plane (the frame ``P`` at the shoulder, its z the shoulder axis): the upper arm
+    ``S -> E`` (``l1``) and the forearm (rear pivot ``-lr``, wrist at ``l2``); loop 1, the elbow
+    drive: a crank ``lr`` from ``S`` and a tie rod ``l1`` to the forearm's rear pivot; loop 2: a
+    rod ``l1`` from a column point ``A = S + d u(alpha)`` to a bell crank turning on the elbow axis
+    at ``B1 = E + d u(alpha)``, so the bell crank keeps the column's orientation; loop 3: a rod
+    ``l2`` from the bell crank's ``B2 = E + f u(beta)`` to the flange's ``F = W + f u(beta)``, so
+    the flange keeps it too (level). The reference is built assembled from the parallelograms'
+    angle sums (bell = -shoulder, rod1 = shoulder, rod2 = elbow - bell, wrist = -(shoulder +
+    elbow), crank = shoulder + elbow + pi, knee = shoulder - crank); loading checks the closure.
+    """
+    rng = np.random.default_rng(60) if rng is None else rng
+    l1, lr, l2, d, f = 1.2, 0.35, 1.4, 0.3, 0.25
+    alpha, beta = math.radians(160.0), math.radians(70.0)
+    shoulder, elbow, yaw = math.radians(70.0), math.radians(-90.0), 0.0
+    plane = Origin((0.25, 0.0, 0.7), (math.pi / 2, 0.0, 0.0))
+    ua, ub = (math.cos(alpha), math.sin(alpha)), (math.cos(beta), math.sin(beta))
+    crank = shoulder + elbow + math.pi  # parallel to the forearm's rear extension
+    bell = -shoulder
+    spec = [  # name, parent (index or -1), origin, link, rod length, reference value
+        ("yaw", -1, Origin(), "column", 0.5, yaw),
+        ("shoulder", 0, plane, "upper_arm", l1, shoulder),
+        ("elbow", 1, Origin((l1, 0.0, 0.0)), "forearm", l2, elbow),
+        ("wrist", 2, Origin((l2, 0.0, 0.0)), "flange", 0.2, -(shoulder + elbow)),
+        ("crank_motor", 0, plane, "crank", lr, crank),
+        ("knee", 4, Origin((lr, 0.0, 0.0)), "tie_rod", l1, shoulder - crank),
+        ("rod1_pivot", 0, Origin.from_matrix(plane.matrix @ Origin((d * ua[0], d * ua[1], 0.0)).matrix),
+         "rod1", l1, shoulder),
+        ("bell", 1, Origin((l1, 0.0, 0.0)), "bellcrank", 0.3, bell),
+        ("rod2_pivot", 7, Origin((f * ub[0], f * ub[1], 0.0)), "rod2", l2, (shoulder + elbow) - (shoulder + bell)),
+    ]
+    joints, links, parents, ref = [], [], [], []
+    for name, parent, origin, link, length, value in spec:
+        joints.append(Joint(name, "revolute", origin=origin, axis=(0.0, 0.0, 1.0)))
+        links.append(Link(link, _rod(rng, length)))
+        parents.append(parent)
+        ref.append(float(value))
+    tree = Tree("palletizer3", tuple(joints), tuple(links), tuple(parents), gravity=(0.0, 0.0, -9.81))
+    z = (0.0, 0.0, 1.0)
+    loops = (
+        Loop("elbow_drive", "revolute", "tie_rod", (l1, 0.0, 0.0), "forearm", (-lr, 0.0, 0.0), z),
+        Loop("level_upper", "revolute", "rod1", (l1, 0.0, 0.0), "bellcrank", (d * ua[0], d * ua[1], 0.0), z),
+        Loop("level_lower", "revolute", "rod2", (l2, 0.0, 0.0), "flange", (f * ub[0], f * ub[1], 0.0), z),
+    )
+    return ClosedLoopRobot("palletizer3", tree.check(), loops, ("yaw", "shoulder", "crank_motor"), tuple(ref))

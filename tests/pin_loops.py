@@ -56,10 +56,12 @@ class PinLoops:
         self.model, self.data = model, model.createData()
         # our joint k is Pinocchio's velocity index idx_v of jid[k]
         self.vindex = np.array([model.joints[self.jid[k]].idx_v for k in range(tree.dof)])
-        names = tree.link_names
+        # a loop end on the fixed base is on Pinocchio's universe (joint 0), whose frame is the
+        # world: the base link's pose takes its points there
+        self.jid[-1], self.post[-1] = 0, tree.base.matrix
         self.constraints = []
         for loop in robot.loops:
-            a, b = names.index(loop.link_a), names.index(loop.link_b)
+            a, b = (tree.link_index(name) for name in (loop.link_a, loop.link_b))
             pa = self.post[a] @ np.r_[loop.point_a, 1.0]
             pb = self.post[b] @ np.r_[loop.point_b, 1.0]
             self.constraints.append((loop, a, b, pa[:3], pb[:3]))
@@ -98,6 +100,8 @@ class PinLoops:
         rows = []
 
         def point_jacobian(k, local):
+            if k < 0:  # the base does not move
+                return np.zeros((3, model.nv)), np.zeros((3, model.nv)), np.eye(3)
             J = pin.getJointJacobian(model, data, self.jid[k], pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
             oMi = data.oMi[self.jid[k]]
             r = oMi.rotation @ local

@@ -181,6 +181,7 @@ def parse_mjcf(text: str, *, file: str = "<string>", directory: Path | None = No
         tuple(links),
         tuple(parents),
         gravity=gravity,
+        base_link="world",  # MuJoCo's name of the fixed base (a body may well be called "base")
     ).check(file)
     loops_spec = []
     for e in range(model.neq):
@@ -194,9 +195,8 @@ def parse_mjcf(text: str, *, file: str = "<string>", directory: Path | None = No
                 local = np.asarray(model.site_pos[obj], dtype=float)  # site frame origin in its body
             else:
                 body_id, local = int(obj), np.asarray(data, dtype=float)
-            if body_id not in body_link:
-                fail(f"connect {ename} holds a body fixed to the world; not supported yet", field=f"equality {ename}")
-            T = link_frame[body_id]
+            # a body fixed to the world is on the tree's fixed base, whose frame is the world's
+            T = link_frame[body_id] if body_id in body_link else _world_pose(mujoco, model, body_id)
             points.append((body_id, T[:3, :3] @ local + T[:3, 3]))
         loops_spec.append((ename, points, int(model.eq_objtype[e]) == int(OBJ.mjOBJ_SITE)))
     actuated = []
@@ -218,13 +218,14 @@ def parse_mjcf(text: str, *, file: str = "<string>", directory: Path | None = No
     kin = tree.kinematics(reference[None, :])
     loops = []
     for ename, ((b1, p1), (b2, p2)), by_site in loops_spec:
-        l1, l2 = body_link[b1], body_link[b2]
+        l1, l2 = body_link.get(b1, -1), body_link.get(b2, -1)
         if not by_site:  # body2's anchor: the same world point at the reference
             world = kin.point(l1, p1)[0]
-            T2 = kin.poses[0, l2]
+            T2 = kin.pose(l2)[0]  # l2 = -1: the fixed base
             p2 = T2[:3, :3].T @ (world - T2[:3, 3])
         point_a, point_b = tuple(map(float, p1)), tuple(map(float, p2))
-        loops.append(Loop(ename, "point", links[l1].name, point_a, links[l2].name, point_b))
+        ends = [tree.base_link if k < 0 else links[k].name for k in (l1, l2)]
+        loops.append(Loop(ename, "point", ends[0], point_a, ends[1], point_b))
     try:
         values = tuple(float(v) for v in reference)
         return ClosedLoopRobot(tree.name, tree, tuple(loops), tuple(actuated), values, source)

@@ -58,19 +58,13 @@ class UrdfTree:
 
     def loop_in_tree(self, loop: Loop) -> Loop:
         """``loop`` with links welded into a body replaced by that body (points and axis carried
-        into the body's frame)."""
+        into the body's frame); a link welded to the root link is on the fixed base, the root."""
         changes: dict = {}
         for end in ("a", "b"):
             name = getattr(loop, f"link_{end}")
             if name not in self.welded:
                 continue  # an unknown link: the closure's check names it
             body, pose = self.welded[name]
-            if body == self.tree.base_link and body not in self.tree.link_names:
-                raise ModelError(
-                    f"loop {loop.name}: link {name!r} is on the fixed base of {self.file}; "
-                    "a loop to the base is not supported yet",
-                    field=f"link_{end}",
-                )
             if body == name:
                 continue
             changes[f"link_{end}"] = body

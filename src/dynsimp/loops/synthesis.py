@@ -94,10 +94,10 @@ def tree_ends(robot: ClosedLoopRobot) -> list[list[np.ndarray]]:
     for k, parent in enumerate(tree.parents):
         if parent >= 0:
             ends[parent].append(tree.placements[k][0][:3, 3].copy())
-    names = tree.link_names
-    for loop in robot.loops:
-        ends[names.index(loop.link_a)].append(np.asarray(loop.point_a, dtype=float))
-        ends[names.index(loop.link_b)].append(np.asarray(loop.point_b, dtype=float))
+    for loop, pair in zip(robot.loops, robot.closure.link_index, strict=True):
+        for link, point in zip(pair, (loop.point_a, loop.point_b), strict=True):
+            if link >= 0:  # an end on the fixed base needs no envelope
+                ends[link].append(np.asarray(point, dtype=float))
     return ends
 
 
@@ -302,12 +302,10 @@ def varying_transmissions(robot: ClosedLoopRobot) -> list[tuple[str, float]]:
     loop's rows of G over the samples)``."""
     Qa, _ = samples(robot, 64, seed=5)
     G = robot.velocity_map(robot.assemble(Qa))
-    A = robot.tree.ancestors
-    names = robot.tree.link_names
+    tree = robot.tree
     out = []
-    for loop in robot.loops:
-        a, b = names.index(loop.link_a), names.index(loop.link_b)
-        in_loop = [k for k in robot.passive_index if A[k, a] != A[k, b]]
+    for loop, (a, b) in zip(robot.loops, robot.closure.link_index, strict=True):
+        in_loop = [k for k in robot.passive_index if tree.path(a)[k] != tree.path(b)[k]]
         spread = float(np.ptp(G[:, in_loop], axis=0).max()) if in_loop else 0.0
         if spread > 1e-9:
             out.append((loop.name, spread))
