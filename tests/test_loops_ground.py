@@ -349,7 +349,10 @@ def test_ground_fourbar_from_mjcf(tmp_path, how):
 def test_ground_fourbar_from_a_urdf_tree(tmp_path):
     """The loop closes on the URDF's root link, on a link welded to it, or on ``base``."""
     links = '<link name="ground"/><link name="pivot_frame"/>'
-    joints = f'<joint name="fix" type="fixed"><parent link="ground"/><child link="pivot_frame"/><origin xyz="{A} 0 0"/></joint>'
+    joints = (
+        '<joint name="fix" type="fixed"><parent link="ground"/><child link="pivot_frame"/>'
+        f'<origin xyz="{A} 0 0"/></joint>'
+    )
     parent = "ground"
     for (name, x), link in zip((("crank", 0.0), ("coupler_joint", B), ("rocker_joint", C)), RODS, strict=True):
         m, c, length = RODS[link]

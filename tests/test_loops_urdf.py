@@ -139,7 +139,8 @@ def test_errors_name_the_file_and_field(tmp_path):
         (fivebar_urdf(), model_text(urdf="missing.urdf"), "arm.yaml", "urdf", "no URDF file"),
         (fivebar_urdf(elbow_xyz="0.5 0 nan"), model_text(), "arm.urdf", "origin.xyz", "not 3 numbers"),
         (fivebar_urdf(), model_text(more="joints: []\n"), "arm.yaml", "joints", "comes from the URDF"),
-        (fivebar_urdf(), model_text(link_b="world"), "arm.yaml", "link_b", "fixed base"),
+        # the root link is the fixed base: a loop may close on it, but this one does not close there
+        (fivebar_urdf(), model_text(link_b="world"), "arm.yaml", "reference", "loop parallelogram does not close"),
         (fivebar_urdf(), model_text(link_b="nowhere"), "arm.yaml", "link_b", "no link named 'nowhere'"),
         (
             fivebar_urdf(),

@@ -23,6 +23,8 @@ tree, parents listed first::
     reference: {motor1: 60deg, motor2: 150deg, elbow: -90deg, knee: -90deg}   # or a list in joint order
 
 The reference is one assembled configuration (every tree joint) and picks the assembly branch.
+A loop may close on the fixed base: ``link_b: base`` (or the ``base_link`` name), its point in
+the base link's frame.
 
 Example:
     >>> from dynsimp import models

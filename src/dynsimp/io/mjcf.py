@@ -5,7 +5,8 @@ body with one ``hinge`` or ``slide`` joint is a link; a body without joints is w
 parent, its mass merged), ``<inertial>`` data (or what MuJoCo infers from geoms), gravity
 (``<option gravity>``), ``<equality><connect>`` as ``point`` loops (``site1``/``site2``, or
 ``body1``/``body2``/``anchor``: then the anchor is in ``body1`` and its partner on ``body2`` is
-taken at the reference, not at ``qpos0``), the joints of ``<actuator>`` elements as the actuated
+taken at the reference, not at ``qpos0``; a ``connect`` to the world body, or to a body fixed to
+it, closes the loop on the fixed base, named ``world``), the joints of ``<actuator>`` elements as the actuated
 coordinates in actuator order, and the first ``<keyframe>`` as the reference. A serial file
 without loops gives a serial :class:`~dynsimp.model.Robot`. Elements that would change the
 dynamics dynsimp computes are refused by name: free and ball joints, several joints in one body,

@@ -1,6 +1,8 @@
 """Loop closures ("cut joints"), their equations, Jacobian and Jacobian rate.
 
-A loop closes the spanning tree between a point of ``link_a`` and a point of ``link_b``:
+A loop closes the spanning tree between a point of ``link_a`` and a point of ``link_b``; either
+end may be the fixed base (its name, the tree's ``base_link``, or ``base``), as a four-bar drawn
+with its ground pivots is:
 
 * ``point``: the two points coincide, ``p_a(q) - p_b(q) = 0`` (3 equations);
 * ``revolute``: they coincide and the closing joint's axis, ``u`` in ``link_a``'s frame, stays
