@@ -340,6 +340,8 @@ def test_ground_fourbar_from_mjcf(tmp_path, how):
     reference = fourbar(tmp_path)  # the model file's four-bar, checked against Pinocchio above
     assert rel(Mr, dynsimp.gim(reference, theta2)) < 1e-12
     assert rel(dynsimp.gravity_torques(arm, theta2), dynsimp.gravity_torques(reference, theta2)) < 1e-12
+    dynsimp.save(arm, tmp_path / "fourbar.yaml")  # a model file whose loop closes on "world"
+    assert rel(dynsimp.gim(dynsimp.load(tmp_path / "fourbar.yaml"), theta2), Mr) < 1e-12
     if how.startswith("body1"):
         return  # MuJoCo takes body2's anchor at qpos0 (not assembled), so its efc_J is another loop
     for q, M in zip(arm.assemble(theta2), Mr, strict=True):

@@ -235,7 +235,8 @@ class ClosedLoopRobot:
             if closed is not None:
                 Q, branches = closed.nearest(Q)
                 reference = np.array([s.branch for s in closed.steps])
-                flipped = np.any(branches != reference[None, :], axis=1) & ~np.any(np.isnan(branches), axis=1)
+                changed = (branches != reference[None, :]) & ~np.isnan(branches)
+                flipped = np.any(changed, axis=1)
                 if step == steps or np.any(np.isnan(Q)):
                     Q = self._checked_closed(Q)
                 kin = self.tree.kinematics(Q)
@@ -245,10 +246,14 @@ class ClosedLoopRobot:
                 flipped = self._orientation(J, kin) != orientation
             if np.any(flipped):
                 s = int(np.flatnonzero(flipped)[0])
+                where = ""
+                if closed is not None:  # the closed form knows which loop changed branch
+                    names = [self.loops[closed.steps[k].loop].name for k in np.flatnonzero(changed[s])]
+                    where = f" (loop {', '.join(names)})"
                 raise ModelError(
-                    f"the path from the reference passes a singularity of the closure between actuated coordinates "
-                    f"{np.round(previous[s], 6).tolist()} and {np.round(target[s], 6).tolist()} (the passive joints "
-                    "are not determined there: a dead centre, where the assembly branch can change)",
+                    f"the path from the reference passes a singularity of the closure{where} between actuated "
+                    f"coordinates {np.round(previous[s], 6).tolist()} and {np.round(target[s], 6).tolist()} (the "
+                    "passive joints are not determined there: a dead centre, where the assembly branch can change)",
                     field="q",
                 )
         return Q[0] if single else Q
