@@ -160,7 +160,7 @@ def test_closed_form_matches_newton_on_both_branches(arm):
     the other branch (their reference: the closed form's mirror solution at the reference)."""
     solution = arm.closed_form
     assert solution is not None and [s.serial for s in solution.steps] == [False]
-    mirrored = solution._solve(np.array([arm.reference]), [-solution.steps[0].branch])[0][0]
+    mirrored = solution.solve(np.array([arm.reference]), [-solution.steps[0].branch])[0]
     other = ClosedLoopRobot(arm.name, arm.tree, arm.loops, arm.actuated, tuple(mirrored))
     assert other.closed_form.steps[0].branch == -solution.steps[0].branch
     rng = np.random.default_rng(3)

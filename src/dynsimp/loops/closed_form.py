@@ -143,10 +143,10 @@ class ClosedForm:
         ]
         return cls(robot, tuple(steps))
 
-    def solve(self, Q) -> np.ndarray:
+    def solve(self, Q, branches=None) -> np.ndarray:
         """Every tree joint ``(N, n)`` from configurations ``Q`` whose actuated joints are set, on
-        the reference's branches; each passive angle is the one nearest its value in ``Q``.
-        NaN rows where a loop cannot close.
+        the reference's branches (or ``branches``, one +1/-1 per step); each passive angle is the
+        one nearest its value in ``Q``. NaN rows where a loop cannot close.
 
         Example:
             >>> import numpy as np
@@ -157,7 +157,10 @@ class ClosedForm:
             True
         """
         Q = np.array(np.atleast_2d(Q), dtype=float)
-        return self._solve(Q, [s.branch for s in self.steps])[0]
+        chosen = [s.branch for s in self.steps] if branches is None else list(branches)
+        if len(chosen) != len(self.steps) or any(b not in (1, -1) for b in chosen):
+            raise ValueError(f"branches {branches!r}: expected {len(self.steps)} values, each +1 or -1")
+        return self._solve(Q, chosen)[0]
 
     def nearest(self, Q) -> tuple[np.ndarray, np.ndarray]:
         """Like :meth:`solve` but on each loop's branch nearest ``Q`` (a predictor); also returns
