@@ -139,7 +139,7 @@ def test_urdf_tree_collision_geometry_is_the_envelope(tmp_path):
 def test_model_file_envelope_entry_is_used():
     import yaml
 
-    from dynsimp.io.loops import parse_loop_model, to_loop_model_text
+    from dynsimp.io.modelfile import parse_loop_model, to_loop_model_text
 
     data = yaml.safe_load(to_loop_model_text(models.fivebar()))
     for spec in data["joints"]:

@@ -49,7 +49,7 @@ def test_info_json_fivebar_and_palletizer():
         assert check["mobility"] == {"fivebar": 2, "palletizer": 3}[name] == len(raw["actuated"])
         assert check["passive_rank"] == len(tree) - len(raw["actuated"])
         # the JSON is the model file: it loads back as the same arm
-        from dynsimp.io.loops import parse_loop_model
+        from dynsimp.io.modelfile import parse_loop_model
 
         del data["closed_loop"]
         assert parse_loop_model(data) == models.get(name)

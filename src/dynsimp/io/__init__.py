@@ -88,7 +88,7 @@ def save(robot: Robot, path: str | Path, *, overwrite: bool = False) -> None:
 
         save_urdf(robot, path)
     elif suffix in MODEL_SUFFIXES and not isinstance(robot, Robot):  # a closed-loop arm
-        from .loops import save_loop_model
+        from .modelfile import save_loop_model
 
         save_loop_model(robot, path)
     elif suffix in MODEL_SUFFIXES:

@@ -152,7 +152,7 @@ class ClosedLoopRobot:
                     field="reference",
                 )
         J = closure.jacobian(q)[0]
-        rank = _rank(J)
+        rank = numerical_rank(J)
         mobility = self.tree.dof - rank
         if mobility != self.dof:
             raise ModelError(
@@ -161,7 +161,7 @@ class ClosedLoopRobot:
                 field="actuated",
             )
         Jp = J[:, self.passive_index]
-        if _rank(Jp) < len(self.passive_index):
+        if numerical_rank(Jp) < len(self.passive_index):
             raise ModelError(
                 "the actuated joints do not determine the passive ones at the reference (singular closure); "
                 "actuate other joints or choose another reference",
@@ -276,7 +276,7 @@ class ClosedLoopRobot:
         )
 
 
-def _rank(J: np.ndarray) -> int:
+def numerical_rank(J: np.ndarray) -> int:
     s = np.linalg.svd(J, compute_uv=False)
     return int((s > RANK_TOLERANCE * max(s.max(initial=0.0), 1e-300)).sum()) if s.size else 0
 

@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from ..analysis.closed_loop import samples
 from ..analysis.tolerance import RELATIVE_TOLERANCE
 from ..core import dynamics
 from ..core.regressor import (
@@ -43,15 +44,13 @@ from ..core.regressor import (
     gim_regressor,
     gravity_regressor,
 )
+from ..loops.reduced import State
+from ..loops.robot import ClosedLoopRobot
 from ..model import Robot
-from ..synthesis import Counterweight, _counterweights, _growth_report, _inertials, _locks
-from ..synthesis.price import Price
-from ..synthesis.program import FREEDOMS, solve_design
-from ..synthesis.requirements import Goal, Requirement, _row_space, parameter_scales
-from .analysis import samples
-from .price import closed_loop_price
-from .reduced import State
-from .robot import ClosedLoopRobot
+from .design import Counterweight, design_inertials, growth_report, locks, realize_counterweights
+from .price import Price, closed_loop_price
+from .program import FREEDOMS, solve_design
+from .requirements import Goal, Requirement, parameter_scales, row_space
 
 
 def stand_in(robot: ClosedLoopRobot) -> Robot:
@@ -105,7 +104,7 @@ def loop_envelopes(robot: ClosedLoopRobot, margin: float = 0.0, overrides=None) 
     """Every tree link's envelope, as :func:`dynsimp.synthesis.envelopes.link_envelopes` chooses it
     for a serial arm (override, URDF collision geometry, model-file ``envelope:``, default
     ellipsoid), the default built on :func:`tree_ends` and :func:`tree_reach`."""
-    from ..synthesis.envelopes import link_envelopes
+    from .envelopes import link_envelopes
 
     source = robot.source if getattr(robot.source, "format", None) == "urdf" else None
     serial = replace(stand_in(robot), source=source)  # the URDF's collision geometry, per tree body
@@ -148,16 +147,16 @@ def reduced_requirements(robot: ClosedLoopRobot, goal: Goal, count: int | None =
         for j in range(i, -1, -1):
             scale = float(np.sqrt(diag[i] * diag[j]))
             if goal.decoupled and i != j:
-                found.append(Requirement("zero", i + 1, j + 1, _row_space(Y[:, i, j], scale, scales), scale))
+                found.append(Requirement("zero", i + 1, j + 1, row_space(Y[:, i, j], scale, scales), scale))
             elif goal.invariant:
-                rows = _row_space(Y[1:, i, j] - Y[0, i, j], scale, scales)
+                rows = row_space(Y[1:, i, j] - Y[0, i, j], scale, scales)
                 found.append(Requirement("constant", i + 1, j + 1, rows, scale))
     if goal.balanced:
         Yg = Ygr * scales
         mass = sum(lk.inertial.mass for lk in robot.tree.links)
         scale = float(np.linalg.norm(robot.gravity)) * mass * robot.length
         for i in range(na - 1, -1, -1):
-            found.append(Requirement("balanced", i + 1, i + 1, _row_space(Yg[:, i], scale, scales), scale))
+            found.append(Requirement("balanced", i + 1, i + 1, row_space(Yg[:, i], scale, scales), scale))
     return found
 
 
@@ -207,7 +206,7 @@ class LoopSimplifyResult:
     verification: dict = field(default_factory=dict)
     verification_before: dict = field(default_factory=dict)
     counterweights: list[Counterweight] = field(default_factory=list)  # link: 1-based tree index
-    price: Price | None = None  # dynsimp.loops.price: before / after
+    price: Price | None = None  # dynsimp.synthesis.price.closed_loop_price: before / after
     envelopes: tuple | None = field(default=None, repr=False)  # per tree link Envelope | None; None: off
     envelope_growth: dict | None = None  # when only bigger envelopes admit the goal
 
@@ -244,7 +243,7 @@ class LoopSimplifyResult:
         (:func:`dynsimp.synthesis.envelopes.envelope_report`)."""
         if self.envelopes is None:
             return None
-        from ..synthesis.envelopes import envelope_report
+        from .envelopes import envelope_report
 
         designed = None if self.modified is None else stand_in(self.modified)
         return envelope_report(stand_in(self.original), self.envelopes, designed)
@@ -347,7 +346,7 @@ def simplify_closed_loop(
         raise ValueError(f"objective {objective!r}: closed-loop arms take 'nearest' or 'mass' so far")
     serial = stand_in(robot)
     lock = [lock] if isinstance(lock, str) else list(lock)
-    locked, partial = _locks(serial, [item for entry in lock for item in str(entry).split(",") if item])
+    locked, partial = locks(serial, [item for entry in lock for item in str(entry).split(",") if item])
     reqs = reduced_requirements(robot, goal)
     conditions = {r.label: condition_equations(robot, r) for r in reqs if len(r.rows)}
     envs = loop_envelopes(robot, envelope_margin, envelope_overrides) if envelopes else None
@@ -364,17 +363,17 @@ def simplify_closed_loop(
     if not design.feasible and envs:  # is it only the envelopes? the smallest growth that admits a design
         grown = solve_design(serial, reqs, freedom, locked, envelopes=envs, growth=True, **options)
         if grown.feasible and grown.growth is not None:
-            growth = _growth_report(serial, envs, grown.growth, freedom)
+            growth = growth_report(serial, envs, grown.growth, freedom)
     reason, modified, changes, after = "", None, [], before
     counterweights: list = []
     if design.phi is not None and design.feasible:
-        inertials = _inertials(serial, design.phi, locked, freedom, partial)
+        inertials = design_inertials(serial, design.phi, locked, freedom, partial)
         modified = ClosedLoopRobot(
             robot.name, robot.tree.with_inertials(inertials), robot.loops, robot.actuated, robot.reference, robot.source
         )
         after = verify_closed_loop(modified, configurations)
         changes = _changes(robot, modified)
-        counterweights = _counterweights(design.added) if design.added is not None else []
+        counterweights = realize_counterweights(design.added) if design.added is not None else []
     feasible = modified is not None and meets(after, goal)
     if not feasible:
         varying = varying_transmissions(robot)

@@ -232,19 +232,19 @@ def requirements(robot: Robot, goal: Goal, samples: int | None = None, seed: int
         i, j = row - 1, col - 1
         scale = float(np.sqrt(diag_size[i] * diag_size[j]))
         if kind == "zero":  # zero in every configuration
-            found.append(Requirement("zero", row, col, _row_space(Y[:, i, j], scale, scales), scale))
+            found.append(Requirement("zero", row, col, row_space(Y[:, i, j], scale, scales), scale))
         elif kind == "constant":
-            found.append(Requirement("constant", row, col, _row_space(Y[1:, i, j] - Y[0, i, j], scale, scales), scale))
+            found.append(Requirement("constant", row, col, row_space(Y[1:, i, j] - Y[0, i, j], scale, scales), scale))
     if any(kind == "balanced" for kind, _, _ in entries):
         Yg = gravity_regressor(robot, Q).reshape(len(Q), n, 10 * n) * scales
         scale = weight_at_reach(robot)  # a torque's natural size
         for kind, row, _ in entries:
             if kind == "balanced":
-                found.append(Requirement("balanced", row, row, _row_space(Yg[:, row - 1], scale, scales), scale))
+                found.append(Requirement("balanced", row, row, row_space(Yg[:, row - 1], scale, scales), scale))
     return found
 
 
-def _row_space(samples: np.ndarray, scale: float, scales: np.ndarray) -> np.ndarray:
+def row_space(samples: np.ndarray, scale: float, scales: np.ndarray) -> np.ndarray:
     """Orthonormal rows spanning the sampled equations, in the original parameter units.
 
     Directions whose singular value is at most the shared tolerance times the element's scale
