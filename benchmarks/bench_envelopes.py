@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 import dynsimp
-from dynsimp.envelope import parse_envelope_option
+from dynsimp.io.geometry import parse_envelope_option
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))

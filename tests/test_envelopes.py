@@ -1,4 +1,4 @@
-"""Envelopes: where a link's mass may be (dynsimp.envelope, dynsimp.io.geometry,
+"""Envelopes: where a link's mass may be (dynsimp.model.Envelope, dynsimp.io.geometry,
 dynsimp.synthesis.envelopes, the ``envelopes=`` hook of the design program).
 
 The checks are independent of the code's quadrics: a body is inside an ellipsoid (centre ``c``,
@@ -24,13 +24,12 @@ from typer.testing import CliRunner
 import dynsimp
 from dynsimp import models
 from dynsimp.cli import app
-from dynsimp.envelope import Envelope, default_envelope, parse_envelope_option
-from dynsimp.io.geometry import collision_envelopes, minimum_volume_ellipsoid, resolve_mesh_path
+from dynsimp.io.geometry import collision_envelopes, minimum_volume_ellipsoid, parse_envelope_option, resolve_mesh_path
 from dynsimp.io.modelfile import parse_model, to_model_text
 from dynsimp.io.urdf import parse_urdf
-from dynsimp.model import ModelError, Origin, rpy_matrix
+from dynsimp.model import Envelope, ModelError, Origin, rpy_matrix
 from dynsimp.synthesis import simplify
-from dynsimp.synthesis.envelopes import link_envelopes
+from dynsimp.synthesis.envelopes import default_envelope, link_envelopes, quadrics
 from dynsimp.synthesis.requirements import reach
 from robot_data import erd_path
 
@@ -96,7 +95,7 @@ def test_quadrics_agree_with_point_masses_inside_and_outside():
             masses = rng.uniform(0.1, 2.0, 4)
             lifted = np.column_stack([pick, np.ones(4)])
             J = (lifted * masses[:, None]).T @ lifted
-            forms = [float(np.sum(J * Q)) for Q, _ in env.quadrics()]
+            forms = [float(np.sum(J * Q)) for Q, _ in quadrics(env)]
             if expect_inside:
                 assert min(forms) >= -1e-12, (kind, forms)
             elif kind in ("sphere", "ellipsoid"):

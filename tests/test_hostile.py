@@ -240,7 +240,7 @@ def test_out_checked_before_the_work(tmp_path, monkeypatch):
 
 
 def test_json_is_standard():
-    from dynsimp.cli import NonFiniteOutput, print_json
+    from dynsimp.io.outputs import NonFiniteOutput, print_json
 
     with pytest.raises(NonFiniteOutput):
         print_json({"x": float("nan")})

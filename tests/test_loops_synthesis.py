@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+from dynsimp.loops.synthesis import reduced_regressors, simplify_closed_loop, stand_in
 from typer.testing import CliRunner
 
 import dynsimp
@@ -17,7 +18,6 @@ from dynsimp import models
 from dynsimp.cli import app
 from dynsimp.core.regressor import barycentric_parameters
 from dynsimp.loops import ClosedLoopRobot
-from dynsimp.loops.synthesis import reduced_regressors, simplify_closed_loop, stand_in
 from loop_robots import random_loop_arm
 from pin_loops import PinLoops
 

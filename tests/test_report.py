@@ -207,8 +207,7 @@ def test_price_is_shown_with_the_results_figures(tmp_path):
 
 def test_envelopes_are_drawn_where_links_have_them():
     """A box envelope is drawn as its 12 edges, between the corners placed by the link pose."""
-    from dynsimp.envelope import Envelope
-    from dynsimp.model import Origin, rpy_matrix
+    from dynsimp.model import Envelope, Origin, rpy_matrix
     from dynsimp.report.figures import _envelope_lines
 
     centre, rpy = np.array([0.1, 0.0, -0.05]), (0.3, -0.2, 0.5)
@@ -315,7 +314,7 @@ def test_report_says_the_goal_needs_bigger_envelopes(tmp_path):
     assert "<!-- envelopes the goal needs -->" in page and f"stroke: {NEEDED}" in page
     assert "design (none)" in page and "What backs the verdict" in page
     # independent of the page: the needed envelope (0.2 % larger) as an override makes it feasible
-    from dynsimp.envelope import envelope_from_spec
+    from dynsimp.io.geometry import envelope_from_spec
 
     needed = envelope_from_spec(growth["links"][0]["envelope"]).scaled(scale * 1.002)
     again = dynsimp.simplify(written.robot, "invariant", configurations=2000, envelope_overrides={"2": needed})

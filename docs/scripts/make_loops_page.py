@@ -18,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 import sympy
+from dynsimp.loops.synthesis import simplify_closed_loop
 
 import dynsimp
 from dynsimp.loops import ClosedLoopRobot, Loop
-from dynsimp.loops.synthesis import simplify_closed_loop
 from dynsimp.model import Origin
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -7,8 +7,6 @@ Exit codes: 0 success, 2 bad input (a one-line message on stderr), 1 an unexpect
 from __future__ import annotations
 
 import functools
-import json
-import sys
 from collections.abc import Callable
 from typing import Annotated, Any
 
@@ -34,10 +32,6 @@ def fail(message: str) -> None:
     raise typer.Exit(2)
 
 
-class NonFiniteOutput(RuntimeError):
-    """A result holds NaN or an infinity: not standard JSON, and a sign of a bug (exit 1)."""
-
-
 def handles_bad_input(command: Callable[..., Any]) -> Callable[..., Any]:
     """Turn the errors a user can cause into a one-line message and exit code 2; warnings (a
     non-physical link no chain uses, ...) are one line each on stderr."""
@@ -46,6 +40,7 @@ def handles_bad_input(command: Callable[..., Any]) -> Callable[..., Any]:
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         import warnings
 
+        from .io.outputs import NonFiniteOutput
         from .model import ModelError, ModelWarning
 
         def show(message, category, *rest, **kwargs) -> None:
@@ -117,30 +112,19 @@ def console():
     return con if con.is_terminal else Console(width=120)
 
 
-def print_json(data: Any) -> None:
-    """One standard JSON object on stdout (NaN and infinities are refused, not printed)."""
-    try:
-        text = json.dumps(data, indent=2, allow_nan=False)
-    except ValueError:
-        raise NonFiniteOutput("the result holds NaN or an infinity, which JSON cannot carry") from None
-    sys.stdout.write(text + "\n")
-
-
 @app.command()
 @handles_bad_input
 def info(model: ModelArg, tip: TipOpt = None, as_json: JsonOpt = False) -> None:
     """Print the model: joints, placements (DH or origins), limits and inertial data."""
-    from .report.tables import model_dict, model_tables
+    from .io.outputs import print_json
+    from .report.tables import info_dict, info_tables
 
-    robot = load_robot(model, tip, closed_loop=True)
-    if robot.__class__.__name__ == "ClosedLoopRobot":  # the tree, loops, actuated joints, reference
-        from .loops.info import info_dict as model_dict
-        from .loops.info import info_tables as model_tables
+    robot = load_robot(model, tip, closed_loop=True)  # serial or closed loop: report.tables dispatches
     if as_json:
-        print_json(model_dict(robot))
+        print_json(info_dict(robot))
         return
     out = console()
-    for table in model_tables(robot):
+    for table in info_tables(robot):
         out.print(table)
 
 
@@ -158,6 +142,7 @@ def gim(
     import numpy as np
 
     from .core.dynamics import gim as compute_gim
+    from .io.outputs import print_json
 
     robot = load_robot(model, tip, closed_loop=True)
     start = getattr(robot, "reference_actuated", np.zeros(robot.dof))  # a closed-loop arm: its reference
@@ -264,7 +249,7 @@ def simplify_options(
         >>> simplify_options(lock=["1,elbow"], envelope=["2:none"])["lock"]
         ['1', 'elbow']
     """
-    from .envelope import parse_envelope_option
+    from .io.geometry import parse_envelope_option
 
     return {
         "freedom": freedom,
@@ -305,54 +290,17 @@ def simplify(
     payload: PayloadOpt = None,
 ) -> None:
     """Find and verify the nearest realizable design with an invariant, decoupled or balanced GIM."""
-    from pathlib import Path
-
-    from .report.simplify import print_summary
-    from .synthesis import simplify as run
-    from .synthesis.price import plot_reference_torques, price_figure_path
+    from .synthesis.cli import simplify_command
 
     out = checked_out(out, force)
     robot = load_robot(model, tip, closed_loop=True)
-    if robot.__class__.__name__ == "ClosedLoopRobot":  # dynsimp.loops has its own simplify
-        from .loops.cli import refuse_unsupported, simplify_command
-
-        refuse_unsupported(
-            best_effort=best_effort,
-            joints=joints is not None,
-            elements=elements is not None,
-            payload=payload is not None,
-            objective_inertia=objective == "inertia",
-        )
-        raise typer.Exit(
-            simplify_command(
-                robot, goal, freedom, lock or [], out, force, as_json,
-                objective=objective, max_added_mass=max_added_mass,
-                envelopes=not no_envelope, envelope_margin=envelope_margin,
-                envelope_overrides=simplify_options(envelope=envelope)["envelope_overrides"],
-            )
-        )
-    figure = price_figure_path(out) if out is not None else None
-    if figure is not None and Path(figure).exists() and not force:
-        fail(f"{figure} exists; add --force to overwrite it")
     options = simplify_options(
         freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
         joints, elements, payload,
     )
-    result = run(robot, goal, **options)
-    written = None
-    if out is not None and result.modified is not None and (result.feasible or best_effort):
-        Path(out).parent.mkdir(parents=True, exist_ok=True)
-        result.save(out, overwrite=force)
-        written = str(out)
-        plot_reference_torques(result.price, figure, title=f"{robot.name}: reference-motion torques before/after")
-    if as_json:
-        data = result.to_dict(output=written)
-        data["price_figure"] = str(figure) if written else None
-        print_json(data)
-    else:
-        print_summary(result, written, console())
-        if written:
-            console().print(f"reference-motion torques before/after plotted in {figure}")
+    code = simplify_command(robot, goal, options, out, force, as_json)
+    if code:
+        raise typer.Exit(code)
 
 
 @app.command()

@@ -30,12 +30,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from functools import cached_property
-from typing import TYPE_CHECKING, Literal
+from typing import Any, Literal
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from .envelope import Envelope
 
 JointType = Literal["revolute", "prismatic"]
 Convention = Literal["standard", "modified", "urdf"]
@@ -243,10 +240,137 @@ class Inertial:
         return self.mass == 0.0 and not any(self.inertia)
 
 
+#: Shapes and the number of sizes each takes (box: full sizes x, y, z; cylinder: radius, length;
+#: sphere: radius; ellipsoid: the three semi-axes).
+KINDS = {"box": 3, "cylinder": 2, "sphere": 1, "ellipsoid": 3}
+_SIZE_NAMES = {"box": "size", "cylinder": "radius, length", "sphere": "radius", "ellipsoid": "semi_axes"}
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """A region of the link frame: ``kind`` in :data:`KINDS`, its ``size`` and its placement.
+
+    An :class:`Envelope` is a box, a cylinder, a sphere or an ellipsoid placed by an
+    :class:`~dynsimp.model.Origin` in the link frame (the URDF ``<collision>`` shapes: a box by its
+    full ``size``, a cylinder of ``radius`` and ``length`` along its own z axis, a sphere of
+    ``radius``; an ellipsoid by its three semi-axes). A mesh, or several shapes welded into one body,
+    becomes an ellipsoid that bounds them, optionally with the oriented bounding box of the same
+    points (``box``) to tighten it.
+
+    The constraints that keep a design's mass inside are :func:`dynsimp.synthesis.envelopes.quadrics`.
+
+    ``box`` (meshes and unions only) is ``(origin, full sizes)`` of an oriented bounding box of
+    the same geometry, whose slabs are added to the ellipsoid's constraint. ``source`` says where
+    the envelope came from (``"collision"``, ``"model file"``, ``"default"``, ``"command line"``);
+    it is not part of equality.
+
+    Example:
+        >>> Envelope("cylinder", (0.05, 0.4)).semi_axes.round(4).tolist()
+        [0.0612, 0.0612, 0.3464]
+    """
+
+    kind: str
+    size: tuple[float, ...]
+    origin: Origin = field(default_factory=Origin)
+    box: tuple[Origin, tuple[float, float, float]] | None = field(default=None, repr=False)
+    source: str = field(default="", compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ModelError(f"unknown envelope type {self.kind!r}; use one of {', '.join(KINDS)}", field="envelope")
+        if len(self.size) != KINDS[self.kind]:
+            raise ModelError(
+                f"a {self.kind} needs {KINDS[self.kind]} size(s) ({_SIZE_NAMES[self.kind]}), got {len(self.size)}",
+                field="envelope",
+            )
+        if not all(math.isfinite(v) and v > 0 for v in self.size):
+            raise ModelError(f"{self.kind} sizes must be positive finite numbers, got {self.size}", field="envelope")
+
+    # -- geometry -------------------------------------------------------------------------------
+
+    @property
+    def rotation(self) -> np.ndarray:
+        return rpy_matrix(self.origin.rpy)
+
+    @property
+    def centre(self) -> np.ndarray:
+        return np.asarray(self.origin.xyz, dtype=float)
+
+    @property
+    def semi_axes(self) -> np.ndarray:
+        """Semi-axes of the bounding ellipsoid, in the envelope's own frame."""
+        s = np.asarray(self.size, dtype=float)
+        if self.kind == "box":
+            return math.sqrt(3.0) * s / 2.0  # the smallest ellipsoid through the 8 corners
+        if self.kind == "cylinder":
+            r, half = s[0], s[1] / 2.0
+            # smallest ellipsoid through both rims: minimize a^2 c with r^2/a^2 + half^2/c^2 = 1
+            return np.array([math.sqrt(1.5) * r, math.sqrt(1.5) * r, math.sqrt(3.0) * half])
+        if self.kind == "sphere":
+            return np.full(3, s[0])
+        return s
+
+    def grown(self, margin: float) -> Envelope:
+        """The envelope with every face moved out by ``margin`` (m): sizes and semi-axes grow by
+        ``margin``, full lengths by ``2 margin``."""
+        if margin == 0:
+            return self
+        s = np.asarray(self.size, dtype=float)
+        full = {"box": np.full(3, 2.0), "cylinder": np.array([1.0, 2.0])}.get(self.kind, np.ones(len(s)))
+        box = None
+        if self.box is not None:
+            box = (self.box[0], tuple(float(v) + 2.0 * margin for v in self.box[1]))
+        return replace(self, size=tuple(float(v) for v in s + full * margin), box=box)
+
+    def scaled(self, factor: float) -> Envelope:
+        """The envelope scaled by ``factor`` about its centre (and its box about the box's)."""
+        box = None if self.box is None else (self.box[0], tuple(float(v) * factor for v in self.box[1]))
+        return replace(self, size=tuple(float(v) * factor for v in self.size), box=box)
+
+    def contains(self, points) -> np.ndarray:
+        """Whether each point (``(N, 3)``, link frame) lies inside the shape itself (for tests and
+        for checking a mesh's bounds)."""
+        p = (np.atleast_2d(np.asarray(points, dtype=float)) - self.centre) @ self.rotation
+        tol = 1e-9 * max(self.size)
+        if self.kind == "box":
+            return np.all(np.abs(p) <= np.asarray(self.size) / 2.0 + tol, axis=1)
+        if self.kind == "cylinder":
+            r, length = self.size
+            return (np.hypot(p[:, 0], p[:, 1]) <= r + tol) & (np.abs(p[:, 2]) <= length / 2.0 + tol)
+        return np.sum((p / self.semi_axes) ** 2, axis=1) <= 1.0 + 1e-9
+
+    # -- text -----------------------------------------------------------------------------------
+
+    def to_spec(self) -> dict[str, Any]:
+        """The model file / JSON form (see :func:`envelope_from_spec`)."""
+        spec: dict[str, Any] = {"type": self.kind}
+        if self.kind == "box":
+            spec["size"] = list(self.size)
+        elif self.kind == "cylinder":
+            spec["radius"], spec["length"] = self.size
+        elif self.kind == "sphere":
+            spec["radius"] = self.size[0]
+        else:
+            spec["semi_axes"] = list(self.size)
+        if not self.origin.is_identity:
+            spec["origin"] = {"xyz": list(self.origin.xyz), "rpy": list(self.origin.rpy)}
+        if self.box is not None:
+            origin, sizes = self.box
+            spec["box"] = {"size": list(sizes), "origin": {"xyz": list(origin.xyz), "rpy": list(origin.rpy)}}
+        return spec
+
+    def describe(self) -> str:
+        """One line for reports, e.g. ``ellipsoid 0.3 x 0.08 x 0.08 m at (-0.2, 0, 0)``."""
+        sizes = " x ".join(f"{v:.4g}" for v in self.size)
+        where = "" if self.origin.is_identity else " at (" + ", ".join(f"{v:.4g}" for v in self.origin.xyz) + ")"
+        extra = " with its bounding box" if self.box is not None else ""
+        return f"{self.kind} {sizes} m{where}{extra}"
+
+
 @dataclass(frozen=True)
 class Link:
     """A moving link: its name and inertial data (in its link frame), and optionally the region
-    of the link frame its mass may occupy (:class:`dynsimp.envelope.Envelope`, from a model file's
+    of the link frame its mass may occupy (:class:`Envelope`, from a model file's
     ``envelope:`` entry; ``None``: none given)."""
 
     name: str

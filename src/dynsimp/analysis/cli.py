@@ -37,7 +37,7 @@ def analyze_command(model_path: str, tip: str | None, symbolic: str | None, as_j
     robot = _load(model_path, tip)
     analysis = analyze(robot, symbolic or None)
     if as_json:
-        from ..cli import print_json  # one standard JSON object (no NaN)
+        from ..io.outputs import print_json  # one standard JSON object (no NaN)
 
         print_json(analysis.to_dict())
         return 0

@@ -19,7 +19,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..cli import print_json  # one standard JSON object (no NaN)
+from ..io.outputs import print_json  # one standard JSON object (no NaN)
 
 
 def codegen_command(model_path: str, tip: str | None, what: str, lang: str, prefix: str | None, out: str | None,

@@ -72,7 +72,7 @@ def simulate_command(
     result, runs = compare_arms(arms, controller, reference, T, progress=not as_json)
     written = save_figures(runs, Path(out)) if out is not None else []
     if as_json:
-        from ..cli import print_json  # one standard JSON object (no NaN)
+        from ..io.outputs import print_json  # one standard JSON object (no NaN)
 
         print_json(result)
         return 0

@@ -1,4 +1,4 @@
-"""Collision geometry of a URDF as link envelopes (:class:`dynsimp.envelope.Envelope`).
+"""Collision geometry of a URDF as link envelopes (:class:`dynsimp.model.Envelope`).
 
 For each chain link of a robot read from a URDF, :func:`collision_envelopes` reads the
 ``<collision><geometry>`` of the URDF links welded into it (the moving link, the links on fixed
@@ -40,11 +40,11 @@ import math
 import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from ..envelope import Envelope
-from ..model import ModelError, Origin, Robot, matrix_rpy, rpy_matrix
+from ..model import KINDS, MAX_LENGTH, Envelope, ModelError, Origin, Robot, matrix_rpy, rpy_matrix
 
 __all__ = ["collision_envelopes", "minimum_volume_ellipsoid", "resolve_mesh_path"]
 
@@ -315,3 +315,147 @@ def _bounding(points: np.ndarray, file: str, link: str) -> Envelope:
     # the rpy round trip must give the same rotation, else the ellipsoid would be turned
     assert np.allclose(rpy_matrix(ellipsoid_origin.rpy), rotation, atol=1e-9)
     return Envelope("ellipsoid", tuple(float(v) for v in axes), ellipsoid_origin, box)
+
+
+# ---------------------------------------------------------------------------------------------
+# envelopes from a model file's entry and from the --envelope option
+
+
+def envelope_from_spec(spec: Any, *, file: str | None = None, link: str | None = None) -> Envelope:
+    """An envelope from its model-file mapping.
+
+    ``{type: box, size: [x, y, z]}``, ``{type: cylinder, radius: r, length: l}``,
+    ``{type: sphere, radius: r}``, ``{type: ellipsoid, semi_axes: [a, b, c]}``, each with an
+    optional ``origin: {xyz: [...], rpy: [...]}`` in the link frame (cylinder along its own z).
+
+    Example:
+        >>> envelope_from_spec({"type": "cylinder", "radius": 0.05, "length": 0.4}).size
+        (0.05, 0.4)
+        >>> envelope_from_spec({"type": "cone"}, file="arm.yaml", link="link2")  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        dynsimp.model.ModelError: arm.yaml: link link2: envelope.type: unknown envelope type 'cone'; use one of ...
+    """
+
+    def fail(message: str, fld: str) -> None:
+        raise ModelError(message, file=file, link=link, field=fld)
+
+    def number(value: Any, fld: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float | str):
+            fail(f"expected a number, got {value!r}", fld)
+        from .strict import strict_number  # decimal text only, as every reader (no "1_0")
+
+        try:
+            result = strict_number(value)
+        except ValueError:
+            fail(f"expected a number, got {value!r}", fld)
+        if not 0 < result <= MAX_LENGTH:
+            fail(f"expected a positive length of at most {MAX_LENGTH:g} m, got {value!r}", fld)
+        return result
+
+    def numbers(value: Any, fld: str, count: int) -> tuple[float, ...]:
+        if not isinstance(value, list | tuple) or len(value) != count:
+            fail(f"expected a list of {count} numbers, got {value!r}", fld)
+        return tuple(number(v, f"{fld}[{i}]") for i, v in enumerate(value))
+
+    if not isinstance(spec, dict):
+        fail(f"expected a mapping with 'type', got {spec!r}", "envelope")
+    kind = spec.get("type")
+    if kind not in KINDS:
+        fail(f"unknown envelope type {kind!r}; use one of {', '.join(KINDS)}", "envelope.type")
+    keys = {"box": {"size"}, "cylinder": {"radius", "length"}, "sphere": {"radius"}, "ellipsoid": {"semi_axes"}}[kind]
+    unknown = set(spec) - keys - {"type", "origin", "box"}
+    if unknown:
+        fail(f"unknown key(s) {sorted(unknown)} for a {kind}; allowed: {sorted(keys | {'type', 'origin'})}", "envelope")
+    missing = sorted(keys - set(spec))
+    if missing:
+        fail(f"a {kind} needs {', '.join(missing)}", f"envelope.{missing[0]}")
+    if kind == "box":
+        size = numbers(spec["size"], "envelope.size", 3)
+    elif kind == "cylinder":
+        size = (number(spec["radius"], "envelope.radius"), number(spec["length"], "envelope.length"))
+    elif kind == "sphere":
+        size = (number(spec["radius"], "envelope.radius"),)
+    else:
+        size = numbers(spec["semi_axes"], "envelope.semi_axes", 3)
+    origin = _spec_origin(spec.get("origin"), "envelope.origin", fail)
+    box = None
+    if spec.get("box") is not None:
+        raw = spec["box"]
+        if not isinstance(raw, dict) or "size" not in raw:
+            fail(f"expected a mapping with 'size' (and 'origin'), got {raw!r}", "envelope.box")
+        box_origin = _spec_origin(raw.get("origin"), "envelope.box.origin", fail)
+        box = (box_origin, numbers(raw["size"], "envelope.box.size", 3))
+    return Envelope(kind, size, origin, box, source="model file")
+
+
+def _spec_origin(raw: Any, fld: str, fail) -> Origin:
+    if raw is None:
+        return Origin()
+    if not isinstance(raw, dict) or set(raw) - {"xyz", "rpy"}:
+        fail(f"expected a mapping with 'xyz' and/or 'rpy', got {raw!r}", fld)
+    parts = []
+    for key in ("xyz", "rpy"):
+        value = raw.get(key, [0.0, 0.0, 0.0])
+        if not isinstance(value, list | tuple) or len(value) != 3:
+            fail(f"expected a list of 3 numbers, got {value!r}", f"{fld}.{key}")
+        from .strict import strict_number
+
+        try:
+            vec = tuple(strict_number(v) for v in value)
+        except (TypeError, ValueError):
+            fail(f"expected a list of 3 numbers, got {value!r}", f"{fld}.{key}")
+        if not all(map(math.isfinite, vec)):
+            fail(f"values must be finite, got {value!r}", f"{fld}.{key}")
+        parts.append(vec)
+    return Origin(*parts)
+
+
+def parse_envelope_option(text: str) -> tuple[str, Envelope | None]:
+    """``LINK:TYPE:SIZES[:X,Y,Z[:ROLL,PITCH,YAW]]`` (the ``--envelope`` option) or ``LINK:none``.
+
+    ``LINK`` is a link number 1..n or a link name; ``SIZES`` are comma-separated: ``box:X,Y,Z``
+    (full sizes), ``cylinder:R,LENGTH`` (along the envelope's z), ``sphere:R``,
+    ``ellipsoid:A,B,C`` (semi-axes); then the centre in the link frame and the roll-pitch-yaw
+    of the shape (rad). ``none`` removes the link's envelope. Returns ``(LINK, envelope)``.
+
+    Example:
+        >>> parse_envelope_option("link3:sphere:0.1")[1].size
+        (0.1,)
+        >>> parse_envelope_option("2:box:0.4,0.1")
+        Traceback (most recent call last):
+        ...
+        dynsimp.model.ModelError: --envelope: '2:box:0.4,0.1': a box needs 3 size(s) (size), got 2
+    """
+    parts = text.strip().split(":")
+
+    def fail(message: str) -> None:
+        raise ModelError(f"{text!r}: {message}", field="--envelope")
+
+    if len(parts) == 2 and parts[1].strip().lower() == "none" and parts[0]:
+        return parts[0].strip(), None
+    if len(parts) < 3 or len(parts) > 5 or not parts[0]:
+        fail("expected LINK:TYPE:SIZES[:X,Y,Z[:ROLL,PITCH,YAW]] (TYPE box, cylinder, sphere or ellipsoid) or LINK:none")
+    link, kind = parts[0].strip(), parts[1].strip().lower()
+    if kind not in KINDS:
+        fail(f"unknown envelope type {kind!r}; use one of {', '.join(KINDS)}")
+
+    def numbers(chunk: str, what: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in chunk.split(",") if v.strip())
+        except ValueError:
+            fail(f"{what} must be comma-separated numbers, got {chunk!r}")
+        if not all(map(math.isfinite, values)):
+            fail(f"{what} must be finite numbers, got {chunk!r}")
+        return values
+
+    size = numbers(parts[2], "the sizes")
+    xyz = numbers(parts[3], "the centre") if len(parts) > 3 else (0.0, 0.0, 0.0)
+    rpy = numbers(parts[4], "the roll, pitch, yaw") if len(parts) > 4 else (0.0, 0.0, 0.0)
+    if len(xyz) != 3 or len(rpy) != 3:
+        fail("the centre and the roll, pitch, yaw need 3 numbers each")
+    try:
+        return link, Envelope(kind, size, Origin(xyz, rpy), source="command line")
+    except ModelError as exc:
+        fail(exc.message)
+        raise  # unreachable

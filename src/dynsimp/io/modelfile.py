@@ -164,7 +164,7 @@ class _Reader:
         return Inertial(mass, com, inertia)
 
     def envelope(self, spec: Any, link: str):
-        from ..envelope import envelope_from_spec
+        from .geometry import envelope_from_spec
 
         if isinstance(spec, dict) and isinstance(spec.get("origin"), dict):  # angles may be '90deg'
             origin = self.origin(spec["origin"], "envelope.origin", link=link)

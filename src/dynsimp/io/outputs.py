@@ -13,8 +13,11 @@ Example:
 
 from __future__ import annotations
 
+import json
 import os
+import sys
 from pathlib import Path
+from typing import Any
 
 from ..model import ModelError
 
@@ -60,3 +63,27 @@ def check_output(path: str | Path, *, force: bool, suffixes: tuple[str, ...] | N
             raise
         raise ModelError(f"cannot be written: {exc}", **where) from None
     return target
+
+
+class NonFiniteOutput(RuntimeError):
+    """A result holds NaN or an infinity: not standard JSON, and a sign of a bug (exit 1)."""
+
+
+def print_json(data: Any) -> None:
+    """One standard JSON object on stdout (NaN and infinities are refused, not printed).
+
+    Example:
+        >>> print_json({"dof": 2})
+        {
+          "dof": 2
+        }
+        >>> print_json({"x": float("nan")})
+        Traceback (most recent call last):
+        ...
+        dynsimp.io.outputs.NonFiniteOutput: the result holds NaN or an infinity, which JSON cannot carry
+    """
+    try:
+        text = json.dumps(data, indent=2, allow_nan=False)
+    except ValueError:
+        raise NonFiniteOutput("the result holds NaN or an infinity, which JSON cannot carry") from None
+    sys.stdout.write(text + "\n")

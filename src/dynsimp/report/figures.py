@@ -111,7 +111,7 @@ def _ellipse_lines(centre, semi, axes, points: int = 48) -> list[np.ndarray]:
 
 
 def _envelope_lines(envelope, pose: np.ndarray) -> list[np.ndarray]:
-    """Outline of an envelope (:class:`dynsimp.envelope.Envelope`; ``None``: nothing) placed in the
+    """Outline of an envelope (:class:`dynsimp.model.Envelope`; ``None``: nothing) placed in the
     link frame of pose ``pose``, in the world frame: a box's edges, a cylinder's rims and four
     generators, an ellipsoid's or a sphere's principal cross-sections (a mesh's envelope is its
     bounding ellipsoid, drawn as one)."""

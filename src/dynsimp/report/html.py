@@ -501,7 +501,7 @@ def _verdict_html(result) -> str:
 def envelopes_html(result) -> str:
     """The envelopes the design was kept in (:meth:`~dynsimp.synthesis.SimplifyResult.envelope_rows`),
     and, when the goal needs mass outside them, how much each must grow (``envelope_growth``)."""
-    from ..envelope import envelope_from_spec
+    from ..io.geometry import envelope_from_spec
 
     rows = result.envelope_rows()
     if rows is None:
@@ -555,7 +555,7 @@ def payload_html(result) -> str:
 def _needed_envelopes(result) -> tuple | None:
     """Per link, the grown envelope the goal needs (``None`` where it needs none), from
     ``envelope_growth``; ``None`` when the goal needs no growth."""
-    from ..envelope import envelope_from_spec
+    from ..io.geometry import envelope_from_spec
 
     growth = result.envelope_growth
     if not growth or not growth["links"]:

@@ -18,7 +18,16 @@ from ..io.modelfile import loop_model_dict, model_dict
 from ..loops.robot import RANK_TOLERANCE, ClosedLoopRobot, numerical_rank
 from ..model import Robot
 
-__all__ = ["closure_check", "info_dict", "info_tables", "matrix_table", "model_dict", "model_tables"]
+__all__ = [
+    "closure_check",
+    "info_dict",
+    "info_tables",
+    "loop_info_dict",
+    "loop_info_tables",
+    "matrix_table",
+    "model_dict",
+    "model_tables",
+]
 
 _CONVENTION = {"standard": "standard DH", "modified": "modified DH", "urdf": "URDF origins"}
 
@@ -86,6 +95,28 @@ def matrix_table(matrix: np.ndarray, title: str) -> Table:
         table.add_row(str(i + 1), *("0" if abs(v) <= floor else f"{v:.6g}" for v in row))
     return table
 
+def info_dict(robot: Robot | ClosedLoopRobot) -> dict:
+    """What ``dynsimp info --json`` prints: the model file content, plus for a closed-loop arm the
+    tree, the loops and the closure check (:func:`loop_info_dict`).
+
+    Example:
+        >>> from dynsimp import models
+        >>> info_dict(models.planar2r())["convention"], "closed_loop" in info_dict(models.fivebar())
+        ('standard', True)
+    """
+    return loop_info_dict(robot) if isinstance(robot, ClosedLoopRobot) else model_dict(robot)
+
+
+def info_tables(robot: Robot | ClosedLoopRobot) -> list[Table]:
+    """What ``dynsimp info`` prints: :func:`model_tables`, or :func:`loop_info_tables` for a closed loop.
+
+    Example:
+        >>> from dynsimp import models
+        >>> len(info_tables(models.fivebar()))
+        4
+    """
+    return loop_info_tables(robot) if isinstance(robot, ClosedLoopRobot) else model_tables(robot)
+
 # --- Closed-loop arms -----------------------------------------------------------------------------
 # ``dynsimp info`` of a closed-loop arm: the tree, the loops, the actuated joints, the reference.
 #
@@ -126,12 +157,12 @@ def closure_check(robot: ClosedLoopRobot) -> dict:
     }
 
 
-def info_dict(robot: ClosedLoopRobot) -> dict:
+def loop_info_dict(robot: ClosedLoopRobot) -> dict:
     """The model file content plus the structure and the closure check (the section comment above).
 
     Example:
         >>> from dynsimp import models
-        >>> data = info_dict(models.fivebar())
+        >>> data = loop_info_dict(models.fivebar())
         >>> [(j["joint"], j["parent"]) for j in data["closed_loop"]["tree"]]
         [('motor1', 'base'), ('elbow', 'upper_arm'), ('motor2', 'base'), ('knee', 'crank')]
         >>> data["closed_loop"]["mobility"]["mobility"], data["closed_loop"]["passive"]
@@ -159,7 +190,7 @@ def info_dict(robot: ClosedLoopRobot) -> dict:
     return data
 
 
-def info_tables(robot: ClosedLoopRobot) -> list[Table]:
+def loop_info_tables(robot: ClosedLoopRobot) -> list[Table]:
     """The tree (joints with parents, placements, role, reference), the links' inertial data,
     the loops and the closure check at the reference."""
     tree = robot.tree

@@ -1,19 +1,93 @@
-"""``dynsimp simplify`` on a closed-loop arm: the body the CLI hands such a model to.
+"""``dynsimp simplify``: the command body for serial and closed-loop arms, and its terminal summary.
+
+The top-level CLI parses the options and hands them here; :func:`simplify_command` dispatches on
+the arm's type (:class:`~dynsimp.loops.ClosedLoopRobot` or a serial :class:`~dynsimp.model.Robot`).
 
 Example:
-    >>> from dynsimp import models
-    >>> simplify_command(models.fivebar(), "decoupled", "redistribute", [], None, False, as_json=False,
-    ...                  configurations=300)  # doctest: +ELLIPSIS
-    fivebar (closed loop): goal invariant + decoupled, freedom redistribute
-    ...
-    0
+    >>> import io, dynsimp
+    >>> from rich.console import Console
+    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", configurations=500)
+    >>> out = Console(file=io.StringIO(), width=120)
+    >>> print_summary(result, None, out)
+    >>> "verified" in out.file.getvalue()
+    True
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
-from .robot import ClosedLoopRobot
+from rich.console import Console
+from rich.table import Table
+
+from ..analysis.tolerance import RELATIVE_TOLERANCE
+from ..io.outputs import print_json  # one standard JSON object (no NaN)
+from ..loops import ClosedLoopRobot
+from .price import plot_reference_torques, price_figure_path
+
+
+def console() -> Console:
+    """A Rich console; when printing to a file or pipe it is 120 columns wide, not 80."""
+    con = Console()
+    return con if con.is_terminal else Console(width=120)
+
+
+def simplify_command(robot, goal: str, options: dict[str, Any], out: str | None, force: bool, as_json: bool) -> int:
+    """Simplify ``robot`` with the command line's ``options`` (:func:`dynsimp.cli.simplify_options`),
+    print the result, write ``out``; the exit code. A closed-loop arm goes to
+    :func:`closed_loop_command` (refusing the options it does not take yet).
+
+    Example:
+        >>> from dynsimp import models
+        >>> from dynsimp.cli import simplify_options
+        >>> options = simplify_options(payload="1")
+        >>> simplify_command(models.fivebar(), "invariant", options, None, False, False)  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        ValueError: --payload is not supported for closed-loop arms yet ...
+    """
+    if isinstance(robot, ClosedLoopRobot):
+        refuse_unsupported(
+            best_effort=options["best_effort"],
+            joints=options["joints"] is not None,
+            elements=options["elements"] is not None,
+            payload=options["payload"] is not None,
+            objective_inertia=options["objective"] == "inertia",
+        )
+        return closed_loop_command(
+            robot, goal, options["freedom"], options["lock"], out, force, as_json,
+            objective=options["objective"], max_added_mass=options["max_added_mass"],
+            envelopes=options["envelopes"], envelope_margin=options["envelope_margin"],
+            envelope_overrides=options["envelope_overrides"],
+        )  # fmt: skip
+    return serial_command(robot, goal, options, out, force, as_json)
+
+
+def serial_command(robot, goal: str, options: dict[str, Any], out: str | None, force: bool, as_json: bool) -> int:
+    """Run :func:`dynsimp.simplify` on a serial arm, print, write ``out`` and its torque figure."""
+    from .. import synthesis  # looked up on use: the one dispatching entry (tests replace it)
+
+    figure = price_figure_path(out) if out is not None else None
+    if figure is not None and Path(figure).exists() and not force:
+        raise FileExistsError(f"{figure} exists; add --force to overwrite it")
+    result = synthesis.simplify(robot, goal, **options)
+    written = None
+    if out is not None and result.modified is not None and (result.feasible or options["best_effort"]):
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        result.save(out, overwrite=force)
+        written = str(out)
+        plot_reference_torques(result.price, figure, title=f"{robot.name}: reference-motion torques before/after")
+    if as_json:
+        data = result.to_dict(output=written)
+        data["price_figure"] = str(figure) if written else None
+        print_json(data)
+    else:
+        print_summary(result, written, console())
+        if written:
+            console().print(f"reference-motion torques before/after plotted in {figure}")
+    return 0
+
 
 #: Options of ``dynsimp simplify`` that closed-loop arms do not take yet, as the user wrote them.
 UNSUPPORTED = {
@@ -42,7 +116,7 @@ def refuse_unsupported(**given: bool) -> None:
         )
 
 
-def simplify_command(
+def closed_loop_command(
     robot: ClosedLoopRobot,
     goal: str,
     freedom: str,
@@ -57,16 +131,23 @@ def simplify_command(
     envelope_margin: float = 0.0,
     envelope_overrides=None,
 ) -> int:
-    """Run :func:`dynsimp.loops.synthesis.simplify_closed_loop`, print, write ``out``; the exit code."""
-    from .synthesis import simplify_closed_loop
+    """Run :func:`dynsimp.synthesis.closed_loop.simplify_closed_loop`, print, write ``out``; the exit code.
+
+    Example:
+        >>> from dynsimp import models
+        >>> closed_loop_command(models.fivebar(), "decoupled", "redistribute", [], None, False, as_json=False,
+        ...                     configurations=300)  # doctest: +ELLIPSIS
+        fivebar (closed loop): goal invariant + decoupled, freedom redistribute
+        ...
+        0
+    """
+    from .closed_loop import simplify_closed_loop
 
     formats = (".yaml", ".yml") + ((".xml", ".mjcf") if getattr(robot.source, "format", None) == "mjcf" else ())
     if out is not None and Path(out).suffix.lower() not in formats:
         raise ValueError(f"{out}: a closed-loop design is written as {' or '.join(formats)} (the input's format)")
     if out is not None and Path(out).exists() and not force:
         raise FileExistsError(f"{out} exists; add --force to overwrite it")
-    from ..synthesis.price import plot_reference_torques, price_figure_path
-
     figure = price_figure_path(out) if out is not None else None  # beside the design, as for serial arms
     if figure is not None and figure.exists() and not force:
         raise FileExistsError(f"{figure} exists; add --force to overwrite it")
@@ -91,16 +172,11 @@ def simplify_command(
             title = f"{robot.name}: torques of the reference sweep of the actuated joints, before/after"
             plot_reference_torques(result.price, figure, title=title)
     if as_json:
-        from ..cli import print_json  # one standard JSON object (no NaN)
-
         data = result.to_dict(output=written)
         data["price_figure"] = str(figure) if written else None
         print_json(data)
         return 0
-    from rich.console import Console
-    from rich.table import Table
-
-    con = Console() if Console().is_terminal else Console(width=120)
+    con = console()
     goals = " + ".join(result.goal.names)
     con.print(f"[bold]{robot.name}[/bold] (closed loop): goal {goals}, freedom {result.freedom}")
     if result.conditions:
@@ -108,8 +184,6 @@ def simplify_command(
         for label, equations in result.conditions.items():
             for equation in equations:
                 con.print(f"  {label}:  {equation}")
-    from ..report.simplify import print_envelopes
-
     print_envelopes(result, con)  # the same table as for a serial arm, per tree link
     if not result.feasible:
         con.print(f"[bold red]infeasible[/bold red]: {result.reason}")
@@ -148,3 +222,150 @@ def simplify_command(
     if written:
         con.print(f"design written to {written}; reference-sweep torques plotted in {figure}")
     return 0
+
+
+# ---------------------------------------------------------------------------------------------
+# the terminal summary of a serial simplification
+
+
+def _figure(value: float) -> str:
+    return f"{value:.3g}"
+
+
+def print_summary(result, written: str | None, console: Console) -> None:
+    """Print a short, readable account of a :class:`~dynsimp.synthesis.SimplifyResult`."""
+    robot = result.original
+    goal = result.goal.label
+    carried = "" if result.payload is None else f", payload 0..{result.payload.mass:g} kg"
+    console.print(f"[bold]{robot.name}[/bold]: goal [bold]{goal}[/bold], freedom {result.freedom}{carried}")
+    varying = [
+        f"{'g' if r.kind == 'balanced' else 'i'}_{r.row}{'' if r.kind == 'balanced' else r.col}"
+        for r in _unmet_requirements(result)
+    ]
+    if varying:
+        console.print(f"elements that violate the goal now: {', '.join(varying)}")
+    if not result.structural and result.conditions:
+        console.print(f"conditions on the inertial parameters ({len(result.conditions)} independent):")
+        for c in result.conditions:
+            console.print(f"  {_readable(c['equation'])}")
+    print_envelopes(result, console)
+    if not result.feasible:
+        console.print(f"[bold red]infeasible[/bold red]: {result.reason}")
+        if result.certificate:
+            console.print(f"certificate: {result.certificate}")
+        if not result.best_effort:
+            return
+        reduced = ", ".join(f"{name} by {100 * value:.1f}%" for name, value in result.reduction.items())
+        console.print(f"best effort: the closest realizable design reduces {reduced} (figures below)")
+    if result.changes:
+        table = Table(title="changes to the inertial data (link frames)")
+        for name in ("link", "parameter", "from", "to"):
+            table.add_column(name, justify="right" if name in ("from", "to") else "left")
+        for c in result.changes:
+            table.add_row(f"{c['link']} {c['name']}", c["parameter"], f"{c['from']:.6g}", f"{c['to']:.6g}")
+        console.print(table)
+    if result.counterweights:
+        console.print(f"counterweights: {result.added_mass:.6g} kg in all")
+        for cw in result.counterweights:
+            pos = ", ".join(f"{v:.4g}" for v in cw.position)
+            console.print(f"  link {cw.link}: {cw.mass:.4g} kg at ({pos}) m")
+    before, after = result.verification_before, result.verification
+    table = Table(title=f"verification: {after.configurations} random states, |joint rates| <= 1", min_width=60)
+    for name in ("figure", "before", "after"):
+        table.add_column(name, justify="left" if name == "figure" else "right")
+    table.add_row("max spread of a GIM element", _figure(before.max_gim_spread), _figure(after.max_gim_spread))
+    table.add_row("max |Coriolis-matrix entry|", _figure(before.max_coriolis), _figure(after.max_coriolis))
+    table.add_row("max |off-diagonal GIM element|", _figure(before.max_offdiagonal), _figure(after.max_offdiagonal))
+    table.add_row("max |gravity torque|", _figure(before.max_gravity), _figure(after.max_gravity))
+    console.print(table)
+    print_price(result, console)
+    for check in result.payload_checks:
+        verdict = "meets the goal" if check["meets"] else "[bold red]misses the goal[/bold red]"
+        console.print(f"with a payload of {check['mass']:g} kg the design {verdict} (verified)")
+    if result.feasible:
+        console.print(
+            f"[bold green]verified[/bold green]: the goal holds within {RELATIVE_TOLERANCE:g} of the GIM scale "
+            f"({after.gim_scale:.3g}) and of the arm's weight at reach ({after.gravity_scale:.3g})"
+        )
+    if written:
+        console.print(f"modified design written to {written}")
+
+
+def _span(pair) -> str:
+    low, high = (float(v) for v in pair)
+    return _figure(low) if abs(high - low) <= RELATIVE_TOLERANCE * max(abs(high), 1e-300) else f"{low:.3g}..{high:.3g}"
+
+
+def print_price(result, console: Console) -> None:
+    """The price table: mass, each joint's reflected inertia (range over the verified states),
+    largest gravity torque, peak and RMS torque along the reference motion, before and after."""
+    price = result.price
+    has_after = price.total_mass[1] is not None
+    table = Table(
+        title="the price of the design",
+        caption=f"reflected inertia: range over the {result.verification.configurations} verified states; torques: "
+        f"the {price.duration:g} s reference motion (docs/synthesis.md), inverse dynamics with gravity",
+        min_width=60,
+    )
+    for name in ("figure", "before", "after"):
+        table.add_column(name, justify="left" if name == "figure" else "right")
+
+    def row(name: str, before: str, after) -> None:
+        table.add_row(name, before, after if has_after else "-")
+
+    row("total mass (kg)", _figure(price.total_mass[0]), has_after and _figure(price.total_mass[1]))
+    if price.added_mass:
+        row("added mass (kg)", "0", _figure(price.added_mass))
+    row("max |gravity torque|", _figure(price.max_gravity[0]), has_after and _figure(price.max_gravity[1]))
+    inertia_before, inertia_after = price.reflected_inertia
+    peak_before, peak_after = price.peak_torque
+    rms_before, rms_after = price.rms_torque
+    for j in range(len(inertia_before)):
+        after = has_after and _span(inertia_after[j])
+        row(f"joint {j + 1} reflected inertia i_{j + 1}{j + 1}", _span(inertia_before[j]), after)
+        after = has_after and f"{peak_after[j]:.3g} | {rms_after[j]:.3g}"
+        row(f"joint {j + 1} peak | RMS torque", f"{peak_before[j]:.3g} | {rms_before[j]:.3g}", after)
+    console.print(table)
+
+
+def print_envelopes(result, console: Console) -> None:
+    """The envelopes the design was kept in, and how the original and the design sit in them."""
+    rows = result.envelope_rows()
+    if rows is None:
+        console.print("envelopes: off (--no-envelope)")
+        return
+    if not rows:
+        return
+    from ..io.geometry import envelope_from_spec
+
+    table = Table(title="envelopes (link frames): where each link's mass may be", min_width=60)
+    for name in ("link", "from", "shape", "constraints", "original", "design"):
+        table.add_column(name, justify="right" if name in ("original", "design") else "left")
+    for row in rows:
+        shape = envelope_from_spec(row["envelope"]).describe()
+        design = f"{row['scale_design']:.3g}" if "scale_design" in row else "-"
+        exact = "exact" if row["exact"] else "necessary"
+        original = f"{row['scale_original']:.3g}"
+        table.add_row(f"{row['link']} {row['name']}", row["source"], shape, exact, original, design)
+    table.caption = (
+        "original, design: the smallest scale of the envelope that admits the body, from tr(J Q) (<= 1: inside)"
+    )
+    console.print(table)
+
+
+def _readable(equation: str) -> str:
+    """``Eq(lhs, 0)`` as ``lhs = 0``."""
+    import sympy
+
+    eq = sympy.sympify(equation)
+    return f"{sympy.sstr(eq.lhs)} = {sympy.sstr(eq.rhs)}"
+
+
+def _unmet_requirements(result):
+    """Requirements the original robot does not meet (its data break the equations)."""
+    import numpy as np
+
+    from ..core.regressor import barycentric_parameters
+
+    phi = barycentric_parameters(result.original).ravel()
+    return [r for r in result.requirements if len(r.rows) and np.abs(r.rows @ phi).max() > RELATIVE_TOLERANCE]

@@ -80,7 +80,7 @@ def tree_reach(robot: ClosedLoopRobot) -> float:
 def tree_ends(robot: ClosedLoopRobot) -> list[list[np.ndarray]]:
     """Per tree link, the points (its frame) its default envelope reaches to: the origins of its
     child joints and the points where loops close on it (a link with neither: its frame origin
-    and mass centre, as for a serial arm's last link; :func:`dynsimp.envelope.default_envelope`).
+    and mass centre, as for a serial arm's last link; :func:`dynsimp.synthesis.envelopes.default_envelope`).
 
     Example:
         >>> from dynsimp import models

@@ -100,7 +100,7 @@ def solve_design(
     ``1e-6`` times the nearest-design distance as a tie-break. ``max_added_mass`` (kg) bounds
     the added mass (counterweights) or the growth of the total mass (``free``).
 
-    ``envelopes`` (one :class:`~dynsimp.envelope.Envelope` or ``None`` per link) keeps each
+    ``envelopes`` (one :class:`~dynsimp.model.Envelope` or ``None`` per link) keeps each
     designed body -- with ``counterweights``, each added body -- inside its link's envelope:
     ``tr(J Q) >= 0`` for every quadric of the envelope (Wensing, Kim, Slotine 2018). With
     ``growth`` the envelopes may grow: link ``k``'s quadrics get ``+ (t_k - 1) m_k`` (``m_k`` the
@@ -245,9 +245,11 @@ def _inside(J, envelopes, k: int, length: float, masses: np.ndarray, stretch) ->
     envelope = None if envelopes is None else envelopes[k]
     if envelope is None:
         return []
+    from .envelopes import quadrics
+
     D_inv = np.diag([length, length, length, 1.0])
     out = []
-    for Q, _ in envelope.quadrics():
+    for Q, _ in quadrics(envelope):
         form = cp.sum(cp.multiply(J, D_inv @ Q @ D_inv))
         if stretch is not None:
             form = form + (stretch[k] - 1.0) * max(masses[k], 0.0)

@@ -250,7 +250,7 @@ def simplify(
     With ``envelopes`` (the default) every designed body, and every counterweight, stays inside
     its link's envelope (:func:`dynsimp.synthesis.envelopes.link_envelopes`: collision geometry,
     model file, or the default ellipsoid; ``envelope_margin`` metres larger;
-    ``envelope_overrides`` maps a link number or name to an :class:`~dynsimp.envelope.Envelope`
+    ``envelope_overrides`` maps a link number or name to an :class:`~dynsimp.model.Envelope`
     or ``None``). When the goal can be met only with mass outside them, the result is infeasible
     and ``envelope_growth`` says by how much each link's envelope would have to grow.
     """
