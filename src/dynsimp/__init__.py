@@ -13,9 +13,10 @@ Example:
 from __future__ import annotations
 
 import importlib
+import sys
 from typing import TYPE_CHECKING, Any
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 _EXPORTS = {
     "Robot": "dynsimp.model",
@@ -56,6 +57,10 @@ def __getattr__(name: str) -> Any:
         raise AttributeError(f"module 'dynsimp' has no attribute {name!r}")
     globals()[name] = value
     return value
+
+
+if "IPython" in sys.modules:  # a notebook: dynsimp.report registers the results' views by class name
+    from . import report  # noqa: F401
 
 
 if TYPE_CHECKING:  # for type checkers and IDEs

@@ -30,14 +30,19 @@ Example:
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from ..model import Robot
 from .derive import SnappedAngle, derive
 from .parameters import parameter_table, resolve_symbolic
 from .result import Analysis, Element
 from .tolerance import ANGLE_SNAP_TOLERANCE, RELATIVE_TOLERANCE
 
+if TYPE_CHECKING:
+    from ..loops import ClosedLoopRobot
 
-def analyze(robot: Robot, symbolic: str | list[str] | tuple[str, ...] | None = None) -> Analysis:
+
+def analyze(robot: Robot | ClosedLoopRobot, symbolic: str | list[str] | tuple[str, ...] | None = None) -> Analysis:
     """Analyze every GIM element and gravity torque of ``robot`` (see the module docstring).
 
     Raises :class:`~dynsimp.model.ModelError` for an unknown symbolic parameter name.
@@ -47,10 +52,16 @@ def analyze(robot: Robot, symbolic: str | list[str] | tuple[str, ...] | None = N
         >>> analyze(models.planar2r()).coriolis_vanishes
         False
     """
-    if not isinstance(robot, Robot):  # a closed-loop arm (dynsimp.loops) brings its own analysis
+    if not isinstance(robot, Robot):  # a closed-loop arm: the reduced dynamics' analysis
+        from ..loops import ClosedLoopRobot
+
+        if not isinstance(robot, ClosedLoopRobot):
+            raise TypeError(f"analyze takes a Robot or a ClosedLoopRobot, got {type(robot).__name__}")
         if symbolic:
             raise ValueError(f"{robot.name} is a closed-loop arm: symbolic parameters are not supported for it yet")
-        return robot.analyze()
+        from .closed_loop import analyze_closed_loop
+
+        return analyze_closed_loop(robot)
     names = resolve_symbolic(robot, symbolic)
     return Analysis(robot, derive(robot, names))
 

@@ -36,11 +36,12 @@ import numpy as np
 import sympy
 from sympy.simplify.fu import TR8
 
-from ..analysis.result import ClassifiedGIM
-from ..analysis.tolerance import RELATIVE_TOLERANCE, snapped_step
 from ..core import dynamics
+from ..loops.robot import ClosedLoopRobot
 from ..model import ModelError
-from .robot import ClosedLoopRobot
+from .derive import derive
+from .result import Analysis, ClassifiedGIM
+from .tolerance import RELATIVE_TOLERANCE, snapped_step
 
 #: Actuated coordinates are sampled within this many rad (or m) of the reference.
 SPREAD = 0.5
@@ -203,8 +204,6 @@ def _exact(value: float) -> sympy.Expr:
 
 
 def _symbolic(robot: ClosedLoopRobot, Qa: np.ndarray, G: np.ndarray, offset: np.ndarray) -> LoopAnalysis:
-    from ..analysis import analyze
-
     tree, n, na = robot.tree, robot.tree.dof, robot.dof
     qa = sympy.symbols(f"q1:{na + 1}")
     value: list[sympy.Expr] = [sympy.Integer(0)] * n
@@ -215,7 +214,7 @@ def _symbolic(robot: ClosedLoopRobot, Qa: np.ndarray, G: np.ndarray, offset: np.
     M = sympy.zeros(n, n)
     g = sympy.zeros(n, 1)
     for idx, chain in tree.chains:
-        part = analyze(chain)
+        part = Analysis(chain, derive(chain, ()))  # the serial derivation itself, numbers only
         local = {sympy.Symbol(f"q{k + 1}"): value[t] for k, t in enumerate(idx)}
         for (i, j), e in part.gim.items():
             x = e.full_expression.xreplace(local)

@@ -322,17 +322,6 @@ class Analysis(ClassifiedGIM):
     def _repr_latex_(self) -> str:
         return "$$" + self.to_latex() + "$$"
 
-    def _repr_html_(self) -> str:
-        """Notebook display: the report's dependence grid and MathML formulas."""
-        from ..report.html import analysis_html
-
-        return analysis_html(self)
-
-    def _repr_markdown_(self) -> str:
-        from ..report.markdown import analysis_markdown
-
-        return analysis_markdown(self)
-
     def to_table(self, max_chars: int = 240):
         """A Rich table: element, class, joints it depends on, compact expression."""
         from rich.table import Table

@@ -16,7 +16,20 @@ Example:
 from __future__ import annotations
 
 from .closure import Loop
-from .robot import ClosedLoopRobot
+from .robot import ClosedLoopRobot, refuse_closed_loop
 from .tree import Tree
 
-__all__ = ["ClosedLoopRobot", "Loop", "Tree"]
+__all__ = ["ClosedLoopRobot", "Loop", "Tree", "refuse_closed_loop"]
+
+
+def _reduced_dynamics(robot: ClosedLoopRobot):
+    """The algorithms ``dynsimp.gim`` & co. hand a closed-loop robot to: the core lies below this
+    package and does not import it, so it asks the model; the hook is attached here, where both
+    the model and :mod:`dynsimp.loops.reduced` are known (imported on first use: numeric engine)."""
+    from . import reduced
+
+    return reduced
+
+
+# Python runs this file before any dynsimp.loops module, so every ClosedLoopRobot has the hook.
+ClosedLoopRobot.reduced_dynamics = property(_reduced_dynamics)  # type: ignore[attr-defined]

@@ -122,21 +122,6 @@ class ClosedLoopRobot:
     def closure(self) -> Closure:
         return Closure(self.tree, self.loops, np.asarray(self.reference, dtype=float), self.length)
 
-    @property
-    def reduced_dynamics(self):
-        """The algorithms ``dynsimp.gim`` & co. hand a closed-loop robot to (the core does not
-        import :mod:`dynsimp.loops`; it asks the model for them)."""
-        from . import reduced
-
-        return reduced
-
-    def analyze(self):
-        """Every element of ``M_r`` and ``g_r`` classified (:mod:`dynsimp.loops.analysis`);
-        ``dynsimp.analyze`` hands a closed-loop robot over to this."""
-        from .analysis import analyze_closed_loop
-
-        return analyze_closed_loop(self)
-
     def _check_reference(self) -> None:
         q = np.asarray(self.reference, dtype=float)[None, :]
         closure = self.closure
@@ -296,3 +281,19 @@ def _least_squares(Jp: np.ndarray, rhs: np.ndarray, robot: ClosedLoopRobot) -> n
             field="q",
         )
     return np.linalg.solve(JtJ, np.einsum("nmi,nmk->nik", Jp, rhs))
+
+
+def refuse_closed_loop(robot: object, what: str) -> None:
+    """Refuse a closed-loop arm where ``what`` handles serial chains only (a
+    :class:`~dynsimp.model.ModelError` naming the arm: one line and exit code 2 on the command line).
+
+    Example:
+        >>> from dynsimp import models
+        >>> refuse_closed_loop(models.planar2r(), "codegen")  # a serial arm passes
+        >>> refuse_closed_loop(models.fivebar(), "codegen")
+        Traceback (most recent call last):
+        ...
+        dynsimp.model.ModelError: fivebar is a closed-loop arm: codegen handles serial chains only so far
+    """
+    if isinstance(robot, ClosedLoopRobot):
+        raise ModelError(f"{robot.name} is a closed-loop arm: {what} handles serial chains only so far")

@@ -14,5 +14,8 @@ Example:
 from __future__ import annotations
 
 from .._callable import make_callable
+from .notebook import attach, register_ipython
 
+if not register_ipython():  # in IPython the views are registered by class name, imported on display
+    attach()  # elsewhere the result classes get _repr_html_ / _repr_markdown_ (dynsimp.report.notebook)
 make_callable(__name__, "dynsimp.report.html:report")  # dynsimp.report(...) is report.html.report(...)

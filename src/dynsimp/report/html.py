@@ -720,7 +720,7 @@ def report(
     the :func:`dynsimp.simplify` part. With ``out`` the page is written there (an existing file
     only with ``overwrite=True``). ``command`` is printed on the page as what produced it.
     """
-    from .. import __version__
+    from .._version import __version__
     from ..analysis import analyze
     from ..core.dynamics import gim, gravity_torques
     from ..io import load

@@ -4,7 +4,7 @@ counterweights that realize added parameters.
 
 Example:
     >>> import numpy as np
-    >>> from dynsimp.synthesis.design import counterweights
+    >>> from dynsimp.synthesis.design import realize_counterweights
     >>> [round(c.mass, 6) for c in realize_counterweights(np.array([[1.0, 0, 0, 0, 0.1, 0.1, 0.1, 0, 0, 0]]))]
     [0.25, 0.25, 0.25, 0.25]
 """

@@ -134,17 +134,6 @@ class SimplifyResult:
             extra.append((cw.link, name, Inertial(cw.mass, cw.position, (0.0,) * 6)))
         path.write_text(to_urdf(self.original, extra_bodies=tuple(extra)))
 
-    def _repr_html_(self) -> str:
-        """Notebook display: the report's design section (conditions, changes, drawings, figures)."""
-        from ..report.html import result_fragment
-
-        return result_fragment(self)
-
-    def _repr_markdown_(self) -> str:
-        from ..report.markdown import result_markdown
-
-        return result_markdown(self)
-
     def _repr_latex_(self) -> str:
         """The conditions as an ``aligned`` block (none for a structural verdict: not computed)."""
         if self.structural:

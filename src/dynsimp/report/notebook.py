@@ -1,0 +1,89 @@
+"""Notebook views of analyses and designs, registered from the reporting side.
+
+The result classes (:class:`dynsimp.analysis.Analysis`, :class:`dynsimp.synthesis.SimplifyResult`)
+live below :mod:`dynsimp.report` and do not import it. Their HTML and Markdown views are attached
+from here instead, as sympy's ``init_printing`` registers its printers from the printing side:
+
+* :func:`register_ipython` registers the views with a running IPython by the classes' *names*
+  (``for_type_by_name``), so nothing is imported until a result is displayed (``import dynsimp``
+  imports :mod:`dynsimp.report`, which calls it, when IPython is loaded);
+* elsewhere :func:`attach` gives the classes ``_repr_html_`` and ``_repr_markdown_`` when
+  :mod:`dynsimp.report` is imported.
+
+``_repr_latex_`` needs nothing from :mod:`dynsimp.report` and stays on the classes.
+
+Example:
+    >>> import dynsimp
+    >>> analysis = dynsimp.analyze(dynsimp.models.planar2r())
+    >>> "<math" in analysis._repr_html_(), analysis._repr_markdown_().count("\\n| $") > 0
+    (True, True)
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+#: (module, class, format, view) of every notebook view; the views are this module's functions.
+VIEWS = (
+    ("dynsimp.analysis.result", "Analysis", "text/html", "analysis_html"),
+    ("dynsimp.analysis.result", "Analysis", "text/markdown", "analysis_markdown"),
+    ("dynsimp.synthesis.simplify", "SimplifyResult", "text/html", "result_html"),
+    ("dynsimp.synthesis.simplify", "SimplifyResult", "text/markdown", "result_markdown"),
+)
+_METHOD = {"text/html": "_repr_html_", "text/markdown": "_repr_markdown_"}
+
+
+def analysis_html(analysis: Any) -> str:
+    """Notebook display of an analysis: the report's dependence grid and MathML formulas."""
+    from .html import analysis_html as render
+
+    return render(analysis)
+
+
+def analysis_markdown(analysis: Any) -> str:
+    from .markdown import analysis_markdown as render
+
+    return render(analysis)
+
+
+def result_html(result: Any) -> str:
+    """Notebook display of a design: the report's design section (conditions, changes, drawings)."""
+    from .html import result_fragment
+
+    return result_fragment(result)
+
+
+def result_markdown(result: Any) -> str:
+    from .markdown import result_markdown as render
+
+    return render(result)
+
+
+def attach() -> None:
+    """Give the result classes their ``_repr_html_`` / ``_repr_markdown_`` (see the module docstring)."""
+    from ..analysis.result import Analysis
+    from ..synthesis.simplify import SimplifyResult
+
+    classes = {"Analysis": Analysis, "SimplifyResult": SimplifyResult}
+    for _, name, kind, view in VIEWS:
+        function = globals()[view]
+        setattr(classes[name], _METHOD[kind], lambda self, f=function: f(self))
+
+
+def register_ipython() -> bool:
+    """Register the views with the running IPython shell by class name; whether there was one.
+
+    Example:
+        >>> register_ipython()  # no IPython shell in a plain interpreter
+        False
+    """
+    ipython = sys.modules.get("IPython")
+    shell = ipython.get_ipython() if ipython is not None and hasattr(ipython, "get_ipython") else None
+    if shell is None:
+        return False
+    formatters = shell.display_formatter.formatters
+    for module, name, kind, view in VIEWS:
+        if kind in formatters:
+            formatters[kind].for_type_by_name(module, name, globals()[view])
+    return True

@@ -1,0 +1,70 @@
+"""Simplification synthesis: what the parameters must satisfy for an invariant, decoupled or
+balanced arm, the nearest realizable design that does it, and its numerical verification.
+
+The serial synthesis is :mod:`dynsimp.synthesis.simplify`, the closed-loop one
+:mod:`dynsimp.synthesis.closed_loop`; :func:`simplify` hands an arm to the one for its type.
+
+Example:
+    >>> import dynsimp
+    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant")
+    >>> result.feasible, result.verification.configurations
+    (True, 10000)
+    >>> dynsimp.simplify(dynsimp.models.planar2r(), "decoupled").reason  # doctest: +ELLIPSIS
+    'joints 1 and 2 have parallel axes: ...'
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from ..model import ModelError, Robot
+from .price import Price
+from .program import FREEDOMS
+from .requirements import Goal
+from .simplify import SimplifyResult
+from .simplify import simplify as simplify_serial
+
+if TYPE_CHECKING:
+    from ..loops import ClosedLoopRobot
+    from .closed_loop import LoopSimplifyResult
+
+__all__ = ["FREEDOMS", "Goal", "Price", "SimplifyResult", "simplify", "simplify_serial"]
+
+#: Keywords of the serial synthesis a closed-loop arm does not take yet, with their defaults.
+SERIAL_ONLY = {"best_effort": False, "joints": None, "elements": None, "payload": None}
+
+
+def simplify(
+    robot: Robot | ClosedLoopRobot, goal: str | Goal, **options: Any
+) -> SimplifyResult | LoopSimplifyResult:
+    """Make the arm's dynamics invariant / decoupled, or gravity balanced, by changing inertial
+    data only: :func:`dynsimp.synthesis.simplify.simplify` for a serial :class:`~dynsimp.model.Robot`
+    (every keyword documented there), :func:`dynsimp.synthesis.closed_loop.simplify_closed_loop`
+    for a :class:`~dynsimp.loops.ClosedLoopRobot` (it refuses, naming them, the serial-only
+    keywords ``best_effort``, ``joints``, ``elements``, ``payload``; ``certify`` has nothing to
+    certify there: closed-loop goals have no structural obstacles).
+
+    Example:
+        >>> import dynsimp
+        >>> result = dynsimp.simplify(dynsimp.models.fivebar(), "decoupled", configurations=300)
+        >>> result.feasible, result.goal.names
+        (True, ['invariant', 'decoupled'])
+        >>> dynsimp.simplify(dynsimp.models.fivebar(), "decoupled", payload="1")
+        Traceback (most recent call last):
+        ...
+        dynsimp.model.ModelError: payload: fivebar is a closed-loop arm: payload is not supported for it yet
+    """
+    if isinstance(robot, Robot):
+        return simplify_serial(robot, goal, **options)
+    from ..loops import ClosedLoopRobot
+
+    if not isinstance(robot, ClosedLoopRobot):
+        raise TypeError(f"simplify takes a Robot or a ClosedLoopRobot, got {type(robot).__name__}")
+    for name, default in SERIAL_ONLY.items():
+        if name in options and options[name] != default:
+            raise ModelError(f"{robot.name} is a closed-loop arm: {name} is not supported for it yet", field=name)
+        options.pop(name, None)
+    options.pop("certify", None)
+    from .closed_loop import simplify_closed_loop
+
+    return simplify_closed_loop(robot, goal, **options)
