@@ -16,7 +16,7 @@ import importlib
 import sys
 from typing import TYPE_CHECKING, Any
 
-from ._version import __version__
+from ._version import __version__ as __version__
 
 _EXPORTS = {
     "Robot": "dynsimp.model",
@@ -60,7 +60,7 @@ def __getattr__(name: str) -> Any:
 
 
 if "IPython" in sys.modules:  # a notebook: dynsimp.report registers the results' views by class name
-    from . import report  # noqa: F401
+    from . import report
 
 
 if TYPE_CHECKING:  # for type checkers and IDEs

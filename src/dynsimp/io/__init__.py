@@ -33,10 +33,10 @@ def load(path: str | Path, tip: str | None = None) -> Robot:
     except (OSError, ValueError) as exc:  # a name too long, an embedded NUL...
         raise ModelError(f"cannot read: {getattr(exc, 'strerror', None) or exc}", file=str(path)) from None
     if not exists:
-        from .. import models
+        from . import builtin
 
-        if not suffix and str(path) in models.names() + models.loop_names():
-            return models.get(str(path))
+        if not suffix and str(path) in builtin.names() + builtin.loop_names():
+            return builtin.get(str(path))
         raise ModelError("no such file (nor a built-in model name)", file=str(path))
     if suffix == ".mjcf" or (suffix == ".xml" and _is_mjcf(path)):  # MuJoCo's format
         from .mjcf import load_mjcf

@@ -11,47 +11,28 @@ Example:
 
 from __future__ import annotations
 
-from functools import cache
-from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..model import Robot
+from ..io.builtin import DATA, get, loop_names, names, path
 
 if TYPE_CHECKING:
     from ..loops import ClosedLoopRobot
+    from ..model import Robot
 
-DATA = Path(__file__).parent / "data"
-
-
-def names() -> list[str]:
-    """Names of the built-in serial models."""
-    return sorted(p.stem for p in DATA.glob("*.yaml") if not _closed_loop(p))
-
-
-def loop_names() -> list[str]:
-    """Names of the built-in closed-loop models (see :mod:`dynsimp.loops`)."""
-    return sorted(p.stem for p in DATA.glob("*.yaml") if _closed_loop(p))
-
-
-def _closed_loop(file: Path) -> bool:
-    return "\nloops:" in file.read_text()
-
-
-def path(name: str) -> Path:
-    """The model file of a built-in model."""
-    file = DATA / f"{name}.yaml"
-    if not file.exists():
-        raise KeyError(f"no built-in model {name!r}; available: {', '.join(names() + loop_names())}")
-    return file
-
-
-@cache
-def get(name: str) -> Robot | ClosedLoopRobot:
-    """A built-in model by name (the same immutable object on every call)."""
-    from ..io.modelfile import load_model
-
-    return load_model(path(name))
-
+__all__ = [
+    "DATA",
+    "fivebar",
+    "get",
+    "loop_names",
+    "names",
+    "palletizer",
+    "path",
+    "planar2r",
+    "puma560",
+    "saha3",
+    "scara",
+    "stanford",
+]
 
 def saha3() -> Robot:
     """The seed paper's 3-link spatial arm (Fig. 3), with documented illustrative numbers."""

@@ -657,15 +657,15 @@ def result_html(result, sweeps: bool = True, samples: tuple | None = None, analy
 
 def _input_identity(model, robot: Robot) -> tuple[str, str]:
     """What the page was made from, and its SHA-256."""
-    from .. import models
+    from ..io import builtin
 
     if isinstance(model, (str, Path)):
         path = Path(model)
         if path.exists():
             return str(path), hashlib.sha256(path.read_bytes()).hexdigest()
-        if str(model) in models.names():
-            builtin = models.path(str(model))
-            return f"built-in model {model} ({builtin.name})", hashlib.sha256(builtin.read_bytes()).hexdigest()
+        if str(model) in builtin.names():
+            file = builtin.path(str(model))
+            return f"built-in model {model} ({file.name})", hashlib.sha256(file.read_bytes()).hexdigest()
     if robot.source is not None:
         return f"{robot.source.file} (as read)", hashlib.sha256(robot.source.text.encode()).hexdigest()
     from ..io.modelfile import model_dict
