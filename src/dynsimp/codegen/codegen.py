@@ -180,6 +180,9 @@ def codegen(robot: Robot, what: str | list[str] | tuple[str, ...] = WHATS, lang:
         >>> sorted(code.files)
         ['saha.h', 'saha_gravity.c']
     """
+    from ..loops import refuse_closed_loop
+
+    refuse_closed_loop(robot, "codegen")  # the generated code is of serial recursions
     items = parse_what(what)
     if lang not in LANGS:
         raise ValueError(f"--lang: unknown {lang!r}; choose from {', '.join(LANGS)}")

@@ -53,10 +53,14 @@ def simulate_command(
         existing = [str(p) for p in figure_paths(Path(out)) if p.exists()]
         if existing:
             raise FileExistsError(f"{existing[0]} exists; add --force to overwrite it")
+    from ..loops import refuse_closed_loop
+
     robot = load(model, tip=tip)
+    refuse_closed_loop(robot, "simulate")
     arms = [(robot.name, robot)]
     if compare is not None:
         design = load(compare, tip=tip)
+        refuse_closed_loop(design, "simulate")
         if design.dof != robot.dof:
             raise ModelError(
                 f"the design has {design.dof} joints, the arm {robot.dof}: they cannot follow one reference",

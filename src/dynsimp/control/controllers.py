@@ -198,6 +198,9 @@ def make_controller(
 ) -> Controller:
     """A controller for ``robot``, tuned by :func:`tune_gains`; ``model`` defaults to the arm's
     full model (``pd`` uses none)."""
+    from ..loops import refuse_closed_loop
+
+    refuse_closed_loop(robot, "the controllers")
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
     gains = tune_gains(robot, omega, zeta, acceleration=name == "computed-torque")

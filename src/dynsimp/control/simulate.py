@@ -84,6 +84,9 @@ def simulate(
     """
     from scipy.integrate import solve_ivp
 
+    from ..loops import refuse_closed_loop
+
+    refuse_closed_loop(robot, "simulate")
     T = float(trajectory.duration if duration is None else duration)
     if not T > 0:
         raise ValueError(f"the duration must be positive, got {T}")

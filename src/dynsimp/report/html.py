@@ -736,7 +736,10 @@ def report(
         seconds[name] = now - clock
         clock = now
 
-    robot = model if isinstance(model, Robot) else load(model, tip=tip)
+    from ..loops import ClosedLoopRobot, refuse_closed_loop
+
+    robot = model if isinstance(model, Robot | ClosedLoopRobot) else load(model, tip=tip)
+    refuse_closed_loop(robot, "report")
     source, digest = _input_identity(model, robot)
     if command is None:
         args = [repr(model if not isinstance(model, Robot) else robot.name)]
