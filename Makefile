@@ -34,6 +34,7 @@ demo: $(VENV)/.installed
 
 lint: $(VENV)/.installed-test
 	$(PY) -m ruff check src tests benchmarks docs/scripts
+	$(VENV)/bin/lint-imports  # the layers of docs/architecture.md ([tool.importlinter] in pyproject.toml)
 
 test: lint
 	$(PY) -m pytest

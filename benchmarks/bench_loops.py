@@ -85,7 +85,7 @@ def main() -> None:
         )
     # the synthesis target: simplify palletizer --goal decoupled (in-process: imports and compiled
     # kernels are warm), including both verifications over 10,000 assembled states
-    from dynsimp.loops.synthesis import simplify_closed_loop
+    from dynsimp.synthesis.closed_loop import simplify_closed_loop
 
     simplify_closed_loop(dynsimp.models.fivebar(), "decoupled", configurations=100)  # warm
     start = time.perf_counter()

@@ -1,4 +1,4 @@
-"""Envelopes for closed-loop ``simplify`` (dynsimp.loops.synthesis.loop_envelopes and the
+"""Envelopes for closed-loop ``simplify`` (dynsimp.synthesis.closed_loop.loop_envelopes and the
 ``envelopes=`` hook of the design program fed with the tree's links).
 
 Independent checks: whether a designed link lies in its envelope is computed from the
@@ -14,7 +14,7 @@ import json
 
 import numpy as np
 import pytest
-from dynsimp.loops.synthesis import simplify_closed_loop
+from dynsimp.synthesis.closed_loop import simplify_closed_loop
 from typer.testing import CliRunner
 
 import dynsimp

@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
-from dynsimp.loops.synthesis import simplify_closed_loop
+from dynsimp.synthesis.closed_loop import simplify_closed_loop
 from typer.testing import CliRunner
 
 from dynsimp import models
@@ -104,7 +104,7 @@ def test_cli_counterweights_and_bad_lock(tmp_path):
 
 
 def test_price_of_a_closed_loop_design_against_pinocchio():
-    from dynsimp.loops.analysis import samples
+    from dynsimp.analysis.closed_loop import samples
 
     arm = models.fivebar()
     result = simplify_closed_loop(arm, "decoupled", freedom="counterweights", configurations=200)

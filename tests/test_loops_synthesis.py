@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
-from dynsimp.loops.synthesis import reduced_regressors, simplify_closed_loop, stand_in
+from dynsimp.synthesis.closed_loop import reduced_regressors, simplify_closed_loop, stand_in
 from typer.testing import CliRunner
 
 import dynsimp

@@ -44,7 +44,7 @@ def test_unreadable_files_are_one_line_errors(tmp_path):
 
 
 def test_joint_anchor_round_trip_and_compile_errors_on_one_line(tmp_path):
-    from dynsimp.loops.synthesis import simplify_closed_loop
+    from dynsimp.synthesis.closed_loop import simplify_closed_loop
 
     text = FIVEBAR_EXAMPLE.replace('<joint name="elbow" type="hinge" axis="0 0 1"/>',
                                    '<joint name="elbow" type="hinge" axis="0 0 1" pos="0 0 0"/>')

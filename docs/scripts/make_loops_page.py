@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import sympy
-from dynsimp.loops.synthesis import simplify_closed_loop
+from dynsimp.synthesis.closed_loop import simplify_closed_loop
 
 import dynsimp
 from dynsimp.loops import ClosedLoopRobot, Loop
