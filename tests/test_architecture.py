@@ -18,7 +18,10 @@ SOURCE = Path(__file__).resolve().parent.parent / "src"
 
 def module_files(root: Path) -> dict[str, Path]:
     """Every module under ``root`` by dotted name (a package by its own name, not ``__init__``)."""
-    return {".".join(p.relative_to(root).with_suffix("").parts).removesuffix(".__init__"): p for p in root.rglob("*.py")}
+    files = {}
+    for path in root.rglob("*.py"):
+        files[".".join(path.relative_to(root).with_suffix("").parts).removesuffix(".__init__")] = path
+    return files
 
 
 def import_graph(files: dict[str, Path]) -> dict[str, set[str]]:

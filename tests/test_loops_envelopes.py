@@ -14,13 +14,13 @@ import json
 
 import numpy as np
 import pytest
-from dynsimp.synthesis.closed_loop import simplify_closed_loop
 from typer.testing import CliRunner
 
 import dynsimp
 from dynsimp import models
 from dynsimp.cli import app
 from dynsimp.io.geometry import parse_envelope_option
+from dynsimp.synthesis.closed_loop import simplify_closed_loop
 from test_envelopes import body_statistics, ellipsoid_distance
 from test_loops_freedoms import assert_decoupled_by_pinocchio
 

@@ -11,11 +11,11 @@ from __future__ import annotations
 import json
 
 import numpy as np
-from dynsimp.synthesis.closed_loop import simplify_closed_loop
 from typer.testing import CliRunner
 
 from dynsimp import models
 from dynsimp.cli import app
+from dynsimp.synthesis.closed_loop import simplify_closed_loop
 from pin_loops import PinLoops
 
 

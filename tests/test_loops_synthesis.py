@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 
 import numpy as np
-from dynsimp.synthesis.closed_loop import reduced_regressors, simplify_closed_loop, stand_in
 from typer.testing import CliRunner
 
 import dynsimp
@@ -18,6 +17,7 @@ from dynsimp import models
 from dynsimp.cli import app
 from dynsimp.core.regressor import barycentric_parameters
 from dynsimp.loops import ClosedLoopRobot
+from dynsimp.synthesis.closed_loop import reduced_regressors, simplify_closed_loop, stand_in
 from loop_robots import random_loop_arm
 from pin_loops import PinLoops
 

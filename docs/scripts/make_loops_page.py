@@ -18,11 +18,11 @@ from pathlib import Path
 
 import numpy as np
 import sympy
-from dynsimp.synthesis.closed_loop import simplify_closed_loop
 
 import dynsimp
 from dynsimp.loops import ClosedLoopRobot, Loop
 from dynsimp.model import Origin
+from dynsimp.synthesis.closed_loop import simplify_closed_loop
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "docs" / "loops-paper.md"

@@ -377,6 +377,17 @@ def snapped_robot(robot: Robot, snapped: tuple[SnappedAngle, ...]) -> Robot:
     return robot.replace(joints=tuple(joints), base=base)
 
 
+def snapped_angles(robot: Robot) -> tuple[SnappedAngle, ...]:
+    """The angles of ``robot`` the derivation makes exact multiples of ``pi/12`` (no symbols kept).
+
+    Example:
+        >>> from dynsimp import models
+        >>> snapped_angles(models.planar2r())
+        ()
+    """
+    return tuple(_Builder(robot, ()).snapped)
+
+
 def derive(robot: Robot, symbolic: tuple[str, ...]) -> Derivation:
     """Exact polynomials of the GIM and the gravity torques of ``robot``, keeping the resolved
     parameter names ``symbolic`` (see :func:`dynsimp.analysis.parameters.resolve_symbolic`)."""

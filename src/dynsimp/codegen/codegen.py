@@ -224,7 +224,7 @@ def _program(arm: ArmGraph, what: str) -> Program:
 def described_model(robot: Robot) -> Robot:
     """``robot`` with the angles the analysis snaps to multiples of ``pi/12`` made exact: the
     model that the generated code computes (to rounding)."""
-    from ..analysis.derive import _Builder, snapped_robot
+    from ..analysis.derive import snapped_angles, snapped_robot
 
-    snapped = tuple(_Builder(robot, ()).snapped)
+    snapped = snapped_angles(robot)
     return snapped_robot(robot, snapped) if snapped else robot

@@ -262,6 +262,12 @@ class ClosedLoopRobot:
 
 
 def numerical_rank(J: np.ndarray) -> int:
+    """Rank of ``J`` by its singular values, relative cutoff :data:`RANK_TOLERANCE`.
+
+    Example:
+        >>> numerical_rank(np.array([[1.0, 0.0], [2.0, 1e-12]]))
+        1
+    """
     s = np.linalg.svd(J, compute_uv=False)
     return int((s > RANK_TOLERANCE * max(s.max(initial=0.0), 1e-300)).sum()) if s.size else 0
 
