@@ -14,8 +14,7 @@ Example:
 from __future__ import annotations
 
 from .._callable import make_callable
-from .notebook import attach, register_ipython
+from .notebook import register_ipython
 
-if not register_ipython():  # in IPython the views are registered by class name, imported on display
-    attach()  # elsewhere the result classes get _repr_html_ / _repr_markdown_ (dynsimp.report.notebook)
+register_ipython()  # in IPython: the results' notebook views, by class name (dynsimp.report.notebook)
 make_callable(__name__, "dynsimp.report.html:report")  # dynsimp.report(...) is report.html.report(...)

@@ -843,3 +843,26 @@ def analysis_html(analysis) -> str:
 def result_fragment(result) -> str:
     """A :class:`~dynsimp.synthesis.SimplifyResult` for a notebook (no sweeps: they need samples)."""
     return f'<div class="dynsimp"><style>{STYLE}</style>{result_html(result, sweeps=False)}</div>'
+
+
+def attach_views() -> None:
+    """Give :class:`~dynsimp.analysis.Analysis` and :class:`~dynsimp.synthesis.SimplifyResult`
+    their ``_repr_html_`` / ``_repr_markdown_`` (done when this module is imported; under IPython
+    :func:`dynsimp.report.notebook.register_ipython` registers the same views by class name).
+
+    Example:
+        >>> import dynsimp
+        >>> "<math" in dynsimp.analyze(dynsimp.models.planar2r())._repr_html_()
+        True
+    """
+    from ..analysis.result import Analysis
+    from ..synthesis.simplify import SimplifyResult
+    from .markdown import analysis_markdown, result_markdown
+
+    Analysis._repr_html_ = analysis_html  # type: ignore[attr-defined]
+    Analysis._repr_markdown_ = analysis_markdown  # type: ignore[attr-defined]
+    SimplifyResult._repr_html_ = result_fragment  # type: ignore[attr-defined]
+    SimplifyResult._repr_markdown_ = result_markdown  # type: ignore[attr-defined]
+
+
+attach_views()  # the renderer registers itself on the results: they never import it

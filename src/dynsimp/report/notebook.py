@@ -7,13 +7,16 @@ from here instead, as sympy's ``init_printing`` registers its printers from the 
 * :func:`register_ipython` registers the views with a running IPython by the classes' *names*
   (``for_type_by_name``), so nothing is imported until a result is displayed (``import dynsimp``
   imports :mod:`dynsimp.report`, which calls it, when IPython is loaded);
-* elsewhere :func:`attach` gives the classes ``_repr_html_`` and ``_repr_markdown_`` when
-  :mod:`dynsimp.report` is imported.
+* :mod:`dynsimp.report.html`, the renderer, gives the classes ``_repr_html_`` and
+  ``_repr_markdown_`` when it is imported (:func:`dynsimp.report.html.attach_views`), for other
+  front ends. It is not done on ``import dynsimp.report``: ``dynsimp info`` would then load the
+  symbolic and convex-programming libraries it does not use.
 
 ``_repr_latex_`` needs nothing from :mod:`dynsimp.report` and stays on the classes.
 
 Example:
     >>> import dynsimp
+    >>> import dynsimp.report.html  # attaches the views
     >>> analysis = dynsimp.analyze(dynsimp.models.planar2r())
     >>> "<math" in analysis._repr_html_(), analysis._repr_markdown_().count("\\n| $") > 0
     (True, True)
@@ -58,17 +61,6 @@ def result_markdown(result: Any) -> str:
     from .markdown import result_markdown as render
 
     return render(result)
-
-
-def attach() -> None:
-    """Give the result classes their ``_repr_html_`` / ``_repr_markdown_`` (see the module docstring)."""
-    from ..analysis.result import Analysis
-    from ..synthesis.simplify import SimplifyResult
-
-    classes = {"Analysis": Analysis, "SimplifyResult": SimplifyResult}
-    for _, name, kind, view in VIEWS:
-        function = globals()[view]
-        setattr(classes[name], _METHOD[kind], lambda self, f=function: f(self))
 
 
 def register_ipython() -> bool:

@@ -9,14 +9,17 @@ Example:
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from rich.markup import escape
 from rich.table import Table
 
 from ..io.modelfile import loop_model_dict, model_dict
-from ..loops.robot import RANK_TOLERANCE, ClosedLoopRobot, numerical_rank
 from ..model import Robot
+
+if TYPE_CHECKING:
+    from ..loops import ClosedLoopRobot
 
 __all__ = [
     "closure_check",
@@ -104,7 +107,7 @@ def info_dict(robot: Robot | ClosedLoopRobot) -> dict:
         >>> info_dict(models.planar2r())["convention"], "closed_loop" in info_dict(models.fivebar())
         ('standard', True)
     """
-    return loop_info_dict(robot) if isinstance(robot, ClosedLoopRobot) else model_dict(robot)
+    return model_dict(robot) if isinstance(robot, Robot) else loop_info_dict(robot)
 
 
 def info_tables(robot: Robot | ClosedLoopRobot) -> list[Table]:
@@ -115,7 +118,7 @@ def info_tables(robot: Robot | ClosedLoopRobot) -> list[Table]:
         >>> len(info_tables(models.fivebar()))
         4
     """
-    return loop_info_tables(robot) if isinstance(robot, ClosedLoopRobot) else model_tables(robot)
+    return model_tables(robot) if isinstance(robot, Robot) else loop_info_tables(robot)
 
 # --- Closed-loop arms -----------------------------------------------------------------------------
 # ``dynsimp info`` of a closed-loop arm: the tree, the loops, the actuated joints, the reference.
@@ -133,6 +136,8 @@ def _parent_name(robot: ClosedLoopRobot, k: int) -> str:
 
 def closure_check(robot: ClosedLoopRobot) -> dict:
     """The closure at the reference, measured: gap per loop (m), rank of ``J``, mobility."""
+    from ..loops.robot import RANK_TOLERANCE, numerical_rank  # imported on use: the numeric engine
+
     q = np.asarray(robot.reference, dtype=float)[None, :]
     gap = robot.closure.residual(q)[0]
     gaps, offset = {}, 0
@@ -193,6 +198,7 @@ def loop_info_dict(robot: ClosedLoopRobot) -> dict:
 def loop_info_tables(robot: ClosedLoopRobot) -> list[Table]:
     """The tree (joints with parents, placements, role, reference), the links' inertial data,
     the loops and the closure check at the reference."""
+    from ..loops.robot import RANK_TOLERANCE
     tree = robot.tree
     actuated = set(robot.actuated)
     joints = Table(title=f"{robot.name}: closed loop, {tree.dof} tree joints, {robot.dof} actuated (URDF origins)")
