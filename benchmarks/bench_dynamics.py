@@ -40,7 +40,7 @@ import pinocchio as pin
 from doc_sections import write_section
 
 import dynsimp
-from dynsimp.core import kernels, lanes
+from dynsimp.core import forward_dynamics, gim, inverse_dynamics, lanes
 from dynsimp.core.packing import packed
 from dynsimp.model import Robot
 
@@ -233,17 +233,17 @@ def profile_single(case: Case, repeats: int) -> dict[str, tuple[float, float, fl
     q, qd, x = (a[0].copy() for a in states(case, 1))
     out = {}
     for op, public, kernel, args in (
-        ("GIM", lambda: dynsimp.gim(robot, q), kernels.gim_single, (pk.jtype, pk.P, q)),
+        ("GIM", lambda: dynsimp.gim(robot, q), gim.gim_single, (pk.jtype, pk.P, q)),
         (
             "ID",
             lambda: dynsimp.inverse_dynamics(robot, q, qd, x),
-            kernels.inverse_dynamics_single,
+            inverse_dynamics.inverse_dynamics_single,
             (pk.jtype, pk.P, pk.gravity, q, qd, x),
         ),
         (
             "FD",
             lambda: dynsimp.forward_dynamics(robot, q, qd, x),
-            kernels.forward_dynamics_single,
+            forward_dynamics.forward_dynamics_single,
             (pk.jtype, pk.P, pk.gravity, q, qd, x),
         ),
     ):
@@ -270,7 +270,7 @@ def small_batch(case: Case, repeats: int, count: int = lanes.LANES) -> dict[str,
     out = np.empty((count, case.dof, case.dof))
     runs = {
         "serial": lambda: dynsimp.gim(case.robot, q),
-        "pool": lambda: lanes.gim_batch(pk.jtype, pk.P, q, out),
+        "pool": lambda: gim.gim_batch(pk.jtype, pk.P, q, out),
     }
     times = timed_turns(runs, {"serial": 1, "pool": 1}, max(repeats, 15))
     result: dict[str, float] = {"count": count}

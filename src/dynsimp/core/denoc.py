@@ -11,8 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import Robot
-from . import kernels as K
-from .packing import packed
+from .kinematics import kinematics_single
+from .packing import MASS, packed
 
 
 def cross_matrix(v) -> np.ndarray:
@@ -95,7 +95,7 @@ def denoc_matrices(robot: Robot, q) -> DeNOCMatrices:
     q = np.asarray(q, dtype=np.float64)
     if q.shape != (robot.dof,):
         raise ValueError(f"q has shape {q.shape}; expected ({robot.dof},)")
-    _, O, e, c, Ic = K.kinematics_single(pk.jtype, pk.P, np.ascontiguousarray(q))
+    _, O, e, c, Ic = kinematics_single(pk.jtype, pk.P, np.ascontiguousarray(q))
     n = robot.dof
     A = np.zeros((n, n, 6, 6))
     T_l, T_d, M = np.zeros((6 * n, 6 * n)), np.zeros((6 * n, n)), np.zeros((6 * n, 6 * n))
@@ -105,7 +105,7 @@ def denoc_matrices(robot: Robot, q) -> DeNOCMatrices:
             A[i, j] = twist_propagation(O[i] - O[j])
             T_l[6 * i : 6 * i + 6, 6 * j : 6 * j + 6] = A[i, j]
         T_d[6 * i : 6 * i + 6, i] = p[i]
-        m = pk.P[i, K.MASS]
+        m = pk.P[i, MASS]
         inertia_o = Ic[i] + m * (c[i] @ c[i] * np.eye(3) - np.outer(c[i], c[i]))
         M[6 * i : 6 * i + 6, 6 * i : 6 * i + 6] = body_mass_matrix(m, m * c[i], inertia_o)
     return DeNOCMatrices(A, p, T_l, T_d, M, O.copy(), e.copy())

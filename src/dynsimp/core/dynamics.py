@@ -2,10 +2,13 @@
 
 Every function takes ``q`` of shape ``(n,)`` for one configuration or ``(N, n)`` for a batch
 (and ``qd``, ``qdd``, ``tau`` shaped alike) and returns ``(n, n)`` / ``(N, n, n)`` matrices or
-``(n,)`` / ``(N, n)`` vectors, in float64. The work is done by the compiled DeNOC recursions of
-:mod:`dynsimp.core.kernels`; a batch runs in parallel over configurations. Batches of the GIM and
-the inverse and forward dynamics run the lane kernels of :mod:`dynsimp.core.lanes` (the same
-recursions over a chunk of states at once), on the calling thread when they fit in one chunk.
+``(n,)`` / ``(N, n)`` vectors, in float64. The work is done by the compiled DeNOC recursions, one
+module per algorithm (:mod:`~dynsimp.core.kinematics`, :mod:`~dynsimp.core.gim`,
+:mod:`~dynsimp.core.gravity`, :mod:`~dynsimp.core.inverse_dynamics`,
+:mod:`~dynsimp.core.forward_dynamics`, :mod:`~dynsimp.core.coriolis`); a batch runs in parallel
+over configurations. Batches of the GIM and the inverse and forward dynamics run the lane form of
+their recursion (the same equations over a chunk of states at once, see
+:mod:`dynsimp.core.lanes`), on the calling thread when they fit in one chunk.
 
 The equation of motion is ``I(q) qdd + C(q, qd) qd + g(q) = tau`` (seed eq. 1, with gravity
 written apart), joint torques in N·m for revolute and forces in N for prismatic joints.
@@ -21,9 +24,14 @@ from __future__ import annotations
 import numpy as np
 
 from ..model import ModelError, Robot
-from . import kernels as K
-from . import lanes
-from .packing import packed
+from . import coriolis as C
+from . import forward_dynamics as FD
+from . import gim as G
+from . import gravity as GR
+from . import inverse_dynamics as ID
+from .kinematics import kinematics_single
+from .lanes import LANES
+from .packing import MASS, PIVOT_TOLERANCE, packed
 
 _F64 = np.dtype(np.float64)
 def _one(x, shape: tuple[int]) -> bool:
@@ -68,12 +76,12 @@ def gim(robot: Robot, q) -> np.ndarray:
         return robot.reduced_dynamics.gim(robot, q)
     jtype, P, _, shape, _ = packed(robot)
     if _one(q, shape):
-        return K.gim_single(jtype, P, q)
+        return G.gim_single(jtype, P, q)
     single, (Q,) = states(robot, q, names=("q",))
     if single:
-        return K.gim_single(jtype, P, Q[0])
+        return G.gim_single(jtype, P, Q[0])
     out = np.empty((Q.shape[0], robot.dof, robot.dof))
-    (lanes.gim_serial if Q.shape[0] <= lanes.LANES else lanes.gim_batch)(jtype, P, Q, out)
+    (G.gim_serial if Q.shape[0] <= LANES else G.gim_batch)(jtype, P, Q, out)
     return out
 
 
@@ -94,9 +102,9 @@ def gravity_torques(robot: Robot, q) -> np.ndarray:
     pk = packed(robot)
     single, (Q,) = states(robot, q, names=("q",))
     if single:
-        return K.gravity_single(pk.jtype, pk.P, pk.gravity, Q[0])
+        return GR.gravity_single(pk.jtype, pk.P, pk.gravity, Q[0])
     out = np.empty_like(Q)
-    K.gravity_batch(pk.jtype, pk.P, pk.gravity, Q, out)
+    GR.gravity_batch(pk.jtype, pk.P, pk.gravity, Q, out)
     return out
 
 
@@ -118,12 +126,12 @@ def inverse_dynamics(robot: Robot, q, qd, qdd) -> np.ndarray:
         return robot.reduced_dynamics.inverse_dynamics(robot, q, qd, qdd)
     jtype, P, gravity, shape, _ = packed(robot)
     if _one(q, shape) and _one(qd, shape) and _one(qdd, shape):
-        return K.inverse_dynamics_single(jtype, P, gravity, q, qd, qdd)
+        return ID.inverse_dynamics_single(jtype, P, gravity, q, qd, qdd)
     single, (Q, Qd, Qdd) = states(robot, q, qd, qdd, names=("q", "qd", "qdd"))
     if single:
-        return K.inverse_dynamics_single(jtype, P, gravity, Q[0], Qd[0], Qdd[0])
+        return ID.inverse_dynamics_single(jtype, P, gravity, Q[0], Qd[0], Qdd[0])
     out = np.empty_like(Q)
-    batch = lanes.inverse_dynamics_serial if Q.shape[0] <= lanes.LANES else lanes.inverse_dynamics_batch
+    batch = ID.inverse_dynamics_serial if Q.shape[0] <= LANES else ID.inverse_dynamics_batch
     batch(jtype, P, gravity, Q, Qd, Qdd, out)
     return out
 
@@ -132,7 +140,7 @@ def forward_dynamics(robot: Robot, q, qd, tau) -> np.ndarray:
     """Joint accelerations under torques ``tau``: a recursive O(n) algorithm, no dense solve.
 
     It is the DeNOC forward recursion in articulated-body form (see
-    :func:`dynsimp.core.kernels.forward_dynamics_one`), gravity included.
+    :func:`dynsimp.core.forward_dynamics.forward_dynamics_one`), gravity included.
 
     Example:
         >>> import dynsimp
@@ -153,16 +161,16 @@ def forward_dynamics(robot: Robot, q, qd, tau) -> np.ndarray:
             field="inertial",
         )
     if _one(q, shape) and _one(qd, shape) and _one(tau, shape):
-        qdd = K.forward_dynamics_single(jtype, P, gravity, q, qd, tau)
-        if qdd[0] != qdd[0]:  # NaN: a failed pivot reaches joint 1 (see kernels.PIVOT_TOLERANCE)
+        qdd = FD.forward_dynamics_single(jtype, P, gravity, q, qd, tau)
+        if qdd[0] != qdd[0]:  # NaN: a failed pivot reaches joint 1 (see packing.PIVOT_TOLERANCE)
             _refuse_singular(robot, q[None, :], qd[None, :], tau[None, :])
         return qdd
     single, (Q, Qd, T) = states(robot, q, qd, tau, names=("q", "qd", "tau"))
     if single:
-        out = K.forward_dynamics_single(jtype, P, gravity, Q[0], Qd[0], T[0])[None, :]
+        out = FD.forward_dynamics_single(jtype, P, gravity, Q[0], Qd[0], T[0])[None, :]
     else:
         out = np.empty_like(Q)
-        batch = lanes.forward_dynamics_serial if Q.shape[0] <= lanes.LANES else lanes.forward_dynamics_batch
+        batch = FD.forward_dynamics_serial if Q.shape[0] <= LANES else FD.forward_dynamics_batch
         batch(jtype, P, gravity, Q, Qd, T, out)
     if np.isnan(out[:, 0]).any():
         _refuse_singular(robot, Q, Qd, T)
@@ -178,9 +186,9 @@ def _refuse_singular(robot: Robot, Q: np.ndarray, Qd: np.ndarray, T: np.ndarray)
             raise ValueError(f"{name} holds values that are not finite numbers")
     pk = packed(robot)
     for s in range(Q.shape[0]):
-        if not np.isnan(K.forward_dynamics_single(pk.jtype, pk.P, pk.gravity, Q[s], Qd[s], T[s])[0]):
+        if not np.isnan(FD.forward_dynamics_single(pk.jtype, pk.P, pk.gravity, Q[s], Qd[s], T[s])[0]):
             continue
-        M = K.gim_single(pk.jtype, pk.P, Q[s])
+        M = G.gim_single(pk.jtype, pk.P, Q[s])
         diagonal = np.diag(M).copy()
         pivots = np.empty(robot.dof)
         for i in range(robot.dof - 1, -1, -1):  # Schur complements from the tip
@@ -192,7 +200,7 @@ def _refuse_singular(robot: Robot, Q: np.ndarray, Qd: np.ndarray, T: np.ndarray)
         shown = ", ".join(f"{v:g}" for v in Q[s])
         raise ModelError(
             f"the GIM is singular (or not positive definite) at q = [{shown}]: this joint's pivot is "
-            f"{pivots[k]:.3g}, at most {K.PIVOT_TOLERANCE:g} of the inertia it moves; its acceleration is undetermined",
+            f"{pivots[k]:.3g}, at most {PIVOT_TOLERANCE:g} of the inertia it moves; its acceleration is undetermined",
             joint=robot.joints[k].name,
             field="inertial",
         )
@@ -217,9 +225,9 @@ def coriolis_matrix(robot: Robot, q, qd) -> np.ndarray:
     pk = packed(robot)
     single, (Q, Qd) = states(robot, q, qd, names=("q", "qd"))
     if single:
-        return K.coriolis_single(pk.jtype, pk.P, Q[0], Qd[0])
+        return C.coriolis_single(pk.jtype, pk.P, Q[0], Qd[0])
     out = np.empty((Q.shape[0], robot.dof, robot.dof))
-    K.coriolis_batch(pk.jtype, pk.P, Q, Qd, out)
+    C.coriolis_batch(pk.jtype, pk.P, Q, Qd, out)
     return out
 
 
@@ -238,7 +246,7 @@ def gim_derivatives(robot: Robot, q) -> np.ndarray:
     pk = packed(robot)
     single, (Q,) = states(robot, q, names=("q",))
     out = np.empty((Q.shape[0], robot.dof, robot.dof, robot.dof))
-    K.gim_derivatives_batch(pk.jtype, pk.P, Q, out)
+    C.gim_derivatives_batch(pk.jtype, pk.P, Q, out)
     return out[0] if single else out
 
 
@@ -271,10 +279,10 @@ def potential_energy(robot: Robot, q) -> np.ndarray | float:
         return robot.reduced_dynamics.potential_energy(robot, q)
     pk = packed(robot)
     single, (Q,) = states(robot, q, names=("q",))
-    masses = pk.P[:, K.MASS]
+    masses = pk.P[:, MASS]
     energy = np.empty(Q.shape[0])
     for s, qs in enumerate(Q):
-        _, O, _, c, _ = K.kinematics_single(pk.jtype, pk.P, qs)
+        _, O, _, c, _ = kinematics_single(pk.jtype, pk.P, qs)
         energy[s] = -float(masses @ ((O + c) @ pk.gravity))
     return float(energy[0]) if single else energy
 
@@ -289,5 +297,5 @@ def mass_centres(robot: Robot, q) -> np.ndarray:
     """
     pk = packed(robot)
     _, (Q,) = states(robot, q, names=("q",))
-    _, O, _, c, _ = K.kinematics_single(pk.jtype, pk.P, Q[0])
+    _, O, _, c, _ = kinematics_single(pk.jtype, pk.P, Q[0])
     return O + c

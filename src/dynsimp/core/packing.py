@@ -14,7 +14,18 @@ from typing import NamedTuple
 import numpy as np
 
 from ..model import Robot
-from . import kernels as K
+
+# column layout of the packed parameter matrix P (one row per joint): placement rotation (row-major)
+# and position in the previous joint frame, then mass, mass centre, central inertia
+# (xx, yy, zz, xy, xz, yz) and armature in the joint frame, whose local z is the joint axis
+ROT, POS, MASS, COM, INERTIA, ARMATURE = 0, 9, 12, 13, 16, 22
+WIDTH = 23
+#: The forward dynamics refuse a state whose GIM pivot ``D_i`` (the articulated inertia about, or
+#: mass along, joint ``i``'s axis, armature included) is at most this fraction of the trace of the
+#: 3x3 block it comes from (``D_i <= trace`` always): the GIM is singular or not positive
+#: definite there, and a solve would return round-off divided by round-off. :func:`pack` applies
+#: the same test to a joint that can never carry inertia.
+PIVOT_TOLERANCE = 1e-10
 
 
 class Packed(NamedTuple):
@@ -62,22 +73,22 @@ def pack(robot: Robot) -> Packed:
         (2, 23)
     """
     n = robot.dof
-    P = np.zeros((n, K.WIDTH))
+    P = np.zeros((n, WIDTH))
     previous_post = robot.base.matrix
     for k, ((pre, axis, post), link) in enumerate(zip(robot.placements, robot.links, strict=True)):
         align = np.eye(4)
         align[:3, :3] = z_onto(axis)
         place = previous_post @ pre @ align
-        P[k, K.ROT : K.ROT + 9] = place[:3, :3].reshape(9)
-        P[k, K.POS : K.POS + 3] = place[:3, 3]
+        P[k, ROT : ROT + 9] = place[:3, :3].reshape(9)
+        P[k, POS : POS + 3] = place[:3, 3]
         to_joint = align.T @ post  # link frame -> joint frame J_k (align is a pure rotation)
         rot = to_joint[:3, :3]
         inertial = link.inertial
-        P[k, K.MASS] = inertial.mass
-        P[k, K.COM : K.COM + 3] = rot @ np.asarray(inertial.com, dtype=float) + to_joint[:3, 3]
+        P[k, MASS] = inertial.mass
+        P[k, COM : COM + 3] = rot @ np.asarray(inertial.com, dtype=float) + to_joint[:3, 3]
         t = rot @ inertial.tensor @ rot.T
-        P[k, K.INERTIA : K.INERTIA + 6] = (t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2])
-        P[k, K.ARMATURE] = robot.joints[k].armature
+        P[k, INERTIA : INERTIA + 6] = (t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2])
+        P[k, ARMATURE] = robot.joints[k].armature
         previous_post = to_joint
     jtype = np.array([0 if j.is_revolute else 1 for j in robot.joints], dtype=np.int64)
     return Packed(jtype, P, np.asarray(robot.gravity, dtype=float), (n,), _massless_tip_joint(robot, jtype, P))
@@ -89,15 +100,15 @@ def _massless_tip_joint(robot: Robot, jtype: np.ndarray, P: np.ndarray) -> str |
     on the axis (a point mass or a rod on the axis), so the GIM is singular at every state."""
     found = None
     for k in range(len(jtype) - 1, -1, -1):
-        if P[k + 1 :, K.MASS].any() or P[k + 1 :, K.INERTIA : K.INERTIA + 3].any():
+        if P[k + 1 :, MASS].any() or P[k + 1 :, INERTIA : INERTIA + 3].any():
             break
-        m, (cx, cy, cz) = P[k, K.MASS], P[k, K.COM : K.COM + 3]
-        ixx, iyy, izz = P[k, K.INERTIA : K.INERTIA + 3]
+        m, (cx, cy, cz) = P[k, MASS], P[k, COM : COM + 3]
+        ixx, iyy, izz = P[k, INERTIA : INERTIA + 3]
         if jtype[k] == 0:  # about the joint axis z of the joint frame; the trace of the rotational block
             about_axis, trace = izz + m * (cx * cx + cy * cy), ixx + iyy + izz + 2.0 * m * (cx * cx + cy * cy + cz * cz)
         else:
             about_axis, trace = m, 3.0 * m
-        if about_axis + P[k, K.ARMATURE] <= K.PIVOT_TOLERANCE * (trace + P[k, K.ARMATURE]):
+        if about_axis + P[k, ARMATURE] <= PIVOT_TOLERANCE * (trace + P[k, ARMATURE]):
             found = robot.joints[k].name
     return found
 
