@@ -154,13 +154,14 @@ def speed(count: int, repeats: int) -> dict:
         }
         timed = turns(contenders, count, repeats)
         # one thread: the same lane kernels on the calling thread, as dynsimp runs a one-chunk batch
-        from dynsimp.core import gim, inverse_dynamics
+        from dynsimp.core.gim import gim_serial
+        from dynsimp.core.inverse_dynamics import inverse_dynamics_serial
         from dynsimp.core.packing import packed
 
         pk = packed(robot)
         M1, tau1 = np.empty_like(M), np.empty_like(tau)
-        serial = {("GIM", "dynsimp1"): lambda: gim.gim_serial(pk.jtype, pk.P, q, M1),
-                  ("ID", "dynsimp1"): lambda: inverse_dynamics.inverse_dynamics_serial(pk.jtype, pk.P, pk.gravity, q, qd, x, tau1)}
+        serial = {("GIM", "dynsimp1"): lambda: gim_serial(pk.jtype, pk.P, q, M1),
+                  ("ID", "dynsimp1"): lambda: inverse_dynamics_serial(pk.jtype, pk.P, pk.gravity, q, qd, x, tau1)}
         timed1 = turns({**serial, ("GIM", "c1"): calls["GIM"], ("ID", "c1"): calls["ID"]}, count, repeats)
         if not (np.allclose(M1, M_ref, rtol=0, atol=1e-12 * np.abs(M_ref).max())
                 and np.allclose(tau1, tau_ref, rtol=0, atol=1e-12 * np.abs(tau_ref).max())):
@@ -244,7 +245,7 @@ def render(speed_data: dict, rows: list[dict], repeats: int, count: int) -> str:
         "µs per state, median of the repeats (in brackets: the fastest repeat, what the code does when no other "
         "process wants the cores). Speed-up = dynsimp's batch kernels / generated C, from the medians (in brackets: "
         "from the fastest repeats). dynsimp at one thread is its lane kernels on the calling thread "
-        "(`gim.gim_serial`, `inverse_dynamics.inverse_dynamics_serial`: what `dynsimp.gim` runs for a one-chunk batch), "
+        "(`gim_serial`, `inverse_dynamics_serial` of `dynsimp.core`: what `dynsimp.gim` runs for a one-chunk batch), "
         "timed in turns with the one-thread C; at two threads it is `dynsimp.gim(robot, Q)` as a user calls it, "
         "timed in turns with Pinocchio.",
         "",

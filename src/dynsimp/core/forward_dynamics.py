@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit, prange
 
 from .kinematics import body_inertia_about_origin, chunk_kinematics, forward_kinematics_one, scalar_work
-from .lanes import CHUNK_JIT, JIT, LANE_JIT, LANES, parallel_and_serial, store, transposed
+from .lanes import CHUNK_JIT, JIT, LANE_JIT, LANES, cross, parallel_and_serial, store, transposed
 from .packing import ARMATURE, MASS, PIVOT_TOLERANCE
 
 
@@ -283,18 +283,13 @@ def _articulate(IAi, bAi, Zi, ek, tau, arm, sr, sp, Ui, Du, IAp, bAp, rk, shift,
             q12 = b12 + rz * c02 - rx * c22
             q22 = b22 + rx * c12 - ry * c02
             # A' = A - B' [r]x - (B [r]x)^T: row a of X [r]x is X[a, :] x r
-            k00 = q01 * rz - q02 * ry
-            k01 = q02 * rx - q00 * rz
-            k02 = q00 * ry - q01 * rx
-            k11 = q12 * rx - q10 * rz
-            k12 = q10 * ry - q11 * rx
-            k22 = q20 * ry - q21 * rx
-            h00 = b01 * rz - b02 * ry
-            h10 = b11 * rz - b12 * ry
-            h20 = b21 * rz - b22 * ry
-            h11 = b12 * rx - b10 * rz
-            h21 = b22 * rx - b20 * rz
-            h22 = b20 * ry - b21 * rx
+            # (the entries not needed of the symmetric A' are left to the compiler to drop)
+            k00, k01, k02 = cross(q00, q01, q02, rx, ry, rz)
+            _, k11, k12 = cross(q10, q11, q12, rx, ry, rz)
+            _, _, k22 = cross(q20, q21, q22, rx, ry, rz)
+            h00, _, _ = cross(b00, b01, b02, rx, ry, rz)
+            h10, h11, _ = cross(b10, b11, b12, rx, ry, rz)
+            h20, h21, h22 = cross(b20, b21, b22, rx, ry, rz)
             IAp[0, l] += a00 - k00 - h00
             IAp[1, l] += a01 - k01 - h10
             IAp[2, l] += a02 - k02 - h20
@@ -325,9 +320,8 @@ def _solve_joint(T, rk, Zi, Ui, Du, ek, sr, sp, acc, w):
     for l in range(w):
         t0, t1, t2, t3, t4, t5 = T[0, l], T[1, l], T[2, l], T[3, l], T[4, l], T[5, l]
         rx, ry, rz = rk[0, l], rk[1, l], rk[2, l]
-        t3 += t1 * rz - t2 * ry
-        t4 += t2 * rx - t0 * rz
-        t5 += t0 * ry - t1 * rx
+        sx, sy, sz = cross(t0, t1, t2, rx, ry, rz)  # v gains alpha x r
+        t3, t4, t5 = t3 + sx, t4 + sy, t5 + sz
         t0, t1, t2 = t0 + Zi[0, l], t1 + Zi[1, l], t2 + Zi[2, l]
         t3, t4, t5 = t3 + Zi[3, l], t4 + Zi[4, l], t5 + Zi[5, l]
         s = Ui[0, l] * t0 + Ui[1, l] * t1 + Ui[2, l] * t2 + Ui[3, l] * t3 + Ui[4, l] * t4 + Ui[5, l] * t5

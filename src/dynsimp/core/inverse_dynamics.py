@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit, prange
 
 from .kinematics import body_inertia_about_origin, chunk_kinematics, forward_kinematics_one, scalar_work
-from .lanes import CHUNK_JIT, JIT, LANE_JIT, LANES, parallel_and_serial, store, transposed
+from .lanes import CHUNK_JIT, JIT, LANE_JIT, LANES, cross, parallel_and_serial, store, transposed
 from .packing import ARMATURE, MASS
 
 
@@ -149,11 +149,8 @@ def _gather(F, Wi, rn, ek, off, arm, qdd, tau, w):
     """``F <- A_{i+1,i}^T F + w_i`` (``rn = r_{i+1}``, zero at the tip), ``tau_i = p_i^T F``."""
     for l in range(w):
         nx, ny, nz, fx, fy, fz = F[0, l], F[1, l], F[2, l], F[3, l], F[4, l], F[5, l]
-        rx, ry, rz = rn[0, l], rn[1, l], rn[2, l]
-        nx += ry * fz - rz * fy
-        ny += rz * fx - rx * fz
-        nz += rx * fy - ry * fx
-        F[0, l], F[1, l], F[2, l] = nx + Wi[0, l], ny + Wi[1, l], nz + Wi[2, l]
+        mx, my, mz = cross(rn[0, l], rn[1, l], rn[2, l], fx, fy, fz)  # the moment gains r x f
+        F[0, l], F[1, l], F[2, l] = nx + mx + Wi[0, l], ny + my + Wi[1, l], nz + mz + Wi[2, l]
         F[3, l], F[4, l], F[5, l] = fx + Wi[3, l], fy + Wi[4, l], fz + Wi[5, l]
         tau[l] = ek[0, l] * F[off, l] + ek[1, l] * F[off + 1, l] + ek[2, l] * F[off + 2, l] + arm * qdd[l]
 

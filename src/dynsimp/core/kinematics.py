@@ -142,26 +142,37 @@ def _offset(R, rk, p0, p1, p2, w):
 
 
 @njit(**LANE_JIT)
+def _lane_matrix(R, l):
+    """Lane ``l`` of the row-major 3x3 lane matrix ``R`` (9, L), as a 9-tuple."""
+    return R[0, l], R[1, l], R[2, l], R[3, l], R[4, l], R[5, l], R[6, l], R[7, l], R[8, l]
+
+
+@njit(**LANE_JIT)
+def _product(a, b):
+    """``a b`` for two 3x3 matrices given row-major as 9-tuples."""
+    return (
+        a[0] * b[0] + a[1] * b[3] + a[2] * b[6],
+        a[0] * b[1] + a[1] * b[4] + a[2] * b[7],
+        a[0] * b[2] + a[1] * b[5] + a[2] * b[8],
+        a[3] * b[0] + a[4] * b[3] + a[5] * b[6],
+        a[3] * b[1] + a[4] * b[4] + a[5] * b[7],
+        a[3] * b[2] + a[4] * b[5] + a[5] * b[8],
+        a[6] * b[0] + a[7] * b[3] + a[8] * b[6],
+        a[6] * b[1] + a[7] * b[4] + a[8] * b[7],
+        a[6] * b[2] + a[7] * b[5] + a[8] * b[8],
+    )
+
+
+@njit(**LANE_JIT)
 def _rotate(R, CS, b, w):
     """``R <- R b Rz(q)``, ``b`` the fixed placement rotation (row-major), ``CS`` its cos/sin."""
-    b00, b01, b02, b10, b11, b12, b20, b21, b22 = b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], b[8]
+    place = (b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], b[8])
     for l in range(w):
-        r00, r01, r02 = R[0, l], R[1, l], R[2, l]
-        r10, r11, r12 = R[3, l], R[4, l], R[5, l]
-        r20, r21, r22 = R[6, l], R[7, l], R[8, l]
-        a00 = r00 * b00 + r01 * b10 + r02 * b20
-        a01 = r00 * b01 + r01 * b11 + r02 * b21
-        a02 = r00 * b02 + r01 * b12 + r02 * b22
-        a10 = r10 * b00 + r11 * b10 + r12 * b20
-        a11 = r10 * b01 + r11 * b11 + r12 * b21
-        a12 = r10 * b02 + r11 * b12 + r12 * b22
-        a20 = r20 * b00 + r21 * b10 + r22 * b20
-        a21 = r20 * b01 + r21 * b11 + r22 * b21
-        a22 = r20 * b02 + r21 * b12 + r22 * b22
+        a = _product(_lane_matrix(R, l), place)
         cq, sq = CS[0, l], CS[1, l]
-        R[0, l], R[1, l], R[2, l] = a00 * cq + a01 * sq, a01 * cq - a00 * sq, a02
-        R[3, l], R[4, l], R[5, l] = a10 * cq + a11 * sq, a11 * cq - a10 * sq, a12
-        R[6, l], R[7, l], R[8, l] = a20 * cq + a21 * sq, a21 * cq - a20 * sq, a22
+        R[0, l], R[1, l], R[2, l] = a[0] * cq + a[1] * sq, a[1] * cq - a[0] * sq, a[2]
+        R[3, l], R[4, l], R[5, l] = a[3] * cq + a[4] * sq, a[4] * cq - a[3] * sq, a[5]
+        R[6, l], R[7, l], R[8, l] = a[6] * cq + a[7] * sq, a[7] * cq - a[6] * sq, a[8]
 
 
 @njit(**LANE_JIT)
@@ -176,29 +187,20 @@ def _slide(R, x, rk, w):
 @njit(**LANE_JIT)
 def _body(R, d0, d1, d2, jxx, jyy, jzz, jxy, jxz, jyz, ek, dk, Jk, w):
     """Axis ``e_k``, first moment ``R d`` and inertia about ``O_k``, ``R J R^T``, in the world."""
+    inertia = (jxx, jxy, jxz, jxy, jyy, jyz, jxz, jyz, jzz)
     for l in range(w):
-        r00, r01, r02 = R[0, l], R[1, l], R[2, l]
-        r10, r11, r12 = R[3, l], R[4, l], R[5, l]
-        r20, r21, r22 = R[6, l], R[7, l], R[8, l]
-        ek[0, l], ek[1, l], ek[2, l] = r02, r12, r22
-        dk[0, l] = r00 * d0 + r01 * d1 + r02 * d2
-        dk[1, l] = r10 * d0 + r11 * d1 + r12 * d2
-        dk[2, l] = r20 * d0 + r21 * d1 + r22 * d2
-        t00 = r00 * jxx + r01 * jxy + r02 * jxz
-        t01 = r00 * jxy + r01 * jyy + r02 * jyz
-        t02 = r00 * jxz + r01 * jyz + r02 * jzz
-        t10 = r10 * jxx + r11 * jxy + r12 * jxz
-        t11 = r10 * jxy + r11 * jyy + r12 * jyz
-        t12 = r10 * jxz + r11 * jyz + r12 * jzz
-        t20 = r20 * jxx + r21 * jxy + r22 * jxz
-        t21 = r20 * jxy + r21 * jyy + r22 * jyz
-        t22 = r20 * jxz + r21 * jyz + r22 * jzz
-        Jk[0, l] = t00 * r00 + t01 * r01 + t02 * r02
-        Jk[1, l] = t10 * r10 + t11 * r11 + t12 * r12
-        Jk[2, l] = t20 * r20 + t21 * r21 + t22 * r22
-        Jk[3, l] = t00 * r10 + t01 * r11 + t02 * r12
-        Jk[4, l] = t00 * r20 + t01 * r21 + t02 * r22
-        Jk[5, l] = t10 * r20 + t11 * r21 + t12 * r22
+        r = _lane_matrix(R, l)
+        ek[0, l], ek[1, l], ek[2, l] = r[2], r[5], r[8]
+        dk[0, l] = r[0] * d0 + r[1] * d1 + r[2] * d2
+        dk[1, l] = r[3] * d0 + r[4] * d1 + r[5] * d2
+        dk[2, l] = r[6] * d0 + r[7] * d1 + r[8] * d2
+        t = _product(r, inertia)  # R J; then (R J) R^T, its six distinct entries
+        Jk[0, l] = t[0] * r[0] + t[1] * r[1] + t[2] * r[2]
+        Jk[1, l] = t[3] * r[3] + t[4] * r[4] + t[5] * r[5]
+        Jk[2, l] = t[6] * r[6] + t[7] * r[7] + t[8] * r[8]
+        Jk[3, l] = t[0] * r[3] + t[1] * r[4] + t[2] * r[5]
+        Jk[4, l] = t[0] * r[6] + t[1] * r[7] + t[2] * r[8]
+        Jk[5, l] = t[3] * r[6] + t[4] * r[7] + t[5] * r[8]
 
 
 @njit(**LANE_JIT)

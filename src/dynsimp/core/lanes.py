@@ -111,6 +111,12 @@ def lane_width(N, s0):
 
 
 @njit(**LANE_JIT)
+def cross(ax, ay, az, bx, by, bz):
+    """``a x b`` of two 3-vectors given by their components (inlined into the lane loops)."""
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@njit(**LANE_JIT)
 def transposed(X, s0, Lc):
     """A new ``(X.shape[1], LANES)`` lane array holding rows ``s0 .. s0 + Lc - 1`` of ``X``
     (see :func:`transpose_in`); inlined, so the allocation stays in the chunk function."""
