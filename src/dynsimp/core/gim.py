@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .kinematics import chunk_kinematics, forward_kinematics_one, scalar_work
-from .lanes import CHUNK_JIT, JIT, LANE_JIT, LANES, parallel_and_serial
+from .kinematics import forward_kinematics_one, kinematics_lanes, lane_work, scalar_work
+from .lanes import CHUNK_JIT, JIT, LANE_JIT, LANES, lane_width, parallel_and_serial, transpose_in
 from .packing import ARMATURE, MASS
 
 
@@ -181,7 +181,13 @@ def _gim_chunk(jtype, P, Q, out, s0):
     composite bodies from the tip (eqs. 8-11), each one's wrench ``M~_i p_i`` carried back joint
     by joint and projected (eqs. 6-7), column ``i`` of the lower triangle for all lanes at once."""
     n, L = Q.shape[1], LANES
-    Lc, w, _, r, e, d, J = chunk_kinematics(jtype, P, Q, s0)
+    # the start of chunk_kinematics written out: called from here, that helper made this chunk
+    # function about 17% slower on Panda (LLVM codegen; measured, not understood), unlike ID/FD
+    Lc, w = lane_width(Q.shape[0], s0)
+    QT = np.empty((n, L))
+    transpose_in(Q, s0, Lc, QT)
+    r, e, d, J, R, CS = lane_work(n)
+    kinematics_lanes(jtype, P, QT, r, e, d, J, R, CS, w)
     S, W, MT = np.zeros((10, L)), np.empty((6, L)), np.empty((n, n, L))
     for i in range(n - 1, -1, -1):
         if i < n - 1:

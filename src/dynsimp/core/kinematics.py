@@ -249,7 +249,7 @@ def kinematics_lanes(jtype, P, QT, r, e, d, J, R, CS, w):
 
 
 @njit(**LANE_JIT)
-def _kinematic_work(n):
+def lane_work(n):
     """Lane arrays of full width: constant strides let LLVM vectorize without alias checks."""
     L = LANES
     r, e, d, J = np.empty((n, 3, L)), np.empty((n, 3, L)), np.empty((n, 3, L)), np.empty((n, 6, L))
@@ -265,6 +265,6 @@ def chunk_kinematics(jtype, P, Q, s0):
     Lc, w = lane_width(Q.shape[0], s0)
     QT = np.empty((n, LANES))
     transpose_in(Q, s0, Lc, QT)
-    r, e, d, J, R, CS = _kinematic_work(n)
+    r, e, d, J, R, CS = lane_work(n)
     kinematics_lanes(jtype, P, QT, r, e, d, J, R, CS, w)
     return Lc, w, QT, r, e, d, J
