@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import sys
 from collections.abc import Callable
 from typing import Annotated, Any
@@ -241,6 +242,40 @@ PayloadOpt = Annotated[
     typer.Option("--payload", help="MASS[@x,y,z]: a point payload of 0..MASS kg on the last link (its frame)."),
 ]
 ForceOpt = Annotated[bool, typer.Option("--force", help="Overwrite an existing --out file.")]
+MaxSpeedOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--max-joint-speed",
+        help="The price's reference motion: each joint's speed limit (rad/s or m/s), one value or one per "
+        "joint (comma-separated). Default: the model's velocity limits.",
+    ),
+]
+MaxAccelOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--max-joint-accel",
+        help="The price's reference motion: each joint's acceleration limit (rad/s² or m/s²), one value or "
+        "one per joint. Default: none.",
+    ),
+]
+
+
+def joint_values(text: str | None, option: str):
+    """``"2"`` (every joint) or ``"2,2,1.5"`` (one per joint) as a float or a list; ``None`` stays.
+
+    Example:
+        >>> joint_values("2", "--max-joint-speed"), joint_values("1,2.5", "--max-joint-speed")
+        (2.0, [1.0, 2.5])
+    """
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise ValueError(f"{option} must be a number or comma-separated numbers, got {text!r}") from None
+    if not all(math.isfinite(v) and v > 0 for v in values):
+        raise ValueError(f"{option} must be positive, got {text!r}")
+    return values[0] if len(values) == 1 else values
 
 
 def simplify_options(
@@ -256,6 +291,8 @@ def simplify_options(
     joints: str | None = None,
     elements: str | None = None,
     payload: str | None = None,
+    max_joint_speed: str | None = None,
+    max_joint_accel: str | None = None,
 ) -> dict[str, Any]:
     """The command line's simplification options as :func:`dynsimp.simplify` keywords (``--lock``
     entries split at commas, ``--envelope`` texts parsed); the defaults are the options' defaults.
@@ -279,6 +316,8 @@ def simplify_options(
         "envelopes": not no_envelope,
         "envelope_margin": envelope_margin,
         "envelope_overrides": dict(parse_envelope_option(text) for text in envelope or []),
+        "max_joint_speed": joint_values(max_joint_speed, "--max-joint-speed"),
+        "max_joint_accel": joint_values(max_joint_accel, "--max-joint-accel"),
     }
 
 
@@ -303,6 +342,8 @@ def simplify(
     joints: JointsOpt = None,
     elements: ElementsOpt = None,
     payload: PayloadOpt = None,
+    max_joint_speed: MaxSpeedOpt = None,
+    max_joint_accel: MaxAccelOpt = None,
 ) -> None:
     """Find and verify the nearest realizable design with an invariant, decoupled or balanced GIM."""
     from pathlib import Path
@@ -322,6 +363,8 @@ def simplify(
             elements=elements is not None,
             payload=payload is not None,
             objective_inertia=objective == "inertia",
+            max_joint_speed=max_joint_speed is not None,
+            max_joint_accel=max_joint_accel is not None,
         )
         raise typer.Exit(
             simplify_command(
@@ -336,7 +379,7 @@ def simplify(
         fail(f"{figure} exists; add --force to overwrite it")
     options = simplify_options(
         freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
-        joints, elements, payload,
+        joints, elements, payload, max_joint_speed, max_joint_accel,
     )
     result = run(robot, goal, **options)
     written = None
@@ -375,6 +418,8 @@ def report(
     joints: JointsOpt = None,
     elements: ElementsOpt = None,
     payload: PayloadOpt = None,
+    max_joint_speed: MaxSpeedOpt = None,
+    max_joint_accel: MaxAccelOpt = None,
     out: Annotated[
         str | None, typer.Option("--out", help="The HTML file to write. Default: MODEL[-GOAL]-report.html.")
     ] = None,
@@ -388,7 +433,7 @@ def report(
 
     options = simplify_options(
         freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
-        joints, elements, payload,
+        joints, elements, payload, max_joint_speed, max_joint_accel,
     )
     code = report_command(model, tip, goal, out=out, force=force, simplify_options=options)
     if code:

@@ -22,6 +22,8 @@ UNSUPPORTED = {
     "elements": "--elements",
     "payload": "--payload",
     "objective_inertia": "--objective inertia",
+    "max_joint_speed": "--max-joint-speed",
+    "max_joint_accel": "--max-joint-accel",
 }
 
 

@@ -40,6 +40,7 @@ _FLAGS = {
     "objective": "--objective", "max_added_mass": "--max-added-mass", "joints": "--joints",
     "elements": "--elements", "payload": "--payload", "envelopes": "--no-envelope",
     "envelope_margin": "--envelope-margin", "envelope_overrides": "--envelope",
+    "max_joint_speed": "--max-joint-speed", "max_joint_accel": "--max-joint-accel",
 }
 _DEFAULTS = {"freedom": "redistribute", "lock": [], "best_effort": False, "certify": True, "envelopes": True,
              "envelope_margin": 0.0, "envelope_overrides": {}}

@@ -471,14 +471,24 @@ def price_html(result) -> str:
                      after(has_after and _span(inertia[1][j]))])
         rows.append([f"joint {j + 1}: peak | RMS torque", f"{peak[0][j]:.4g} | {rms[0][j]:.4g}",
                      after(has_after and f"{peak[1][j]:.4g} | {rms[1][j]:.4g}")])
+        if price.effort_limit[j] is not None:
+            ratios = [price.peak_to_limit(0), price.peak_to_limit(1)]
+            cells = [f"{r[j]:.3g}" + (" <b>over</b>" if r[j] > 1 else "") if r else "–" for r in ratios]
+            rows.append([f"joint {j + 1}: peak / effort limit {price.effort_limit[j]:g}", cells[0], after(cells[1])])
+    if any(e is not None for e in price.effort_limit):
+        capacity = ["–" if c is None else ("unbounded" if c == float("inf") else f"{c:.4g}")
+                    for c in price.payload_capacity]
+        rows.append(["payload capacity at the effort limits [kg]", capacity[0], after(capacity[1])])
     out = ['<h3 id="price">The price of the design</h3>',
            _table(["figure", "original", "design"], rows, text_columns=1)]
     before_tau, after_tau = price.torques
     svg = figures.torques_svg(price.motion.t, before_tau, after_tau)
     out.append(
-        f"<figure>{svg}<figcaption>Joint torques (N·m or N) along the {price.duration:g} s reference motion — every "
-        "joint from 10% to 90% of its range and back, minimum-jerk — by the engine's inverse dynamics with "
-        "gravity: the original (grey) and the design. Reflected inertia: the range of i<sub>jj</sub> over "
+        f"<figure>{svg}<figcaption>Joint torques (N·m or N) along the {price.duration:.3g} s reference motion — every "
+        "joint from 10% to 90% of its range and back, minimum-jerk, as fast as the joints' speed limits allow — by "
+        "the engine's inverse dynamics with gravity: the original (grey) and the design. RMS: weighted by time. "
+        "Payload capacity: the largest point mass at the tip with every joint within its effort limit along that "
+        "motion. Reflected inertia: the range of i<sub>jj</sub> over "
         f"the {result.verification.configurations} verified states.</figcaption></figure>"
     )
     return "".join(out)

@@ -89,13 +89,19 @@ def _span(pair) -> str:
 
 def print_price(result, console: Console) -> None:
     """The price table: mass, each joint's reflected inertia (range over the verified states),
-    largest gravity torque, peak and RMS torque along the reference motion, before and after."""
+    largest gravity torque, peak and RMS torque along the reference motion and peak / effort
+    limit, the payload capacity, before and after; then a line for an arm over its limits."""
     price = result.price
     has_after = price.total_mass[1] is not None
+    speeds = ", ".join(f"{v:.3g}" for v in price.motion.peak_speed)
+    limited = any(v is not None for v in (*price.motion.speed_limit, *price.motion.accel_limit))
+    pace = "within the joints' speed limits" if limited else "(no speed limits: the default duration)"
     table = Table(
         title="the price of the design",
         caption=f"reflected inertia: range over the {result.verification.configurations} verified states; torques: "
-        f"the {price.duration:g} s reference motion (docs/synthesis.md), inverse dynamics with gravity",
+        f"the {price.duration:.3g} s reference motion {pace} (peak speeds {speeds}; "
+        "docs/synthesis.md), inverse dynamics with gravity; RMS weighted by time; payload capacity: the largest "
+        "point mass at the tip with every joint within its effort limit along that motion",
         min_width=60,
     )
     for name in ("figure", "before", "after"):
@@ -104,6 +110,12 @@ def print_price(result, console: Console) -> None:
     def row(name: str, before: str, after) -> None:
         table.add_row(name, before, after if has_after else "-")
 
+    def ratio(value) -> str:
+        if value is None:
+            return "no limit"
+        text = f"{value:.3g}"
+        return f"[bold red]{text} over[/bold red]" if value > 1 else text
+
     row("total mass (kg)", _figure(price.total_mass[0]), has_after and _figure(price.total_mass[1]))
     if price.added_mass:
         row("added mass (kg)", "0", _figure(price.added_mass))
@@ -111,12 +123,30 @@ def print_price(result, console: Console) -> None:
     inertia_before, inertia_after = price.reflected_inertia
     peak_before, peak_after = price.peak_torque
     rms_before, rms_after = price.rms_torque
+    limit_before, limit_after = price.peak_to_limit(0), price.peak_to_limit(1)
     for j in range(len(inertia_before)):
         after = has_after and _span(inertia_after[j])
         row(f"joint {j + 1} reflected inertia i_{j + 1}{j + 1}", _span(inertia_before[j]), after)
         after = has_after and f"{peak_after[j]:.3g} | {rms_after[j]:.3g}"
         row(f"joint {j + 1} peak | RMS torque", f"{peak_before[j]:.3g} | {rms_before[j]:.3g}", after)
+        if price.effort_limit[j] is not None:
+            row(f"joint {j + 1} peak / effort limit {price.effort_limit[j]:g}", ratio(limit_before[j]),
+                has_after and ratio(limit_after[j]))
+    if any(e is not None for e in price.effort_limit):
+        row("payload capacity (kg)", _capacity(price.payload_capacity[0]),
+            has_after and _capacity(price.payload_capacity[1]))
     console.print(table)
+    for which, name in ((0, "the original"), (1, "the design")):
+        if price.within_limits(which) is False:
+            ratios = price.peak_to_limit(which)
+            over = ", ".join(f"joint {j + 1} at {r:.2f}x" for j, r in enumerate(ratios) if r is not None and r > 1)
+            console.print(f"[bold red]over its effort limits[/bold red]: {name} along the reference motion ({over})")
+
+
+def _capacity(value) -> str:
+    if value is None:
+        return "none (over a limit unloaded)"
+    return "unbounded" if value == float("inf") else f"{value:.3g}"
 
 
 def print_envelopes(result, console: Console) -> None:

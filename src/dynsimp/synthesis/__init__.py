@@ -24,6 +24,7 @@ from .conditions import element_conditions, goal_alternatives, goal_conditions
 from .explain import explain
 from .payload import Payload, unit_point_mass, with_payload
 from .price import Price, design_price
+from .price import motion_limits as reference_limits
 from .program import FREEDOMS, Design, _fixed_mask, solve_design
 from .requirements import Goal, Requirement, parameter_scales, requirements
 from .structure import kept_data_obstacles, obstacles
@@ -90,6 +91,8 @@ class SimplifyResult:
         return element_conditions(self.original, self.goal)
     envelopes: tuple | None = field(default=None, repr=False)  # per link Envelope | None; None: off
     envelope_growth: dict | None = None  # when only bigger envelopes admit the goal (see simplify)
+    #: the reference motion's speed and acceleration limits given by the caller (``None``: the model's)
+    motion_limits: tuple = (None, None)
 
     @property
     def reduction(self) -> dict[str, float]:
@@ -113,7 +116,12 @@ class SimplifyResult:
     def price(self) -> Price:
         """What the design costs against the original (:mod:`dynsimp.synthesis.price`),
         measured once on first use; its ``after`` figures are ``None`` without a design."""
-        return design_price(self.original, self.modified, self.added_mass, self.verification.configurations)
+        max_speed, max_accel = self.motion_limits
+        position = self.payload.position if self.payload is not None else (0.0, 0.0, 0.0)
+        return design_price(
+            self.original, self.modified, self.added_mass, self.verification.configurations,
+            max_speed=max_speed, max_accel=max_accel, payload_position=position,
+        )
 
     def save(self, path, overwrite: bool = False) -> None:
         """Write the modified design to a ``.urdf`` or ``.yaml`` file.
@@ -267,6 +275,8 @@ def simplify(
     envelopes: bool = True,
     envelope_margin: float = 0.0,
     envelope_overrides=None,
+    max_joint_speed=None,
+    max_joint_accel=None,
 ) -> SimplifyResult:
     """Make the GIM invariant / decoupled, or gravity balanced, by changing inertial data only.
 
@@ -292,7 +302,11 @@ def simplify(
     ``envelope_overrides`` maps a link number or name to an :class:`~dynsimp.envelope.Envelope`
     or ``None``). When the goal can be met only with mass outside them, the result is infeasible
     and ``envelope_growth`` says by how much each link's envelope would have to grow.
+
+    ``max_joint_speed`` and ``max_joint_accel`` (one value, or one per joint) set the limits of
+    the price's reference motion (:func:`dynsimp.synthesis.price.motion_limits`).
     """
+    reference_limits(robot, max_joint_speed, max_joint_accel)  # bad values fail before the work
     goal = goal if isinstance(goal, Goal) else Goal.parse(goal, joints=joints, elements=elements)
     payload = Payload.parse(payload) if isinstance(payload, str) else payload
     if freedom not in FREEDOMS:
@@ -405,6 +419,7 @@ def simplify(
         certificate=certificate if not feasible else "",
         envelopes=envs,
         envelope_growth=growth,
+        motion_limits=(max_joint_speed, max_joint_accel),
     )
 
 
