@@ -135,7 +135,7 @@ def limited_duration(strokes, speed_limit, accel_limit) -> float | None:
             halves.append(float(np.sqrt(MIN_JERK_PEAK_ACCEL * stroke / a)))
     if not halves:
         return None
-    return 2.0 * max(max(halves), 1e-9)
+    return float(2.0 * max(max(halves), 1e-9))
 
 
 def reference_motion(
@@ -155,7 +155,7 @@ def reference_motion(
 
     Example:
         >>> from dynsimp import models
-        >>> motion = reference_motion(models.planar2r(), samples=5)   # no velocity limits: 2 s
+        >>> motion = reference_motion(models.puma560(), samples=5)   # no velocity limits: 2 s
         >>> motion.t.tolist(), bool(np.allclose(motion.q[0], motion.q[-1]))
         ([0.0, 0.5, 1.0, 1.5, 2.0], True)
         >>> bool(np.allclose(motion.qd[[0, 2, 4]], 0.0))   # at rest at start, turn and end
