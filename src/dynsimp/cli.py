@@ -459,12 +459,41 @@ def simulate(
     ] = None,
     out: Annotated[str | None, typer.Option("--out", help="Write tracking-error and torque plots here.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite existing plots in --out.")] = False,
+    rate: Annotated[
+        float, typer.Option("--rate", help="Controller rate (Hz); the torque is held between ticks.", metavar="HZ")
+    ] = 1000.0,
+    saturation: Annotated[
+        bool,
+        typer.Option("--saturation/--no-saturation", help="Clip torques at the effort limits (default: on)."),
+    ] = True,
+    noise: Annotated[
+        float, typer.Option("--noise", help="Std. deviation of the position measurement (rad or m).", metavar="SIGMA")
+    ] = 0.0,
+    encoder_bits: Annotated[
+        int | None, typer.Option("--encoder-bits", help="Encoder resolution: a step of 2π/2^B rad (1/2^B m).")
+    ] = None,
+    model_error: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--model-error",
+            help="The plant differs from the controller's model: payload=MASS[@x,y,z] (kg on the last link) or "
+            "mass=±P% (each link scaled by a random factor within P%; +P% or -P%: all). Repeatable.",
+        ),
+    ] = None,
+    starts: Annotated[
+        int, typer.Option("--starts", help="Start configurations for the step responses (default 20).")
+    ] = 20,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the starts, the noise and the mass errors.")] = 0,
     as_json: JsonOpt = False,
 ) -> None:
-    """Track a reference in closed loop (PD, PD+gravity, computed torque); compare with a design."""
+    """Track a reference and step from many starts under a sampled, saturated controller; compare with a design."""
     from .control.cli import simulate_command
+    from .control.sampled import Conditions
 
-    code = simulate_command(model, tip, controller, trajectory, duration, compare, out, force, as_json)
+    conditions = Conditions(rate, saturation, noise, encoder_bits, tuple(model_error or ()), seed)
+    code = simulate_command(
+        model, tip, controller, trajectory, duration, compare, out, force, as_json, conditions, starts, seed
+    )
     if code:
         raise typer.Exit(code)
 

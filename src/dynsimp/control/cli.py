@@ -1,21 +1,45 @@
 """``dynsimp simulate MODEL [--tip LINK] [--controller pd|pd-gravity|computed-torque]
-[--trajectory min-jerk|FILE.csv] [--duration S] [--compare DESIGN.urdf] [--out DIR] [--force] [--json]``.
+[--trajectory min-jerk|FILE.csv] [--duration S] [--compare DESIGN.urdf] [--rate HZ]
+[--saturation/--no-saturation] [--noise SIGMA] [--encoder-bits B] [--model-error KIND=VALUE]...
+[--starts N] [--seed N] [--out DIR] [--force] [--json]``.
 
 :func:`simulate_command` does the work; the Typer application registers it. Each arm (the model,
 and with ``--compare`` a second arm, say a design written by ``simplify``) gets the same
-controller, tuned by the same rule for its own inertia, and the same reference; the command
-reports per joint the RMS and peak tracking error and the peak torque, and per arm the
-closed-loop poles' spread over the workspace and the controller's cost per cycle. ``--json``
-prints exactly::
+controller, tuned by the same rule for its own inertia at one configuration (the centre of the
+joint ranges), under the same conditions (:class:`~dynsimp.control.sampled.Conditions`: the
+controller at ``--rate`` Hz with a zero-order hold, torques clipped at the effort limits,
+measurement noise and encoder steps, a plant that differs from the model by ``--model-error``).
+Two experiments:
+
+- **tracking**: the reference (minimum jerk across the workspace, or a CSV); per joint the RMS
+  and peak tracking error and the peak torque;
+- **step responses** (:mod:`dynsimp.control.responses`): a step from ``--starts`` start
+  configurations across the workspace; per arm the median and spread of the settling time and
+  the overshoot, and the fraction of time a torque was at its limit. With ``--compare``, the
+  variants that separate gravity compensation from decoupling, and computed torque with the
+  original's full model against the design's constant model (``"separation"``).
+
+Per arm also the closed-loop poles' spread over the workspace and the controller's cost per
+cycle. ``--json`` prints exactly::
 
     {"controller": str, "trajectory": str, "duration": s,
+     "conditions": {"rate": Hz, "saturation": bool, "noise": float, "encoder_bits": int | null,
+                    "model_error": [str, ...], "seed": int},
+     "starts": {"count": int, "step": [..], "duration": s, "seed": int, "tuned_at": [..]},
      "arms": [{"name": str, "rms_error": [..], "peak_error": [..], "peak_torque": [..],
-               "controller_ops": int, "controller_time_us": float, "pole_spread": float}, ...]}
+               "tracking_saturated": float, "controller_ops": int, "controller_time_us": float,
+               "pole_spread": float,
+               "settling_time": {"median", "min", "max", "spread": s | null, "settled": fraction},
+               "overshoot": {"median", "min", "max", "spread": fraction of the step},
+               "saturated": fraction}, ...],
+     "separation": [{"arm": str, "controller": str, "model": "none" | "full" | "constant",
+                     "starts": int, "settling_time": {..}, "overshoot": {..}, "saturated": float},
+                    ...] | null}
 
 ``--out DIR`` writes ``tracking_error`` and ``torque`` figures (PNG and SVG); an existing one is
 kept unless ``--force``. Bad input (an unknown controller, a bad CSV, arms of different joint
-counts, a duration that is not positive) is a :class:`~dynsimp.model.ModelError` or
-``ValueError``, which the CLI turns into exit status 2.
+counts, a duration or rate that is not positive, a model error that does not parse) is a
+:class:`~dynsimp.model.ModelError` or ``ValueError``, which the CLI turns into exit status 2.
 """
 
 from __future__ import annotations
@@ -37,18 +61,25 @@ def simulate_command(
     out: str | None = None,
     force: bool = False,
     as_json: bool = False,
+    conditions=None,
+    starts: int | None = None,
+    seed: int = 0,
 ) -> int:
     """Run the closed loop on the arm (and the ``compare`` arm), print, write figures."""
     from ..io import load
     from .controllers import CONTROLLERS
     from .plots import figure_paths, save_figures
-    from .simulate import ATOL, RTOL
+    from .responses import DEFAULT_STARTS
+    from .sampled import Conditions
     from .trajectory import default_motion, load_csv
 
+    conditions = conditions if conditions is not None else Conditions()
     if controller not in CONTROLLERS:
         raise ValueError(f"--controller must be one of {', '.join(CONTROLLERS)}, got {controller!r}")
     if duration is not None and not duration > 0:
         raise ValueError(f"--duration must be positive, got {duration}")
+    if starts is not None and starts < 1:
+        raise ValueError(f"--starts must be at least 1, got {starts}")
     if out is not None and not force:
         existing = [str(p) for p in figure_paths(Path(out)) if p.exists()]
         if existing:
@@ -69,29 +100,50 @@ def simulate_command(
     else:
         reference = load_csv(trajectory, robot)
     T = duration or reference.duration
-    result, runs = compare_arms(arms, controller, reference, T, progress=not as_json)
+    result, runs = compare_arms(
+        arms, controller, reference, T, progress=not as_json, conditions=conditions,
+        starts=starts or DEFAULT_STARTS, seed=seed,
+    )
     written = save_figures(runs, Path(out)) if out is not None else []
     if as_json:
         from ..cli import print_json  # one standard JSON object (no NaN)
 
         print_json(result)
         return 0
-    _print_tables(result, runs, RTOL, ATOL, written)
+    _print_tables(result, runs, written)
     return 0
 
 
-def compare_arms(arms, controller: str, reference, duration: float, progress: bool = False):
+def compare_arms(
+    arms, controller: str, reference, duration: float, progress: bool = False, conditions=None,
+    starts: int = 20, seed: int = 0,
+):
     """Run ``controller`` (tuned for each arm) along ``reference`` on each ``(label, robot)`` of
-    ``arms``; return the JSON object of the module docstring and the ``(label, run)`` pairs."""
+    ``arms`` and from ``starts`` step starts; return the JSON object of the module docstring
+    and the ``(label, run)`` pairs of the tracking runs."""
     from .controllers import make_controller, pole_spread
     from .cost import controller_cost
-    from .simulate import simulate
+    from .responses import (
+        STEP_DURATION,
+        separation,
+        start_configurations,
+        step_responses,
+        step_sizes,
+        tuning_configuration,
+    )
+    from .sampled import Conditions, plant_with_error
+    from .simulate import simulate_discrete
 
+    conditions = conditions if conditions is not None else Conditions()
+    first = arms[0][1]
+    Q0 = start_configurations(first, starts, seed)
     runs, rows = [], []
     for label, arm in arms:
-        law = make_controller(controller, arm)
-        run = simulate(arm, law, reference, duration=duration, progress=progress)
+        law = make_controller(controller, arm, tune_at=tuning_configuration(arm))
+        plant = plant_with_error(arm, conditions.model_error, conditions.seed)
+        run = simulate_discrete(arm, law, reference, duration, conditions, plant)
         cost = controller_cost(arm, law)
+        steps = step_responses(arm, controller, None, conditions, starts, STEP_DURATION, seed, Q0)
         runs.append((label, run))
         rows.append(
             {
@@ -99,25 +151,60 @@ def compare_arms(arms, controller: str, reference, duration: float, progress: bo
                 "rms_error": run.rms_error.tolist(),
                 "peak_error": run.peak_error.tolist(),
                 "peak_torque": run.peak_torque.tolist(),
+                "tracking_saturated": run.saturated,
                 "controller_ops": int(cost.ops),
                 "controller_time_us": float(cost.time_us),
                 "pole_spread": float(pole_spread(arm, law)),
+                "settling_time": steps["settling_time"],
+                "overshoot": steps["overshoot"],
+                "saturated": steps["saturated"],
             }
         )
-    result = {"controller": controller, "trajectory": reference.name, "duration": float(duration), "arms": rows}
+    split = None
+    if len(arms) == 2:
+        split = [
+            {"arm": arms[which][0], **row}
+            for which, row in separation(first, arms[1][1], conditions, starts, STEP_DURATION, seed)
+        ]
+    result = {
+        "controller": controller,
+        "trajectory": reference.name,
+        "duration": float(duration),
+        "conditions": conditions.to_dict(),
+        "starts": {
+            "count": int(starts),
+            "step": step_sizes(first).tolist(),
+            "duration": STEP_DURATION,
+            "seed": int(seed),
+            "tuned_at": tuning_configuration(first).tolist(),
+        },
+        "arms": rows,
+        "separation": split,
+    }
     return result, runs
 
 
-def _print_tables(result: dict, runs, rtol: float, atol: float, written) -> None:
+def _spread(stat: dict, unit: str = " s", scale: float = 1.0) -> str:
+    if stat.get("median") is None:
+        return "never settles"
+    return f"{stat['median'] * scale:.3g}{unit} [{stat['min'] * scale:.3g}..{stat['max'] * scale:.3g}]"
+
+
+def _print_tables(result: dict, runs, written) -> None:
     from rich.console import Console
     from rich.table import Table
 
     console = Console() if Console().is_terminal else Console(width=120)
     first = runs[0][1]
     gains = first.controller.gains
+    conditions = result["conditions"]
+    errors = ", ".join(conditions["model_error"]) or "none"
     console.print(
         f"[bold]{result['controller']}[/bold] on a {result['trajectory']} reference for {result['duration']:g} s; "
-        f"gains tuned for ω = {gains.omega:g} rad/s, ζ = {gains.zeta:g} at each arm's nominal inertia"
+        f"gains tuned for ω = {gains.omega:g} rad/s, ζ = {gains.zeta:g} at each arm's inertia at the centre of the "
+        f"joint ranges; controller at {conditions['rate']:g} Hz (zero-order hold), torque saturation "
+        f"{'on' if conditions['saturation'] else 'off'}, noise {conditions['noise']:g}, encoder "
+        f"{conditions['encoder_bits'] or 'exact'}{' bits' if conditions['encoder_bits'] else ''}, model error {errors}"
     )
     table = Table(title="tracking per joint")
     for column in ("arm", "joint", "RMS error", "peak error", "peak torque"):
@@ -134,19 +221,63 @@ def _print_tables(result: dict, runs, rtol: float, atol: float, written) -> None
             )
     console.print(table)
     summary = Table(title="per arm")
-    for column in ("arm", "controller ops / cycle", "time / call", "pole spread"):
+    for column in ("arm", "controller ops / cycle", "time / call", "pole spread", "torque at a limit"):
         summary.add_column(column, justify="left" if column == "arm" else "right")
     for arm in result["arms"]:
         summary.add_row(
-            arm["name"], str(arm["controller_ops"]), f"{arm['controller_time_us']:.2f} µs", f"{arm['pole_spread']:.3g}"
+            arm["name"], str(arm["controller_ops"]), f"{arm['controller_time_us']:.2f} µs", f"{arm['pole_spread']:.3g}",
+            f"{100 * arm['tracking_saturated']:.3g}% of the ticks",
         )
     console.print(summary)
+    starts = result["starts"]
+    steps = Table(title=f"step responses from {starts['count']} starts across the workspace (one set of gains)")
+    for column in ("arm", "controller", "model", "settling time: median [min..max]", "overshoot", "settled",
+                   "at a limit"):
+        steps.add_column(column, justify="left" if column in ("arm", "controller", "model") else "right")
+    rows = [({"arm": a["name"], "controller": result["controller"], "model": "-"}, a) for a in result["arms"]]
+    if result["separation"]:
+        rows = [(r, r) for r in result["separation"]]
+    for label, row in rows:
+        steps.add_row(
+            label["arm"], label["controller"], label["model"], _spread(row["settling_time"]),
+            _spread(row["overshoot"], "%", 100.0) if row["overshoot"]["median"] is not None else "-",
+            f"{100 * row['settling_time']['settled']:.0f}%", f"{100 * row['saturated']:.3g}%",
+        )
+    console.print(steps)
+    if result["separation"]:
+        console.print(_separation_sentence(result["separation"]))
     console.print(
-        f"How measured: solve_ivp DOP853 (rtol {rtol:g}, atol {atol:g}) on the engine's forward dynamics, "
-        f"errors at {len(first.t)} equally spaced times; ops = the control law plus the generated code of the model "
-        "it evaluates (dynsimp.codegen); time = median of 5×2000 calls, the model run as that generated NumPy code; "
-        "pole spread = the largest diameter of a "
-        "joint's PD poles over the GIM diagonal's range (2000 configurations), in units of ω."
+        f"How measured: the controller runs every {1 / conditions['rate'] * 1e3:g} ms and holds its torque "
+        "(clipped at the effort limits when saturation is on); the plant, the engine's forward dynamics, is "
+        "integrated by fourth-order Runge-Kutta, one step per tick. Step: "
+        f"{', '.join(f'{v:g}' for v in starts['step'])} (rad or m) on every joint from each start, "
+        f"{starts['duration']:g} s; settled = within 2% of the step to the end; a start's figure is its worst "
+        "joint's. ops = the control law plus the generated code of the model it evaluates (dynsimp.codegen); "
+        "time = median of 5×2000 calls, the model run as that generated NumPy code; pole spread = the largest "
+        "diameter of a joint's PD poles over the GIM diagonal's range (2000 configurations), in units of ω."
     )
     for path in written:
         console.print(f"wrote {path}")
+
+
+def _separation_sentence(rows: list[dict]) -> str:
+    """Which part of the gain comes from gravity compensation and which from the design."""
+
+    def find(arm_index: int, controller: str) -> dict:
+        arms = list(dict.fromkeys(r["arm"] for r in rows))
+        return next(r for r in rows if r["arm"] == arms[arm_index] and r["controller"] == controller)
+
+    def spread(row: dict) -> str:
+        stat = row["settling_time"]
+        if stat["median"] is None:
+            return "never settles"
+        return f"{stat['median']:.3g} s median, spread {stat['spread']:.3g} s ({100 * stat['settled']:.0f}% settled)"
+
+    plain, gravity, design = find(0, "pd"), find(0, "pd-gravity"), find(1, "pd")
+    ct_full, ct_design = find(0, "computed-torque"), find(1, "computed-torque")
+    return (
+        f"Where the gain comes from: PD on the original {spread(plain)}; adding the model's gravity (PD+gravity) "
+        f"{spread(gravity)} — that is gravity compensation; PD on the design, no model at all, {spread(design)} — "
+        f"what remains of the difference is the design's invariant inertia. Computed torque: the original with its "
+        f"full model {spread(ct_full)}, the design with its {ct_design['model']} model {spread(ct_design)}."
+    )

@@ -81,7 +81,13 @@ class FullModel:
         return gim(self.robot, q)
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
-        return gravity_torques(self.robot, q)
+        if np.ndim(q) == 1:
+            return gravity_torques(self.robot, q)
+        # A batch (many starts at once): the inverse dynamics at rest is g(q) too, and its batch
+        # path runs in SIMD lanes, where the batched gravity kernel starts threads, which on a
+        # small batch costs a thousand times more (measured: 6.5 us against 5 ms for 20 rows).
+        zero = np.zeros_like(q)
+        return inverse_dynamics(self.robot, q, zero, zero)
 
     def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         return inverse_dynamics(self.robot, q, qd, qdd)
@@ -106,7 +112,7 @@ class ConstantModel:
         return self.g
 
     def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        return self.M @ qdd + self.g
+        return qdd @ self.M.T + self.g  # (n,) or a batch (S, n)
 
     @staticmethod
     def of(robot: Robot, tolerance: float = RELATIVE_TOLERANCE * 10) -> ConstantModel:
@@ -153,10 +159,13 @@ class Gains:
     nominal_inertia: np.ndarray
 
 
-def tune_gains(robot: Robot, omega: float = DEFAULT_OMEGA, zeta: float = 1.0, acceleration: bool = False) -> Gains:
+def tune_gains(
+    robot: Robot, omega: float = DEFAULT_OMEGA, zeta: float = 1.0, acceleration: bool = False, at=None
+) -> Gains:
     """Gains by the tuning rule of the module docstring: roots of ``m_j s² + Kd s + Kp`` at the
     damping ``zeta`` and natural frequency ``omega`` for the nominal inertia ``m_j``
-    (``acceleration=True``: ``m_j = 1``, for computed torque).
+    (``acceleration=True``: ``m_j = 1``, for computed torque). With ``at`` (a configuration)
+    the nominal inertia is the GIM diagonal there: gains tuned at one configuration.
 
     Example:
         >>> import dynsimp
@@ -164,8 +173,13 @@ def tune_gains(robot: Robot, omega: float = DEFAULT_OMEGA, zeta: float = 1.0, ac
         >>> bool(np.allclose(g.kd**2, 4 * g.kp * g.nominal_inertia))   # critically damped
         True
     """
-    low, high = diagonal_range(robot)
-    nominal = np.ones(robot.dof) if acceleration else 0.5 * (low + high)
+    if acceleration:
+        nominal = np.ones(robot.dof)
+    elif at is not None:
+        nominal = np.diagonal(gim(robot, np.asarray(at, dtype=float))).copy()
+    else:
+        low, high = diagonal_range(robot)
+        nominal = 0.5 * (low + high)
     return Gains(nominal * omega**2, 2.0 * zeta * nominal * omega, float(omega), float(zeta), nominal)
 
 
@@ -195,12 +209,13 @@ def make_controller(
     model: FullModel | ConstantModel | None = None,
     omega: float = DEFAULT_OMEGA,
     zeta: float = 1.0,
+    tune_at=None,
 ) -> Controller:
-    """A controller for ``robot``, tuned by :func:`tune_gains`; ``model`` defaults to the arm's
-    full model (``pd`` uses none)."""
+    """A controller for ``robot``, tuned by :func:`tune_gains` (at the configuration ``tune_at``
+    when given); ``model`` defaults to the arm's full model (``pd`` uses none)."""
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
-    gains = tune_gains(robot, omega, zeta, acceleration=name == "computed-torque")
+    gains = tune_gains(robot, omega, zeta, acceleration=name == "computed-torque", at=tune_at)
     if name != "pd" and model is None:
         model = FullModel(robot)
     return Controller(name, gains, None if name == "pd" else model)

@@ -45,6 +45,8 @@ class SimulationResult:
     q_ref: np.ndarray
     tau: np.ndarray
     evaluations: int
+    #: fraction of the control ticks at which a torque was clipped at its limit (sampled runs)
+    saturated: float = 0.0
 
     @property
     def error(self) -> np.ndarray:
@@ -138,3 +140,36 @@ def _progress(total: float):
         disable=not console.is_terminal,
     )
     return bar, bar.add_task("simulate", total=total)
+
+
+def simulate_discrete(
+    robot: Robot,
+    controller: Controller,
+    trajectory: Trajectory,
+    duration: float | None = None,
+    conditions=None,
+    plant: Robot | None = None,
+) -> SimulationResult:
+    """One run of :func:`dynsimp.control.sampled.simulate_sampled` (a discrete-time controller
+    under ``conditions``; the plant ``plant``, default the arm) from the trajectory's start, as a
+    :class:`SimulationResult` with the samples at the controller's ticks.
+
+    Example:
+        >>> import dynsimp
+        >>> from dynsimp.control import make_controller, min_jerk
+        >>> arm = dynsimp.models.planar2r()
+        >>> run = simulate_discrete(arm, make_controller("computed-torque", arm), min_jerk([0, 0], [0.5, 0.5], 0.5))
+        >>> len(run.t), bool(run.peak_error.max() < 1e-4)    # 1 kHz, zero-order hold
+        (501, True)
+    """
+    from .sampled import simulate_sampled
+
+    T = float(trajectory.duration if duration is None else duration)
+    q0, qd0, _ = trajectory(0.0)
+    run = simulate_sampled(
+        plant if plant is not None else robot, controller, trajectory, q0[None, :], qd0[None, :], T, conditions
+    )
+    return SimulationResult(
+        robot, controller, trajectory, run.t, run.q[:, 0], run.qd[:, 0], run.q_ref[:, 0], run.tau[:, 0],
+        4 * (len(run.t) - 1), run.saturated,
+    )
