@@ -16,7 +16,7 @@ from pin_reference import PinReference
 
 runner = CliRunner()
 ARM_KEYS = {"name", "rms_error", "peak_error", "peak_torque", "tracking_saturated", "controller_ops",
-            "controller_time_us", "pole_spread", "settling_time", "overshoot", "saturated"}
+            "controller_time_us", "pole_spread", "settling_time", "overshoot", "final_error", "saturated"}
 STAT_KEYS = {"median", "min", "max", "spread"}
 
 

@@ -31,9 +31,11 @@ cycle. ``--json`` prints exactly::
                "pole_spread": float,
                "settling_time": {"median", "min", "max", "spread": s | null, "settled": fraction},
                "overshoot": {"median", "min", "max", "spread": fraction of the step},
+               "final_error": {"median", "min", "max", "spread": fraction of the step},
                "saturated": fraction}, ...],
      "separation": [{"arm": str, "controller": str, "model": "none" | "full" | "constant",
-                     "starts": int, "settling_time": {..}, "overshoot": {..}, "saturated": float},
+                     "starts": int, "settling_time": {..}, "overshoot": {..}, "final_error": {..},
+                     "saturated": float},
                     ...] | null}
 
 ``--out DIR`` writes ``tracking_error`` and ``torque`` figures (PNG and SVG); an existing one is
@@ -137,13 +139,21 @@ def compare_arms(
     conditions = conditions if conditions is not None else Conditions()
     first = arms[0][1]
     Q0 = start_configurations(first, starts, seed)
+    split = None
+    if len(arms) == 2:
+        split = [
+            {"arm": arms[which][0], **row}
+            for which, row in separation(first, arms[1][1], conditions, starts, STEP_DURATION, seed)
+        ]
     runs, rows = [], []
     for label, arm in arms:
         law = make_controller(controller, arm, tune_at=tuning_configuration(arm))
         plant = plant_with_error(arm, conditions.model_error, conditions.seed)
         run = simulate_discrete(arm, law, reference, duration, conditions, plant)
         cost = controller_cost(arm, law)
-        steps = step_responses(arm, controller, None, conditions, starts, STEP_DURATION, seed, Q0)
+        kind = "none" if law.model is None else law.model.kind
+        done = [r for r in split or [] if r["arm"] == label and r["controller"] == controller and r["model"] == kind]
+        steps = done[0] if done else step_responses(arm, controller, None, conditions, starts, STEP_DURATION, seed, Q0)
         runs.append((label, run))
         rows.append(
             {
@@ -157,15 +167,10 @@ def compare_arms(
                 "pole_spread": float(pole_spread(arm, law)),
                 "settling_time": steps["settling_time"],
                 "overshoot": steps["overshoot"],
+                "final_error": steps["final_error"],
                 "saturated": steps["saturated"],
             }
         )
-    split = None
-    if len(arms) == 2:
-        split = [
-            {"arm": arms[which][0], **row}
-            for which, row in separation(first, arms[1][1], conditions, starts, STEP_DURATION, seed)
-        ]
     result = {
         "controller": controller,
         "trajectory": reference.name,
@@ -232,7 +237,7 @@ def _print_tables(result: dict, runs, written) -> None:
     starts = result["starts"]
     steps = Table(title=f"step responses from {starts['count']} starts across the workspace (one set of gains)")
     for column in ("arm", "controller", "model", "settling time: median [min..max]", "overshoot", "settled",
-                   "at a limit"):
+                   "final error", "at a limit"):
         steps.add_column(column, justify="left" if column in ("arm", "controller", "model") else "right")
     rows = [({"arm": a["name"], "controller": result["controller"], "model": "-"}, a) for a in result["arms"]]
     if result["separation"]:
@@ -241,7 +246,8 @@ def _print_tables(result: dict, runs, written) -> None:
         steps.add_row(
             label["arm"], label["controller"], label["model"], _spread(row["settling_time"]),
             _spread(row["overshoot"], "%", 100.0) if row["overshoot"]["median"] is not None else "-",
-            f"{100 * row['settling_time']['settled']:.0f}%", f"{100 * row['saturated']:.3g}%",
+            f"{100 * row['settling_time']['settled']:.0f}%", f"{100 * row['final_error']['median']:.3g}%",
+            f"{100 * row['saturated']:.3g}%",
         )
     console.print(steps)
     if result["separation"]:
@@ -251,8 +257,9 @@ def _print_tables(result: dict, runs, written) -> None:
         "(clipped at the effort limits when saturation is on); the plant, the engine's forward dynamics, is "
         "integrated by fourth-order Runge-Kutta, one step per tick. Step: "
         f"{', '.join(f'{v:g}' for v in starts['step'])} (rad or m) on every joint from each start, "
-        f"{starts['duration']:g} s; settled = within 2% of the step to the end; a start's figure is its worst "
-        "joint's. ops = the control law plus the generated code of the model it evaluates (dynsimp.codegen); "
+        f"{starts['duration']:g} s; settled = within 2% of the step to the end; final error = the median over the "
+        "starts of |e(end)| as a fraction of the step; a start's figure is its worst joint's. ops = the control "
+        "law plus the generated code of the model it evaluates (dynsimp.codegen); "
         "time = median of 5×2000 calls, the model run as that generated NumPy code; pole spread = the largest "
         "diameter of a joint's PD poles over the GIM diagonal's range (2000 configurations), in units of ω."
     )

@@ -26,7 +26,7 @@ Example:
     >>> arm = dynsimp.models.planar2r()
     >>> row = step_responses(arm, "pd-gravity", count=4, duration=0.6)
     >>> sorted(row), row["starts"]
-    (['controller', 'model', 'overshoot', 'saturated', 'settling_time', 'starts'], 4)
+    (['controller', 'final_error', 'model', 'overshoot', 'saturated', 'settling_time', 'starts'], 4)
 """
 
 from __future__ import annotations

@@ -273,10 +273,11 @@ def simulate_sampled(
 @dataclass(frozen=True)
 class StepMetrics:
     """Per start (the worst joint): settling time (s; ``inf`` when it never settles within the
-    run) and overshoot (fraction of the step)."""
+    run), overshoot and the error left at the end (fractions of the step)."""
 
     settling_time: np.ndarray
     overshoot: np.ndarray
+    final_error: np.ndarray
 
     def summary(self) -> dict:
         """Median and spread (max - min) over the starts, and the fraction that settled;
@@ -293,6 +294,7 @@ class StepMetrics:
         return {
             "settling_time": {**stats(times), "settled": float(settled.mean())},
             "overshoot": stats(self.overshoot),
+            "final_error": stats(self.final_error),
         }
 
 
@@ -304,7 +306,8 @@ def step_metrics(run: SampledRun, step, band: float = SETTLING_BAND) -> StepMetr
 
     Joint ``j`` has settled at the first time after which ``|e_j| <= band |Δ_j|`` to the end
     of the run; it overshoots by ``max(0, max_t -e_j / Δ_j)`` (``e = q_d - q`` starts at
-    ``Δ``, the step). A start's figure is its worst joint's; joints with ``Δ_j = 0`` are left out.
+    ``Δ``, the step); its final error is ``|e_j(T) / Δ_j|``. A start's figure is its worst
+    joint's; joints with ``Δ_j = 0`` are left out.
 
     Example:
         >>> t = np.linspace(0, 1, 101)
@@ -324,4 +327,5 @@ def step_metrics(run: SampledRun, step, band: float = SETTLING_BAND) -> StepMetr
     times = np.append(run.t, np.inf)
     settle = np.where(last == len(run.t) - 1, np.inf, times[last + 1])
     overshoot = np.maximum(0.0, (-error / delta).max(axis=0))
-    return StepMetrics(settle.max(axis=1), overshoot.max(axis=1))
+    final = np.abs(error[-1] / delta)
+    return StepMetrics(settle.max(axis=1), overshoot.max(axis=1), final.max(axis=1))
