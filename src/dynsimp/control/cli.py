@@ -118,11 +118,12 @@ def simulate_command(
 
 def compare_arms(
     arms, controller: str, reference, duration: float, progress: bool = False, conditions=None,
-    starts: int = 20, seed: int = 0,
+    starts: int = 20, seed: int = 0, separate: bool = True,
 ):
     """Run ``controller`` (tuned for each arm) along ``reference`` on each ``(label, robot)`` of
     ``arms`` and from ``starts`` step starts; return the JSON object of the module docstring
-    and the ``(label, run)`` pairs of the tracking runs."""
+    and the ``(label, run)`` pairs of the tracking runs. ``separate=False`` skips the
+    separation runs of two arms (``"separation": null``)."""
     from .controllers import make_controller, pole_spread
     from .cost import controller_cost
     from .responses import (
@@ -140,7 +141,7 @@ def compare_arms(
     first = arms[0][1]
     Q0 = start_configurations(first, starts, seed)
     split = None
-    if len(arms) == 2:
+    if len(arms) == 2 and separate:
         split = [
             {"arm": arms[which][0], **row}
             for which, row in separation(first, arms[1][1], conditions, starts, STEP_DURATION, seed)
