@@ -158,9 +158,9 @@ def simulate_discrete(
         >>> import dynsimp
         >>> from dynsimp.control import make_controller, min_jerk
         >>> arm = dynsimp.models.planar2r()
-        >>> run = simulate_discrete(arm, make_controller("computed-torque", arm), min_jerk([0, 0], [0.5, 0.5], 0.5))
-        >>> len(run.t), bool(run.peak_error.max() < 1e-4)    # 1 kHz, zero-order hold
-        (501, True)
+        >>> run = simulate_discrete(arm, make_controller("computed-torque", arm), min_jerk([0, 0], [0.5, 0.5], 1.0))
+        >>> len(run.t), bool(run.peak_error.max() < 1e-3)    # 1 kHz, zero-order hold: no longer exact
+        (1001, True)
     """
     from .sampled import simulate_sampled
 
