@@ -123,7 +123,8 @@ def compare_arms(
     """Run ``controller`` (tuned for each arm) along ``reference`` on each ``(label, robot)`` of
     ``arms`` and from ``starts`` step starts; return the JSON object of the module docstring
     and the ``(label, run)`` pairs of the tracking runs. ``separate=False`` skips the
-    separation runs of two arms (``"separation": null``)."""
+    separation runs of two arms (``"separation": null``). ``progress`` is accepted for the
+    callers of the continuous simulator and ignored: the sampled runs take seconds."""
     from .controllers import make_controller, pole_spread
     from .cost import controller_cost
     from .responses import (

@@ -52,13 +52,13 @@ Reference = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 @dataclass(frozen=True)
 class Conditions:
-    """What separates a simulation from the ideal loop. ``rate`` in Hz (``None``: a
-    continuous-time controller, :func:`dynsimp.control.simulate`); ``noise`` the standard
+    """What separates a simulation from the ideal loop (:func:`dynsimp.control.simulate`, a
+    continuous-time controller). ``rate`` in Hz; ``noise`` the standard
     deviation of the position measurement (rad or m); ``encoder_bits`` the encoder resolution
     (a step of ``2π / 2^bits`` rad, or ``1 / 2^bits`` m for a prismatic joint); ``model_error``
     the texts of :func:`plant_with_error`."""
 
-    rate: float | None = DEFAULT_RATE
+    rate: float = DEFAULT_RATE
     saturation: bool = True
     noise: float = 0.0
     encoder_bits: int | None = None
@@ -66,7 +66,7 @@ class Conditions:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if self.rate is not None and not (math.isfinite(self.rate) and self.rate > 0):
+        if not (math.isfinite(self.rate) and self.rate > 0):
             raise ValueError(f"--rate must be a positive number of Hz, got {self.rate}")
         if not (math.isfinite(self.noise) and self.noise >= 0):
             raise ValueError(f"--noise must be a standard deviation >= 0, got {self.noise}")
@@ -217,7 +217,7 @@ def simulate_sampled(
     seconds under ``conditions`` (default: 1 kHz, saturation, ideal measurement). See the
     module docstring for what each tick does."""
     conditions = conditions or Conditions()
-    rate = conditions.rate if conditions.rate is not None else DEFAULT_RATE
+    rate = conditions.rate
     q = np.array(q0, dtype=float, ndmin=2)
     qd = np.zeros_like(q) if qd0 is None else np.broadcast_to(np.asarray(qd0, dtype=float), q.shape).copy()
     if not duration > 0:
@@ -250,7 +250,8 @@ def simulate_sampled(
             q_meas, qd_meas = q, qd
         else:
             q_meas = measure(q)
-            qd_meas = qd if previous is None else (q_meas - previous) / dt  # the first tick: at rest
+            # the first tick has no previous reading: the true rate (the runs start at rest)
+            qd_meas = qd if previous is None else (q_meas - previous) / dt
             previous = q_meas
         command = np.asarray(controller.torque(q_meas, qd_meas, (q_ref, qd_ref, qdd_ref)), dtype=float)
         command = np.broadcast_to(command, q.shape)
