@@ -1,0 +1,405 @@
+"""``dynsimp simplify``: the command body for serial and closed-loop arms, and its terminal summary.
+
+The top-level CLI parses the options and hands them here; :func:`simplify_command` dispatches on
+the arm's type (:class:`~dynsimp.loops.ClosedLoopRobot` or a serial :class:`~dynsimp.model.Robot`).
+
+Example:
+    >>> import io, dynsimp
+    >>> from rich.console import Console
+    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", configurations=500)
+    >>> out = Console(file=io.StringIO(), width=120)
+    >>> print_summary(result, None, out)
+    >>> "verified" in out.file.getvalue()
+    True
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table
+
+from ..analysis.tolerance import RELATIVE_TOLERANCE
+from ..io.outputs import print_json  # one standard JSON object (no NaN)
+from ..loops import ClosedLoopRobot
+from .price import plot_reference_torques, price_figure_path
+
+
+def console() -> Console:
+    """A Rich console; when printing to a file or pipe it is 120 columns wide, not 80."""
+    con = Console()
+    return con if con.is_terminal else Console(width=120)
+
+
+def simplify_command(robot, goal: str, options: dict[str, Any], out: str | None, force: bool, as_json: bool) -> int:
+    """Simplify ``robot`` with the command line's ``options`` (:func:`dynsimp.cli.simplify_options`),
+    print the result, write ``out``; the exit code. A closed-loop arm goes to
+    :func:`closed_loop_command` (refusing the options it does not take yet).
+
+    Example:
+        >>> from dynsimp import models
+        >>> from dynsimp.cli import simplify_options
+        >>> options = simplify_options(payload="1")
+        >>> simplify_command(models.fivebar(), "invariant", options, None, False, False)  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        ValueError: --payload is not supported for closed-loop arms yet ...
+    """
+    if isinstance(robot, ClosedLoopRobot):
+        refuse_unsupported(
+            best_effort=options["best_effort"],
+            joints=options["joints"] is not None,
+            elements=options["elements"] is not None,
+            payload=options["payload"] is not None,
+            objective_inertia=options["objective"] == "inertia",
+            max_joint_speed=options.get("max_joint_speed") is not None,
+            max_joint_accel=options.get("max_joint_accel") is not None,
+        )
+        return closed_loop_command(
+            robot, goal, options["freedom"], options["lock"], out, force, as_json,
+            objective=options["objective"], max_added_mass=options["max_added_mass"],
+            envelopes=options["envelopes"], envelope_margin=options["envelope_margin"],
+            envelope_overrides=options["envelope_overrides"],
+        )  # fmt: skip
+    return serial_command(robot, goal, options, out, force, as_json)
+
+
+def serial_command(robot, goal: str, options: dict[str, Any], out: str | None, force: bool, as_json: bool) -> int:
+    """Run :func:`dynsimp.simplify` on a serial arm, print, write ``out`` and its torque figure."""
+    from .. import synthesis  # looked up on use: the one dispatching entry (tests replace it)
+
+    figure = price_figure_path(out) if out is not None else None
+    if figure is not None and Path(figure).exists() and not force:
+        raise FileExistsError(f"{figure} exists; add --force to overwrite it")
+    result = synthesis.simplify(robot, goal, **options)
+    written = None
+    if out is not None and result.modified is not None and (result.feasible or options["best_effort"]):
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        result.save(out, overwrite=force)
+        written = str(out)
+        plot_reference_torques(result.price, figure, title=f"{robot.name}: reference-motion torques before/after")
+    if as_json:
+        data = result.to_dict(output=written)
+        data["price_figure"] = str(figure) if written else None
+        print_json(data)
+    else:
+        print_summary(result, written, console())
+        if written:
+            console().print(f"reference-motion torques before/after plotted in {figure}")
+    return 0
+
+
+#: Options of ``dynsimp simplify`` that closed-loop arms do not take yet, as the user wrote them.
+UNSUPPORTED = {
+    "best_effort": "--best-effort",
+    "joints": "--joints",
+    "elements": "--elements",
+    "payload": "--payload",
+    "objective_inertia": "--objective inertia",
+    "max_joint_speed": "--max-joint-speed",
+    "max_joint_accel": "--max-joint-accel",
+}
+
+
+def refuse_unsupported(**given: bool) -> None:
+    """Refuse (``ValueError``, exit 2) an option a closed-loop ``simplify`` would otherwise ignore.
+
+    Example:
+        >>> refuse_unsupported(payload=True, joints=False)  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        ValueError: --payload is not supported for closed-loop arms yet (they take --goal, --freedom, ...)
+    """
+    used = [UNSUPPORTED[name] for name, value in given.items() if value]
+    if used:
+        raise ValueError(
+            f"{', '.join(used)} {'is' if len(used) == 1 else 'are'} not supported for closed-loop arms yet (they take "
+            "--goal, --freedom, --lock, --objective nearest|mass, --max-added-mass, --envelope*, --no-envelope, --out)"
+        )
+
+
+def closed_loop_command(
+    robot: ClosedLoopRobot,
+    goal: str,
+    freedom: str,
+    lock: list[str],
+    out: str | None,
+    force: bool,
+    as_json: bool,
+    configurations: int = 10_000,
+    objective: str | None = None,
+    max_added_mass: float | None = None,
+    envelopes: bool = True,
+    envelope_margin: float = 0.0,
+    envelope_overrides=None,
+) -> int:
+    """Run :func:`dynsimp.synthesis.closed_loop.simplify_closed_loop`, print, write ``out``; the exit code.
+
+    Example:
+        >>> from dynsimp import models
+        >>> closed_loop_command(models.fivebar(), "decoupled", "redistribute", [], None, False, as_json=False,
+        ...                     configurations=300)  # doctest: +ELLIPSIS
+        fivebar (closed loop): goal invariant + decoupled, freedom redistribute
+        ...
+        0
+    """
+    from .closed_loop import simplify_closed_loop
+
+    formats = (".yaml", ".yml") + ((".xml", ".mjcf") if getattr(robot.source, "format", None) == "mjcf" else ())
+    if out is not None and Path(out).suffix.lower() not in formats:
+        raise ValueError(f"{out}: a closed-loop design is written as {' or '.join(formats)} (the input's format)")
+    if out is not None and Path(out).exists() and not force:
+        raise FileExistsError(f"{out} exists; add --force to overwrite it")
+    figure = price_figure_path(out) if out is not None else None  # beside the design, as for serial arms
+    if figure is not None and figure.exists() and not force:
+        raise FileExistsError(f"{figure} exists; add --force to overwrite it")
+    result = simplify_closed_loop(
+        robot,
+        goal,
+        freedom=freedom,
+        lock=lock,
+        configurations=configurations,
+        objective=objective,
+        max_added_mass=max_added_mass,
+        envelopes=envelopes,
+        envelope_margin=envelope_margin,
+        envelope_overrides=envelope_overrides,
+    )
+    written = None
+    if out is not None and result.feasible and result.modified is not None:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        result.save(out, overwrite=force)
+        written = str(out)
+        if result.price is not None:
+            title = f"{robot.name}: torques of the reference sweep of the actuated joints, before/after"
+            plot_reference_torques(result.price, figure, title=title)
+    if as_json:
+        data = result.to_dict(output=written)
+        data["price_figure"] = str(figure) if written else None
+        print_json(data)
+        return 0
+    con = console()
+    goals = " + ".join(result.goal.names)
+    con.print(f"[bold]{robot.name}[/bold] (closed loop): goal {goals}, freedom {result.freedom}")
+    if result.conditions:
+        con.print("conditions on the barycentric parameters (link frames; h = m c, inertia about the frame origin):")
+        for label, equations in result.conditions.items():
+            for equation in equations:
+                con.print(f"  {label}:  {equation}")
+    print_envelopes(result, con)  # the same table as for a serial arm, per tree link
+    if not result.feasible:
+        con.print(f"[bold red]infeasible[/bold red]: {result.reason}")
+        return 0
+    if result.changes:
+        table = Table(title="changes to the inertial data (barycentric, link frames)")
+        for name in ("link", "parameter", "from", "to"):
+            table.add_column(name)
+        for c in result.changes:
+            table.add_row(c["link"], c["parameter"], f"{c['from']:.6g}", f"{c['to']:.6g}")
+        con.print(table)
+    for c in result.counterweights:
+        where = ", ".join(f"{x:.4g}" for x in c.position)
+        con.print(f"counterweight on {robot.tree.links[c.link - 1].name}: {c.mass:.4g} kg at ({where}) m (its frame)")
+    if result.counterweights:
+        con.print(f"added mass {result.added_mass:.4g} kg (folded into the links' inertial data of the design)")
+    v = result.verification
+    con.print(
+        f"verified over {v['configurations']} assembled states within {v['spread']} of the reference "
+        f"(Coriolis at {v['coriolis_configurations']}): max spread of M_r {v['max_gim_spread']:.3g}, "
+        f"max off-diagonal {v['max_offdiagonal']:.3g}, max Coriolis {v['max_coriolis']:.3g}, "
+        f"max gravity torque {v['max_gravity']:.3g}"
+    )
+    if result.price is not None and result.price.reflected_inertia[1] is not None:
+        price = result.price
+        title = f"price (reflected inertia of M_r over the verified states; {price.duration:g} s reference sweep)"
+        table = Table(title=title)
+        for name in ("joint", "i_jj before", "i_jj after", "peak torque before", "peak torque after"):
+            table.add_column(name, justify="left" if name == "joint" else "right")
+        for j, name in enumerate(robot.actuated):
+            ranges = [price.reflected_inertia[s][j] for s in (0, 1)]
+            ranges = [f"{lo:.4g}" if abs(hi - lo) <= 1e-9 * abs(hi) else f"{lo:.4g}..{hi:.4g}" for lo, hi in ranges]
+            table.add_row(name, *ranges, *(f"{price.peak_torque[s][j]:.4g}" for s in (0, 1)))
+        con.print(table)
+        con.print(f"total mass {price.total_mass[0]:.4g} kg -> {price.total_mass[1]:.4g} kg")
+    if written:
+        con.print(f"design written to {written}; reference-sweep torques plotted in {figure}")
+    return 0
+
+
+# ---------------------------------------------------------------------------------------------
+# the terminal summary of a serial simplification
+
+
+def _figure(value: float) -> str:
+    return f"{value:.3g}"
+
+
+def print_summary(result, written: str | None, console: Console) -> None:
+    """Print a short, readable account of a :class:`~dynsimp.synthesis.SimplifyResult`."""
+    robot = result.original
+    goal = result.goal.label
+    carried = "" if result.payload is None else f", payload 0..{result.payload.mass:g} kg"
+    console.print(f"[bold]{robot.name}[/bold]: goal [bold]{goal}[/bold], freedom {result.freedom}{carried}")
+    varying = [
+        f"{'g' if r.kind == 'balanced' else 'i'}_{r.row}{'' if r.kind == 'balanced' else r.col}"
+        for r in _unmet_requirements(result)
+    ]
+    if varying:
+        console.print(f"elements that violate the goal now: {', '.join(varying)}")
+    if not result.structural and result.conditions:
+        console.print(f"conditions on the inertial parameters ({len(result.conditions)} independent):")
+        for c in result.conditions:
+            console.print(f"  {_readable(c['equation'])}")
+    print_envelopes(result, console)
+    if not result.feasible:
+        console.print(f"[bold red]infeasible[/bold red]: {result.reason}")
+        if result.certificate:
+            console.print(f"certificate: {result.certificate}")
+        if not result.best_effort:
+            return
+        reduced = ", ".join(f"{name} by {100 * value:.1f}%" for name, value in result.reduction.items())
+        console.print(f"best effort: the closest realizable design reduces {reduced} (figures below)")
+    if result.changes:
+        table = Table(title="changes to the inertial data (link frames)")
+        for name in ("link", "parameter", "from", "to"):
+            table.add_column(name, justify="right" if name in ("from", "to") else "left")
+        for c in result.changes:
+            table.add_row(f"{c['link']} {c['name']}", c["parameter"], f"{c['from']:.6g}", f"{c['to']:.6g}")
+        console.print(table)
+    if result.counterweights:
+        console.print(f"counterweights: {result.added_mass:.6g} kg in all")
+        for cw in result.counterweights:
+            pos = ", ".join(f"{v:.4g}" for v in cw.position)
+            console.print(f"  link {cw.link}: {cw.mass:.4g} kg at ({pos}) m")
+    before, after = result.verification_before, result.verification
+    table = Table(title=f"verification: {after.configurations} random states, |joint rates| <= 1", min_width=60)
+    for name in ("figure", "before", "after"):
+        table.add_column(name, justify="left" if name == "figure" else "right")
+    table.add_row("max spread of a GIM element", _figure(before.max_gim_spread), _figure(after.max_gim_spread))
+    table.add_row("max |Coriolis-matrix entry|", _figure(before.max_coriolis), _figure(after.max_coriolis))
+    table.add_row("max |off-diagonal GIM element|", _figure(before.max_offdiagonal), _figure(after.max_offdiagonal))
+    table.add_row("max |gravity torque|", _figure(before.max_gravity), _figure(after.max_gravity))
+    console.print(table)
+    print_price(result, console)
+    for check in result.payload_checks:
+        verdict = "meets the goal" if check["meets"] else "[bold red]misses the goal[/bold red]"
+        console.print(f"with a payload of {check['mass']:g} kg the design {verdict} (verified)")
+    if result.feasible:
+        console.print(
+            f"[bold green]verified[/bold green]: the goal holds within {RELATIVE_TOLERANCE:g} of the GIM scale "
+            f"({after.gim_scale:.3g}) and of the arm's weight at reach ({after.gravity_scale:.3g})"
+        )
+    if written:
+        console.print(f"modified design written to {written}")
+
+
+def _span(pair) -> str:
+    low, high = (float(v) for v in pair)
+    return _figure(low) if abs(high - low) <= RELATIVE_TOLERANCE * max(abs(high), 1e-300) else f"{low:.3g}..{high:.3g}"
+
+
+def print_price(result, console: Console) -> None:
+    """The price table: mass, each joint's reflected inertia (range over the verified states),
+    largest gravity torque, peak and RMS torque along the reference motion and peak / effort
+    limit, the payload capacity, before and after; then a line for an arm over its limits."""
+    price = result.price
+    has_after = price.total_mass[1] is not None
+    speeds = ", ".join(f"{v:.3g}" for v in price.motion.peak_speed)
+    limited = any(v is not None for v in (*price.motion.speed_limit, *price.motion.accel_limit))
+    pace = "within the joints' speed limits" if limited else "(no speed limits: the default duration)"
+    table = Table(
+        title="the price of the design",
+        caption=f"reflected inertia: range over the {result.verification.configurations} verified states; torques: "
+        f"the {price.duration:.3g} s reference motion {pace} (peak speeds {speeds}; "
+        "docs/synthesis.md), inverse dynamics with gravity; RMS weighted by time; payload capacity: the largest "
+        "point mass at the tip with every joint within its effort limit along that motion",
+        min_width=60,
+    )
+    for name in ("figure", "before", "after"):
+        table.add_column(name, justify="left" if name == "figure" else "right")
+
+    def row(name: str, before: str, after) -> None:
+        table.add_row(name, before, after if has_after else "-")
+
+    def ratio(value) -> str:
+        if value is None:
+            return "no limit"
+        text = f"{value:.3g}"
+        return f"[bold red]{text} over[/bold red]" if value > 1 else text
+
+    row("total mass (kg)", _figure(price.total_mass[0]), has_after and _figure(price.total_mass[1]))
+    if price.added_mass:
+        row("added mass (kg)", "0", _figure(price.added_mass))
+    row("max |gravity torque|", _figure(price.max_gravity[0]), has_after and _figure(price.max_gravity[1]))
+    inertia_before, inertia_after = price.reflected_inertia
+    peak_before, peak_after = price.peak_torque
+    rms_before, rms_after = price.rms_torque
+    limit_before, limit_after = price.peak_to_limit(0), price.peak_to_limit(1)
+    for j in range(len(inertia_before)):
+        after = has_after and _span(inertia_after[j])
+        row(f"joint {j + 1} reflected inertia i_{j + 1}{j + 1}", _span(inertia_before[j]), after)
+        after = has_after and f"{peak_after[j]:.3g} | {rms_after[j]:.3g}"
+        row(f"joint {j + 1} peak | RMS torque", f"{peak_before[j]:.3g} | {rms_before[j]:.3g}", after)
+        if price.effort_limit[j] is not None:
+            row(f"joint {j + 1} peak / effort limit {price.effort_limit[j]:g}", ratio(limit_before[j]),
+                has_after and ratio(limit_after[j]))
+    if any(e is not None for e in price.effort_limit):
+        row("payload capacity (kg)", _capacity(price.payload_capacity[0]),
+            has_after and _capacity(price.payload_capacity[1]))
+    console.print(table)
+    for which, name in ((0, "the original"), (1, "the design")):
+        if price.within_limits(which) is False:
+            ratios = price.peak_to_limit(which)
+            over = ", ".join(f"joint {j + 1} at {r:.2f}x" for j, r in enumerate(ratios) if r is not None and r > 1)
+            console.print(f"[bold red]over its effort limits[/bold red]: {name} along the reference motion ({over})")
+
+
+def _capacity(value) -> str:
+    if value is None:
+        return "none (over a limit unloaded)"
+    return "unbounded" if value == float("inf") else f"{value:.3g}"
+
+
+def print_envelopes(result, console: Console) -> None:
+    """The envelopes the design was kept in, and how the original and the design sit in them."""
+    rows = result.envelope_rows()
+    if rows is None:
+        console.print("envelopes: off (--no-envelope)")
+        return
+    if not rows:
+        return
+    from ..io.geometry import envelope_from_spec
+
+    table = Table(title="envelopes (link frames): where each link's mass may be", min_width=60)
+    for name in ("link", "from", "shape", "constraints", "original", "design"):
+        table.add_column(name, justify="right" if name in ("original", "design") else "left")
+    for row in rows:
+        shape = envelope_from_spec(row["envelope"]).describe()
+        design = f"{row['scale_design']:.3g}" if "scale_design" in row else "-"
+        exact = "exact" if row["exact"] else "necessary"
+        original = f"{row['scale_original']:.3g}"
+        table.add_row(f"{row['link']} {row['name']}", row["source"], shape, exact, original, design)
+    table.caption = (
+        "original, design: the smallest scale of the envelope that admits the body, from tr(J Q) (<= 1: inside)"
+    )
+    console.print(table)
+
+
+def _readable(equation: str) -> str:
+    """``Eq(lhs, 0)`` as ``lhs = 0``."""
+    import sympy
+
+    eq = sympy.sympify(equation)
+    return f"{sympy.sstr(eq.lhs)} = {sympy.sstr(eq.rhs)}"
+
+
+def _unmet_requirements(result):
+    """Requirements the original robot does not meet (its data break the equations)."""
+    import numpy as np
+
+    from ..core.regressor import barycentric_parameters
+
+    phi = barycentric_parameters(result.original).ravel()
+    return [r for r in result.requirements if len(r.rows) and np.abs(r.rows @ phi).max() > RELATIVE_TOLERANCE]
