@@ -85,7 +85,8 @@ class FullModel:
             return gravity_torques(self.robot, q)
         # A batch (many starts at once): the inverse dynamics at rest is g(q) too, and its batch
         # path runs in SIMD lanes, where the batched gravity kernel starts threads, which on a
-        # small batch costs a thousand times more (measured: 6.5 us against 5 ms for 20 rows).
+        # small batch costs more (measured on 20 rows of saha3, 2 shared cores: 3-4x after the
+        # core's split into one module per algorithm, 800x before it).
         zero = np.zeros_like(q)
         return inverse_dynamics(self.robot, q, zero, zero)
 
