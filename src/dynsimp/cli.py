@@ -7,6 +7,7 @@ Exit codes: 0 success, 2 bad input (a one-line message on stderr), 1 an unexpect
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable
 from typing import Annotated, Any
 
@@ -226,6 +227,40 @@ PayloadOpt = Annotated[
     typer.Option("--payload", help="MASS[@x,y,z]: a point payload of 0..MASS kg on the last link (its frame)."),
 ]
 ForceOpt = Annotated[bool, typer.Option("--force", help="Overwrite an existing --out file.")]
+MaxSpeedOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--max-joint-speed",
+        help="The price's reference motion: each joint's speed limit (rad/s or m/s), one value or one per "
+        "joint (comma-separated). Default: the model's velocity limits.",
+    ),
+]
+MaxAccelOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--max-joint-accel",
+        help="The price's reference motion: each joint's acceleration limit (rad/s² or m/s²), one value or "
+        "one per joint. Default: none.",
+    ),
+]
+
+
+def joint_values(text: str | None, option: str):
+    """``"2"`` (every joint) or ``"2,2,1.5"`` (one per joint) as a float or a list; ``None`` stays.
+
+    Example:
+        >>> joint_values("2", "--max-joint-speed"), joint_values("1,2.5", "--max-joint-speed")
+        (2.0, [1.0, 2.5])
+    """
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise ValueError(f"{option} must be a number or comma-separated numbers, got {text!r}") from None
+    if not all(math.isfinite(v) and v > 0 for v in values):
+        raise ValueError(f"{option} must be positive, got {text!r}")
+    return values[0] if len(values) == 1 else values
 
 
 def simplify_options(
@@ -241,6 +276,8 @@ def simplify_options(
     joints: str | None = None,
     elements: str | None = None,
     payload: str | None = None,
+    max_joint_speed: str | None = None,
+    max_joint_accel: str | None = None,
 ) -> dict[str, Any]:
     """The command line's simplification options as :func:`dynsimp.simplify` keywords (``--lock``
     entries split at commas, ``--envelope`` texts parsed); the defaults are the options' defaults.
@@ -264,6 +301,8 @@ def simplify_options(
         "envelopes": not no_envelope,
         "envelope_margin": envelope_margin,
         "envelope_overrides": dict(parse_envelope_option(text) for text in envelope or []),
+        "max_joint_speed": joint_values(max_joint_speed, "--max-joint-speed"),
+        "max_joint_accel": joint_values(max_joint_accel, "--max-joint-accel"),
     }
 
 
@@ -288,6 +327,8 @@ def simplify(
     joints: JointsOpt = None,
     elements: ElementsOpt = None,
     payload: PayloadOpt = None,
+    max_joint_speed: MaxSpeedOpt = None,
+    max_joint_accel: MaxAccelOpt = None,
 ) -> None:
     """Find and verify the nearest realizable design with an invariant, decoupled or balanced GIM."""
     from .synthesis.cli import simplify_command
@@ -296,7 +337,7 @@ def simplify(
     robot = load_robot(model, tip, closed_loop=True)
     options = simplify_options(
         freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
-        joints, elements, payload,
+        joints, elements, payload, max_joint_speed, max_joint_accel,
     )
     code = simplify_command(robot, goal, options, out, force, as_json)
     if code:
@@ -323,6 +364,8 @@ def report(
     joints: JointsOpt = None,
     elements: ElementsOpt = None,
     payload: PayloadOpt = None,
+    max_joint_speed: MaxSpeedOpt = None,
+    max_joint_accel: MaxAccelOpt = None,
     out: Annotated[
         str | None, typer.Option("--out", help="The HTML file to write. Default: MODEL[-GOAL]-report.html.")
     ] = None,
@@ -336,7 +379,7 @@ def report(
 
     options = simplify_options(
         freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
-        joints, elements, payload,
+        joints, elements, payload, max_joint_speed, max_joint_accel,
     )
     code = report_command(model, tip, goal, out=out, force=force, simplify_options=options)
     if code:
@@ -362,12 +405,41 @@ def simulate(
     ] = None,
     out: Annotated[str | None, typer.Option("--out", help="Write tracking-error and torque plots here.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite existing plots in --out.")] = False,
+    rate: Annotated[
+        float, typer.Option("--rate", help="Controller rate (Hz); the torque is held between ticks.", metavar="HZ")
+    ] = 1000.0,
+    saturation: Annotated[
+        bool,
+        typer.Option("--saturation/--no-saturation", help="Clip torques at the effort limits (default: on)."),
+    ] = True,
+    noise: Annotated[
+        float, typer.Option("--noise", help="Std. deviation of the position measurement (rad or m).", metavar="SIGMA")
+    ] = 0.0,
+    encoder_bits: Annotated[
+        int | None, typer.Option("--encoder-bits", help="Encoder resolution: a step of 2π/2^B rad (1/2^B m).")
+    ] = None,
+    model_error: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--model-error",
+            help="The plant differs from the controller's model: payload=MASS[@x,y,z] (kg on the last link) or "
+            "mass=±P% (each link scaled by a random factor within P%; +P% or -P%: all). Repeatable.",
+        ),
+    ] = None,
+    starts: Annotated[
+        int, typer.Option("--starts", help="Start configurations for the step responses (default 20).")
+    ] = 20,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the starts, the noise and the mass errors.")] = 0,
     as_json: JsonOpt = False,
 ) -> None:
-    """Track a reference in closed loop (PD, PD+gravity, computed torque); compare with a design."""
+    """Track a reference and step from many starts under a sampled, saturated controller; compare with a design."""
     from .control.cli import simulate_command
+    from .control.sampled import Conditions
 
-    code = simulate_command(model, tip, controller, trajectory, duration, compare, out, force, as_json)
+    conditions = Conditions(rate, saturation, noise, encoder_bits, tuple(model_error or ()), seed)
+    code = simulate_command(
+        model, tip, controller, trajectory, duration, compare, out, force, as_json, conditions, starts, seed
+    )
     if code:
         raise typer.Exit(code)
 

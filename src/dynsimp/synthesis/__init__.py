@@ -31,7 +31,10 @@ if TYPE_CHECKING:
 __all__ = ["FREEDOMS", "Goal", "Price", "SimplifyResult", "simplify", "simplify_serial"]
 
 #: Keywords of the serial synthesis a closed-loop arm does not take yet, with their defaults.
-SERIAL_ONLY = {"best_effort": False, "joints": None, "elements": None, "payload": None}
+SERIAL_ONLY = {
+    "best_effort": False, "joints": None, "elements": None, "payload": None,
+    "max_joint_speed": None, "max_joint_accel": None,
+}
 
 
 def simplify(
@@ -41,7 +44,8 @@ def simplify(
     data only: :func:`dynsimp.synthesis.simplify.simplify` for a serial :class:`~dynsimp.model.Robot`
     (every keyword documented there), :func:`dynsimp.synthesis.closed_loop.simplify_closed_loop`
     for a :class:`~dynsimp.loops.ClosedLoopRobot` (it refuses, naming them, the serial-only
-    keywords ``best_effort``, ``joints``, ``elements``, ``payload``; ``certify`` has nothing to
+    keywords ``best_effort``, ``joints``, ``elements``, ``payload``, ``max_joint_speed``,
+    ``max_joint_accel``; ``certify`` has nothing to
     certify there: closed-loop goals have no structural obstacles).
 
     Example:
