@@ -22,10 +22,11 @@ from ..core.regressor import barycentric_parameters, inertial_from_barycentric, 
 from ..model import INERTIA_KEYS, Inertial, ModelError, Robot
 from .conditions import element_conditions, goal_alternatives, goal_conditions
 from .explain import explain
-from .payload import Payload, unit_point_mass, with_payload
+from .limits import DENSITY, KEEP, Limits, binding_limits, default_added_mass, violations
+from .payload import Payload, carried_bodies, unit_point_mass, verify_carrying, with_payload
 from .price import Price, design_price
 from .program import FREEDOMS, Design, _fixed_mask, solve_design
-from .requirements import Goal, Requirement, parameter_scales, requirements
+from .requirements import Goal, Requirement, parameter_scales, reach, requirements
 from .structure import kept_data_obstacles, obstacles
 from .verify import Verification, verify
 
@@ -66,8 +67,10 @@ class SimplifyResult:
     #: what backs an infeasible verdict, in words (empty when feasible)
     certificate: str = ""
     payload: Payload | None = None
-    #: the verification of the design at payload masses 0, mass/2 and mass
+    #: the verification of the design at the payload's masses (:attr:`Payload.masses`)
     payload_checks: list[dict] = field(default_factory=list)
+    #: the limits the design respects, and the binding ones when infeasible (:mod:`.limits`)
+    limits: Limits | None = None
 
     @cached_property
     def element_conditions(self) -> dict[str, list[dict]]:
@@ -192,6 +195,7 @@ class SimplifyResult:
             "joints": list(self.goal.joints) or None,
             "elements": [f"{k}{r}{c}" if k == "i" else f"g{r}" for k, r, c in self.goal.elements] or None,
             "payload": None if self.payload is None else {**self.payload.to_dict(), "checks": self.payload_checks},
+            "limits": None if self.limits is None else self.limits.to_dict(),
             "conditions": self.conditions if symbolic else None,
             "alternatives": self.alternatives if symbolic else None,
             "changes": self.changes,
@@ -260,13 +264,15 @@ def simplify(
     configurations: int = 10_000,
     certify: bool = True,
     objective: str | None = None,
-    max_added_mass: float | None = None,
+    max_added_mass: float | str | None = "auto",
     joints: str | None = None,
     elements: str | None = None,
     payload: Payload | str | None = None,
     envelopes: bool = True,
     envelope_margin: float = 0.0,
     envelope_overrides=None,
+    keep: float = KEEP,
+    density: float | None = DENSITY,
 ) -> SimplifyResult:
     """Make the GIM invariant / decoupled, or gravity balanced, by changing inertial data only.
 
@@ -278,13 +284,19 @@ def simplify(
     A goal the architecture rules out (:mod:`dynsimp.synthesis.structure`) is recognized from
     the kinematics first; with ``certify`` each such obstacle is then confirmed by the convex
     program on its own (a feasibility problem), and ``certified`` says whether that happened.
-    ``objective`` and ``max_added_mass``: see :func:`~dynsimp.synthesis.program.solve_design`.
+    ``objective``: see :func:`~dynsimp.synthesis.program.solve_design`.
+
+    The limits (:mod:`dynsimp.synthesis.limits`): every changed link keeps the fraction ``keep``
+    of its body; moved mass and counterweights are no denser than ``density`` (kg/m^3, ``None``:
+    no cap); the design adds at most ``max_added_mass`` kg (``"auto"``: the arm's own moving
+    mass; ``None``: no bound). A design that breaks one is never called feasible; when the goal
+    is infeasible, ``limits.binding`` names the limits whose relaxation makes it feasible.
 
     ``joints`` (``"1-3"``) and ``elements`` (``"i11,i21,g2"``) make the goal partial
     (:class:`~dynsimp.synthesis.requirements.Goal`); with ``joints``, the links of the joints
     outside the block keep their data (they are the block's payload). ``payload``
-    (:class:`~dynsimp.synthesis.payload.Payload` or ``"MASS@x,y,z"``): the goal must hold for
-    every payload mass from 0 to its mass (see :mod:`dynsimp.synthesis.payload`).
+    (:class:`~dynsimp.synthesis.payload.Payload`, ``"MASS@x,y,z"`` for a fixed tool or
+    ``"LO..HI@x,y,z"`` for a range; see :mod:`dynsimp.synthesis.payload`).
 
     With ``envelopes`` (the default) every designed body, and every counterweight, stays inside
     its link's envelope (:func:`dynsimp.synthesis.envelopes.link_envelopes`: collision geometry,
@@ -297,22 +309,28 @@ def simplify(
     payload = Payload.parse(payload) if isinstance(payload, str) else payload
     if freedom not in FREEDOMS:
         raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
+    if max_added_mass == "auto":
+        max_added_mass = default_added_mass(robot) if freedom != "redistribute" else None
+    limits = Limits(keep=keep, density=density, max_added_mass=max_added_mass)
+    carried, carried_range = carried_bodies(robot, payload)
     locked, partial = _locks(robot, lock)
     goal.entries(robot.dof)  # joint numbers in range
     if goal.joints:  # the links outside the block keep their data: the block's payload
         locked = locked | frozenset(k for k in range(robot.dof) if k + 1 not in goal.joints)
     # "inertia": the largest of the diagonal elements the goal makes constant (all when none is)
     constant_diagonal = tuple(r - 1 for kind, r, c in goal.entries(robot.dof) if kind == "constant" and r == c)
-    options = {"objective": objective, "max_added_mass": max_added_mass, "inertia_joints": constant_diagonal or None}
+    options = {"objective": objective, "inertia_joints": constant_diagonal or None, **limits.program_options()}
+    options["carried"] = carried
     reqs = requirements(robot, goal)
-    before = verify(robot, configurations)
+    before = verify_carrying(robot, payload, configurations)
     met = before.meets(goal)
     found = [] if met else obstacles(robot, reqs)
     if found and certify:  # each obstacle alone must be infeasible for the program too
         found = [
             (r, text)
             for r, text in found
-            if not solve_design(robot, [r], freedom, objective="feasibility").feasible
+            # the kinematics' claim is about every real body: certify it without the limits
+            if not solve_design(robot, [r], freedom, objective="feasibility", keep=0.0, density=None).feasible
         ]
     structural, certified = bool(found), bool(found) and certify
     confirmed = "each obstacle confirmed infeasible by the convex program on its own"
@@ -328,7 +346,7 @@ def simplify(
         if found:
             structural, certified = True, True
             certificate = "exact: the requirement's linear equations have no solution with the kept data"
-    if payload is not None:  # what the payload itself does, no design can undo (linearity: exact)
+    if payload is not None and not payload.fixed:  # what a range does, no design can undo (linearity: exact)
         carried = payload.mass * unit_point_mass(robot, payload.position).ravel()
         broken = [r for r in reqs if len(r.rows) and np.abs(r.rows @ carried).max() > RELATIVE_TOLERANCE]
         if broken:
@@ -353,6 +371,14 @@ def simplify(
     growth = None
     if structural:
         reason, blamed = "; ".join(dict.fromkeys(text for _, text in found)), [r.label for r, _ in found]
+    if infeasible and not structural and limits.active(freedom):  # which limit binds: solve again without it
+        def solvable(relaxed: Limits) -> bool:
+            again = {**options, **relaxed.program_options(), "objective": "feasibility"}
+            return solve_design(robot, reqs, freedom, locked, partial=partial, envelopes=envs or None, **again).feasible
+
+        limits = binding_limits(solvable, limits, freedom)
+    if structural:
+        pass
     elif infeasible and envs:  # is it only the envelopes? the smallest growth that admits a design
         grown = solve_design(robot, reqs, freedom, locked, partial=partial, envelopes=envs, growth=True, **options)
         if grown.feasible and grown.growth is not None:
@@ -364,24 +390,39 @@ def simplify(
             names = [robot.links[k].name for k in sorted(locked)]
             names += [f"the {part} of {robot.links[k].name}" for k, part in partial]
             reason += f" (with {', '.join(names)} locked)"
+    if infeasible and limits.binding:
+        joined = " and ".join(limits.binding)
+        reason += (f"; the limit{'s' if len(limits.binding) > 1 else ''} {joined} "
+                   f"{'bind together' if limits.jointly else 'binds' if len(limits.binding) == 1 else 'each bind'}"
+                   " (without it a design exists)")
     if infeasible and best_effort:
         design = solve_design(
-            robot, reqs, freedom, locked, best_effort=True, partial=partial, envelopes=envs or None, **options
+            robot, reqs, freedom, locked, best_effort=True, partial=partial, envelopes=envs or None,
+            **options, carried_range=carried_range,
         )
     modified = None
     if design.status == "already met":
         modified = robot
     elif design.phi is not None:
         modified = robot.with_inertials(_inertials(robot, design.phi, locked, freedom, partial))
-    after = verify(modified, configurations) if modified is not None else before
+    after = verify_carrying(modified, payload, configurations) if modified is not None else before
     feasible = not infeasible and after.meets(goal)
     payload_checks = []
     if payload is not None and modified is not None:
-        for mu in (0.0, payload.mass / 2, payload.mass):
+        for mu in payload.masses:
             check = verify(with_payload(modified, mu, payload.position), configurations)
             payload_checks.append({"mass": mu, "meets": check.meets(goal), **check.to_dict()})
-        feasible = feasible and all(c["meets"] for c in payload_checks)
-    if not infeasible and not feasible:
+        if not payload.fixed:  # a fixed tool's +-50% is a sensitivity, not a requirement
+            feasible = feasible and all(c["meets"] for c in payload_checks)
+    broken = []
+    if modified is not None and design.status != "already met":
+        phi0, phi = barycentric_parameters(robot), barycentric_parameters(modified)
+        designed = np.abs(phi - phi0).max(axis=1) > 1e-12 * np.abs(phi0).max(axis=1).clip(1e-300)
+        broken = violations(phi0, phi, design.added, designed, envs or None, limits, reach(robot))
+    if not infeasible and feasible and broken:
+        feasible = False
+        reason = "the design found breaks the limits: " + "; ".join(broken)
+    elif not infeasible and not feasible:
         reason = "the design found did not pass the numerical verification (solver inaccuracy)"
     counterweights = _counterweights(design.added) if design.added is not None else []
     return SimplifyResult(
@@ -405,6 +446,7 @@ def simplify(
         certificate=certificate if not feasible else "",
         envelopes=envs,
         envelope_growth=growth,
+        limits=limits,
     )
 
 

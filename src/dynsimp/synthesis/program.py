@@ -20,6 +20,7 @@ import numpy as np
 from ..core.regressor import barycentric_parameters, pseudo_inertia
 from ..model import Robot
 from .chatter import captured_stdout
+from .limits import DENSITY, KEEP, density_coefficient
 from .requirements import Requirement, parameter_scales, reach
 
 FREEDOMS = ("redistribute", "counterweights", "free")
@@ -80,6 +81,10 @@ def solve_design(
     envelopes: tuple | None = None,
     growth: bool = False,
     length: float | None = None,
+    keep: float = KEEP,
+    density: float | None = DENSITY,
+    carried: np.ndarray | None = None,
+    carried_range: np.ndarray | None = None,
 ) -> Design:
     """Find the nearest realizable parameters that satisfy every requirement.
 
@@ -108,6 +113,17 @@ def solve_design(
     and the program minimizes the largest ``t_k`` (plus ``1e-3`` times their sum, so each link
     reports its own); ``Design.growth`` is then the scale each link's design needs.
 
+    The limits of :mod:`dynsimp.synthesis.limits`: each designed link is ``keep`` times its
+    original plus a moved body (physical, inside the envelope; with ``counterweights`` the
+    original is kept whole and the counterweight is the moved body), and with ``density``
+    (kg/m^3, ``None``: no cap) every moved body and counterweight obeys the density bound.
+
+    ``carried`` (``(n, 10)`` barycentric parameters, SI) are fixed bodies on the links that the
+    design cannot change but the goal must hold with (a fixed tool, the parts behind locked
+    joints): the requirements become ``B (phi + carried) = 0``. ``carried_range`` (``(n, 10)``)
+    is a second set the requirements must also hold with; with ``best_effort`` the worse of
+    the two residuals is minimized (a payload range: the worst case is at one of its ends).
+
     Example:
         >>> from dynsimp import models
         >>> from dynsimp.synthesis.requirements import Goal, requirements
@@ -130,6 +146,10 @@ def solve_design(
     x0 = phi0 / scales
     B = np.vstack([r.rows for r in requirements]) if requirements else np.zeros((0, 10 * n))
     B_nat = B * scales.ravel()  # acting on natural-unit parameters x
+    c_nat = np.zeros(10 * n) if carried is None else (np.asarray(carried, dtype=float) / scales).ravel()
+    # the other end of a payload range: B (x + c2) = 0 too, which differs from B (x + c) = 0 by
+    # B (c2 - c), fixed data the caller has checked; it matters only to a best effort
+    c2_nat = None if carried_range is None else (np.asarray(carried_range, dtype=float) / scales).ravel()
     masses = phi0[:, 0]
     # a link that no requirement involves keeps its data exactly (nothing to gain by moving it)
     size = np.linalg.norm(B_nat) if len(B_nat) else 0.0
@@ -152,6 +172,7 @@ def solve_design(
             # keep the counterweight near the link origin: its mass-weighted mean square distance
             # tr(Sigma)/m is at most one reach squared
             constraints.append((a[4] + a[5] + a[6]) / 2 <= length**2 * a[0])
+            constraints += _dense_enough(a, density, length)
         constraints.append(x == x0 + added)
     for k in range(n):
         if k in locked or (masses[k] == 0.0 and freedom != "free"):
@@ -163,12 +184,23 @@ def solve_design(
         margin = REALIZABILITY_MARGIN * max(masses[k], 0.0)
         constraints.append(_psd(J - margin * np.eye(4)))
         if added is None:
-            constraints += _inside(J, envelopes, k, length, masses, stretch)
-    violation = B_nat @ cp.vec(x, order="C") if len(B_nat) else None
+            # the structure kept: the design is keep * original + a moved physical body, and only
+            # the moved body must fit the envelope and the density (the kept part is the link)
+            moved = cp.multiply(x[k] - keep * x0[k], scales[k]) if keep > 0 else cp.multiply(x[k], scales[k])
+            J_moved = _pseudo_inertia(moved, length) if keep > 0 else J
+            if keep > 0:
+                constraints.append(_psd(J_moved))
+                constraints.append((moved[4] + moved[5] + moved[6]) / 2 <= length**2 * moved[0])
+            moved_mass = (1.0 - keep) * masses if freedom == "redistribute" else masses
+            constraints += _inside(J_moved, envelopes, k, length, moved_mass, stretch)
+            constraints += _dense_enough(moved, density, length)
+    violation = B_nat @ (cp.vec(x, order="C") + c_nat) if len(B_nat) else None
+    violation_other = B_nat @ (cp.vec(x, order="C") + c2_nat) if len(B_nat) and c2_nat is not None else None
     if violation is not None and not best_effort:
         # as constraints, the rows' numerical row space: rounded input numbers (1.5708 for a right
         # angle) make rows nearly dependent, and such a system stalls the interior-point solver
-        constraints.append(_row_basis(B_nat) @ cp.vec(x, order="C") == 0)
+        R = _row_basis(B_nat)
+        constraints.append(R @ cp.vec(x, order="C") == -(R @ c_nat))
     L_rows, L_rhs = _lock_rows(partial, phi0, scales)
     if len(L_rows):
         constraints.append(L_rows @ cp.vec(x, order="C") == L_rhs)
@@ -195,7 +227,10 @@ def solve_design(
         else:
             cost = distance
         if best_effort and violation is not None:
-            cost = 1e6 * cp.sum_squares(violation) + cost
+            worst = cp.sum_squares(violation)
+            if violation_other is not None:  # a payload range: the worse of its two ends
+                worst = cp.maximum(worst, cp.sum_squares(violation_other))
+            cost = 1e6 * worst + cost
         if largest is not None:  # the smallest growth of the envelopes that admits a design
             cost = largest + 1e-3 * cp.sum(stretch)
         status = _solve(cp.Problem(cp.Minimize(cost), constraints))
@@ -221,12 +256,12 @@ def solve_design(
     if x.value is None:
         return Design(status, None, None, float("inf"))
     fixed = _fixed_mask(n, locked, masses, freedom)
-    x_value = _project(x.value, B_nat if not best_effort else B_nat[:0], x0, fixed, L_rows, L_rhs)
+    x_value = _project(x.value, B_nat if not best_effort else B_nat[:0], x0, fixed, L_rows, L_rhs, c_nat)
     phi = x_value * scales
     if not best_effort and not _realizable(phi, fixed, masses, length):
         # the solver's answer sits on (or beyond) the realizability margin: not shown feasible
         return Design("not realizable", None, None, float("inf"))
-    residual = float(np.linalg.norm(B_nat @ x_value.ravel())) if len(B_nat) else 0.0
+    residual = float(np.linalg.norm(B_nat @ (x_value.ravel() + c_nat))) if len(B_nat) else 0.0
     scales_needed = None
     if stretch is not None:
         from .envelopes import needed_scale
@@ -236,6 +271,20 @@ def solve_design(
             [needed_scale(body[k], e) if e is not None and not fixed[k].all() else 0.0 for k, e in enumerate(envelopes)]
         )
     return Design(status, phi, phi - phi0 if added is not None else None, residual, scales_needed)
+
+
+def _dense_enough(body, density: float | None, length: float) -> list[cp.Constraint]:
+    """The density bound of :mod:`dynsimp.synthesis.limits` on a body given by its ten
+    barycentric parameters (SI, affine expressions): ``tr(Sigma) >= |h|^2 / m + c_rho m^(5/3)``,
+    as ``tr(Sigma) >= s + t``, ``s >= |h|^2 / m`` (quadratic over linear) and
+    ``t >= c_rho m^(5/3)`` (a power), everything divided by the reach squared to be of order one."""
+    if density is None:
+        return []
+    c = density_coefficient(density)
+    m = body[0]
+    trace_sigma = (body[4] + body[5] + body[6]) / 2
+    L2 = length**2
+    return [trace_sigma / L2 >= cp.quad_over_lin(body[1:4] / length, m) + (c / L2) * cp.power(m, 5.0 / 3.0)]
 
 
 def _inside(J, envelopes, k: int, length: float, masses: np.ndarray, stretch) -> list[cp.Constraint]:
@@ -395,13 +444,20 @@ def _lock_rows(partial, phi0: np.ndarray, scales: np.ndarray) -> tuple[np.ndarra
 
 
 def _project(
-    x: np.ndarray, B: np.ndarray, x0: np.ndarray, fixed: np.ndarray, L: np.ndarray | None = None, l=None
+    x: np.ndarray,
+    B: np.ndarray,
+    x0: np.ndarray,
+    fixed: np.ndarray,
+    L: np.ndarray | None = None,
+    l=None,
+    carried: np.ndarray | None = None,
 ) -> np.ndarray:
     """Remove the solver's round-off from the equalities: the smallest change of the free
-    parameters that makes ``B x = 0`` (and the locks ``L x = l``) hold to machine precision;
-    fixed parameters stay exact."""
+    parameters that makes ``B (x + carried) = 0`` (and the locks ``L x = l``) hold to machine
+    precision; fixed parameters stay exact."""
+    rhs = np.zeros(len(B)) if carried is None or not len(B) else -(B @ carried)
     A = np.vstack([B, L]) if L is not None and len(L) else B
-    target = np.concatenate([np.zeros(len(B)), l]) if L is not None and len(L) else np.zeros(len(B))
+    target = np.concatenate([rhs, l]) if L is not None and len(L) else rhs
     x = x.copy()
     x[fixed] = x0[fixed]
     if not len(A):
