@@ -71,6 +71,10 @@ class SimplifyResult:
     payload_checks: list[dict] = field(default_factory=list)
     #: the limits the design respects, and the binding ones when infeasible (:mod:`.limits`)
     limits: Limits | None = None
+    #: fixes tried for an infeasible goal, each proved (or not) by solving again (:mod:`.fixes`)
+    fixes: list[dict] = field(default_factory=list)
+    #: the kinematic change applied (``kinematics=``): changes, links redesigned whole, workspace
+    kinematics: dict | None = None
 
     @cached_property
     def element_conditions(self) -> dict[str, list[dict]]:
@@ -196,6 +200,8 @@ class SimplifyResult:
             "elements": [f"{k}{r}{c}" if k == "i" else f"g{r}" for k, r, c in self.goal.elements] or None,
             "payload": None if self.payload is None else {**self.payload.to_dict(), "checks": self.payload_checks},
             "limits": None if self.limits is None else self.limits.to_dict(),
+            "fixes": self.fixes,
+            "kinematics": self.kinematics,
             "conditions": self.conditions if symbolic else None,
             "alternatives": self.alternatives if symbolic else None,
             "changes": self.changes,
@@ -273,6 +279,9 @@ def simplify(
     envelope_overrides=None,
     keep: float = KEEP,
     density: float | None = DENSITY,
+    redesign_whole: tuple[int, ...] = (),
+    kinematics=None,
+    fixes: bool | str = True,
 ) -> SimplifyResult:
     """Make the GIM invariant / decoupled, or gravity balanced, by changing inertial data only.
 
@@ -304,14 +313,25 @@ def simplify(
     ``envelope_overrides`` maps a link number or name to an :class:`~dynsimp.envelope.Envelope`
     or ``None``). When the goal can be met only with mass outside them, the result is infeasible
     and ``envelope_growth`` says by how much each link's envelope would have to grow.
+
+    ``kinematics`` (``"a2=0,alpha3=90deg"`` or ``(name, value)`` pairs) changes the kinematics
+    first (:mod:`dynsimp.synthesis.kinematics`): the design is of the changed arm, the links the
+    change alters are redesigned whole (``redesign_whole``, 0-based), and ``kinematics`` in the
+    result says what changed and what it costs in workspace. With ``fixes`` an infeasible goal
+    tries the smallest directed room per blocking link and the kinematic alternatives the
+    conditions admit (``"room"``: the room only), each proved by solving again
+    (:mod:`dynsimp.synthesis.fixes`).
     """
+    arguments = dict(locals())  # the call as given, for solving again with a kinematic change
+    if kinematics:
+        return _with_kinematics(arguments)
     goal = goal if isinstance(goal, Goal) else Goal.parse(goal, joints=joints, elements=elements)
     payload = Payload.parse(payload) if isinstance(payload, str) else payload
     if freedom not in FREEDOMS:
         raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
     if max_added_mass == "auto":
         max_added_mass = default_added_mass(robot) if freedom != "redistribute" else None
-    limits = Limits(keep=keep, density=density, max_added_mass=max_added_mass)
+    limits = Limits(keep=keep, density=density, max_added_mass=max_added_mass, whole=tuple(redesign_whole))
     carried, carried_range = carried_bodies(robot, payload)
     locked, partial = _locks(robot, lock)
     goal.entries(robot.dof)  # joint numbers in range
@@ -319,7 +339,8 @@ def simplify(
         locked = locked | frozenset(k for k in range(robot.dof) if k + 1 not in goal.joints)
     # "inertia": the largest of the diagonal elements the goal makes constant (all when none is)
     constant_diagonal = tuple(r - 1 for kind, r, c in goal.entries(robot.dof) if kind == "constant" and r == c)
-    options = {"objective": objective, "inertia_joints": constant_diagonal or None, **limits.program_options()}
+    options = {"objective": objective, "inertia_joints": constant_diagonal or None,
+               **limits.program_options(robot.dof)}
     options["carried"] = carried
     reqs = requirements(robot, goal)
     before = verify_carrying(robot, payload, configurations)
@@ -373,7 +394,7 @@ def simplify(
         reason, blamed = "; ".join(dict.fromkeys(text for _, text in found)), [r.label for r, _ in found]
     if infeasible and not structural and limits.active(freedom):  # which limit binds: solve again without it
         def solvable(relaxed: Limits) -> bool:
-            again = {**options, **relaxed.program_options(), "objective": "feasibility"}
+            again = {**options, **relaxed.program_options(robot.dof), "objective": "feasibility"}
             return solve_design(robot, reqs, freedom, locked, partial=partial, envelopes=envs or None, **again).feasible
 
         limits = binding_limits(solvable, limits, freedom)
@@ -425,7 +446,7 @@ def simplify(
     elif not infeasible and not feasible:
         reason = "the design found did not pass the numerical verification (solver inaccuracy)"
     counterweights = _counterweights(design.added) if design.added is not None else []
-    return SimplifyResult(
+    result = SimplifyResult(
         goal=goal,
         freedom=freedom,
         feasible=feasible,
@@ -448,6 +469,57 @@ def simplify(
         envelope_growth=growth,
         limits=limits,
     )
+    if not feasible and not structural and fixes and envs and design.status != "already met":
+        from .fixes import room_fixes
+
+        blocking = [row["link"] - 1 for row in growth["links"]] if growth else [
+            k for k in range(robot.dof) if envs[k] is not None and k not in locked
+        ]
+
+        def admits(trial) -> bool:
+            again = {**options, "objective": "feasibility"}
+            return solve_design(robot, reqs, freedom, locked, partial=partial, envelopes=trial, **again).feasible
+
+        def confirm(k: int, envelope) -> SimplifyResult:
+            overrides = {**dict(envelope_overrides or {}), k + 1: envelope}
+            again = {"envelope_overrides": overrides, "fixes": False, "best_effort": False, "envelopes": True}
+            return simplify(**{**arguments, **again})
+
+        result.fixes.extend(room_fixes(robot, envs, blocking, admits, confirm))
+    if not feasible and not structural and fixes is True and not goal.partial and payload is None:
+        from .fixes import kinematic_fixes
+
+        options_now = goal_alternatives(robot, goal)
+        # the result's own attribute would derive them again (seconds of symbolic work)
+        result.__dict__["alternatives"] = [[c.to_dict() for c in option] for option in options_now]
+
+        def solve(changes):
+            return simplify(**{**arguments, "kinematics": changes, "fixes": "room", "best_effort": False})
+
+        result.fixes.extend(kinematic_fixes(robot, options_now, solve))
+    return result
+
+
+def _with_kinematics(arguments: dict) -> SimplifyResult:
+    """:func:`simplify` of the arm with its kinematics changed (``arguments["kinematics"]``)."""
+    from dataclasses import replace
+
+    from .kinematics import apply_kinematics, describe_change, parse_kinematics, workspace
+
+    robot, given = arguments["robot"], arguments["kinematics"]
+    changes = parse_kinematics(given) if isinstance(given, str) else tuple((str(n), float(v)) for n, v in given)
+    changed, altered = apply_kinematics(robot, changes)
+    whole = tuple(sorted(set(arguments["redesign_whole"]) | set(altered)))
+    result = simplify(**{**arguments, "robot": changed, "kinematics": None, "redesign_whole": whole})
+    before, after = workspace(robot), workspace(changed)
+    info = {
+        "changes": [{"parameter": name, "value": value} for name, value in changes],
+        "said": describe_change(changes),
+        "redesigned_whole": [k + 1 for k in altered],
+        "reach": [before["reach"], after["reach"]],
+        "workspace_volume": [before["volume"], after["volume"]],
+    }
+    return replace(result, kinematics=info)
 
 
 def _payload_reason(requirement: Requirement, payload: Payload) -> str:

@@ -97,6 +97,8 @@ class Limits:
     binding: tuple[str, ...] = field(default=())
     #: the binding limits only bind together (no single relaxation is enough)
     jointly: bool = False
+    #: 0-based links redesigned whole (a kinematic change altered their geometry): keep 0 there
+    whole: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         if not (isinstance(self.keep, int | float) and 0.0 <= self.keep <= 1.0):
@@ -110,14 +112,20 @@ class Limits:
                 f"must be a non-negative number of kg or none, got {self.max_added_mass!r}", field="--max-added-mass"
             )
 
-    def program_options(self) -> dict:
-        """The :func:`~dynsimp.synthesis.program.solve_design` keywords of these limits."""
-        return {"keep": self.keep, "density": self.density, "max_added_mass": self.max_added_mass}
+    def keeps(self, n: int) -> tuple[float, ...]:
+        """The fraction kept of each of ``n`` links (0 for those redesigned whole)."""
+        return tuple(0.0 if k in self.whole else float(self.keep) for k in range(n))
+
+    def program_options(self, n: int | None = None) -> dict:
+        """The :func:`~dynsimp.synthesis.program.solve_design` keywords of these limits (with
+        ``n``, the links redesigned whole get keep 0)."""
+        keep = self.keeps(n) if n is not None and self.whole else self.keep
+        return {"keep": keep, "density": self.density, "max_added_mass": self.max_added_mass}
 
     def relaxed(self, name: str) -> Limits:
         """These limits with ``name`` (``keep``, ``density``, ``max_added_mass``) lifted."""
         lifted = {"keep": 0.0, "density": None, "max_added_mass": None}
-        return Limits(**{**self.program_options(), name: lifted[name]})
+        return Limits(**{**self.program_options(), name: lifted[name]}, whole=self.whole)
 
     def active(self, freedom: str) -> tuple[str, ...]:
         """The limits that constrain a design with this freedom at all."""
@@ -137,6 +145,7 @@ class Limits:
             "max_added_mass": self.max_added_mass,
             "binding": list(self.binding),
             "jointly": self.jointly,
+            "redesigned_whole": [k + 1 for k in self.whole],
         }
 
 
@@ -178,7 +187,8 @@ def violations(
     for k in range(len(design)):
         if not designed[k]:
             continue
-        body = added[k] if added is not None else design[k] - limits.keep * original[k]
+        kept = 0.0 if k in limits.whole else limits.keep
+        body = added[k] if added is not None else design[k] - kept * original[k]
         m = float(body[0])
         scale = max(abs(float(original[k, 0])), abs(m), 1e-12)
         tol = 1e-7 * scale * length**2
@@ -211,7 +221,7 @@ def binding_limits(solve, limits: Limits, freedom: str) -> Limits:
     alone = tuple(name for name in active if solve(limits.relaxed(name)))
     if alone or len(active) < 2:
         return replace(limits, binding=alone)
-    together = Limits(keep=0.0, density=None, max_added_mass=None)
+    together = Limits(keep=0.0, density=None, max_added_mass=None, whole=limits.whole)
     if solve(together):
         return replace(limits, binding=active, jointly=True)
     return limits

@@ -81,7 +81,7 @@ def solve_design(
     envelopes: tuple | None = None,
     growth: bool = False,
     length: float | None = None,
-    keep: float = KEEP,
+    keep: float | tuple[float, ...] = KEEP,
     density: float | None = DENSITY,
     carried: np.ndarray | None = None,
     carried_range: np.ndarray | None = None,
@@ -114,7 +114,7 @@ def solve_design(
     reports its own); ``Design.growth`` is then the scale each link's design needs.
 
     The limits of :mod:`dynsimp.synthesis.limits`: each designed link is ``keep`` times its
-    original plus a moved body (physical, inside the envelope; with ``counterweights`` the
+    original (a float, or one per link) plus a moved body (physical, inside the envelope; with ``counterweights`` the
     original is kept whole and the counterweight is the moved body), and with ``density``
     (kg/m^3, ``None``: no cap) every moved body and counterweight obeys the density bound.
 
@@ -156,6 +156,7 @@ def solve_design(
     untouched = {k for k in range(n) if np.linalg.norm(B_nat[:, 10 * k : 10 * k + 10]) <= 1e-12 * size}
     locked = frozenset(locked | untouched)
 
+    keeps = np.broadcast_to(np.asarray(keep, dtype=float), (n,))
     x = cp.Variable((n, 10))
     constraints: list[cp.Constraint] = []
     added = None
@@ -186,12 +187,15 @@ def solve_design(
         if added is None:
             # the structure kept: the design is keep * original + a moved physical body, and only
             # the moved body must fit the envelope and the density (the kept part is the link)
-            moved = cp.multiply(x[k] - keep * x0[k], scales[k]) if keep > 0 else cp.multiply(x[k], scales[k])
-            J_moved = _pseudo_inertia(moved, length) if keep > 0 else J
-            if keep > 0:
+            kept = float(keeps[k])
+            moved = cp.multiply(x[k] - kept * x0[k], scales[k]) if kept > 0 else cp.multiply(x[k], scales[k])
+            J_moved = _pseudo_inertia(moved, length) if kept > 0 else J
+            if kept > 0:
                 constraints.append(_psd(J_moved))
-                constraints.append((moved[4] + moved[5] + moved[6]) / 2 <= length**2 * moved[0])
-            moved_mass = (1.0 - keep) * masses if freedom == "redistribute" else masses
+                # no mass, no moments: a moved body of zero mass is nothing (mean square distance
+                # from the link origin at most twice the reach, squared, which no real link nears)
+                constraints.append((moved[4] + moved[5] + moved[6]) / 2 <= 4 * length**2 * moved[0])
+            moved_mass = (1.0 - kept) * masses if freedom == "redistribute" else masses
             constraints += _inside(J_moved, envelopes, k, length, moved_mass, stretch)
             constraints += _dense_enough(moved, density, length)
     violation = B_nat @ (cp.vec(x, order="C") + c_nat) if len(B_nat) else None
