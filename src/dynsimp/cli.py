@@ -229,7 +229,31 @@ ObjectiveOpt = Annotated[
         "mass). Default: nearest; mass with counterweights.",
     ),
 ]
-MaxAddedMassOpt = Annotated[float | None, typer.Option("--max-added-mass", help="Upper bound on the added mass (kg).")]
+MaxAddedMassOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--max-added-mass",
+        help="Upper bound on the added mass (kg); default the arm's own moving mass; none lifts it.",
+    ),
+]
+KeepOpt = Annotated[
+    float,
+    typer.Option(
+        "--keep",
+        help="Fraction of each changed link's body kept as it is (0: free redistribution, 1: frozen).",
+    ),
+]
+DensityOpt = Annotated[
+    str,
+    typer.Option("--density", help="Densest material for moved mass and counterweights (kg/m^3), or none."),
+]
+KinematicsOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--kinematics",
+        help="Change the kinematics too, e.g. a2=0 or a2=0,alpha3=90deg (written with the design).",
+    ),
+]
 JointsOpt = Annotated[
     str | None, typer.Option("--joints", help="Apply the goal to this block of joints only, e.g. 1-3 or 1,2,3.")
 ]
@@ -238,7 +262,10 @@ ElementsOpt = Annotated[
 ]
 PayloadOpt = Annotated[
     str | None,
-    typer.Option("--payload", help="MASS[@x,y,z]: a point payload of 0..MASS kg on the last link (its frame)."),
+    typer.Option(
+        "--payload",
+        help="MASS[@x,y,z]: a fixed tool on the last link (its frame); LO..HI[@x,y,z]: any mass in the range.",
+    ),
 ]
 ForceOpt = Annotated[bool, typer.Option("--force", help="Overwrite an existing --out file.")]
 
@@ -252,10 +279,13 @@ def simplify_options(
     no_envelope: bool = False,
     certify: bool = True,
     objective: str | None = None,
-    max_added_mass: float | None = None,
+    max_added_mass: str | None = None,
     joints: str | None = None,
     elements: str | None = None,
     payload: str | None = None,
+    keep: float = 0.5,
+    density: str = "7850",
+    kinematics: str | None = None,
 ) -> dict[str, Any]:
     """The command line's simplification options as :func:`dynsimp.simplify` keywords (``--lock``
     entries split at commas, ``--envelope`` texts parsed); the defaults are the options' defaults.
@@ -265,6 +295,7 @@ def simplify_options(
         ['1', 'elbow']
     """
     from .envelope import parse_envelope_option
+    from .synthesis.limits import parse_limit
 
     return {
         "freedom": freedom,
@@ -272,7 +303,10 @@ def simplify_options(
         "best_effort": best_effort,
         "certify": certify,
         "objective": objective,
-        "max_added_mass": max_added_mass,
+        "max_added_mass": "auto" if max_added_mass is None else parse_limit(max_added_mass, "--max-added-mass"),
+        "keep": keep,
+        "density": parse_limit(density, "--density"),
+        "kinematics": kinematics,
         "joints": joints,
         "elements": elements,
         "payload": payload,
@@ -303,6 +337,9 @@ def simplify(
     joints: JointsOpt = None,
     elements: ElementsOpt = None,
     payload: PayloadOpt = None,
+    keep: KeepOpt = 0.5,
+    density: DensityOpt = "7850",
+    kinematics: KinematicsOpt = None,
 ) -> None:
     """Find and verify the nearest realizable design with an invariant, decoupled or balanced GIM."""
     from pathlib import Path
@@ -322,11 +359,18 @@ def simplify(
             elements=elements is not None,
             payload=payload is not None,
             objective_inertia=objective == "inertia",
+            kinematics=kinematics is not None,
+        )
+        from .synthesis.limits import parse_limit
+
+        # the default bound: the arm's own moving mass, as for a serial arm
+        bound = parse_limit(max_added_mass, "--max-added-mass") if max_added_mass is not None else float(
+            sum(max(link.inertial.mass, 0.0) for link in robot.tree.links)
         )
         raise typer.Exit(
             simplify_command(
                 robot, goal, freedom, lock or [], out, force, as_json,
-                objective=objective, max_added_mass=max_added_mass,
+                objective=objective, max_added_mass=bound,
                 envelopes=not no_envelope, envelope_margin=envelope_margin,
                 envelope_overrides=simplify_options(envelope=envelope)["envelope_overrides"],
             )
@@ -336,7 +380,7 @@ def simplify(
         fail(f"{figure} exists; add --force to overwrite it")
     options = simplify_options(
         freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
-        joints, elements, payload,
+        joints, elements, payload, keep, density, kinematics,
     )
     result = run(robot, goal, **options)
     written = None
@@ -375,6 +419,8 @@ def report(
     joints: JointsOpt = None,
     elements: ElementsOpt = None,
     payload: PayloadOpt = None,
+    keep: KeepOpt = 0.5,
+    density: DensityOpt = "7850",
     out: Annotated[
         str | None, typer.Option("--out", help="The HTML file to write. Default: MODEL[-GOAL]-report.html.")
     ] = None,
@@ -388,7 +434,7 @@ def report(
 
     options = simplify_options(
         freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
-        joints, elements, payload,
+        joints, elements, payload, keep, density,
     )
     code = report_command(model, tip, goal, out=out, force=force, simplify_options=options)
     if code:

@@ -22,6 +22,7 @@ UNSUPPORTED = {
     "elements": "--elements",
     "payload": "--payload",
     "objective_inertia": "--objective inertia",
+    "kinematics": "--kinematics",
 }
 
 

@@ -39,10 +39,12 @@ _FLAGS = {
     "freedom": "--freedom", "lock": "--lock", "best_effort": "--best-effort", "certify": "--no-certify",
     "objective": "--objective", "max_added_mass": "--max-added-mass", "joints": "--joints",
     "elements": "--elements", "payload": "--payload", "envelopes": "--no-envelope",
-    "envelope_margin": "--envelope-margin", "envelope_overrides": "--envelope",
+    "envelope_margin": "--envelope-margin", "envelope_overrides": "--envelope", "keep": "--keep",
+    "density": "--density", "kinematics": "--kinematics",
 }
 _DEFAULTS = {"freedom": "redistribute", "lock": [], "best_effort": False, "certify": True, "envelopes": True,
-             "envelope_margin": 0.0, "envelope_overrides": {}}
+             "envelope_margin": 0.0, "envelope_overrides": {}, "max_added_mass": "auto", "keep": 0.5,
+             "density": 7850.0}
 
 
 def report_command(

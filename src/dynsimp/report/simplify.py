@@ -17,6 +17,7 @@ from rich.console import Console
 from rich.table import Table
 
 from ..analysis.tolerance import RELATIVE_TOLERANCE
+from .limits import print_fixes, print_limits, print_payload
 
 
 def _figure(value: float) -> str:
@@ -27,7 +28,7 @@ def print_summary(result, written: str | None, console: Console) -> None:
     """Print a short, readable account of a :class:`~dynsimp.synthesis.SimplifyResult`."""
     robot = result.original
     goal = result.goal.label
-    carried = "" if result.payload is None else f", payload 0..{result.payload.mass:g} kg"
+    carried = "" if result.payload is None else f", {result.payload.describe()}"
     console.print(f"[bold]{robot.name}[/bold]: goal [bold]{goal}[/bold], freedom {result.freedom}{carried}")
     varying = [
         f"{'g' if r.kind == 'balanced' else 'i'}_{r.row}{'' if r.kind == 'balanced' else r.col}"
@@ -40,10 +41,12 @@ def print_summary(result, written: str | None, console: Console) -> None:
         for c in result.conditions:
             console.print(f"  {_readable(c['equation'])}")
     print_envelopes(result, console)
+    print_limits(result, console)
     if not result.feasible:
         console.print(f"[bold red]infeasible[/bold red]: {result.reason}")
         if result.certificate:
             console.print(f"certificate: {result.certificate}")
+        print_fixes(result, console)
         if not result.best_effort:
             return
         reduced = ", ".join(f"{name} by {100 * value:.1f}%" for name, value in result.reduction.items())
@@ -73,6 +76,7 @@ def print_summary(result, written: str | None, console: Console) -> None:
     for check in result.payload_checks:
         verdict = "meets the goal" if check["meets"] else "[bold red]misses the goal[/bold red]"
         console.print(f"with a payload of {check['mass']:g} kg the design {verdict} (verified)")
+    print_payload(result, console)
     if result.feasible:
         console.print(
             f"[bold green]verified[/bold green]: the goal holds within {RELATIVE_TOLERANCE:g} of the GIM scale "

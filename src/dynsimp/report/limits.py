@@ -1,0 +1,75 @@
+"""The terminal lines of a simplification's limits, fixed tool, kinematic change and fixes.
+
+Example:
+    >>> import io, dynsimp
+    >>> from rich.console import Console
+    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", keep=0.0, configurations=500)
+    >>> out = Console(file=io.StringIO(), width=120)
+    >>> print_limits(result, out)
+    >>> "keep 0" in out.file.getvalue()
+    True
+"""
+
+from __future__ import annotations
+
+from rich.console import Console
+
+
+def print_limits(result, console: Console) -> None:
+    """Which limits the design respects (and which bind, when infeasible), the kinematic change."""
+    limits = result.limits
+    if limits is not None:
+        density = "no density cap" if limits.density is None else f"density <= {limits.density:g} kg/m^3"
+        added = "no added-mass bound" if limits.max_added_mass is None else (
+            f"added mass <= {limits.max_added_mass:.4g} kg")
+        whole = ""
+        if limits.whole:
+            whole = f" (link{'s' if len(limits.whole) > 1 else ''} {', '.join(str(k + 1) for k in limits.whole)} " \
+                    "redesigned whole: the kinematic change alters them)"
+        console.print(f"limits: keep {limits.keep:g} of each changed link{whole}, {density}, {added}")
+        if limits.binding:
+            together = " (together)" if limits.jointly else ""
+            console.print(f"binding limits{together}: {', '.join(limits.binding)} (solved again without each)")
+    if result.kinematics:
+        info = result.kinematics
+        reach = info["reach"]
+        volume = info["workspace_volume"]
+        said = f"kinematics changed: {info['said']}; reach {reach[0]:.3g} -> {reach[1]:.3g} m"
+        if volume[0] and volume[1]:
+            said += f", workspace volume {volume[0]:.3g} -> {volume[1]:.3g} m^3"
+        console.print(said)
+
+
+def print_payload(result, console: Console) -> None:
+    """A fixed tool's sensitivity (the goal's figures at 0.5 and 1.5 times its mass)."""
+    payload = result.payload
+    if payload is None or not payload.fixed or not result.payload_checks:
+        return
+    for check in result.payload_checks:
+        if check["mass"] == payload.mass:
+            continue
+        console.print(
+            f"tool off by {100 * (check['mass'] / payload.mass - 1):+.0f}% ({check['mass']:g} kg): max GIM spread "
+            f"{check['max_gim_spread']:.3g}, max |off-diagonal| {check['max_offdiagonal']:.3g}, "
+            f"max |gravity torque| {check['max_gravity']:.3g}"
+        )
+
+
+def print_fixes(result, console: Console) -> None:
+    """The fixes tried for an infeasible goal: those proved by solving again, then the others."""
+    proved = [fix for fix in result.fixes if fix["feasible"]]
+    if not result.fixes:
+        return
+    if proved:
+        console.print("fixes proved by solving again:")
+    for fix in proved:
+        price = ""
+        if fix.get("total_mass") is not None:
+            price = f" (total mass {fix['total_mass']:.4g} kg, added {fix.get('added_mass') or 0:.4g} kg"
+            if fix.get("reach"):
+                price += f", reach {fix['reach'][0]:.3g} -> {fix['reach'][1]:.3g} m"
+            price += ")"
+        console.print(f"  {fix['change']}{price}: {fix['option']}")
+    for fix in result.fixes:
+        if not fix["feasible"]:
+            console.print(f"  tried, not enough: {fix['change']}")
