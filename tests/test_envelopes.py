@@ -29,13 +29,15 @@ from dynsimp.io.geometry import collision_envelopes, minimum_volume_ellipsoid, r
 from dynsimp.io.modelfile import parse_model, to_model_text
 from dynsimp.io.urdf import parse_urdf
 from dynsimp.model import ModelError, Origin, rpy_matrix
-from dynsimp.synthesis import simplify
+from no_envelopes import without_limits as simplify
 from dynsimp.synthesis.envelopes import link_envelopes
 from dynsimp.synthesis.requirements import reach
 from robot_data import erd_path
 
 pytestmark = pytest.mark.filterwarnings("ignore:Solution may be inaccurate")
 CONF = 2000
+#: the limits lifted on the command line (tests/test_limits.py is about them)
+LIFTED_FLAGS = ("--keep", "0", "--density", "none", "--max-added-mass", "none")
 
 
 def ellipsoid_distance(mass: float, mean: np.ndarray, covariance: np.ndarray, env: Envelope) -> float:
@@ -466,13 +468,13 @@ def test_bad_envelope_options(args, words):
 
 
 def test_cli_json_envelopes_and_no_envelope(tmp_path):
-    on = runner.invoke(app, ["simplify", "saha3", "--goal", "invariant", "--json"])
+    on = runner.invoke(app, ["simplify", "saha3", "--goal", "invariant", *LIFTED_FLAGS, "--json"])
     assert on.exit_code == 0, on.output
     data = json.loads(on.stdout)
     assert data["feasible"] is False and data["envelope_growth"]["links"][0]["link"] == 2
     assert [row["link"] for row in data["envelopes"]] == [1, 2, 3]
     out = tmp_path / "boxed.yaml"
-    args = ["simplify", "saha3", "--goal", "invariant", "--json", "--envelope", LINK2_BOX, "--out", str(out)]
+    args = ["simplify", "saha3", "--goal", "invariant", *LIFTED_FLAGS, "--json", "--envelope", LINK2_BOX, "--out", str(out)]
     grown = runner.invoke(app, args)
     data = json.loads(grown.stdout)
     assert data["feasible"] is True and data["envelopes"][1]["source"] == "command line"
@@ -480,6 +482,6 @@ def test_cli_json_envelopes_and_no_envelope(tmp_path):
     written = dynsimp.load(out)
     assert written.links[1].envelope == parse_envelope_option(LINK2_BOX)[1]
     assert written.links[0].envelope is None and written.links[2].envelope is None
-    off = runner.invoke(app, ["simplify", "saha3", "--goal", "invariant", "--json", "--no-envelope"])
+    off = runner.invoke(app, ["simplify", "saha3", "--goal", "invariant", *LIFTED_FLAGS, "--json", "--no-envelope"])
     data = json.loads(off.stdout)
     assert data["feasible"] is True and data["envelopes"] is None and data["envelope_growth"] is None

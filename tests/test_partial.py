@@ -92,7 +92,7 @@ def test_payload_on_the_axis_keeps_the_goal(tmp_path):
     # planar2r: link 2's frame sits at its tip (distal DH), so (-0.4, 0, 0) is on the joint-2 axis
     arm = models.planar2r()
     where = (-0.4, 0.0, 0.0)
-    result = simplify(arm, "invariant", payload=f"2@{','.join(map(str, where))}", configurations=CONF)
+    result = simplify(arm, "invariant", payload=f"0..2@{','.join(map(str, where))}", configurations=CONF)
     assert result.feasible, result.reason
     checks = result.payload_checks
     assert [c["mass"] for c in checks] == [0.0, 1.0, 2.0] and all(c["meets"] for c in checks)
@@ -109,7 +109,7 @@ def test_payload_on_the_axis_keeps_the_goal(tmp_path):
 
 def test_payload_off_the_axis_is_infeasible_and_really_varies(tmp_path):
     arm = models.planar2r()
-    result = simplify(arm, "invariant", payload="1", configurations=CONF)  # at the tip
+    result = simplify(arm, "invariant", payload="0..1", configurations=CONF)  # at the tip
     assert not result.feasible and result.structural and "payload itself breaks" in result.reason
     assert "linear in the payload mass" in result.certificate
     # Pinocchio: the payload's own contribution to i_11 changes with q2 (any design of the links)

@@ -271,8 +271,9 @@ def test_cli_report_takes_simplify_options(tmp_path):
     robot = dynsimp.models.planar2r()
     a2 = robot.joints[1].dh.a
     out = tmp_path / "p.html"
-    args = ["report", "planar2r", "--goal", "invariant", "--joints", "1-2", "--payload", f"0.5@{-a2},0,0",
-            "--envelope", "2:sphere:0.5:-0.2,0,0", "--objective", "nearest", "--out", str(out)]
+    args = ["report", "planar2r", "--goal", "invariant", "--joints", "1-2", "--payload", f"0..0.5@{-a2},0,0",
+            "--envelope", "2:sphere:0.5:-0.2,0,0", "--objective", "nearest", "--out", str(out),
+            "--keep", "0", "--density", "none"]
     result = CliRunner().invoke(app, args)
     assert result.exit_code == 0, result.output
     page = out.read_text()

@@ -489,7 +489,9 @@ def _verdict_html(result) -> str:
     goal = f"Goal <b>{_e(result.goal.label)}</b>, freedom <b>{_e(result.freedom)}</b>"
     if result.payload is not None:
         where = ", ".join(f"{v:g}" for v in result.payload.position)
-        goal += f", payload <b>0 to {result.payload.mass:g} kg</b> at ({where}) m in the last link's frame"
+        amount = (f"tool <b>{result.payload.mass:g} kg</b>" if result.payload.fixed
+                  else f"payload <b>{result.payload.low:g} to {result.payload.mass:g} kg</b>")
+        goal += f", {amount} at ({where}) m in the last link's frame"
     if result.feasible:
         return f'<p>{goal}: <span class="ok">feasible, verified</span></p>'
     out = [f'<p>{goal}: <span class="bad">infeasible</span>: {_e(result.reason)}</p>']

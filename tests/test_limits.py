@@ -1,0 +1,228 @@
+"""The limits a design respects (structure kept, density, added mass), the fixed tool, and the
+fixes that are proved by solving again (docs/synthesis.md, "Limits" and "Fixes").
+
+Expected values come from closed forms written here (a uniform ball's and box's second
+moments) and from Pinocchio on the written files.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cvxpy as cp
+import numpy as np
+import pinocchio as pin
+import pytest
+from typer.testing import CliRunner
+
+import dynsimp
+from dynsimp import models
+from dynsimp.cli import app
+from dynsimp.core.regressor import barycentric_parameters, pseudo_inertia
+from dynsimp.synthesis.envelopes import needed_scale
+from dynsimp.synthesis.limits import density_coefficient, density_margin
+from dynsimp.synthesis.payload import Payload
+from dynsimp.synthesis.program import _dense_enough, _solve
+from pin_reference import pin_config
+
+CONF = 1000
+STEEL = 7850.0
+runner = CliRunner()
+
+
+def body(mass: float, com, central: np.ndarray) -> np.ndarray:
+    """Barycentric parameters (about the frame origin) of a body from its central inertia."""
+    c = np.asarray(com, dtype=float)
+    about = central + mass * (c @ c * np.eye(3) - np.outer(c, c))
+    return np.array([mass, *(mass * c), about[0, 0], about[1, 1], about[2, 2], about[0, 1], about[0, 2], about[1, 2]])
+
+
+def ball(mass: float, density: float, com=(0.0, 0.0, 0.0)) -> np.ndarray:
+    r = (3 * mass / (4 * math.pi * density)) ** (1 / 3)
+    return body(mass, com, 0.4 * mass * r**2 * np.eye(3))  # uniform ball: I = (2/5) m r^2
+
+
+def box(sizes, density: float, com=(0.0, 0.0, 0.0)) -> np.ndarray:
+    a, b, c = sizes
+    mass = density * a * b * c
+    return body(mass, com, mass / 12 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b]))
+
+
+def test_density_bound_on_bodies_of_known_density():
+    # a uniform ball meets the bound with equality, wherever it sits
+    for m in (0.1, 2.0, 50.0):
+        assert abs(density_margin(ball(m, STEEL, (0.3, -0.1, 0.2)), STEEL)) < 1e-12 * max(1.0, m)
+    # a uniform steel box (cube, plate, rod) passes; a ball twice as dense, and a point mass, fail
+    for sizes in ((0.1, 0.1, 0.1), (0.3, 0.2, 0.02), (0.5, 0.03, 0.03)):
+        assert density_margin(box(sizes, STEEL, (0.1, 0.0, 0.0)), STEEL) > 0
+    assert density_margin(ball(2.0, 2 * STEEL), STEEL) < 0
+    assert density_margin(body(1.0, (0.2, 0.0, 0.0), np.zeros((3, 3))), STEEL) < 0
+    # aluminium passes a steel cap; steel fails an aluminium one
+    assert density_margin(box((0.1, 0.1, 0.1), 2700.0), STEEL) > 0
+    assert density_margin(box((0.1, 0.1, 0.1), STEEL), 2700.0) < 0
+    # the coefficient: (3/5) m r^2 with r the radius of a ball of that mass and density
+    m = 3.0
+    r = (3 * m / (4 * math.pi * STEEL)) ** (1 / 3)
+    assert math.isclose(density_coefficient(STEEL) * m ** (5 / 3), 0.6 * m * r * r, rel_tol=1e-12)
+
+
+@pytest.mark.parametrize("factor, feasible", [(1.01, True), (0.99, False)])
+def test_density_cone_accepts_exactly_the_bodies_the_bound_accepts(factor, feasible):
+    # the convex constraint of the program, on a body pinned to a ball's parameters with its
+    # second moments scaled: just above the ball's is admitted, just below is not
+    target = ball(2.0, STEEL, (0.1, 0.05, 0.0))
+    centre = target[1:4] / target[0]
+    pinned = body(2.0, centre, factor * 0.4 * 2.0 * ((3 * 2.0 / (4 * math.pi * STEEL)) ** (1 / 3)) ** 2 * np.eye(3))
+    x = cp.Variable(10)
+    problem = cp.Problem(cp.Minimize(0), [x == pinned, *_dense_enough(x, STEEL, 0.5)])
+    status = _solve(problem)  # the program's own solver chain (Clarabel, then SCS)
+    assert status.startswith("optimal") is feasible, status
+
+
+def structure_kept(result, keep: float) -> None:
+    """design - keep * original is a physical body inside the envelope, no denser than steel;
+    the added mass is within the bound (checked on the numbers, not the program's word)."""
+    phi0 = barycentric_parameters(result.original)
+    phi = barycentric_parameters(result.modified)
+    for k in range(result.original.dof):
+        if np.allclose(phi[k], phi0[k], rtol=0, atol=1e-12):
+            continue
+        moved = phi[k] - (keep * phi0[k] if not result.counterweights else phi0[k])
+        if moved[0] <= 1e-9:
+            continue
+        scale = max(phi0[k, 0], 1.0) * 1e-7
+        assert np.linalg.eigvalsh(pseudo_inertia(moved)).min() > -scale, k
+        if result.envelopes:
+            assert needed_scale(moved, result.envelopes[k]) <= 1 + 1e-5, k
+        assert density_margin(moved, STEEL) > -scale, k
+    assert result.added_mass <= sum(lk.inertial.mass for lk in result.original.links) * (1 + 1e-6)
+
+
+def pin_gim_spread(path, q_samples: int = 200) -> tuple[float, float]:
+    """Pinocchio, on the written file: the largest spread of a GIM element, and the GIM scale."""
+    model = pin.buildModelFromUrdf(str(path))
+    data = model.createData()
+    rng = np.random.default_rng(5)
+    Ms = []
+    for _ in range(q_samples):
+        q = rng.uniform(-math.pi, math.pi, model.nv)
+        Ms.append(pin.crba(model, data, pin_config(model, q)).copy())
+    Ms = np.array(Ms)
+    Ms = np.triu(Ms) + np.transpose(np.triu(Ms, 1), (0, 2, 1))
+    return float(np.ptp(Ms, axis=0).max()), float(np.abs(np.diagonal(Ms, axis1=1, axis2=2)).max())
+
+
+def test_counterweight_design_respects_every_limit_and_pinocchio_agrees(tmp_path):
+    arm = models.planar2r()
+    result = dynsimp.simplify(arm, "invariant", freedom="counterweights", configurations=CONF)
+    assert result.feasible, result.reason
+    assert result.limits.keep == 0.5 and result.limits.density == STEEL
+    assert result.limits.max_added_mass == pytest.approx(sum(lk.inertial.mass for lk in arm.links))
+    structure_kept(result, 0.5)
+    out = tmp_path / "cw.urdf"
+    result.save(out)
+    spread, scale = pin_gim_spread(out)
+    assert spread < 1e-6 * scale
+    data = result.to_dict()
+    assert data["limits"]["keep"] == 0.5 and data["limits"]["binding"] == []
+
+
+def test_seed_counterweights_no_longer_add_a_ton():
+    # 1,719 kg without the limits; with them: infeasible, and the binding limits are named
+    result = dynsimp.simplify(models.saha3(), "invariant", freedom="counterweights", configurations=CONF, fixes=False)
+    assert not result.feasible
+    assert set(result.limits.binding) <= {"density", "max_added_mass"} and result.limits.binding
+    assert "bind" in result.reason
+    lifted = dynsimp.simplify(models.saha3(), "invariant", freedom="counterweights", configurations=CONF,
+                              density=None, max_added_mass=None, fixes=False)
+    assert lifted.feasible and lifted.added_mass > 100
+
+
+def test_keep_one_freezes_and_keep_zero_is_free_redistribution():
+    arm = models.planar2r()
+    free = dynsimp.simplify(arm, "invariant", keep=0.0, density=None, configurations=CONF, fixes=False)
+    assert free.feasible
+    frozen = dynsimp.simplify(arm, "invariant", keep=1.0, configurations=CONF, fixes=False)
+    assert not frozen.feasible and frozen.modified is None
+    half = dynsimp.simplify(arm, "invariant", configurations=CONF, fixes=False)
+    assert not half.feasible and "keep" in half.limits.binding
+
+
+def test_bad_limits_are_one_line_errors():
+    for args, words in (
+        (["--keep", "1.5"], "--keep"),
+        (["--density", "heavy"], "--density"),
+        (["--density", "-3"], "--density"),
+        (["--max-added-mass", "lots"], "--max-added-mass"),
+        (["--kinematics", "a9=0"], "--kinematics"),
+        (["--kinematics", "a2"], "--kinematics"),
+    ):
+        done = runner.invoke(app, ["simplify", "planar2r", "--goal", "invariant", *args])
+        assert done.exit_code == 2, (args, done.output)
+        assert done.stderr.startswith("dynsimp: error:") and words in done.stderr and "Traceback" not in done.output
+
+
+def test_fixed_tool_is_designed_and_verified_with_the_tool(tmp_path):
+    # planar2r invariant with a 1 kg tool at the tip: the range 0..1 is impossible (the tool's own
+    # contribution varies), the fixed tool is not: the design carries it, Pinocchio agrees
+    arm = models.planar2r()
+    where = (0.0, 0.0, 0.0)
+    ranged = dynsimp.simplify(arm, "invariant", payload="0..1@0,0,0", configurations=CONF, keep=0.0, density=None)
+    assert not ranged.feasible and ranged.structural
+    fixed = dynsimp.simplify(arm, "invariant", payload="1@0,0,0", configurations=CONF, keep=0.0, density=None,
+                             fixes=False, envelopes=False)  # balancing the tool needs room behind joint 2
+    assert fixed.feasible, fixed.reason
+    assert [c["mass"] for c in fixed.payload_checks] == [0.5, 1.0, 1.5]
+    assert [c["meets"] for c in fixed.payload_checks] == [False, True, False]
+    # Pinocchio on the written design with a 1 kg point mass at the tip frame: GIM constant
+    out = tmp_path / "tool.urdf"
+    from dynsimp.synthesis.payload import with_payload
+
+    with_tool = fixed.modified.with_inertials(
+        [lk.inertial for lk in with_payload(fixed.modified, 1.0, where).links]
+    )
+    from dynsimp.io.urdf import to_urdf
+
+    out.write_text(to_urdf(with_tool))
+    spread, scale = pin_gim_spread(out)
+    assert spread < 1e-6 * scale
+    # and without the tool it is not constant (the design depends on the tool)
+    bare = tmp_path / "bare.urdf"
+    bare.write_text(to_urdf(fixed.modified))
+    spread_bare, _ = pin_gim_spread(bare)
+    assert spread_bare > 1e-3 * scale
+    assert Payload.parse("1@0,0,0").fixed and not Payload.parse("0..1@0,0,0").fixed
+
+
+def test_seed_invariant_lists_a2_zero_among_proved_fixes():
+    result = dynsimp.simplify(models.saha3(), "invariant", configurations=CONF)
+    assert not result.feasible
+    proved = [fix for fix in result.fixes if fix["feasible"]]
+    assert any(fix["change"].startswith("a2 = 0") for fix in proved), result.fixes
+    fix = next(fix for fix in proved if fix["change"].startswith("a2 = 0"))
+    assert fix["option"].startswith("--kinematics a2=0")
+    assert fix["reach"][1] < fix["reach"][0]  # the arm is shorter: the price in workspace
+
+
+def test_kinematics_a2_zero_writes_a_design_pinocchio_finds_constant(tmp_path):
+    # with a2 = 0, link 2 is redesigned whole; link 3 keeps half its body and needs room behind
+    # joint 3 (the fix the seed's verdict lists); written as URDF, checked by Pinocchio's parser
+    seed = dynsimp.simplify(models.saha3(), "invariant", configurations=CONF)
+    fix = next(f for f in seed.fixes if f["feasible"] and f["change"].startswith("a2 = 0"))
+    out = tmp_path / "a2.urdf"
+    args = ["simplify", "saha3", "--goal", "invariant", *fix["option"].split(), "--out", str(out), "--json"]
+    done = runner.invoke(app, args)
+    assert done.exit_code == 0, done.output
+    import json
+
+    data = json.loads(done.stdout)
+    assert data["feasible"] and data["kinematics"]["redesigned_whole"] == [2]
+    assert data["limits"]["redesigned_whole"] == [2]
+    spread, scale = pin_gim_spread(out)
+    assert spread < 1e-6 * scale
+    model = pin.buildModelFromUrdf(str(out))
+    # the written kinematics: joint 3 now sits on joint 2's axis (a2 = 0)
+    data_pin = model.createData()
+    pin.forwardKinematics(model, data_pin, pin_config(model, np.array([0.0, 0.7, -0.4])))
+    ids = [model.getJointId(name) for name in model.names[1:]]
+    assert np.allclose(data_pin.oMi[ids[1]].translation, data_pin.oMi[ids[2]].translation, atol=1e-9)
