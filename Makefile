@@ -19,18 +19,19 @@ $(VENV)/.installed-test: pyproject.toml $(VENV)/.installed
 	$(PY) -m pip install -q -e '.[test]'
 	@touch $@
 
-SAHA3_BOX := 2:box:0.96,0.72,0.12:-0.4,0,0
+# the fix `dynsimp simplify saha3 --goal invariant` proves: a2 = 0, and room behind joint 3
+SAHA3_FIX := --kinematics a2=0 --envelope 3:box:0.895,0.525,0.525:-0.4125,0,0:0,0,0
 
 # The whole method on the seed's 3-link arm: the model, its analytic GIM, the invariant design
 # (verified over 10,000 configurations) written to out/.
 demo: $(VENV)/.installed
 	$(DYNSIMP) info saha3
 	$(DYNSIMP) analyze saha3
-	@echo "== invariant within the default envelopes (ellipsoids around each link): how far off"
+	@echo "== invariant within the default envelopes, each changed link keeping half its body: infeasible, and the fixes proved"
 	$(DYNSIMP) simplify saha3 --goal invariant
-	@echo "== invariant with link 2 given a box envelope: a verified design, its price, written to out/"
-	$(DYNSIMP) simplify saha3 --goal invariant --envelope $(SAHA3_BOX) --out out/saha3-invariant.urdf --force
-	$(DYNSIMP) report saha3 --goal invariant --envelope $(SAHA3_BOX) --out out/saha3-report.html --force
+	@echo "== the fix applied (a2 = 0, room behind joint 3): a verified design that keeps link 3's structure, written to out/"
+	$(DYNSIMP) simplify saha3 --goal invariant $(SAHA3_FIX) --out out/saha3-invariant.urdf --force
+	$(DYNSIMP) report saha3 --goal invariant $(SAHA3_FIX) --out out/saha3-report.html --force
 
 lint: $(VENV)/.installed-test
 	$(PY) -m ruff check src tests benchmarks docs/scripts

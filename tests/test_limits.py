@@ -226,3 +226,44 @@ def test_kinematics_a2_zero_writes_a_design_pinocchio_finds_constant(tmp_path):
     pin.forwardKinematics(model, data_pin, pin_config(model, np.array([0.0, 0.7, -0.4])))
     ids = [model.getJointId(name) for name in model.names[1:]]
     assert np.allclose(data_pin.oMi[ids[1]].translation, data_pin.oMi[ids[2]].translation, atol=1e-9)
+
+
+def test_subnormal_mass_names_file_and_link(tmp_path):
+    from pathlib import Path
+
+    source = (Path(__file__).resolve().parents[1] / "examples" / "saha3.yaml").read_text()
+    assert source.count("mass: 2.0") == 1  # link 2's
+    path = tmp_path / "tiny.yaml"
+    path.write_text(source.replace("mass: 2.0", "mass: 1.0e-320"))
+    done = runner.invoke(app, ["simplify", str(path), "--goal", "invariant"])
+    assert done.exit_code == 2, done.output
+    assert str(path) in done.stderr and "link2" in done.stderr and "Traceback" not in done.output
+
+
+URDF_HUGE_LIMITS = """<robot name="r2">
+  <link name="base"/>
+  <link name="l1"><inertial><mass value="1"/><origin xyz="0.2 0 0"/>
+    <inertia ixx="0.001" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="l2"><inertial><mass value="1"/><origin xyz="0.15 0 0"/>
+    <inertia ixx="0.001" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>
+    <limit lower="-1e308" upper="1e308" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0.4 0 0"/>
+    <axis xyz="0 0 1"/><limit lower="-1e308" upper="1e308" effort="1" velocity="1"/></joint>
+</robot>
+"""
+
+
+def test_huge_revolute_limits_are_a_full_turn(tmp_path):
+    path = tmp_path / "huge.urdf"
+    path.write_text(URDF_HUGE_LIMITS)
+    done = runner.invoke(app, ["simplify", str(path), "--goal", "invariant", "--json"])
+    assert done.exit_code == 0, done.output
+    assert "Traceback" not in done.output
+
+
+def test_envelope_overrides_of_the_wrong_type_are_a_type_error():
+    with pytest.raises(TypeError, match="envelope_overrides must map"):
+        dynsimp.simplify(models.saha3(), "invariant", envelope_overrides="2:sphere:0.3", configurations=CONF)
+    with pytest.raises(TypeError, match="must be an Envelope"):
+        dynsimp.simplify(models.saha3(), "invariant", envelope_overrides={2: "sphere"}, configurations=CONF)

@@ -344,6 +344,7 @@ def simplify(
     """Find and verify the nearest realizable design with an invariant, decoupled or balanced GIM."""
     from pathlib import Path
 
+    from .model import ModelError
     from .report.simplify import print_summary
     from .synthesis import simplify as run
     from .synthesis.price import plot_reference_torques, price_figure_path
@@ -382,7 +383,12 @@ def simplify(
         freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
         joints, elements, payload, keep, density, kinematics,
     )
-    result = run(robot, goal, **options)
+    try:
+        result = run(robot, goal, **options)
+    except ModelError as exc:  # a problem of the model's data found late: name the file too
+        if exc.file is not None or not Path(model).is_file():
+            raise
+        raise ModelError(exc.message, file=model, link=exc.link, joint=exc.joint, field=exc.field) from None
     written = None
     if out is not None and result.modified is not None and (result.feasible or best_effort):
         Path(out).parent.mkdir(parents=True, exist_ok=True)
@@ -421,6 +427,7 @@ def report(
     payload: PayloadOpt = None,
     keep: KeepOpt = 0.5,
     density: DensityOpt = "7850",
+    kinematics: KinematicsOpt = None,
     out: Annotated[
         str | None, typer.Option("--out", help="The HTML file to write. Default: MODEL[-GOAL]-report.html.")
     ] = None,
@@ -434,7 +441,7 @@ def report(
 
     options = simplify_options(
         freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
-        joints, elements, payload, keep, density,
+        joints, elements, payload, keep, density, kinematics,
     )
     code = report_command(model, tip, goal, out=out, force=force, simplify_options=options)
     if code:

@@ -20,13 +20,25 @@ from .model import Robot
 
 def joint_ranges(robot: Robot) -> np.ndarray:
     """``(n, 2)`` lower and upper value of each joint: its limits, or a full turn (revolute,
-    ``+-pi``) and ``+-1 m`` (prismatic) when it has none (or when they are empty)."""
+    ``+-pi``) and ``+-1 m`` (prismatic) when it has none (or when they are empty). A revolute
+    joint whose limits span more than any float (``+-1e308``) gets a full turn too: it repeats
+    after one, and the span would overflow every sampler; such a prismatic joint is an error."""
+    from .model import ModelError
+
     ranges = []
     for joint in robot.joints:
         default = np.pi if joint.is_revolute else 1.0
         low = joint.limits.lower if joint.limits.lower is not None else -default
         high = joint.limits.upper if joint.limits.upper is not None else default
         if high <= low:
+            low, high = -default, default
+        if not np.isfinite(high - low):
+            if not joint.is_revolute:
+                raise ModelError(
+                    f"limits {low:g}..{high:g} are too wide to sample (their span is no finite number of metres)",
+                    joint=joint.name,
+                    field="limit",
+                )
             low, high = -default, default
         ranges.append((low, high))
     return np.array(ranges, dtype=float).reshape(robot.dof, 2)

@@ -63,8 +63,14 @@ def link_envelopes(
 
     if not math.isfinite(margin) or margin < 0:
         raise ModelError(f"must be a non-negative number of metres, got {margin!r}", field="--envelope-margin")
+    if overrides is not None and not isinstance(overrides, Mapping):
+        raise TypeError(
+            f"envelope_overrides must map a link number or name to an Envelope or None, got {type(overrides).__name__}"
+        )
     chosen: dict[int, Envelope | None] = {}
     for name, envelope in (overrides or {}).items():
+        if envelope is not None and not isinstance(envelope, Envelope):
+            raise TypeError(f"envelope_overrides[{name!r}] must be an Envelope or None, got {type(envelope).__name__}")
         chosen[resolve_link(robot, str(name))] = envelope  # a number is 1-based, as users write it
     collision = collision_envelopes(robot) if len(chosen) < robot.dof else (None,) * robot.dof
     length = reach(robot) if length is None else length
@@ -79,7 +85,17 @@ def link_envelopes(
         envelope = collision[k] or link.envelope
         if envelope is not None and not envelope.source:
             envelope = replace(envelope, source="model file")
-        envelope = envelope or default_envelope(robot, k, length, None if ends is None else ends[k])
+        if envelope is None:
+            try:
+                envelope = default_envelope(robot, k, length, None if ends is None else ends[k])
+            except ModelError as exc:  # a body no finite ellipsoid holds: say which and why
+                raise ModelError(
+                    f"mass {link.inertial.mass!r} kg is too small for the link's inertia (its radius of gyration is "
+                    f"not a finite length), so no envelope can hold it ({exc.message})",
+                    file=robot.source.file if robot.source is not None else None,
+                    link=link.name,
+                    field="mass",
+                ) from None
         out.append(envelope.grown(margin) if margin else envelope)
     return tuple(out)
 
