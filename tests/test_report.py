@@ -25,7 +25,7 @@ from dynsimp.cli import app
 from dynsimp.report.figures import arm_frames, inertia_ellipsoid
 from dynsimp.report.formulas import analysis_names, compact, mathml, printed_length
 from dynsimp.report.html import formula_mathml, report
-from no_envelopes import simplify
+from no_envelopes import LIFTED, simplify
 
 sys.path.insert(0, str(Path(__file__).parent))
 from pin_reference import PinReference, pin_model
@@ -189,14 +189,14 @@ def test_notebook_display_uses_the_report_pieces():
 
 
 def test_report_with_a_goal_shows_the_design(tmp_path):
-    page = report("planar2r", goal="invariant", out=tmp_path / "p.html", samples=200, configurations=500).html
+    page = report("planar2r", goal="invariant", out=tmp_path / "p.html", samples=200, configurations=500, **LIFTED).html
     assert "Changes to the inertial data" in page and "design spread" in page
     assert page.count("data-sweep=") == 4  # i_11, i_21, g_1, g_2 vary: one figure each, before and after
     assert "verified" in page
 
 
 def test_price_is_shown_with_the_results_figures(tmp_path):
-    written = report("planar2r", goal="invariant", out=tmp_path / "p.html", samples=200, configurations=500)
+    written = report("planar2r", goal="invariant", out=tmp_path / "p.html", samples=200, configurations=500, **LIFTED)
     price = written.result.price
     page = written.html
     assert 'id="price"' in page and "reflected inertia" in page
@@ -304,7 +304,7 @@ def test_cli_report_checks_its_options_before_working(tmp_path):
 def test_report_says_the_goal_needs_bigger_envelopes(tmp_path):
     """saha3 invariant inside the default envelopes is infeasible: the page says which envelope
     must grow and draws it; the grown envelope it names does admit the goal."""
-    written = report("saha3", goal="invariant", out=tmp_path / "p.html", samples=200, configurations=2000)
+    written = report("saha3", goal="invariant", out=tmp_path / "p.html", samples=200, configurations=2000, **LIFTED)
     page, growth = written.html, written.result.envelope_growth
     assert growth is not None and [row["link"] for row in growth["links"]] == [2]
     assert 'id="envelope-growth"' in page and "The goal needs mass outside the envelopes" in page
@@ -319,7 +319,8 @@ def test_report_says_the_goal_needs_bigger_envelopes(tmp_path):
     from dynsimp.envelope import envelope_from_spec
 
     needed = envelope_from_spec(growth["links"][0]["envelope"]).scaled(scale * 1.002)
-    again = dynsimp.simplify(written.robot, "invariant", configurations=2000, envelope_overrides={"2": needed})
+    again = dynsimp.simplify(written.robot, "invariant", configurations=2000, envelope_overrides={"2": needed},
+                             **LIFTED)
     assert again.feasible, again.reason
 
 

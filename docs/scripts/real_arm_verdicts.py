@@ -188,7 +188,7 @@ def write_design(name: str, relative: str, tip: str | None, case: tuple[str, str
     goal, freedom, first, last = case
     DESIGNS.mkdir(exist_ok=True)
     out = DESIGNS / f"{name.lower()}-{goal}-joints{first}-{last}.urdf"
-    args = ["--goal", goal, "--joints", f"{first}-{last}", "--payload", f"{PAYLOAD:g}"]
+    args = ["--goal", goal, "--joints", f"{first}-{last}", "--payload", f"0..{PAYLOAD:g}"]
     args += ["--tip", tip] if tip else []
     args += ["--freedom", freedom] if freedom != "redistribute" else []
     shown = f"dynsimp simplify $ERD/{relative} " + " ".join(args) + f" --out docs/designs/{out.name}"
@@ -198,7 +198,7 @@ def write_design(name: str, relative: str, tip: str | None, case: tuple[str, str
         stdout=subprocess.DEVNULL,
     )
     out.with_name(f"{out.stem}-torques.png").unlink()  # the price figure: not kept beside the design
-    result = simplify(robot, goal, freedom=freedom, joints=f"{first}-{last}", payload=f"{PAYLOAD}")
+    result = simplify(robot, goal, freedom=freedom, joints=f"{first}-{last}", payload=f"0..{PAYLOAD}")
     assert result.feasible, result.reason
     checked = check_design(name, result, robot, erd(relative), first, last, goal, written=out)
     return f"| {name} | `{shown}` | {', '.join(checked) or 'none changed'} |"
@@ -221,7 +221,7 @@ def main(names: list[str]) -> None:
                     if goal == "decoupled" and invariant_ruled_out:
                         continue
                     freedom = "counterweights" if goal == "balanced" else "redistribute"
-                    result = simplify(robot, goal, freedom=freedom, joints=f"{first}-{last}", payload=f"{PAYLOAD}",
+                    result = simplify(robot, goal, freedom=freedom, joints=f"{first}-{last}", payload=f"0..{PAYLOAD}",
                                       configurations=2000, envelope_overrides=envelopes)
                     if result.feasible:
                         checked = check_design(name, result, robot, erd(relative), first, last, goal)
