@@ -49,8 +49,8 @@ def cases() -> list[tuple[str, list[str], float]]:
         ("Z1 invariant", [*z1, "--goal", "invariant"], 5.0),
         ("Panda balanced --payload 0..1", [*panda, "--goal", "balanced", "--payload", "0..1"], 15.0),
         ("Panda invariant --joints 1-2", [*panda, "--goal", "invariant", "--joints", "1-2"], 15.0),
-        ("UR5 invariant --joints 5-6 --payload 0..1", [*ur5, "--goal", "invariant", "--joints", "5-6", "--payload", "0..1"],
-         15.0),
+        ("UR5 invariant --joints 5-6 --payload 0..1",
+         [*ur5, "--goal", "invariant", "--joints", "5-6", "--payload", "0..1"], 15.0),
         ("puma560 invariant --best-effort", ["puma560", "--goal", "invariant", "--best-effort"], 15.0),
     ]
 

@@ -29,9 +29,9 @@ from dynsimp.io.geometry import collision_envelopes, minimum_volume_ellipsoid, r
 from dynsimp.io.modelfile import parse_model, to_model_text
 from dynsimp.io.urdf import parse_urdf
 from dynsimp.model import ModelError, Origin, rpy_matrix
-from no_envelopes import without_limits as simplify
 from dynsimp.synthesis.envelopes import link_envelopes
 from dynsimp.synthesis.requirements import reach
+from no_envelopes import without_limits as simplify
 from robot_data import erd_path
 
 pytestmark = pytest.mark.filterwarnings("ignore:Solution may be inaccurate")
@@ -474,7 +474,8 @@ def test_cli_json_envelopes_and_no_envelope(tmp_path):
     assert data["feasible"] is False and data["envelope_growth"]["links"][0]["link"] == 2
     assert [row["link"] for row in data["envelopes"]] == [1, 2, 3]
     out = tmp_path / "boxed.yaml"
-    args = ["simplify", "saha3", "--goal", "invariant", *LIFTED_FLAGS, "--json", "--envelope", LINK2_BOX, "--out", str(out)]
+    args = ["simplify", "saha3", "--goal", "invariant", *LIFTED_FLAGS, "--json", "--envelope", LINK2_BOX,
+            "--out", str(out)]
     grown = runner.invoke(app, args)
     data = json.loads(grown.stdout)
     assert data["feasible"] is True and data["envelopes"][1]["source"] == "command line"

@@ -4,7 +4,7 @@ verification figures before and after.
 Example:
     >>> import io, dynsimp
     >>> from rich.console import Console
-    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", configurations=500)
+    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights", configurations=500)
     >>> out = Console(file=io.StringIO(), width=120)
     >>> print_summary(result, None, out)
     >>> "verified" in out.file.getvalue()

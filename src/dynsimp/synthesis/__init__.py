@@ -3,9 +3,11 @@ balanced arm, the nearest realizable design that does it, and its numerical veri
 
 Example:
     >>> import dynsimp
-    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant")
+    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights")
     >>> result.feasible, result.verification.configurations
     (True, 10000)
+    >>> result.limits.keep, result.limits.density     # half of each link kept, no denser than steel
+    (0.5, 7850.0)
     >>> dynsimp.simplify(dynsimp.models.planar2r(), "decoupled").reason  # doctest: +ELLIPSIS
     'joints 1 and 2 have parallel axes: ...'
 """
@@ -390,6 +392,7 @@ def simplify(
     reason, blamed = "", []
     infeasible = not design.feasible
     growth = None
+    lifted_fixes: list[dict] = []
     if structural:
         reason, blamed = "; ".join(dict.fromkeys(text for _, text in found)), [r.label for r, _ in found]
     if infeasible and not structural and limits.active(freedom):  # which limit binds: solve again without it
@@ -398,9 +401,15 @@ def simplify(
             return solve_design(robot, reqs, freedom, locked, partial=partial, envelopes=envs or None, **again).feasible
 
         limits = binding_limits(solvable, limits, freedom)
-    if structural:
-        pass
-    elif infeasible and envs:  # is it only the envelopes? the smallest growth that admits a design
+        flags = {"keep": "--keep 0", "density": "--density none", "max_added_mass": "--max-added-mass none"}
+        groups = [limits.binding] if limits.jointly else [(name,) for name in limits.binding]
+        lifted_fixes = [
+            {"kind": "limit", "change": f"lift the limit{'s' if len(names) > 1 else ''} {' and '.join(names)}",
+             "option": " ".join(flags[name] for name in names), "feasible": True,
+             "proof": "the convex program, solved again without it"}
+            for names in groups
+        ]
+    if infeasible and envs and not structural:  # is it only the envelopes? the smallest growth that admits a design
         grown = solve_design(robot, reqs, freedom, locked, partial=partial, envelopes=envs, growth=True, **options)
         if grown.feasible and grown.growth is not None:
             growth = _growth_report(robot, envs, grown.growth, freedom)
@@ -469,6 +478,8 @@ def simplify(
         envelope_growth=growth,
         limits=limits,
     )
+    if limits.binding and fixes:  # each proved by the program solved again without the limit
+        result.fixes.extend(lifted_fixes)
     if not feasible and not structural and fixes and envs and design.status != "already met":
         from .fixes import room_fixes
 

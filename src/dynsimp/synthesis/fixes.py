@@ -10,11 +10,17 @@ solution nearest the current value); :func:`kinematic_fixes` applies each
 design passes the verification, each with its price (added mass, total mass) and what it costs
 in workspace (reach and convex-hull volume of the sampled tip positions, before and after).
 
+**Room where it is needed.** :func:`room_fixes` finds, per blocking link and direction, the
+smallest box of extra room (:func:`room_envelope`) that admits a design, and confirms the
+cheapest few with a full solve using it as an ``--envelope`` override.
+
 Example:
-    >>> import dynsimp
-    >>> result = dynsimp.simplify(dynsimp.models.saha3(), "invariant", configurations=500)
-    >>> [fix["change"] for fix in result.fixes if fix["feasible"]]
-    ['a2 = 0']
+    >>> from dynsimp import models
+    >>> from dynsimp.synthesis.conditions import goal_alternatives
+    >>> from dynsimp.synthesis.requirements import Goal
+    >>> arm = models.planar2r()
+    >>> kinematic_candidates(arm, goal_alternatives(arm, Goal.parse("invariant")))
+    [(('a1', 0.0),)]
 """
 
 from __future__ import annotations

@@ -106,8 +106,8 @@ def workspace(robot: Robot, samples: int = 4000, seed: int = 3) -> dict:
 
     Example:
         >>> from dynsimp import models
-        >>> round(workspace(models.planar2r())["reach"], 3)
-        1.0
+        >>> round(workspace(models.planar2r())["reach"], 2)   # the two links stretched: 0.5 + 0.4 m
+        0.9
     """
     from ..core.regressor import joint_frames
     from .requirements import sample_configurations

@@ -48,7 +48,7 @@ KEEP = 0.5
 #: Default material density (kg/m^3): steel.
 DENSITY = 7850.0
 
-__all__ = ["DENSITY", "KEEP", "Limits", "density_coefficient", "density_margin", "default_added_mass"]
+__all__ = ["DENSITY", "KEEP", "Limits", "default_added_mass", "density_coefficient", "density_margin"]
 
 
 def density_coefficient(density: float) -> float:
