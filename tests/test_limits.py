@@ -98,14 +98,18 @@ def structure_kept(result, keep: float) -> None:
     assert result.added_mass <= sum(lk.inertial.mass for lk in result.original.links) * (1 + 1e-6)
 
 
-def pin_gim_spread(path, q_samples: int = 200) -> tuple[float, float]:
-    """Pinocchio, on the written file: the largest spread of a GIM element, and the GIM scale."""
+def pin_gim_spread(path, q_samples: int = 200, robot=None) -> tuple[float, float]:
+    """Pinocchio, on the written file: the largest spread of a GIM element, and the GIM scale
+    (configurations over a full turn, or within ``robot``'s joint limits)."""
+    from dynsimp.synthesis.requirements import sample_configurations
+
     model = pin.buildModelFromUrdf(str(path))
     data = model.createData()
     rng = np.random.default_rng(5)
+    Q = (rng.uniform(-math.pi, math.pi, (q_samples, model.nv)) if robot is None
+         else sample_configurations(robot, q_samples, rng))
     Ms = []
-    for _ in range(q_samples):
-        q = rng.uniform(-math.pi, math.pi, model.nv)
+    for q in Q:
         Ms.append(pin.crba(model, data, pin_config(model, q)).copy())
     Ms = np.array(Ms)
     Ms = np.triu(Ms) + np.transpose(np.triu(Ms, 1), (0, 2, 1))
@@ -267,3 +271,28 @@ def test_envelope_overrides_of_the_wrong_type_are_a_type_error():
         dynsimp.simplify(models.saha3(), "invariant", envelope_overrides="2:sphere:0.3", configurations=CONF)
     with pytest.raises(TypeError, match="must be an Envelope"):
         dynsimp.simplify(models.saha3(), "invariant", envelope_overrides={2: "sphere"}, configurations=CONF)
+
+
+def test_best_effort_with_a_range_reports_the_reduction_with_the_payload(tmp_path):
+    # planar2r invariant for any payload 0..1 kg at the tip cannot hold; the best effort's figures
+    # are those of the worse end of the range, never better than Pinocchio finds with 1 kg on
+    from dynsimp.io.urdf import to_urdf
+    from dynsimp.synthesis.payload import with_payload
+
+    arm = models.planar2r()
+    result = dynsimp.simplify(arm, "invariant", payload="0..1@0,0,0", best_effort=True, configurations=CONF,
+                              envelopes=False, fixes=False)
+    assert not result.feasible and result.modified is not None
+    loaded = tmp_path / "loaded.urdf"
+    loaded.write_text(to_urdf(with_payload(result.modified, 1.0, (0.0, 0.0, 0.0))))
+    spread_loaded, _ = pin_gim_spread(loaded, robot=arm)
+    bare = tmp_path / "bare.urdf"
+    bare.write_text(to_urdf(result.modified))
+    spread_bare, _ = pin_gim_spread(bare, robot=arm)
+    worst = max(spread_loaded, spread_bare)
+    assert result.verification.max_gim_spread >= 0.95 * worst
+    original_loaded = tmp_path / "original.urdf"
+    original_loaded.write_text(to_urdf(with_payload(arm, 1.0, (0.0, 0.0, 0.0))))
+    spread_original, _ = pin_gim_spread(original_loaded, robot=arm)
+    # the reduction reported is no better than the one Pinocchio measures at the worse end
+    assert result.reduction["max_gim_spread"] <= 1 - worst / (1.05 * spread_original)
