@@ -480,12 +480,12 @@ def simplify(
     )
     if limits.binding and fixes:  # each proved by the program solved again without the limit
         result.fixes.extend(lifted_fixes)
-    if not feasible and not structural and fixes and envs and design.status != "already met":
-        from .fixes import room_fixes
+    if not feasible and not structural and fixes and growth and design.status != "already met":
+        from .fixes import ROOM_LINKS, room_fixes
 
-        blocking = [row["link"] - 1 for row in growth["links"]] if growth else [
-            k for k in range(robot.dof) if envs[k] is not None and k not in locked
-        ]
+        # room where the envelopes are what blocks (the growth program found a design with them
+        # grown): the links that need the most growth first
+        blocking = [row["link"] - 1 for row in growth["links"]][:ROOM_LINKS]
 
         def admits(trial) -> bool:
             again = {**options, "objective": "feasibility"}
