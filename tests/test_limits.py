@@ -296,3 +296,31 @@ def test_best_effort_with_a_range_reports_the_reduction_with_the_payload(tmp_pat
     spread_original, _ = pin_gim_spread(original_loaded, robot=arm)
     # the reduction reported is no better than the one Pinocchio measures at the worse end
     assert result.reduction["max_gim_spread"] <= 1 - worst / (1.05 * spread_original)
+
+
+def test_parts_behind_locked_joints_are_fixed_bodies_so_the_design_can_be_written(tmp_path):
+    # so101 ends at the gripper; its jaw hangs behind a locked joint and is written back as it
+    # is, so the program designs the gripper's own body with the jaw as a fixed, known body
+    import xml.etree.ElementTree as ET
+
+    from robot_data import erd_path
+
+    urdf = erd_path("so_arm_description/urdf/so101.urdf")
+    robot = dynsimp.load(urdf, tip="gripper_frame_link")
+    result = dynsimp.simplify(robot, "balanced", envelopes=False, keep=0.0, density=None, configurations=CONF,
+                              fixes=False)
+    assert result.feasible, result.reason
+    out = tmp_path / "so101-balanced.urdf"
+    result.save(out)  # refused before: "what is left for this link is not physical"
+    jaw = "moving_jaw_so101_v1_link"
+    before = ET.parse(urdf).getroot().find(f"link[@name='{jaw}']/inertial")
+    after = ET.parse(out).getroot().find(f"link[@name='{jaw}']/inertial")
+    assert ET.tostring(before) == ET.tostring(after)  # the jaw kept as it is
+    model = pin.buildModelFromUrdf(str(out))
+    model = pin.buildReducedModel(model, list(range(robot.dof + 1, model.njoints)), pin.neutral(model))
+    data = model.createData()
+    rng = np.random.default_rng(2)
+    weight = 9.81 * sum(lk.inertial.mass for lk in robot.links)
+    for _ in range(50):
+        q = pin_config(model, rng.uniform(-1.5, 1.5, model.nv))
+        assert np.abs(pin.computeGeneralizedGravity(model, data, q)).max() < 1e-8 * weight

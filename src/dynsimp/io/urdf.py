@@ -825,3 +825,33 @@ def _write_inertial(elem: ET.Element, inertial: Inertial) -> None:
 def _fmt(values) -> str:
     # repr of a float is the shortest text that reads back as the same float
     return " ".join(repr(float(v)) for v in values)
+
+
+def locked_parts(robot: Robot) -> list[Inertial | None] | None:
+    """Per chain link, the bodies welded to it behind locked moving joints (a gripper's jaw when
+    the chain ends at the gripper), combined, in the link's frame: what a design written back into
+    the file keeps as it is (:func:`to_urdf`). ``None`` when the robot has no URDF source or no
+    such parts; a link without any gets ``None``.
+
+    The synthesis designs only the rest of each link (the parts enter its program as fixed, known
+    bodies), so that every design found can be written.
+    """
+    src = robot.source
+    if src is None or src.format != "urdf":
+        return None
+    root = ET.fromstring(src.text)
+    links = {}
+    for elem in root.findall("link"):
+        name = elem.get("name")
+        links[name] = _ULink(name, _read_inertial(elem.find("inertial"), file=src.file, link=name, problems={}))
+    joints = [_read_joint(elem, elem.get("name"), links, file=src.file) for elem in root.findall("joint")]
+    tree = _Tree(links, joints, src.file)
+    path = tree.path_to(src.tip) if src.tip is not None else tree.single_chain()
+    bodies = _body_parts(tree, path)
+    found: list[Inertial | None] = []
+    for k in range(1, robot.dof + 1):
+        _, *welded = bodies[k]
+        parts = [links[name].inertial if pose is None else _transform(links[name].inertial, pose)
+                 for name, pose, locked in welded if locked and links[name].inertial is not None]  # fmt: skip
+        found.append(_combine(parts) if parts else None)
+    return found if any(p is not None for p in found) else None

@@ -25,6 +25,7 @@ from ..model import INERTIA_KEYS, Inertial, ModelError, Robot
 from .conditions import element_conditions, goal_alternatives, goal_conditions
 from .explain import explain
 from .limits import DENSITY, KEEP, Limits, binding_limits, default_added_mass, violations
+from .parts import locked_parameters, own_bodies
 from .payload import Payload, carried_bodies, unit_point_mass, verify_carrying, with_payload
 from .price import Price, design_price
 from .program import FREEDOMS, Design, _fixed_mask, solve_design
@@ -335,6 +336,12 @@ def simplify(
         max_added_mass = default_added_mass(robot) if freedom != "redistribute" else None
     limits = Limits(keep=keep, density=density, max_added_mass=max_added_mass, whole=tuple(redesign_whole))
     carried, carried_range = carried_bodies(robot, payload)
+    # parts behind locked joints stay as they are when written: the program designs the rest
+    parts = locked_parameters(robot)
+    program = robot if parts is None else own_bodies(robot, parts)
+    if parts is not None:
+        carried = parts if carried is None else carried + parts
+        carried_range = None if carried_range is None else carried_range + parts
     locked, partial = _locks(robot, lock)
     goal.entries(robot.dof)  # joint numbers in range
     if goal.joints:  # the links outside the block keep their data: the block's payload
@@ -387,7 +394,7 @@ def simplify(
     elif structural:
         design = Design("structurally infeasible", None, None, float("inf"))
     else:
-        design = solve_design(robot, reqs, freedom, locked, partial=partial, envelopes=envs or None, **options)
+        design = solve_design(program, reqs, freedom, locked, partial=partial, envelopes=envs or None, **options)
         certified = True
     reason, blamed = "", []
     infeasible = not design.feasible
@@ -398,7 +405,8 @@ def simplify(
     if infeasible and not structural and limits.active(freedom):  # which limit binds: solve again without it
         def solvable(relaxed: Limits) -> bool:
             again = {**options, **relaxed.program_options(robot.dof), "objective": "feasibility"}
-            return solve_design(robot, reqs, freedom, locked, partial=partial, envelopes=envs or None, **again).feasible
+            return solve_design(program, reqs, freedom, locked, partial=partial, envelopes=envs or None,
+                                **again).feasible
 
         limits = binding_limits(solvable, limits, freedom)
         flags = {"keep": "--keep 0", "density": "--density none", "max_added_mass": "--max-added-mass none"}
@@ -410,7 +418,7 @@ def simplify(
             for names in groups
         ]
     if infeasible and envs and not structural:  # is it only the envelopes? the smallest growth that admits a design
-        grown = solve_design(robot, reqs, freedom, locked, partial=partial, envelopes=envs, growth=True, **options)
+        grown = solve_design(program, reqs, freedom, locked, partial=partial, envelopes=envs, growth=True, **options)
         if grown.feasible and grown.growth is not None:
             growth = _growth_report(robot, envs, grown.growth, freedom)
             reason = growth["reason"]
@@ -427,9 +435,13 @@ def simplify(
                    " (without it a design exists)")
     if infeasible and best_effort:
         design = solve_design(
-            robot, reqs, freedom, locked, best_effort=True, partial=partial, envelopes=envs or None,
+            program, reqs, freedom, locked, best_effort=True, partial=partial, envelopes=envs or None,
             **options, carried_range=carried_range,
         )
+    if parts is not None and design.phi is not None and design.status != "already met":
+        from dataclasses import replace as replaced
+
+        design = replaced(design, phi=design.phi + parts)  # the link as written: its design and its parts
     modified = None
     if design.status == "already met":
         modified = robot
@@ -447,6 +459,8 @@ def simplify(
     broken = []
     if modified is not None and design.status != "already met":
         phi0, phi = barycentric_parameters(robot), barycentric_parameters(modified)
+        if parts is not None:  # the limits are of what was designed: the links less their parts
+            phi0, phi = phi0 - parts, phi - parts
         designed = np.abs(phi - phi0).max(axis=1) > 1e-12 * np.abs(phi0).max(axis=1).clip(1e-300)
         broken = violations(phi0, phi, design.added, designed, envs or None, limits, reach(robot))
     if not infeasible and feasible and broken:
@@ -489,7 +503,7 @@ def simplify(
 
         def admits(trial) -> bool:
             again = {**options, "objective": "feasibility"}
-            return solve_design(robot, reqs, freedom, locked, partial=partial, envelopes=trial, **again).feasible
+            return solve_design(program, reqs, freedom, locked, partial=partial, envelopes=trial, **again).feasible
 
         def confirm(k: int, envelope) -> SimplifyResult:
             overrides = {**dict(envelope_overrides or {}), k + 1: envelope}
