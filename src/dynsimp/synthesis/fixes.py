@@ -118,7 +118,7 @@ def _segment_frame(robot: Robot, k: int, envelope) -> tuple[np.ndarray, np.ndarr
     """Link ``k``'s segment: the point of joint ``k``, a rotation whose x axis runs from it
     towards joint ``k+1`` (or the envelope's centre for the last link), and the envelope's
     extent ``(3, 2)`` along those axes (its bounding ellipsoid: ``c.d -+ |diag(s) R^T d|``)."""
-    from ..envelope import _frame_along, joint_points
+    from .envelopes import _frame_along, joint_points
 
     a, b = joint_points(robot, k)
     towards = (b if b is not None else envelope.centre) - a
@@ -138,8 +138,7 @@ def room_envelope(robot: Robot, k: int, envelope, direction: str, length: float)
     """The box that holds link ``k``'s envelope and ``length`` metres more room ``behind``
     joint ``k`` (away from the far joint), ``past`` the far joint, or ``aside`` (across the
     segment, on the side of the segment frame's y axis)."""
-    from ..envelope import Envelope
-    from ..model import matrix_rpy
+    from ..model import Envelope, matrix_rpy
 
     a, frame, extent = _segment_frame(robot, k, envelope)
     extent = extent.copy()

@@ -1,4 +1,4 @@
-"""The terminal lines of a simplification's limits, fixed tool, kinematic change and fixes.
+"""The terminal lines (``dynsimp simplify``) of a simplification's limits, fixed tool, kinematic change and fixes.
 
 Example:
     >>> import io, dynsimp
