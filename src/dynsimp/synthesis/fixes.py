@@ -108,10 +108,10 @@ def kinematic_fixes(robot: Robot, alternatives, solve, limit: int = 4) -> list[d
 #: bisection towards the smallest that still admits a design).
 ROOM_LENGTHS = (0.1, 0.2, 0.35, 0.5, 0.7, 1.0, 1.5, 2.0)
 #: At most this many room fixes are confirmed and reported.
-ROOM_REPORTED = 3
-#: Room is sought for at most this many blocking links (those that need the most growth): each
+ROOM_REPORTED = 2
+#: Room is sought for at most this many blocking links (the one that needs the most growth): each
 #: costs a few solves of the convex program per direction.
-ROOM_LINKS = 2
+ROOM_LINKS = 1
 
 
 def _segment_frame(robot: Robot, k: int, envelope) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
