@@ -20,7 +20,7 @@ import numpy as np
 from ..core.regressor import barycentric_parameters, pseudo_inertia
 from ..model import Robot
 from .chatter import captured_stdout
-from .limits import DENSITY, KEEP, density_coefficient
+from .limits import density_coefficient
 from .requirements import Requirement, parameter_scales, reach
 
 FREEDOMS = ("redistribute", "counterweights", "free")
@@ -81,8 +81,8 @@ def solve_design(
     envelopes: tuple | None = None,
     growth: bool = False,
     length: float | None = None,
-    keep: float | tuple[float, ...] = KEEP,
-    density: float | None = DENSITY,
+    keep: float | tuple[float, ...] = 0.0,
+    density: float | None = None,
     carried: np.ndarray | None = None,
     carried_range: np.ndarray | None = None,
 ) -> Design:
@@ -116,7 +116,9 @@ def solve_design(
     The limits of :mod:`dynsimp.synthesis.limits`: each designed link is ``keep`` times its
     original (a float, or one per link) plus a moved body (physical, inside the envelope; with ``counterweights`` the
     original is kept whole and the counterweight is the moved body), and with ``density``
-    (kg/m^3, ``None``: no cap) every moved body and counterweight obeys the density bound.
+    (kg/m^3, ``None``: no cap) every moved body and counterweight obeys the density bound. The
+    defaults here lift both (the program's maths alone); :func:`dynsimp.synthesis.simplify.simplify`
+    passes its limits (:data:`~dynsimp.synthesis.limits.KEEP`, :data:`~dynsimp.synthesis.limits.DENSITY`).
 
     ``carried`` (``(n, 10)`` barycentric parameters, SI) are fixed bodies on the links that the
     design cannot change but the goal must hold with (a fixed tool, the parts behind locked
