@@ -59,7 +59,8 @@ def fmt(values, digits=3) -> str:
 def arm_section(
     title: str, robot: dynsimp.Robot, command: str, figures_dir: Path, page_dir: Path, lines: list[str]
 ) -> dict:
-    result = dynsimp.simplify(robot, GOAL, envelopes=False)
+    # the free redistribution (no structure kept, no density cap): a design to control, not to build
+    result = dynsimp.simplify(robot, GOAL, envelopes=False, keep=0.0, density=None)
     assert result.feasible and result.verification.meets(result.goal), f"{robot.name}: {GOAL} not verified"
     design = result.modified
     n = robot.dof
@@ -68,7 +69,8 @@ def arm_section(
     measured = {name: compare_arms(arms, name, reference, DURATION)[0] for name in CONTROLLERS}
     lines += [f"## {title}\n", f"```sh\n{command}\n```\n"]
     lines.append(
-        f"The design is `dynsimp simplify {robot.name} --goal {GOAL} --no-envelope` (masses kept, mass centres and "
+        f"The design is `dynsimp simplify {robot.name} --goal {GOAL} --no-envelope --keep 0 --density none` "
+        "(the free redistribution, a design to control rather than to build: masses kept, mass centres and "
         f"inertias moved; verified over {result.verification.configurations:,} configurations: GIM spread "
         f"{result.verification.max_gim_spread:.1e}, gravity {result.verification.max_gravity:.1e}). "
         f"The reference moves every joint by half its range in {DURATION:g} s.\n"
@@ -172,7 +174,7 @@ def decoupled_section(figures_dir: Path, page_dir: Path, lines: list[str]) -> No
     from dynsimp.control import hold
 
     robot = shoulder2r()
-    result = dynsimp.simplify(robot, "decoupled,balanced", envelopes=False)
+    result = dynsimp.simplify(robot, "decoupled,balanced", envelopes=False, keep=0.0, density=None)
     assert result.feasible and result.verification.meets(result.goal)
     design = result.modified
     link2 = design.links[1].inertial
@@ -241,7 +243,7 @@ def build(page: Path = PAGE, figures_dir: Path = FIGURES) -> list[str]:
     arm_section(
         "The seed arm: saha3",
         dynsimp.models.saha3(),
-        "dynsimp simplify saha3 --goal invariant,balanced --no-envelope --out saha3-ib.urdf\n"
+        "dynsimp simplify saha3 --goal invariant,balanced --no-envelope --keep 0 --density none --out saha3-ib.urdf\n"
         "dynsimp simulate saha3 --controller computed-torque --compare saha3-ib.urdf --out plots/",
         figures_dir,
         page.parent,
@@ -250,7 +252,8 @@ def build(page: Path = PAGE, figures_dir: Path = FIGURES) -> list[str]:
     arm_section(
         "A real arm: UR5's major axes",
         ur5_major_axes(),
-        "dynsimp simplify ur5_robot.urdf --tip forearm_link --goal invariant,balanced --no-envelope --out ur5-ib.urdf\n"
+        "dynsimp simplify ur5_robot.urdf --tip forearm_link --goal invariant,balanced --no-envelope --keep 0 "
+        "--density none --out ur5-ib.urdf\n"
         "dynsimp simulate ur5_robot.urdf --tip forearm_link --compare ur5-ib.urdf --out plots/",
         figures_dir,
         page.parent,

@@ -27,6 +27,8 @@ import dynsimp
 from dynsimp.analysis import analyze, parameter_table
 from dynsimp.model import Inertial
 
+#: the paper's free redistribution: no structure kept, no density cap, no added-mass bound
+LIFTED = {"keep": 0.0, "density": None, "max_added_mass": None, "fixes": False}
 OUT = Path(__file__).resolve().parents[1] / "paper.md"
 Q = np.array([0.3, 0.7, -0.4])  # the configuration of every numeric check (rad)
 
@@ -1068,11 +1070,11 @@ def design_section(invariant, counter, figures: dict[str, str], lines: list[str]
 
 def part_two(lines: list[str], figures_dir: Path) -> None:
     # the paper puts no bound on where mass may go: no envelopes (docs/synthesis.md, "Envelopes")
-    invariant = dynsimp.simplify(ARM, "invariant", envelopes=False)
-    balanced = dynsimp.simplify(ARM, "balanced", envelopes=False)
-    decoupled = dynsimp.simplify(ARM, "decoupled", envelopes=False)
-    best = dynsimp.simplify(ARM, "decoupled", best_effort=True, envelopes=False)
-    counter = dynsimp.simplify(ARM, "invariant", freedom="counterweights", envelopes=False)
+    invariant = dynsimp.simplify(ARM, "invariant", envelopes=False, **LIFTED)
+    balanced = dynsimp.simplify(ARM, "balanced", envelopes=False, **LIFTED)
+    decoupled = dynsimp.simplify(ARM, "decoupled", envelopes=False, **LIFTED)
+    best = dynsimp.simplify(ARM, "decoupled", best_effort=True, envelopes=False, **LIFTED)
+    counter = dynsimp.simplify(ARM, "invariant", freedom="counterweights", envelopes=False, **LIFTED)
     lines.append("---\n")
     lines.append("# Part II — the tool's synthesis on the seed arm\n")
     lines.append(
