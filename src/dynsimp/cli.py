@@ -215,7 +215,31 @@ ObjectiveOpt = Annotated[
         "mass). Default: nearest; mass with counterweights.",
     ),
 ]
-MaxAddedMassOpt = Annotated[float | None, typer.Option("--max-added-mass", help="Upper bound on the added mass (kg).")]
+MaxAddedMassOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--max-added-mass",
+        help="Upper bound on the added mass (kg); default the arm's own moving mass; none lifts it.",
+    ),
+]
+KeepOpt = Annotated[
+    float,
+    typer.Option(
+        "--keep",
+        help="Fraction of each changed link's body kept as it is (0: free redistribution, 1: frozen).",
+    ),
+]
+DensityOpt = Annotated[
+    str,
+    typer.Option("--density", help="Densest material for moved mass and counterweights (kg/m^3), or none."),
+]
+KinematicsOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--kinematics",
+        help="Change the kinematics too, e.g. a2=0 or a2=0,alpha3=90deg (written with the design).",
+    ),
+]
 JointsOpt = Annotated[
     str | None, typer.Option("--joints", help="Apply the goal to this block of joints only, e.g. 1-3 or 1,2,3.")
 ]
@@ -224,7 +248,10 @@ ElementsOpt = Annotated[
 ]
 PayloadOpt = Annotated[
     str | None,
-    typer.Option("--payload", help="MASS[@x,y,z]: a point payload of 0..MASS kg on the last link (its frame)."),
+    typer.Option(
+        "--payload",
+        help="MASS[@x,y,z]: a fixed tool on the last link (its frame); LO..HI[@x,y,z]: any mass in the range.",
+    ),
 ]
 ForceOpt = Annotated[bool, typer.Option("--force", help="Overwrite an existing --out file.")]
 MaxSpeedOpt = Annotated[
@@ -272,12 +299,15 @@ def simplify_options(
     no_envelope: bool = False,
     certify: bool = True,
     objective: str | None = None,
-    max_added_mass: float | None = None,
+    max_added_mass: str | None = None,
     joints: str | None = None,
     elements: str | None = None,
     payload: str | None = None,
     max_joint_speed: str | None = None,
     max_joint_accel: str | None = None,
+    keep: float = 0.5,
+    density: str = "7850",
+    kinematics: str | None = None,
 ) -> dict[str, Any]:
     """The command line's simplification options as :func:`dynsimp.simplify` keywords (``--lock``
     entries split at commas, ``--envelope`` texts parsed); the defaults are the options' defaults.
@@ -287,6 +317,7 @@ def simplify_options(
         ['1', 'elbow']
     """
     from .io.geometry import parse_envelope_option
+    from .synthesis.limits import parse_limit
 
     return {
         "freedom": freedom,
@@ -294,7 +325,10 @@ def simplify_options(
         "best_effort": best_effort,
         "certify": certify,
         "objective": objective,
-        "max_added_mass": max_added_mass,
+        "max_added_mass": "auto" if max_added_mass is None else parse_limit(max_added_mass, "--max-added-mass"),
+        "keep": keep,
+        "density": parse_limit(density, "--density"),
+        "kinematics": kinematics,
         "joints": joints,
         "elements": elements,
         "payload": payload,
@@ -329,6 +363,9 @@ def simplify(
     payload: PayloadOpt = None,
     max_joint_speed: MaxSpeedOpt = None,
     max_joint_accel: MaxAccelOpt = None,
+    keep: KeepOpt = 0.5,
+    density: DensityOpt = "7850",
+    kinematics: KinematicsOpt = None,
 ) -> None:
     """Find and verify the nearest realizable design with an invariant, decoupled or balanced GIM."""
     from .synthesis.cli import simplify_command
@@ -337,9 +374,9 @@ def simplify(
     robot = load_robot(model, tip, closed_loop=True)
     options = simplify_options(
         freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
-        joints, elements, payload, max_joint_speed, max_joint_accel,
+        joints, elements, payload, max_joint_speed, max_joint_accel, keep, density, kinematics,
     )
-    code = simplify_command(robot, goal, options, out, force, as_json)
+    code = simplify_command(robot, goal, options, out, force, as_json, model=model)
     if code:
         raise typer.Exit(code)
 
@@ -366,6 +403,9 @@ def report(
     payload: PayloadOpt = None,
     max_joint_speed: MaxSpeedOpt = None,
     max_joint_accel: MaxAccelOpt = None,
+    keep: KeepOpt = 0.5,
+    density: DensityOpt = "7850",
+    kinematics: KinematicsOpt = None,
     out: Annotated[
         str | None, typer.Option("--out", help="The HTML file to write. Default: MODEL[-GOAL]-report.html.")
     ] = None,
@@ -379,7 +419,7 @@ def report(
 
     options = simplify_options(
         freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
-        joints, elements, payload, max_joint_speed, max_joint_accel,
+        joints, elements, payload, max_joint_speed, max_joint_accel, keep, density, kinematics,
     )
     code = report_command(model, tip, goal, out=out, force=force, simplify_options=options)
     if code:

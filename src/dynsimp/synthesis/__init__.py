@@ -6,7 +6,7 @@ The serial synthesis is :mod:`dynsimp.synthesis.simplify`, the closed-loop one
 
 Example:
     >>> import dynsimp
-    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant")
+    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights")
     >>> result.feasible, result.verification.configurations
     (True, 10000)
     >>> dynsimp.simplify(dynsimp.models.planar2r(), "decoupled").reason  # doctest: +ELLIPSIS
@@ -31,10 +31,9 @@ if TYPE_CHECKING:
 __all__ = ["FREEDOMS", "Goal", "Price", "SimplifyResult", "simplify", "simplify_serial"]
 
 #: Keywords of the serial synthesis a closed-loop arm does not take yet, with their defaults.
-SERIAL_ONLY = {
-    "best_effort": False, "joints": None, "elements": None, "payload": None,
-    "max_joint_speed": None, "max_joint_accel": None,
-}
+SERIAL_ONLY = {"best_effort": False, "joints": None, "elements": None, "payload": None, "kinematics": None,
+               "keep": 0.5, "density": 7850.0, "fixes": True, "redesign_whole": (),
+               "max_joint_speed": None, "max_joint_accel": None}
 
 
 def simplify(
@@ -69,6 +68,8 @@ def simplify(
             raise ModelError(f"{robot.name} is a closed-loop arm: {name} is not supported for it yet", field=name)
         options.pop(name, None)
     options.pop("certify", None)
+    if options.get("max_added_mass") == "auto":  # the default bound: the arm's own moving mass
+        options["max_added_mass"] = float(sum(max(link.inertial.mass, 0.0) for link in robot.tree.links))
     from .closed_loop import simplify_closed_loop
 
     return simplify_closed_loop(robot, goal, **options)

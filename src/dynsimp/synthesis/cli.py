@@ -6,7 +6,7 @@ the arm's type (:class:`~dynsimp.loops.ClosedLoopRobot` or a serial :class:`~dyn
 Example:
     >>> import io, dynsimp
     >>> from rich.console import Console
-    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", configurations=500)
+    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights", configurations=500)
     >>> out = Console(file=io.StringIO(), width=120)
     >>> print_summary(result, None, out)
     >>> "verified" in out.file.getvalue()
@@ -25,6 +25,7 @@ from ..analysis.tolerance import RELATIVE_TOLERANCE
 from ..io.outputs import print_json  # one standard JSON object (no NaN)
 from ..loops import ClosedLoopRobot
 from .price import plot_reference_torques, price_figure_path
+from .summary import print_fixes, print_limits, print_payload
 
 
 def console() -> Console:
@@ -33,10 +34,13 @@ def console() -> Console:
     return con if con.is_terminal else Console(width=120)
 
 
-def simplify_command(robot, goal: str, options: dict[str, Any], out: str | None, force: bool, as_json: bool) -> int:
+def simplify_command(
+    robot, goal: str, options: dict[str, Any], out: str | None, force: bool, as_json: bool, model: str | None = None
+) -> int:
     """Simplify ``robot`` with the command line's ``options`` (:func:`dynsimp.cli.simplify_options`),
     print the result, write ``out``; the exit code. A closed-loop arm goes to
-    :func:`closed_loop_command` (refusing the options it does not take yet).
+    :func:`closed_loop_command` (refusing the options it does not take yet). ``model``: the file
+    read, named in an error about its data found late (a link no envelope can hold).
 
     Example:
         >>> from dynsimp import models
@@ -56,24 +60,36 @@ def simplify_command(robot, goal: str, options: dict[str, Any], out: str | None,
             objective_inertia=options["objective"] == "inertia",
             max_joint_speed=options.get("max_joint_speed") is not None,
             max_joint_accel=options.get("max_joint_accel") is not None,
+            kinematics=options.get("kinematics") is not None,
         )
+        bound = options["max_added_mass"]
+        if bound == "auto":  # the default bound: the arm's own moving mass, as for a serial arm
+            bound = float(sum(max(link.inertial.mass, 0.0) for link in robot.tree.links))
         return closed_loop_command(
             robot, goal, options["freedom"], options["lock"], out, force, as_json,
-            objective=options["objective"], max_added_mass=options["max_added_mass"],
+            objective=options["objective"], max_added_mass=bound,
             envelopes=options["envelopes"], envelope_margin=options["envelope_margin"],
             envelope_overrides=options["envelope_overrides"],
         )  # fmt: skip
-    return serial_command(robot, goal, options, out, force, as_json)
+    return serial_command(robot, goal, options, out, force, as_json, model=model)
 
 
-def serial_command(robot, goal: str, options: dict[str, Any], out: str | None, force: bool, as_json: bool) -> int:
+def serial_command(
+    robot, goal: str, options: dict[str, Any], out: str | None, force: bool, as_json: bool, model: str | None = None
+) -> int:
     """Run :func:`dynsimp.simplify` on a serial arm, print, write ``out`` and its torque figure."""
     from .. import synthesis  # looked up on use: the one dispatching entry (tests replace it)
+    from ..model import ModelError
 
     figure = price_figure_path(out) if out is not None else None
     if figure is not None and Path(figure).exists() and not force:
         raise FileExistsError(f"{figure} exists; add --force to overwrite it")
-    result = synthesis.simplify(robot, goal, **options)
+    try:
+        result = synthesis.simplify(robot, goal, **options)
+    except ModelError as exc:  # a problem of the model's data found late: name the file too
+        if exc.file is not None or model is None or not Path(model).is_file():
+            raise
+        raise ModelError(exc.message, file=model, link=exc.link, joint=exc.joint, field=exc.field) from None
     written = None
     if out is not None and result.modified is not None and (result.feasible or options["best_effort"]):
         Path(out).parent.mkdir(parents=True, exist_ok=True)
@@ -100,6 +116,7 @@ UNSUPPORTED = {
     "objective_inertia": "--objective inertia",
     "max_joint_speed": "--max-joint-speed",
     "max_joint_accel": "--max-joint-accel",
+    "kinematics": "--kinematics",
 }
 
 
@@ -240,7 +257,7 @@ def print_summary(result, written: str | None, console: Console) -> None:
     """Print a short, readable account of a :class:`~dynsimp.synthesis.SimplifyResult`."""
     robot = result.original
     goal = result.goal.label
-    carried = "" if result.payload is None else f", payload 0..{result.payload.mass:g} kg"
+    carried = "" if result.payload is None else f", {result.payload.describe()}"
     console.print(f"[bold]{robot.name}[/bold]: goal [bold]{goal}[/bold], freedom {result.freedom}{carried}")
     varying = [
         f"{'g' if r.kind == 'balanced' else 'i'}_{r.row}{'' if r.kind == 'balanced' else r.col}"
@@ -253,10 +270,12 @@ def print_summary(result, written: str | None, console: Console) -> None:
         for c in result.conditions:
             console.print(f"  {_readable(c['equation'])}")
     print_envelopes(result, console)
+    print_limits(result, console)
     if not result.feasible:
         console.print(f"[bold red]infeasible[/bold red]: {result.reason}")
         if result.certificate:
             console.print(f"certificate: {result.certificate}")
+        print_fixes(result, console)
         if not result.best_effort:
             return
         reduced = ", ".join(f"{name} by {100 * value:.1f}%" for name, value in result.reduction.items())
@@ -286,6 +305,7 @@ def print_summary(result, written: str | None, console: Console) -> None:
     for check in result.payload_checks:
         verdict = "meets the goal" if check["meets"] else "[bold red]misses the goal[/bold red]"
         console.print(f"with a payload of {check['mass']:g} kg the design {verdict} (verified)")
+    print_payload(result, console)
     if result.feasible:
         console.print(
             f"[bold green]verified[/bold green]: the goal holds within {RELATIVE_TOLERANCE:g} of the GIM scale "
