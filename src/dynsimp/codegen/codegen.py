@@ -25,7 +25,6 @@ Example:
 
 from __future__ import annotations
 
-import keyword
 import re
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -34,7 +33,7 @@ from ..model import ModelError, Robot
 from .c import c_files
 from .forms import ArmGraph
 from .program import FUNCTIONS, Program
-from .python import python_module
+from .python import load_module, python_module
 
 WHATS = tuple(FUNCTIONS)
 LANGS = ("c", "python")
@@ -82,16 +81,13 @@ class Generated:
         raise KeyError(f"{what!r} was not generated (generated: {', '.join(f.what for f in self.functions)})")
 
     def write(self, directory: str | Path, force: bool = False) -> list[Path]:
-        """Write the files into ``directory``; an existing file is kept unless ``force``."""
+        """Write the files into ``directory``, all of them or none (see
+        :func:`dynsimp.io.outputs.write_outputs`); an existing file is kept unless ``force``,
+        and a file name there that is a symbolic link is refused."""
+        from ..io.outputs import write_outputs
+
         out = Path(directory)
-        paths = [out / name for name in self.files]
-        existing = [str(p) for p in paths if p.exists()]
-        if existing and not force:
-            raise FileExistsError(f"{', '.join(existing)} already exist; add --force to overwrite")
-        out.mkdir(parents=True, exist_ok=True)
-        for path in paths:
-            path.write_text(self.files[path.name])
-        return paths
+        return write_outputs({out / name: text for name, text in self.files.items()}, force=force)
 
     def verify(self, states: int = 100, seed: int = 0) -> dict[str, float]:
         """Largest deviation, per ``what``, of the generated expressions (run as the generated
@@ -110,8 +106,7 @@ class Generated:
 
         from ..core import dynamics as D
 
-        namespace: dict = {}
-        exec(compile(python_module(self.programs, self.robot, self.model.dof), "<generated>", "exec"), namespace)
+        namespace = vars(load_module(python_module(self.programs, self.robot, self.model.dof)))
         rng = np.random.default_rng(seed)
         q, qd, x = rng.uniform(-np.pi, np.pi, (3, states, self.model.dof))
         m = self.model
@@ -159,7 +154,42 @@ def c_identifier(name: str) -> str:
         ('ur5_robot_2', 'arm_7dof')
     """
     text = re.sub(r"\W", "_", name, flags=re.ASCII).strip("_") or "arm"
-    return f"arm_{text}" if text[0].isdigit() else text
+    return f"arm_{text}" if text[0].isdigit() or text in C_KEYWORDS else text
+
+
+#: C's keywords (C11, C17 and C23, with C23's alternative spellings): not a prefix.
+C_KEYWORDS = frozenset(
+    "auto break case char const continue default do double else enum extern float for goto if inline int long "
+    "register restrict return short signed sizeof static struct switch typedef union unsigned void volatile while "
+    "_Alignas _Alignof _Atomic _Bool _Complex _Generic _Imaginary _Noreturn _Static_assert _Thread_local "
+    "alignas alignof bool constexpr false nullptr static_assert thread_local true typeof typeof_unqual "
+    "_BitInt _Decimal32 _Decimal64 _Decimal128".split()
+)
+
+
+def check_prefix(prefix: str) -> str:
+    """``prefix`` if it can start C names: a C identifier (ASCII letters, digits, ``_``; not
+    a digit first), not a C keyword, and not reserved: an identifier with a leading underscore
+    is the C library's at file scope, and its upper case would make the header guard
+    (``_MATH`` -> ``_MATH_H``, glibc's guard of ``<math.h>``) and macros of the implementation.
+
+    Example:
+        >>> check_prefix("ur5"), check_prefix("class")   # `class` is C++'s keyword, not C's
+        ('ur5', 'class')
+        >>> check_prefix("_MATH")
+        Traceback (most recent call last):
+        ...
+        ValueError: --prefix: '_MATH' starts with an underscore: such names are reserved for the C implementation
+    """
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", prefix):
+        raise ValueError(f"--prefix: {prefix!r} is not a C identifier (ASCII letters, digits and _, "
+                         "not starting with a digit)")
+    if prefix in C_KEYWORDS:
+        raise ValueError(f"--prefix: {prefix!r} is a C keyword")
+    if prefix.startswith("_"):
+        raise ValueError(f"--prefix: {prefix!r} starts with an underscore: such names are reserved for the C "
+                         "implementation")
+    return prefix
 
 
 def codegen(robot: Robot, what: str | list[str] | tuple[str, ...] = WHATS, lang: str = "c",
@@ -183,9 +213,7 @@ def codegen(robot: Robot, what: str | list[str] | tuple[str, ...] = WHATS, lang:
     items = parse_what(what)
     if lang not in LANGS:
         raise ValueError(f"--lang: unknown {lang!r}; choose from {', '.join(LANGS)}")
-    prefix = c_identifier(robot.name) if prefix is None else prefix
-    if not re.fullmatch(r"[A-Za-z_]\w*", prefix, flags=re.ASCII) or keyword.iskeyword(prefix):
-        raise ValueError(f"--prefix: {prefix!r} is not a C identifier")
+    prefix = check_prefix(c_identifier(robot.name) if prefix is None else prefix)
     arm = ArmGraph(robot, analytic=analytic)
     programs = [_program(arm, w) for w in items]
     n = robot.dof

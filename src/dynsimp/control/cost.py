@@ -97,11 +97,11 @@ class GeneratedModel:
 
     def __init__(self, robot: Robot) -> None:
         from ..codegen import codegen
+        from ..codegen.python import load_module
 
         code = codegen(robot, "gim,gravity,id", "python")
         (text,) = code.files.values()
-        self._functions: dict = {}
-        exec(compile(text, f"<generated code of {robot.name}>", "exec"), self._functions)
+        self._functions = vars(load_module(text))  # imported from a private folder, as a user would
 
     def gim(self, q: np.ndarray) -> np.ndarray:
         return self._functions["gim"](q)
