@@ -305,11 +305,10 @@ def simplify(
     payload: PayloadOpt = None,
 ) -> None:
     """Find and verify the nearest realizable design with an invariant, decoupled or balanced GIM."""
-    from pathlib import Path
-
+    from .io.outputs import check_outputs, write_outputs
     from .report.simplify import print_summary
     from .synthesis import simplify as run
-    from .synthesis.price import plot_reference_torques, price_figure_path
+    from .synthesis.price import price_figure_path, reference_torques_png
 
     out = checked_out(out, force)
     robot = load_robot(model, tip, closed_loop=True)
@@ -332,8 +331,8 @@ def simplify(
             )
         )
     figure = price_figure_path(out) if out is not None else None
-    if figure is not None and Path(figure).exists() and not force:
-        fail(f"{figure} exists; add --force to overwrite it")
+    if figure is not None:  # refused before the computation, as --out is
+        check_outputs([figure], force=force)
     options = simplify_options(
         freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
         joints, elements, payload,
@@ -341,10 +340,9 @@ def simplify(
     result = run(robot, goal, **options)
     written = None
     if out is not None and result.modified is not None and (result.feasible or best_effort):
-        Path(out).parent.mkdir(parents=True, exist_ok=True)
-        result.save(out, overwrite=force)
+        png = reference_torques_png(result.price, title=f"{robot.name}: reference-motion torques before/after")
+        write_outputs({out: result.design_content(out), figure: png}, force=force)  # both or neither
         written = str(out)
-        plot_reference_torques(result.price, figure, title=f"{robot.name}: reference-motion torques before/after")
     if as_json:
         data = result.to_dict(output=written)
         data["price_figure"] = str(figure) if written else None

@@ -89,7 +89,7 @@ def python_module(programs: list[Program], robot_name: str, n: int) -> str:
         "",
     ]
     head += [f"{p.function}: {p.comment()}" for p in programs]
-    head += ['"""', "", "import numpy as np", "", f"ROBOT = {ascii(str(robot_name))}", f"DOF = {n}", "", ""]
+    head += ['"""', "", "import numpy as np", "", f"ROBOT = {str(robot_name)!a}", f"DOF = {n}", "", ""]
     body = "\n\n".join(python_function(p, n) for p in programs)
     return "\n".join(head) + "\n" + body
 

@@ -40,6 +40,7 @@ def simulate_command(
 ) -> int:
     """Run the closed loop on the arm (and the ``compare`` arm), print, write figures."""
     from ..io import load
+    from ..io.outputs import check_outputs
     from .controllers import CONTROLLERS
     from .plots import figure_paths, save_figures
     from .simulate import ATOL, RTOL
@@ -49,10 +50,8 @@ def simulate_command(
         raise ValueError(f"--controller must be one of {', '.join(CONTROLLERS)}, got {controller!r}")
     if duration is not None and not duration > 0:
         raise ValueError(f"--duration must be positive, got {duration}")
-    if out is not None and not force:
-        existing = [str(p) for p in figure_paths(Path(out)) if p.exists()]
-        if existing:
-            raise FileExistsError(f"{existing[0]} exists; add --force to overwrite it")
+    if out is not None:  # refused before the run: an existing figure (without --force), a link
+        check_outputs(figure_paths(Path(out)), force=force)
     robot = load(model, tip=tip)
     arms = [(robot.name, robot)]
     if compare is not None:
@@ -70,7 +69,7 @@ def simulate_command(
         reference = load_csv(trajectory, robot)
     T = duration or reference.duration
     result, runs = compare_arms(arms, controller, reference, T, progress=not as_json)
-    written = save_figures(runs, Path(out)) if out is not None else []
+    written = save_figures(runs, Path(out), force=force) if out is not None else []
     if as_json:
         from ..cli import print_json  # one standard JSON object (no NaN)
 

@@ -25,28 +25,35 @@ def figure_paths(out: Path) -> list[Path]:
     return [Path(out) / f"{name}.{ext}" for name in FIGURES for ext in ("png", "svg")]
 
 
-def save(fig, path: Path) -> None:
-    """Save a figure reproducibly: the same run gives the same bytes (no date, fixed SVG ids)."""
+def render(fig, ext: str) -> bytes:
+    """A figure as ``ext`` (``png``, ``svg``) bytes, reproducibly: the same run gives the same
+    bytes (no date, fixed SVG ids)."""
     import matplotlib
 
+    from ..io.outputs import figure_bytes
+
     with matplotlib.rc_context({"svg.hashsalt": "dynsimp"}):
-        fig.savefig(path, dpi=110, metadata={"Date": None} if path.suffix == ".svg" else None)
+        return figure_bytes(fig, format=ext, dpi=110, metadata={"Date": None} if ext == "svg" else None)
 
 
 def save_figures(
-    runs: list[tuple[str, SimulationResult]], out: Path, formats: tuple[str, ...] = ("png", "svg")
+    runs: list[tuple[str, SimulationResult]], out: Path, formats: tuple[str, ...] = ("png", "svg"), *,
+    force: bool = True,
 ) -> list[Path]:
-    """Write ``tracking_error`` and ``torque`` in each of ``formats`` into ``out``; return the paths."""
+    """Write ``tracking_error`` and ``torque`` in each of ``formats`` into ``out``, all of them or
+    none (:func:`dynsimp.io.outputs.write_outputs`: atomic, symbolic links refused, existing
+    files replaced only with ``force``); return the paths."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from ..io.outputs import write_outputs
+
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     first = runs[0][1]
     n = first.robot.dof
-    written = []
+    files: dict[Path, bytes] = {}
     for name, label, unit_of in (
         ("tracking_error", "tracking error", lambda j: "rad" if j.is_revolute else "m"),
         ("torque", "torque", lambda j: "N·m" if j.is_revolute else "N"),
@@ -62,9 +69,9 @@ def save_figures(
         axes[0, 0].legend(loc="best", fontsize="small")
         axes[-1, 0].set_xlabel("t [s]")
         fig.tight_layout()
-        for ext in formats:
-            path = out / f"{name}.{ext}"
-            save(fig, path)
-            written.append(path)
-        plt.close(fig)
-    return written
+        try:
+            for ext in formats:
+                files[out / f"{name}.{ext}"] = render(fig, ext)
+        finally:
+            plt.close(fig)
+    return write_outputs(files, force=force)

@@ -73,30 +73,49 @@ def _warn_inertia_free(robot: Robot, path: Path) -> Robot:
 def save(robot: Robot, path: str | Path, *, overwrite: bool = False) -> None:
     """Write a robot as URDF (``.urdf``) or model file (``.yaml``), by the file's suffix.
 
-    An existing file is kept unless ``overwrite=True``.
+    An existing file is kept unless ``overwrite=True``; the file is written atomically and a
+    symbolic link at ``path`` is refused (:func:`dynsimp.io.outputs.write_output`).
+    """
+    from .outputs import write_output
+
+    write_output(path, design_content(robot, path), force=overwrite)
+
+
+def design_content(robot: Robot, path: str | Path):
+    """What :func:`save` writes to ``path`` (by its suffix), for
+    :func:`dynsimp.io.outputs.write_outputs`: the text, or for a design written back into its
+    MJCF document a function that writes it at the (temporary) path it is given.
+
+    Example:
+        >>> import dynsimp
+        >>> design_content(dynsimp.models.planar2r(), "arm.yaml").startswith("# dynsimp model file")
+        True
     """
     path = Path(path)
-    if path.exists() and not overwrite:
-        raise FileExistsError(f"{path} exists; pass overwrite=True (CLI: --force) to replace it")
     suffix = path.suffix.lower()
     if suffix in (".xml", ".mjcf") and getattr(robot.source, "format", None) == "mjcf":  # back into its MJCF
         from .mjcf import save_mjcf
 
-        save_mjcf(robot, path)
-    elif suffix in URDF_SUFFIXES:
-        from .urdf import save_urdf
+        def write_mjcf(temporary: Path) -> None:
+            try:
+                save_mjcf(robot, temporary)
+            except ValueError as exc:  # name the file asked for, not the temporary one
+                raise ValueError(str(exc).replace(str(temporary), str(path))) from None
 
-        save_urdf(robot, path)
-    elif suffix in MODEL_SUFFIXES and not isinstance(robot, Robot):  # a closed-loop arm
-        from .loops import save_loop_model
+        return write_mjcf
+    if suffix in URDF_SUFFIXES:
+        from .urdf import to_urdf
 
-        save_loop_model(robot, path)
-    elif suffix in MODEL_SUFFIXES:
-        from .modelfile import save_model
+        return to_urdf(robot)
+    if suffix in MODEL_SUFFIXES and not isinstance(robot, Robot):  # a closed-loop arm
+        from .loops import to_loop_model_text
 
-        save_model(robot, path)
-    else:
-        raise ValueError(f"{path}: unknown file type {suffix!r}; use .urdf or .yaml")
+        return to_loop_model_text(robot)
+    if suffix in MODEL_SUFFIXES:
+        from .modelfile import to_model_text
+
+        return to_model_text(robot)
+    raise ValueError(f"{path}: unknown file type {suffix!r}; use .urdf or .yaml")
 
 
 def _is_mjcf(path: Path) -> bool:

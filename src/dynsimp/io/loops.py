@@ -231,4 +231,6 @@ def to_loop_model_text(robot: ClosedLoopRobot) -> str:
 
 def save_loop_model(robot: ClosedLoopRobot, path: str | Path) -> None:
     """Write a closed-loop model file."""
-    Path(path).write_text(to_loop_model_text(robot))
+    from .outputs import write_output
+
+    write_output(path, to_loop_model_text(robot), force=True)

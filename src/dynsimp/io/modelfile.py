@@ -348,4 +348,6 @@ def to_model_text(robot: Robot) -> str:
 
 def save_model(robot: Robot, path: str | Path) -> None:
     """Write a model file."""
-    Path(path).write_text(to_model_text(robot))
+    from .outputs import write_output
+
+    write_output(path, to_model_text(robot), force=True)

@@ -13,6 +13,7 @@ Example:
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import io
 import os
@@ -85,8 +86,20 @@ def check_output(path: str | Path, *, force: bool, suffixes: tuple[str, ...] | N
 Content = str | bytes | Callable[[Path], None]
 
 
+class OutputExists(ModelError, FileExistsError):
+    """An output file exists and replacing it was not asked for (a ``ModelError`` naming the
+    file, and a ``FileExistsError``), said as ``<file> exists; ...``."""
+
+    def _text(self) -> str:
+        return f"{self.file} {self.message}"
+
+
 def _refusal(path: Path, message: str) -> ModelError:
     return ModelError(message, file=str(path))
+
+
+def _exists(path: Path, message: str = "exists; add --force to overwrite it") -> OutputExists:
+    return OutputExists(message, file=str(path))
 
 
 def check_outputs(paths: Iterable[str | Path], *, force: bool) -> list[Path]:
@@ -101,7 +114,7 @@ def check_outputs(paths: Iterable[str | Path], *, force: bool) -> list[Path]:
         >>> check_outputs([folder / "new.h", folder / "old.h"], force=False)  # doctest: +ELLIPSIS
         Traceback (most recent call last):
         ...
-        dynsimp.model.ModelError: .../old.h: exists; add --force to overwrite it
+        dynsimp.io.outputs.OutputExists: .../old.h exists; add --force to overwrite it
     """
     out = []
     for path in map(Path, paths):
@@ -120,7 +133,7 @@ def check_outputs(paths: Iterable[str | Path], *, force: bool) -> list[Path]:
         if not stat.S_ISREG(info.st_mode):
             raise _refusal(path, "exists and is not a regular file")
         if not force:
-            raise _refusal(path, "exists; add --force to overwrite it")
+            raise _exists(path)
         out.append(path)
     return out
 
@@ -155,7 +168,7 @@ def write_outputs(files: Mapping[str | Path, Content], *, force: bool = False) -
         >>> write_outputs({folder / "b.c": "x", folder / "a.c": "y"})  # doctest: +ELLIPSIS
         Traceback (most recent call last):
         ...
-        dynsimp.model.ModelError: .../a.c: exists; add --force to overwrite it
+        dynsimp.io.outputs.OutputExists: .../a.c exists; add --force to overwrite it
         >>> sorted(p.name for p in folder.iterdir())  # b.c was not written either
         ['a.c', 'a.h']
     """
@@ -240,7 +253,7 @@ def _stage(target: Path, fd: int, content: Content) -> str:
             os.close(handle)
             handle = -1
         _remove(temporary, fd)
-        if isinstance(exc, OSError):
+        if isinstance(exc, OSError) and not isinstance(exc, ModelError):
             raise _refusal(target, f"cannot be written: {exc.strerror or exc}") from None
         raise
     finally:
@@ -261,15 +274,15 @@ def _commit(target: Path, fd: int, temporary: str, force: bool) -> tuple[Path, i
     if old is not None and stat.S_ISLNK(old.st_mode):  # made meanwhile
         raise _refusal(target, "is a symbolic link; dynsimp does not write through links")
     if old is not None and not force:
-        raise _refusal(target, "exists; add --force to overwrite it")
+        raise _exists(target)
     try:
         if old is None:
             try:
                 os.link(temporary, name, src_dir_fd=fd, dst_dir_fd=fd, follow_symlinks=False)
             except FileExistsError:
                 if not force:
-                    raise _refusal(target, "exists (written meanwhile by another program); add --force to "
-                                           "overwrite it") from None
+                    raise _exists(target, "exists (written meanwhile by another program); add --force to "
+                                          "overwrite it") from None
                 os.replace(temporary, name, src_dir_fd=fd, dst_dir_fd=fd)
                 return target, fd, None, False
             except OSError as exc:
@@ -289,8 +302,10 @@ def _commit(target: Path, fd: int, temporary: str, force: bool) -> tuple[Path, i
             backup = None  # no hard links: the old file cannot be restored if a later file fails
         os.replace(temporary, name, src_dir_fd=fd, dst_dir_fd=fd)
         return target, fd, backup, False
+    except ModelError:
+        raise
     except FileExistsError:
-        raise _refusal(target, "exists; add --force to overwrite it") from None
+        raise _exists(target) from None
     except OSError as exc:
         raise _refusal(target, f"cannot be written: {exc.strerror or exc}") from None
 
@@ -306,17 +321,13 @@ def _undo(target: Path, fd: int, backup: str | None, created: bool) -> None:
 
 
 def _remove(name: str, fd: int) -> None:
-    try:
+    with contextlib.suppress(OSError):
         os.unlink(name, dir_fd=fd)
-    except OSError:
-        pass
 
 
 def _sync_folder(fd: int) -> None:
-    try:  # the renames themselves reach the disk
+    with contextlib.suppress(OSError):  # the renames themselves reach the disk
         os.fsync(fd)
-    except OSError:
-        pass
 
 
 def figure_bytes(figure, **savefig) -> bytes:

@@ -746,7 +746,9 @@ def save_urdf(robot: Robot, path: str | Path) -> None:
         ...     load_urdf(Path(tmp) / "r.urdf") == robot
         True
     """
-    Path(path).write_text(to_urdf(robot), encoding="utf-8")
+    from .outputs import write_output
+
+    write_output(path, to_urdf(robot), force=True)  # atomic; a symbolic link there is refused
 
 
 def _check_names(robot: Robot) -> None:

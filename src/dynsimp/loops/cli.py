@@ -63,13 +63,12 @@ def simplify_command(
     formats = (".yaml", ".yml") + ((".xml", ".mjcf") if getattr(robot.source, "format", None) == "mjcf" else ())
     if out is not None and Path(out).suffix.lower() not in formats:
         raise ValueError(f"{out}: a closed-loop design is written as {' or '.join(formats)} (the input's format)")
-    if out is not None and Path(out).exists() and not force:
-        raise FileExistsError(f"{out} exists; add --force to overwrite it")
-    from ..synthesis.price import plot_reference_torques, price_figure_path
+    from ..io.outputs import check_outputs, write_outputs
+    from ..synthesis.price import price_figure_path, reference_torques_png
 
     figure = price_figure_path(out) if out is not None else None  # beside the design, as for serial arms
-    if figure is not None and figure.exists() and not force:
-        raise FileExistsError(f"{figure} exists; add --force to overwrite it")
+    if out is not None:
+        check_outputs([out, figure], force=force)
     result = simplify_closed_loop(
         robot,
         goal,
@@ -84,12 +83,14 @@ def simplify_command(
     )
     written = None
     if out is not None and result.feasible and result.modified is not None:
-        Path(out).parent.mkdir(parents=True, exist_ok=True)
-        result.save(out, overwrite=force)
-        written = str(out)
+        from ..io import design_content
+
+        files = {out: design_content(result.modified, out)}
         if result.price is not None:
             title = f"{robot.name}: torques of the reference sweep of the actuated joints, before/after"
-            plot_reference_torques(result.price, figure, title=title)
+            files[figure] = reference_torques_png(result.price, title=title)
+        write_outputs(files, force=force)  # the design and its figure, both or neither
+        written = str(out)
     if as_json:
         from ..cli import print_json  # one standard JSON object (no NaN)
 

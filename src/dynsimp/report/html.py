@@ -687,12 +687,14 @@ class Report:
     seconds: dict[str, float] = field(default_factory=dict)
 
     def save(self, path, overwrite: bool = False) -> Path:
-        """Write the page; an existing file is kept unless ``overwrite``."""
+        """Write the page (atomically; a symbolic link at ``path`` is refused); an existing
+        file is kept unless ``overwrite``."""
+        from ..io.outputs import write_output
+
         path = Path(path)
         if path.exists() and not overwrite:
             raise FileExistsError(f"{path} exists; pass overwrite=True (CLI: --force) to replace it")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(self.html, encoding="utf-8")
+        write_output(path, self.html, force=overwrite)
         self.path = path
         return path
 

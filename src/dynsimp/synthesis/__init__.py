@@ -116,7 +116,8 @@ class SimplifyResult:
         return design_price(self.original, self.modified, self.added_mass, self.verification.configurations)
 
     def save(self, path, overwrite: bool = False) -> None:
-        """Write the modified design to a ``.urdf`` or ``.yaml`` file.
+        """Write the modified design to a ``.urdf`` or ``.yaml`` file (atomically; a symbolic
+        link at ``path`` is refused: :func:`dynsimp.io.outputs.write_output`).
 
         A URDF read from a file is written back into that document: every link and joint kept,
         only the changed inertial data replaced, and each counterweight added as a point-mass
@@ -125,22 +126,31 @@ class SimplifyResult:
         """
         from pathlib import Path
 
-        from ..io import save
+        from ..io.outputs import write_output
+
+        path = Path(path)
+        content = self.design_content(path)
+        if path.exists() and not overwrite:
+            raise FileExistsError(f"{path} exists; pass overwrite=True (CLI: --force) to replace it")
+        write_output(path, content, force=overwrite)
+
+    def design_content(self, path):
+        """What :meth:`save` writes to ``path`` (see :func:`dynsimp.io.design_content`)."""
+        from pathlib import Path
+
+        from ..io import design_content
         from ..io.urdf import to_urdf
 
         if self.modified is None:
             raise ValueError("there is no design to write: the goal is infeasible (try best_effort=True)")
         path = Path(path)
-        if path.exists() and not overwrite:
-            raise FileExistsError(f"{path} exists; pass overwrite=True (CLI: --force) to replace it")
         if path.suffix.lower() != ".urdf" or not self.counterweights:
-            save(self._with_envelopes(path), path, overwrite=True)
-            return
+            return design_content(self._with_envelopes(path), path)
         extra = []
         for i, cw in enumerate(self.counterweights, start=1):
             name = f"{self.original.links[cw.link - 1].name}_counterweight{i}"
             extra.append((cw.link, name, Inertial(cw.mass, cw.position, (0.0,) * 6)))
-        path.write_text(to_urdf(self.original, extra_bodies=tuple(extra)))
+        return to_urdf(self.original, extra_bodies=tuple(extra))
 
     def _repr_html_(self) -> str:
         """Notebook display: the report's design section (conditions, changes, drawings, figures)."""

@@ -216,7 +216,8 @@ def price_figure_path(design_path) -> Path:
 
 
 def plot_reference_torques(price: Price, path, title: str = "") -> None:
-    """Write a PNG of every joint's torque along the reference motion, before and after.
+    """Write a PNG of every joint's torque along the reference motion, before and after
+    (atomically, replacing a file there; see :func:`reference_torques_png`).
 
     Example:
         >>> import tempfile, pathlib
@@ -227,6 +228,20 @@ def plot_reference_torques(price: Price, path, title: str = "") -> None:
         ...     plot_reference_torques(design_price(arm, arm, configurations=50), png)
         ...     png.stat().st_size > 0
         True
+    """
+    from ..io.outputs import write_output
+
+    write_output(path, reference_torques_png(price, title), force=True)
+
+
+def reference_torques_png(price: Price, title: str = "") -> bytes:
+    """The PNG of :func:`plot_reference_torques`, made in memory.
+
+    Example:
+        >>> from dynsimp import models
+        >>> arm = models.planar2r()
+        >>> reference_torques_png(design_price(arm, arm, configurations=50))[:4]
+        b'\\x89PNG'
     """
     import matplotlib
 
@@ -256,5 +271,9 @@ def plot_reference_torques(price: Price, path, title: str = "") -> None:
     axes[0][0].legend(fontsize=8)
     fig.suptitle(title or f"reference motion ({price.duration:g} s), inverse dynamics with gravity", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    from ..io.outputs import figure_bytes
+
+    try:
+        return figure_bytes(fig, format="png", dpi=110)
+    finally:
+        plt.close(fig)
