@@ -51,16 +51,17 @@ def codegen_command(model_path: str, tip: str | None, what: str, lang: str, pref
 
 def _print_table(code, paths) -> None:
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     deviation = code.verify()
-    table = Table(title=f"{code.robot}: generated {code.lang} ({code.model.dof} joints), operations per state")
+    table = Table(title=f"{escape(code.robot)}: generated {code.lang} ({code.model.dof} joints), operations per state")
     for column in ("function", "mul", "add", "trig", "div", "derived as", "max rel. deviation"):
         table.add_column(column, justify="right" if column in ("mul", "add", "trig", "div") else "left")
     for f in code.functions:
         table.add_row(f.name, str(f.mul), str(f.add), str(f.trig), str(f.div), f.form, f"{deviation[f.what]:.1e}")
     table.caption = ("deviation: the generated expressions (run as NumPy code) against dynsimp's engine on 100 random "
                      "states, relative to the largest GIM entry, torque or acceleration of the batch. Wrote: "
-                     + ", ".join(map(str, paths)))
+                     + escape(", ".join(map(str, paths))))
     con = Console()
     (con if con.is_terminal else Console(width=120)).print(table)

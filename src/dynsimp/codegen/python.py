@@ -109,10 +109,12 @@ def load_module(text: str) -> ModuleType:
         >>> module.ROBOT == name, module.gravity([0.0]).tolist()
         (True, [2.0])
     """
+    from ..io.outputs import write_output
+
     folder = Path(tempfile.mkdtemp(prefix="dynsimp-codegen-"))
     try:
         path = folder / "generated_dynamics.py"
-        path.write_text(text, encoding="utf-8")
+        write_output(path, text)
         spec = importlib.util.spec_from_file_location(f"_dynsimp_generated_{folder.name}", path)
         assert spec is not None and spec.loader is not None
         module = importlib.util.module_from_spec(spec)

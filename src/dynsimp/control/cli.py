@@ -109,13 +109,14 @@ def compare_arms(arms, controller: str, reference, duration: float, progress: bo
 
 def _print_tables(result: dict, runs, rtol: float, atol: float, written) -> None:
     from rich.console import Console
+    from rich.markup import escape  # names and paths are text, not Rich markup
     from rich.table import Table
 
     console = Console() if Console().is_terminal else Console(width=120)
     first = runs[0][1]
     gains = first.controller.gains
     console.print(
-        f"[bold]{result['controller']}[/bold] on a {result['trajectory']} reference for {result['duration']:g} s; "
+        f"[bold]{result['controller']}[/bold] on a {escape(result['trajectory'])} reference for {result['duration']:g} s; "
         f"gains tuned for ω = {gains.omega:g} rad/s, ζ = {gains.zeta:g} at each arm's nominal inertia"
     )
     table = Table(title="tracking per joint")
@@ -125,7 +126,7 @@ def _print_tables(result: dict, runs, rtol: float, atol: float, written) -> None
         for k, joint in enumerate(run.robot.joints):
             unit, torque_unit = ("rad", "N·m") if joint.is_revolute else ("m", "N")
             table.add_row(
-                arm["name"] if k == 0 else "",
+                escape(arm["name"]) if k == 0 else "",
                 str(k + 1),
                 f"{arm['rms_error'][k]:.3e} {unit}",
                 f"{arm['peak_error'][k]:.3e} {unit}",
@@ -137,7 +138,7 @@ def _print_tables(result: dict, runs, rtol: float, atol: float, written) -> None
         summary.add_column(column, justify="left" if column == "arm" else "right")
     for arm in result["arms"]:
         summary.add_row(
-            arm["name"], str(arm["controller_ops"]), f"{arm['controller_time_us']:.2f} µs", f"{arm['pole_spread']:.3g}"
+            escape(arm["name"]), str(arm["controller_ops"]), f"{arm['controller_time_us']:.2f} µs", f"{arm['pole_spread']:.3g}"
         )
     console.print(summary)
     console.print(
@@ -148,4 +149,4 @@ def _print_tables(result: dict, runs, rtol: float, atol: float, written) -> None
         "joint's PD poles over the GIM diagonal's range (2000 configurations), in units of ω."
     )
     for path in written:
-        console.print(f"wrote {path}")
+        console.print(f"wrote {escape(str(path))}")

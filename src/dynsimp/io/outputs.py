@@ -300,7 +300,12 @@ def _commit(target: Path, fd: int, temporary: str, force: bool) -> tuple[Path, i
             os.link(name, backup, src_dir_fd=fd, dst_dir_fd=fd, follow_symlinks=False)
         except OSError:
             backup = None  # no hard links: the old file cannot be restored if a later file fails
-        os.replace(temporary, name, src_dir_fd=fd, dst_dir_fd=fd)
+        try:
+            os.replace(temporary, name, src_dir_fd=fd, dst_dir_fd=fd)
+        except BaseException:
+            if backup is not None:  # the old file is still in place: its second name goes
+                _remove(backup, fd)
+            raise
         return target, fd, backup, False
     except ModelError:
         raise
