@@ -134,9 +134,11 @@ def model_file(tmp_path: Path, where: str, name: str) -> Path:
 PLACES = ["urdf robot", "urdf link", "urdf joint", "yaml robot", "yaml link", "yaml joint", "file name"]
 
 
-def compile_c(folder: Path) -> None:
+def compile_c(folder: Path, prefix: str) -> None:
     """Every generated ``.c`` compiles warning-free in strict C99 and C11, and defines no symbol
     beyond the generated functions (a name that became C would add one)."""
+    ours = re.compile(rf"{prefix}_(?:(?:gim|gravity|inverse_dynamics|forward_dynamics|coriolis)(?:_batch|_lanes)?"
+                      r"|cos_sin|in_range)")
     sources = sorted(folder.glob("*.c"))
     assert sources
     for std in ("c99", "c11"):
@@ -145,7 +147,7 @@ def compile_c(folder: Path) -> None:
     for obj in folder.glob("*.o"):
         symbols = subprocess.run([NM, "--defined-only", str(obj)], capture_output=True, text=True, check=True).stdout
         names = [line.split()[-1] for line in symbols.splitlines() if line.strip()]
-        assert not any("injected" in n for n in names), names
+        assert names and all(ours.fullmatch(n) for n in names), names
 
 
 def import_file(path: Path):
@@ -167,8 +169,8 @@ def test_names_never_become_code(tmp_path, monkeypatch, where, name):
     if line:  # refused by the reader: fine, the case holds by refusal (and names the file)
         assert str(path) in line or path.name in line, line
         return
-    compile_c(tmp_path / "gen")
     robot = dynsimp.load(path)
+    compile_c(tmp_path / "gen", dynsimp.codegen(robot, "gim", "c").prefix)
     code = dynsimp.codegen(robot, "gim,gravity,id", "python", prefix="arm")
     module_path = write_output(tmp_path / "py" / "arm.py", code.files["arm.py"])
     text = module_path.read_text(encoding="utf-8")
@@ -176,7 +178,7 @@ def test_names_never_become_code(tmp_path, monkeypatch, where, name):
     module = import_file(module_path)
     assert module.ROBOT == robot.name
     assert not (tmp_path / MARKER).exists()
-    q = [0.3, -0.4]
+    q = [0.3, -0.4][: robot.dof]
     assert abs(module.gim(q) - dynsimp.gim(robot, q)).max() < 1e-12
 
 
@@ -211,7 +213,7 @@ def test_prefix_refused_by_c_rules(prefix):
 @pytest.mark.parametrize("prefix", ["class", "math", "M", "x_", "new", "template", "arm2"])
 def test_prefix_accepted_compiles(tmp_path, prefix):
     dynsimp.codegen(dynsimp.models.planar2r(), "gim,fd", "c", prefix=prefix).write(tmp_path)
-    compile_c(tmp_path)
+    compile_c(tmp_path, prefix)
 
 
 @needs_cc
@@ -221,7 +223,7 @@ def test_default_prefix_from_a_name_is_valid_c(tmp_path, name):
     code = dynsimp.codegen(robot, "gim", "c")
     check_prefix(code.prefix)
     code.write(tmp_path)
-    compile_c(tmp_path)
+    compile_c(tmp_path, code.prefix)
 
 
 # --- symbolic links in the output place -----------------------------------------------------------
