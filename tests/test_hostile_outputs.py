@@ -115,6 +115,23 @@ def urdf_text(robot: str = "arm", link: str = "arm_link", joint: str = "hinge") 
 """
 
 
+def mjcf_text(robot: str = "arm", link: str = "upper", joint: str = "shoulder") -> str:
+    """A two-joint MJCF arm; the model, body and joint names as XML attributes."""
+    return f"""<mujoco model={quoteattr(robot)}>
+  <worldbody>
+    <body name={quoteattr(link)} pos="0 0 0">
+      <joint name={quoteattr(joint)} type="hinge" axis="0 1 0"/>
+      <inertial pos="0.2 0 0.01" mass="1.5" diaginertia="0.01 0.02 0.02"/>
+      <body name="fore" pos="0.4 0 0">
+        <joint name="elbow" type="hinge" axis="0 1 0"/>
+        <inertial pos="0.15 0 0" mass="0.8" diaginertia="0.005 0.01 0.01"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
 def model_file(tmp_path: Path, where: str, name: str) -> Path:
     if where == "file name":  # the model file's own name, with a normal content
         safe = name.replace("/", "_").replace("\x00", "_")
@@ -122,7 +139,10 @@ def model_file(tmp_path: Path, where: str, name: str) -> Path:
         path.write_text(model_text())
         return path
     kind, field = where.split()
-    if kind == "urdf":
+    if kind == "mjcf":
+        path = tmp_path / "arm.xml"
+        path.write_text(mjcf_text(**{field: name}), encoding="utf-8")
+    elif kind == "urdf":
         path = tmp_path / "arm.urdf"
         path.write_text(urdf_text(**{field: name}), encoding="utf-8")
     else:
@@ -131,7 +151,8 @@ def model_file(tmp_path: Path, where: str, name: str) -> Path:
     return path
 
 
-PLACES = ["urdf robot", "urdf link", "urdf joint", "yaml robot", "yaml link", "yaml joint", "file name"]
+PLACES = ["urdf robot", "urdf link", "urdf joint", "yaml robot", "yaml link", "yaml joint", "mjcf robot", "mjcf link",
+          "mjcf joint", "file name"]
 
 
 def compile_c(folder: Path, prefix: str) -> None:
