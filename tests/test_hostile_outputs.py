@@ -293,6 +293,17 @@ def test_simplify_refuses_a_link_for_its_figure(tmp_path, force):
     assert not victim.exists() and not (tmp_path / "d" / "keep.yaml").exists()
 
 
+@pytest.mark.parametrize("which", ["design.yaml", "design-torques.png"])
+def test_closed_loop_simplify_refuses_links_before_the_work(tmp_path, which):
+    victim = tmp_path / "victim"
+    dangling(tmp_path / "d", which, victim)
+    result = invoke("simplify", "fivebar", "--goal", "decoupled", "--out", str(tmp_path / "d" / "design.yaml"),
+                    "--force")
+    line = outcome(result)
+    assert result.exit_code == 2 and which in line
+    assert not victim.exists() and sorted(p.name for p in (tmp_path / "d").iterdir()) == [which]
+
+
 @pytest.mark.parametrize("force", [False, True])
 @pytest.mark.parametrize("command", [["simplify", "planar2r", "--goal", "invariant"], ["report", "planar2r"]])
 def test_main_out_that_is_a_link_is_refused(tmp_path, force, command):
@@ -419,6 +430,24 @@ def test_no_permission_is_one_line(tmp_path):
         assert "planar2r" in line and "ro" in line
     finally:
         folder.chmod(0o700)
+
+
+@pytest.mark.parametrize("error", [(13, "Permission denied"), (28, "No space left on device"),
+                                   (27, "File too large"), (122, "Disk quota exceeded")])
+def test_a_failed_write_is_one_line_naming_the_file(tmp_path, monkeypatch, error):
+    """``os.write`` failing as the system would (run as root, a read-only folder is no test)."""
+    out = tmp_path / "gen"
+    out.mkdir()
+    (out / "planar2r.h").write_text("the user's header\n")
+
+    def refuse(fd, data):
+        raise OSError(*error)
+
+    monkeypatch.setattr(os, "write", refuse)
+    line = outcome(invoke("codegen", "planar2r", "--what", "gim", "--out", str(out), "--force"))
+    monkeypatch.undo()
+    assert line == f"dynsimp: error: {out / 'planar2r.h'}: cannot be written: {error[1]}"
+    assert snapshot(out) == {"planar2r.h": b"the user's header\n"}
 
 
 def test_force_keeps_the_permissions_of_the_replaced_file(tmp_path):
