@@ -197,7 +197,7 @@ def test_names_never_become_code(tmp_path, monkeypatch, where, name):
     text = module_path.read_text(encoding="utf-8")
     assert text.isascii()  # the name is in ROBOT as an ASCII literal, nowhere else
     module = import_file(module_path)
-    assert module.ROBOT == robot.name
+    assert robot.name == module.ROBOT
     assert not (tmp_path / MARKER).exists()
     q = [0.3, -0.4][: robot.dof]
     assert abs(module.gim(q) - dynsimp.gim(robot, q)).max() < 1e-12
@@ -337,7 +337,7 @@ def test_a_link_made_while_writing_is_not_followed(tmp_path):
         target.symlink_to(victim)
 
     for force in (False, True):
-        with pytest.raises(ModelError, match="arm.h"):
+        with pytest.raises(ModelError, match=r"arm\.h"):
             write_outputs({target: sneak}, force=force)
         assert not victim.exists() and target.is_symlink()
         assert [p.name for p in target.parent.iterdir()] == ["arm.h"]  # no temporary file left
@@ -503,7 +503,7 @@ def test_a_file_made_during_the_write_is_not_replaced(tmp_path):
         temporary.write_text("ours")
         target.write_text("theirs, whole")
 
-    with pytest.raises(OutputExists, match="keep.urdf exists"):
+    with pytest.raises(OutputExists, match=r"keep\.urdf exists"):
         write_outputs({target: other_program_wins}, force=False)
     assert target.read_text() == "theirs, whole"
     assert [p.name for p in tmp_path.iterdir()] == ["keep.urdf"]

@@ -116,7 +116,8 @@ def _print_tables(result: dict, runs, rtol: float, atol: float, written) -> None
     first = runs[0][1]
     gains = first.controller.gains
     console.print(
-        f"[bold]{result['controller']}[/bold] on a {escape(result['trajectory'])} reference for {result['duration']:g} s; "
+        f"[bold]{result['controller']}[/bold] on a {escape(result['trajectory'])} reference for "
+        f"{result['duration']:g} s; "
         f"gains tuned for ω = {gains.omega:g} rad/s, ζ = {gains.zeta:g} at each arm's nominal inertia"
     )
     table = Table(title="tracking per joint")
@@ -138,7 +139,8 @@ def _print_tables(result: dict, runs, rtol: float, atol: float, written) -> None
         summary.add_column(column, justify="left" if column == "arm" else "right")
     for arm in result["arms"]:
         summary.add_row(
-            escape(arm["name"]), str(arm["controller_ops"]), f"{arm['controller_time_us']:.2f} µs", f"{arm['pole_spread']:.3g}"
+            escape(arm["name"]), str(arm["controller_ops"]), f"{arm['controller_time_us']:.2f} µs",
+            f"{arm['pole_spread']:.3g}",
         )
     console.print(summary)
     console.print(
