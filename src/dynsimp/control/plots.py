@@ -36,6 +36,13 @@ def render(fig, ext: str) -> bytes:
         return figure_bytes(fig, format=ext, dpi=110, metadata={"Date": None} if ext == "svg" else None)
 
 
+def save(fig, path: Path) -> None:
+    """Write one figure (format by the suffix), reproducibly and atomically, replacing a file there."""
+    from ..io.outputs import write_output
+
+    write_output(path, render(fig, Path(path).suffix.lstrip(".").lower()), force=True)
+
+
 def save_figures(
     runs: list[tuple[str, SimulationResult]], out: Path, formats: tuple[str, ...] = ("png", "svg"), *,
     force: bool = True,

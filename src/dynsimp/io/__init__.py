@@ -78,7 +78,10 @@ def save(robot: Robot, path: str | Path, *, overwrite: bool = False) -> None:
     """
     from .outputs import write_output
 
-    write_output(path, design_content(robot, path), force=overwrite)
+    content = design_content(robot, path)
+    if Path(path).exists() and not overwrite:  # said for Python callers (the CLI checked --out before)
+        raise FileExistsError(f"{path} exists; pass overwrite=True (CLI: --force) to replace it")
+    write_output(path, content, force=overwrite)
 
 
 def design_content(robot: Robot, path: str | Path):
