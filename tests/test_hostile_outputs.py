@@ -213,6 +213,20 @@ def test_simulate_never_runs_a_name(tmp_path, monkeypatch, controller, name):
     assert not (tmp_path / MARKER).exists()
 
 
+MARKUP = "[/] [bold]x[/bold] [link=file:///etc/passwd]y[/link] [red"
+
+
+@pytest.mark.parametrize("command", [["info"], ["analyze"], ["gim", "--q", "0.1,0.2"],
+                                     ["simplify", "--goal", "invariant", "--no-certify"]])
+def test_names_print_as_text_not_markup(tmp_path, command):
+    """Rich reads ``[...]`` as markup: a name printed in a table or summary must not be."""
+    path = tmp_path / "arm.yaml"
+    path.write_text(model_text(robot=MARKUP, link=MARKUP, joint=MARKUP + " j"), encoding="utf-8")
+    result = invoke(command[0], str(path), *command[1:])
+    assert outcome(result) == "", result.output
+    assert "[/]" in result.stdout
+
+
 def test_c_comment_keeps_a_plain_name():
     code = dynsimp.codegen(dynsimp.models.planar2r(), "gim", "c")
     assert "of the arm 'planar2r' (2 joints)" in code.files["planar2r.h"]

@@ -166,9 +166,11 @@ def gim(
     if as_json:
         print_json({"robot": robot.name, "dof": robot.dof, "q": qv.tolist(), "gim": M.tolist()})
         return
+    from rich.markup import escape  # the name is text, not markup
+
     from .report.tables import matrix_table
 
-    console().print(matrix_table(M, title=f"GIM of {robot.name} at q = [{', '.join(f'{v:g}' for v in qv)}]"))
+    console().print(matrix_table(M, title=f"GIM of {escape(robot.name)} at q = [{', '.join(f'{v:g}' for v in qv)}]"))
 
 
 @app.command()

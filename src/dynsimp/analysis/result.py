@@ -335,11 +335,12 @@ class Analysis(ClassifiedGIM):
 
     def to_table(self, max_chars: int = 240):
         """A Rich table: element, class, joints it depends on, compact expression."""
+        from rich.markup import escape  # model names are text, not markup
         from rich.table import Table
 
-        title = f"{self.robot.name}: GIM elements and gravity torques"
+        title = f"{escape(self.robot.name)}: GIM elements and gravity torques"
         if self.parameters:
-            title += f" (symbolic: {', '.join(self.parameters)})"
+            title += f" (symbolic: {escape(', '.join(self.parameters))})"
         table = Table(title=title, caption=self._caption())
         table.add_column("element", style="bold")
         table.add_column("class")

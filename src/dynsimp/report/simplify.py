@@ -14,6 +14,7 @@ Example:
 from __future__ import annotations
 
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from ..analysis.tolerance import RELATIVE_TOLERANCE
@@ -28,7 +29,7 @@ def print_summary(result, written: str | None, console: Console) -> None:
     robot = result.original
     goal = result.goal.label
     carried = "" if result.payload is None else f", payload 0..{result.payload.mass:g} kg"
-    console.print(f"[bold]{robot.name}[/bold]: goal [bold]{goal}[/bold], freedom {result.freedom}{carried}")
+    console.print(f"[bold]{escape(robot.name)}[/bold]: goal [bold]{goal}[/bold], freedom {result.freedom}{carried}")
     varying = [
         f"{'g' if r.kind == 'balanced' else 'i'}_{r.row}{'' if r.kind == 'balanced' else r.col}"
         for r in _unmet_requirements(result)
@@ -41,7 +42,7 @@ def print_summary(result, written: str | None, console: Console) -> None:
             console.print(f"  {_readable(c['equation'])}")
     print_envelopes(result, console)
     if not result.feasible:
-        console.print(f"[bold red]infeasible[/bold red]: {result.reason}")
+        console.print(f"[bold red]infeasible[/bold red]: {escape(result.reason)}")
         if result.certificate:
             console.print(f"certificate: {result.certificate}")
         if not result.best_effort:
@@ -53,7 +54,7 @@ def print_summary(result, written: str | None, console: Console) -> None:
         for name in ("link", "parameter", "from", "to"):
             table.add_column(name, justify="right" if name in ("from", "to") else "left")
         for c in result.changes:
-            table.add_row(f"{c['link']} {c['name']}", c["parameter"], f"{c['from']:.6g}", f"{c['to']:.6g}")
+            table.add_row(escape(f"{c['link']} {c['name']}"), c["parameter"], f"{c['from']:.6g}", f"{c['to']:.6g}")
         console.print(table)
     if result.counterweights:
         console.print(f"counterweights: {result.added_mass:.6g} kg in all")
@@ -79,7 +80,7 @@ def print_summary(result, written: str | None, console: Console) -> None:
             f"({after.gim_scale:.3g}) and of the arm's weight at reach ({after.gravity_scale:.3g})"
         )
     if written:
-        console.print(f"modified design written to {written}")
+        console.print(f"modified design written to {escape(str(written))}")
 
 
 def _span(pair) -> str:
@@ -137,7 +138,7 @@ def print_envelopes(result, console: Console) -> None:
         design = f"{row['scale_design']:.3g}" if "scale_design" in row else "-"
         exact = "exact" if row["exact"] else "necessary"
         original = f"{row['scale_original']:.3g}"
-        table.add_row(f"{row['link']} {row['name']}", row["source"], shape, exact, original, design)
+        table.add_row(escape(f"{row['link']} {row['name']}"), escape(row["source"]), shape, exact, original, design)
     table.caption = (
         "original, design: the smallest scale of the envelope that admits the body, from tr(J Q) (<= 1: inside)"
     )

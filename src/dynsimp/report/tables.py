@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from rich.markup import escape
 from rich.table import Table
 
 from ..io.modelfile import model_dict
@@ -35,7 +36,7 @@ def _vec(v, digits: int = 6) -> str:
 
 def model_tables(robot: Robot) -> list[Table]:
     """Joints with their placement and limits, then the links' inertial data."""
-    joints = Table(title=f"{robot.name}: {robot.dof} joints ({_CONVENTION[robot.convention]})")
+    joints = Table(title=f"{escape(robot.name)}: {robot.dof} joints ({_CONVENTION[robot.convention]})")
     joints.add_column("#", justify="right")
     joints.add_column("joint")
     joints.add_column("type")
@@ -57,7 +58,7 @@ def model_tables(robot: Robot) -> list[Table]:
         else:
             row = joint.dh
             placement = [_g(row.a), _g(row.alpha, True), _g(row.b), _g(row.theta, True)]
-        joints.add_row(str(k), joint.name, joint.type, *placement, limits, _g(joint.armature))
+        joints.add_row(str(k), escape(joint.name), joint.type, *placement, limits, _g(joint.armature))
     frame = {"standard": "distal DH frame k+1", "modified": "proximal DH frame k", "urdf": "child link frame"}
     links = Table(title=f"inertial data (about the mass centre, in the {frame[robot.convention]})")
     for name, justify in (("#", "right"), ("link", "left"), ("mass [kg]", "right"), ("com [m]", "left")):
@@ -66,9 +67,9 @@ def model_tables(robot: Robot) -> list[Table]:
         links.add_column(name, justify="right")
     for k, link in enumerate(robot.links, start=1):
         i = link.inertial
-        links.add_row(str(k), link.name, f"{i.mass:.5g}", _vec(i.com, 4), *(f"{v:.4g}" for v in i.inertia))
+        links.add_row(str(k), escape(link.name), f"{i.mass:.5g}", _vec(i.com, 4), *(f"{v:.4g}" for v in i.inertia))
     gravity = Table(show_header=False, box=None)
-    gravity.add_row("gravity [m/s²]", _vec(robot.gravity), "base link", robot.base_link)
+    gravity.add_row("gravity [m/s²]", _vec(robot.gravity), "base link", escape(robot.base_link))
     return [joints, links, gravity]
 
 
