@@ -383,8 +383,11 @@ def snapshot(folder: Path) -> dict[str, bytes]:
     (["simulate", "planar2r", "--duration", "0.05", "--out", "out", "--force"],
      ["torque.png", "torque.svg", "tracking_error.png", "tracking_error.svg"]),
     (["report", "planar2r", "--out", "out/r.html", "--force"], ["r.html"]),
+    (["simplify", "arm.xml", "--goal", "invariant", "--out", "out/keep.xml", "--force"],
+     ["keep.xml", "keep-torques.png"]),  # an MJCF design written back into its document
 ])
 def test_a_full_disk_leaves_the_old_files(tmp_path, command, files):
+    (tmp_path / "arm.xml").write_text(mjcf_text())
     out = tmp_path / "out"
     out.mkdir()
     for k, name in enumerate(files):  # the user's files: short, so they fit under the limit
