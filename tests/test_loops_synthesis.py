@@ -17,7 +17,7 @@ from dynsimp import models
 from dynsimp.cli import app
 from dynsimp.core.regressor import barycentric_parameters
 from dynsimp.loops import ClosedLoopRobot
-from dynsimp.loops.synthesis import reduced_regressors, simplify_closed_loop, stand_in
+from dynsimp.synthesis.closed_loop import reduced_regressors, simplify_closed_loop, stand_in
 from loop_robots import random_loop_arm
 from pin_loops import PinLoops
 

@@ -211,6 +211,9 @@ def codegen(robot: Robot, what: str | list[str] | tuple[str, ...] = WHATS, lang:
         >>> sorted(code.files)
         ['saha.h', 'saha_gravity.c']
     """
+    from ..loops import refuse_closed_loop
+
+    refuse_closed_loop(robot, "codegen")  # the generated code is of serial recursions
     items = parse_what(what)
     if lang not in LANGS:
         raise ValueError(f"--lang: unknown {lang!r}; choose from {', '.join(LANGS)}")
@@ -250,7 +253,7 @@ def _program(arm: ArmGraph, what: str) -> Program:
 def described_model(robot: Robot) -> Robot:
     """``robot`` with the angles the analysis snaps to multiples of ``pi/12`` made exact: the
     model that the generated code computes (to rounding)."""
-    from ..analysis.derive import _Builder, snapped_robot
+    from ..analysis.derive import snapped_angles, snapped_robot
 
-    snapped = tuple(_Builder(robot, ()).snapped)
+    snapped = snapped_angles(robot)
     return snapped_robot(robot, snapped) if snapped else robot

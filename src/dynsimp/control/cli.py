@@ -52,10 +52,14 @@ def simulate_command(
         raise ValueError(f"--duration must be positive, got {duration}")
     if out is not None:  # refused before the run: an existing figure (without --force), a link
         check_outputs(figure_paths(Path(out)), force=force)
+    from ..loops import refuse_closed_loop
+
     robot = load(model, tip=tip)
+    refuse_closed_loop(robot, "simulate")
     arms = [(robot.name, robot)]
     if compare is not None:
         design = load(compare, tip=tip)
+        refuse_closed_loop(design, "simulate")
         if design.dof != robot.dof:
             raise ModelError(
                 f"the design has {design.dof} joints, the arm {robot.dof}: they cannot follow one reference",
@@ -71,7 +75,7 @@ def simulate_command(
     result, runs = compare_arms(arms, controller, reference, T, progress=not as_json)
     written = save_figures(runs, Path(out), force=force) if out is not None else []
     if as_json:
-        from ..cli import print_json  # one standard JSON object (no NaN)
+        from ..io.outputs import print_json  # one standard JSON object (no NaN)
 
         print_json(result)
         return 0

@@ -16,11 +16,14 @@ from __future__ import annotations
 import contextlib
 import errno
 import io
+import json
 import os
 import secrets
 import stat
+import sys
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
+from typing import Any
 
 from ..model import ModelError
 
@@ -68,6 +71,30 @@ def check_output(path: str | Path, *, force: bool, suffixes: tuple[str, ...] | N
             raise
         raise ModelError(f"cannot be written: {exc}", **where) from None
     return target
+
+
+class NonFiniteOutput(RuntimeError):
+    """A result holds NaN or an infinity: not standard JSON, and a sign of a bug (exit 1)."""
+
+
+def print_json(data: Any) -> None:
+    """One standard JSON object on stdout (NaN and infinities are refused, not printed).
+
+    Example:
+        >>> print_json({"dof": 2})
+        {
+          "dof": 2
+        }
+        >>> print_json({"x": float("nan")})
+        Traceback (most recent call last):
+        ...
+        dynsimp.io.outputs.NonFiniteOutput: the result holds NaN or an infinity, which JSON cannot carry
+    """
+    try:
+        text = json.dumps(data, indent=2, allow_nan=False)
+    except ValueError:
+        raise NonFiniteOutput("the result holds NaN or an infinity, which JSON cannot carry") from None
+    sys.stdout.write(text + "\n")
 
 
 # --- atomic, confined writes (issue 19) --------------------------------------------------------

@@ -14,5 +14,7 @@ Example:
 from __future__ import annotations
 
 from .._callable import make_callable
+from .notebook import register_ipython
 
+register_ipython()  # in IPython: the results' notebook views, by class name (dynsimp.report.notebook)
 make_callable(__name__, "dynsimp.report.html:report")  # dynsimp.report(...) is report.html.report(...)
