@@ -201,7 +201,8 @@ def loop_info_tables(robot: ClosedLoopRobot) -> list[Table]:
     from ..loops.robot import RANK_TOLERANCE
     tree = robot.tree
     actuated = set(robot.actuated)
-    joints = Table(title=f"{escape(robot.name)}: closed loop, {tree.dof} tree joints, {robot.dof} actuated (URDF origins)")
+    title = f"{escape(robot.name)}: closed loop, {tree.dof} tree joints, {robot.dof} actuated (URDF origins)"
+    joints = Table(title=title)
     for name in ("#", "joint", "type", "parent", "link", "origin xyz [m]", "origin rpy", "axis", "role", "reference"):
         joints.add_column(escape(name), justify="right" if name in ("#", "reference") else "left")
     for k, (joint, link, value) in enumerate(zip(tree.joints, tree.links, robot.reference, strict=True)):
