@@ -227,6 +227,20 @@ def test_names_print_as_text_not_markup(tmp_path, command):
     assert "[/]" in result.stdout
 
 
+@pytest.mark.parametrize("command", [["info"], ["analyze"]])
+def test_closed_loop_names_print_as_text_not_markup(tmp_path, command):
+    from dynsimp.io.modelfile import to_loop_model_text
+
+    data = yaml.safe_load(to_loop_model_text(dynsimp.models.fivebar()))
+    data["name"] = MARKUP
+    data["loops"][0]["name"] = MARKUP + " loop"
+    path = tmp_path / "arm.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    result = invoke(command[0], str(path), *command[1:])
+    assert outcome(result) == "", result.output
+    assert "[/]" in result.stdout
+
+
 def test_c_comment_keeps_a_plain_name():
     code = dynsimp.codegen(dynsimp.models.planar2r(), "gim", "c")
     assert "of the arm 'planar2r' (2 joints)" in code.files["planar2r.h"]
