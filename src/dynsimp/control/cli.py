@@ -69,6 +69,7 @@ def simulate_command(
 ) -> int:
     """Run the closed loop on the arm (and the ``compare`` arm), print, write figures."""
     from ..io import load
+    from ..io.outputs import check_outputs
     from .controllers import CONTROLLERS
     from .plots import figure_paths, save_figures
     from .responses import DEFAULT_STARTS
@@ -82,10 +83,8 @@ def simulate_command(
         raise ValueError(f"--duration must be positive, got {duration}")
     if starts is not None and starts < 1:
         raise ValueError(f"--starts must be at least 1, got {starts}")
-    if out is not None and not force:
-        existing = [str(p) for p in figure_paths(Path(out)) if p.exists()]
-        if existing:
-            raise FileExistsError(f"{existing[0]} exists; add --force to overwrite it")
+    if out is not None:  # refused before the run: an existing figure (without --force), a link
+        check_outputs(figure_paths(Path(out)), force=force)
     from ..loops import refuse_closed_loop
 
     robot = load(model, tip=tip)
@@ -110,7 +109,7 @@ def simulate_command(
         arms, controller, reference, T, progress=not as_json, conditions=conditions,
         starts=starts or DEFAULT_STARTS, seed=seed,
     )
-    written = save_figures(runs, Path(out)) if out is not None else []
+    written = save_figures(runs, Path(out), force=force) if out is not None else []
     if as_json:
         from ..io.outputs import print_json  # one standard JSON object (no NaN)
 
@@ -203,6 +202,7 @@ def _spread(stat: dict, unit: str = " s", scale: float = 1.0) -> str:
 
 def _print_tables(result: dict, runs, written) -> None:
     from rich.console import Console
+    from rich.markup import escape  # names and paths are text, not Rich markup
     from rich.table import Table
 
     console = Console() if Console().is_terminal else Console(width=120)
@@ -211,7 +211,8 @@ def _print_tables(result: dict, runs, written) -> None:
     conditions = result["conditions"]
     errors = ", ".join(conditions["model_error"]) or "none"
     console.print(
-        f"[bold]{result['controller']}[/bold] on a {result['trajectory']} reference for {result['duration']:g} s; "
+        f"[bold]{result['controller']}[/bold] on a {escape(result['trajectory'])} reference for "
+        f"{result['duration']:g} s; "
         f"gains tuned for ω = {gains.omega:g} rad/s, ζ = {gains.zeta:g} at each arm's inertia at the centre of the "
         f"joint ranges; controller at {conditions['rate']:g} Hz (zero-order hold), torque saturation "
         f"{'on' if conditions['saturation'] else 'off'}, noise {conditions['noise']:g}, encoder "
@@ -224,7 +225,7 @@ def _print_tables(result: dict, runs, written) -> None:
         for k, joint in enumerate(run.robot.joints):
             unit, torque_unit = ("rad", "N·m") if joint.is_revolute else ("m", "N")
             table.add_row(
-                arm["name"] if k == 0 else "",
+                escape(arm["name"]) if k == 0 else "",
                 str(k + 1),
                 f"{arm['rms_error'][k]:.3e} {unit}",
                 f"{arm['peak_error'][k]:.3e} {unit}",
@@ -236,7 +237,8 @@ def _print_tables(result: dict, runs, written) -> None:
         summary.add_column(column, justify="left" if column == "arm" else "right")
     for arm in result["arms"]:
         summary.add_row(
-            arm["name"], str(arm["controller_ops"]), f"{arm['controller_time_us']:.2f} µs", f"{arm['pole_spread']:.3g}",
+            escape(arm["name"]), str(arm["controller_ops"]), f"{arm['controller_time_us']:.2f} µs",
+            f"{arm['pole_spread']:.3g}",
             f"{100 * arm['tracking_saturated']:.3g}% of the ticks",
         )
     console.print(summary)
@@ -250,7 +252,7 @@ def _print_tables(result: dict, runs, written) -> None:
         rows = [(r, r) for r in result["separation"]]
     for label, row in rows:
         steps.add_row(
-            label["arm"], label["controller"], label["model"], _spread(row["settling_time"]),
+            escape(label["arm"]), label["controller"], label["model"], _spread(row["settling_time"]),
             _spread(row["overshoot"], "%", 100.0) if row["overshoot"]["median"] is not None else "-",
             f"{100 * row['settling_time']['settled']:.0f}%", f"{100 * row['final_error']['median']:.3g}%",
             f"{100 * row['saturated']:.3g}%",
@@ -270,7 +272,7 @@ def _print_tables(result: dict, runs, written) -> None:
         "diameter of a joint's PD poles over the GIM diagonal's range (2000 configurations), in units of ω."
     )
     for path in written:
-        console.print(f"wrote {path}")
+        console.print(f"wrote {escape(str(path))}")
 
 
 def _separation_sentence(rows: list[dict]) -> str:

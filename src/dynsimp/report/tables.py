@@ -49,7 +49,7 @@ def _vec(v, digits: int = 6) -> str:
 
 def model_tables(robot: Robot) -> list[Table]:
     """Joints with their placement and limits, then the links' inertial data."""
-    joints = Table(title=f"{robot.name}: {robot.dof} joints ({_CONVENTION[robot.convention]})")
+    joints = Table(title=f"{escape(robot.name)}: {robot.dof} joints ({_CONVENTION[robot.convention]})")
     joints.add_column("#", justify="right")
     joints.add_column("joint")
     joints.add_column("type")
@@ -71,7 +71,7 @@ def model_tables(robot: Robot) -> list[Table]:
         else:
             row = joint.dh
             placement = [_g(row.a), _g(row.alpha, True), _g(row.b), _g(row.theta, True)]
-        joints.add_row(str(k), joint.name, joint.type, *placement, limits, _g(joint.armature))
+        joints.add_row(str(k), escape(joint.name), joint.type, *placement, limits, _g(joint.armature))
     frame = {"standard": "distal DH frame k+1", "modified": "proximal DH frame k", "urdf": "child link frame"}
     links = Table(title=f"inertial data (about the mass centre, in the {frame[robot.convention]})")
     for name, justify in (("#", "right"), ("link", "left"), ("mass [kg]", "right"), ("com [m]", "left")):
@@ -80,9 +80,9 @@ def model_tables(robot: Robot) -> list[Table]:
         links.add_column(name, justify="right")
     for k, link in enumerate(robot.links, start=1):
         i = link.inertial
-        links.add_row(str(k), link.name, f"{i.mass:.5g}", _vec(i.com, 4), *(f"{v:.4g}" for v in i.inertia))
+        links.add_row(str(k), escape(link.name), f"{i.mass:.5g}", _vec(i.com, 4), *(f"{v:.4g}" for v in i.inertia))
     gravity = Table(show_header=False, box=None)
-    gravity.add_row("gravity [m/s²]", _vec(robot.gravity), "base link", robot.base_link)
+    gravity.add_row("gravity [m/s²]", _vec(robot.gravity), "base link", escape(robot.base_link))
     return [joints, links, gravity]
 
 
@@ -201,17 +201,18 @@ def loop_info_tables(robot: ClosedLoopRobot) -> list[Table]:
     from ..loops.robot import RANK_TOLERANCE
     tree = robot.tree
     actuated = set(robot.actuated)
-    joints = Table(title=f"{robot.name}: closed loop, {tree.dof} tree joints, {robot.dof} actuated (URDF origins)")
+    title = f"{escape(robot.name)}: closed loop, {tree.dof} tree joints, {robot.dof} actuated (URDF origins)"
+    joints = Table(title=title)
     for name in ("#", "joint", "type", "parent", "link", "origin xyz [m]", "origin rpy", "axis", "role", "reference"):
         joints.add_column(escape(name), justify="right" if name in ("#", "reference") else "left")
     for k, (joint, link, value) in enumerate(zip(tree.joints, tree.links, robot.reference, strict=True)):
         role = f"actuated q{robot.actuated.index(joint.name) + 1}" if joint.name in actuated else "passive"
         joints.add_row(
             str(k + 1),
-            joint.name,
+            escape(joint.name),
             joint.type,
-            _parent_name(robot, k),
-            link.name,
+            escape(_parent_name(robot, k)),
+            escape(link.name),
             _vec(joint.origin.xyz),
             _vec(joint.origin.rpy),
             _vec(joint.axis),
@@ -223,23 +224,24 @@ def loop_info_tables(robot: ClosedLoopRobot) -> list[Table]:
         links.add_column(escape(name), justify="left" if name in ("link", "com [m]") else "right")
     for link in tree.links:
         i = link.inertial
-        links.add_row(link.name, f"{i.mass:.5g}", _vec(i.com, 4), *(f"{v:.4g}" for v in i.inertia))
+        links.add_row(escape(link.name), f"{i.mass:.5g}", _vec(i.com, 4), *(f"{v:.4g}" for v in i.inertia))
     loops = Table(title="loop closures (points and axis in their link's frame)")
     for name in ("loop", "type", "link_a", "point_a [m]", "link_b", "point_b [m]", "axis (link_a)"):
         loops.add_column(escape(name))
     for loop in robot.loops:
         axis = "-" if loop.axis is None else _vec(loop.axis)
-        loops.add_row(loop.name, loop.type, loop.link_a, _vec(loop.point_a), loop.link_b, _vec(loop.point_b), axis)
+        loops.add_row(escape(loop.name), loop.type, escape(loop.link_a), _vec(loop.point_a), escape(loop.link_b),
+                      _vec(loop.point_b), axis)
     check = closure_check(robot)
     summary = Table(show_header=False, box=None)
-    summary.add_row("actuated (coordinates, in order)", ", ".join(robot.actuated))
+    summary.add_row("actuated (coordinates, in order)", escape(", ".join(robot.actuated)))
     gaps = ", ".join(f"{name}: gap {gap:.2g} m" for name, gap in check["closure_gap_m"].items())
-    summary.add_row("closure at the reference", gaps)
+    summary.add_row("closure at the reference", escape(gaps))
     summary.add_row(
         "mobility",
         f"{check['mobility']} = {check['tree_joints']} tree joints - rank {check['closure_rank']} of the closure "
         f"Jacobian ({check['closure_rows']} rows, SVD, relative cutoff {RANK_TOLERANCE:g}); passive columns rank "
         f"{check['passive_rank']} of {tree.dof - robot.dof}",
     )
-    summary.add_row(escape("gravity [m/s²]"), f"{_vec(robot.gravity)}, base link {tree.base_link}")
+    summary.add_row(escape("gravity [m/s²]"), escape(f"{_vec(robot.gravity)}, base link {tree.base_link}"))
     return [joints, links, loops, summary]

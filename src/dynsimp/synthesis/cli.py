@@ -19,12 +19,13 @@ from pathlib import Path
 from typing import Any
 
 from rich.console import Console
+from rich.markup import escape  # names and paths are text, not Rich markup
 from rich.table import Table
 
 from ..analysis.tolerance import RELATIVE_TOLERANCE
-from ..io.outputs import print_json  # one standard JSON object (no NaN)
+from ..io.outputs import check_outputs, print_json, write_outputs  # print_json: standard JSON (no NaN)
 from ..loops import ClosedLoopRobot
-from .price import plot_reference_torques, price_figure_path
+from .price import price_figure_path, reference_torques_png
 from .summary import print_fixes, print_limits, print_payload
 
 
@@ -82,8 +83,8 @@ def serial_command(
     from ..model import ModelError
 
     figure = price_figure_path(out) if out is not None else None
-    if figure is not None and Path(figure).exists() and not force:
-        raise FileExistsError(f"{figure} exists; add --force to overwrite it")
+    if figure is not None:  # refused before the computation, as --out is
+        check_outputs([figure], force=force)
     try:
         result = synthesis.simplify(robot, goal, **options)
     except ModelError as exc:  # a problem of the model's data found late: name the file too
@@ -92,10 +93,9 @@ def serial_command(
         raise ModelError(exc.message, file=model, link=exc.link, joint=exc.joint, field=exc.field) from None
     written = None
     if out is not None and result.modified is not None and (result.feasible or options["best_effort"]):
-        Path(out).parent.mkdir(parents=True, exist_ok=True)
-        result.save(out, overwrite=force)
+        png = reference_torques_png(result.price, title=f"{robot.name}: reference-motion torques before/after")
+        write_outputs({out: result.design_content(out), figure: png}, force=force)  # both or neither
         written = str(out)
-        plot_reference_torques(result.price, figure, title=f"{robot.name}: reference-motion torques before/after")
     if as_json:
         data = result.to_dict(output=written)
         data["price_figure"] = str(figure) if written else None
@@ -103,7 +103,7 @@ def serial_command(
     else:
         print_summary(result, written, console())
         if written:
-            console().print(f"reference-motion torques before/after plotted in {figure}")
+            console().print(f"reference-motion torques before/after plotted in {escape(str(figure))}")
     return 0
 
 
@@ -167,11 +167,9 @@ def closed_loop_command(
     formats = (".yaml", ".yml") + ((".xml", ".mjcf") if getattr(robot.source, "format", None) == "mjcf" else ())
     if out is not None and Path(out).suffix.lower() not in formats:
         raise ValueError(f"{out}: a closed-loop design is written as {' or '.join(formats)} (the input's format)")
-    if out is not None and Path(out).exists() and not force:
-        raise FileExistsError(f"{out} exists; add --force to overwrite it")
     figure = price_figure_path(out) if out is not None else None  # beside the design, as for serial arms
-    if figure is not None and figure.exists() and not force:
-        raise FileExistsError(f"{figure} exists; add --force to overwrite it")
+    if out is not None:  # refused before the work: an existing file (without --force), a link
+        check_outputs([out, figure], force=force)
     result = simplify_closed_loop(
         robot,
         goal,
@@ -186,12 +184,14 @@ def closed_loop_command(
     )
     written = None
     if out is not None and result.feasible and result.modified is not None:
-        Path(out).parent.mkdir(parents=True, exist_ok=True)
-        result.save(out, overwrite=force)
-        written = str(out)
+        from ..io import design_content
+
+        files = {out: design_content(result.modified, out)}
         if result.price is not None:
             title = f"{robot.name}: torques of the reference sweep of the actuated joints, before/after"
-            plot_reference_torques(result.price, figure, title=title)
+            files[figure] = reference_torques_png(result.price, title=title)
+        write_outputs(files, force=force)  # the design and its figure, both or neither
+        written = str(out)
     if as_json:
         data = result.to_dict(output=written)
         data["price_figure"] = str(figure) if written else None
@@ -199,26 +199,27 @@ def closed_loop_command(
         return 0
     con = console()
     goals = " + ".join(result.goal.names)
-    con.print(f"[bold]{robot.name}[/bold] (closed loop): goal {goals}, freedom {result.freedom}")
+    con.print(f"[bold]{escape(robot.name)}[/bold] (closed loop): goal {goals}, freedom {result.freedom}")
     if result.conditions:
         con.print("conditions on the barycentric parameters (link frames; h = m c, inertia about the frame origin):")
         for label, equations in result.conditions.items():
             for equation in equations:
-                con.print(f"  {label}:  {equation}")
+                con.print(escape(f"  {label}:  {equation}"))
     print_envelopes(result, con)  # the same table as for a serial arm, per tree link
     if not result.feasible:
-        con.print(f"[bold red]infeasible[/bold red]: {result.reason}")
+        con.print(f"[bold red]infeasible[/bold red]: {escape(result.reason)}")
         return 0
     if result.changes:
         table = Table(title="changes to the inertial data (barycentric, link frames)")
         for name in ("link", "parameter", "from", "to"):
             table.add_column(name)
         for c in result.changes:
-            table.add_row(c["link"], c["parameter"], f"{c['from']:.6g}", f"{c['to']:.6g}")
+            table.add_row(escape(c["link"]), escape(c["parameter"]), f"{c['from']:.6g}", f"{c['to']:.6g}")
         con.print(table)
     for c in result.counterweights:
         where = ", ".join(f"{x:.4g}" for x in c.position)
-        con.print(f"counterweight on {robot.tree.links[c.link - 1].name}: {c.mass:.4g} kg at ({where}) m (its frame)")
+        link = escape(robot.tree.links[c.link - 1].name)
+        con.print(f"counterweight on {link}: {c.mass:.4g} kg at ({where}) m (its frame)")
     if result.counterweights:
         con.print(f"added mass {result.added_mass:.4g} kg (folded into the links' inertial data of the design)")
     v = result.verification
@@ -237,11 +238,11 @@ def closed_loop_command(
         for j, name in enumerate(robot.actuated):
             ranges = [price.reflected_inertia[s][j] for s in (0, 1)]
             ranges = [f"{lo:.4g}" if abs(hi - lo) <= 1e-9 * abs(hi) else f"{lo:.4g}..{hi:.4g}" for lo, hi in ranges]
-            table.add_row(name, *ranges, *(f"{price.peak_torque[s][j]:.4g}" for s in (0, 1)))
+            table.add_row(escape(name), *ranges, *(f"{price.peak_torque[s][j]:.4g}" for s in (0, 1)))
         con.print(table)
         con.print(f"total mass {price.total_mass[0]:.4g} kg -> {price.total_mass[1]:.4g} kg")
     if written:
-        con.print(f"design written to {written}; reference-sweep torques plotted in {figure}")
+        con.print(escape(f"design written to {written}; reference-sweep torques plotted in {figure}"))
     return 0
 
 
@@ -258,7 +259,7 @@ def print_summary(result, written: str | None, console: Console) -> None:
     robot = result.original
     goal = result.goal.label
     carried = "" if result.payload is None else f", {result.payload.describe()}"
-    console.print(f"[bold]{robot.name}[/bold]: goal [bold]{goal}[/bold], freedom {result.freedom}{carried}")
+    console.print(f"[bold]{escape(robot.name)}[/bold]: goal [bold]{goal}[/bold], freedom {result.freedom}{carried}")
     varying = [
         f"{'g' if r.kind == 'balanced' else 'i'}_{r.row}{'' if r.kind == 'balanced' else r.col}"
         for r in _unmet_requirements(result)
@@ -272,7 +273,7 @@ def print_summary(result, written: str | None, console: Console) -> None:
     print_envelopes(result, console)
     print_limits(result, console)
     if not result.feasible:
-        console.print(f"[bold red]infeasible[/bold red]: {result.reason}")
+        console.print(f"[bold red]infeasible[/bold red]: {escape(result.reason)}")
         if result.certificate:
             console.print(f"certificate: {result.certificate}")
         print_fixes(result, console)
@@ -285,7 +286,7 @@ def print_summary(result, written: str | None, console: Console) -> None:
         for name in ("link", "parameter", "from", "to"):
             table.add_column(name, justify="right" if name in ("from", "to") else "left")
         for c in result.changes:
-            table.add_row(f"{c['link']} {c['name']}", c["parameter"], f"{c['from']:.6g}", f"{c['to']:.6g}")
+            table.add_row(escape(f"{c['link']} {c['name']}"), c["parameter"], f"{c['from']:.6g}", f"{c['to']:.6g}")
         console.print(table)
     if result.counterweights:
         console.print(f"counterweights: {result.added_mass:.6g} kg in all")
@@ -312,7 +313,7 @@ def print_summary(result, written: str | None, console: Console) -> None:
             f"({after.gim_scale:.3g}) and of the arm's weight at reach ({after.gravity_scale:.3g})"
         )
     if written:
-        console.print(f"modified design written to {written}")
+        console.print(f"modified design written to {escape(str(written))}")
 
 
 def _span(pair) -> str:
@@ -400,7 +401,7 @@ def print_envelopes(result, console: Console) -> None:
         design = f"{row['scale_design']:.3g}" if "scale_design" in row else "-"
         exact = "exact" if row["exact"] else "necessary"
         original = f"{row['scale_original']:.3g}"
-        table.add_row(f"{row['link']} {row['name']}", row["source"], shape, exact, original, design)
+        table.add_row(escape(f"{row['link']} {row['name']}"), escape(row["source"]), shape, exact, original, design)
     table.caption = (
         "original, design: the smallest scale of the envelope that admits the body, from tr(J Q) (<= 1: inside)"
     )
