@@ -60,7 +60,10 @@ def handles_bad_input(command: Callable[..., Any]) -> Callable[..., Any]:
                 warnings.simplefilter("always", ModelWarning)
                 warnings.showwarning = show
                 return command(*args, **kwargs)
-        except (ModelError, ValueError, FileExistsError, KeyError) as exc:
+        except ModelError as exc:  # about the model when it names no other file (an assembly, a codegen)
+            model = kwargs.get("model")
+            fail(str(exc.located(model) if isinstance(model, str) else exc))
+        except (ValueError, FileExistsError, KeyError) as exc:
             fail(str(exc).strip("'\""))
         except OSError as exc:  # a write that failed after all (disk full, ...)
             where = f"{exc.filename}: " if exc.filename else ""

@@ -42,13 +42,13 @@ def simulate_command(
     from ..io import load
     from .controllers import CONTROLLERS
     from .plots import figure_paths, save_figures
-    from .simulate import ATOL, RTOL
+    from .simulate import ATOL, RTOL, check_duration
     from .trajectory import default_motion, load_csv
 
     if controller not in CONTROLLERS:
         raise ValueError(f"--controller must be one of {', '.join(CONTROLLERS)}, got {controller!r}")
-    if duration is not None and not duration > 0:
-        raise ValueError(f"--duration must be positive, got {duration}")
+    if duration is not None:  # bounded: inf, nan, 1e-300 and 1e9 are refused before any work
+        duration = check_duration(duration, "--duration")
     if out is not None and not force:
         existing = [str(p) for p in figure_paths(Path(out)) if p.exists()]
         if existing:
@@ -69,7 +69,8 @@ def simulate_command(
     else:
         reference = load_csv(trajectory, robot)
     T = duration or reference.duration
-    result, runs = compare_arms(arms, controller, reference, T, progress=not as_json)
+    sources = [model, compare]
+    result, runs = compare_arms(arms, controller, reference, T, progress=not as_json, sources=sources)
     written = save_figures(runs, Path(out)) if out is not None else []
     if as_json:
         from ..cli import print_json  # one standard JSON object (no NaN)
@@ -80,17 +81,23 @@ def simulate_command(
     return 0
 
 
-def compare_arms(arms, controller: str, reference, duration: float, progress: bool = False):
+def compare_arms(arms, controller: str, reference, duration: float, progress: bool = False, sources=None):
     """Run ``controller`` (tuned for each arm) along ``reference`` on each ``(label, robot)`` of
-    ``arms``; return the JSON object of the module docstring and the ``(label, run)`` pairs."""
+    ``arms``; return the JSON object of the module docstring and the ``(label, run)`` pairs.
+    ``sources`` (the model files, one per arm) name the file in a divergence's message."""
     from .controllers import make_controller, pole_spread
     from .cost import controller_cost
-    from .simulate import simulate
+    from .simulate import TrackingDiverged, simulate
 
     runs, rows = [], []
-    for label, arm in arms:
+    for k, (label, arm) in enumerate(arms):
         law = make_controller(controller, arm)
-        run = simulate(arm, law, reference, duration=duration, progress=progress)
+        try:
+            run = simulate(arm, law, reference, duration=duration, progress=progress)
+        except TrackingDiverged as exc:
+            where = sources[k] if sources is not None and k < len(sources) and sources[k] else label
+            along = "" if reference.name == "min-jerk" else f" along {reference.name}"
+            raise ModelError(f"{controller}{along}: {exc}", file=where) from None
         cost = controller_cost(arm, law)
         runs.append((label, run))
         rows.append(

@@ -29,6 +29,38 @@ from .trajectory import Trajectory
 
 RTOL = 1e-10
 ATOL = 1e-12
+#: Longest run (s). Ten simulated minutes take seconds to minutes to integrate; beyond, a typo
+#: (``1e5``) would run for hours and hold gigabytes of samples.
+MAX_DURATION = 600.0
+#: Shortest run (s): below a millisecond the reference's accelerations (``Δq / T²``) overflow.
+MIN_DURATION = 1e-3
+#: Output times per second by default, and the most output times of one run.
+SAMPLES_PER_SECOND = 500
+MAX_SAMPLES = int(SAMPLES_PER_SECOND * MAX_DURATION) + 1
+#: A joint position or rate (rad, m, rad/s, m/s) beyond which a closed loop has diverged.
+DIVERGED = 1e6
+
+
+class TrackingDiverged(RuntimeError):
+    """The closed loop left every sensible state: the controller cannot track the reference."""
+
+
+def check_duration(duration: float, what: str = "the duration") -> float:
+    """``duration`` as a float, refused unless ``MIN_DURATION <= duration <= MAX_DURATION``.
+
+    Example:
+        >>> check_duration(1e5)
+        Traceback (most recent call last):
+        ...
+        ValueError: the duration must be between 0.001 and 600 s, got 1e+05
+    """
+    try:
+        T = float(duration)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be a number of seconds, got {duration!r}") from None
+    if not MIN_DURATION <= T <= MAX_DURATION:  # also refuses nan and inf
+        raise ValueError(f"{what} must be between {MIN_DURATION:g} and {MAX_DURATION:g} s, got {T:g}")
+    return T
 
 
 @dataclass(frozen=True)
@@ -45,6 +77,7 @@ class SimulationResult:
     q_ref: np.ndarray
     tau: np.ndarray
     evaluations: int
+
 
     @property
     def error(self) -> np.ndarray:
@@ -79,14 +112,19 @@ def simulate(
 ) -> SimulationResult:
     """Integrate the closed loop for ``duration`` seconds (default: the trajectory's).
 
-    ``samples`` output times, equally spaced (default 500 per second, at least 201);
-    ``progress=True`` shows a Rich progress bar on stderr (for long runs).
+    ``samples`` output times, equally spaced (default 500 per second, at least 201, at most
+    :data:`MAX_SAMPLES`); the duration is bounded by :data:`MIN_DURATION` and
+    :data:`MAX_DURATION`. ``progress=True`` shows a Rich progress bar on stderr (for long runs).
+    A run whose state leaves every sensible range (a joint beyond :data:`DIVERGED` rad or m, or
+    not finite) raises :class:`TrackingDiverged`.
     """
+    import warnings
+
     from scipy.integrate import solve_ivp
 
-    T = float(trajectory.duration if duration is None else duration)
-    if not T > 0:
-        raise ValueError(f"the duration must be positive, got {T}")
+    T = check_duration(trajectory.duration if duration is None else duration)
+    if samples is not None and not (isinstance(samples, int) and 2 <= samples <= MAX_SAMPLES):
+        raise ValueError(f"samples must be an integer from 2 to {MAX_SAMPLES}, got {samples!r}")
     n = robot.dof
     q_start, qd_start, _ = trajectory(0.0)
     q_start = np.asarray(q_start if q0 is None else q0, dtype=float)
@@ -98,25 +136,35 @@ def simulate(
         nonlocal evaluations
         evaluations += 1
         q, qd = np.ascontiguousarray(x[:n]), np.ascontiguousarray(x[n:])
+        if not np.all(np.abs(x) <= DIVERGED):  # also NaN: not a singular GIM, a lost loop
+            raise TrackingDiverged(
+                f"the tracking diverged at t = {t:.4g} s (|q| or |qd| reached {np.abs(x).max():.3g}): "
+                "the controller cannot follow this reference on this arm"
+            )
         tau = np.ascontiguousarray(controller.torque(q, qd, trajectory(t)), dtype=float)
         if bar is not None and evaluations % 50 == 0:
             bar[0].update(bar[1], completed=min(t, T))
         return np.concatenate([qd, forward_dynamics(robot, q, qd, tau)])
 
-    count = samples if samples is not None else max(201, int(500 * T) + 1)
+    count = samples if samples is not None else max(201, int(SAMPLES_PER_SECOND * T) + 1)
     times = np.linspace(0.0, T, count)
     try:
         if bar is not None:
             bar[0].start()
-        solution = solve_ivp(
-            rhs, (0.0, T), np.concatenate([q_start, qd_start]), method="DOP853", t_eval=times, rtol=rtol, atol=atol
-        )
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            # overflow on the way to a divergence is reported as such, not as NumPy's warnings
+            warnings.simplefilter("ignore", RuntimeWarning)
+            solution = solve_ivp(
+                rhs, (0.0, T), np.concatenate([q_start, qd_start]), method="DOP853", t_eval=times, rtol=rtol,
+                atol=atol,
+            )
     finally:
         if bar is not None:
             bar[0].update(bar[1], completed=T)
             bar[0].stop()
     if not solution.success:
-        raise RuntimeError(f"the integration failed at t = {solution.t[-1]:.4g} s: {solution.message}")
+        reached = f"{solution.t[-1]:.4g}" if len(solution.t) else "0"
+        raise TrackingDiverged(f"the integration stopped at t = {reached} s: {solution.message}")
     q, qd = solution.y[:n].T.copy(), solution.y[n:].T.copy()
     q_ref, _, _ = trajectory.sample(times)
     tau = np.array([controller.torque(q[k], qd[k], trajectory(t)) for k, t in enumerate(times)])

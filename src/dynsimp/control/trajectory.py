@@ -19,7 +19,8 @@ CSV format (one header line, then one row per time sample, comma-separated)::
 m). Lines starting with ``#`` and blank lines are skipped. Rates and accelerations come from a
 cubic spline through the samples with zero end rates (``bc_type="clamped"``), so the reference
 starts and ends at rest and its acceleration is continuous. Anything else (a missing or extra
-column, a value that is not a finite number, a time that does not increase, a position outside
+column, a value that is not a finite decimal number (``0_1``, ``nan``, ``0x1``), a last time
+beyond :data:`~dynsimp.control.simulate.MAX_DURATION`, a time that does not increase, a position outside
 the joint's limits) is a :class:`~dynsimp.model.ModelError` naming the file, the line and the
 field.
 
@@ -36,13 +37,13 @@ from __future__ import annotations
 
 import csv
 import itertools
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..io.strict import strict_number
 from ..model import ModelError, Robot
 from ..motion import joint_ranges, min_jerk_profile
 
@@ -115,10 +116,11 @@ def load_csv(path, robot: Robot) -> Trajectory:
     file = str(path)
     names = [f"q{k}" for k in range(1, robot.dof + 1)]
     joint_names = [j.name for j in robot.joints]
-    try:
-        text = Path(path).read_text()
-    except OSError as exc:
-        raise ModelError(f"cannot read the trajectory: {exc.strerror or exc}", file=file) from None
+    from ..io.strict import decode_yaml, read_bytes
+    from .simulate import MAX_DURATION
+
+    # a regular file of at most 32 MiB (a FIFO or /dev/zero is refused at once), UTF-8 or with a BOM
+    text = decode_yaml(read_bytes(path, what=" the trajectory"), file=file)
     rows = [
         (number, row)
         for number, row in enumerate(csv.reader(text.splitlines()), start=1)
@@ -147,16 +149,23 @@ def load_csv(path, robot: Robot) -> Trajectory:
             )
         values = []
         for column, cell in zip(header, row, strict=True):
-            try:
-                value = float(cell)
+            try:  # strictly decimal: float() reads "0_1" as 1.0 and accepts "nan" and "inf"
+                value = strict_number(cell)
             except ValueError:
-                value = math.nan
-            if not math.isfinite(value):
-                raise ModelError(f"line {number}: {cell.strip()!r} is not a finite number", file=file, field=column)
+                raise ModelError(
+                    f"line {number}: {cell.strip()[:40]!r} is not a finite decimal number", file=file, field=column
+                ) from None
             values.append(value)
         samples.append((number, values))
     if len(samples) < 2:
         raise ModelError("the trajectory needs at least two time samples", file=file, field="t")
+    last_line, last = samples[-1]
+    if last[0] > MAX_DURATION:
+        raise ModelError(
+            f"line {last_line}: the last time {last[0]:g} s is beyond the longest run ({MAX_DURATION:g} s)",
+            file=file,
+            field="t",
+        )
     first_line, first = samples[0]
     if first[0] != 0.0:
         raise ModelError(f"line {first_line}: the first time must be 0, got {first[0]:g}", file=file, field="t")

@@ -38,11 +38,12 @@ def load(path: str | Path, tip: str | None = None) -> Robot:
         if not suffix and str(path) in models.names() + models.loop_names():
             return models.get(str(path))
         raise ModelError("no such file (nor a built-in model name)", file=str(path))
-    if suffix == ".mjcf" or (suffix == ".xml" and _is_mjcf(path)):  # MuJoCo's format
+    kind = _xml_format(path) if suffix in (*URDF_SUFFIXES, ".mjcf") else None
+    if kind == "mjcf":  # MuJoCo's format, whatever the suffix says
         from .mjcf import load_mjcf
 
         return load_mjcf(path)
-    if suffix in URDF_SUFFIXES:
+    if kind == "urdf":
         from .urdf import load_urdf
 
         return _warn_inertia_free(load_urdf(path, tip=tip), path)
@@ -99,17 +100,14 @@ def save(robot: Robot, path: str | Path, *, overwrite: bool = False) -> None:
         raise ValueError(f"{path}: unknown file type {suffix!r}; use .urdf or .yaml")
 
 
-def _is_mjcf(path: Path) -> bool:
-    """Whether an ``.xml`` file is MJCF (root element ``<mujoco>``) rather than URDF."""
-    from .strict import decode_xml
+def _xml_format(path: Path) -> str:
+    """``"mjcf"`` or ``"urdf"``, from the root element of an XML file (``<mujoco>`` or ``<robot>``),
+    not from its suffix or words in its comments."""
+    from .strict import decode_xml, read_bytes, root_element
 
-    try:  # the first 4 KiB only, decoded as the file declares (a UTF-16 MJCF is MJCF too)
-        with open(path, "rb") as handle:
-            data = handle.read(4096)
-    except OSError:
-        return False
-    try:
-        head = decode_xml(data, file=str(path))
-    except ModelError:  # cut inside a character, or an undecodable head: the reader will say
-        head = data.decode("utf-8", errors="replace")
-    return "<mujoco" in head and "<robot" not in head
+    root = root_element(decode_xml(read_bytes(path), file=str(path)), file=str(path))
+    if root == "mujoco":
+        return "mjcf"
+    if root == "robot":
+        return "urdf"
+    raise ModelError(f"neither URDF nor MJCF: the root element is <{root}>, not <robot> or <mujoco>", file=str(path))

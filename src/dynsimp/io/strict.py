@@ -4,8 +4,10 @@ Every reader of :mod:`dynsimp.io` goes through these helpers, so that a hostile 
 refused with one :class:`~dynsimp.model.ModelError` naming it, never crashes, hangs or is read
 as something else than what it says:
 
-* :func:`read_bytes` reads at most :data:`MAX_FILE_BYTES` and turns every OS error (missing
-  file, a directory, no permission) into a ``ModelError``.
+* :func:`read_bytes` reads regular files only (a FIFO, device, socket or directory is refused
+  without blocking), at most :data:`MAX_FILE_BYTES`, and turns every OS error (missing file, no
+  permission) into a ``ModelError``; :func:`check_regular` does the same checks for files that
+  another library opens (MuJoCo's includes and meshes).
 * :func:`decode_xml` and :func:`decode_yaml` honour a byte-order mark and (XML) the
   ``encoding=`` of the declaration; a decode failure names the file and the byte offset.
 * :func:`load_yaml` refuses aliases (``*name``: the "billion laughs" of YAML), nesting deeper
@@ -32,7 +34,9 @@ from __future__ import annotations
 
 import codecs
 import math
+import os
 import re
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -59,8 +63,58 @@ _BOMS = (
 )
 
 
-def read_bytes(path: str | Path, *, limit: int = MAX_FILE_BYTES) -> bytes:
-    """The bytes of a file, at most ``limit`` of them; any OS error is a one-line ``ModelError``.
+def _kind(mode: int) -> str:
+    """What a non-regular file is, in words."""
+    for test, name in (
+        (stat.S_ISDIR, "a directory"),
+        (stat.S_ISFIFO, "a FIFO (named pipe)"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+    ):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def _refuse_special(mode: int, name: str, what: str) -> None:
+    if stat.S_ISDIR(mode):
+        raise ModelError(f"cannot read{what}: it is a directory", file=name)
+    if not stat.S_ISREG(mode):
+        raise ModelError(f"cannot read{what}: it is {_kind(mode)}, not a regular file", file=name)
+
+
+def check_regular(path: str | Path, *, limit: int = MAX_FILE_BYTES, what: str = "") -> None:
+    """Refuse, without opening it, a path that is not a regular file of at most ``limit`` bytes
+    (for files another library opens itself: MuJoCo's includes and meshes). ``what`` says what
+    the file is for (``" the include"``).
+
+    Example:
+        >>> check_regular("/dev/zero")
+        Traceback (most recent call last):
+        ...
+        dynsimp.model.ModelError: /dev/zero: cannot read: it is a character device, not a regular file
+    """
+    name = str(path)
+    try:
+        info = os.stat(path)
+    except OSError as exc:
+        raise ModelError(f"cannot read{what}: {exc.strerror or exc}", file=name) from None
+    except ValueError as exc:  # an embedded NUL in the name
+        raise ModelError(f"cannot read{what}: {exc}", file=name) from None
+    _refuse_special(info.st_mode, name, what)
+    if info.st_size > limit:
+        raise ModelError(f"file is larger than {_size(limit)}; refused", file=name)
+
+
+def _size(limit: int) -> str:
+    return f"{limit // 2**20} MiB" if limit >= 2**20 else f"{limit} bytes"
+
+
+def read_bytes(path: str | Path, *, limit: int = MAX_FILE_BYTES, what: str = "") -> bytes:
+    """The bytes of a regular file, at most ``limit`` of them; any OS error, and a FIFO, device,
+    socket or directory, is a one-line ``ModelError`` (checked before opening, and again on the
+    open descriptor, which is opened non-blocking so that a FIFO cannot hang the read).
 
     Example:
         >>> read_bytes("/")
@@ -69,17 +123,22 @@ def read_bytes(path: str | Path, *, limit: int = MAX_FILE_BYTES) -> bytes:
         dynsimp.model.ModelError: /: cannot read: it is a directory
     """
     name = str(path)
+    check_regular(path, limit=limit, what=what)
     try:
-        with open(path, "rb") as handle:
-            data = handle.read(limit + 1)
-    except IsADirectoryError:
-        raise ModelError("cannot read: it is a directory", file=name) from None
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except OSError as exc:
-        raise ModelError(f"cannot read: {exc.strerror or exc}", file=name) from None
-    except ValueError as exc:  # an embedded NUL in the name
-        raise ModelError(f"cannot read: {exc}", file=name) from None
+        raise ModelError(f"cannot read{what}: {exc.strerror or exc}", file=name) from None
+    try:
+        # the path may have been swapped for a FIFO between the check and the open
+        _refuse_special(os.fstat(fd).st_mode, name, what)
+        with os.fdopen(fd, "rb", closefd=False) as handle:
+            data = handle.read(limit + 1)
+    except OSError as exc:
+        raise ModelError(f"cannot read{what}: {exc.strerror or exc}", file=name) from None
+    finally:
+        os.close(fd)
     if len(data) > limit:
-        raise ModelError(f"file is larger than {limit // 2**20} MiB; not a robot description", file=name)
+        raise ModelError(f"file is larger than {_size(limit)}; refused", file=name)
     return data
 
 
@@ -115,6 +174,37 @@ def decode_xml(data: bytes, *, file: str) -> str:
         encoding = declared.group(1).decode("ascii") if declared else "utf-8"
     text = _decode(data, encoding, file)
     return re.sub(r"^\s*<\?xml[^>]*\?>", "", text, count=1)
+
+
+class _Root(Exception):
+    """Raised by the expat handler at the first element: its name is all :func:`root_element` needs."""
+
+
+def root_element(text: str, *, file: str) -> str:
+    """The name of an XML document's root element, read with expat up to its start tag only
+    (comments, processing instructions and a DOCTYPE before it are skipped, not searched for
+    words; expat refuses entity-expansion bombs itself).
+
+    Example:
+        >>> root_element('<!-- a <robot> in a comment --><mujoco model="m"/>', file="m.xml")
+        'mujoco'
+    """
+    import xml.parsers.expat
+
+    parser = xml.parsers.expat.ParserCreate()
+
+    def start(name: str, attributes: dict) -> None:
+        raise _Root(name)
+
+    parser.StartElementHandler = start
+    try:
+        parser.Parse(text, True)
+    except _Root as found:
+        return str(found.args[0])
+    except xml.parsers.expat.ExpatError as exc:
+        raise ModelError(f"not a valid XML document ({xml.parsers.expat.errors.messages[exc.code]}, "
+                         f"line {exc.lineno}, column {exc.offset + 1})", file=file) from None
+    raise ModelError("not a valid XML document (no root element)", file=file)
 
 
 def decode_yaml(data: bytes, *, file: str) -> str:

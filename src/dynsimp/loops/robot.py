@@ -37,6 +37,9 @@ from .tree import Tree
 RANK_TOLERANCE = 1e-8
 #: Largest step of an actuated joint (rad or m) in the continuation from the reference.
 CONTINUATION_STEP = 0.25
+#: Most continuation steps of one assembly: the actuated coordinates may lie at most
+#: ``MAX_CONTINUATION_STEPS * CONTINUATION_STEP`` (1000 rad or m) from the reference.
+MAX_CONTINUATION_STEPS = 4000
 #: Closure residual (m) accepted as closed.
 CLOSURE_TOLERANCE = 1e-10
 
@@ -190,7 +193,14 @@ class ClosedLoopRobot:
         act = self.active_index
         Q = np.repeat(ref[None, :], Qa.shape[0], axis=0)
         start = Q[:, act].copy()
-        steps = max(1, int(np.ceil(np.abs(Qa - start).max(initial=0.0) / CONTINUATION_STEP)))
+        distance = float(np.abs(Qa - start).max(initial=0.0))
+        if distance > MAX_CONTINUATION_STEPS * CONTINUATION_STEP:  # bounded work: 1e300 would never end
+            raise ModelError(
+                f"actuated coordinates {distance:.3g} rad or m from the reference: the assembly follows the "
+                f"loops at most {MAX_CONTINUATION_STEPS * CONTINUATION_STEP:g} from it",
+                field="q",
+            )
+        steps = max(1, int(np.ceil(distance / CONTINUATION_STEP)))
         J = self.closure.jacobian(Q)
         orientation = self._orientation(J)
         for step in range(1, steps + 1):
