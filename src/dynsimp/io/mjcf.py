@@ -27,13 +27,23 @@ Example:
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import logging
+import os
+import re
+import sys
+import tempfile
 import xml.etree.ElementTree as ET
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
-from ..model import Inertial, Joint, Limits, Link, ModelError, Origin, Robot, Source, check_robot
-from .strict import decode_xml, read_bytes, strict_number
+from ..model import Inertial, Joint, Limits, Link, ModelError, Origin, Robot, Source, check_inertial, check_robot
+from .strict import check_regular, decode_xml, read_bytes
+
+log = logging.getLogger("dynsimp.mjcf")
 
 FIVEBAR_EXAMPLE = """
 <mujoco model="fivebar_mjcf">
@@ -76,8 +86,9 @@ def _mujoco():
 def load_mjcf(path: str | Path):
     """Read an MJCF file (schema in the module docstring)."""
     path = Path(path)
-    # bounded read, decoded as the file declares (byte-order mark or XML declaration), one-line errors
-    text = decode_xml(read_bytes(path), file=str(path))
+    # bounded read of a regular file, decoded as it declares (byte-order mark or XML declaration);
+    # the declaration is kept for the design written back
+    text = decode_xml(read_bytes(path), file=str(path), keep_declaration=True)
     return parse_mjcf(text, file=str(path), directory=path.parent)
 
 
@@ -93,36 +104,73 @@ def _homogeneous(rotation, translation) -> np.ndarray:
     return t
 
 
+def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rotation by ``angle`` about the unit vector ``axis`` (Rodrigues)."""
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
+
+
+def _names(mujoco, model, kind, count: int) -> list[str]:
+    """The names of ``count`` objects of ``kind``; an unnamed one is called ``~body3`` (its kind
+    and id), with more ``~`` until no real name of that kind is the same."""
+    real = [mujoco.mj_id2name(model, kind, i) or "" for i in range(count)]
+    taken = set(real)
+    out = []
+    for i, given in enumerate(real):
+        if not given:
+            given = f"~{kind.name[6:].lower()}{i}"
+            while given in taken:
+                given = "~" + given
+            taken.add(given)
+        out.append(given)
+    return out
+
+
 def parse_mjcf(text: str, *, file: str = "<string>", directory: Path | None = None):
     """An MJCF document's robot: a :class:`~dynsimp.loops.ClosedLoopRobot` when it has
-    ``connect`` equalities, else a serial :class:`~dynsimp.model.Robot`."""
+    active ``connect`` equalities, else a serial :class:`~dynsimp.model.Robot`.
+
+    With ``directory`` (the file's folder), every file the document names (includes, meshes,
+    textures, nested includes) must be a regular file of at most 32 MiB before MuJoCo opens it.
+    """
     mujoco = _mujoco()
+    model = _compile(mujoco, text, file, directory)
+    return _read_model(mujoco, model, text, file)[0]
+
+
+def _read_model(mujoco, model, text: str, file: str):
+    """The robot of a compiled model, and what the writer needs: per link the body ids merged
+    into it (the jointed body first) and their frames in the link frame."""
 
     def fail(message: str, **where):
         raise ModelError(message, file=file, **where)
 
-    try:
-        model = _compile_in(mujoco, text, directory) if directory is not None else mujoco.MjModel.from_xml_string(text)
-    except ValueError as exc:
-        fail(f"MuJoCo cannot compile it: {'; '.join(line.strip() for line in str(exc).splitlines() if line.strip())}")
-    name = lambda kind, i: mujoco.mj_id2name(model, kind, i) or f"{kind.name[6:].lower()}{i}"  # noqa: E731
     OBJ = mujoco.mjtObj
+    body_names = _names(mujoco, model, OBJ.mjOBJ_BODY, model.nbody)
+    joint_names = _names(mujoco, model, OBJ.mjOBJ_JOINT, model.njnt)
     for what, count in (("tendon", model.ntendon), ("flex", model.nflex)):
         if count:
             fail(f"<{what}> changes the dynamics and is not supported", field=what)
     if np.any(model.body_gravcomp):
         fail("gravcomp changes the dynamics and is not supported", field="gravcomp")
+    # fluid forces (MuJoCo's inertia-box or ellipsoid model) act on velocities: not in M, C, g
+    for fld, value in (("density", model.opt.density), ("viscosity", model.opt.viscosity)):
+        if value != 0:
+            fail(f"<option {fld}={value:g}> adds fluid forces, which dynsimp does not model", field=f"option {fld}")
+    if np.any(np.asarray(model.opt.wind) != 0):
+        fail("<option wind> adds fluid forces, which dynsimp does not model", field="option wind")
+    disabled = int(model.opt.disableflags)
     joints: list[Joint] = []
     links: list[Link] = []
     parents: list[int] = []
     body_link: dict[int, int] = {}  # body id -> link index (jointed bodies), welded bodies map to their link
-    link_frame: dict[int, np.ndarray] = {}  # body id -> link frame in the body frame (joint anchor)
+    link_frame: dict[int, np.ndarray] = {}  # body id -> body frame in the link frame (joint anchor)
     joint_of: dict[int, int] = {}  # mujoco joint id -> link index
     inertia_parts: dict[int, list] = {}
     for b in range(1, model.nbody):
         jnum = int(model.body_jntnum[b])
         parent = int(model.body_parentid[b])
-        body = name(OBJ.mjOBJ_BODY, b)
+        body = body_names[b]
         T_body = _homogeneous(_matrix(mujoco, model.body_quat[b]), model.body_pos[b])
         if jnum > 1:
             fail(f"body {body} has {jnum} joints; give each joint its own body", link=body, field="joint")
@@ -135,7 +183,7 @@ def parse_mjcf(text: str, *, file: str = "<string>", directory: Path | None = No
             continue
         j = int(model.body_jntadr[b])
         jtype = int(model.jnt_type[j])
-        jname = name(OBJ.mjOBJ_JOINT, j)
+        jname = joint_names[j]
         if jtype not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
             kind = {0: "free", 1: "ball"}.get(jtype, str(jtype))
             fail(f"{kind} joints are not supported (hinge and slide are)", joint=jname, field="type")
@@ -145,8 +193,14 @@ def parse_mjcf(text: str, *, file: str = "<string>", directory: Path | None = No
         if model.jnt_stiffness[j] != 0:
             fail("stiffness changes the dynamics and is not supported", joint=jname, field="stiffness")
         anchor = np.asarray(model.jnt_pos[j], dtype=float)
+        axis = np.asarray(model.jnt_axis[j], dtype=float) / np.linalg.norm(model.jnt_axis[j])
+        hinge = jtype == int(mujoco.mjtJoint.mjJNT_HINGE)
+        # MuJoCo moves a joint by qpos - qpos0 (qpos0 = the joint's ref): dynsimp's q = 0 is the
+        # body turned (or slid) by -ref from where the file places it, so that q is MuJoCo's qpos
+        ref = float(model.qpos0[model.jnt_qposadr[j]])
+        undo_ref = _homogeneous(_rotation(axis, -ref), np.zeros(3)) if hinge else _homogeneous(np.eye(3), -ref * axis)
         link_frame[b] = _homogeneous(np.eye(3), -anchor)  # body frame -> link frame at the joint anchor
-        at_anchor = T_body @ _homogeneous(np.eye(3), anchor)
+        at_anchor = T_body @ _homogeneous(np.eye(3), anchor) @ undo_ref
         if parent in body_link:  # placed in the parent's link frame
             parent_index, place = body_link[parent], link_frame[parent] @ at_anchor
         else:  # on the world, or on bodies welded to it
@@ -156,9 +210,9 @@ def parse_mjcf(text: str, *, file: str = "<string>", directory: Path | None = No
         joints.append(
             Joint(
                 jname,
-                "revolute" if jtype == int(mujoco.mjtJoint.mjJNT_HINGE) else "prismatic",
+                "revolute" if hinge else "prismatic",
                 origin=Origin.from_matrix(place),
-                axis=tuple(float(v) for v in np.asarray(model.jnt_axis[j]) / np.linalg.norm(model.jnt_axis[j])),
+                axis=tuple(float(v) for v in axis),
                 limits=Limits(lower, upper),
                 armature=float(model.dof_armature[model.jnt_dofadr[j]]),
             )
@@ -171,7 +225,10 @@ def parse_mjcf(text: str, *, file: str = "<string>", directory: Path | None = No
     if not joints:
         fail("no hinge or slide joints", field="joint")
     links = [Link(lk.name, _merged_inertial(mujoco, model, inertia_parts[k])) for k, lk in enumerate(links)]
-    gravity = tuple(float(v) for v in model.opt.gravity)
+    # <flag gravity="disable"/>: MuJoCo applies no gravity at all
+    gravity = (0.0, 0.0, 0.0) if disabled & int(mujoco.mjtDisableBit.mjDSBL_GRAVITY) else (
+        tuple(float(v) for v in model.opt.gravity)
+    )
     source = Source("mjcf", text, file)
     from ..loops import ClosedLoopRobot, Loop, Tree
 
@@ -182,9 +239,14 @@ def parse_mjcf(text: str, *, file: str = "<string>", directory: Path | None = No
         tuple(parents),
         gravity=gravity,
     ).check(file)
+    extra = {"parts": inertia_parts, "body_names": body_names}
     loops_spec = []
+    equality_names = _names(mujoco, model, OBJ.mjOBJ_EQUALITY, model.neq)
+    equalities_on = not disabled & int(mujoco.mjtDisableBit.mjDSBL_EQUALITY)
     for e in range(model.neq):
-        ename = name(OBJ.mjOBJ_EQUALITY, e)
+        ename = equality_names[e]
+        if not (equalities_on and bool(model.eq_active0[e])):
+            continue  # inactive (active="false", or <flag equality="disable"/>): MuJoCo ignores it
         if int(model.eq_type[e]) != int(mujoco.mjtEq.mjEQ_CONNECT):
             fail("only <connect> equalities are supported (they become loop closures)", field=f"equality {ename}")
         points = []
@@ -200,15 +262,16 @@ def parse_mjcf(text: str, *, file: str = "<string>", directory: Path | None = No
             points.append((body_id, T[:3, :3] @ local + T[:3, 3]))
         loops_spec.append((ename, points, int(model.eq_objtype[e]) == int(OBJ.mjOBJ_SITE)))
     actuated = []
+    actuator_names = _names(mujoco, model, OBJ.mjOBJ_ACTUATOR, model.nu)
     for a in range(model.nu):
-        aname = name(OBJ.mjOBJ_ACTUATOR, a)
+        aname = actuator_names[a]
         if int(model.actuator_trntype[a]) != int(mujoco.mjtTrn.mjTRN_JOINT):
             fail("an actuator must drive a joint", field=f"actuator {aname}")
         actuated.append(joints[joint_of[int(model.actuator_trnid[a][0])]].name)
     if not loops_spec:
         if any(p != k - 1 for k, p in enumerate(tree.parents)):
             fail("a branching tree without <connect> loops is not supported; dynsimp reads chains or closed loops")
-        return check_robot(Robot(tree.name, tree.joints, tree.links, gravity=gravity, source=source), file)
+        return check_robot(Robot(tree.name, tree.joints, tree.links, gravity=gravity, source=source), file), extra
     if model.nkey == 0:
         fail("a closed-loop model needs a <keyframe> with an assembled configuration (the reference)", field="keyframe")
     qpos = np.asarray(model.key_qpos[0], dtype=float)
@@ -227,9 +290,101 @@ def parse_mjcf(text: str, *, file: str = "<string>", directory: Path | None = No
         loops.append(Loop(ename, "point", links[l1].name, point_a, links[l2].name, point_b))
     try:
         values = tuple(float(v) for v in reference)
-        return ClosedLoopRobot(tree.name, tree, tuple(loops), tuple(actuated), values, source)
+        return ClosedLoopRobot(tree.name, tree, tuple(loops), tuple(actuated), values, source), extra
     except ModelError as exc:
         raise exc.located(file) from None
+
+
+def _compile(mujoco, text: str, file: str, directory: Path | None):
+    """MuJoCo's model of ``text``; what MuJoCo prints on descriptors 1 and 2 meanwhile (its
+    ``WARNING:`` lines) goes to the ``dynsimp.mjcf`` logger, not the terminal."""
+    if directory is not None:
+        check_referenced_files(text, directory, file)
+    try:
+        with _c_output_captured():
+            if directory is None:
+                return mujoco.MjModel.from_xml_string(text)
+            return _compile_in(mujoco, text, directory)
+    except ValueError as exc:
+        lines = "; ".join(line.strip() for line in str(exc).splitlines() if line.strip())
+        raise ModelError(f"MuJoCo cannot compile it: {lines}", file=file) from None
+
+
+@contextlib.contextmanager
+def _c_output_captured() -> Iterator[None]:
+    """Descriptors 1 and 2 pointed at a temporary file for the duration (C code prints there)."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    saved = [os.dup(1), os.dup(2)]
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 1)
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield
+        finally:
+            with contextlib.suppress(OSError, AttributeError):
+                ctypes.CDLL(None).fflush(None)
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in saved:
+                os.close(fd)
+            sink.seek(0)
+            for line in sink.read().decode("utf-8", errors="replace").splitlines():
+                if line.strip():
+                    log.info("%s", line)
+
+
+#: Most files one document may name through nested includes (each checked before MuJoCo opens it).
+MAX_REFERENCED_FILES = 4096
+#: Deepest nesting of ``<include>``.
+MAX_INCLUDE_DEPTH = 16
+
+
+def check_referenced_files(text: str, directory: Path, file: str) -> None:
+    """Refuse a document that names (``file``, ``fileright``... of any element, nested includes
+    too) something that is not a regular file of at most 32 MiB: MuJoCo would block on a FIFO
+    and read a 2 GiB mesh whole. Every place MuJoCo may look for a name is checked (the model's
+    folder, ``meshdir``, ``texturedir``, ``assetdir``).
+
+    Example:
+        >>> check_referenced_files('<mujoco><include file="/dev/zero"/></mujoco>', Path("."), "m.xml")
+        ... # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        dynsimp.model.ModelError: /dev/zero: cannot read the include of m.xml: it is a character device, ...
+    """
+    seen: set[str] = set()
+
+    def visit(text: str, where: str, depth: int, dirs: list[Path]) -> None:
+        try:
+            root = ET.fromstring(text)
+        except ET.ParseError as exc:
+            raise ModelError(f"not a valid XML document ({exc})", file=where) from None
+        compiler = root.find("compiler")
+        if compiler is not None:
+            named = [compiler.get(a) for a in ("meshdir", "texturedir", "assetdir")]
+            dirs = dirs + [directory / d for d in named if d]
+        for element in root.iter():
+            for attr, value in element.attrib.items():
+                if not attr.startswith("file") or not value:
+                    continue
+                what = f" the {element.tag} of {where}"
+                for candidate in [Path(value)] if Path(value).is_absolute() else [d / value for d in dirs]:
+                    key = str(candidate)
+                    if key in seen or not os.path.lexists(candidate):
+                        continue
+                    seen.add(key)
+                    if len(seen) > MAX_REFERENCED_FILES:
+                        raise ModelError(f"names more than {MAX_REFERENCED_FILES} files", file=file)
+                    check_regular(candidate, what=what)
+                    if element.tag == "include":
+                        if depth >= MAX_INCLUDE_DEPTH:
+                            raise ModelError(f"includes nest deeper than {MAX_INCLUDE_DEPTH}", file=key)
+                        inner = decode_xml(read_bytes(candidate, what=what), file=key)
+                        visit(inner, key, depth + 1, dirs)
+
+    visit(re.sub(r"^\s*<\?xml[^>]*\?>", "", text, count=1), file, 0, [directory])
 
 
 def _compile_in(mujoco, text: str, directory: Path):
@@ -281,50 +436,214 @@ def _merged_inertial(mujoco, model, parts) -> Inertial:
     return Inertial.from_tensor(mass, com, 0.5 * (central + central.T))
 
 
-def _anchor_offset(anchor: ET.Element, file: str, joint: str) -> np.ndarray:
-    """A joint's ``pos`` in its body, read strictly (finite decimal numbers only)."""
-    text = anchor.get("pos") or "0 0 0"
-    try:
-        values = [strict_number(v) for v in text.split()]
-    except ValueError as exc:
-        raise ModelError(f"{text!r} is not 3 numbers ({exc})", file=file, joint=joint, field="pos") from None
-    if len(values) != 3:
-        raise ModelError(f"expected 3 numbers, got {text!r}", file=file, joint=joint, field="pos")
-    return np.array(values)
+# ---------------------------------------------------------------------------------------------
+# writing a design back: span edits of the source text, so that everything else stays byte for byte
+
+
+def _tag_end(data: bytes, start: int) -> int:
+    """Index just past the ``>`` of the tag starting at ``start`` (quoted ``>`` skipped)."""
+    quote = None
+    for i in range(start + 1, len(data)):
+        c = data[i : i + 1]
+        if quote:
+            if c == quote:
+                quote = None
+        elif c in (b'"', b"'"):
+            quote = c
+        elif c == b">":
+            return i + 1
+    raise ValueError("unterminated tag")
+
+
+class _Element:
+    def __init__(self, tag: str, attrs: dict, start: int, parent: _Element | None) -> None:
+        self.tag, self.attrs, self.start, self.parent = tag, attrs, start, parent
+        self.end = start  # index past the element (end tag included)
+        self.tag_end = start  # index past its start tag
+        self.children: list[_Element] = []
+
+
+def _index(data: bytes) -> _Element:
+    """The element tree of a UTF-8 document with the byte span of every element."""
+    import xml.parsers.expat
+
+    parser = xml.parsers.expat.ParserCreate("utf-8")
+    stack: list[_Element] = []
+    roots: list[_Element] = []
+
+    def start(tag: str, attrs: dict) -> None:
+        at = parser.CurrentByteIndex
+        element = _Element(tag, attrs, at, stack[-1] if stack else None)
+        element.tag_end = _tag_end(data, at)
+        (stack[-1].children if stack else roots).append(element)
+        stack.append(element)
+
+    def end(tag: str) -> None:
+        element = stack.pop()
+        if data[element.tag_end - 2 : element.tag_end] == b"/>":
+            element.end = element.tag_end
+        else:
+            element.end = _tag_end(data, parser.CurrentByteIndex)
+
+    parser.StartElementHandler, parser.EndElementHandler = start, end
+    parser.Parse(data, True)
+    return roots[0]
+
+
+def _walk(element: _Element):
+    yield element
+    for child in element.children:
+        yield from _walk(child)
+
+
+def _quote(value: str) -> str:
+    return value.replace("&", "&amp;").replace("<", "&lt;").replace('"', "&quot;")
+
+
+def _set_attribute(data: bytes, element: _Element, name: str, value: str) -> tuple[int, int, bytes]:
+    """The edit that sets one attribute of ``element``'s start tag, the rest of the tag untouched."""
+    tag = data[element.start : element.tag_end]
+    found = re.search(rb"""\s%s\s*=\s*("[^"]*"|'[^']*')""" % re.escape(name.encode()), tag)
+    if found:
+        a, b = found.span(1)
+        return element.start + a, element.start + b, f'"{_quote(value)}"'.encode()
+    at = element.tag_end - (2 if tag.endswith(b"/>") else 1)
+    return at, at, f' {name}="{_quote(value)}"'.encode()
+
+
+def _number(value: float) -> str:
+    """15 significant digits: what was written as 0.075 and came back as 0.07499999999999997 is 0.075."""
+    return f"{float(value):.15g}"
+
+
+def _subtract(total: Inertial, part: Inertial) -> Inertial:
+    """The inertial that, merged with ``part``, gives ``total`` (same frame)."""
+    def moments(i: Inertial):
+        c = np.asarray(i.com, dtype=float)
+        return i.mass, i.mass * c, i.tensor + i.mass * (c @ c * np.eye(3) - np.outer(c, c))
+
+    (m1, h1, J1), (m2, h2, J2) = moments(total), moments(part)
+    mass, first, second = m1 - m2, h1 - h2, J1 - J2
+    if mass <= 0.0:
+        return Inertial(mass, (0.0, 0.0, 0.0), (0.0,) * 6)
+    com = first / mass
+    central = second - mass * (com @ com * np.eye(3) - np.outer(com, com))
+    return Inertial.from_tensor(mass, com, 0.5 * (central + central.T))
+
+
+def _same(a: Inertial, b: Inertial) -> bool:
+    """Equal up to the round-off of a computation that did not mean to change them."""
+    x = np.array([a.mass, *a.com, *a.inertia], dtype=float)
+    y = np.array([b.mass, *b.com, *b.inertia], dtype=float)
+    return bool(np.allclose(x, y, rtol=1e-12, atol=1e-14 * max(1.0, np.abs(y).max())))
 
 
 def save_mjcf(robot, path: str | Path) -> None:
-    """Write a design into the MJCF document it was read from, replacing only the ``<inertial>``
-    of links whose data changed (welded bodies merged into a link keep theirs only if unchanged)."""
+    """Write a design into the MJCF document it was read from, editing only the ``<inertial>``
+    of the bodies whose data changed; comments, the XML declaration, every other element and
+    number stay as written. A link's welded (jointless) bodies keep theirs: the jointed body gets
+    the design's inertial minus theirs. Relative ``<include>`` files and asset folders are
+    rewritten relative to the new location when the design is written elsewhere."""
     source = getattr(robot, "source", None)
     if source is None or source.format != "mjcf":
         raise ValueError(f"{path}: only a robot read from MJCF can be written as MJCF")
-    original = parse_mjcf(source.text, file=source.file)
-    root = ET.fromstring(source.text)
-    bodies = {b.get("name"): b for b in root.iter("body")}
+    file = source.file
+    mujoco = _mujoco()
+    folder = Path(file).parent if file != "<string>" else None
+    model = _compile(mujoco, source.text, file, folder)
+    original, extra = _read_model(mujoco, model, source.text, file)
+    parts, body_names = extra["parts"], extra["body_names"]
+    data = source.text.encode("utf-8")
+    root = _index(data)
+    compiler = next((e for e in root.children if e.tag == "compiler"), None)
+    if compiler is not None and compiler.attrs.get("fusestatic") == "true":
+        raise ModelError("<compiler fusestatic=\"true\"> merges bodies; dynsimp cannot write a design into it",
+                         file=file, field="compiler fusestatic")
+    bodies = [e for e in _walk(root) if e.tag == "body"]
+    # compiled body ids follow the document's bodies depth first, when the main document holds them all
+    in_order = len(bodies) == model.nbody - 1 and all(
+        e.attrs.get("name") in (None, "", body_names[b]) for b, e in enumerate(bodies, start=1)
+    )
+    by_name = {e.attrs["name"]: e for e in bodies if e.attrs.get("name")}
     new_links = robot.tree.links if hasattr(robot, "tree") else robot.links
     old_links = original.tree.links if hasattr(original, "tree") else original.links
-    old_joints = original.tree.joints if hasattr(original, "tree") else original.joints
-    for link, old, joint in zip(new_links, old_links, old_joints, strict=True):
-        if link.inertial == old.inertial:
+    edits: list[tuple[int, int, bytes]] = []
+    for k, (link, old) in enumerate(zip(new_links, old_links, strict=True)):
+        if _same(link.inertial, old.inertial):
             continue
-        body = bodies.get(link.name)
-        if body is None:
-            raise ValueError(f"{path}: body {link.name} not found in the source document")
-        anchor = next((j for j in body.findall("joint") if j.get("name") == joint.name), None)
-        offset = _anchor_offset(anchor, source.file, joint.name) if anchor is not None else 0.0
-        for old_inertial in body.findall("inertial"):
-            body.remove(old_inertial)
-        i = link.inertial
-        t = i.tensor
-        element = ET.Element(
-            "inertial",
-            pos=" ".join(repr(float(v)) for v in np.asarray(i.com) + offset),
-            mass=repr(float(i.mass)),
-            fullinertia=" ".join(repr(float(v)) for v in (t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2])),
-        )
-        body.insert(0, element)
-    compiler = root.find("compiler")
-    if compiler is not None and compiler.get("inertiafromgeom") == "true":
-        compiler.set("inertiafromgeom", "auto")  # so that the written <inertial> counts
-    Path(path).write_text(ET.tostring(root, encoding="unicode"))
+        (b, frame), *welded = parts[k]
+        element = bodies[b - 1] if in_order else by_name.get(body_names[b])
+        if element is None:
+            raise ModelError(
+                "the body is not in the main document (an <include> or <replicate> makes it); "
+                "dynsimp writes designs into the main document only",
+                file=file,
+                link=link.name,
+            )
+        inertial = link.inertial
+        if welded:  # the welded bodies keep their own inertials: the jointed body carries the rest
+            inertial = _subtract(inertial, _merged_inertial(mujoco, model, welded))
+            try:
+                check_inertial(inertial, link=link.name, file=file)
+            except ModelError as exc:
+                raise ModelError(
+                    f"the design minus the bodies welded to it ({', '.join(body_names[w] for w, _ in welded)}) "
+                    f"is not a physical body ({exc.message})",
+                    file=file,
+                    link=link.name,
+                ) from None
+        # link frame -> body frame: the jointed body's frame is the link frame moved to the anchor
+        to_body = np.linalg.inv(frame)
+        com = to_body[:3, :3] @ np.asarray(inertial.com) + to_body[:3, 3]
+        t = to_body[:3, :3] @ inertial.tensor @ to_body[:3, :3].T
+        text = '<inertial pos="{}" mass="{}" fullinertia="{}"/>'.format(
+            " ".join(_number(v) for v in com),
+            _number(inertial.mass),
+            " ".join(_number(v) for v in (t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2])),
+        ).encode()
+        old_inertials = [c for c in element.children if c.tag == "inertial"]
+        if old_inertials:
+            edits.append((old_inertials[0].start, old_inertials[0].end, text))
+        else:
+            line_start = data.rfind(b"\n", 0, element.start) + 1
+            indent = re.match(rb"[ \t]*", data[line_start : element.start]).group(0) + b"  "
+            edits.append((element.tag_end, element.tag_end, b"\n" + indent + text))
+    if compiler is not None and compiler.attrs.get("inertiafromgeom") == "true":
+        edits.append(_set_attribute(data, compiler, "inertiafromgeom", "auto"))  # so that the written <inertial> counts
+    edits += _moved_paths(data, root, compiler, folder, Path(path))
+    for start, end, text in sorted(edits, key=lambda e: e[0], reverse=True):
+        data = data[:start] + text + data[end:]
+    Path(path).write_bytes(data)
+
+
+def _moved_paths(data: bytes, root: _Element, compiler: _Element | None, folder: Path | None, out: Path):
+    """Edits that keep relative ``<include file>`` and asset folders pointing at the same files
+    from the design's folder."""
+    if folder is None:
+        return []
+    old, new = folder.resolve(), out.resolve().parent
+    if old == new:
+        return []
+
+    def moved(value: str) -> str:
+        return value if os.path.isabs(value) else os.path.relpath(old / value, new)
+
+    edits = []
+    for element in _walk(root):
+        if element.tag == "include" and element.attrs.get("file"):
+            edits.append(_set_attribute(data, element, "file", moved(element.attrs["file"])))
+    assets = any(
+        any(a.startswith("file") for a in e.attrs) for e in _walk(root) if e.tag not in ("include", "compiler")
+    )
+    attrs = dict(compiler.attrs) if compiler is not None else {}
+    wanted = {a: moved(attrs[a]) for a in ("meshdir", "texturedir", "assetdir") if attrs.get(a)}
+    if assets:
+        for a in ("meshdir", "texturedir"):
+            if a not in attrs and "assetdir" not in attrs:
+                wanted[a] = moved(".")
+    if not wanted:
+        return edits
+    if compiler is not None:
+        return edits + [_set_attribute(data, compiler, a, v) for a, v in wanted.items()]
+    text = "<compiler " + " ".join(f'{a}="{_quote(v)}"' for a, v in wanted.items()) + "/>"
+    return [*edits, (root.tag_end, root.tag_end, text.encode())]

@@ -160,9 +160,11 @@ def _bom(data: bytes) -> str | None:
     return next((encoding for mark, encoding in _BOMS if data.startswith(mark)), None)
 
 
-def decode_xml(data: bytes, *, file: str) -> str:
+def decode_xml(data: bytes, *, file: str, keep_declaration: bool = False) -> str:
     """Text of an XML document: by its byte-order mark, else the declared encoding, else UTF-8.
-    The XML declaration is removed (the text no longer is in the declared encoding).
+    The XML declaration is removed (the text no longer is in the declared encoding); with
+    ``keep_declaration`` it is kept (a document written back keeps it), without its ``encoding``
+    unless that was UTF-8, so that it stays true of the text.
 
     Example:
         >>> decode_xml('<?xml version="1.0" encoding="ISO-8859-1"?><robot name="é"/>'.encode("latin-1"), file="r")
@@ -173,6 +175,10 @@ def decode_xml(data: bytes, *, file: str) -> str:
         declared = _XML_DECLARATION.match(data.lstrip())
         encoding = declared.group(1).decode("ascii") if declared else "utf-8"
     text = _decode(data, encoding, file)
+    if keep_declaration:
+        if encoding.replace("-", "").replace("_", "").lower() in ("utf8", "utf8sig"):
+            return text.lstrip("\ufeff")
+        return re.sub(r"""^(\s*<\?xml[^>]*?)\s+encoding\s*=\s*["'][^"']*["']""", r"\1", text.lstrip("\ufeff"), count=1)
     return re.sub(r"^\s*<\?xml[^>]*\?>", "", text, count=1)
 
 
