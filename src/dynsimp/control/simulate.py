@@ -52,7 +52,7 @@ def check_duration(duration: float, what: str = "the duration") -> float:
         >>> check_duration(1e5)
         Traceback (most recent call last):
         ...
-        ValueError: the duration must be between 0.001 and 600 s, got 1e+05
+        ValueError: the duration must be between 0.001 and 600 s, got 100000
     """
     try:
         T = float(duration)
