@@ -40,7 +40,9 @@ class NonFiniteOutput(RuntimeError):
 
 def handles_bad_input(command: Callable[..., Any]) -> Callable[..., Any]:
     """Turn the errors a user can cause into a one-line message and exit code 2; warnings (a
-    non-physical link no chain uses, ...) are one line each on stderr."""
+    non-physical link no chain uses, ...) are one line each on stderr, shown when the command
+    ends well: a refused input is exactly one ``dynsimp: error:`` line, with no NumPy
+    ``RuntimeWarning`` (an overflow on the way to the error) before it."""
 
     @functools.wraps(command)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -48,18 +50,31 @@ def handles_bad_input(command: Callable[..., Any]) -> Callable[..., Any]:
 
         from .model import ModelError, ModelWarning
 
-        def show(message, category, *rest, **kwargs) -> None:
-            if issubclass(category, ModelWarning):
-                typer.echo(f"dynsimp: warning: {message}", err=True)
-            else:  # other libraries' warnings as Python shows them
-                original(message, category, *rest, **kwargs)
+        held: list[tuple] = []
 
+        def hold(message, category, *rest, **kwargs) -> None:
+            held.append((message, category, rest, kwargs))
+
+        def show_held() -> None:
+            for message, category, rest, extra in held:
+                if issubclass(category, ModelWarning):
+                    typer.echo(f"dynsimp: warning: {message}", err=True)
+                else:  # other libraries' warnings as Python shows them
+                    original(message, category, *rest, **extra)
+
+        original = warnings.showwarning
         try:
             with warnings.catch_warnings():
-                original = warnings.showwarning
                 warnings.simplefilter("always", ModelWarning)
-                warnings.showwarning = show
-                return command(*args, **kwargs)
+                warnings.showwarning = hold
+                try:
+                    result = command(*args, **kwargs)
+                except typer.Exit as done:  # a command's own exit status; a refusal (2) stands alone
+                    if done.exit_code != 2:
+                        show_held()
+                    raise
+            show_held()
+            return result
         except ModelError as exc:  # about the model when it names no other file (an assembly, a codegen)
             model = kwargs.get("model")
             fail(str(exc.located(model) if isinstance(model, str) else exc))
