@@ -433,3 +433,210 @@ joints:
     assert dynsimp.model.inertia_free_joint(robot) == pack(robot).massless_tip_joint == "j3"
     result = invoke("info", path)
     assert result.exit_code == 0 and "dynsimp: warning:" in result.stderr and "j3" in result.stderr
+
+
+# ---------------------------------------------------------------------------------------------
+# bounded work, one clear line (issue 19): special and huge files everywhere a file is read,
+# bounded durations and assemblies. Each case runs in a child process with bounded memory; its
+# timeout is a hang guard (a FIFO blocked forever before), not a measure of speed.
+
+HANG_GUARD = 60.0
+
+
+def refused_once(run: subprocess.CompletedProcess, *needles: str) -> str:
+    """Exit 2 with exactly one ``dynsimp: error:`` line holding every needle; nothing else on stderr."""
+    assert run.returncode == 2, (run.returncode, run.stderr[-2000:])
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1, run.stderr[-2000:]
+    assert lines[0].startswith("dynsimp: error: "), lines
+    for needle in needles:
+        assert needle in lines[0], (needle, lines[0])
+    return lines[0]
+
+
+def special_file(tmp_path: Path, name: str, kind: str) -> Path:
+    """A FIFO, a 2000 MiB sparse file, a directory, a symlink to a FIFO, or /dev/zero under ``name``."""
+    path = tmp_path / name
+    if kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "sparse":
+        with open(path, "wb") as handle:
+            handle.truncate(2000 * 2**20)
+    elif kind == "directory":
+        path.mkdir()
+    elif kind == "link-to-fifo":
+        os.mkfifo(tmp_path / f"target-{name}")
+        path.symlink_to(tmp_path / f"target-{name}")
+    elif kind == "dev-zero":
+        path.symlink_to("/dev/zero")
+    return path
+
+
+KINDS = {"fifo": "FIFO", "sparse": "larger than 32 MiB", "directory": "directory", "link-to-fifo": "FIFO",
+         "dev-zero": "character device"}  # fmt: skip
+
+
+@pytest.mark.parametrize("kind", list(KINDS))
+@pytest.mark.parametrize("name", ["m.yaml", "m.urdf", "m.xml", "m.mjcf"])
+def test_special_model_files_are_refused_at_once(tmp_path, kind, name):
+    path = special_file(tmp_path, name, kind)
+    refused_once(run_limited("info", str(path), timeout=HANG_GUARD), str(path), KINDS[kind])
+
+
+MJCF_WITH = """<mujoco model="m">
+  <compiler meshdir="meshes"/>
+  INCLUDE
+  <asset>MESH</asset>
+  <worldbody><body name="a"><joint name="j" type="hinge" axis="0 1 0"/>
+    <inertial pos="0.1 0 0" mass="1" diaginertia="0.01 0.01 0.01"/>GEOM</body></worldbody>
+</mujoco>
+"""
+
+
+@pytest.mark.parametrize("kind", list(KINDS))
+@pytest.mark.parametrize("where", ["include", "nested include", "mesh", "texture"])
+def test_special_files_named_by_an_mjcf_are_refused(tmp_path, kind, where):
+    pytest.importorskip("mujoco")
+    (tmp_path / "meshes").mkdir()
+    include = mesh = geom = ""
+    if where == "include":
+        special_file(tmp_path, "part.xml", kind)
+        include = '<include file="part.xml"/>'
+    elif where == "nested include":
+        special_file(tmp_path, "inner.xml", kind)
+        (tmp_path / "outer.xml").write_text('<mujoco><include file="inner.xml"/></mujoco>')
+        include = '<include file="outer.xml"/>'
+    elif where == "mesh":
+        special_file(tmp_path / "meshes", "part.stl", kind)
+        mesh, geom = '<mesh name="p" file="part.stl"/>', '<geom type="mesh" mesh="p" mass="0"/>'
+    else:
+        special_file(tmp_path, "sky.png", kind)
+        mesh = '<texture name="sky" type="skybox" file="sky.png"/>'
+    path = tmp_path / "arm.xml"
+    path.write_text(MJCF_WITH.replace("INCLUDE", include).replace("MESH", mesh).replace("GEOM", geom))
+    refused_once(run_limited("info", str(path), timeout=HANG_GUARD), "arm.xml", KINDS[kind])
+
+
+def test_an_mjcf_include_must_be_a_regular_file_in_python_too(tmp_path):
+    special_file(tmp_path, "part.xml", "fifo")
+    path = tmp_path / "arm.xml"
+    path.write_text(MJCF_WITH.replace("INCLUDE", '<include file="part.xml"/>').replace("MESH", "").replace("GEOM", ""))
+    with pytest.raises(ModelError, match="FIFO") as info:
+        dynsimp.load(path)
+    assert info.value.file == str(tmp_path / "part.xml") and "arm.xml" in str(info.value)
+
+
+@pytest.mark.parametrize("kind", list(KINDS))
+def test_special_collision_meshes_are_refused(tmp_path, kind):
+    from dynsimp.io.geometry import collision_envelopes
+
+    special_file(tmp_path, "part.stl", kind)
+    text = URDF.replace("ENCODING", "UTF-8").replace("NAME", "p").replace("MASS", "2")
+    mesh = '<collision><geometry><mesh filename="part.stl"/></geometry></collision>'
+    text = text.replace("</inertial>", "</inertial>" + mesh)
+    robot = dynsimp.load(write(tmp_path, "mesh.urdf", text))
+    with pytest.raises(ModelError, match="cannot find" if kind == "directory" else KINDS[kind]) as info:
+        collision_envelopes(robot)  # a folder is no mesh: not found there
+    assert info.value.file.endswith("mesh.urdf") and info.value.link == "arm" and "part.stl" in str(info.value)
+
+
+@pytest.mark.parametrize("kind", list(KINDS))
+def test_special_trajectories_are_refused(tmp_path, kind):
+    path = special_file(tmp_path, "ref.csv", kind)
+    run = run_limited("simulate", "planar2r", "--trajectory", str(path), "--json", timeout=HANG_GUARD)
+    refused_once(run, str(path), KINDS[kind])
+
+
+@pytest.mark.parametrize(
+    ("cell", "needle"),
+    [("0_1", "'0_1'"), ("nan", "'nan'"), ("inf", "'inf'"), ("-inf", "'-inf'"), ("1e400", "'1e400'"), ("0x1", "'0x1'"),
+     ("١", "'١'"), ("1 000", "'1 000'"), ("", "''"), ("1" * 60, "is not a finite decimal")],
+)
+def test_trajectory_numbers_are_strict(tmp_path, cell, needle):
+    path = write(tmp_path, "ref.csv", f"t,q1,q2\n0,0,0\n0.5,{cell},0.1\n1,0.2,0.2\n")
+    result = invoke("simulate", "planar2r", "--trajectory", path, "--json")
+    assert_bad_input(result, "ref.csv", "line 3", needle)
+
+
+def test_trajectory_time_is_bounded(tmp_path):
+    path = write(tmp_path, "long.csv", "t,q1,q2\n0,0,0\n1e9,0.1,0.1\n")
+    assert_bad_input(invoke("simulate", "planar2r", "--trajectory", path, "--json"), "long.csv", "600")
+
+
+@pytest.mark.parametrize("duration", ["inf", "-inf", "nan", "1e9", "1e5", "601", "1e-300", "0", "-1", "1e-4"])
+def test_simulate_duration_is_bounded(duration):
+    run = run_limited("simulate", "planar2r", "--duration", duration, "--json", timeout=HANG_GUARD)
+    refused_once(run, "--duration", "between 0.001 and 600 s")
+
+
+def test_simulate_bounds_hold_in_python():
+    from dynsimp.control import make_controller, min_jerk, simulate
+    from dynsimp.control.simulate import MAX_SAMPLES
+
+    arm = models.planar2r()
+    law = make_controller("pd", arm)
+    ref = min_jerk([0.0, 0.0], [0.1, 0.1], 0.1)
+    for bad in (float("inf"), 1e9, 1e-300):
+        with pytest.raises(ValueError, match="between"):
+            simulate(arm, law, ref, duration=bad)
+    for samples in (0, 1, MAX_SAMPLES + 1, 2.5):
+        with pytest.raises(ValueError, match="samples"):
+            simulate(arm, law, ref, samples=samples)
+
+
+def test_a_diverging_closed_loop_says_so(tmp_path):
+    """A controller that pushes away from the reference (negative gains): the tracking diverges,
+    and the message says so (it blamed a singular GIM at q = 1e114 before) and names the file."""
+    from dynsimp.control import controllers, min_jerk, simulate
+    from dynsimp.control.cli import compare_arms
+    from dynsimp.control.simulate import TrackingDiverged
+
+    arm = models.planar2r()
+    law = controllers.make_controller("pd", arm)
+
+    class Away:
+        gains = law.gains
+
+        def torque(self, q, qd, ref):
+            return 1e3 * (np.asarray(q) + 1.0) + 1e2 * np.asarray(qd)  # positive feedback
+
+    with pytest.raises(TrackingDiverged, match="diverged"):
+        simulate(arm, Away(), min_jerk([0.0, 0.0], [0.1, 0.1], 1.0), duration=5.0)
+    original = controllers.make_controller
+    try:
+        controllers.make_controller = lambda name, robot: Away()
+        with pytest.raises(ModelError, match="tracking diverged") as info:
+            compare_arms([("arm", arm)], "pd", min_jerk([0.0, 0.0], [0.1, 0.1], 1.0), 5.0, sources=["arm.yaml"])
+    finally:
+        controllers.make_controller = original
+    assert info.value.file == "arm.yaml" and "singular" not in str(info.value)
+
+
+@pytest.mark.parametrize("q", ["1e300,1e300", "1e4,0", "-2000,1"])
+@pytest.mark.parametrize("model", ["fivebar", "FILE"])
+def test_closed_loop_assembly_is_bounded(tmp_path, q, model):
+    if model == "FILE":  # the built-in arm as a model file of the user's
+        model = str(tmp_path / "fivebar.yaml")
+        dynsimp.save(models.get("fivebar"), model)
+    run = run_limited("gim", model, "--q", q, timeout=HANG_GUARD)
+    refused_once(run, model, "at most 1000")
+
+
+def test_errors_and_no_runtime_warnings_before_them(tmp_path):
+    # an overflowing trajectory used to print NumPy RuntimeWarnings before the error
+    run = run_limited("simulate", "planar2r", "--duration", "1e-300", timeout=HANG_GUARD)
+    refused_once(run, "--duration")
+    assert "RuntimeWarning" not in run.stderr
+
+
+def test_c_output_of_mujoco_is_captured(capfd):
+    import ctypes
+
+    from dynsimp.io.mjcf import _c_output_captured
+
+    with _c_output_captured():
+        libc = ctypes.CDLL(None)
+        os.write(2, b"WARNING: from C on fd 2\n")
+        libc.printf(b"WARNING: from C on fd 1\n")
+    out, err = capfd.readouterr()
+    assert "WARNING" not in out and "WARNING" not in err

@@ -152,7 +152,8 @@ def assert_same_dynamics(arm, model, samples: int = 6, seed: int = 3):
     for q in rng.uniform(-1.2, 1.2, (samples, arm.dof)):
         M, bias = mujoco_dynamics(model, q)
         np.testing.assert_allclose(dynsimp.gim(arm, q), M, rtol=0, atol=1e-12 * max(1.0, abs(M).max()))
-        np.testing.assert_allclose(dynsimp.gravity_torques(arm, q), bias, rtol=0, atol=1e-12 * max(1.0, abs(bias).max()))
+        g = dynsimp.gravity_torques(arm, q)
+        np.testing.assert_allclose(g, bias, rtol=0, atol=1e-12 * max(1.0, abs(bias).max()))
 
 
 @pytest.mark.parametrize(
@@ -304,7 +305,7 @@ def test_invariant_design_written_elsewhere_is_invariant_in_mujoco(tmp_path, mon
     assert result.exit_code == 0, result.output
     monkeypatch.chdir(tmp_path / "assets")  # run from another folder: the paths must still hold
     model = mujoco.MjModel.from_xml_path(str(out))
-    Ms, spread, scale = gim_spread(model, 2)
+    _, spread, scale = gim_spread(model, 2)
     assert spread <= 1e-9 * scale, spread  # the welded weight counted once, the default pos honoured
     design = dynsimp.load(out)
     for q in np.random.default_rng(2).uniform(-2, 2, (4, 2)):

@@ -36,6 +36,7 @@ Example:
 from __future__ import annotations
 
 import contextlib
+import io
 import math
 import os
 import xml.etree.ElementTree as ET
@@ -45,6 +46,7 @@ import numpy as np
 
 from ..envelope import Envelope
 from ..model import ModelError, Origin, Robot, matrix_rpy, rpy_matrix
+from .strict import read_bytes
 
 __all__ = ["collision_envelopes", "minimum_volume_ellipsoid", "resolve_mesh_path"]
 
@@ -182,13 +184,18 @@ def resolve_mesh_path(filename: str, base_dir: Path) -> tuple[Path | None, list[
             if root.is_dir():
                 candidate = root / rest
                 tried.append(candidate)
-                if candidate.is_file():
+                if _present(candidate):
                     return candidate, tried
         return None, tried
     path = Path(filename[len("file://") :] if filename.startswith("file://") else filename)
     candidate = path if path.is_absolute() else base_dir / path
     tried.append(candidate)
-    return (candidate if candidate.is_file() else None), tried
+    return (candidate if _present(candidate) else None), tried
+
+
+def _present(path: Path) -> bool:
+    """A name that is there and not a folder: a FIFO or device is found, then refused by name."""
+    return os.path.exists(path) and not path.is_dir()
 
 
 def _mesh_points(shape: ET.Element, base_dir: Path, where: dict) -> np.ndarray:
@@ -208,8 +215,13 @@ def _mesh_points(shape: ET.Element, base_dir: Path, where: dict) -> np.ndarray:
             field=fld,
             **where,
         )
+    # a regular file of at most 32 MiB, read by us: trimesh would block on a FIFO and read 2 GiB whole
     try:
-        mesh = trimesh.load(str(path), force="mesh")
+        data = read_bytes(path)
+    except ModelError as exc:
+        raise ModelError(f"mesh {str(path)!r}: {exc.message}", field=fld, **where) from None
+    try:
+        mesh = trimesh.load(io.BytesIO(data), file_type=path.suffix.lstrip(".").lower(), force="mesh")
         vertices = np.asarray(mesh.vertices, dtype=float)
     except Exception as exc:  # trimesh raises many types for unreadable files
         raise ModelError(f"cannot read mesh {str(path)!r}: {exc}", field=fld, **where) from None

@@ -360,7 +360,7 @@ def check_referenced_files(text: str, directory: Path, file: str) -> None:
         try:
             root = ET.fromstring(text)
         except ET.ParseError as exc:
-            raise ModelError(f"not a valid XML document ({exc})", file=where) from None
+            raise ModelError(f"not a valid XML document ({exc})", file=where.split(", included by ")[0]) from None
         compiler = root.find("compiler")
         if compiler is not None:
             named = [compiler.get(a) for a in ("meshdir", "texturedir", "assetdir")]
@@ -382,7 +382,7 @@ def check_referenced_files(text: str, directory: Path, file: str) -> None:
                         if depth >= MAX_INCLUDE_DEPTH:
                             raise ModelError(f"includes nest deeper than {MAX_INCLUDE_DEPTH}", file=key)
                         inner = decode_xml(read_bytes(candidate, what=what), file=key)
-                        visit(inner, key, depth + 1, dirs)
+                        visit(inner, f"{key}, included by {where}", depth + 1, dirs)
 
     visit(re.sub(r"^\s*<\?xml[^>]*\?>", "", text, count=1), file, 0, [directory])
 

@@ -104,7 +104,7 @@ def check_regular(path: str | Path, *, limit: int = MAX_FILE_BYTES, what: str = 
         raise ModelError(f"cannot read{what}: {exc}", file=name) from None
     _refuse_special(info.st_mode, name, what)
     if info.st_size > limit:
-        raise ModelError(f"file is larger than {_size(limit)}; refused", file=name)
+        raise ModelError(f"{what.strip() or 'file'} is larger than {_size(limit)}; refused", file=name)
 
 
 def _size(limit: int) -> str:
@@ -138,7 +138,7 @@ def read_bytes(path: str | Path, *, limit: int = MAX_FILE_BYTES, what: str = "")
     finally:
         os.close(fd)
     if len(data) > limit:
-        raise ModelError(f"file is larger than {_size(limit)}; refused", file=name)
+        raise ModelError(f"{what.strip() or 'file'} is larger than {_size(limit)}; refused", file=name)
     return data
 
 
