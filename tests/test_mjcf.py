@@ -9,6 +9,7 @@ two matrices are.
 from __future__ import annotations
 
 import json
+import re
 
 import mujoco
 import numpy as np
@@ -51,22 +52,37 @@ def test_fivebar_mjcf_matches_mujoco_and_the_model_file():
 
 
 def test_body_anchor_connect_and_welded_bodies():
-    """connect by body1/body2/anchor (body2's anchor taken at the keyframe, not at qpos0), a
-    geom-less welded body merged into its link, a joint away from its body's origin."""
-    text = FIVEBAR_EXAMPLE.replace(
-        '<connect name="parallelogram" site1="tip" site2="rear"/>',
-        '<connect name="parallelogram" body1="coupler" body2="forearm" anchor="0.5 0 0"/>',
-    ).replace(
-        '<site name="tip" pos="0.5 0 0"/>',
-        '<site name="tip" pos="0.5 0 0"/><body name="weight" pos="0.1 0 0">'
-        '<inertial pos="0 0 0" mass="0.3" diaginertia="1e-4 1e-4 1e-4"/></body>',
+    """connect by body1/body2/anchor: MuJoCo's compiler takes body2's point where the anchor is
+    at qpos0, so the file must be assembled there (here the keyframe's angles are baked into the
+    bodies' euler angles, qpos0 = 0); a geom-less welded body is merged into its link. The same
+    connect on the straight layout (open at qpos0) is refused, as MuJoCo would hold a different
+    mechanism than the keyframe suggests."""
+    connect = '<connect name="parallelogram" body1="coupler" body2="forearm" anchor="0.5 0 0"/>'
+    weight = ('<site name="tip" pos="0.5 0 0"/><body name="weight" pos="0.1 0 0">'
+              '<inertial pos="0 0 0" mass="0.3" diaginertia="1e-4 1e-4 1e-4"/></body>')  # fmt: skip
+    straight = FIVEBAR_EXAMPLE.replace('<connect name="parallelogram" site1="tip" site2="rear"/>', connect)
+    with pytest.raises(ModelError, match="equality parallelogram: MuJoCo takes body2's point"):
+        parse_mjcf(straight)
+    assembled = (
+        straight.replace('<body name="upper_arm" euler="90 0 0">', '<body name="upper_arm" euler="90 0 60">')
+        .replace('<body name="forearm" pos="0.5 0 0">', '<body name="forearm" pos="0.5 0 0" euler="0 0 -90">')
+        .replace('<body name="crank" euler="90 0 0">', '<body name="crank" euler="90 0 150">')
+        .replace('<body name="coupler" pos="0.2 0 0">', '<body name="coupler" pos="0.2 0 0" euler="0 0 -90">')
+        .replace('<site name="tip" pos="0.5 0 0"/>', weight)
     )
+    text = re.sub(r'<key qpos="[^"]*"/>', '<key qpos="0 0 0 0"/>', assembled)
+    model = mujoco.MjModel.from_xml_string(text)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    assert abs(data.efc_pos[:3]).max() < 1e-12  # closed at qpos0 in MuJoCo
     arm = parse_mjcf(text)
     assert [lk.name for lk in arm.tree.links] == ["upper_arm", "forearm", "crank", "coupler"]
     assert abs(arm.tree.links[3].inertial.mass - 1.3) < 1e-12
-    q = arm.assemble(arm.reference_actuated + 0.2)
-    Mr = dynsimp.gim(arm, arm.reference_actuated + 0.2)
-    assert np.abs(Mr - mujoco_reduced_gim(text, q, arm.active_index)).max() <= 1e-9 * np.abs(Mr).max()
+    np.testing.assert_allclose(arm.loops[0].point_b, [-0.2, 0.0, 0.0], atol=1e-12)  # the site "rear"
+    for shift in (0.2, -0.15):
+        q = arm.assemble(arm.reference_actuated + shift)
+        Mr = dynsimp.gim(arm, arm.reference_actuated + shift)
+        assert np.abs(Mr - mujoco_reduced_gim(text, q, arm.active_index)).max() <= 1e-9 * np.abs(Mr).max()
 
 
 @pytest.mark.parametrize(

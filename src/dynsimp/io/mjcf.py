@@ -5,7 +5,7 @@ body with one ``hinge`` or ``slide`` joint is a link; a body without joints is w
 parent, its mass merged), ``<inertial>`` data (or what MuJoCo infers from geoms), gravity
 (``<option gravity>``), ``<equality><connect>`` as ``point`` loops (``site1``/``site2``, or
 ``body1``/``body2``/``anchor``: then the anchor is in ``body1`` and its partner on ``body2`` is
-taken at the reference, not at ``qpos0``), the joints of ``<actuator>`` elements as the actuated
+where MuJoCo's compiler puts it, the same point at ``qpos0``), the joints of ``<actuator>`` elements as the actuated
 coordinates in actuator order, and the first ``<keyframe>`` as the reference. A serial file
 without loops gives a serial :class:`~dynsimp.model.Robot`. Elements that would change the
 dynamics dynsimp computes are refused by name: free and ball joints, several joints in one body,
@@ -282,10 +282,15 @@ def _read_model(mujoco, model, text: str, file: str):
     loops = []
     for ename, ((b1, p1), (b2, p2)), by_site in loops_spec:
         l1, l2 = body_link[b1], body_link[b2]
-        if not by_site:  # body2's anchor: the same world point at the reference
-            world = kin.point(l1, p1)[0]
-            T2 = kin.poses[0, l2]
-            p2 = T2[:3, :3].T @ (world - T2[:3, 3])
+        if not by_site:  # MuJoCo's compiler put body2's point where body1's anchor is at qpos0
+            gap = float(np.linalg.norm(kin.point(l1, p1)[0] - kin.point(l2, p2)[0]))
+            if gap > 1e-6 * max(1.0, float(np.abs(kin.poses[0, :, :3, 3]).max())):
+                fail(
+                    f"MuJoCo takes body2's point where the anchor is at qpos0 (every joint at its ref), and with "
+                    f"that point the loop is open at the keyframe (gap {gap:.3g} m); set each joint's ref to the "
+                    "keyframe, or connect two sites",
+                    field=f"equality {ename}",
+                )
         point_a, point_b = tuple(map(float, p1)), tuple(map(float, p2))
         loops.append(Loop(ename, "point", links[l1].name, point_a, links[l2].name, point_b))
     try:
