@@ -185,6 +185,8 @@ def assert_same_dynamics(arm, model, samples: int = 6, seed: int = 3):
          "</equality>"),
         ("</worldbody>", '</worldbody><equality><connect body1="upper" body2="weight" anchor="0 0 0"/></equality>'
          '<option><flag equality="disable"/></option>'),
+        ("</worldbody>", '</worldbody><equality><connect body1="upper" body2="weight" anchor="0 0 0"/></equality>'
+         '<option><flag constraint="disable"/></option>'),
         ('<body name="weight"', '<body name="~body3"'),  # a real name like a generated one
     ],
 )

@@ -242,11 +242,12 @@ def _read_model(mujoco, model, text: str, file: str):
     extra = {"parts": inertia_parts, "body_names": body_names}
     loops_spec = []
     equality_names = _names(mujoco, model, OBJ.mjOBJ_EQUALITY, model.neq)
-    equalities_on = not disabled & int(mujoco.mjtDisableBit.mjDSBL_EQUALITY)
+    off = int(mujoco.mjtDisableBit.mjDSBL_EQUALITY) | int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+    equalities_on = not disabled & off
     for e in range(model.neq):
         ename = equality_names[e]
         if not (equalities_on and bool(model.eq_active0[e])):
-            continue  # inactive (active="false", or <flag equality="disable"/>): MuJoCo ignores it
+            continue  # inactive (active="false", <flag equality|constraint="disable"/>): MuJoCo ignores it
         if int(model.eq_type[e]) != int(mujoco.mjtEq.mjEQ_CONNECT):
             fail("only <connect> equalities are supported (they become loop closures)", field=f"equality {ename}")
         points = []
