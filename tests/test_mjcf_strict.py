@@ -58,3 +58,33 @@ def test_joint_anchor_round_trip_and_compile_errors_on_one_line(tmp_path):
     with pytest.raises(ModelError) as info:
         parse_mjcf(text.replace('pos="0 0 0"', 'pos="0 0 1_0"'), file="hostile.xml")
     assert str(info.value).startswith("hostile.xml: MuJoCo cannot compile it") and "\n" not in str(info.value)
+
+
+def test_latin1_design_keeps_its_declaration_and_is_decoupled_in_mujoco(tmp_path):
+    import mujoco
+    import numpy as np
+    from scipy.linalg import null_space
+
+    from dynsimp.loops.synthesis import simplify_closed_loop
+
+    source = tmp_path / "latin.xml"
+    source.write_bytes(('<?xml version="1.0" encoding="ISO-8859-1"?>\n' + NAMED.strip()).encode("latin-1"))
+    arm = dynsimp.load(source)
+    design = simplify_closed_loop(arm, "decoupled", configurations=300).modified
+    out = tmp_path / "design.xml"
+    dynsimp.save(design, out)
+    written = out.read_bytes().decode("utf-8")  # written as UTF-8, and the declaration says so
+    assert written.startswith('<?xml version="1.0"?>\n<mujoco model="fivebar_mjcf"><!-- Fünfgelenk -->')
+    model = mujoco.MjModel.from_xml_path(str(out))
+    data = mujoco.MjData(model)
+    again = dynsimp.load(out)
+    for qa in again.reference_actuated + np.array([[0.2, -0.1], [-0.3, 0.3]]):
+        data.qpos[:] = again.assemble(qa)
+        mujoco.mj_forward(model, data)
+        M = np.zeros((model.nv, model.nv))
+        mujoco.mj_fullM(model, data, M)
+        rows = np.asarray(data.efc_type) == int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+        N = null_space(np.asarray(data.efc_J).reshape(-1, model.nv)[rows], rcond=1e-9)
+        G = N @ np.linalg.inv(N[list(again.active_index)])
+        Mr = G.T @ M @ G
+        assert abs(Mr[1, 0]) < 1e-9 * abs(Mr).max()
