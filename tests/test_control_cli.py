@@ -95,7 +95,7 @@ def test_a_csv_reference_is_followed_and_a_bad_one_is_exit_2(tmp_path):
     ("args", "piece"),
     [
         (["--controller", "lqr"], "--controller must be one of"),
-        (["--duration", "0"], "--duration must be positive"),
+        (["--duration", "0"], "--duration must be between 0.001 and 600 s"),
         (["--compare", "planar2r"], "joints"),
     ],
 )
