@@ -1,23 +1,29 @@
 """MJCF (MuJoCo's format) in and out, read through the ``mujoco`` package.
 
-Read (:func:`load_mjcf`): MuJoCo compiles the file; from the compiled model come the bodies (a
-body with one ``hinge`` or ``slide`` joint is a link; a body without joints is welded to its
-parent, its mass merged), ``<inertial>`` data (or what MuJoCo infers from geoms), gravity
-(``<option gravity>``), ``<equality><connect>`` as ``point`` loops (``site1``/``site2``, or
-``body1``/``body2``/``anchor``: then the anchor is in ``body1`` and its partner on ``body2`` is
-where MuJoCo's compiler puts it, the same point at ``qpos0``), the joints of ``<actuator>`` elements as the actuated
-coordinates in actuator order, and the first ``<keyframe>`` as the reference. A serial file
-without loops gives a serial :class:`~dynsimp.model.Robot`. Elements that would change the
-dynamics dynsimp computes are refused by name: free and ball joints, several joints in one body,
-tendons, equality constraints other than ``connect``, actuators on anything but a joint, joint
-damping, stiffness and friction loss, gravity compensation.
+Read (:func:`load_mjcf`): MuJoCo compiles the file (every file it names checked first: regular,
+at most 32 MiB); from the compiled model come the bodies (a body with one ``hinge`` or
+``slide`` joint is a link; a body without joints is welded to its parent, its mass merged),
+``<inertial>`` data (or what MuJoCo infers from geoms), gravity (``<option gravity>``, zero with
+``<flag gravity="disable"/>``), active ``<equality><connect>`` as ``point`` loops
+(``site1``/``site2``, or ``body1``/``body2``/``anchor``: then the anchor is in ``body1`` and its
+partner on ``body2`` is where MuJoCo's compiler puts it, the same point at ``qpos0``), the joints
+of ``<actuator>`` elements as the actuated coordinates in actuator order, and the first
+``<keyframe>`` as the reference. A joint's ``ref`` (MuJoCo's ``qpos0``) turns its origin by
+``-ref``, so that dynsimp's ``q`` is MuJoCo's ``qpos``. A serial file without loops gives a
+serial :class:`~dynsimp.model.Robot`. Elements that would change the dynamics dynsimp computes
+are refused by name: free and ball joints, several joints in one body, tendons, flex, equality
+constraints other than ``connect``, actuators on anything but a joint, joint damping, stiffness
+and friction loss, gravity compensation, fluid forces (``density``, ``viscosity``, ``wind``).
+Unnamed objects are called ``~body3`` (kind and id, with more ``~`` until no real name clashes).
 
 The link frame of a jointed body sits at its joint's anchor (``pos`` of the joint in the body),
 so each joint is an ``origin`` + ``axis`` placement; inertial data and loop points are carried
 into that frame.
 
-Write (:func:`save_mjcf`): a design goes back into its source document, only the ``<inertial>``
-of changed bodies replaced (``pos``, ``mass``, ``fullinertia`` in the body frame).
+Write (:func:`save_mjcf`): a design goes back into its source text by span edits: only the
+``<inertial>`` of changed bodies is replaced (``pos``, ``mass``, ``fullinertia`` in the body
+frame); the declaration, comments and everything else stay byte for byte; relative include and
+asset paths are rewritten when the design is written to another folder.
 
 Example:
     >>> arm = parse_mjcf(FIVEBAR_EXAMPLE)
