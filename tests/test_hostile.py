@@ -558,9 +558,10 @@ def test_trajectory_numbers_are_strict(tmp_path, cell, needle):
     assert_bad_input(result, "ref.csv", "line 3", needle)
 
 
-def test_trajectory_time_is_bounded(tmp_path):
-    path = write(tmp_path, "long.csv", "t,q1,q2\n0,0,0\n1e9,0.1,0.1\n")
-    assert_bad_input(invoke("simulate", "planar2r", "--trajectory", path, "--json"), "long.csv", "600")
+@pytest.mark.parametrize("last", ["1e9", "601", "1e-5"])
+def test_trajectory_time_is_bounded(tmp_path, last):
+    path = write(tmp_path, "long.csv", f"t,q1,q2\n0,0,0\n{last},0.1,0.1\n")
+    assert_bad_input(invoke("simulate", "planar2r", "--trajectory", path, "--json"), "long.csv", "line 3", "600")
 
 
 @pytest.mark.parametrize("duration", ["inf", "-inf", "nan", "1e9", "1e5", "601", "1e-300", "0", "-1", "1e-4"])

@@ -116,7 +116,7 @@ def load_csv(path, robot: Robot) -> Trajectory:
     names = [f"q{k}" for k in range(1, robot.dof + 1)]
     joint_names = [j.name for j in robot.joints]
     from ..io.strict import decode_yaml, read_bytes
-    from .simulate import MAX_DURATION
+    from .simulate import MAX_DURATION, MIN_DURATION
 
     # a regular file of at most 32 MiB (a FIFO or /dev/zero is refused at once), UTF-8 or with a BOM
     text = decode_yaml(read_bytes(path, what=" the trajectory"), file=file)
@@ -159,9 +159,10 @@ def load_csv(path, robot: Robot) -> Trajectory:
     if len(samples) < 2:
         raise ModelError("the trajectory needs at least two time samples", file=file, field="t")
     last_line, last = samples[-1]
-    if last[0] > MAX_DURATION:
+    if not MIN_DURATION <= last[0] <= MAX_DURATION:
         raise ModelError(
-            f"line {last_line}: the last time {last[0]:g} s is beyond the longest run ({MAX_DURATION:g} s)",
+            f"line {last_line}: the last time {last[0]:g} s is not between {MIN_DURATION:g} and "
+            f"{MAX_DURATION:g} s (the bounds of a run)",
             file=file,
             field="t",
         )
