@@ -1,4 +1,4 @@
-"""Envelopes for closed-loop ``simplify`` (dynsimp.loops.synthesis.loop_envelopes and the
+"""Envelopes for closed-loop ``simplify`` (dynsimp.synthesis.closed_loop.loop_envelopes and the
 ``envelopes=`` hook of the design program fed with the tree's links).
 
 Independent checks: whether a designed link lies in its envelope is computed from the
@@ -19,8 +19,8 @@ from typer.testing import CliRunner
 import dynsimp
 from dynsimp import models
 from dynsimp.cli import app
-from dynsimp.envelope import parse_envelope_option
-from dynsimp.loops.synthesis import simplify_closed_loop
+from dynsimp.io.geometry import parse_envelope_option
+from dynsimp.synthesis.closed_loop import simplify_closed_loop
 from test_envelopes import body_statistics, ellipsoid_distance
 from test_loops_freedoms import assert_decoupled_by_pinocchio
 
@@ -139,7 +139,7 @@ def test_urdf_tree_collision_geometry_is_the_envelope(tmp_path):
 def test_model_file_envelope_entry_is_used():
     import yaml
 
-    from dynsimp.io.loops import parse_loop_model, to_loop_model_text
+    from dynsimp.io.modelfile import parse_loop_model, to_loop_model_text
 
     data = yaml.safe_load(to_loop_model_text(models.fivebar()))
     for spec in data["joints"]:

@@ -21,8 +21,8 @@ import sympy
 
 import dynsimp
 from dynsimp.loops import ClosedLoopRobot, Loop
-from dynsimp.loops.synthesis import simplify_closed_loop
 from dynsimp.model import Origin
+from dynsimp.synthesis.closed_loop import simplify_closed_loop
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "docs" / "loops-paper.md"

@@ -122,6 +122,9 @@ def simulate(
 
     from scipy.integrate import solve_ivp
 
+    from ..loops import refuse_closed_loop
+
+    refuse_closed_loop(robot, "simulate")
     T = check_duration(trajectory.duration if duration is None else duration)
     if samples is not None and not (isinstance(samples, int) and 2 <= samples <= MAX_SAMPLES):
         raise ValueError(f"samples must be an integer from 2 to {MAX_SAMPLES}, got {samples!r}")
