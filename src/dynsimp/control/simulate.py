@@ -25,15 +25,10 @@ import numpy as np
 from ..core.dynamics import forward_dynamics
 from ..model import Robot
 from .controllers import Controller
-from .trajectory import Trajectory
+from .trajectory import MAX_DURATION, MIN_DURATION, Trajectory
 
 RTOL = 1e-10
 ATOL = 1e-12
-#: Longest run (s). Ten simulated minutes take seconds to minutes to integrate; beyond, a typo
-#: (``1e5``) would run for hours and hold gigabytes of samples.
-MAX_DURATION = 600.0
-#: Shortest run (s): below a millisecond the reference's accelerations (``Δq / T²``) overflow.
-MIN_DURATION = 1e-3
 #: Output times per second by default, and the most output times of one run.
 SAMPLES_PER_SECOND = 500
 MAX_SAMPLES = int(SAMPLES_PER_SECOND * MAX_DURATION) + 1

@@ -20,7 +20,7 @@ m). Lines starting with ``#`` and blank lines are skipped. Rates and acceleratio
 cubic spline through the samples with zero end rates (``bc_type="clamped"``), so the reference
 starts and ends at rest and its acceleration is continuous. Anything else (a missing or extra
 column, a value that is not a finite decimal number (``0_1``, ``nan``, ``0x1``), a last time
-beyond :data:`~dynsimp.control.simulate.MAX_DURATION`, a time that does not increase, a position outside
+beyond :data:`MAX_DURATION`, a time that does not increase, a position outside
 the joint's limits) is a :class:`~dynsimp.model.ModelError` naming the file, the line and the
 field.
 
@@ -47,6 +47,12 @@ from ..model import ModelError, Robot
 from ..motion import joint_ranges, min_jerk_profile
 
 State = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+#: Longest run (s). Ten simulated minutes take seconds to minutes to integrate; beyond, a typo
+#: (``1e5``) would run for hours and hold gigabytes of samples.
+MAX_DURATION = 600.0
+#: Shortest run (s): below a millisecond the reference's accelerations (``Δq / T²``) overflow.
+MIN_DURATION = 1e-3
 
 
 @dataclass(frozen=True)
@@ -116,7 +122,6 @@ def load_csv(path, robot: Robot) -> Trajectory:
     names = [f"q{k}" for k in range(1, robot.dof + 1)]
     joint_names = [j.name for j in robot.joints]
     from ..io.strict import decode_yaml, read_bytes
-    from .simulate import MAX_DURATION, MIN_DURATION
 
     # a regular file of at most 32 MiB (a FIFO or /dev/zero is refused at once), UTF-8 or with a BOM
     text = decode_yaml(read_bytes(path, what=" the trajectory"), file=file)
@@ -158,14 +163,6 @@ def load_csv(path, robot: Robot) -> Trajectory:
         samples.append((number, values))
     if len(samples) < 2:
         raise ModelError("the trajectory needs at least two time samples", file=file, field="t")
-    last_line, last = samples[-1]
-    if not MIN_DURATION <= last[0] <= MAX_DURATION:
-        raise ModelError(
-            f"line {last_line}: the last time {last[0]:g} s is not between {MIN_DURATION:g} and "
-            f"{MAX_DURATION:g} s (the bounds of a run)",
-            file=file,
-            field="t",
-        )
     first_line, first = samples[0]
     if first[0] != 0.0:
         raise ModelError(f"line {first_line}: the first time must be 0, got {first[0]:g}", file=file, field="t")
@@ -174,6 +171,14 @@ def load_csv(path, robot: Robot) -> Trajectory:
             raise ModelError(
                 f"line {number}: time {after[0]:g} does not increase (previous {before[0]:g})", file=file, field="t"
             )
+    last_line, last = samples[-1]
+    if not MIN_DURATION <= last[0] <= MAX_DURATION:
+        raise ModelError(
+            f"line {last_line}: the last time {last[0]:g} s is not between {MIN_DURATION:g} and "
+            f"{MAX_DURATION:g} s (the bounds of a run)",
+            file=file,
+            field="t",
+        )
     for number, values in samples:
         for k, value in enumerate(values[1:]):
             if limited[k] and not low[k] - 1e-12 <= value <= high[k] + 1e-12:
