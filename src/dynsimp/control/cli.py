@@ -74,13 +74,14 @@ def simulate_command(
     from .plots import figure_paths, save_figures
     from .responses import DEFAULT_STARTS
     from .sampled import Conditions
+    from .simulate import check_duration
     from .trajectory import default_motion, load_csv
 
     conditions = conditions if conditions is not None else Conditions()
     if controller not in CONTROLLERS:
         raise ValueError(f"--controller must be one of {', '.join(CONTROLLERS)}, got {controller!r}")
-    if duration is not None and not duration > 0:
-        raise ValueError(f"--duration must be positive, got {duration}")
+    if duration is not None:  # bounded: inf, nan, 1e-300 and 1e9 are refused before any work
+        duration = check_duration(duration, "--duration")
     if starts is not None and starts < 1:
         raise ValueError(f"--starts must be at least 1, got {starts}")
     if out is not None:  # refused before the run: an existing figure (without --force), a link
@@ -107,7 +108,7 @@ def simulate_command(
     T = duration or reference.duration
     result, runs = compare_arms(
         arms, controller, reference, T, progress=not as_json, conditions=conditions,
-        starts=starts or DEFAULT_STARTS, seed=seed,
+        starts=starts or DEFAULT_STARTS, seed=seed, sources=[model, compare],
     )
     written = save_figures(runs, Path(out), force=force) if out is not None else []
     if as_json:
@@ -121,13 +122,14 @@ def simulate_command(
 
 def compare_arms(
     arms, controller: str, reference, duration: float, progress: bool = False, conditions=None,
-    starts: int = 20, seed: int = 0, separate: bool = True,
+    starts: int = 20, seed: int = 0, separate: bool = True, sources=None,
 ):
     """Run ``controller`` (tuned for each arm) along ``reference`` on each ``(label, robot)`` of
     ``arms`` and from ``starts`` step starts; return the JSON object of the module docstring
     and the ``(label, run)`` pairs of the tracking runs. ``separate=False`` skips the
     separation runs of two arms (``"separation": null``). ``progress`` is accepted for the
-    callers of the continuous simulator and ignored: the sampled runs take seconds."""
+    callers of the continuous simulator and ignored: the sampled runs take seconds. ``sources``
+    (the model files, one per arm) name the file in a divergence's message."""
     from .controllers import make_controller, pole_spread
     from .cost import controller_cost
     from .responses import (
@@ -139,7 +141,7 @@ def compare_arms(
         tuning_configuration,
     )
     from .sampled import Conditions, plant_with_error
-    from .simulate import simulate_discrete
+    from .simulate import TrackingDiverged, simulate_discrete
 
     conditions = conditions if conditions is not None else Conditions()
     first = arms[0][1]
@@ -151,10 +153,15 @@ def compare_arms(
             for which, row in separation(first, arms[1][1], conditions, starts, STEP_DURATION, seed)
         ]
     runs, rows = [], []
-    for label, arm in arms:
+    for k, (label, arm) in enumerate(arms):
         law = make_controller(controller, arm, tune_at=tuning_configuration(arm))
         plant = plant_with_error(arm, conditions.model_error, conditions.seed)
-        run = simulate_discrete(arm, law, reference, duration, conditions, plant)
+        try:
+            run = simulate_discrete(arm, law, reference, duration, conditions, plant)
+        except TrackingDiverged as exc:
+            where = sources[k] if sources is not None and k < len(sources) and sources[k] else label
+            along = "" if reference.name == "min-jerk" else f" along {reference.name}"
+            raise ModelError(f"{controller}{along}: {exc}", file=where) from None
         cost = controller_cost(arm, law)
         kind = "none" if law.model is None else law.model.kind
         done = [r for r in split or [] if r["arm"] == label and r["controller"] == controller and r["model"] == kind]
