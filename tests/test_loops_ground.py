@@ -300,18 +300,24 @@ def test_palletizer_dead_centre_on_the_path_is_true():
 
 
 def fourbar_mjcf(connect: str, branch: int = 1) -> str:
+    # The bodies are written assembled (each turned by its reference angle, the joint's ref the same
+    # angle): MuJoCo's compiler takes body2's point of a body connect at qpos0, so the file's own
+    # configuration must close the loop; MuJoCo's qpos is then the joint angle itself.
     ref = joint_values(np.array(1.0), branch)
     bodies = ""
-    for (name, x), link in zip((("crank", 0.0), ("coupler_joint", B), ("rocker_joint", C)), RODS, strict=True):
+    joints_and_links = zip((("crank", 0.0), ("coupler_joint", B), ("rocker_joint", C)), RODS, strict=True)
+    for ((name, x), link), angle in zip(joints_and_links, np.ravel(ref), strict=True):
         m, c, length = RODS[link]
         ixx, iyy = rod_inertia(m, length)
         site = f'<site name="tip" pos="{D} 0 0"/>' if link == "rocker" else ""
+        quat = f"{float(np.cos(angle / 2))!r} 0 0 {float(np.sin(angle / 2))!r}"
         bodies += (
-            f'<body name="{link}" pos="{x} 0 0"><joint name="{name}" type="hinge" axis="0 0 1"/>'
+            f'<body name="{link}" pos="{x} 0 0" quat="{quat}">'
+            f'<joint name="{name}" type="hinge" axis="0 0 1" ref="{float(angle)!r}"/>'
             f'<inertial pos="{c} 0 0" mass="{m}" diaginertia="{ixx!r} {iyy!r} {iyy!r}"/>{site}'
         )
     return (
-        '<mujoco model="fourbar_ground"><option gravity="0 -9.81 0"/><worldbody>'
+        '<mujoco model="fourbar_ground"><compiler angle="radian"/><option gravity="0 -9.81 0"/><worldbody>'
         f'<body name="frame" pos="{A / 2} 0 0"><site name="pivot" pos="{A / 2} 0 0"/></body>'
         + bodies
         + "</body></body></body></worldbody>"
@@ -342,8 +348,6 @@ def test_ground_fourbar_from_mjcf(tmp_path, how):
     assert rel(dynsimp.gravity_torques(arm, theta2), dynsimp.gravity_torques(reference, theta2)) < 1e-12
     dynsimp.save(arm, tmp_path / "fourbar.yaml")  # a model file whose loop closes on "world"
     assert rel(dynsimp.gim(dynsimp.load(tmp_path / "fourbar.yaml"), theta2), Mr) < 1e-12
-    if how.startswith("body1"):
-        return  # MuJoCo takes body2's anchor at qpos0 (not assembled), so its efc_J is another loop
     for q, M in zip(arm.assemble(theta2), Mr, strict=True):
         assert rel(M, mujoco_reduced_gim(text, q, arm.active_index)) < 1e-9
 
