@@ -14,13 +14,26 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 
-import cvxpy as cp
 import numpy as np
 
 from ..core.regressor import barycentric_parameters, pseudo_inertia
 from ..model import Robot
 from .chatter import captured_stdout
 from .requirements import Requirement, parameter_scales, reach
+
+
+
+class _Cvxpy:
+    """``cvxpy``, imported on first use: it takes a second or two to import, and a verdict that
+    solves no program (the original already meets the goal, ``--no-certify``) should not pay it."""
+
+    def __getattr__(self, name: str):
+        import cvxpy
+
+        return getattr(cvxpy, name)
+
+
+cp = _Cvxpy()
 
 FREEDOMS = ("redistribute", "counterweights", "free")
 #: What the program minimizes (see :func:`solve_design`); ``feasibility`` only asks whether a

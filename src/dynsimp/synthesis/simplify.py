@@ -259,11 +259,9 @@ def simplify(
     met = before.meets(goal)
     found = [] if met else obstacles(robot, reqs)
     if found and certify:  # each obstacle alone must be infeasible for the program too
-        found = [
-            (r, text)
-            for r, text in found
-            if not solve_design(robot, [r], freedom, objective="feasibility").feasible
-        ]
+        from .certify import confirm_infeasible  # the same program, built without cvxpy
+
+        found = [(r, text) for r, text in found if confirm_infeasible(robot, r, freedom)]
     structural, certified = bool(found), bool(found) and certify
     confirmed = "each obstacle confirmed infeasible by the convex program on its own"
     certificate = (

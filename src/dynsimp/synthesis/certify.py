@@ -1,0 +1,138 @@
+"""The certificate of a structural obstacle: the feasibility program of one requirement, built
+as a conic problem and handed to Clarabel directly.
+
+:func:`dynsimp.synthesis.simplify.simplify` confirms every obstacle the kinematics rules out
+(:mod:`.structure`) with the convex program, one requirement at a time:
+``solve_design(robot, [requirement], freedom, objective="feasibility")``. Through cvxpy each of
+those programs costs a few tenths of a second of modelling (canonicalization), for a solve of a
+few milliseconds; a 7-joint arm has a dozen obstacles or more. :func:`confirm_infeasible` builds
+the *same* program without the modelling layer:
+
+* the variables are the free parameters of the links the requirement involves, in natural units.
+  ``solve_design`` holds every other parameter at its original value with an equality (a link the
+  requirement does not involve, a massless link, the mass under ``redistribute``); here those
+  values are substituted, which leaves the feasible set as it is;
+* the equalities are the requirement's numerical row space (``program._row_basis``, the rows
+  ``solve_design`` uses), the substituted parameters moved to the right-hand side;
+* the LMIs are the scaled pseudo-inertias with the realizability margin, as in ``solve_design``,
+  one 4x4 positive-semidefinite cone per free link.
+
+A solution is checked as ``solve_design`` checks it (projection onto the equalities, then every
+body keeps half the margin), so the verdict "infeasible" has the same meaning as before: the
+interior-point solver found the program infeasible, or the point it returned is not a
+realizable design. Any other outcome of Clarabel (iteration limit, numerical trouble), and the
+``counterweights`` freedom, go to ``solve_design`` itself, so nothing is confirmed on weaker
+grounds than today.
+
+Example:
+    >>> from dynsimp import models
+    >>> from dynsimp.synthesis.requirements import Goal, requirements
+    >>> from dynsimp.synthesis.structure import obstacles
+    >>> arm = models.puma560()
+    >>> found = obstacles(arm, requirements(arm, Goal.parse("invariant")))
+    >>> confirm_infeasible(arm, found[0][0], "redistribute")
+    True
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.regressor import barycentric_parameters, pseudo_inertia
+from ..model import Robot
+from .program import REALIZABILITY_MARGIN, _fixed_mask, _project, _realizable, _row_basis, solve_design
+from .requirements import Requirement, parameter_scales, reach
+
+#: The solver tolerances ``program._solve`` gives Clarabel.
+TOLERANCES = {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12, "tol_ktratio": 1e-10}
+
+# where each entry of a symmetric 4x4 matrix goes in Clarabel's scaled triangle (upper
+# triangle, column by column, off-diagonal entries times sqrt(2))
+_TRIANGLE = [(i, j) for j in range(4) for i in range(j + 1)]
+_WEIGHTS = np.array([1.0 if i == j else np.sqrt(2.0) for i, j in _TRIANGLE])
+
+
+def _svec(matrix: np.ndarray) -> np.ndarray:
+    rows, cols = zip(*_TRIANGLE, strict=True)
+    return matrix[list(rows), list(cols)] * _WEIGHTS
+
+
+def confirm_infeasible(robot: Robot, requirement: Requirement, freedom: str = "redistribute") -> bool:
+    """Whether the convex program finds no realizable design meeting ``requirement`` alone:
+    what ``not solve_design(robot, [requirement], freedom, objective="feasibility").feasible``
+    says, computed without cvxpy where possible (see the module docstring)."""
+    if freedom not in ("redistribute", "free") or not len(requirement.rows):
+        return not solve_design(robot, [requirement], freedom, objective="feasibility").feasible
+    verdict = _clarabel_verdict(robot, requirement, freedom)
+    if verdict is None:  # not a clear answer: the modelled program decides, as before
+        return not solve_design(robot, [requirement], freedom, objective="feasibility").feasible
+    return verdict
+
+
+def _clarabel_verdict(robot: Robot, requirement: Requirement, freedom: str) -> bool | None:
+    import clarabel
+    from scipy import sparse
+
+    n = robot.dof
+    phi0 = barycentric_parameters(robot)
+    scales = parameter_scales(robot)
+    length = reach(robot)
+    x0 = phi0 / scales
+    masses = phi0[:, 0]
+    B_nat = requirement.rows * scales.ravel()
+    size = np.linalg.norm(B_nat)
+    untouched = {k for k in range(n) if np.linalg.norm(B_nat[:, 10 * k : 10 * k + 10]) <= 1e-12 * size}
+    fixed = _fixed_mask(n, frozenset(untouched), masses, freedom)
+    free = ~fixed.ravel()
+    columns = np.flatnonzero(free)  # the variables: free parameters, natural units
+    if not len(columns):
+        return None
+    R = _row_basis(B_nat)
+    flat0 = x0.ravel()
+    blocks_A, blocks_b, cones = [], [], []
+    if len(R):
+        blocks_A.append(R[:, free])
+        blocks_b.append(-R[:, ~free] @ flat0[~free])
+        cones.append(clarabel.ZeroConeT(len(R)))
+    D = np.diag([1.0 / length, 1.0 / length, 1.0 / length, 1.0])
+    index = {c: i for i, c in enumerate(columns)}
+    for k in range(n):
+        if fixed[k].all():
+            continue
+        # D J(phi) D is linear in phi = x * scales: its value at the fixed part, plus one matrix
+        # per free parameter
+        constant = np.where(fixed[k], x0[k], 0.0) * scales[k]
+        M0 = D @ pseudo_inertia(constant) @ D - REALIZABILITY_MARGIN * max(masses[k], 0.0) * np.eye(4)
+        A = np.zeros((len(_TRIANGLE), len(columns)))
+        for p in range(10):
+            if fixed[k, p]:
+                continue
+            unit = np.zeros(10)
+            unit[p] = scales[k, p]
+            A[:, index[10 * k + p]] = -_svec(D @ pseudo_inertia(unit) @ D)
+        blocks_A.append(A)
+        blocks_b.append(_svec(M0))
+        cones.append(clarabel.PSDTriangleConeT(4))
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    for name, value in TOLERANCES.items():
+        setattr(settings, name, value)
+    m = len(columns)
+    solver = clarabel.DefaultSolver(
+        sparse.csc_matrix((m, m)),
+        np.zeros(m),
+        sparse.csc_matrix(np.vstack(blocks_A)),
+        np.concatenate(blocks_b),
+        cones,
+        settings,
+    )
+    solution = solver.solve()
+    status = solution.status
+    if status in (clarabel.SolverStatus.PrimalInfeasible, clarabel.SolverStatus.AlmostPrimalInfeasible):
+        return True
+    if status not in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved):
+        return None
+    x = x0.copy().ravel()
+    x[columns] = np.asarray(solution.x)
+    x = _project(x.reshape(n, 10), B_nat, x0, fixed)
+    return not _realizable(x * scales, fixed, masses, length)
