@@ -670,8 +670,10 @@ def _check_schema(data: dict) -> None:
         assert set(c) >= {"equation", "latex", "kind"}
         assert isinstance(c["equation"], str) and isinstance(c["latex"], str)
         assert c["kind"] in ("inertial", "kinematic")
-    assert isinstance(data["alternatives"], list)
-    for alt in data["alternatives"]:
+    # the default scope: one analysis, no alternatives; "full": the alternatives too
+    assert data["conditions_scope"] in ("goal", "full")
+    assert (data["alternatives"] is None) == (data["conditions_scope"] == "goal")
+    for alt in data["alternatives"] or []:
         assert isinstance(alt, list) and all("equation" in c for c in alt)
     for ch in data["changes"]:
         assert isinstance(ch["link"], int) and ch["link"] >= 1
@@ -731,8 +733,9 @@ def _relative_residuals(conditions: list[dict], robot: Robot) -> list[float]:
 def test_to_dict_and_conditions(name, goal, freedom):
     arm = getattr(models, name)()
     result = simplify(arm, goal, freedom=freedom, configurations=CONF)
-    data = result.to_dict(output="x.urdf")
+    data = result.to_dict(output="x.urdf", conditions="full")
     _check_schema(data)
+    assert data["conditions_scope"] == "full" and isinstance(data["alternatives"], list)
     assert data["output"] == "x.urdf" and result.to_dict()["output"] is None
     assert data["goal"] == goal.split(",") and data["freedom"] == freedom
     assert data["feasible"] is True and data["verification"]["configurations"] == CONF

@@ -267,6 +267,10 @@ def simplify_options(
     }
 
 
+#: What ``simplify --conditions`` derives (see :meth:`dynsimp.synthesis.SimplifyResult.to_dict`).
+CONDITION_SCOPES = ("goal", "full")
+
+
 @app.command()
 @handles_bad_input
 def simplify(
@@ -288,6 +292,14 @@ def simplify(
     joints: JointsOpt = None,
     elements: ElementsOpt = None,
     payload: PayloadOpt = None,
+    conditions: Annotated[
+        str,
+        typer.Option(
+            "--conditions",
+            help="goal: the exact conditions of the goal (one symbolic analysis); full: also the alternatives "
+            "with the kinematics symbolic (a second, fully symbolic analysis: tens of seconds on a 7-joint arm).",
+        ),
+    ] = "goal",
 ) -> None:
     """Find and verify the nearest realizable design with an invariant, decoupled or balanced GIM."""
     from .synthesis.cli import simplify_command
@@ -298,7 +310,9 @@ def simplify(
         freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
         joints, elements, payload,
     )
-    code = simplify_command(robot, goal, options, out, force, as_json)
+    if conditions not in CONDITION_SCOPES:
+        raise ValueError(f"--conditions: unknown scope {conditions!r}; use {' or '.join(CONDITION_SCOPES)}")
+    code = simplify_command(robot, goal, options, out, force, as_json, conditions=conditions)
     if code:
         raise typer.Exit(code)
 

@@ -27,15 +27,22 @@ from ..loops import ClosedLoopRobot
 from .price import plot_reference_torques, price_figure_path
 
 
+#: Why the alternatives are left out by default, in the terminal and the JSON alike.
+ALTERNATIVES_NOTE = "a second, fully symbolic analysis, tens of seconds on a 7-joint arm: --conditions full"
+
+
 def console() -> Console:
     """A Rich console; when printing to a file or pipe it is 120 columns wide, not 80."""
     con = Console()
     return con if con.is_terminal else Console(width=120)
 
 
-def simplify_command(robot, goal: str, options: dict[str, Any], out: str | None, force: bool, as_json: bool) -> int:
+def simplify_command(
+    robot, goal: str, options: dict[str, Any], out: str | None, force: bool, as_json: bool, conditions: str = "goal"
+) -> int:
     """Simplify ``robot`` with the command line's ``options`` (:func:`dynsimp.cli.simplify_options`),
-    print the result, write ``out``; the exit code. A closed-loop arm goes to
+    print the result, write ``out``; the exit code (``conditions``: ``"goal"`` or ``"full"``, see
+    :meth:`dynsimp.synthesis.SimplifyResult.to_dict`). A closed-loop arm goes to
     :func:`closed_loop_command` (refusing the options it does not take yet).
 
     Example:
@@ -61,11 +68,15 @@ def simplify_command(robot, goal: str, options: dict[str, Any], out: str | None,
             envelopes=options["envelopes"], envelope_margin=options["envelope_margin"],
             envelope_overrides=options["envelope_overrides"],
         )  # fmt: skip
-    return serial_command(robot, goal, options, out, force, as_json)
+    return serial_command(robot, goal, options, out, force, as_json, conditions)
 
 
-def serial_command(robot, goal: str, options: dict[str, Any], out: str | None, force: bool, as_json: bool) -> int:
-    """Run :func:`dynsimp.simplify` on a serial arm, print, write ``out`` and its torque figure."""
+def serial_command(
+    robot, goal: str, options: dict[str, Any], out: str | None, force: bool, as_json: bool, conditions: str = "goal"
+) -> int:
+    """Run :func:`dynsimp.simplify` on a serial arm, print, write ``out`` and its torque figure.
+    The terminal and the JSON show the same conditions from the same analysis: the goal's, and
+    with ``conditions="full"`` the alternatives as well."""
     from .. import synthesis  # looked up on use: the one dispatching entry (tests replace it)
 
     figure = price_figure_path(out) if out is not None else None
@@ -79,11 +90,11 @@ def serial_command(robot, goal: str, options: dict[str, Any], out: str | None, f
         written = str(out)
         plot_reference_torques(result.price, figure, title=f"{robot.name}: reference-motion torques before/after")
     if as_json:
-        data = result.to_dict(output=written)
+        data = result.to_dict(output=written, conditions=conditions)
         data["price_figure"] = str(figure) if written else None
         print_json(data)
     else:
-        print_summary(result, written, console())
+        print_summary(result, written, console(), conditions=conditions)
         if written:
             console().print(f"reference-motion torques before/after plotted in {figure}")
     return 0
@@ -232,8 +243,9 @@ def _figure(value: float) -> str:
     return f"{value:.3g}"
 
 
-def print_summary(result, written: str | None, console: Console) -> None:
-    """Print a short, readable account of a :class:`~dynsimp.synthesis.SimplifyResult`."""
+def print_summary(result, written: str | None, console: Console, conditions: str = "goal") -> None:
+    """Print a short, readable account of a :class:`~dynsimp.synthesis.SimplifyResult`
+    (``conditions="full"``: with the alternatives, kinematics symbolic)."""
     robot = result.original
     goal = result.goal.label
     carried = "" if result.payload is None else f", payload 0..{result.payload.mass:g} kg"
@@ -248,6 +260,12 @@ def print_summary(result, written: str | None, console: Console) -> None:
         console.print(f"conditions on the inertial parameters ({len(result.conditions)} independent):")
         for c in result.conditions:
             console.print(f"  {_readable(c['equation'])}")
+    if not result.structural and conditions == "full":
+        console.print(f"alternatives, kinematics symbolic ({len(result.alternatives)}; each a set that holds together):")
+        for option in result.alternatives:
+            console.print(f"  {' and '.join(_readable(c['equation']) for c in option)}")
+    elif not result.structural:
+        console.print(f"alternatives with the kinematics symbolic: not derived ({ALTERNATIVES_NOTE})")
     print_envelopes(result, console)
     if not result.feasible:
         console.print(f"[bold red]infeasible[/bold red]: {result.reason}")

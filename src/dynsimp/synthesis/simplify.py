@@ -156,12 +156,19 @@ class SimplifyResult:
         )
         return self.modified.replace(links=links)
 
-    def to_dict(self, output: str | None = None) -> dict:
+    def to_dict(self, output: str | None = None, conditions: str = "goal") -> dict:
         """The ``dynsimp simplify --json`` object. When the kinematics rules the goal out
         (``structural``), the symbolic conditions are not computed (they cannot be met, and
         they take tens of seconds on a 6-joint arm): ``conditions``, ``alternatives`` and
-        ``element_conditions`` are then ``null``; the attributes still compute them."""
+        ``element_conditions`` are then ``null``; the attributes still compute them.
+
+        ``conditions="goal"`` (the default, what the terminal shows too): ``conditions`` and
+        ``element_conditions`` come from one symbolic analysis, the goal's elements only;
+        ``alternatives`` is ``null`` unless already computed (``conditions_scope`` says which).
+        ``"full"`` adds the alternatives, which need a second analysis with every kinematic
+        parameter symbolic as well (tens of seconds on a 7-joint arm)."""
         symbolic = not self.structural
+        full = conditions == "full" or "alternatives" in vars(self)
         return {
             "goal": self.goal.names,
             "freedom": self.freedom,
@@ -174,7 +181,8 @@ class SimplifyResult:
             "elements": [f"{k}{r}{c}" if k == "i" else f"g{r}" for k, r, c in self.goal.elements] or None,
             "payload": None if self.payload is None else {**self.payload.to_dict(), "checks": self.payload_checks},
             "conditions": self.conditions if symbolic else None,
-            "alternatives": self.alternatives if symbolic else None,
+            "alternatives": self.alternatives if symbolic and full else None,
+            "conditions_scope": "full" if full else "goal",
             "changes": self.changes,
             "added_mass": self.added_mass,
             "counterweights": [

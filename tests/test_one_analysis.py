@@ -1,0 +1,140 @@
+"""One symbolic analysis per command, the obstacles' certificates without cvxpy, and start-up
+that imports the solver stack only when a program is solved (issue 20).
+
+The certificate built for Clarabel directly (:mod:`dynsimp.synthesis.certify`) is compared with
+the program modelled through cvxpy (``solve_design(..., objective="feasibility")``), which is an
+independent construction of the same feasibility problem, on requirements that are feasible and
+infeasible alike, so a wrong LMI or a wrong equality shows as a disagreement.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+from typer.testing import CliRunner
+
+from dynsimp import models
+from dynsimp.cli import app
+from dynsimp.synthesis import simplify
+from dynsimp.synthesis.certify import confirm_infeasible
+from dynsimp.synthesis.program import solve_design
+from dynsimp.synthesis.requirements import Goal, requirements
+
+CONF = 300
+
+
+@pytest.fixture
+def derive_calls(monkeypatch):
+    """Count the calls of the symbolic derivation :func:`analyze` makes (it looks ``derive`` up
+    in the package's namespace)."""
+    import dynsimp.analysis as analysis_package
+
+    calls = []
+    real = analysis_package.derive
+
+    def counted(robot, symbolic):
+        calls.append(symbolic)
+        return real(robot, symbolic)
+
+    monkeypatch.setattr(analysis_package, "derive", counted)
+    return calls
+
+
+@pytest.mark.parametrize("as_json", [False, True])
+def test_simplify_command_derives_once(derive_calls, as_json):
+    args = ["simplify", "saha3", "--goal", "invariant", "--no-envelope"] + (["--json"] if as_json else [])
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    assert len(derive_calls) == 1, derive_calls
+    if as_json:
+        data = json.loads(result.output)
+        assert data["conditions"] and data["element_conditions"] and data["conditions_scope"] == "goal"
+        assert data["alternatives"] is None
+    else:
+        assert "conditions on the inertial parameters" in result.output
+        assert "--conditions full" in result.output  # says what was left out, and how to get it
+
+
+def test_conditions_full_adds_the_alternatives(derive_calls):
+    result = CliRunner().invoke(app, ["simplify", "planar2r", "--goal", "invariant", "--json", "--conditions", "full"])
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output)
+    # the alternatives need the kinematics symbolic too: a second derivation, and only then
+    assert len(derive_calls) == 2 and data["conditions_scope"] == "full"
+    texts = [[c["equation"] for c in option] for option in data["alternatives"]]
+    assert ["Eq(a1, 0)"] in texts  # i_21 = a1 (m2 c2x + ...) cos q2: a1 = 0 removes the coupling
+
+
+def test_conditions_bad_scope_is_one_error_line():
+    result = CliRunner().invoke(app, ["simplify", "planar2r", "--goal", "invariant", "--conditions", "most"])
+    assert result.exit_code == 2 and "dynsimp: error:" in result.output and "--conditions" in result.output
+
+
+def test_terminal_and_json_show_the_same_conditions():
+    result = simplify(models.saha3(), "invariant", configurations=CONF, envelopes=False)
+    terminal = result.conditions
+    assert result.to_dict()["conditions"] == terminal
+    assert "alternatives" not in vars(result)  # not derived for the default JSON
+
+
+@pytest.mark.parametrize(
+    ("name", "goal", "freedom"),
+    [
+        ("puma560", "invariant", "redistribute"),
+        ("puma560", "decoupled", "free"),
+        ("saha3", "invariant", "redistribute"),
+        ("saha3", "balanced", "free"),
+        ("planar2r", "decoupled", "redistribute"),
+    ],
+)
+def test_certificate_matches_the_modelled_program(name, goal, freedom):
+    arm = getattr(models, name)()
+    verdicts = []
+    for r in requirements(arm, Goal.parse(goal)):
+        if not len(r.rows):
+            continue
+        modelled = not solve_design(arm, [r], freedom, objective="feasibility").feasible
+        assert confirm_infeasible(arm, r, freedom) == modelled, r.label
+        verdicts.append(modelled)
+    assert verdicts
+
+
+def test_certificates_cover_both_verdicts():
+    # the comparison above means something only if it sees feasible and infeasible requirements
+    arm = models.puma560()
+    seen = {confirm_infeasible(arm, r, "redistribute") for r in requirements(arm, Goal.parse("decoupled"))
+            if len(r.rows)}
+    assert seen == {True, False}
+
+
+def test_structural_verdict_and_certificate_unchanged():
+    result = simplify(models.puma560(), "invariant", configurations=CONF)
+    assert result.structural and result.certified and not result.feasible
+    assert result.certificate == (
+        "recognized from the kinematics; each obstacle confirmed infeasible by the convex program on its own"
+    )
+    # every obstacle it blames is infeasible for the program modelled through cvxpy as well
+    by_label = {r.label: r for r in result.requirements}
+    for label in result.blamed:
+        assert not solve_design(result.original, [by_label[label]], objective="feasibility").feasible
+
+
+def _imports_cvxpy(*args: str) -> bool:
+    code = (
+        "import sys\nfrom dynsimp.cli import app\n"
+        f"try:\n    app({list(args)!r})\nexcept SystemExit:\n    pass\n"
+        "sys.stderr.write(str('cvxpy' in sys.modules))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    return done.stderr.strip().endswith("True")
+
+
+def test_help_and_uncertified_verdict_do_not_import_cvxpy():
+    assert not _imports_cvxpy("simplify", "--help")
+    # a structural verdict with --no-certify solves no program
+    assert not _imports_cvxpy("simplify", "puma560", "--goal", "invariant", "--no-certify", "--json")
+    # a design does
+    assert _imports_cvxpy("simplify", "planar2r", "--goal", "invariant", "--json", "--no-envelope")
