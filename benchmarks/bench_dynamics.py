@@ -27,6 +27,7 @@ import glob
 import os
 import platform
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -425,6 +426,76 @@ def report(
     return "\n".join(out)
 
 
+BUSY_LOOP = "while True:\n    pass\n"
+
+
+def busy_core(case: Case, count: int, repeats: int) -> dict[str, dict[str, float]]:
+    """The batch of ``count`` states with one other process spinning on one core, beside
+    Pinocchio's loop in the same run: the thread count dynsimp picks per batch
+    (:mod:`dynsimp.core.threads`), and every thread numba has (the choice switched off).
+    Per operation, the median ns per state of each."""
+    from dynsimp.core import threads
+
+    robot, model = case.robot, case.model
+    data = model.createData()
+    q, qd, x = states(case, count)
+    ours = {
+        "GIM": lambda: dynsimp.gim(robot, q),
+        "ID": lambda: dynsimp.inverse_dynamics(robot, q, qd, x),
+        "FD": lambda: dynsimp.forward_dynamics(robot, q, qd, x),
+    }
+    loops = {
+        "GIM": lambda: [pin.crba(model, data, a) for a in q],
+        "ID": lambda: [pin.rnea(model, data, a, b, c) for a, b, c in zip(q, qd, x, strict=True)],
+        "FD": lambda: [pin.aba(model, data, a, b, c) for a, b, c in zip(q, qd, x, strict=True)],
+    }
+    every = str(numba.get_num_threads())
+
+    def all_threads(call: Callable[[], object]) -> Callable[[], object]:
+        def run() -> object:
+            saved, threads.FIXED = threads.FIXED, every
+            try:
+                return call()
+            finally:
+                threads.FIXED = saved
+
+        return run
+
+    busy = subprocess.Popen([sys.executable, "-c", BUSY_LOOP])
+    try:
+        time.sleep(0.5)  # let it start spinning
+        out = {}
+        for op in OPERATIONS:
+            calls = {"chosen": ours[op], "all threads": all_threads(ours[op]), "pin": loops[op]}
+            out[op] = interleaved(calls, dict.fromkeys(calls, count), repeats)
+            out[op]["threads chosen"] = float(threads.batch_threads())
+    finally:
+        busy.kill()
+        busy.wait()
+    return out
+
+
+def busy_report(case: Case, rows: dict[str, dict[str, float]], count: int) -> str:
+    lines = [
+        f"### One core busy: batch of {count:,} {case.name} states beside Pinocchio's loop, same run",
+        "",
+        "A second process spins on one core throughout (`python -c 'while True: pass'`). *chosen*: the",
+        "thread count dynsimp picks per batch from the free cores (`dynsimp.core.threads`);",
+        f"*all threads*: the choice switched off ({numba.get_num_threads()} threads, as before issue 20).",
+        f"Threading layer: {numba.threading_layer()}.",
+        "",
+        "| operation | chosen (us/state) | all threads (us/state) | Pinocchio loop (us/state) "
+        "| speed-up chosen | speed-up all threads |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for op, r in rows.items():
+        lines.append(
+            f"| {op} | {r['chosen'] / 1e3:.3f} | {r['all threads'] / 1e3:.3f} | {r['pin'] / 1e3:.3f} "
+            f"| {r['pin'] / r['chosen']:.1f}x | {r['pin'] / r['all threads']:.1f}x |"
+        )
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=9, help="repeats per figure; medians are reported")
@@ -432,7 +503,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-write", action="store_true", help="print only; leave docs/benchmarks.md alone")
     parser.add_argument("--no-serial", action="store_true", help="skip the one-thread batch timings")
     parser.add_argument("--no-profile", action="store_true", help="skip the single-call breakdown")
+    parser.add_argument("--busy-only", action="store_true", help="only the one-core-busy row (Panda), printed")
     args = parser.parse_args(argv)
+    if args.busy_only:
+        panda = cases()[-1]
+        print(busy_report(panda, busy_core(panda, args.states, args.repeats), args.states))
+        return 0
     args.load_before = os.getloadavg()[0]
     python = Path(sys.executable)
     if python.is_relative_to(ROOT):  # the project's venv: say it as typed from the repository root
@@ -448,6 +524,8 @@ def main(argv: list[str] | None = None) -> int:
         profile = profile_single(panda, args.repeats)
         small = small_batch(panda, args.repeats)
     text = report(results, profile, small, args, command)
+    panda = next(r["case"] for r in results if r["case"].name == "Panda")
+    text += "\n\n" + busy_report(panda, busy_core(panda, args.states, args.repeats), args.states)
     print(text)
     if not args.no_write:
         write_section("dynamics-bench", text)

@@ -1,18 +1,26 @@
 """Time `dynsimp simplify` verdicts on real arms, as a user runs them (the CLI, one process per
-case), and write the `synthesis-bench` section of docs/benchmarks.md.
+case, start-up included), before and after a change, and write the `synthesis-bench` section of
+docs/benchmarks.md.
 
-Each case reports the wall time and the CPU time of the process (user + system): the machine
-this runs on may be shared, and the CPU time is what an idle machine's wall time would be close
-to. Synthesis has no Pinocchio counterpart, so there is no ratio; the targets are the issue's.
+Each case runs twice per repeat, in turns: with the source tree given by ``--before`` first on
+``PYTHONPATH`` (e.g. ``/work/main/src``, the code before the change), and with this
+repository's ``src``. Both report wall time and CPU time of the process (user + system): the
+machine may be shared, and the CPU time is what an idle machine's wall time would be close to.
+The ratio before/after of the same run is the figure to compare across machines. Every case
+checks that both give the same verdict (``feasible``, ``structural``, ``certified``,
+``certificate``, ``reason``, and the blamed elements); a case without ``--json`` compares the
+verdict line of the terminal output.
 
-Run: ``.venv/bin/python benchmarks/bench_synthesis.py``
+Run: ``.venv/bin/python benchmarks/bench_synthesis.py --before /path/to/old/src``
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import resource
+import statistics
 import subprocess
 import sys
 import time
@@ -22,6 +30,8 @@ from doc_sections import write_section
 
 ROOT = Path(__file__).resolve().parents[1]
 DYNSIMP = str(Path(sys.executable).with_name("dynsimp"))
+#: What must be the same before and after.
+VERDICT = ("feasible", "structural", "certified", "certificate", "reason")
 
 
 def erd(relative: str) -> str:
@@ -30,69 +40,113 @@ def erd(relative: str) -> str:
     raise SystemExit("example-robot-data is not installed")
 
 
-def cases() -> list[tuple[str, list[str], float]]:
+def cases() -> list[tuple[str, list[str]]]:
+    panda = [erd("panda_description/urdf/panda.urdf"), "--tip", "panda_link7"]
+    xarm = [erd("xarm_description/urdf/xarm7.urdf"), "--tip", "link_eef"]
+    baxter = [erd("baxter_description/urdf/baxter.urdf"), "--tip", "left_gripper"]
     ur5 = [erd("ur_description/urdf/ur5_robot.urdf"), "--tip", "tool0"]
-    panda = [erd("panda_description/urdf/panda.urdf"), "--tip", "panda_hand"]
-    xarm = [erd("xarm_description/urdf/xarm7.urdf")]
-    baxter = [erd("baxter_description/urdf/baxter.urdf"), "--tip", "right_gripper"]
     kinova = [erd("kinova_description/robots/kinova.urdf")]
-    z1 = [erd("z1_description/urdf/z1.urdf")]
+    so101 = [erd("so_arm_description/urdf/so101.urdf"), "--tip", "gripper_link"]
     return [
-        ("puma560 invariant", ["puma560", "--goal", "invariant"], 3.0),
-        ("puma560 invariant --no-certify", ["puma560", "--goal", "invariant", "--no-certify"], 3.0),
-        ("UR5 invariant", [*ur5, "--goal", "invariant"], 5.0),
-        ("Panda invariant", [*panda, "--goal", "invariant"], 5.0),
-        ("Panda decoupled", [*panda, "--goal", "decoupled"], 5.0),
-        ("xArm7 invariant", [*xarm, "--goal", "invariant"], 5.0),
-        ("Baxter right arm invariant", [*baxter, "--goal", "invariant"], 5.0),
-        ("Kinova invariant", [*kinova, "--goal", "invariant"], 5.0),
-        ("Z1 invariant", [*z1, "--goal", "invariant"], 5.0),
-        ("Panda balanced --payload 1", [*panda, "--goal", "balanced", "--payload", "1"], 15.0),
-        ("Panda invariant --joints 1-2", [*panda, "--goal", "invariant", "--joints", "1-2"], 15.0),
-        ("UR5 invariant --joints 5-6 --payload 1", [*ur5, "--goal", "invariant", "--joints", "5-6", "--payload", "1"],
-         15.0),
-        ("puma560 invariant --best-effort", ["puma560", "--goal", "invariant", "--best-effort"], 15.0),
+        ("Panda invariant --json", [*panda, "--goal", "invariant", "--json"]),
+        ("Panda balanced --json", [*panda, "--goal", "balanced", "--json"]),
+        ("xArm7 invariant", [*xarm, "--goal", "invariant"]),
+        ("xArm7 invariant --json", [*xarm, "--goal", "invariant", "--json"]),
+        ("xArm7 balanced", [*xarm, "--goal", "balanced"]),
+        ("xArm7 balanced --json", [*xarm, "--goal", "balanced", "--json"]),
+        ("Baxter left arm invariant --json", [*baxter, "--goal", "invariant", "--json"]),
+        ("UR5 invariant --json", [*ur5, "--goal", "invariant", "--json"]),
+        ("Kinova invariant --json", [*kinova, "--goal", "invariant", "--json"]),
+        ("PUMA 560 invariant --json", ["puma560", "--goal", "invariant", "--json"]),
+        ("so101 invariant --json", [*so101, "--goal", "invariant", "--json"]),
     ]
 
 
-def run(arguments: list[str]) -> tuple[float, float, dict]:
+def run(source: str, arguments: list[str]) -> tuple[float, float, dict]:
+    env = {**os.environ, "PYTHONPATH": source}
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    done = subprocess.run([DYNSIMP, "simplify", *arguments, "--json"], capture_output=True, text=True, timeout=900)
+    done = subprocess.run([DYNSIMP, "simplify", *arguments], capture_output=True, text=True, timeout=1800, env=env)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return wall, cpu, json.loads(done.stdout) if done.returncode == 0 else {"error": done.stderr.strip()}
+    if done.returncode != 0:
+        return wall, cpu, {"error": done.stderr.strip().splitlines()[-1:]}
+    if "--json" in arguments:
+        data = json.loads(done.stdout)
+        verdict = {key: data[key] for key in VERDICT}
+    else:
+        lines = [line for line in done.stdout.splitlines() if line.startswith(("infeasible", "verified", "certif"))]
+        verdict = {"terminal": lines}
+    return wall, cpu, verdict
 
 
-def main() -> None:
-    rows = []
-    for name, arguments, target in cases():
-        wall, cpu, data = run(arguments)
-        verdict = data.get("error") or ("feasible" if data["feasible"] else "infeasible")
-        how = "" if "error" in data else ("kinematics" if data["structural"] else "program")
-        certified = "" if "error" in data else ("yes" if data["certified"] else "no")
-        rows.append(f"| {name} | {verdict} | {how} | {certified} | {wall:.1f} | {cpu:.1f} | {target:g} |")
+def describe(verdict: dict) -> str:
+    if "error" in verdict:
+        return f"error: {verdict['error']}"
+    if "terminal" in verdict:
+        return "infeasible" if any(v.startswith("infeasible") for v in verdict["terminal"]) else "feasible"
+    how = "kinematics" if verdict["structural"] else "program"
+    certified = ", certified" if verdict["certified"] else ""
+    return f"{'feasible' if verdict['feasible'] else 'infeasible'} ({how}{certified})"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--before", required=True, help="the src directory of the code to compare with")
+    parser.add_argument("--repeats", type=int, default=1, help="runs of each version per case (medians)")
+    parser.add_argument("--only", help="run only the cases whose name contains this")
+    parser.add_argument("--no-write", action="store_true", help="print only; leave docs/benchmarks.md alone")
+    args = parser.parse_args(argv)
+    after_src = str(ROOT / "src")
+    rows, same = [], True
+    load_start = os.getloadavg()[0]
+    for name, arguments in cases():
+        if args.only and args.only not in name:
+            continue
+        times: dict[str, list[tuple[float, float]]] = {"before": [], "after": []}
+        verdicts = {}
+        for _ in range(args.repeats):
+            for label, source in (("before", args.before), ("after", after_src)):
+                wall, cpu, verdict = run(source, arguments)
+                times[label].append((wall, cpu))
+                verdicts[label] = verdict
+        equal = verdicts["before"] == verdicts["after"]
+        same = same and equal
+        wb, cb = (statistics.median(t[i] for t in times["before"]) for i in (0, 1))
+        wa, ca = (statistics.median(t[i] for t in times["after"]) for i in (0, 1))
+        rows.append(
+            f"| {name} | {describe(verdicts['after'])} | {'yes' if equal else '**no**'} | {wb:.1f} | {cb:.1f} "
+            f"| {wa:.1f} | {ca:.1f} | {wb / wa:.1f}x | {cb / ca:.1f}x |"
+        )
         print(rows[-1], flush=True)
-    load = os.getloadavg()[0]
+    load_end = os.getloadavg()[0]
+    command = f"{Path(sys.executable).name} benchmarks/bench_synthesis.py --before {args.before}"
+    if args.repeats != 1:
+        command += f" --repeats {args.repeats}"
     text = "\n".join(
         [
             "## Synthesis verdicts (`dynsimp simplify`, one CLI process per case)",
             "",
-            "Wall and CPU (user + system) seconds of the whole command, import included, `--json` output. "
-            f"Machine: {os.cpu_count()} cores, load average {load:.1f} at the end of the run (shared), so the CPU "
-            "time is the better guide to an idle machine's wall time. `how`: the verdict came from the kinematics "
-            "(synthesis/structure.py) or the convex program; `certified`: the convex program confirmed it. No "
-            "Pinocchio counterpart exists for synthesis, so no ratio. Regenerate: "
-            "`.venv/bin/python benchmarks/bench_synthesis.py`.",
+            "Wall and CPU (user + system) seconds of the whole command, start-up included; *before*: the code "
+            f"of `--before` ({args.before}), *after*: this tree, each case run in turns. Machine: "
+            f"{os.cpu_count()} cores, load average {load_start:.1f} at the start and {load_end:.1f} at the end of "
+            "the run (shared with other work), so the CPU time is the better guide to an idle machine's wall time "
+            "and the before/after ratio of the same run the figure to compare. *same verdict*: feasible, "
+            "structural, certified, certificate and reason identical (the terminal's verdict lines without "
+            f"`--json`). Regenerate: `{command}`.",
             "",
-            "| case | verdict | how | certified | wall (s) | CPU (s) | target (s) |",
-            "|---|---|---|---|---:|---:|---:|",
+            "| case | verdict (after) | same verdict | wall before (s) | CPU before (s) | wall after (s) "
+            "| CPU after (s) | wall ratio | CPU ratio |",
+            "|---|---|---|---:|---:|---:|---:|---:|---:|",
             *rows,
         ]
     )
-    write_section("synthesis-bench", text)
+    print(text)
+    if not args.no_write and not args.only:
+        write_section("synthesis-bench", text)
+    return 0 if same else 1
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -29,17 +29,18 @@ CONF = 300
 @pytest.fixture
 def derive_calls(monkeypatch):
     """Count the calls of the symbolic derivation :func:`analyze` makes (it looks ``derive`` up
-    in the package's namespace)."""
-    import dynsimp.analysis as analysis_package
+    in its module on every call)."""
+    import importlib
 
+    module = importlib.import_module("dynsimp.analysis.derive")
     calls = []
-    real = analysis_package.derive
+    real = module.derive
 
     def counted(robot, symbolic):
         calls.append(symbolic)
         return real(robot, symbolic)
 
-    monkeypatch.setattr(analysis_package, "derive", counted)
+    monkeypatch.setattr(module, "derive", counted)
     return calls
 
 
@@ -130,6 +131,16 @@ def _imports_cvxpy(*args: str) -> bool:
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     return done.stderr.strip().endswith("True")
+
+
+def test_structural_verdict_does_not_import_sympy():
+    code = (
+        "import sys\nfrom dynsimp.cli import app\n"
+        "try:\n    app(['simplify', 'puma560', '--goal', 'invariant', '--json'])\nexcept SystemExit:\n    pass\n"
+        "sys.stderr.write(str('sympy' in sys.modules))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert done.stderr.strip().endswith("False"), done.stderr[-500:]
 
 
 def test_help_and_uncertified_verdict_do_not_import_cvxpy():

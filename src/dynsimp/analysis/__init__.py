@@ -30,16 +30,35 @@ Example:
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+import importlib
+from typing import TYPE_CHECKING, Any
 
 from ..model import Robot
-from .derive import SnappedAngle, derive
-from .parameters import parameter_table, resolve_symbolic
-from .result import Analysis, Element
 from .tolerance import ANGLE_SNAP_TOLERANCE, RELATIVE_TOLERANCE
 
 if TYPE_CHECKING:
     from ..loops import ClosedLoopRobot
+    from .derive import SnappedAngle
+    from .parameters import parameter_table, resolve_symbolic
+    from .result import Analysis, Element
+
+# The symbolic machinery (sympy) loads on first use: a command that needs only the tolerances
+# (a structural verdict, the numeric core) should not pay its import.
+_LAZY = {
+    "SnappedAngle": "derive",
+    "parameter_table": "parameters",
+    "resolve_symbolic": "parameters",
+    "Analysis": "result",
+    "Element": "result",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def analyze(robot: Robot | ClosedLoopRobot, symbolic: str | list[str] | tuple[str, ...] | None = None) -> Analysis:
@@ -62,8 +81,12 @@ def analyze(robot: Robot | ClosedLoopRobot, symbolic: str | list[str] | tuple[st
         from .closed_loop import analyze_closed_loop
 
         return analyze_closed_loop(robot)
+    from . import derive as derivation  # the module (looked up on use: tests count its calls)
+    from .parameters import resolve_symbolic
+    from .result import Analysis
+
     names = resolve_symbolic(robot, symbolic)
-    return Analysis(robot, derive(robot, names))
+    return Analysis(robot, derivation.derive(robot, names))
 
 
 __all__ = [

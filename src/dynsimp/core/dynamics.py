@@ -32,6 +32,7 @@ from . import inverse_dynamics as ID
 from .kinematics import kinematics_single
 from .lanes import LANES
 from .packing import MASS, PIVOT_TOLERANCE, packed
+from .threads import run_batch  # threads = the free cores, per batch
 
 _F64 = np.dtype(np.float64)
 def _one(x, shape: tuple[int]) -> bool:
@@ -81,7 +82,10 @@ def gim(robot: Robot, q) -> np.ndarray:
     if single:
         return G.gim_single(jtype, P, Q[0])
     out = np.empty((Q.shape[0], robot.dof, robot.dof))
-    (G.gim_serial if Q.shape[0] <= LANES else G.gim_batch)(jtype, P, Q, out)
+    if Q.shape[0] <= LANES:
+        G.gim_serial(jtype, P, Q, out)
+    else:
+        run_batch(G.gim_batch, G.gim_serial, jtype, P, Q, out)
     return out
 
 
@@ -131,8 +135,10 @@ def inverse_dynamics(robot: Robot, q, qd, qdd) -> np.ndarray:
     if single:
         return ID.inverse_dynamics_single(jtype, P, gravity, Q[0], Qd[0], Qdd[0])
     out = np.empty_like(Q)
-    batch = ID.inverse_dynamics_serial if Q.shape[0] <= LANES else ID.inverse_dynamics_batch
-    batch(jtype, P, gravity, Q, Qd, Qdd, out)
+    if Q.shape[0] <= LANES:
+        ID.inverse_dynamics_serial(jtype, P, gravity, Q, Qd, Qdd, out)
+    else:
+        run_batch(ID.inverse_dynamics_batch, ID.inverse_dynamics_serial, jtype, P, gravity, Q, Qd, Qdd, out)
     return out
 
 
@@ -170,8 +176,10 @@ def forward_dynamics(robot: Robot, q, qd, tau) -> np.ndarray:
         out = FD.forward_dynamics_single(jtype, P, gravity, Q[0], Qd[0], T[0])[None, :]
     else:
         out = np.empty_like(Q)
-        batch = FD.forward_dynamics_serial if Q.shape[0] <= LANES else FD.forward_dynamics_batch
-        batch(jtype, P, gravity, Q, Qd, T, out)
+        if Q.shape[0] <= LANES:
+            FD.forward_dynamics_serial(jtype, P, gravity, Q, Qd, T, out)
+        else:
+            run_batch(FD.forward_dynamics_batch, FD.forward_dynamics_serial, jtype, P, gravity, Q, Qd, T, out)
     if np.isnan(out[:, 0]).any():
         _refuse_singular(robot, Q, Qd, T)
     return out[0] if single else out

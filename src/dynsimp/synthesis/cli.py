@@ -26,7 +26,6 @@ from ..io.outputs import print_json  # one standard JSON object (no NaN)
 from ..loops import ClosedLoopRobot
 from .price import plot_reference_torques, price_figure_path
 
-
 #: Why the alternatives are left out by default, in the terminal and the JSON alike.
 ALTERNATIVES_NOTE = "a second, fully symbolic analysis, tens of seconds on a 7-joint arm: --conditions full"
 
@@ -261,7 +260,8 @@ def print_summary(result, written: str | None, console: Console, conditions: str
         for c in result.conditions:
             console.print(f"  {_readable(c['equation'])}")
     if not result.structural and conditions == "full":
-        console.print(f"alternatives, kinematics symbolic ({len(result.alternatives)}; each a set that holds together):")
+        count = len(result.alternatives)
+        console.print(f"alternatives, kinematics symbolic ({count}; each a set that holds together):")
         for option in result.alternatives:
             console.print(f"  {' and '.join(_readable(c['equation']) for c in option)}")
     elif not result.structural:

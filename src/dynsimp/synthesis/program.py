@@ -22,7 +22,6 @@ from .chatter import captured_stdout
 from .requirements import Requirement, parameter_scales, reach
 
 
-
 class _Cvxpy:
     """``cvxpy``, imported on first use: it takes a second or two to import, and a verdict that
     solves no program (the original already meets the goal, ``--no-certify``) should not pay it."""

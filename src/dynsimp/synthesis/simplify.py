@@ -20,7 +20,6 @@ import numpy as np
 from ..analysis.tolerance import RELATIVE_TOLERANCE
 from ..core.regressor import barycentric_parameters
 from ..model import INERTIA_KEYS, Inertial, Robot
-from .conditions import element_conditions, goal_alternatives, goal_conditions
 from .design import Counterweight, design_inertials, growth_report, locks, realize_counterweights
 from .explain import explain
 from .payload import Payload, unit_point_mass, with_payload
@@ -70,15 +69,21 @@ class SimplifyResult:
     @cached_property
     def conditions(self) -> list[dict]:
         """An independent set of exact conditions for the whole goal (computed on first use)."""
+        from .conditions import goal_conditions  # sympy: only when the conditions are asked for
+
         return [c.to_dict() for c in goal_conditions(self.original, self.goal, self._per_element)]
 
     @cached_property
     def alternatives(self) -> list[list[dict]]:
         """Alternative ways to meet the conditions, kinematics symbolic (computed on first use)."""
+        from .conditions import goal_alternatives
+
         return [[c.to_dict() for c in option] for option in goal_alternatives(self.original, self.goal)]
 
     @cached_property
     def _per_element(self):
+        from .conditions import element_conditions
+
         return element_conditions(self.original, self.goal)
     envelopes: tuple | None = field(default=None, repr=False)  # per link Envelope | None; None: off
     envelope_growth: dict | None = None  # when only bigger envelopes admit the goal (see simplify)
