@@ -507,7 +507,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.busy_only:
         panda = cases()[-1]
-        print(busy_report(panda, busy_core(panda, args.states, args.repeats), args.states))
+        busy = busy_report(panda, busy_core(panda, args.states, args.repeats), args.states)
+        again = " ".join([Path(sys.executable).name, "benchmarks/bench_dynamics.py", *(argv or sys.argv[1:])])
+        busy += f"\n\nLoad average {os.getloadavg()[0]:.1f} at the end ({os.cpu_count()} cores). Regenerate: `{again}`."
+        print(busy)
+        if not args.no_write:
+            write_section("dynamics-busy-bench", busy)
         return 0
     args.load_before = os.getloadavg()[0]
     python = Path(sys.executable)
@@ -525,7 +530,10 @@ def main(argv: list[str] | None = None) -> int:
         small = small_batch(panda, args.repeats)
     text = report(results, profile, small, args, command)
     panda = next(r["case"] for r in results if r["case"].name == "Panda")
-    text += "\n\n" + busy_report(panda, busy_core(panda, args.states, args.repeats), args.states)
+    busy = busy_report(panda, busy_core(panda, args.states, args.repeats), args.states)
+    print(busy)
+    if not args.no_write:
+        write_section("dynamics-busy-bench", busy + f"\n\nRegenerate: `{command}`.")
     print(text)
     if not args.no_write:
         write_section("dynamics-bench", text)
