@@ -4,7 +4,7 @@ Numba's thread pool has one thread per core. On a machine where another process 
 busy, a batch split over every core waits at its end for the thread that shares the busy core
 (the operating system gives that thread about half of it): two threads on a 2-core machine with
 one core busy took twice as long as one thread. :func:`batch_threads` therefore asks, per batch,
-how many tasks the kernel is running (``procs_running`` of ``/proc/stat``, this thread included;
+how many tasks the kernel is running (the fourth field of ``/proc/loadavg``, this thread included;
 the one-minute load average where there is no ``/proc``), and uses the cores left over, at least
 one and at most the threads numba was given (``numba.set_num_threads``, ``NUMBA_NUM_THREADS``).
 
@@ -42,10 +42,10 @@ def _cores() -> int:
 def others_running() -> int:
     """Tasks running or runnable now besides the calling thread."""
     try:
-        with open("/proc/stat", "rb") as stat:
-            for line in stat:
-                if line.startswith(b"procs_running"):
-                    return max(int(line.split()[1]) - 1, 0)
+        # "0.52 0.58 0.59 3/467 12345": the fourth field counts the runnable tasks now (a short
+        # file; /proc/stat's procs_running says the same after a long interrupt line)
+        with open("/proc/loadavg", "rb") as stat:
+            return max(int(stat.read().split()[3].split(b"/")[0]) - 1, 0)
     except (OSError, ValueError, IndexError):
         pass
     try:
