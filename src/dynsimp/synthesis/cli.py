@@ -28,6 +28,9 @@ from ..loops import ClosedLoopRobot
 from .price import price_figure_path, reference_torques_png
 from .summary import print_fixes, print_limits, print_payload
 
+#: Why the alternatives are left out by default, in the terminal and the JSON alike.
+ALTERNATIVES_NOTE = "a second, fully symbolic analysis, tens of seconds on a 7-joint arm: --conditions full"
+
 
 def console() -> Console:
     """A Rich console; when printing to a file or pipe it is 120 columns wide, not 80."""
@@ -36,10 +39,18 @@ def console() -> Console:
 
 
 def simplify_command(
-    robot, goal: str, options: dict[str, Any], out: str | None, force: bool, as_json: bool, model: str | None = None
+    robot,
+    goal: str,
+    options: dict[str, Any],
+    out: str | None,
+    force: bool,
+    as_json: bool,
+    model: str | None = None,
+    conditions: str = "goal",
 ) -> int:
     """Simplify ``robot`` with the command line's ``options`` (:func:`dynsimp.cli.simplify_options`),
-    print the result, write ``out``; the exit code. A closed-loop arm goes to
+    print the result, write ``out``; the exit code (``conditions``: ``"goal"`` or ``"full"``, see
+    :meth:`dynsimp.synthesis.SimplifyResult.to_dict`). A closed-loop arm goes to
     :func:`closed_loop_command` (refusing the options it does not take yet). ``model``: the file
     read, named in an error about its data found late (a link no envelope can hold).
 
@@ -72,13 +83,22 @@ def simplify_command(
             envelopes=options["envelopes"], envelope_margin=options["envelope_margin"],
             envelope_overrides=options["envelope_overrides"],
         )  # fmt: skip
-    return serial_command(robot, goal, options, out, force, as_json, model=model)
+    return serial_command(robot, goal, options, out, force, as_json, model=model, conditions=conditions)
 
 
 def serial_command(
-    robot, goal: str, options: dict[str, Any], out: str | None, force: bool, as_json: bool, model: str | None = None
+    robot,
+    goal: str,
+    options: dict[str, Any],
+    out: str | None,
+    force: bool,
+    as_json: bool,
+    model: str | None = None,
+    conditions: str = "goal",
 ) -> int:
-    """Run :func:`dynsimp.simplify` on a serial arm, print, write ``out`` and its torque figure."""
+    """Run :func:`dynsimp.simplify` on a serial arm, print, write ``out`` and its torque figure.
+    The terminal and the JSON show the same conditions from the same analysis: the goal's, and
+    with ``conditions="full"`` the alternatives as well."""
     from .. import synthesis  # looked up on use: the one dispatching entry (tests replace it)
     from ..model import ModelError
 
@@ -97,11 +117,11 @@ def serial_command(
         write_outputs({out: result.design_content(out), figure: png}, force=force)  # both or neither
         written = str(out)
     if as_json:
-        data = result.to_dict(output=written)
+        data = result.to_dict(output=written, conditions=conditions)
         data["price_figure"] = str(figure) if written else None
         print_json(data)
     else:
-        print_summary(result, written, console())
+        print_summary(result, written, console(), conditions=conditions)
         if written:
             console().print(f"reference-motion torques before/after plotted in {escape(str(figure))}")
     return 0
@@ -254,8 +274,9 @@ def _figure(value: float) -> str:
     return f"{value:.3g}"
 
 
-def print_summary(result, written: str | None, console: Console) -> None:
-    """Print a short, readable account of a :class:`~dynsimp.synthesis.SimplifyResult`."""
+def print_summary(result, written: str | None, console: Console, conditions: str = "goal") -> None:
+    """Print a short, readable account of a :class:`~dynsimp.synthesis.SimplifyResult`
+    (``conditions="full"``: with the alternatives, kinematics symbolic)."""
     robot = result.original
     goal = result.goal.label
     carried = "" if result.payload is None else f", {result.payload.describe()}"
@@ -270,6 +291,13 @@ def print_summary(result, written: str | None, console: Console) -> None:
         console.print(f"conditions on the inertial parameters ({len(result.conditions)} independent):")
         for c in result.conditions:
             console.print(f"  {_readable(c['equation'])}")
+    if not result.structural and conditions == "full":
+        count = len(result.alternatives)
+        console.print(f"alternatives, kinematics symbolic ({count}; each a set that holds together):")
+        for option in result.alternatives:
+            console.print(f"  {' and '.join(_readable(c['equation']) for c in option)}")
+    elif not result.structural:
+        console.print(f"alternatives with the kinematics symbolic: not derived ({ALTERNATIVES_NOTE})")
     print_envelopes(result, console)
     print_limits(result, console)
     if not result.feasible:

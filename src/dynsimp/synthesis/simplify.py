@@ -22,7 +22,6 @@ import numpy as np
 from ..analysis.tolerance import RELATIVE_TOLERANCE
 from ..core.regressor import barycentric_parameters
 from ..model import INERTIA_KEYS, Inertial, Robot
-from .conditions import element_conditions, goal_alternatives, goal_conditions
 from .design import Counterweight, design_inertials, growth_report, locks, realize_counterweights
 from .explain import explain
 from .limits import DENSITY, KEEP, Limits, binding_limits, default_added_mass, violations
@@ -81,15 +80,21 @@ class SimplifyResult:
     @cached_property
     def conditions(self) -> list[dict]:
         """An independent set of exact conditions for the whole goal (computed on first use)."""
+        from .conditions import goal_conditions  # sympy: only when the conditions are asked for
+
         return [c.to_dict() for c in goal_conditions(self.original, self.goal, self._per_element)]
 
     @cached_property
     def alternatives(self) -> list[list[dict]]:
         """Alternative ways to meet the conditions, kinematics symbolic (computed on first use)."""
+        from .conditions import goal_alternatives
+
         return [[c.to_dict() for c in option] for option in goal_alternatives(self.original, self.goal)]
 
     @cached_property
     def _per_element(self):
+        from .conditions import element_conditions
+
         return element_conditions(self.original, self.goal)
     envelopes: tuple | None = field(default=None, repr=False)  # per link Envelope | None; None: off
     envelope_growth: dict | None = None  # when only bigger envelopes admit the goal (see simplify)
@@ -184,12 +189,19 @@ class SimplifyResult:
         )
         return self.modified.replace(links=links)
 
-    def to_dict(self, output: str | None = None) -> dict:
+    def to_dict(self, output: str | None = None, conditions: str = "goal") -> dict:
         """The ``dynsimp simplify --json`` object. When the kinematics rules the goal out
         (``structural``), the symbolic conditions are not computed (they cannot be met, and
         they take tens of seconds on a 6-joint arm): ``conditions``, ``alternatives`` and
-        ``element_conditions`` are then ``null``; the attributes still compute them."""
+        ``element_conditions`` are then ``null``; the attributes still compute them.
+
+        ``conditions="goal"`` (the default, what the terminal shows too): ``conditions`` and
+        ``element_conditions`` come from one symbolic analysis, the goal's elements only;
+        ``alternatives`` is ``null`` unless already computed (``conditions_scope`` says which).
+        ``"full"`` adds the alternatives, which need a second analysis with every kinematic
+        parameter symbolic as well (tens of seconds on a 7-joint arm)."""
         symbolic = not self.structural
+        full = conditions == "full" or "alternatives" in vars(self)
         return {
             "goal": self.goal.names,
             "freedom": self.freedom,
@@ -205,7 +217,8 @@ class SimplifyResult:
             "fixes": self.fixes,
             "kinematics": self.kinematics,
             "conditions": self.conditions if symbolic else None,
-            "alternatives": self.alternatives if symbolic else None,
+            "alternatives": self.alternatives if symbolic and full else None,
+            "conditions_scope": "full" if full else "goal",
             "changes": self.changes,
             "added_mass": self.added_mass,
             "counterweights": [
@@ -330,12 +343,9 @@ def simplify(
     met = before.meets(goal)
     found = [] if met else obstacles(robot, reqs)
     if found and certify:  # each obstacle alone must be infeasible for the program too
-        found = [
-            (r, text)
-            for r, text in found
-            # the kinematics' claim is about every real body: certify it without the limits
-            if not solve_design(robot, [r], freedom, objective="feasibility", keep=0.0, density=None).feasible
-        ]
+        from .certify import confirm_infeasible  # the same program, built without cvxpy
+
+        found = [(r, text) for r, text in found if confirm_infeasible(robot, r, freedom)]
     structural, certified = bool(found), bool(found) and certify
     confirmed = "each obstacle confirmed infeasible by the convex program on its own"
     certificate = (
@@ -487,6 +497,7 @@ def simplify(
 
         result.fixes.extend(room_fixes(robot, envs, blocking, admits, confirm))
     if not feasible and not structural and fixes is True and not goal.partial and payload is None:
+        from .conditions import goal_alternatives  # sympy: only when fixes are sought
         from .fixes import kinematic_fixes
 
         options_now = goal_alternatives(robot, goal)
