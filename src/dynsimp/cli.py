@@ -451,6 +451,11 @@ def codegen(
         raise typer.Exit(code)
 
 
+from .atlas.cli import atlas_app  # noqa: E402  (the design atlas; its heavy imports are in its commands)
+
+app.add_typer(atlas_app, name="atlas")
+
+
 def main() -> None:
     """Console-script entry point."""
     import os

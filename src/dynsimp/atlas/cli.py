@@ -1,0 +1,320 @@
+"""``dynsimp atlas [OPTIONS]`` (compute) and ``dynsimp atlas show DB`` (read).
+
+The Typer group :data:`atlas_app` is registered by the top-level CLI; the work is in
+:func:`atlas_command` and :func:`show_command`, which return exit codes. Bad input is one
+``dynsimp: error:`` line and exit code 2.
+
+Example:
+    >>> parse_links("tube:1.5,motor:0.5")
+    (1.5, 0.5)
+    >>> parse_goals("invariant,decoupled+balanced")
+    ('invariant', 'decoupled+balanced')
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+from typing import Annotated
+
+import typer
+
+from .task import DEFAULT_FREEDOMS, DEFAULT_GOALS, DEFAULT_MOTOR, DEFAULT_TUBE
+
+__all__ = ["atlas_app", "atlas_command", "parse_goals", "parse_links", "show_command"]
+
+atlas_app = typer.Typer(
+    name="atlas",
+    help="The design atlas: which arm architectures admit an invariant, decoupled or balanced design, "
+    "and at what price (Dask distributed, results in DuckDB).",
+    invoke_without_command=True,
+    no_args_is_help=False,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def _fail(message: str) -> None:
+    typer.echo(f"dynsimp: error: {message}", err=True)
+    raise typer.Exit(2)
+
+
+def _bad_input(command):
+    @functools.wraps(command)
+    def wrapper(*args, **kwargs):
+        from ..model import ModelError
+
+        try:
+            return command(*args, **kwargs)
+        except KeyError as exc:
+            _fail(str(exc.args[0] if exc.args else exc))
+        except (ModelError, ValueError, FileExistsError, FileNotFoundError) as exc:
+            _fail(str(exc))
+        except OSError as exc:
+            where = f"{exc.filename}: " if exc.filename else ""
+            _fail(f"{where}{exc.strerror or exc}")
+
+    return wrapper
+
+
+def parse_links(text: str) -> tuple[float, float]:
+    """``tube:KG_PER_M[,motor:KG]`` -> ``(tube, motor)`` (a missing motor: the default)."""
+    values = {"tube": None, "motor": DEFAULT_MOTOR}
+    for part in text.split(","):
+        name, sep, value = part.strip().partition(":")
+        if not sep or name not in values:
+            raise ValueError(f"--links: expected tube:KG_PER_M[,motor:KG], got {text!r}")
+        try:
+            number = float(value)
+        except ValueError:
+            raise ValueError(f"--links: {name} must be a number, got {value!r}") from None
+        if not math.isfinite(number) or number < 0:
+            raise ValueError(f"--links: {name} must be a non-negative number, got {value!r}")
+        values[name] = number
+    if values["tube"] is None:
+        raise ValueError(f"--links: the tube mass per metre is missing in {text!r}")
+    if values["tube"] == 0 and values["motor"] == 0:
+        raise ValueError("--links: the links would be massless (tube and motor both 0)")
+    return values["tube"], values["motor"]
+
+
+def parse_goals(text: str) -> tuple[str, ...]:
+    """Comma-separated goals; ``+`` joins goals into one (``invariant+balanced``)."""
+    from ..synthesis import Goal
+
+    goals = tuple(g.strip() for g in text.split(",") if g.strip())
+    if not goals:
+        raise ValueError("--goals: no goal given")
+    for goal in goals:
+        try:
+            Goal.parse(goal.replace("+", ","))
+        except ValueError as exc:
+            raise ValueError(f"--goals: {exc}") from None
+    return goals
+
+
+def _positive(value: float, name: str) -> float:
+    if not math.isfinite(value) or value <= 0:
+        raise ValueError(f"{name} must be a positive number, got {value!r}")
+    return value
+
+
+def atlas_command(
+    dof: int,
+    joints: str,
+    goals: str,
+    freedoms: str,
+    out: str,
+    scheduler: str | None,
+    workers: int | None,
+    resume: bool,
+    force: bool,
+    reach: float,
+    lengths: str | None,
+    links: str,
+    envelope_radius: float | None,
+    configurations: int,
+    parquet: str | None,
+    progress: bool,
+    as_json: bool,
+) -> int:
+    """Compute an atlas (see :func:`dynsimp.atlas.atlas.run_atlas`); returns the exit code."""
+    from ..synthesis import FREEDOMS
+    from .atlas import run_atlas
+    from .task import Settings
+
+    if dof < 1:
+        raise ValueError(f"--dof must be at least 1, got {dof}")
+    kinds = "".join(dict.fromkeys(j.strip().upper() for j in joints.split(",") if j.strip()))
+    if not kinds or set(kinds) - set("RP"):
+        raise ValueError(f"--joints: use R, P or R,P, got {joints!r}")
+    chosen = tuple(f.strip() for f in freedoms.split(",") if f.strip())
+    bad = [f for f in chosen if f not in FREEDOMS]
+    if bad or not chosen:
+        raise ValueError(f"--freedoms: unknown {', '.join(bad) or repr(freedoms)}; use {', '.join(FREEDOMS)}")
+    if workers is not None and workers < 1:
+        raise ValueError(f"--workers must be at least 1, got {workers}")
+    if configurations < 100:
+        raise ValueError(f"--configurations must be at least 100, got {configurations}")
+    values = ()
+    if lengths:
+        try:
+            values = tuple(_positive(float(v), "--lengths") for v in lengths.split(","))
+        except ValueError as exc:
+            raise ValueError(f"--lengths: comma-separated positive lengths in metres ({exc})") from None
+    tube, motor = parse_links(links)
+    settings = Settings(
+        reach=_positive(reach, "--reach"),
+        lengths=values,
+        tube=tube,
+        motor=motor,
+        envelope_radius=None if envelope_radius is None else _positive(envelope_radius, "--envelope-radius"),
+        goals=parse_goals(goals),
+        freedoms=chosen,
+        configurations=configurations,
+    )
+    summary = run_atlas(
+        dof, settings, out, joints=kinds, resume=resume, force=force, workers=workers, scheduler=scheduler,
+        progress=progress and not as_json,
+    )
+    if parquet:
+        from .store import Store
+
+        with Store(out) as store:
+            summary["parquet"] = [str(p) for p in store.export_parquet(parquet)]
+    if as_json:
+        typer.echo(json.dumps(summary))
+    else:
+        typer.echo(
+            f"{summary['total']} architectures, {summary['normalized']} after removing parameters that change "
+            f"nothing, {summary['canonical']} after removing mirror images and sign conventions; "
+            f"{summary['already']} already in {out}, {summary['computed']} computed, {summary['failed']} with "
+            f"failures, in {summary['seconds']:.1f} s"
+        )
+    return 0
+
+
+def ranked(db: str, goal: str | None, freedom: str | None, top: int) -> list[dict]:
+    """The feasible results (of ``goal``/``freedom`` when given), cheapest first: least added mass,
+    then the smallest sum of the peak torques on the reference motion."""
+    from pathlib import Path
+
+    from .store import Store
+
+    if not Path(db).exists():
+        raise FileNotFoundError(f"{db}: no such atlas database")
+    where, params = ["r.feasible"], []
+    if goal:
+        where.append("r.goal = ?")
+        params.append(goal)
+    if freedom:
+        where.append("r.freedom = ?")
+        params.append(freedom)
+    with Store(db, read_only=True) as store:
+        cursor = store.con.execute(
+            "SELECT r.code, r.goal, r.freedom, r.added_mass, r.total_mass, r.inertia_ratio, r.peak_torque_sum, "
+            "r.peak_torque, r.certificate, a.dh, a.mass, a.members FROM results r JOIN architectures a USING (code) "
+            f"WHERE {' AND '.join(where)} ORDER BY r.added_mass, r.peak_torque_sum, r.code, r.goal, r.freedom "
+            "LIMIT ?",
+            [*params, top],
+        )
+        names = [d[0] for d in cursor.description]
+        rows = [dict(zip(names, row, strict=True)) for row in cursor.fetchall()]
+    for row in rows:
+        row["dh"] = json.loads(row["dh"])
+        row["peak_torque"] = json.loads(row["peak_torque"])
+    return rows
+
+
+def counts(db: str) -> list[dict]:
+    """Per goal and freedom: how many architectures were computed and how many admit it."""
+    from .store import Store
+
+    with Store(db, read_only=True) as store:
+        rows = store.con.execute(
+            "SELECT goal, freedom, count(*), count(*) FILTER (WHERE feasible) FROM results "
+            "GROUP BY goal, freedom ORDER BY goal, freedom"
+        ).fetchall()
+    return [{"goal": g, "freedom": f, "architectures": n, "feasible": k} for g, f, n, k in rows]
+
+
+def show_command(db: str, goal: str | None, freedom: str | None, top: int, as_json: bool) -> int:
+    """Print the architectures that admit a goal, ranked by price, with their DH tables."""
+    if top < 1:
+        raise ValueError(f"--top must be at least 1, got {top}")
+    if goal:
+        parse_goals(goal)
+    rows = ranked(db, goal, freedom, top)
+    if as_json:
+        typer.echo(json.dumps({"counts": counts(db), "ranked": rows}))
+        return 0
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    summary = Table(title=f"{db}: architectures admitting each goal")
+    for col in ("goal", "freedom", "feasible", "of"):
+        summary.add_column(col)
+    for c in counts(db):
+        summary.add_row(c["goal"], c["freedom"], str(c["feasible"]), str(c["architectures"]))
+    console.print(summary)
+    if not rows:
+        console.print("no architecture admits the goal" + (f" {goal}" if goal else ""))
+        return 0
+    for rank, row in enumerate(rows, start=1):
+        table = Table(
+            title=f"{rank}. {row['code']}  {row['goal']} by {row['freedom']}: added {row['added_mass']:.3g} kg, "
+            f"peak torques {', '.join(f'{v:.3g}' for v in row['peak_torque'])} (sum {row['peak_torque_sum']:.3g}), "
+            f"reflected inertia max/min {row['inertia_ratio']:.3g}",
+            title_justify="left",
+        )
+        for col in ("joint", "type", "a (m)", "alpha (deg)", "b (m)"):
+            table.add_column(col, justify="right")
+        for d in row["dh"]:
+            b = d["b"] if isinstance(d["b"], str) else f"{d['b']:.4g}"
+            table.add_row(str(d["joint"]), d["type"], f"{d['a']:.4g}", str(d["alpha_deg"]), b)
+        console.print(table)
+    return 0
+
+
+@atlas_app.callback()
+@_bad_input
+def atlas(
+    ctx: typer.Context,
+    dof: Annotated[int, typer.Option("--dof", help="Number of joints.")] = 2,
+    joints: Annotated[str, typer.Option("--joints", help="Joint types: R, P or R,P.")] = "R,P",
+    goals: Annotated[
+        str, typer.Option("--goals", help="Comma-separated; + joins goals (invariant+balanced).")
+    ] = ",".join(DEFAULT_GOALS),
+    freedoms: Annotated[str, typer.Option("--freedoms", help="Comma-separated freedoms.")] = ",".join(DEFAULT_FREEDOMS),
+    out: Annotated[str, typer.Option("--out", help="The DuckDB file.")] = "atlas.duckdb",
+    scheduler: Annotated[
+        str | None, typer.Option("--scheduler", help="An existing Dask scheduler, tcp://host:8786.")
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option("--workers", help="Local worker processes (default: the core count).")
+    ] = None,
+    resume: Annotated[bool, typer.Option("--resume", help="Continue --out: compute only what is missing.")] = False,
+    force: Annotated[bool, typer.Option("--force", help="Replace an existing --out.")] = False,
+    reach: Annotated[float, typer.Option("--reach", help="Reach (m) the default lengths are scaled to.")] = 1.0,
+    lengths: Annotated[
+        str | None, typer.Option("--lengths", help="The non-zero lengths (m), comma-separated (default: from --reach).")
+    ] = None,
+    links: Annotated[
+        str, typer.Option("--links", help="Mass model tube:KG_PER_M[,motor:KG].")
+    ] = f"tube:{DEFAULT_TUBE},motor:{DEFAULT_MOTOR}",
+    envelope_radius: Annotated[
+        float | None, typer.Option("--envelope-radius", help="Envelope cylinder radius (m; default 0.1 x reach).")
+    ] = None,
+    configurations: Annotated[
+        int, typer.Option("--configurations", help="Random states each design is verified on.")
+    ] = 10_000,
+    parquet: Annotated[str | None, typer.Option("--parquet", help="Also export every table to this directory.")] = None,
+    progress: Annotated[bool, typer.Option("--progress/--no-progress", help="Show a progress bar.")] = True,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the run's summary as one JSON object.")] = False,
+) -> None:
+    """Compute the atlas of --dof joints (subcommand show: read one)."""
+    if ctx.invoked_subcommand is not None:
+        return
+    code = atlas_command(
+        dof, joints, goals, freedoms, out, scheduler, workers, resume, force, reach, lengths, links,
+        envelope_radius, configurations, parquet, progress, as_json,
+    )
+    if code:
+        raise typer.Exit(code)
+
+
+@atlas_app.command("show")
+@_bad_input
+def show(
+    db: Annotated[str, typer.Argument(help="An atlas DuckDB file.")],
+    goal: Annotated[str | None, typer.Option("--goal", help="Only this goal (e.g. decoupled).")] = None,
+    freedom: Annotated[str | None, typer.Option("--freedom", help="Only this freedom.")] = None,
+    top: Annotated[int, typer.Option("--top", help="How many architectures.")] = 20,
+    as_json: Annotated[bool, typer.Option("--json", help="One JSON object.")] = False,
+) -> None:
+    """The architectures that admit a goal, ranked by price, with their DH tables."""
+    code = show_command(db, goal, freedom, top, as_json)
+    if code:
+        raise typer.Exit(code)
