@@ -40,6 +40,36 @@ def _now() -> _dt.datetime:
     return _dt.datetime.now(_dt.UTC).replace(tzinfo=None)
 
 
+class _Lines:
+    """Progress for a log (stderr not a terminal): one line per finished task, written after
+    the task's rows are committed."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.enabled, self.total, self.done, self.start = enabled, 0, 0, time.perf_counter()
+
+    def __enter__(self) -> _Lines:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        pass
+
+    def add_task(self, _name: str, total: int) -> int:
+        self.total = total
+        return 0
+
+    def advance(self, _task: int) -> None:
+        import sys
+
+        self.done += 1
+        if not self.enabled:
+            return
+        elapsed = time.perf_counter() - self.start
+        rate = self.done / elapsed if elapsed > 0 else 0.0
+        eta = (self.total - self.done) / rate if rate > 0 else float("nan")
+        sys.stderr.write(f"atlas: {self.done}/{self.total} done, {rate:.3g} tasks/s, ETA {eta:.0f} s\n")
+        sys.stderr.flush()
+
+
 def _progress(enabled: bool, total: int):
     from rich.console import Console
     from rich.progress import (
@@ -58,6 +88,9 @@ def _progress(enabled: bool, total: int):
             speed = task.finished_speed or task.speed
             return Text("? tasks/s" if speed is None else f"{speed:.2f} tasks/s")
 
+    console = Console(stderr=True)
+    if not console.is_terminal:
+        return _Lines(enabled)
     return Progress(
         TextColumn("atlas"),
         BarColumn(),
@@ -66,7 +99,7 @@ def _progress(enabled: bool, total: int):
         TimeElapsedColumn(),
         TextColumn("ETA"),
         TimeRemainingColumn(),
-        console=Console(stderr=True),
+        console=console,
         disable=not enabled,
         transient=False,
     )

@@ -20,7 +20,7 @@ from typing import Annotated
 
 import typer
 
-from .task import DEFAULT_FREEDOMS, DEFAULT_GOALS, DEFAULT_MOTOR, DEFAULT_TUBE
+from .defaults import DEFAULT_FREEDOMS, DEFAULT_GOALS, DEFAULT_MOTOR, DEFAULT_TUBE
 
 __all__ = ["atlas_app", "atlas_command", "parse_goals", "parse_links", "show_command"]
 

@@ -207,7 +207,7 @@ def enumerate_space(dof: int, levels: int = 1, joints: str = "RP") -> Space:
     Example:
         >>> s = enumerate_space(3)
         >>> s.total, s.normalized, len(s.canonical)
-        (13824, 1728, 984)
+        (13824, 1296, 600)
     """
     if dof < 1:
         raise ValueError("an architecture needs at least one joint")

@@ -40,17 +40,11 @@ import numpy as np
 
 from ..envelope import Envelope
 from ..model import DHRow, Inertial, Joint, Limits, Link, Origin, Robot, matrix_rpy
+from .defaults import DEFAULT_FREEDOMS, DEFAULT_GOALS, DEFAULT_MOTOR, DEFAULT_TUBE
 from .space import Architecture
 
 __all__ = ["DEFAULT_FREEDOMS", "DEFAULT_GOALS", "Settings", "build_robot", "dh_table", "run_task"]
 
-#: ``--goals``: a ``+`` joins goals into one (``invariant+balanced``).
-DEFAULT_GOALS = ("invariant", "decoupled", "balanced", "invariant+balanced", "decoupled+balanced")
-DEFAULT_FREEDOMS = ("redistribute", "counterweights")
-#: Default mass model: an aluminium tube (100 mm outer diameter, 3 mm wall: 2.47 kg/m) and a
-#: 2 kg motor at each joint.
-DEFAULT_TUBE = 2.47
-DEFAULT_MOTOR = 2.0
 
 
 @dataclass(frozen=True)
@@ -138,7 +132,8 @@ def link_ends(arch: Architecture, settings: Settings, k: int) -> tuple[np.ndarra
     alpha = math.radians(j.twist)
     u = np.array([0.0, math.sin(alpha), math.cos(alpha)])
     Q = np.array([-a, 0.0, 0.0])
-    start = Q - stroke_of(arch, settings) * u if j.type == "P" else Q - b * u
+    # a revolute link starts at joint k's point; the first link at Q (b_1 is a column of the base)
+    start = Q - stroke_of(arch, settings) * u if j.type == "P" else Q - (0.0 if k == 0 else b) * u
     return start, np.zeros(3), u
 
 
