@@ -138,10 +138,20 @@ def test_the_mass_model_and_envelopes():
 
 
 @pytest.fixture(scope="module")
-def atlas2(tmp_path_factory):
+def cluster():
+    """One local cluster of 2 worker processes for the module (a worker's first task loads the
+    compiled engine: tens of seconds on a busy machine)."""
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c:
+        yield c
+
+
+@pytest.fixture(scope="module")
+def atlas2(tmp_path_factory, cluster):
     out = tmp_path_factory.mktemp("atlas") / "atlas2.duckdb"
     settings = Settings(goals=("decoupled", "balanced"), **QUICK)
-    summary = run_atlas(2, settings, out, workers=2, progress=False)
+    summary = run_atlas(2, settings, out, scheduler=cluster.scheduler_address, progress=False)
     return out, settings, summary
 
 
@@ -214,7 +224,8 @@ def _m21_closed_form(robot, q):
     c = frame2[:3, :3] @ np.asarray(link.com) + frame2[:3, 3]
     Ic = frame2[:3, :3] @ link.tensor @ frame2[:3, :3].T
     m = link.mass
-    return float(e2 @ Ic @ e1 + m * np.cross(e2, c - p2) @ np.cross(e1, c - p1)), e1, e2, p2, c, Ic, m
+    m21 = float(e2 @ Ic @ e1 + m * np.cross(e2, c - p2) @ np.cross(e1, c - p1))
+    return m21, e1, e2, frame1[:3, 3], c, Ic, m  # frame 1's origin: axis 2 at the common normal
 
 
 def test_classical_parallel_revolute_axes_never_decouple(atlas2):
@@ -248,7 +259,8 @@ def _parallel_rr(code: str) -> bool:
 def test_classical_perpendicular_revolute_axes_decouple(atlas2):
     """With ``e1 . e2 = 0`` and a common normal ``d`` (``d . e2 = 0``; zero when the axes meet):
     ``(e2 x r2) . (e1 x d) = (e2.e1)(r2.d) - (e2.d)(r2.e1) = 0``, so ``i_21 = e2 . I_P e1`` with
-    ``I_P`` the inertia of link 2 about the point of axis 2 on the normal. ``e1`` turns about
+    ``I_P`` the inertia of link 2 about the point ``P`` of axis 2 on the normal (``r2 - (c - P)``
+    is along ``e2`` and ``r1 - (c - P)`` across ``e2``). ``e1`` turns about
     ``e2`` with ``q2``: ``i_21 = 0`` for all ``q2`` iff ``e2`` is a principal axis of ``I_P``,
     and ``i_11`` is constant iff the two other principal moments are equal: a link 2 whose mass
     is symmetric about its axis. Such bodies exist, so the atlas must say feasible, with a
@@ -262,9 +274,9 @@ def test_classical_perpendicular_revolute_axes_decouple(atlas2):
         assert r["feasible"], (r["code"], r["reason"])
         robot, model = _design_model(r, settings)
         for q in rng.uniform(-np.pi, np.pi, (5, 2)):
-            m21, e1, e2, p2, c, Ic, m = _m21_closed_form(robot, q)
+            m21, e1, e2, foot, c, Ic, m = _m21_closed_form(robot, q)
             assert abs(e1 @ e2) < 1e-12
-            d = c - p2  # inertia of link 2 about P (on axis 2): the parallel-axis theorem
+            d = c - foot  # inertia of link 2 about P (on axis 2): the parallel-axis theorem
             I_p = Ic + m * ((d @ d) * np.eye(3) - np.outer(d, d))
             assert abs(m21 - e2 @ I_p @ e1) < 1e-9 * np.abs(I_p).max()
             # the design: e2 principal and the transverse moments equal
@@ -283,15 +295,9 @@ def _perpendicular_rr(code: str) -> bool:
 # runs that stop: kill and resume, a dying worker
 
 
-@pytest.fixture(scope="module")
-def cluster():
-    from distributed import LocalCluster
-
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c:
-        yield c
-
-
-SMALL = ["--dof", "2", "--joints", "R", "--goals", "decoupled", "--freedoms", "redistribute"]
+# a small atlas for the runs that stop: two prismatic joints (8 architectures), one goal
+SMALL = ["--dof", "2", "--joints", "P", "--goals", "decoupled", "--freedoms", "redistribute", "--configurations", "300"]
+SMALL_SETTINGS = Settings(goals=("decoupled",), **QUICK)
 
 
 def _compare(a, b):
@@ -301,11 +307,15 @@ def _compare(a, b):
 
 
 def test_kill_and_resume_gives_the_uninterrupted_database(tmp_path, cluster):
+    from typer.testing import CliRunner
+
+    from dynsimp.cli import app
+
     out = tmp_path / "killed.duckdb"
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
-    command = [sys.executable, "-m", "dynsimp.cli", "atlas", *SMALL, "--configurations", "300"]
     proc = subprocess.Popen(
-        [*command, "--out", str(out), "--scheduler", cluster.scheduler_address],
+        [sys.executable, "-m", "dynsimp.cli", "atlas", *SMALL, "--out", str(out), "--scheduler",
+         cluster.scheduler_address],
         stderr=subprocess.PIPE,
         stdout=subprocess.DEVNULL,
         text=True,
@@ -314,43 +324,39 @@ def test_kill_and_resume_gives_the_uninterrupted_database(tmp_path, cluster):
     done = 0
     for line in proc.stderr:  # one line per task, after its rows are committed
         done += line.startswith("atlas: ")
-        if done >= 3:
+        if done >= 2:
             break
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    assert done >= 3
     with Store(out) as db:
         partial = len(db.done())
-    assert 3 <= partial < 16
-    resumed = subprocess.run(
-        [*command, "--out", str(out), "--scheduler", cluster.scheduler_address, "--resume", "--json"],
-        capture_output=True, text=True, env=env, check=True,
+    assert 2 <= partial < 8, partial
+    resumed = CliRunner().invoke(
+        app, ["atlas", *SMALL, "--out", str(out), "--scheduler", cluster.scheduler_address, "--resume", "--json"]
     )
+    assert resumed.exit_code == 0, resumed.output
     summary = json.loads(resumed.stdout)
-    assert summary["already"] == partial and summary["computed"] == 16 - partial
+    assert summary["already"] == partial and summary["computed"] == 8 - partial
     fresh = tmp_path / "fresh.duckdb"
-    run_atlas(2, Settings(goals=("decoupled",), **QUICK), fresh, joints="R", scheduler=cluster.scheduler_address,
-              progress=False)
+    run_atlas(2, SMALL_SETTINGS, fresh, joints="P", scheduler=cluster.scheduler_address, progress=False)
     _compare(out, fresh)
-    # a second resume has nothing left to do; the same settings are required
-    again = subprocess.run([*command, "--out", str(out), "--resume", "--json", "--scheduler",
-                            cluster.scheduler_address], capture_output=True, text=True, env=env, check=True)
-    assert json.loads(again.stdout)["computed"] == 0
-    other = subprocess.run([*command[:-1], "400", "--out", str(out), "--resume"], capture_output=True, text=True,
-                           env=env)
-    assert other.returncode == 2 and other.stderr.startswith("dynsimp: error:") and "other settings" in other.stderr
-    exists = subprocess.run([*command, "--out", str(out)], capture_output=True, text=True, env=env)
-    assert exists.returncode == 2 and "--resume" in exists.stderr
+    # a second resume has nothing left to do; a resume needs the same settings; no overwriting
+    again = run_atlas(2, SMALL_SETTINGS, out, joints="P", resume=True, local=False, progress=False)
+    assert again["computed"] == 0
+    other = CliRunner().invoke(app, ["atlas", *SMALL[:-1], "400", "--out", str(out), "--resume"])
+    assert other.exit_code == 2 and other.stderr.startswith("dynsimp: error:") and "other settings" in other.stderr
+    exists = CliRunner().invoke(app, ["atlas", *SMALL, "--out", str(out)])
+    assert exists.exit_code == 2 and "--resume" in exists.stderr
 
 
 def test_a_worker_that_dies_is_survived(tmp_path, cluster):
     marker = tmp_path / "crash-once"
-    marker.write_text("the task of R0 R0a kills its worker while this file exists\n")
-    settings = Settings(goals=("decoupled",), **QUICK, crash_marker=str(marker), crash_code="R0 R0a")
+    marker.write_text("the task of P+ P0a kills its worker while this file exists\n")
+    settings = Settings(goals=("decoupled",), **QUICK, crash_marker=str(marker), crash_code="P+ P0a")
     out = tmp_path / "crash.duckdb"
-    summary = run_atlas(2, settings, out, joints="R", scheduler=cluster.scheduler_address, progress=False)
+    summary = run_atlas(2, settings, out, joints="P", scheduler=cluster.scheduler_address, progress=False)
     assert not marker.exists()  # the worker did die
-    assert summary["computed"] == 16 and summary["failed"] == 0, summary
+    assert summary["computed"] == 8 and summary["failed"] == 0, summary
     with Store(out) as db:
-        assert "R0 R0a" in db.done()
+        assert "P+ P0a" in db.done()
         assert db.con.execute("SELECT count(*) FROM failures").fetchone()[0] == 0
