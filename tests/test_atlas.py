@@ -19,13 +19,13 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from pin_reference import pin_model
 
 from dynsimp.atlas.atlas import run_atlas
 from dynsimp.atlas.space import Architecture, all_architectures, enumerate_space
 from dynsimp.atlas.store import Store
 from dynsimp.atlas.task import Settings, build_robot, link_ends
 from dynsimp.model import Inertial
+from pin_reference import pin_model
 
 ROOT = Path(__file__).resolve().parents[1]
 # a small, fast atlas: the verification on fewer states (the answers are the same polynomials)
@@ -41,7 +41,7 @@ def _grid(robot, arch: Architecture) -> np.ndarray:
     ``pi/8 + k pi/4`` (a set that negation and quarter turns map onto itself), prismatic
     positions symmetric about the joint's point; a prismatic offset is part of the position."""
     axes = []
-    for joint, spec in zip(robot.joints, arch.joints, strict=True):
+    for joint in robot.joints:
         if joint.is_revolute:
             axes.append(np.pi / 8 + np.arange(8) * np.pi / 4)
         else:
@@ -272,7 +272,7 @@ def test_classical_perpendicular_revolute_axes_decouple(atlas2):
     rng = np.random.default_rng(2)
     for r in perpendicular:
         assert r["feasible"], (r["code"], r["reason"])
-        robot, model = _design_model(r, settings)
+        robot, _ = _design_model(r, settings)
         for q in rng.uniform(-np.pi, np.pi, (5, 2)):
             m21, e1, e2, foot, c, Ic, m = _m21_closed_form(robot, q)
             assert abs(e1 @ e2) < 1e-12

@@ -258,6 +258,82 @@ def show_command(db: str, goal: str | None, freedom: str | None, top: int, as_js
     return 0
 
 
+def near_command(
+    model: str,
+    goal: str,
+    top: int,
+    out: str,
+    scheduler: str | None,
+    workers: int | None,
+    freedoms: str,
+    lengths: str | None,
+    links: str,
+    envelope_radius: float | None,
+    configurations: int,
+    progress: bool,
+    as_json: bool,
+) -> int:
+    """Compute (or resume) the atlas at ``model``'s joint count and reach for ``goal`` into
+    ``out``, then list the architectures that reach it, nearest to the model first."""
+    from pathlib import Path
+
+    from ..io import load
+    from .near import atlas_reach, near_rows
+
+    if top < 1:
+        raise ValueError(f"--top must be at least 1, got {top}")
+    if "," in goal:
+        raise ValueError("--goal: one goal (join goals with +)")
+    (goal,) = parse_goals(goal)
+    robot = load(model)
+    reach = atlas_reach(robot)
+    if reach <= 0:
+        raise ValueError(f"{model}: the arm has no non-zero length, so no reach to compare at")
+    kinds = "".join(sorted(set("R" if j.is_revolute else "P" for j in robot.joints), key="RP".index))
+    from .atlas import run_atlas
+    from .task import Settings
+
+    tube, motor = parse_links(links)
+    settings = Settings(
+        reach=reach,
+        lengths=tuple(_positive(float(v), "--lengths") for v in lengths.split(",")) if lengths else (),
+        tube=tube,
+        motor=motor,
+        envelope_radius=None if envelope_radius is None else _positive(envelope_radius, "--envelope-radius"),
+        goals=(goal,),
+        freedoms=tuple(f.strip() for f in freedoms.split(",") if f.strip()),
+        configurations=configurations,
+    )
+    run_atlas(robot.dof, settings, out, resume=Path(out).exists(), workers=workers, scheduler=scheduler,
+              progress=progress and not as_json)
+    own, rows = near_rows(out, robot, goal, top)
+    if as_json:
+        typer.echo(json.dumps({"model": robot.name, "architecture": own.code if own else None, "reach": reach,
+                               "joint_types": kinds, "goal": goal, "ranked": rows}))
+        return 0
+    from rich.console import Console
+    from rich.table import Table
+
+    said = own.code if own else "none (its twists are not 0 or ±90°, or theta is not 0)"
+    table = Table(title=f"{robot.name}: architecture {said}, reach {reach:.4g} m; architectures reaching {goal}")
+    for col in ("architecture", "joint changes", "freedom", "added mass (kg)", "peak torques", "max/min inertia"):
+        table.add_column(col)
+    for row in rows:
+        mark = " (the model's)" if row["is_model"] else ""
+        table.add_row(
+            row["code"] + mark,
+            "?" if row["changes"] is None else str(row["changes"]),
+            row["freedom"],
+            f"{row['added_mass']:.3g}",
+            ", ".join(f"{v:.3g}" for v in row["peak_torque"]),
+            f"{row['inertia_ratio']:.3g}",
+        )
+    Console().print(table)
+    if not rows:
+        Console().print(f"no architecture of {robot.dof} joints reaches {goal}")
+    return 0
+
+
 @atlas_app.callback()
 @_bad_input
 def atlas(
@@ -293,10 +369,22 @@ def atlas(
     parquet: Annotated[str | None, typer.Option("--parquet", help="Also export every table to this directory.")] = None,
     progress: Annotated[bool, typer.Option("--progress/--no-progress", help="Show a progress bar.")] = True,
     as_json: Annotated[bool, typer.Option("--json", help="Print the run's summary as one JSON object.")] = False,
+    near: Annotated[
+        str | None,
+        typer.Option("--near", help="A model: the architectures of its joint count and reach that reach --goal."),
+    ] = None,
+    goal: Annotated[str, typer.Option("--goal", help="With --near: the goal.")] = "invariant",
+    top: Annotated[int, typer.Option("--top", help="With --near: how many architectures.")] = 20,
 ) -> None:
     """Compute the atlas of --dof joints (subcommand show: read one)."""
     if ctx.invoked_subcommand is not None:
         return
+    if near is not None:
+        code = near_command(
+            near, goal, top, out, scheduler, workers, freedoms, lengths, links, envelope_radius, configurations,
+            progress, as_json,
+        )
+        raise typer.Exit(code)
     code = atlas_command(
         dof, joints, goals, freedoms, out, scheduler, workers, resume, force, reach, lengths, links,
         envelope_radius, configurations, parquet, progress, as_json,

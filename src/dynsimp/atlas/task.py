@@ -82,7 +82,9 @@ def lengths_of(arch: Architecture, settings: Settings) -> tuple[float, ...]:
     """The non-zero lengths by level (1-based: element ``i - 1`` is level ``i``)."""
     if settings.lengths:
         return settings.lengths
-    count = sum((j.a > 0) + (j.b > 0 and k > 0 and j.type == "R") + 0.5 * (j.type == "P") for k, j in enumerate(arch.joints))
+    count = sum(
+        (j.a > 0) + (j.b > 0 and k > 0 and j.type == "R") + 0.5 * (j.type == "P") for k, j in enumerate(arch.joints)
+    )
     return (settings.reach / count if count else settings.reach,)
 
 
@@ -241,8 +243,8 @@ def _result_row(code: str, goal: str, freedom: str, result, seconds: float, run_
     design = None
     if result.feasible and result.modified is not None:
         design = [
-            {"link": k + 1, "mass": lk.inertial.mass, "com": list(lk.inertial.com), "inertia": list(lk.inertial.inertia)}
-            for k, lk in enumerate(result.modified.links)
+            {"link": k + 1, "mass": i.mass, "com": list(i.com), "inertia": list(i.inertia)}
+            for k, i in enumerate(lk.inertial for lk in result.modified.links)
         ]
     certificate = result.certificate if not result.feasible else "verified numerically"
     return {
