@@ -360,3 +360,57 @@ def test_a_worker_that_dies_is_survived(tmp_path, cluster):
     with Store(out) as db:
         assert "P+ P0a" in db.done()
         assert db.con.execute("SELECT count(*) FROM failures").fetchone()[0] == 0
+
+
+# ---------------------------------------------------------------------------------------------
+# show and the page
+
+
+def test_show_ranks_feasible_designs_by_price(atlas2):
+    from typer.testing import CliRunner
+
+    from dynsimp.cli import app
+
+    out, _, _ = atlas2
+    shown = CliRunner().invoke(app, ["atlas", "show", str(out), "--goal", "decoupled", "--top", "5", "--json"])
+    assert shown.exit_code == 0, shown.output
+    rows = json.loads(shown.stdout)["ranked"]
+    assert 0 < len(rows) <= 5 and all(r["goal"] == "decoupled" for r in rows)
+    keys = [(r["added_mass"], r["peak_torque_sum"]) for r in rows]
+    assert keys == sorted(keys)
+    assert all(len(r["dh"]) == 2 for r in rows)
+    missing = CliRunner().invoke(app, ["atlas", "show", str(out.with_name("none.duckdb"))])
+    assert missing.exit_code == 2 and missing.stderr.startswith("dynsimp: error:")
+
+
+def test_the_page_in_chromium(atlas2, tmp_path):
+    from playwright.sync_api import sync_playwright
+
+    from dynsimp.atlas.cli import write_page
+
+    out, _, _ = atlas2
+    page_file = tmp_path / "atlas.html"
+    write_page(str(out), str(page_file), force=False)
+    with pytest.raises(FileExistsError):
+        write_page(str(out), str(page_file), force=False)
+    chromium = os.environ.get("DYNSIMP_CHROMIUM", "/usr/bin/chromium")
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
+        context = browser.new_context(offline=True)
+        requests, errors = [], []
+        page = context.new_page()
+        page.on("request", lambda r: requests.append(r.url))
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.goto(page_file.resolve().as_uri(), wait_until="load")
+        with Store(out, read_only=True) as db:
+            n = db.con.execute("SELECT count(*) FROM results").fetchone()[0]
+            k = db.con.execute("SELECT count(*) FROM results WHERE goal = 'decoupled' AND feasible").fetchone()[0]
+        assert page.locator("section.card").count() == n
+        page.select_option("#goal", "decoupled")
+        page.select_option("#verdict", "feasible")
+        assert page.locator("section.card").count() == k
+        box = page.locator("section.card svg").first.bounding_box()
+        assert box and box["width"] > 0 and box["height"] > 0
+        page.screenshot(path=str(tmp_path / "atlas.png"))
+        browser.close()
+    assert not errors and requests == [page_file.resolve().as_uri()]

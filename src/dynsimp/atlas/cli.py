@@ -219,13 +219,41 @@ def counts(db: str) -> list[dict]:
     return [{"goal": g, "freedom": f, "architectures": n, "feasible": k} for g, f, n, k in rows]
 
 
-def show_command(db: str, goal: str | None, freedom: str | None, top: int, as_json: bool) -> int:
+def write_page(db: str, path: str, force: bool) -> None:
+    """Write the atlas page (:mod:`dynsimp.atlas.html`) atomically; an existing file needs ``force``."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    from .html import atlas_page
+
+    target = Path(path)
+    if target.exists() and not force:
+        raise FileExistsError(f"{target} exists; pass --force to replace it")
+    text = atlas_page(db)
+    fd, tmp = tempfile.mkstemp(dir=target.parent if str(target.parent) else ".", prefix=f".{target.name}.")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(text)
+        os.chmod(tmp, 0o644)  # mkstemp makes it private; a page is for sharing
+        os.replace(tmp, target)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def show_command(
+    db: str, goal: str | None, freedom: str | None, top: int, as_json: bool, page: str | None = None,
+    force: bool = False,
+) -> int:
     """Print the architectures that admit a goal, ranked by price, with their DH tables."""
     if top < 1:
         raise ValueError(f"--top must be at least 1, got {top}")
     if goal:
         parse_goals(goal)
     rows = ranked(db, goal, freedom, top)
+    if page:
+        write_page(db, page, force)
     if as_json:
         typer.echo(json.dumps({"counts": counts(db), "ranked": rows}))
         return 0
@@ -401,8 +429,12 @@ def show(
     freedom: Annotated[str | None, typer.Option("--freedom", help="Only this freedom.")] = None,
     top: Annotated[int, typer.Option("--top", help="How many architectures.")] = 20,
     as_json: Annotated[bool, typer.Option("--json", help="One JSON object.")] = False,
+    page: Annotated[
+        str | None, typer.Option("--html", help="Also write a self-contained page of the whole atlas here.")
+    ] = None,
+    force: Annotated[bool, typer.Option("--force", help="Replace an existing --html file.")] = False,
 ) -> None:
     """The architectures that admit a goal, ranked by price, with their DH tables."""
-    code = show_command(db, goal, freedom, top, as_json)
+    code = show_command(db, goal, freedom, top, as_json, page, force)
     if code:
         raise typer.Exit(code)
