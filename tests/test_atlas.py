@@ -414,3 +414,21 @@ def test_the_page_in_chromium(atlas2, tmp_path):
         page.screenshot(path=str(tmp_path / "atlas.png"))
         browser.close()
     assert not errors and requests == [page_file.resolve().as_uri()]
+
+
+def test_near_ranks_the_architectures_closest_to_an_arm(atlas2):
+    import dynsimp
+    from dynsimp.atlas.near import architecture_of, near_rows
+
+    out, _, _ = atlas2
+    arm = dynsimp.models.planar2r()  # two parallel revolute axes: never decoupled
+    own, rows = near_rows(str(out), arm, "decoupled", 100)
+    assert own.code == "R0a R0a" and rows and not any(r["is_model"] for r in rows)
+    for r in rows:  # joint changes counted against every description of the arm
+        other = Architecture.parse(r["code"])
+        brute = min(sum(x != y for x, y in zip(m.joints, other.joints, strict=True)) for m in own.orbit())
+        assert r["changes"] == brute >= 1
+    keys = [(r["changes"], r["added_mass"], r["peak_torque_sum"]) for r in rows]
+    assert keys == sorted(keys)
+    # the seed arm, and the same with a2 = 0
+    assert architecture_of(dynsimp.models.saha3()).code == "R+a R0a R0a"
