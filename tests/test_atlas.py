@@ -432,3 +432,38 @@ def test_near_ranks_the_architectures_closest_to_an_arm(atlas2):
     assert keys == sorted(keys)
     # the seed arm, and the same with a2 = 0
     assert architecture_of(dynsimp.models.saha3()).code == "R+a R0a R0a"
+
+
+@pytest.mark.parametrize(
+    ("args", "said"),
+    [
+        (["--links", "tube:x"], "--links: tube must be a number"),
+        (["--links", "motor:1"], "tube mass per metre is missing"),
+        (["--goals", "fast"], "--goals: unknown goal fast"),
+        (["--freedoms", "any"], "--freedoms: unknown any"),
+        (["--dof", "0"], "--dof must be at least 1"),
+        (["--joints", "Q"], "--joints: use R, P"),
+        (["--reach", "-1"], "--reach must be a positive number"),
+        (["--out", "/no/such/dir/a.duckdb"], "no such directory"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(args, said):
+    from typer.testing import CliRunner
+
+    from dynsimp.cli import app
+
+    result = CliRunner().invoke(app, ["atlas", *args])
+    assert result.exit_code == 2 and result.stderr.startswith("dynsimp: error:") and said in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_a_file_that_is_no_database(tmp_path):
+    from typer.testing import CliRunner
+
+    from dynsimp.cli import app
+
+    bad = tmp_path / "notes.duckdb"
+    bad.write_text("my notes\n")
+    result = CliRunner().invoke(app, ["atlas", "show", str(bad)])
+    assert result.exit_code == 2 and "not a valid DuckDB database" in result.stderr
+    assert bad.read_text() == "my notes\n"

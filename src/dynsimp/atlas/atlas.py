@@ -127,6 +127,8 @@ def run_atlas(
     ``50 x`` the workers), so a 4-joint space does not sit in the scheduler at once.
     """
     out = Path(out)
+    if not out.parent.is_dir():
+        raise FileNotFoundError(f"{out.parent}: no such directory for --out")
     if out.exists() and not (resume or force):
         raise FileExistsError(f"{out} exists; pass --resume to continue it or --force to replace it")
     if force and not resume:

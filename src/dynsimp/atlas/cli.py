@@ -45,8 +45,16 @@ def _bad_input(command):
     def wrapper(*args, **kwargs):
         from ..model import ModelError
 
+        import duckdb
+
         try:
             return command(*args, **kwargs)
+        except KeyboardInterrupt:
+            typer.echo("dynsimp: interrupted: the finished tasks are in the database; --resume continues", err=True)
+            raise typer.Exit(130) from None
+        except duckdb.Error as exc:  # not a DuckDB file, or one another process holds
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            _fail(f"the atlas database: {first}")
         except KeyError as exc:
             _fail(str(exc.args[0] if exc.args else exc))
         except (ModelError, ValueError, FileExistsError, FileNotFoundError) as exc:
