@@ -43,9 +43,9 @@ def _fail(message: str) -> None:
 def _bad_input(command):
     @functools.wraps(command)
     def wrapper(*args, **kwargs):
-        from ..model import ModelError
-
         import duckdb
+
+        from ..model import ModelError
 
         try:
             return command(*args, **kwargs)
