@@ -301,6 +301,7 @@ def near_command(
     out: str,
     scheduler: str | None,
     workers: int | None,
+    joints: str,
     freedoms: str,
     lengths: str | None,
     links: str,
@@ -325,7 +326,9 @@ def near_command(
     reach = atlas_reach(robot)
     if reach <= 0:
         raise ValueError(f"{model}: the arm has no non-zero length, so no reach to compare at")
-    kinds = "".join(sorted(set("R" if j.is_revolute else "P" for j in robot.joints), key="RP".index))
+    kinds = "".join(dict.fromkeys(j.strip().upper() for j in joints.split(",") if j.strip()))
+    if not kinds or set(kinds) - set("RP"):
+        raise ValueError(f"--joints: use R, P or R,P, got {joints!r}")
     from .atlas import run_atlas
     from .task import Settings
 
@@ -340,8 +343,8 @@ def near_command(
         freedoms=tuple(f.strip() for f in freedoms.split(",") if f.strip()),
         configurations=configurations,
     )
-    run_atlas(robot.dof, settings, out, resume=Path(out).exists(), workers=workers, scheduler=scheduler,
-              progress=progress and not as_json)
+    run_atlas(robot.dof, settings, out, joints=kinds, resume=Path(out).exists(), workers=workers,
+              scheduler=scheduler, progress=progress and not as_json)
     own, rows = near_rows(out, robot, goal, top)
     if as_json:
         typer.echo(json.dumps({"model": robot.name, "architecture": own.code if own else None, "reach": reach,
@@ -417,7 +420,7 @@ def atlas(
         return
     if near is not None:
         code = near_command(
-            near, goal, top, out, scheduler, workers, freedoms, lengths, links, envelope_radius, configurations,
+            near, goal, top, out, scheduler, workers, joints, freedoms, lengths, links, envelope_radius, configurations,
             progress, as_json,
         )
         raise typer.Exit(code)
