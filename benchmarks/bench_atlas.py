@@ -114,6 +114,8 @@ def main() -> None:
             f"Projection for 4 joints (R and P, default goals and freedoms): {four} architectures after equivalence "
             f"removal, about {per4:.0f} s per task (the 3-joint time per goal grown by the same ratio, times 10), "
             f"so about {hours:.1f} h on a cluster of {args.cores} cores ({four * per4 / 3600:.0f} core-hours).",
+            "The 3-joint time is the database's own, measured under whatever load that run had; on a shared "
+            "machine the ratio and the projection carry that load.",
         ]
     text = "\n".join(lines)
     print(text)
