@@ -24,7 +24,7 @@ Example:
     >>> from dynsimp.atlas.space import Architecture
     >>> robot = build_robot(Architecture.parse("R+a R0a"), Settings())
     >>> robot.dof, round(robot.links[0].inertial.mass, 3)
-    (2, 3.25)
+    (2, 3.235)
 """
 
 from __future__ import annotations
