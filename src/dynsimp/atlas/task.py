@@ -38,8 +38,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..envelope import Envelope
-from ..model import DHRow, Inertial, Joint, Limits, Link, Origin, Robot, matrix_rpy
+from ..model import DHRow, Envelope, Inertial, Joint, Limits, Link, Origin, Robot, matrix_rpy
 from .defaults import DEFAULT_FREEDOMS, DEFAULT_GOALS, DEFAULT_MOTOR, DEFAULT_TUBE
 from .space import Architecture
 
@@ -188,13 +187,14 @@ def run_task(code: str, settings: Settings, run_id: str = "") -> dict:
         >>> [(r["goal"], r["feasible"]) for r in out["results"]]
         [('decoupled', True)]
     """
-    import dynsimp
+    from ..analysis import analyze
+    from ..synthesis import simplify
 
     _maybe_crash(code, settings)
     started = time.perf_counter()
     arch = Architecture.parse(code)
     robot = build_robot(arch, settings)
-    analysis = dynsimp.analyze(robot)
+    analysis = analyze(robot)
     n = robot.dof
     varying = [e.name for e in analysis.elements if e.classification == "varying"]
     arch_row = {
@@ -215,7 +215,7 @@ def run_task(code: str, settings: Settings, run_id: str = "") -> dict:
         for freedom in settings.freedoms:
             t0 = time.perf_counter()
             try:
-                result = dynsimp.simplify(
+                result = simplify(
                     robot, goal.replace("+", ","), freedom=freedom, configurations=settings.configurations
                 )
                 results.append(_result_row(code, goal, freedom, result, time.perf_counter() - t0, run_id))

@@ -53,10 +53,14 @@ def simulate_command(
         existing = [str(p) for p in figure_paths(Path(out)) if p.exists()]
         if existing:
             raise FileExistsError(f"{existing[0]} exists; add --force to overwrite it")
+    from ..loops import refuse_closed_loop
+
     robot = load(model, tip=tip)
+    refuse_closed_loop(robot, "simulate")
     arms = [(robot.name, robot)]
     if compare is not None:
         design = load(compare, tip=tip)
+        refuse_closed_loop(design, "simulate")
         if design.dof != robot.dof:
             raise ModelError(
                 f"the design has {design.dof} joints, the arm {robot.dof}: they cannot follow one reference",
@@ -72,7 +76,7 @@ def simulate_command(
     result, runs = compare_arms(arms, controller, reference, T, progress=not as_json)
     written = save_figures(runs, Path(out)) if out is not None else []
     if as_json:
-        from ..cli import print_json  # one standard JSON object (no NaN)
+        from ..io.outputs import print_json  # one standard JSON object (no NaN)
 
         print_json(result)
         return 0

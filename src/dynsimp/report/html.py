@@ -501,7 +501,7 @@ def _verdict_html(result) -> str:
 def envelopes_html(result) -> str:
     """The envelopes the design was kept in (:meth:`~dynsimp.synthesis.SimplifyResult.envelope_rows`),
     and, when the goal needs mass outside them, how much each must grow (``envelope_growth``)."""
-    from ..envelope import envelope_from_spec
+    from ..io.geometry import envelope_from_spec
 
     rows = result.envelope_rows()
     if rows is None:
@@ -555,7 +555,7 @@ def payload_html(result) -> str:
 def _needed_envelopes(result) -> tuple | None:
     """Per link, the grown envelope the goal needs (``None`` where it needs none), from
     ``envelope_growth``; ``None`` when the goal needs no growth."""
-    from ..envelope import envelope_from_spec
+    from ..io.geometry import envelope_from_spec
 
     growth = result.envelope_growth
     if not growth or not growth["links"]:
@@ -657,15 +657,15 @@ def result_html(result, sweeps: bool = True, samples: tuple | None = None, analy
 
 def _input_identity(model, robot: Robot) -> tuple[str, str]:
     """What the page was made from, and its SHA-256."""
-    from .. import models
+    from ..io import builtin
 
     if isinstance(model, (str, Path)):
         path = Path(model)
         if path.exists():
             return str(path), hashlib.sha256(path.read_bytes()).hexdigest()
-        if str(model) in models.names():
-            builtin = models.path(str(model))
-            return f"built-in model {model} ({builtin.name})", hashlib.sha256(builtin.read_bytes()).hexdigest()
+        if str(model) in builtin.names():
+            file = builtin.path(str(model))
+            return f"built-in model {model} ({file.name})", hashlib.sha256(file.read_bytes()).hexdigest()
     if robot.source is not None:
         return f"{robot.source.file} (as read)", hashlib.sha256(robot.source.text.encode()).hexdigest()
     from ..io.modelfile import model_dict
@@ -720,7 +720,7 @@ def report(
     the :func:`dynsimp.simplify` part. With ``out`` the page is written there (an existing file
     only with ``overwrite=True``). ``command`` is printed on the page as what produced it.
     """
-    from .. import __version__
+    from .._version import __version__
     from ..analysis import analyze
     from ..core.dynamics import gim, gravity_torques
     from ..io import load
@@ -736,7 +736,10 @@ def report(
         seconds[name] = now - clock
         clock = now
 
-    robot = model if isinstance(model, Robot) else load(model, tip=tip)
+    from ..loops import ClosedLoopRobot, refuse_closed_loop
+
+    robot = model if isinstance(model, Robot | ClosedLoopRobot) else load(model, tip=tip)
+    refuse_closed_loop(robot, "report")
     source, digest = _input_identity(model, robot)
     if command is None:
         args = [repr(model if not isinstance(model, Robot) else robot.name)]
@@ -840,3 +843,26 @@ def analysis_html(analysis) -> str:
 def result_fragment(result) -> str:
     """A :class:`~dynsimp.synthesis.SimplifyResult` for a notebook (no sweeps: they need samples)."""
     return f'<div class="dynsimp"><style>{STYLE}</style>{result_html(result, sweeps=False)}</div>'
+
+
+def attach_views() -> None:
+    """Give :class:`~dynsimp.analysis.Analysis` and :class:`~dynsimp.synthesis.SimplifyResult`
+    their ``_repr_html_`` / ``_repr_markdown_`` (done when this module is imported; under IPython
+    :func:`dynsimp.report.notebook.register_ipython` registers the same views by class name).
+
+    Example:
+        >>> import dynsimp
+        >>> "<math" in dynsimp.analyze(dynsimp.models.planar2r())._repr_html_()
+        True
+    """
+    from ..analysis.result import Analysis
+    from ..synthesis.simplify import SimplifyResult
+    from .markdown import analysis_markdown, result_markdown
+
+    Analysis._repr_html_ = analysis_html  # type: ignore[attr-defined]
+    Analysis._repr_markdown_ = analysis_markdown  # type: ignore[attr-defined]
+    SimplifyResult._repr_html_ = result_fragment  # type: ignore[attr-defined]
+    SimplifyResult._repr_markdown_ = result_markdown  # type: ignore[attr-defined]
+
+
+attach_views()  # the renderer registers itself on the results: they never import it
