@@ -66,7 +66,7 @@ def joint_changes(a: Architecture, b: Architecture) -> int:
 
 def near_rows(db: str, robot: Robot, goal: str, top: int) -> tuple[Architecture | None, list[dict]]:
     """The feasible results for ``goal`` in ``db``, nearest to ``robot`` first, then cheapest."""
-    from .cli import ranked
+    from .query import ranked
 
     own = architecture_of(robot)
     rows = ranked(db, goal, None, 10**9)
