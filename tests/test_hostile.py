@@ -590,6 +590,7 @@ def test_a_diverging_closed_loop_says_so(tmp_path):
     and the message says so (it blamed a singular GIM at q = 1e114 before) and names the file."""
     from dynsimp.control import controllers, min_jerk, simulate
     from dynsimp.control.cli import compare_arms
+    from dynsimp.control.sampled import Conditions
     from dynsimp.control.simulate import TrackingDiverged
 
     arm = models.planar2r()
@@ -605,9 +606,12 @@ def test_a_diverging_closed_loop_says_so(tmp_path):
         simulate(arm, Away(), min_jerk([0.0, 0.0], [0.1, 0.1], 1.0), duration=5.0)
     original = controllers.make_controller
     try:
-        controllers.make_controller = lambda name, robot: Away()
+        controllers.make_controller = lambda name, robot, **_: Away()
         with pytest.raises(ModelError, match="tracking diverged") as info:
-            compare_arms([("arm", arm)], "pd", min_jerk([0.0, 0.0], [0.1, 0.1], 1.0), 5.0, sources=["arm.yaml"])
+            compare_arms(  # no saturation: clipped at the effort limits the push-away stays bounded
+                [("arm", arm)], "pd", min_jerk([0.0, 0.0], [0.1, 0.1], 1.0), 5.0,
+                conditions=Conditions(saturation=False), sources=["arm.yaml"],
+            )
     finally:
         controllers.make_controller = original
     assert info.value.file == "arm.yaml" and "singular" not in str(info.value)

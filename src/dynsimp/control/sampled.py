@@ -45,6 +45,13 @@ from ..core.dynamics import forward_dynamics
 from ..model import Robot
 from .controllers import Controller
 
+#: A joint position or rate (rad, m, rad/s, m/s) beyond which a closed loop has diverged.
+DIVERGED = 1e6
+
+
+class TrackingDiverged(RuntimeError):
+    """The closed loop left every sensible state: the controller cannot track the reference."""
+
 DEFAULT_RATE = 1000.0  # Hz
 #: Reference ``t -> (q_d, qd_d, qdd_d)``, each broadcastable to ``(S, n)``.
 Reference = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
@@ -258,6 +265,11 @@ def simulate_sampled(
         tau = np.clip(command, -limit, limit)
         at_limit[k] = (np.abs(command) > limit).any(axis=1)
         Q[k], QD[k], REF[k], TAU[k] = q, qd, q_ref, tau
+        if not ((np.abs(q) < DIVERGED).all() and (np.abs(qd) < DIVERGED).all()):  # NaN counts too
+            raise TrackingDiverged(
+                f"the tracking diverged at t = {t:.4g} s (|q| or |qd| beyond {DIVERGED:g}): the controller "
+                "does not hold this arm on this reference"
+            )
         if k == ticks:
             break
         for _ in range(substeps):  # classical RK4 under the held torque

@@ -25,6 +25,7 @@ import numpy as np
 from ..core.dynamics import forward_dynamics
 from ..model import Robot
 from .controllers import Controller
+from .sampled import DIVERGED, TrackingDiverged
 from .trajectory import MAX_DURATION, MIN_DURATION, Trajectory
 
 RTOL = 1e-10
@@ -32,12 +33,6 @@ ATOL = 1e-12
 #: Output times per second by default, and the most output times of one run.
 SAMPLES_PER_SECOND = 500
 MAX_SAMPLES = int(SAMPLES_PER_SECOND * MAX_DURATION) + 1
-#: A joint position or rate (rad, m, rad/s, m/s) beyond which a closed loop has diverged.
-DIVERGED = 1e6
-
-
-class TrackingDiverged(RuntimeError):
-    """The closed loop left every sensible state: the controller cannot track the reference."""
 
 
 def check_duration(duration: float, what: str = "the duration") -> float:
@@ -215,14 +210,6 @@ def simulate_discrete(
     run = simulate_sampled(
         plant if plant is not None else robot, controller, trajectory, q0[None, :], qd0[None, :], T, conditions
     )
-    state = np.concatenate([run.q[:, 0], run.qd[:, 0]], axis=1)
-    bad = ~(np.abs(state) < DIVERGED).all(axis=1)  # NaN counts as diverged
-    if bad.any():
-        k = int(np.argmax(bad))
-        raise TrackingDiverged(
-            f"the tracking diverged at t = {run.t[k]:.4g} s (|q| or |qd| beyond {DIVERGED:g}): the controller "
-            "does not hold this arm on this reference"
-        )
     return SimulationResult(
         robot, controller, trajectory, run.t, run.q[:, 0], run.qd[:, 0], run.q_ref[:, 0], run.tau[:, 0],
         4 * (len(run.t) - 1), run.saturated,
