@@ -18,18 +18,20 @@ import numpy as np
 from .model import Robot
 
 
+def joint_range(joint) -> tuple[float, float]:
+    """Lower and upper value of one joint: its limits, or a full turn (revolute, ``+-pi``) and
+    ``+-1 m`` (prismatic) when it has none (or when they are empty)."""
+    default = np.pi if joint.is_revolute else 1.0
+    low = joint.limits.lower if joint.limits.lower is not None else -default
+    high = joint.limits.upper if joint.limits.upper is not None else default
+    if high <= low:
+        low, high = -default, default
+    return float(low), float(high)
+
+
 def joint_ranges(robot: Robot) -> np.ndarray:
-    """``(n, 2)`` lower and upper value of each joint: its limits, or a full turn (revolute,
-    ``+-pi``) and ``+-1 m`` (prismatic) when it has none (or when they are empty)."""
-    ranges = []
-    for joint in robot.joints:
-        default = np.pi if joint.is_revolute else 1.0
-        low = joint.limits.lower if joint.limits.lower is not None else -default
-        high = joint.limits.upper if joint.limits.upper is not None else default
-        if high <= low:
-            low, high = -default, default
-        ranges.append((low, high))
-    return np.array(ranges, dtype=float).reshape(robot.dof, 2)
+    """``(n, 2)`` lower and upper value of each joint (:func:`joint_range`)."""
+    return np.array([joint_range(j) for j in robot.joints], dtype=float).reshape(robot.dof, 2)
 
 
 def min_jerk_profile(u):

@@ -42,7 +42,7 @@ def simulate_command(
     from ..io import load
     from .controllers import CONTROLLERS
     from .plots import figure_paths, save_figures
-    from .simulate import ATOL, RTOL
+    from .simulate import tolerances
     from .trajectory import default_motion, load_csv
 
     if controller not in CONTROLLERS:
@@ -53,14 +53,20 @@ def simulate_command(
         existing = [str(p) for p in figure_paths(Path(out)) if p.exists()]
         if existing:
             raise FileExistsError(f"{existing[0]} exists; add --force to overwrite it")
-    from ..loops import refuse_closed_loop
-
     robot = load(model, tip=tip)
-    refuse_closed_loop(robot, "simulate")
     arms = [(robot.name, robot)]
     if compare is not None:
         design = load(compare, tip=tip)
-        refuse_closed_loop(design, "simulate")
+        from ..loops import ClosedLoopRobot
+
+        kinds = {True: "a closed-loop arm", False: "a serial arm"}
+        looped = isinstance(design, ClosedLoopRobot), isinstance(robot, ClosedLoopRobot)
+        if looped[0] != looped[1]:
+            raise ModelError(
+                f"the design is {kinds[looped[0]]}, the arm {kinds[looped[1]]}: compare a design with the arm it was "
+                "made from",
+                file=compare,
+            )
         if design.dof != robot.dof:
             raise ModelError(
                 f"the design has {design.dof} joints, the arm {robot.dof}: they cannot follow one reference",
@@ -80,7 +86,7 @@ def simulate_command(
 
         print_json(result)
         return 0
-    _print_tables(result, runs, RTOL, ATOL, written)
+    _print_tables(result, runs, *tolerances(robot), written)
     return 0
 
 
@@ -95,7 +101,7 @@ def compare_arms(arms, controller: str, reference, duration: float, progress: bo
     for label, arm in arms:
         law = make_controller(controller, arm)
         run = simulate(arm, law, reference, duration=duration, progress=progress)
-        cost = controller_cost(arm, law)
+        cost = controller_cost(arm, law)  # a closed-loop arm: no generated code, ops None
         runs.append((label, run))
         rows.append(
             {
@@ -103,7 +109,7 @@ def compare_arms(arms, controller: str, reference, duration: float, progress: bo
                 "rms_error": run.rms_error.tolist(),
                 "peak_error": run.peak_error.tolist(),
                 "peak_torque": run.peak_torque.tolist(),
-                "controller_ops": int(cost.ops),
+                "controller_ops": None if cost.ops is None else int(cost.ops),
                 "controller_time_us": float(cost.time_us),
                 "pole_spread": float(pole_spread(arm, law)),
             }
@@ -116,6 +122,8 @@ def _print_tables(result: dict, runs, rtol: float, atol: float, written) -> None
     from rich.console import Console
     from rich.table import Table
 
+    from .trajectory import actuated_joints
+
     console = Console() if Console().is_terminal else Console(width=120)
     first = runs[0][1]
     gains = first.controller.gains
@@ -127,7 +135,7 @@ def _print_tables(result: dict, runs, rtol: float, atol: float, written) -> None
     for column in ("arm", "joint", "RMS error", "peak error", "peak torque"):
         table.add_column(column, justify="left" if column == "arm" else "right")
     for arm, (_, run) in zip(result["arms"], runs, strict=True):
-        for k, joint in enumerate(run.robot.joints):
+        for k, joint in enumerate(actuated_joints(run.robot)):
             unit, torque_unit = ("rad", "N·m") if joint.is_revolute else ("m", "N")
             table.add_row(
                 arm["name"] if k == 0 else "",
@@ -141,9 +149,8 @@ def _print_tables(result: dict, runs, rtol: float, atol: float, written) -> None
     for column in ("arm", "controller ops / cycle", "time / call", "pole spread"):
         summary.add_column(column, justify="left" if column == "arm" else "right")
     for arm in result["arms"]:
-        summary.add_row(
-            arm["name"], str(arm["controller_ops"]), f"{arm['controller_time_us']:.2f} µs", f"{arm['pole_spread']:.3g}"
-        )
+        ops = "–" if arm["controller_ops"] is None else str(arm["controller_ops"])
+        summary.add_row(arm["name"], ops, f"{arm['controller_time_us']:.2f} µs", f"{arm['pole_spread']:.3g}")
     console.print(summary)
     console.print(
         f"How measured: solve_ivp DOP853 (rtol {rtol:g}, atol {atol:g}) on the engine's forward dynamics, "
@@ -152,5 +159,10 @@ def _print_tables(result: dict, runs, rtol: float, atol: float, written) -> None
         "pole spread = the largest diameter of a "
         "joint's PD poles over the GIM diagonal's range (2000 configurations), in units of ω."
     )
+    if any(arm["controller_ops"] is None for arm in result["arms"]):
+        console.print(
+            "A closed-loop arm has no generated code yet (dynsimp codegen refuses it): its ops are not counted, and its "
+            "time is that of the engine's reduced dynamics (median of 3×20 calls); the state is its actuated coordinates."
+        )
     for path in written:
         console.print(f"wrote {path}")

@@ -48,7 +48,17 @@ WORKSPACE_SAMPLES = 2000  # configurations over which the GIM diagonal's range i
 
 
 def workspace_samples(robot: Robot, count: int = WORKSPACE_SAMPLES, seed: int = 0) -> np.ndarray:
-    """``(count, n)`` configurations drawn uniformly within the joint ranges, ``q = 0`` first."""
+    """``(count, n)`` configurations drawn uniformly within the joint ranges, ``q = 0`` first. A
+    closed-loop arm's are actuated coordinates of assembled states near its reference (the region
+    its analysis samples, :func:`dynsimp.analysis.closed_loop.samples`), the reference first."""
+    from ..loops import ClosedLoopRobot
+
+    if isinstance(robot, ClosedLoopRobot):
+        from ..analysis.closed_loop import samples
+
+        Qa, _ = samples(robot, count, seed=seed)
+        Qa[0] = robot.reference_actuated
+        return Qa
     low, high = joint_ranges(robot).T
     Q = np.random.default_rng(seed).uniform(low, high, size=(count, robot.dof))
     Q[0] = 0.0
@@ -133,13 +143,24 @@ class ConstantModel:
                 f"over {len(Q)} configurations (largest diagonal element {scale:.3g})"
             )
         G = gravity_torques(robot, Q)
-        gravity_scale = max(weight_at_reach(robot), 1e-300)
+        gravity_scale = max(_weight_at_reach(robot, weight_at_reach), 1e-300)
         if float(np.abs(G).max()) > tolerance * gravity_scale:
             raise ValueError(
                 f"{robot.name} is not balanced: gravity torques up to {float(np.abs(G).max()):.3g} "
                 f"over {len(Q)} configurations"
             )
         return ConstantModel(0.5 * (Ms[0] + Ms[0].T), np.zeros(robot.dof))
+
+
+def _weight_at_reach(robot, serial) -> float:
+    """The arm's weight at its reach: ``serial(robot)`` for a serial arm, ``|g| m L`` over the
+    tree's links for a closed-loop one (as its synthesis scales gravity)."""
+    from ..loops import ClosedLoopRobot
+
+    if isinstance(robot, ClosedLoopRobot):
+        mass = sum(link.inertial.mass for link in robot.tree.links)
+        return float(np.linalg.norm(robot.gravity)) * mass * robot.length
+    return serial(robot)
 
 
 @dataclass(frozen=True)
@@ -198,9 +219,6 @@ def make_controller(
 ) -> Controller:
     """A controller for ``robot``, tuned by :func:`tune_gains`; ``model`` defaults to the arm's
     full model (``pd`` uses none)."""
-    from ..loops import refuse_closed_loop
-
-    refuse_closed_loop(robot, "the controllers")
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
     gains = tune_gains(robot, omega, zeta, acceleration=name == "computed-torque")

@@ -42,10 +42,11 @@ class Cost:
     trig: int
     div: int
     time_us: float
+    counted: bool = True  # False: the model has no generated code (a closed-loop arm), ops unknown
 
     @property
-    def ops(self) -> int:
-        return self.mul + self.add + self.trig + self.div
+    def ops(self) -> int | None:
+        return self.mul + self.add + self.trig + self.div if self.counted else None
 
 
 def law_counts(name: str, n: int) -> dict[str, int]:
@@ -120,6 +121,13 @@ def time_per_call(robot: Robot, controller: Controller, calls: int | None = None
     rng = np.random.default_rng(0)
     n = robot.dof
     states = [tuple(np.ascontiguousarray(v) for v in rng.uniform(-1, 1, (5, n))) for _ in range(16)]
+    from ..loops import ClosedLoopRobot
+
+    if isinstance(robot, ClosedLoopRobot):  # only states near the reference assemble
+        from .controllers import workspace_samples
+
+        Q = workspace_samples(robot, 16)
+        states = [(Q[k], *state[1:]) for k, state in enumerate(states)]
     controller.torque(states[0][0], states[0][1], states[0][2:])  # compile and warm the caches
     best = []
     for _ in range(repeats):
@@ -142,7 +150,15 @@ def controller_cost(robot: Robot, controller: Controller) -> Cost:
         >>> controller_cost(arm, make_controller("pd", arm)).ops   # 2n multiplications, 3n additions
         10
     """
-    law, model = law_counts(controller.name, robot.dof), model_counts(robot, controller)
+    from ..loops import ClosedLoopRobot
+
+    law = law_counts(controller.name, robot.dof)
+    if isinstance(robot, ClosedLoopRobot) and controller.name != "pd":
+        # no generated code for the reduced dynamics yet: time the engine's, fewer calls (each assembles)
+        return Cost(**law, time_us=time_per_call(robot, controller, calls=20, repeats=3), counted=False)
+    if isinstance(robot, ClosedLoopRobot):
+        return Cost(**law, time_us=time_per_call(robot, controller, calls=200, repeats=3))
+    model = model_counts(robot, controller)
     timed = controller
     if isinstance(controller.model, FullModel):
         timed = Controller(controller.name, controller.gains, GeneratedModel(controller.model.robot))

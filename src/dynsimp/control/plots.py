@@ -16,6 +16,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .simulate import SimulationResult
+from .trajectory import actuated_joints
 
 FIGURES = ("tracking_error", "torque")
 
@@ -52,7 +53,7 @@ def save_figures(
         ("torque", "torque", lambda j: "N·m" if j.is_revolute else "N"),
     ):
         fig, axes = plt.subplots(n, 1, figsize=(7.0, 1.6 + 1.5 * n), sharex=True, squeeze=False)
-        for k, (ax, joint) in enumerate(zip(axes[:, 0], first.robot.joints, strict=True)):
+        for k, (ax, joint) in enumerate(zip(axes[:, 0], actuated_joints(first.robot), strict=True)):
             for arm, run in runs:
                 values = run.error[:, k] if name == "tracking_error" else run.tau[:, k]
                 ax.plot(run.t, values, label=arm, linewidth=1.2)

@@ -29,6 +29,10 @@ from .trajectory import Trajectory
 
 RTOL = 1e-10
 ATOL = 1e-12
+#: A closed-loop arm's forward dynamics carry the assembly's Newton error (its tolerance, about
+#: 1e-10 of the arm's size): tighter integration tolerances would only chase that noise.
+LOOP_RTOL = 1e-8
+LOOP_ATOL = 1e-10
 
 
 @dataclass(frozen=True)
@@ -72,21 +76,22 @@ def simulate(
     duration: float | None = None,
     q0=None,
     qd0=None,
-    rtol: float = RTOL,
-    atol: float = ATOL,
+    rtol: float | None = None,
+    atol: float | None = None,
     samples: int | None = None,
     progress: bool = False,
 ) -> SimulationResult:
     """Integrate the closed loop for ``duration`` seconds (default: the trajectory's).
 
     ``samples`` output times, equally spaced (default 500 per second, at least 201);
-    ``progress=True`` shows a Rich progress bar on stderr (for long runs).
+    ``progress=True`` shows a Rich progress bar on stderr (for long runs). ``rtol``, ``atol``:
+    the integrator's tolerances (default :data:`RTOL`, :data:`ATOL`; for a closed-loop arm, whose
+    state is its actuated coordinates and the dynamics its reduced ones, :data:`LOOP_RTOL`,
+    :data:`LOOP_ATOL`).
     """
     from scipy.integrate import solve_ivp
 
-    from ..loops import refuse_closed_loop
-
-    refuse_closed_loop(robot, "simulate")
+    rtol, atol = tolerances(robot, rtol, atol)
     T = float(trajectory.duration if duration is None else duration)
     if not T > 0:
         raise ValueError(f"the duration must be positive, got {T}")
@@ -124,6 +129,21 @@ def simulate(
     q_ref, _, _ = trajectory.sample(times)
     tau = np.array([controller.torque(q[k], qd[k], trajectory(t)) for k, t in enumerate(times)])
     return SimulationResult(robot, controller, trajectory, times, q, qd, q_ref, tau, evaluations)
+
+
+def tolerances(robot, rtol: float | None = None, atol: float | None = None) -> tuple[float, float]:
+    """The integrator's ``(rtol, atol)`` for ``robot``: those given, else the defaults for its kind.
+
+    Example:
+        >>> import dynsimp
+        >>> tolerances(dynsimp.models.planar2r()), tolerances(dynsimp.models.fivebar())
+        ((1e-10, 1e-12), (1e-08, 1e-10))
+    """
+    from ..loops import ClosedLoopRobot
+
+    loop = isinstance(robot, ClosedLoopRobot)
+    return (rtol if rtol is not None else LOOP_RTOL if loop else RTOL,
+            atol if atol is not None else LOOP_ATOL if loop else ATOL)  # fmt: skip
 
 
 def _progress(total: float):

@@ -44,7 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import ModelError, Robot
-from ..motion import joint_ranges, min_jerk_profile
+from ..motion import joint_range, joint_ranges, min_jerk_profile
 
 State = tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -94,9 +94,29 @@ def hold(q, duration: float, name: str = "hold") -> Trajectory:
     return Trajectory(name, float(duration), lambda t: (target.copy(), zero.copy(), zero.copy()))
 
 
+def actuated_joints(robot) -> list:
+    """The joints the controller drives: a serial arm's joints, a closed-loop arm's actuated
+    tree joints (in the order of its actuated coordinates).
+
+    Example:
+        >>> import dynsimp
+        >>> [j.name for j in actuated_joints(dynsimp.models.fivebar())]
+        ['motor1', 'motor2']
+    """
+    from ..loops import ClosedLoopRobot
+
+    if isinstance(robot, ClosedLoopRobot):
+        return [robot.tree.joints[int(k)] for k in robot.active_index]
+    return list(robot.joints)
+
+
 def default_motion(robot: Robot, duration: float) -> Trajectory:
     """The default reference: a minimum-jerk move of every joint from a quarter to three quarters
-    of its range (half the range, centred), so that the arm crosses its workspace.
+    of its range (half the range, centred), so that the arm crosses its workspace. A closed-loop
+    arm moves its actuated coordinates from ``-s/2`` to ``+s/2`` about the reference, ``s`` the
+    spread within which its analysis samples assembled states
+    (:func:`dynsimp.analysis.closed_loop.samples`): the whole move stays on the reference's
+    assembly branch, where the reduced dynamics are defined.
 
     Example:
         >>> import dynsimp
@@ -104,6 +124,14 @@ def default_motion(robot: Robot, duration: float) -> Trajectory:
         >>> ref.name, ref.duration
         ('min-jerk', 1.0)
     """
+    from ..loops import ClosedLoopRobot
+
+    if isinstance(robot, ClosedLoopRobot):
+        from ..analysis.closed_loop import samples
+
+        _, spread = samples(robot, 64)
+        reference = robot.reference_actuated
+        return min_jerk(reference - spread / 2, reference + spread / 2, duration)
     low, high = joint_ranges(robot).T
     return min_jerk(low + 0.25 * (high - low), low + 0.75 * (high - low), duration)
 
@@ -114,7 +142,8 @@ def load_csv(path, robot: Robot) -> Trajectory:
 
     file = str(path)
     names = [f"q{k}" for k in range(1, robot.dof + 1)]
-    joint_names = [j.name for j in robot.joints]
+    joints = actuated_joints(robot)
+    joint_names = [j.name for j in joints]
     try:
         text = Path(path).read_text()
     except OSError as exc:
@@ -135,8 +164,8 @@ def load_csv(path, robot: Robot) -> Trajectory:
             file=file,
             field="header",
         )
-    low, high = joint_ranges(robot).T
-    limited = [j.limits.lower is not None or j.limits.upper is not None for j in robot.joints]
+    low, high = np.array([joint_range(j) for j in joints]).reshape(robot.dof, 2).T
+    limited = [j.limits.lower is not None or j.limits.upper is not None for j in joints]
     samples = []
     for number, row in rows[1:]:
         if len(row) != robot.dof + 1:
