@@ -68,3 +68,73 @@ def test_simulate_command_on_closed_loop_arms(arm, duration):
     dof = getattr(dynsimp.models, arm)().dof
     assert row["controller_ops"] == 5 * dof  # pd: 2n multiplications and 3n additions, no model
     assert len(row["peak_torque"]) == dof and max(row["peak_error"]) > 0
+
+
+def _point_mass(inertial, mass: float, point) -> tuple[float, np.ndarray, np.ndarray]:
+    """A link's mass, mass centre and central inertia with ``mass`` kg added at ``point``
+    (parallel-axis theorem, written here)."""
+    m0, c0, I0 = inertial.mass, np.asarray(inertial.com, dtype=float), np.asarray(inertial.tensor, dtype=float)
+    p = np.asarray(point, dtype=float)
+    m = m0 + mass
+    c = (m0 * c0 + mass * p) / m
+
+    def shift(mu, r):
+        return mu * (r @ r * np.eye(3) - np.outer(r, r))
+
+    return m, c, I0 + shift(m0, c0 - c) + shift(mass, p - c)
+
+
+def _carrying(design, mass: float, point):
+    from dataclasses import replace
+
+    from dynsimp.model import Inertial
+
+    links = list(design.tree.links)
+    m, c, inertia = _point_mass(links[-1].inertial, mass, point)
+    tensor = (inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2])
+    links[-1] = replace(links[-1], inertial=Inertial(m, tuple(c), tensor))
+    return type(design)(design.name, replace(design.tree, links=tuple(links)), design.loops,
+                        design.actuated, design.reference, design.source)  # fmt: skip
+
+
+def test_simplify_closed_loop_with_payload_and_a_partial_goal_checked_by_pinocchio():
+    """The five-bar's coupler carries up to 0.4 kg at its joint (the point moves with motor 2
+    only): a design with i21 = 0 for every payload exists; 5 cm along the coupler, the payload
+    alone couples the motors and the synthesis says so. Both checked with Pinocchio."""
+    from pin_loops import PinLoops
+
+    arm = dynsimp.models.fivebar()
+    result = dynsimp.simplify(arm, "decoupled", elements="i21", payload="0.4@0,0,0", configurations=500)
+    assert result.feasible and result.goal.elements == (("i", 2, 1),)
+    assert [c["mass"] for c in result.payload_checks] == [0.0, 0.2, 0.4]
+    design = result.modified
+    rng = np.random.default_rng(7)
+    states = design.reference_actuated + rng.uniform(-0.3, 0.3, (4, 2))
+    for mass in (0.0, 0.4):
+        pin_arm = PinLoops(_carrying(design, mass, (0.0, 0.0, 0.0)))
+        for qa in states:
+            M = pin_arm.reduced_gim(design.assemble(qa))
+            assert abs(M[1, 0]) <= 1e-8 * abs(M).max(), (mass, M)
+    M0 = PinLoops(arm).reduced_gim(arm.assemble(states[0]))  # the original's i21 is not zero
+    assert abs(M0[1, 0]) > 1e-3 * abs(M0).max()
+    refused = dynsimp.simplify(arm, "decoupled", elements="i21", payload="0.4@0.05,0,0", configurations=300)
+    assert not refused.feasible and "the payload itself breaks i_21" in refused.reason
+    # Pinocchio: the payload's own contribution to i21 (the design's difference with and without it)
+    with_it, without = (PinLoops(_carrying(design, m, (0.05, 0.0, 0.0))).reduced_gim(design.assemble(states[0]))
+                        for m in (0.4, 0.0))  # fmt: skip
+    assert abs(with_it[1, 0] - without[1, 0]) > 1e-4
+
+
+def test_simplify_closed_loop_inertia_objective_and_best_effort():
+    arm = dynsimp.models.fivebar()
+    nearest = dynsimp.simplify(arm, "decoupled", configurations=300)
+    fastest = dynsimp.simplify(arm, "decoupled", objective="inertia", configurations=300)
+    assert nearest.feasible and fastest.feasible
+    q = arm.reference_actuated
+    largest = [float(np.diagonal(dynsimp.gim(r.modified, q)).max()) for r in (nearest, fastest)]
+    assert largest[1] < largest[0] * 0.999
+    result = runner.invoke(app, ["simplify", "palletizer", "--goal", "invariant", "--best-effort", "--json"])
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output)
+    assert not data["feasible"] and data["best_effort"]
+    assert data["verification"]["max_gim_spread"] < data["verification_before"]["max_gim_spread"]

@@ -128,11 +128,12 @@ def test_price_of_a_closed_loop_design_against_pinocchio():
     assert result.to_dict()["price"]["reference_motion"]["peak_torque"]["after"] is not None
 
 
-def test_cli_refuses_options_closed_loops_do_not_take_and_bounds_added_mass():
+def test_cli_refuses_bad_partial_goals_and_bounds_added_mass():
     runner = CliRunner()
-    for extra in (["--payload", "1"], ["--joints", "1-2"], ["--objective", "inertia"], ["--best-effort"]):
+    for extra, said in ((["--joints", "3"], "joint 3 does not exist"), (["--payload", "-1"], "--payload mass")):
         result = runner.invoke(app, ["simplify", "fivebar", "--goal", "decoupled", *extra])
-        assert result.exit_code == 2 and "not supported for closed-loop arms" in result.output, (extra, result.output)
+        assert result.exit_code == 2 and said in result.output and len(result.output.strip().splitlines()) == 1, (
+            extra, result.output)
     # the least added mass is about 0.369 kg (test above): a bound below it is infeasible, above it is not
     base = ["simplify", "fivebar", "--goal", "decoupled", "--freedom", "counterweights", "--json", "--no-envelope"]
     tight = json.loads(runner.invoke(app, [*base, "--max-added-mass", "0.3"]).output)

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from ..model import ModelError, Robot
+from ..model import Robot
 from .price import Price
 from .program import FREEDOMS
 from .requirements import Goal
@@ -29,10 +29,6 @@ if TYPE_CHECKING:
     from .closed_loop import LoopSimplifyResult
 
 __all__ = ["FREEDOMS", "Goal", "Price", "SimplifyResult", "simplify", "simplify_serial"]
-
-#: Keywords of the serial synthesis a closed-loop arm does not take yet, with their defaults.
-SERIAL_ONLY = {"best_effort": False, "joints": None, "elements": None, "payload": None}
-
 
 def simplify(
     robot: Robot | ClosedLoopRobot, goal: str | Goal, **options: Any
@@ -49,10 +45,8 @@ def simplify(
         >>> result = dynsimp.simplify(dynsimp.models.fivebar(), "decoupled", configurations=300)
         >>> result.feasible, result.goal.names
         (True, ['invariant', 'decoupled'])
-        >>> dynsimp.simplify(dynsimp.models.fivebar(), "decoupled", payload="1")
-        Traceback (most recent call last):
-        ...
-        dynsimp.model.ModelError: payload: fivebar is a closed-loop arm: payload is not supported for it yet
+        >>> dynsimp.simplify(dynsimp.models.fivebar(), "invariant", joints="1", configurations=300).goal.label
+        'invariant (joints 1)'
     """
     if isinstance(robot, Robot):
         return simplify_serial(robot, goal, **options)
@@ -60,10 +54,6 @@ def simplify(
 
     if not isinstance(robot, ClosedLoopRobot):
         raise TypeError(f"simplify takes a Robot or a ClosedLoopRobot, got {type(robot).__name__}")
-    for name, default in SERIAL_ONLY.items():
-        if name in options and options[name] != default:
-            raise ModelError(f"{robot.name} is a closed-loop arm: {name} is not supported for it yet", field=name)
-        options.pop(name, None)
     options.pop("certify", None)
     from .closed_loop import simplify_closed_loop
 

@@ -36,30 +36,23 @@ def console() -> Console:
 def simplify_command(robot, goal: str, options: dict[str, Any], out: str | None, force: bool, as_json: bool) -> int:
     """Simplify ``robot`` with the command line's ``options`` (:func:`dynsimp.cli.simplify_options`),
     print the result, write ``out``; the exit code. A closed-loop arm goes to
-    :func:`closed_loop_command` (refusing the options it does not take yet).
+    :func:`closed_loop_command` (the same options).
 
     Example:
         >>> from dynsimp import models
         >>> from dynsimp.cli import simplify_options
-        >>> options = simplify_options(payload="1")
+        >>> options = simplify_options(payload="1@0,0,0", joints="1")
         >>> simplify_command(models.fivebar(), "invariant", options, None, False, False)  # doctest: +ELLIPSIS
-        Traceback (most recent call last):
-        ...
-        ValueError: --payload is not supported for closed-loop arms yet ...
+        fivebar (closed loop): goal invariant (joints 1), freedom redistribute, payload 0..1 kg on ...
+        0
     """
     if isinstance(robot, ClosedLoopRobot):
-        refuse_unsupported(
-            best_effort=options["best_effort"],
-            joints=options["joints"] is not None,
-            elements=options["elements"] is not None,
-            payload=options["payload"] is not None,
-            objective_inertia=options["objective"] == "inertia",
-        )
         return closed_loop_command(
             robot, goal, options["freedom"], options["lock"], out, force, as_json,
             objective=options["objective"], max_added_mass=options["max_added_mass"],
             envelopes=options["envelopes"], envelope_margin=options["envelope_margin"],
-            envelope_overrides=options["envelope_overrides"],
+            envelope_overrides=options["envelope_overrides"], best_effort=options["best_effort"],
+            joints=options["joints"], elements=options["elements"], payload=options["payload"],
         )  # fmt: skip
     return serial_command(robot, goal, options, out, force, as_json)
 
@@ -89,33 +82,6 @@ def serial_command(robot, goal: str, options: dict[str, Any], out: str | None, f
     return 0
 
 
-#: Options of ``dynsimp simplify`` that closed-loop arms do not take yet, as the user wrote them.
-UNSUPPORTED = {
-    "best_effort": "--best-effort",
-    "joints": "--joints",
-    "elements": "--elements",
-    "payload": "--payload",
-    "objective_inertia": "--objective inertia",
-}
-
-
-def refuse_unsupported(**given: bool) -> None:
-    """Refuse (``ValueError``, exit 2) an option a closed-loop ``simplify`` would otherwise ignore.
-
-    Example:
-        >>> refuse_unsupported(payload=True, joints=False)  # doctest: +ELLIPSIS
-        Traceback (most recent call last):
-        ...
-        ValueError: --payload is not supported for closed-loop arms yet (they take --goal, --freedom, ...)
-    """
-    used = [UNSUPPORTED[name] for name, value in given.items() if value]
-    if used:
-        raise ValueError(
-            f"{', '.join(used)} {'is' if len(used) == 1 else 'are'} not supported for closed-loop arms yet (they take "
-            "--goal, --freedom, --lock, --objective nearest|mass, --max-added-mass, --envelope*, --no-envelope, --out)"
-        )
-
-
 def closed_loop_command(
     robot: ClosedLoopRobot,
     goal: str,
@@ -130,6 +96,10 @@ def closed_loop_command(
     envelopes: bool = True,
     envelope_margin: float = 0.0,
     envelope_overrides=None,
+    best_effort: bool = False,
+    joints: str | None = None,
+    elements: str | None = None,
+    payload: str | None = None,
 ) -> int:
     """Run :func:`dynsimp.synthesis.closed_loop.simplify_closed_loop`, print, write ``out``; the exit code.
 
@@ -162,9 +132,13 @@ def closed_loop_command(
         envelopes=envelopes,
         envelope_margin=envelope_margin,
         envelope_overrides=envelope_overrides,
+        best_effort=best_effort,
+        joints=joints,
+        elements=elements,
+        payload=payload,
     )
     written = None
-    if out is not None and result.feasible and result.modified is not None:
+    if out is not None and (result.feasible or result.best_effort) and result.modified is not None:
         Path(out).parent.mkdir(parents=True, exist_ok=True)
         result.save(out, overwrite=force)
         written = str(out)
@@ -177,8 +151,10 @@ def closed_loop_command(
         print_json(data)
         return 0
     con = console()
-    goals = " + ".join(result.goal.names)
-    con.print(f"[bold]{robot.name}[/bold] (closed loop): goal {goals}, freedom {result.freedom}")
+    carried = ""
+    if result.payload is not None:
+        carried = f", payload 0..{result.payload.mass:g} kg on {robot.tree.links[-1].name}"
+    con.print(f"[bold]{robot.name}[/bold] (closed loop): goal {result.goal.label}, freedom {result.freedom}{carried}")
     if result.conditions:
         con.print("conditions on the barycentric parameters (link frames; h = m c, inertia about the frame origin):")
         for label, equations in result.conditions.items():
@@ -187,7 +163,9 @@ def closed_loop_command(
     print_envelopes(result, con)  # the same table as for a serial arm, per tree link
     if not result.feasible:
         con.print(f"[bold red]infeasible[/bold red]: {result.reason}")
-        return 0
+        if not result.best_effort:
+            return 0
+        con.print("best effort: the closest realizable design (least squares of the requirements), figures below")
     if result.changes:
         table = Table(title="changes to the inertial data (barycentric, link frames)")
         for name in ("link", "parameter", "from", "to"):
@@ -207,6 +185,9 @@ def closed_loop_command(
         f"max off-diagonal {v['max_offdiagonal']:.3g}, max Coriolis {v['max_coriolis']:.3g}, "
         f"max gravity torque {v['max_gravity']:.3g}"
     )
+    for check in result.payload_checks:
+        verdict = "meets the goal" if check["meets"] else "[bold red]misses the goal[/bold red]"
+        con.print(f"with a payload of {check['mass']:g} kg the design {verdict} (verified)")
     if result.price is not None and result.price.reflected_inertia[1] is not None:
         price = result.price
         title = f"price (reflected inertia of M_r over the verified states; {price.duration:g} s reference sweep)"

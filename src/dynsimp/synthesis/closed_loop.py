@@ -48,6 +48,7 @@ from ..loops.reduced import State
 from ..loops.robot import ClosedLoopRobot
 from ..model import Robot
 from .design import Counterweight, design_inertials, growth_report, locks, realize_counterweights
+from .payload import Payload, unit_point_mass, with_payload
 from .price import Price, closed_loop_price
 from .program import FREEDOMS, solve_design
 from .requirements import Goal, Requirement, parameter_scales, row_space
@@ -134,30 +135,37 @@ def reduced_regressors(robot: ClosedLoopRobot, Qa: np.ndarray) -> tuple[np.ndarr
 
 
 def reduced_requirements(robot: ClosedLoopRobot, goal: Goal, count: int | None = None) -> list[Requirement]:
-    """The goal's linear conditions on the tree's parameters (as for a serial arm)."""
+    """The goal's linear conditions on the tree's parameters (as for a serial arm), for the
+    elements :meth:`~dynsimp.synthesis.requirements.Goal.entries` names (a partial goal: its
+    block of actuated coordinates, or its elements)."""
     na, nl = robot.dof, robot.tree.dof
+    entries = goal.entries(na)  # joint numbers in range, before any sampling
     Qa, _ = samples(robot, count or max(60, 40 * nl), seed=3)
     Qa = np.vstack([robot.reference_actuated, Qa])
     scales = parameter_scales(stand_in(robot)).ravel()
     Yr, Ygr = reduced_regressors(robot, Qa)
     Y = Yr * scales
     diag = np.array([np.abs(Y[:, i, i]).sum(axis=1).max() for i in range(na)])
+    Yg = Ygr * scales
+    mass = sum(lk.inertial.mass for lk in robot.tree.links)
+    gravity_scale = float(np.linalg.norm(robot.gravity)) * mass * robot.length
     found = []
-    for i in range(na - 1, -1, -1):
-        for j in range(i, -1, -1):
-            scale = float(np.sqrt(diag[i] * diag[j]))
-            if goal.decoupled and i != j:
-                found.append(Requirement("zero", i + 1, j + 1, row_space(Y[:, i, j], scale, scales), scale))
-            elif goal.invariant:
-                rows = row_space(Y[1:, i, j] - Y[0, i, j], scale, scales)
-                found.append(Requirement("constant", i + 1, j + 1, rows, scale))
-    if goal.balanced:
-        Yg = Ygr * scales
-        mass = sum(lk.inertial.mass for lk in robot.tree.links)
-        scale = float(np.linalg.norm(robot.gravity)) * mass * robot.length
-        for i in range(na - 1, -1, -1):
-            found.append(Requirement("balanced", i + 1, i + 1, row_space(Yg[:, i], scale, scales), scale))
+    for kind, row, col in entries:
+        i, j = row - 1, col - 1
+        if kind == "balanced":
+            found.append(Requirement("balanced", row, row, row_space(Yg[:, i], gravity_scale, scales), gravity_scale))
+            continue
+        scale = float(np.sqrt(diag[i] * diag[j]))
+        rows = Y[:, i, j] if kind == "zero" else Y[1:, i, j] - Y[0, i, j]
+        found.append(Requirement(kind, row, col, row_space(rows, scale, scales), scale))
     return found
+
+
+def reference_gim_regressor(robot: ClosedLoopRobot) -> np.ndarray:
+    """``(n_a, n_a, 10 n)``: the regressor of ``M_r`` at the reference, for the ``inertia``
+    objective (the largest diagonal element of ``M_r`` there)."""
+    Yr, _ = reduced_regressors(robot, robot.reference_actuated[None, :])
+    return Yr[0]
 
 
 def condition_equations(robot: ClosedLoopRobot, requirement: Requirement, digits: int = 6) -> list[str]:
@@ -209,6 +217,9 @@ class LoopSimplifyResult:
     price: Price | None = None  # dynsimp.synthesis.price.closed_loop_price: before / after
     envelopes: tuple | None = field(default=None, repr=False)  # per tree link Envelope | None; None: off
     envelope_growth: dict | None = None  # when only bigger envelopes admit the goal
+    best_effort: bool = False  # True: infeasible, and ``modified`` is the least-squares best effort
+    payload: Payload | None = None  # on the tree's last link (its frame)
+    payload_checks: list[dict] = field(default_factory=list)  # the design verified at 0, mass/2, mass
 
     @property
     def added_mass(self) -> float:
@@ -233,6 +244,12 @@ class LoopSimplifyResult:
             "price": None if self.price is None else self.price.to_dict(),
             "envelopes": self.envelope_rows(),
             "envelope_growth": self.envelope_growth,
+            "joints": list(self.goal.joints) or None,
+            "elements": [f"{k}{r}{c}" if k == "i" else f"g{r}" for k, r, c in self.goal.elements] or None,
+            "best_effort": self.best_effort,
+            "payload": None
+            if self.payload is None
+            else {**self.payload.to_dict(), "link": self.original.tree.links[-1].name, "checks": self.payload_checks},
             "verification_before": self.verification_before,
             "verification": self.verification,
             "output": output,
@@ -257,8 +274,12 @@ class LoopSimplifyResult:
         save(self.modified, path, overwrite=overwrite)
 
 
-def verify_closed_loop(robot: ClosedLoopRobot, configurations: int = 10_000, seed: int = 1) -> dict:
-    """Measured figures over assembled states within the sampled region of the reference."""
+def verify_closed_loop(
+    robot: ClosedLoopRobot, configurations: int = 10_000, seed: int = 1, goal: Goal | None = None
+) -> dict:
+    """Measured figures over assembled states within the sampled region of the reference; with a
+    partial ``goal``, also each of its elements' figure (``elements``: the spread of an element
+    made constant, the largest value of one made zero or of a balanced torque)."""
     Qa, spread, Q = samples(robot, configurations, seed=seed, assembled=True)
     rng = np.random.default_rng(seed)
     Qd = rng.uniform(-1.0, 1.0, Qa.shape)
@@ -268,7 +289,13 @@ def verify_closed_loop(robot: ClosedLoopRobot, configurations: int = 10_000, see
     C = dynamics.coriolis_matrix(robot, Qa[:500], Qd[:500])
     n = robot.dof
     off = M[:, ~np.eye(n, dtype=bool)] if n > 1 else np.zeros((len(Qa), 1))
+    elements = []
+    for kind, row, col in goal.entries(n) if goal is not None and goal.partial else []:
+        values = g[:, row - 1] if kind == "balanced" else M[:, row - 1, col - 1]
+        figure = np.ptp(values) if kind == "constant" else np.abs(values).max()
+        elements.append({"kind": kind, "row": row, "col": col, "spread": float(figure)})
     return {
+        "elements": elements,
         "configurations": len(Qa),
         "spread": spread,
         "coriolis_configurations": len(C),
@@ -286,6 +313,11 @@ def _mass(robot: ClosedLoopRobot) -> float:
 
 
 def meets(v: dict, goal: Goal, tolerance: float = RELATIVE_TOLERANCE) -> bool:
+    """Whether the measured figures ``v`` (:func:`verify_closed_loop`) meet ``goal``; a partial
+    goal is judged on its own elements (``v["elements"]``, measured when the goal is partial)."""
+    if goal.partial:
+        return all(e["spread"] <= tolerance * v["gim_scale"] if e["kind"] != "balanced" else
+                   e["spread"] <= tolerance * v["gravity_scale"] for e in v["elements"])  # fmt: skip
     ok = True
     if goal.invariant:
         ok &= v["max_gim_spread"] <= tolerance * v["gim_scale"] and v["max_coriolis"] <= tolerance * v["gim_scale"]
@@ -324,6 +356,10 @@ def simplify_closed_loop(
     envelopes: bool = True,
     envelope_margin: float = 0.0,
     envelope_overrides=None,
+    best_effort: bool = False,
+    joints: str | None = None,
+    elements: str | None = None,
+    payload: Payload | str | None = None,
 ) -> LoopSimplifyResult:
     """Make ``M_r`` invariant / decoupled or ``g_r`` balanced by changing inertial data only.
 
@@ -334,30 +370,57 @@ def simplify_closed_loop(
     ``LINK.mass``, ``LINK.com``, ``LINK.inertia`` that keep one part (as for serial arms,
     :func:`dynsimp.synthesis.simplify`). ``objective`` (``nearest`` or ``mass``) and
     ``max_added_mass`` (kg) as for :func:`dynsimp.synthesis.program.solve_design`; ``inertia``
-    is refused (its objective is written for a serial arm's GIM). ``envelopes``,
+    minimises the largest diagonal element of ``M_r`` at the reference. ``joints`` (``"1-2"``,
+    actuated coordinates) and ``elements`` (``"i11,i21,g2"``) make the goal partial, as for a
+    serial arm (every tree link stays free: a tree link does not belong to one actuated
+    coordinate). ``payload`` (``"MASS@x,y,z"``, on the tree's last link, its frame): the goal
+    must hold for every payload mass from 0 to its mass (linear in the mass, as for a serial arm:
+    :mod:`dynsimp.synthesis.payload`); the design is verified at 0, half and the whole mass.
+    ``best_effort``: when the goal is infeasible, the least-squares best design is returned
+    (``modified``, ``best_effort=True``; ``feasible`` stays false). ``envelopes``,
     ``envelope_margin`` and ``envelope_overrides`` as for a serial arm: every designed tree link
     (and counterweight) stays in its link's envelope (:func:`loop_envelopes`); when only larger
     envelopes admit the goal, ``envelope_growth`` says by how much each would have to grow.
     """
-    goal = goal if isinstance(goal, Goal) else Goal.parse(goal)
+    goal = goal if isinstance(goal, Goal) else Goal.parse(goal, joints=joints, elements=elements)
+    payload = Payload.parse(payload) if isinstance(payload, str) else payload
     if freedom not in FREEDOMS:
         raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
-    if objective not in (None, "nearest", "mass"):
-        raise ValueError(f"objective {objective!r}: closed-loop arms take 'nearest' or 'mass' so far")
+    if objective not in (None, "nearest", "mass", "inertia"):
+        raise ValueError(f"unknown objective {objective!r}; use nearest, mass or inertia")
     serial = stand_in(robot)
     lock = [lock] if isinstance(lock, str) else list(lock)
     locked, partial = locks(serial, [item for entry in lock for item in str(entry).split(",") if item])
     reqs = reduced_requirements(robot, goal)
     conditions = {r.label: condition_equations(robot, r) for r in reqs if len(r.rows)}
     envs = loop_envelopes(robot, envelope_margin, envelope_overrides) if envelopes else None
-    before = verify_closed_loop(robot, configurations)
-    if meets(before, goal):
+    before = verify_closed_loop(robot, configurations, goal=goal)
+    broken = []
+    if payload is not None:  # what the payload itself does, no design can undo (linearity: exact)
+        carried = payload.mass * unit_point_mass(serial, payload.position).ravel()
+        broken = [r for r in reqs if len(r.rows) and np.abs(r.rows @ carried).max() > RELATIVE_TOLERANCE]
+    if broken:
+        reason = "; ".join(
+            f"the payload itself breaks {r.label}: its contribution is linear in its mass, so no design of the links "
+            f"cancels it for every payload mass from 0 to {payload.mass:g} kg"
+            for r in broken
+        )
+        price = closed_loop_price(robot, None, 0.0, configurations)
+        return LoopSimplifyResult(
+            goal, freedom, False, reason, conditions, robot, None, [], before, before, [], price, envs,
+            payload=payload,
+        )  # fmt: skip
+    if meets(before, goal) and payload is None:
         price = closed_loop_price(robot, robot, 0.0, configurations)
         return LoopSimplifyResult(
             goal, freedom, True, "", conditions, robot, robot, [], before, before, [], price, envs
         )
     options = {"partial": partial, "objective": objective, "max_added_mass": max_added_mass}
     options["length"] = tree_reach(robot)
+    if objective == "inertia":  # the largest diagonal element of M_r at the reference, over the goal's block
+        constant = tuple(r - 1 for kind, r, c in goal.entries(robot.dof) if kind == "constant" and r == c)
+        options["inertia_regressor"] = reference_gim_regressor(robot)
+        options["inertia_joints"] = constant or None
     design = solve_design(serial, reqs, freedom, locked, envelopes=envs or None, **options)
     growth = None
     if not design.feasible and envs:  # is it only the envelopes? the smallest growth that admits a design
@@ -366,18 +429,27 @@ def simplify_closed_loop(
             growth = growth_report(serial, envs, grown.growth, freedom)
     reason, modified, changes, after = "", None, [], before
     counterweights: list = []
-    if design.phi is not None and design.feasible:
+    effort = not design.feasible and best_effort
+    if effort:  # the requirements as the objective: the closest the realizable designs come
+        design = solve_design(serial, reqs, freedom, locked, envelopes=envs or None, best_effort=True, **options)
+    if design.phi is not None and (design.feasible or effort):
         inertials = design_inertials(serial, design.phi, locked, freedom, partial)
         modified = ClosedLoopRobot(
             robot.name, robot.tree.with_inertials(inertials), robot.loops, robot.actuated, robot.reference, robot.source
         )
-        after = verify_closed_loop(modified, configurations)
+        after = verify_closed_loop(modified, configurations, goal=goal)
         changes = _changes(robot, modified)
         counterweights = realize_counterweights(design.added) if design.added is not None else []
-    feasible = modified is not None and meets(after, goal)
+    feasible = modified is not None and not effort and meets(after, goal)
+    payload_checks = []
+    if payload is not None and modified is not None:
+        for mu in (0.0, payload.mass / 2, payload.mass):
+            check = verify_closed_loop(_carrying(modified, mu, payload), configurations, goal=goal)
+            payload_checks.append({"mass": mu, "meets": meets(check, goal), **check})
+        feasible = feasible and all(c["meets"] for c in payload_checks)
     if not feasible:
         varying = varying_transmissions(robot)
-        if modified is not None:
+        if modified is not None and not effort:
             reason = "the design found did not pass the numerical verification (solver inaccuracy)"
         elif growth is not None:
             reason = growth["reason"]
@@ -400,7 +472,16 @@ def simplify_closed_loop(
     price = closed_loop_price(robot, modified, added, configurations)
     return LoopSimplifyResult(
         goal, freedom, feasible, reason, conditions, robot, modified, changes, after, before, counterweights, price,
-        envs, growth,
+        envs, growth, effort, payload, payload_checks,
+    )
+
+
+def _carrying(robot: ClosedLoopRobot, mass: float, payload: Payload) -> ClosedLoopRobot:
+    """``robot`` with ``mass`` kg at the payload's point on its tree's last link."""
+    carried = with_payload(stand_in(robot), mass, payload.position)
+    inertials = [link.inertial for link in carried.links]
+    return ClosedLoopRobot(
+        robot.name, robot.tree.with_inertials(inertials), robot.loops, robot.actuated, robot.reference, robot.source
     )
 
 

@@ -80,6 +80,7 @@ def solve_design(
     envelopes: tuple | None = None,
     growth: bool = False,
     length: float | None = None,
+    inertia_regressor: np.ndarray | None = None,
 ) -> Design:
     """Find the nearest realizable parameters that satisfy every requirement.
 
@@ -175,7 +176,9 @@ def solve_design(
     if max_added_mass is not None:
         mass_growth = cp.sum(cp.multiply(x[:, 0] - x0[:, 0], scales[:, 0]))
         constraints.append(mass_growth <= float(max_added_mass))
-    largest_diagonal = _largest_diagonal(robot, x, scales, inertia_joints) if objective == "inertia" else None
+    largest_diagonal = (
+        _largest_diagonal(robot, x, scales, inertia_joints, inertia_regressor) if objective == "inertia" else None
+    )
     centres = np.array([p[1:4] / p[0] if p[0] > 0 else np.zeros(3) for p in phi0])
     status = "not solved"
     largest = None
@@ -257,13 +260,18 @@ def _inside(J, envelopes, k: int, length: float, masses: np.ndarray, stretch) ->
     return out
 
 
-def _largest_diagonal(robot: Robot, x, scales: np.ndarray, joints: tuple[int, ...] | None):
+def _largest_diagonal(robot: Robot, x, scales: np.ndarray, joints: tuple[int, ...] | None, regressor=None):
     """``max_j i_jj(q = 0)`` over ``joints`` (0-based), affine in the natural-unit parameters,
-    divided by the original's largest one so that the objective is of order one."""
+    divided by the original's largest one so that the objective is of order one. ``regressor``
+    ``(n_a, n_a, 10 n)``: the GIM's regressor where it is measured instead (a closed-loop arm's
+    reduced one at its reference; the serial stand-in's own kinematics are not the arm's)."""
     from ..core.regressor import gim_regressor
 
-    n = robot.dof
-    Y = gim_regressor(robot, np.zeros((1, n))).reshape(n, n, 10 * n) * scales.ravel()
+    if regressor is None:
+        n = robot.dof
+        regressor = gim_regressor(robot, np.zeros((1, n))).reshape(n, n, 10 * n)
+    n = regressor.shape[0]
+    Y = np.asarray(regressor) * scales.ravel()
     joints = tuple(range(n)) if joints is None else tuple(joints)
     rows = np.array([Y[j, j] for j in joints])
     size = max(float(np.abs(rows @ (barycentric_parameters(robot) / scales).ravel()).max()), 1e-300)
