@@ -138,3 +138,51 @@ def test_simplify_closed_loop_inertia_objective_and_best_effort():
     data = json.loads(result.output)
     assert not data["feasible"] and data["best_effort"]
     assert data["verification"]["max_gim_spread"] < data["verification_before"]["max_gim_spread"]
+
+
+@pytest.mark.parametrize("arm", ["fivebar", "palletizer"])
+def test_report_command_on_closed_loop_arms(arm, tmp_path):
+    out = tmp_path / f"{arm}.html"
+    result = runner.invoke(app, ["report", arm, "--goal", "decoupled", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    page = out.read_text()
+    assert page.startswith("<!DOCTYPE html>") and "<script" not in page
+    assert not any(f'{attr}="{scheme}' in page for attr in ("href", "src") for scheme in ("http", "//"))
+    for heading in ("The arm", "Reduced GIM and gravity torques", "Simplification", "How this page was made"):
+        assert heading in page
+    assert "loop closures" in page and "mobility" in page
+
+
+def test_report_page_claims_hold_in_pinocchio():
+    """The palletizer's page says i_21 and i_31 are zero and i_22, i_33 constant (its formulas
+    checked against the engine on the page); Pinocchio's reduced GIM agrees at fresh states."""
+    import re
+
+    from pin_loops import PinLoops
+
+    arm = dynsimp.models.palletizer()
+    page = dynsimp.report(arm, samples=200).html
+    classes = dict(re.findall(r'<td class="text">(i_\d\d)</td><td class="text">(\w+)</td>', page))
+    assert classes["i_21"] == classes["i_31"] == "zero" and classes["i_22"] == classes["i_33"] == "constant"
+    checked = re.search(r"formulas differ from the engine's reduced dynamics by at most ([0-9.e+-]+)", page)
+    assert checked and float(checked.group(1)) < 1e-9
+    pin_arm = PinLoops(arm)
+    states = arm.reference_actuated + np.random.default_rng(3).uniform(-0.4, 0.4, (6, 3))
+    Ms = np.array([pin_arm.reduced_gim(arm.assemble(qa)) for qa in states])
+    scale = np.abs(Ms).max()
+    assert np.abs(Ms[:, 1, 0]).max() < 1e-9 * scale and np.abs(Ms[:, 2, 0]).max() < 1e-9 * scale
+    assert np.ptp(Ms[:, 1, 1]) < 1e-9 * scale and np.ptp(Ms[:, 2, 2]) < 1e-9 * scale
+    assert np.ptp(Ms[:, 0, 0]) > 1e-3 * scale  # i_11 does vary: the check can fail
+
+
+def test_python_entries_take_closed_loop_arms():
+    arm = dynsimp.models.fivebar()
+    assert dynsimp.analyze(arm).method == "symbolic"
+    assert dynsimp.simplify(arm, "decoupled", configurations=300).feasible
+    assert "<math" in dynsimp.report(arm, goal="invariant", samples=100, configurations=300).html
+
+
+def test_codegen_on_a_closed_loop_arm_is_one_line_exit_2():
+    result = runner.invoke(app, ["codegen", "fivebar"])
+    assert result.exit_code == 2 and len(result.output.strip().splitlines()) == 1
+    assert "fivebar is a closed-loop arm" in result.output

@@ -736,10 +736,14 @@ def report(
         seconds[name] = now - clock
         clock = now
 
-    from ..loops import ClosedLoopRobot, refuse_closed_loop
+    from ..loops import ClosedLoopRobot
 
     robot = model if isinstance(model, Robot | ClosedLoopRobot) else load(model, tip=tip)
-    refuse_closed_loop(robot, "report")
+    if isinstance(robot, ClosedLoopRobot):  # the page in the actuated coordinates
+        from .loop_html import report_closed_loop
+
+        return report_closed_loop(robot, goal, model=model, out=out, overwrite=overwrite, command=command,
+                                  samples=samples, **simplify_options)  # fmt: skip
     source, digest = _input_identity(model, robot)
     if command is None:
         args = [repr(model if not isinstance(model, Robot) else robot.name)]

@@ -1,0 +1,267 @@
+"""The self-contained HTML report of a closed-loop arm (:class:`~dynsimp.loops.ClosedLoopRobot`).
+
+The same page as for a serial arm (:mod:`dynsimp.report.html`), in the actuated coordinates:
+
+* the arm: the spanning tree (joints, parents, placements, actuated or passive, reference), the
+  links' inertial data, the loop closures and the closure check at the reference
+  (:func:`dynsimp.report.tables.loop_info_tables`);
+* every element of the reduced GIM ``M_r`` and gravity vector ``g_r``
+  (:func:`dynsimp.analysis.closed_loop.analyze_closed_loop`): formulas where the closure is linear
+  (parallelograms), checked here against the engine's reduced dynamics at the page's sample
+  states; otherwise the sampled classes and the actuated coordinates each element depends on;
+* with a goal, the closed-loop :func:`dynsimp.simplify` result: conditions, changes,
+  counterweights, the verification before and after, and the price (mass, reflected inertia,
+  peak and RMS torques along the reference sweep, with their figure);
+* the dynsimp version, the command and the SHA-256 of the input.
+
+Example:
+    >>> import dynsimp
+    >>> page = report_closed_loop(dynsimp.models.fivebar(), samples=100)
+    >>> page.html.startswith("<!DOCTYPE html>"), page.html.count('class="formula"')
+    (True, 5)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import sympy
+from rich.text import Text
+
+from ..loops import ClosedLoopRobot
+from . import figures
+from .formulas import mathml
+from .html import STYLE, Report, _e, _table
+
+__all__ = ["report_closed_loop"]
+
+
+def rich_table_html(table) -> str:
+    """A Rich :class:`~rich.table.Table` (the terminal's tables of :mod:`dynsimp.report.tables`)
+    as an HTML table: its title as a caption, its markup dropped, every cell escaped.
+
+    Example:
+        >>> from rich.table import Table
+        >>> t = Table(title="t"); t.add_column("a"); t.add_row("[bold]x<y[/bold]")
+        >>> rich_table_html(t).split("<tbody>")[1]
+        '<tr><td class="text">x&lt;y</td></tr></tbody></table>'
+    """
+
+    def plain(cell: Any) -> str:
+        return _e(Text.from_markup(cell).plain if isinstance(cell, str) else str(cell))
+
+    columns = list(table.columns)
+    rows = [list(r) for r in zip(*(list(c.cells) for c in columns), strict=True)] if columns else []
+    head = [plain(c.header) for c in columns] if table.show_header else None
+    title = f'<p class="note">{plain(table.title)}</p>' if table.title else ""
+    return title + _table(head, [[plain(c) for c in row] for row in rows], text_columns=len(columns))
+
+
+def _names(robot: ClosedLoopRobot) -> dict[sympy.Symbol, str]:
+    """``q_k`` of the analysis as ``theta_k`` (revolute) or ``b_k`` (prismatic actuated joints)."""
+    out = {}
+    for k, t in enumerate(robot.active_index, start=1):
+        out[sympy.Symbol(f"q{k}")] = f"theta_{k}" if robot.tree.joints[int(t)].is_revolute else f"b_{k}"
+    return out
+
+
+def analysis_section(robot: ClosedLoopRobot, analysis, Qa: np.ndarray, M: np.ndarray, g: np.ndarray) -> str:
+    """The reduced GIM and gravity: one row per element (formula or sampled class), and for the
+    formulas their largest difference from the engine at the states ``Qa``."""
+    names = _names(robot)
+    variables = [sympy.Symbol(f"q{k + 1}") for k in range(robot.dof)]
+    worst, scale = 0.0, float(np.abs(np.diagonal(M, axis1=1, axis2=2)).max())
+    rows = []
+    for e in [*analysis.gim.values(), *analysis.gravity]:
+        deps = ", ".join(f"q{k}" for k in e.depends_on) or "–"
+        lhs = f"<msub><mi>{e.name[0]}</mi><mn>{_e(e.name.split('_', 1)[1])}</mn></msub>"
+        if e.expression is None:
+            formula = "(sampled)"
+        else:
+            body = mathml(e.expression, names)
+            formula = f'<div class="formula"><math display="block"><mrow>{lhs}<mo>=</mo>{body}</mrow></math></div>'
+            engine = M[:, e.index[0] - 1, e.index[1] - 1] if e.kind == "gim" else g[:, e.index[0] - 1]
+            f = sympy.lambdify(variables, e.expression, "numpy")
+            values = np.broadcast_to(np.asarray(f(*Qa.T), dtype=float), (len(Qa),))
+            worst = max(worst, float(np.abs(values - engine).max()))
+        rows.append([_e(e.name), _e(e.classification), _e(deps), formula])
+    joints = ", ".join(f"q{k + 1} = {a}" for k, a in enumerate(robot.actuated))
+    if analysis.method == "symbolic":
+        how = (
+            f"Method <b>symbolic</b>: the passive joints are linear in the actuated ones, so every element is a "
+            f"formula. Checked on this page: evaluated at {len(Qa)} assembled states near the reference, the "
+            f"formulas differ from the engine's reduced dynamics by at most {worst:.2g} (largest diagonal element "
+            f"{scale:.3g})."
+        )
+    else:
+        v = analysis.verification
+        how = (
+            f"Method <b>sampled</b>: the transmission ratio of a loop changes with the configuration, so the classes "
+            f"come from {v['samples']} assembled states within {v['spread']} of the reference (they hold for that "
+            f"region)."
+        )
+    summary = (
+        f"<p>Reduced dynamics in the actuated coordinates {_e(joints)}. Coriolis and centrifugal terms vanish: "
+        f"<b>{'yes' if analysis.coriolis_vanishes else 'no'}</b>.</p><p class=\"note\">{how}</p>"
+    )
+    return summary + _table(["element", "class", "depends on", "formula"], rows, text_columns=3)
+
+
+def _figures_table(before: dict, after: dict) -> str:
+    rows = [
+        [label, f"{before[key]:.3g}", f"{after[key]:.3g}"]
+        for label, key in (
+            ("max spread of an element of M<sub>r</sub>", "max_gim_spread"),
+            ("max |off-diagonal element|", "max_offdiagonal"),
+            ("max |Coriolis-matrix entry|", "max_coriolis"),
+            ("max |gravity torque|", "max_gravity"),
+        )
+    ]
+    return _table(["figure", "original", "design"], rows)
+
+
+def design_section(robot: ClosedLoopRobot, result) -> str:
+    """The closed-loop simplification: verdict, conditions, changes, verification and price."""
+    goal = f"Goal <b>{_e(result.goal.label)}</b>, freedom <b>{_e(result.freedom)}</b>"
+    if result.payload is not None:
+        where = ", ".join(f"{v:g}" for v in result.payload.position)
+        goal += f", payload <b>0 to {result.payload.mass:g} kg</b> at ({where}) m on {_e(robot.tree.links[-1].name)}"
+    if result.feasible:
+        out = [f'<p>{goal}: <span class="ok">feasible, verified</span></p>']
+    else:
+        out = [f'<p>{goal}: <span class="bad">infeasible</span>: {_e(result.reason)}</p>']
+        if result.best_effort:
+            out.append("<p>Best effort: the closest realizable design (least squares of the requirements).</p>")
+    equations = [[_e(label), f"<code>{_e(eq)}</code>"] for label, eqs in result.conditions.items() for eq in eqs]
+    if equations:
+        out.append('<h3>Conditions</h3><p class="note">On the barycentric parameters of the tree\'s links (link '
+                   "frames; h = m c, inertia about the frame origin).</p>")
+        out.append(_table(["requirement", "equation"], equations, text_columns=2))
+    if result.changes:
+        rows = [[_e(c["link"]), _e(c["parameter"]), f"{c['from']:.6g}", f"{c['to']:.6g}"] for c in result.changes]
+        out.append("<h3>Changes to the inertial data</h3>" + _table(["link", "parameter", "from", "to"], rows, 2))
+    if result.counterweights:
+        rows = [[_e(robot.tree.links[c.link - 1].name), f"{c.mass:.4g}", ", ".join(f"{x:.4g}" for x in c.position)]
+                for c in result.counterweights]  # fmt: skip
+        out.append(f"<h3>Counterweights ({result.added_mass:.4g} kg in all)</h3>"
+                   + _table(["link", "mass [kg]", "position [m] (its frame)"], rows))  # fmt: skip
+    if result.modified is not None:
+        v = result.verification
+        out.append(
+            f'<h3>Verification</h3><p class="note">{v["configurations"]} assembled states within {v["spread"]} of the '
+            f"reference (Coriolis at {v['coriolis_configurations']}).</p>"
+        )
+        out.append(_figures_table(result.verification_before, v))
+    for check in result.payload_checks:
+        verdict = "meets the goal" if check["meets"] else "misses the goal"
+        out.append(f"<p>With a payload of {check['mass']:g} kg the design {verdict} (verified).</p>")
+    price = result.price
+    if price is not None and price.total_mass[1] is not None:
+        rows = [["total mass [kg]", f"{price.total_mass[0]:.5g}", f"{price.total_mass[1]:.5g}"]]
+        if price.added_mass:
+            rows.append(["added mass [kg]", "0", f"{price.added_mass:.5g}"])
+        rows.append(["max |gravity torque|", f"{price.max_gravity[0]:.4g}", f"{price.max_gravity[1]:.4g}"])
+        for j, name in enumerate(robot.actuated):
+            spans = []
+            for s in (0, 1):
+                lo, hi = (float(x) for x in price.reflected_inertia[s][j])
+                spans.append(f"{lo:.4g}" if abs(hi - lo) <= 1e-9 * max(abs(hi), 1e-300) else f"{lo:.4g} … {hi:.4g}")
+            rows.append([f"{_e(name)}: reflected inertia", *spans])
+            torques = [f"{price.peak_torque[s][j]:.4g} | {price.rms_torque[s][j]:.4g}" for s in (0, 1)]
+            rows.append([f"{_e(name)}: peak | RMS torque", *torques])
+        out.append('<h3 id="price">The price of the design</h3>' + _table(["figure", "original", "design"], rows))
+        svg = figures.torques_svg(price.motion.t, *price.torques)
+        out.append(
+            f"<figure>{svg}<figcaption>Actuator torques along the {price.duration:g} s reference sweep of the actuated "
+            "coordinates, by the engine's reduced inverse dynamics with gravity: the original (grey) and the design."
+            "</figcaption></figure>"
+        )
+    return "".join(out)
+
+
+def _identity(model, robot: ClosedLoopRobot) -> tuple[str, str]:
+    from ..io import builtin
+    from ..io.modelfile import loop_model_dict
+
+    if isinstance(model, (str, Path)):
+        path = Path(model)
+        if path.exists():
+            return str(path), hashlib.sha256(path.read_bytes()).hexdigest()
+        if str(model) in builtin.names():
+            file = builtin.path(str(model))
+            return f"built-in model {model} ({file.name})", hashlib.sha256(file.read_bytes()).hexdigest()
+    text = json.dumps(loop_model_dict(robot), sort_keys=True, default=float)
+    return "model given in Python (hash of its model-file data)", hashlib.sha256(text.encode()).hexdigest()
+
+
+def report_closed_loop(
+    robot: ClosedLoopRobot,
+    goal: str | None = None,
+    *,
+    model: Any = None,
+    out: str | Path | None = None,
+    overwrite: bool = False,
+    command: str | None = None,
+    samples: int = 2000,
+    **simplify_options: Any,
+) -> Report:
+    """Build the page of a closed-loop arm (see the module docstring); ``model`` is what the
+    arm was loaded from (for the page's provenance), the other arguments as for
+    :func:`dynsimp.report.html.report`, which hands a closed-loop arm here."""
+    from .._version import __version__
+    from ..analysis import analyze
+    from ..analysis.closed_loop import samples as loop_samples
+    from ..core.dynamics import gim, gravity_torques
+    from .tables import loop_info_tables
+
+    if out is not None and Path(out).exists() and not overwrite:
+        raise FileExistsError(f"{out} exists; pass overwrite=True (CLI: --force) to replace it")
+    seconds: dict[str, float] = {}
+    clock = time.perf_counter()
+    analysis = analyze(robot)
+    Qa, _ = loop_samples(robot, min(samples, 500), seed=11)  # fresh states, not the analysis's
+    M, g = gim(robot, Qa), gravity_torques(robot, Qa)
+    seconds["analysis"] = time.perf_counter() - clock
+    result = None
+    if goal is not None:
+        from ..synthesis import simplify
+
+        result = simplify(robot, goal, **simplify_options)
+        seconds["simplify"] = time.perf_counter() - clock - seconds["analysis"]
+    source, digest = _identity(model if model is not None else robot.name, robot)
+    command = command or f"dynsimp.report({robot.name!r}" + (f", goal={goal!r})" if goal else ")")
+    sections = [("arm", "The arm", "".join(rich_table_html(t) for t in loop_info_tables(robot)))]
+    sections.append(("formulas", "Reduced GIM and gravity torques", analysis_section(robot, analysis, Qa, M, g)))
+    if result is not None:
+        sections.append(("design", f"Simplification: {result.goal.label}", design_section(robot, result)))
+    provenance = _table(
+        None,
+        [["dynsimp version", _e(__version__)], ["command", f"<code>{_e(command)}</code>"],
+         ["input", _e(source)], ["input SHA-256", f"<code>{digest}</code>"],
+         ["written", _e(time.strftime("%Y-%m-%d %H:%M:%S %Z"))]],
+        text_columns=2,
+    )  # fmt: skip
+    sections.append(("provenance", "How this page was made", provenance))
+    nav = "".join(f'<li><a href="#{key}">{_e(title)}</a></li>' for key, title, _ in sections)
+    body = "".join(f'<section id="{key}"><h2>{_e(title)}</h2>{content}</section>' for key, title, content in sections)
+    title = f"{robot.name} — dynsimp report" + (f" ({result.goal.label})" if result else "")
+    loops = ", ".join(lp.name for lp in robot.loops)
+    page = (
+        '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">'
+        f'<meta name="generator" content="dynsimp {_e(__version__)}">'
+        f"<title>{_e(title)}</title><style>{STYLE}</style></head>"
+        f'<body class="dynsimp"><header><h1>{_e(robot.name)}</h1><p class="note">closed loop: {robot.dof} actuated '
+        f"coordinates ({_e(', '.join(robot.actuated))}), {robot.tree.dof} tree joints, loops {_e(loops)}; "
+        f"dynsimp {_e(__version__)}</p></header>"
+        f"<nav><ol>{nav}</ol></nav>{body}</body></html>\n"
+    )
+    written = Report(page, robot, analysis, result, None, seconds)  # type: ignore[arg-type]
+    if out is not None:
+        written.save(out, overwrite=overwrite)
+    return written
