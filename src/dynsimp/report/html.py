@@ -26,11 +26,10 @@ Example:
 from __future__ import annotations
 
 import hashlib
-import html
 import json
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +39,7 @@ import sympy
 from ..model import Robot
 from . import figures
 from .formulas import COMPACT_MAX_TERMS, TermPrinter, analysis_names, compact, mathml
+from .page import STYLE, Report, _e, _table
 
 __all__ = ["Report", "analysis_html", "report", "result_html"]
 
@@ -54,76 +54,9 @@ _CONVENTION = {"standard": "standard DH", "modified": "modified DH", "urdf": "UR
 _LINK_FRAME = {"standard": "distal DH frame k+1", "modified": "proximal DH frame k", "urdf": "child link frame"}
 _JOINT_COLOURS = ("#1f5fa8", "#d9480f", "#2b8a3e", "#862e9c", "#e67700", "#0b7285", "#c2255c")
 
-STYLE = """
-.dynsimp { font-family: system-ui, -apple-system, "Segoe UI", Roboto, "Helvetica Neue", Arial, sans-serif;
-  color: #1b1b1b; line-height: 1.45; }
-body.dynsimp { max-width: 1100px; margin: 0 auto; padding: 1.5rem 2rem 3rem; }
-.dynsimp h1 { font-size: 1.7rem; margin: 0 0 .3rem; }
-.dynsimp h2 { font-size: 1.3rem; border-bottom: 2px solid #d0d7de; padding-bottom: .2rem; margin-top: 2.2rem; }
-.dynsimp h3 { font-size: 1.05rem; margin: 1.4rem 0 .4rem; }
-.dynsimp p.note, .dynsimp figcaption { color: #555; font-size: .9rem; }
-.dynsimp table { border-collapse: collapse; margin: .5rem 0 1rem; font-size: .88rem; }
-.dynsimp th, .dynsimp td { border: 1px solid #d0d7de; padding: .2rem .55rem; text-align: right; }
-.dynsimp th { background: #f3f5f7; }
-.dynsimp td.text, .dynsimp th.text { text-align: left; }
-.dynsimp .formula { display: flex; align-items: center; gap: .8rem; overflow-x: auto; padding: .2rem 0;
-  break-inside: avoid; }
-.dynsimp .formula .tag { flex: 0 0 auto; min-width: 7.5rem; text-align: center; }
-.dynsimp .formula math[display="block"] { margin: 0; }
-.dynsimp .formula math { font-size: 1.05rem; }
-.dynsimp .tag { display: inline-block; padding: 0 .45rem; border-radius: .6rem; font-size: .8rem; }
-.dynsimp .zero { background: #d3f9d8; } .dynsimp .constant { background: #d0ebff; }
-.dynsimp .varying { background: #ffec99; }
-.dynsimp .grid td.dep { background: #e8590c; color: white; }
-.dynsimp .grid td.nodep { background: #f8f9fa; color: #adb5bd; }
-.dynsimp .grid td { text-align: center; min-width: 2.2rem; }
-.dynsimp .sweeps { display: flex; flex-wrap: wrap; gap: .6rem; }
-.dynsimp figure { margin: .4rem 0; break-inside: avoid; }
-.dynsimp svg { max-width: 100%; height: auto; }
-.dynsimp .ok { color: #2b8a3e; font-weight: 600; } .dynsimp .bad { color: #c92a2a; font-weight: 600; }
-.dynsimp nav ol { columns: 2; font-size: .92rem; }
-.dynsimp code { font-size: .85rem; background: #f3f5f7; padding: 0 .2rem; word-break: break-all; }
-@page { size: A4; margin: 14mm; }
-@media print {
-  body.dynsimp { max-width: none; padding: 0; font-size: 10pt; }
-  .dynsimp nav { display: none; }
-  .dynsimp h2 { break-after: avoid; }
-  .dynsimp h3 { break-after: avoid; }
-  .dynsimp table, .dynsimp figure, .dynsimp .formula { break-inside: avoid; }
-  .dynsimp .formula { overflow: visible; }
-  .dynsimp .formula math { font-size: 9pt; }
-  .dynsimp .sweeps figure { width: 48%; }
-  .dynsimp a { color: inherit; text-decoration: none; }
-  .dynsimp .grid td.dep, .dynsimp .tag, .dynsimp th { print-color-adjust: exact; -webkit-print-color-adjust: exact; }
-}
-"""
-
-
-# --- small helpers -----------------------------------------------------------------------------
-
-
-def _e(text: Any) -> str:
-    return html.escape(str(text), quote=True)
-
 
 def _g(x: float | None, digits: int = 6) -> str:
     return "–" if x is None else f"{x:.{digits}g}"
-
-
-def _table(head: list[str] | None, rows: list[list[str]], text_columns: int = 1, cls: str = "") -> str:
-    """An HTML table; the first ``text_columns`` columns are left-aligned text, cells are HTML."""
-    klass = f' class="{cls}"' if cls else ""
-    out = [f"<table{klass}>"]
-    if head:
-        out.append("<thead><tr>")
-        out += [f'<th class="text">{h}</th>' if i < text_columns else f"<th>{h}</th>" for i, h in enumerate(head)]
-        out.append("</tr></thead>")
-    out.append("<tbody>")
-    for row in rows:
-        cells = [f'<td class="text">{c}</td>' if i < text_columns else f"<td>{c}</td>" for i, c in enumerate(row)]
-        out.append("<tr>" + "".join(cells) + "</tr>")
-    out.append("</tbody></table>")
-    return "".join(out)
 
 
 def _element_lhs(name: str) -> str:
@@ -672,33 +605,6 @@ def _input_identity(model, robot: Robot) -> tuple[str, str]:
 
     text = json.dumps(model_dict(robot), sort_keys=True, default=float)
     return "model given in Python (hash of its model-file data)", hashlib.sha256(text.encode()).hexdigest()
-
-
-@dataclass
-class Report:
-    """A written report: its ``html`` text, where it was written (``path``), what it shows and
-    how long each part took (``seconds``)."""
-
-    html: str
-    robot: Robot
-    analysis: Any
-    result: Any = None
-    path: Path | None = None
-    seconds: dict[str, float] = field(default_factory=dict)
-
-    def save(self, path, overwrite: bool = False) -> Path:
-        """Write the page; an existing file is kept unless ``overwrite``."""
-        path = Path(path)
-        if path.exists() and not overwrite:
-            raise FileExistsError(f"{path} exists; pass overwrite=True (CLI: --force) to replace it")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(self.html, encoding="utf-8")
-        self.path = path
-        return path
-
-    def _repr_html_(self) -> str:
-        # the page in an isolated frame, so its styles stay inside it
-        return f'<iframe srcdoc="{_e(self.html)}" style="width:100%;height:720px;border:1px solid #ccc"></iframe>'
 
 
 def report(

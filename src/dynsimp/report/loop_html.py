@@ -36,7 +36,7 @@ from rich.text import Text
 from ..loops import ClosedLoopRobot
 from . import figures
 from .formulas import mathml
-from .html import STYLE, Report, _e, _table
+from .page import STYLE, Report, _e, _table
 
 __all__ = ["report_closed_loop"]
 
@@ -261,7 +261,7 @@ def report_closed_loop(
         f"dynsimp {_e(__version__)}</p></header>"
         f"<nav><ol>{nav}</ol></nav>{body}</body></html>\n"
     )
-    written = Report(page, robot, analysis, result, None, seconds)  # type: ignore[arg-type]
+    written = Report(page, robot, analysis, result, None, seconds)
     if out is not None:
         written.save(out, overwrite=overwrite)
     return written
