@@ -7,6 +7,7 @@ Exit codes: 0 success, 2 bad input (a one-line message on stderr), 1 an unexpect
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable
 from typing import Annotated, Any
 
@@ -34,7 +35,9 @@ def fail(message: str) -> None:
 
 def handles_bad_input(command: Callable[..., Any]) -> Callable[..., Any]:
     """Turn the errors a user can cause into a one-line message and exit code 2; warnings (a
-    non-physical link no chain uses, ...) are one line each on stderr."""
+    non-physical link no chain uses, ...) are one line each on stderr, shown when the command
+    ends well: a refused input is exactly one ``dynsimp: error:`` line, with no NumPy
+    ``RuntimeWarning`` (an overflow on the way to the error) before it."""
 
     @functools.wraps(command)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -43,19 +46,35 @@ def handles_bad_input(command: Callable[..., Any]) -> Callable[..., Any]:
         from .io.outputs import NonFiniteOutput
         from .model import ModelError, ModelWarning
 
-        def show(message, category, *rest, **kwargs) -> None:
-            if issubclass(category, ModelWarning):
-                typer.echo(f"dynsimp: warning: {message}", err=True)
-            else:  # other libraries' warnings as Python shows them
-                original(message, category, *rest, **kwargs)
+        held: list[tuple] = []
 
+        def hold(message, category, *rest, **kwargs) -> None:
+            held.append((message, category, rest, kwargs))
+
+        def show_held() -> None:
+            for message, category, rest, extra in held:
+                if issubclass(category, ModelWarning):
+                    typer.echo(f"dynsimp: warning: {message}", err=True)
+                else:  # other libraries' warnings as Python shows them
+                    original(message, category, *rest, **extra)
+
+        original = warnings.showwarning
         try:
             with warnings.catch_warnings():
-                original = warnings.showwarning
                 warnings.simplefilter("always", ModelWarning)
-                warnings.showwarning = show
-                return command(*args, **kwargs)
-        except (ModelError, ValueError, FileExistsError, KeyError) as exc:
+                warnings.showwarning = hold
+                try:
+                    result = command(*args, **kwargs)
+                except typer.Exit as done:  # a command's own exit status; a refusal (2) stands alone
+                    if done.exit_code != 2:
+                        show_held()
+                    raise
+            show_held()
+            return result
+        except ModelError as exc:  # about the model when it names no other file (an assembly, a codegen)
+            model = kwargs.get("model")
+            fail(str(exc.located(model) if isinstance(model, str) else exc))
+        except (ValueError, FileExistsError, KeyError) as exc:
             fail(str(exc).strip("'\""))
         except OSError as exc:  # a write that failed after all (disk full, ...)
             where = f"{exc.filename}: " if exc.filename else ""
@@ -151,9 +170,11 @@ def gim(
     if as_json:
         print_json({"robot": robot.name, "dof": robot.dof, "q": qv.tolist(), "gim": M.tolist()})
         return
+    from rich.markup import escape  # the name is text, not markup
+
     from .report.tables import matrix_table
 
-    console().print(matrix_table(M, title=f"GIM of {robot.name} at q = [{', '.join(f'{v:g}' for v in qv)}]"))
+    console().print(matrix_table(M, title=f"GIM of {escape(robot.name)} at q = [{', '.join(f'{v:g}' for v in qv)}]"))
 
 
 @app.command()
@@ -214,7 +235,31 @@ ObjectiveOpt = Annotated[
         "mass). Default: nearest; mass with counterweights.",
     ),
 ]
-MaxAddedMassOpt = Annotated[float | None, typer.Option("--max-added-mass", help="Upper bound on the added mass (kg).")]
+MaxAddedMassOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--max-added-mass",
+        help="Upper bound on the added mass (kg); default the arm's own moving mass; none lifts it.",
+    ),
+]
+KeepOpt = Annotated[
+    float,
+    typer.Option(
+        "--keep",
+        help="Fraction of each changed link's body kept as it is (0: free redistribution, 1: frozen).",
+    ),
+]
+DensityOpt = Annotated[
+    str,
+    typer.Option("--density", help="Densest material for moved mass and counterweights (kg/m^3), or none."),
+]
+KinematicsOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--kinematics",
+        help="Change the kinematics too, e.g. a2=0 or a2=0,alpha3=90deg (written with the design).",
+    ),
+]
 JointsOpt = Annotated[
     str | None, typer.Option("--joints", help="Apply the goal to this block of joints only, e.g. 1-3 or 1,2,3.")
 ]
@@ -223,9 +268,46 @@ ElementsOpt = Annotated[
 ]
 PayloadOpt = Annotated[
     str | None,
-    typer.Option("--payload", help="MASS[@x,y,z]: a point payload of 0..MASS kg on the last link (its frame)."),
+    typer.Option(
+        "--payload",
+        help="MASS[@x,y,z]: a fixed tool on the last link (its frame); LO..HI[@x,y,z]: any mass in the range.",
+    ),
 ]
 ForceOpt = Annotated[bool, typer.Option("--force", help="Overwrite an existing --out file.")]
+MaxSpeedOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--max-joint-speed",
+        help="The price's reference motion: each joint's speed limit (rad/s or m/s), one value or one per "
+        "joint (comma-separated). Default: the model's velocity limits.",
+    ),
+]
+MaxAccelOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--max-joint-accel",
+        help="The price's reference motion: each joint's acceleration limit (rad/s² or m/s²), one value or "
+        "one per joint. Default: none.",
+    ),
+]
+
+
+def joint_values(text: str | None, option: str):
+    """``"2"`` (every joint) or ``"2,2,1.5"`` (one per joint) as a float or a list; ``None`` stays.
+
+    Example:
+        >>> joint_values("2", "--max-joint-speed"), joint_values("1,2.5", "--max-joint-speed")
+        (2.0, [1.0, 2.5])
+    """
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise ValueError(f"{option} must be a number or comma-separated numbers, got {text!r}") from None
+    if not all(math.isfinite(v) and v > 0 for v in values):
+        raise ValueError(f"{option} must be positive, got {text!r}")
+    return values[0] if len(values) == 1 else values
 
 
 def simplify_options(
@@ -237,10 +319,15 @@ def simplify_options(
     no_envelope: bool = False,
     certify: bool = True,
     objective: str | None = None,
-    max_added_mass: float | None = None,
+    max_added_mass: str | None = None,
     joints: str | None = None,
     elements: str | None = None,
     payload: str | None = None,
+    max_joint_speed: str | None = None,
+    max_joint_accel: str | None = None,
+    keep: float = 0.5,
+    density: str = "7850",
+    kinematics: str | None = None,
 ) -> dict[str, Any]:
     """The command line's simplification options as :func:`dynsimp.simplify` keywords (``--lock``
     entries split at commas, ``--envelope`` texts parsed); the defaults are the options' defaults.
@@ -250,6 +337,7 @@ def simplify_options(
         ['1', 'elbow']
     """
     from .io.geometry import parse_envelope_option
+    from .synthesis.limits import parse_limit
 
     return {
         "freedom": freedom,
@@ -257,14 +345,23 @@ def simplify_options(
         "best_effort": best_effort,
         "certify": certify,
         "objective": objective,
-        "max_added_mass": max_added_mass,
+        "max_added_mass": "auto" if max_added_mass is None else parse_limit(max_added_mass, "--max-added-mass"),
+        "keep": keep,
+        "density": parse_limit(density, "--density"),
+        "kinematics": kinematics,
         "joints": joints,
         "elements": elements,
         "payload": payload,
         "envelopes": not no_envelope,
         "envelope_margin": envelope_margin,
         "envelope_overrides": dict(parse_envelope_option(text) for text in envelope or []),
+        "max_joint_speed": joint_values(max_joint_speed, "--max-joint-speed"),
+        "max_joint_accel": joint_values(max_joint_accel, "--max-joint-accel"),
     }
+
+
+#: What ``simplify --conditions`` derives (see :meth:`dynsimp.synthesis.SimplifyResult.to_dict`).
+CONDITION_SCOPES = ("goal", "full")
 
 
 @app.command()
@@ -288,6 +385,19 @@ def simplify(
     joints: JointsOpt = None,
     elements: ElementsOpt = None,
     payload: PayloadOpt = None,
+    max_joint_speed: MaxSpeedOpt = None,
+    max_joint_accel: MaxAccelOpt = None,
+    keep: KeepOpt = 0.5,
+    density: DensityOpt = "7850",
+    kinematics: KinematicsOpt = None,
+    conditions: Annotated[
+        str,
+        typer.Option(
+            "--conditions",
+            help="goal: the exact conditions of the goal (one symbolic analysis); full: also the alternatives "
+            "with the kinematics symbolic (a second, fully symbolic analysis: tens of seconds on a 7-joint arm).",
+        ),
+    ] = "goal",
 ) -> None:
     """Find and verify the nearest realizable design with an invariant, decoupled or balanced GIM."""
     from .synthesis.cli import simplify_command
@@ -296,9 +406,11 @@ def simplify(
     robot = load_robot(model, tip, closed_loop=True)
     options = simplify_options(
         freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
-        joints, elements, payload,
+        joints, elements, payload, max_joint_speed, max_joint_accel, keep, density, kinematics,
     )
-    code = simplify_command(robot, goal, options, out, force, as_json)
+    if conditions not in CONDITION_SCOPES:
+        raise ValueError(f"--conditions: unknown scope {conditions!r}; use {' or '.join(CONDITION_SCOPES)}")
+    code = simplify_command(robot, goal, options, out, force, as_json, model=model, conditions=conditions)
     if code:
         raise typer.Exit(code)
 
@@ -323,6 +435,11 @@ def report(
     joints: JointsOpt = None,
     elements: ElementsOpt = None,
     payload: PayloadOpt = None,
+    max_joint_speed: MaxSpeedOpt = None,
+    max_joint_accel: MaxAccelOpt = None,
+    keep: KeepOpt = 0.5,
+    density: DensityOpt = "7850",
+    kinematics: KinematicsOpt = None,
     out: Annotated[
         str | None, typer.Option("--out", help="The HTML file to write. Default: MODEL[-GOAL]-report.html.")
     ] = None,
@@ -336,7 +453,7 @@ def report(
 
     options = simplify_options(
         freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
-        joints, elements, payload,
+        joints, elements, payload, max_joint_speed, max_joint_accel, keep, density, kinematics,
     )
     code = report_command(model, tip, goal, out=out, force=force, simplify_options=options)
     if code:
@@ -362,12 +479,41 @@ def simulate(
     ] = None,
     out: Annotated[str | None, typer.Option("--out", help="Write tracking-error and torque plots here.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite existing plots in --out.")] = False,
+    rate: Annotated[
+        float, typer.Option("--rate", help="Controller rate (Hz); the torque is held between ticks.", metavar="HZ")
+    ] = 1000.0,
+    saturation: Annotated[
+        bool,
+        typer.Option("--saturation/--no-saturation", help="Clip torques at the effort limits (default: on)."),
+    ] = True,
+    noise: Annotated[
+        float, typer.Option("--noise", help="Std. deviation of the position measurement (rad or m).", metavar="SIGMA")
+    ] = 0.0,
+    encoder_bits: Annotated[
+        int | None, typer.Option("--encoder-bits", help="Encoder resolution: a step of 2π/2^B rad (1/2^B m).")
+    ] = None,
+    model_error: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--model-error",
+            help="The plant differs from the controller's model: payload=MASS[@x,y,z] (kg on the last link) or "
+            "mass=±P% (each link scaled by a random factor within P%; +P% or -P%: all). Repeatable.",
+        ),
+    ] = None,
+    starts: Annotated[
+        int, typer.Option("--starts", help="Start configurations for the step responses (default 20).")
+    ] = 20,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the starts, the noise and the mass errors.")] = 0,
     as_json: JsonOpt = False,
 ) -> None:
-    """Track a reference in closed loop (PD, PD+gravity, computed torque); compare with a design."""
+    """Track a reference and step from many starts under a sampled, saturated controller; compare with a design."""
     from .control.cli import simulate_command
+    from .control.sampled import Conditions
 
-    code = simulate_command(model, tip, controller, trajectory, duration, compare, out, force, as_json)
+    conditions = Conditions(rate, saturation, noise, encoder_bits, tuple(model_error or ()), seed)
+    code = simulate_command(
+        model, tip, controller, trajectory, duration, compare, out, force, as_json, conditions, starts, seed
+    )
     if code:
         raise typer.Exit(code)
 
@@ -397,6 +543,11 @@ def codegen(
     code = codegen_command(model, tip, what, lang, prefix, out, force, as_json, count_only)
     if code:
         raise typer.Exit(code)
+
+
+from .atlas.cli import atlas_app  # noqa: E402  (the design atlas; its heavy imports are in its commands)
+
+app.add_typer(atlas_app, name="atlas")
 
 
 def main() -> None:

@@ -107,11 +107,12 @@ class LoopAnalysis(ClassifiedGIM):
         return "\\begin{aligned}\n" + " \\\\\n".join(lines) + "\n\\end{aligned}"
 
     def to_table(self, max_chars: int = 240):
+        from rich.markup import escape  # model names are text, not markup
         from rich.table import Table
 
-        joints = ", ".join(f"q{k + 1} = {a}" for k, a in enumerate(self.robot.actuated))
+        joints = escape(", ".join(f"q{k + 1} = {a}" for k, a in enumerate(self.robot.actuated)))
         table = Table(
-            title=f"{self.robot.name} (closed loop, {self.method}): reduced GIM and gravity in {joints}",
+            title=f"{escape(self.robot.name)} (closed loop, {self.method}): reduced GIM and gravity in {joints}",
             caption=self._caption(),
         )
         for column in ("element", "class", "depends on", "expression"):

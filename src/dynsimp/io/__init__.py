@@ -38,11 +38,12 @@ def load(path: str | Path, tip: str | None = None) -> Robot:
         if not suffix and str(path) in builtin.names() + builtin.loop_names():
             return builtin.get(str(path))
         raise ModelError("no such file (nor a built-in model name)", file=str(path))
-    if suffix == ".mjcf" or (suffix == ".xml" and _is_mjcf(path)):  # MuJoCo's format
+    kind = _xml_format(path) if suffix in (*URDF_SUFFIXES, ".mjcf") else None
+    if kind == "mjcf":  # MuJoCo's format, whatever the suffix says
         from .mjcf import load_mjcf
 
         return load_mjcf(path)
-    if suffix in URDF_SUFFIXES:
+    if kind == "urdf":
         from .urdf import load_urdf
 
         return _warn_inertia_free(load_urdf(path, tip=tip), path)
@@ -73,43 +74,62 @@ def _warn_inertia_free(robot: Robot, path: Path) -> Robot:
 def save(robot: Robot, path: str | Path, *, overwrite: bool = False) -> None:
     """Write a robot as URDF (``.urdf``) or model file (``.yaml``), by the file's suffix.
 
-    An existing file is kept unless ``overwrite=True``.
+    An existing file is kept unless ``overwrite=True``; the file is written atomically and a
+    symbolic link at ``path`` is refused (:func:`dynsimp.io.outputs.write_output`).
+    """
+    from .outputs import write_output
+
+    content = design_content(robot, path)
+    if Path(path).exists() and not overwrite:  # said for Python callers (the CLI checked --out before)
+        raise FileExistsError(f"{path} exists; pass overwrite=True (CLI: --force) to replace it")
+    write_output(path, content, force=overwrite)
+
+
+def design_content(robot: Robot, path: str | Path):
+    """What :func:`save` writes to ``path`` (by its suffix), for
+    :func:`dynsimp.io.outputs.write_outputs`: the text, or for a design written back into its
+    MJCF document a function that writes it at the (temporary) path it is given.
+
+    Example:
+        >>> import dynsimp
+        >>> design_content(dynsimp.models.planar2r(), "arm.yaml").startswith("# dynsimp model file")
+        True
     """
     path = Path(path)
-    if path.exists() and not overwrite:
-        raise FileExistsError(f"{path} exists; pass overwrite=True (CLI: --force) to replace it")
     suffix = path.suffix.lower()
     if suffix in (".xml", ".mjcf") and getattr(robot.source, "format", None) == "mjcf":  # back into its MJCF
         from .mjcf import save_mjcf
 
-        save_mjcf(robot, path)
-    elif suffix in URDF_SUFFIXES:
-        from .urdf import save_urdf
+        def write_mjcf(temporary: Path) -> None:
+            try:
+                save_mjcf(robot, temporary)
+            except ValueError as exc:  # name the file asked for, not the temporary one
+                raise ValueError(str(exc).replace(str(temporary), str(path))) from None
 
-        save_urdf(robot, path)
-    elif suffix in MODEL_SUFFIXES and not isinstance(robot, Robot):  # a closed-loop arm
-        from .modelfile import save_loop_model
+        return write_mjcf
+    if suffix in URDF_SUFFIXES:
+        from .urdf import to_urdf
 
-        save_loop_model(robot, path)
-    elif suffix in MODEL_SUFFIXES:
-        from .modelfile import save_model
+        return to_urdf(robot)
+    if suffix in MODEL_SUFFIXES and not isinstance(robot, Robot):  # a closed-loop arm
+        from .modelfile import to_loop_model_text
 
-        save_model(robot, path)
-    else:
-        raise ValueError(f"{path}: unknown file type {suffix!r}; use .urdf or .yaml")
+        return to_loop_model_text(robot)
+    if suffix in MODEL_SUFFIXES:
+        from .modelfile import to_model_text
+
+        return to_model_text(robot)
+    raise ValueError(f"{path}: unknown file type {suffix!r}; use .urdf or .yaml")
 
 
-def _is_mjcf(path: Path) -> bool:
-    """Whether an ``.xml`` file is MJCF (root element ``<mujoco>``) rather than URDF."""
-    from .strict import decode_xml
+def _xml_format(path: Path) -> str:
+    """``"mjcf"`` or ``"urdf"``, from the root element of an XML file (``<mujoco>`` or ``<robot>``),
+    not from its suffix or words in its comments."""
+    from .strict import decode_xml, read_bytes, root_element
 
-    try:  # the first 4 KiB only, decoded as the file declares (a UTF-16 MJCF is MJCF too)
-        with open(path, "rb") as handle:
-            data = handle.read(4096)
-    except OSError:
-        return False
-    try:
-        head = decode_xml(data, file=str(path))
-    except ModelError:  # cut inside a character, or an undecodable head: the reader will say
-        head = data.decode("utf-8", errors="replace")
-    return "<mujoco" in head and "<robot" not in head
+    root = root_element(decode_xml(read_bytes(path), file=str(path)), file=str(path))
+    if root == "mujoco":
+        return "mjcf"
+    if root == "robot":
+        return "urdf"
+    raise ModelError(f"neither URDF nor MJCF: the root element is <{root}>, not <robot> or <mujoco>", file=str(path))

@@ -58,6 +58,8 @@ tree, parents listed first::
     reference: {motor1: 60deg, motor2: 150deg, elbow: -90deg, knee: -90deg}   # or a list in joint order
 
 The reference is one assembled configuration (every tree joint) and picks the assembly branch.
+A loop may close on the fixed base: ``link_b: base`` (or the ``base_link`` name), its point in
+the base link's frame.
 """
 
 from __future__ import annotations
@@ -375,8 +377,10 @@ def to_model_text(robot: Robot) -> str:
 
 
 def save_model(robot: Robot, path: str | Path) -> None:
-    """Write a model file."""
-    Path(path).write_text(to_model_text(robot))
+    """Write a model file (atomically; a symbolic link at ``path`` is refused)."""
+    from .outputs import write_output
+
+    write_output(path, to_model_text(robot), force=True)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -579,4 +583,6 @@ def to_loop_model_text(robot: ClosedLoopRobot) -> str:
 
 def save_loop_model(robot: ClosedLoopRobot, path: str | Path) -> None:
     """Write a closed-loop model file."""
-    Path(path).write_text(to_loop_model_text(robot))
+    from .outputs import write_output
+
+    write_output(path, to_loop_model_text(robot), force=True)

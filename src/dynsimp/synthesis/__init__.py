@@ -6,7 +6,7 @@ The serial synthesis is :mod:`dynsimp.synthesis.simplify`, the closed-loop one
 
 Example:
     >>> import dynsimp
-    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant")
+    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights")
     >>> result.feasible, result.verification.configurations
     (True, 10000)
     >>> dynsimp.simplify(dynsimp.models.planar2r(), "decoupled").reason  # doctest: +ELLIPSIS
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from ..model import Robot
+from ..model import ModelError, Robot
 from .price import Price
 from .program import FREEDOMS
 from .requirements import Goal
@@ -30,6 +30,11 @@ if TYPE_CHECKING:
 
 __all__ = ["FREEDOMS", "Goal", "Price", "SimplifyResult", "simplify", "simplify_serial"]
 
+#: Keywords of the serial synthesis a closed-loop arm does not take yet, with their defaults.
+SERIAL_ONLY = {"kinematics": None, "keep": 0.5, "density": 7850.0, "fixes": True, "redesign_whole": (),
+               "max_joint_speed": None, "max_joint_accel": None}
+
+
 def simplify(
     robot: Robot | ClosedLoopRobot, goal: str | Goal, **options: Any
 ) -> SimplifyResult | LoopSimplifyResult:
@@ -37,7 +42,8 @@ def simplify(
     data only: :func:`dynsimp.synthesis.simplify.simplify` for a serial :class:`~dynsimp.model.Robot`
     (every keyword documented there), :func:`dynsimp.synthesis.closed_loop.simplify_closed_loop`
     for a :class:`~dynsimp.loops.ClosedLoopRobot` (it refuses, naming them, the serial-only
-    keywords ``best_effort``, ``joints``, ``elements``, ``payload``; ``certify`` has nothing to
+    keywords ``kinematics``, ``keep``, ``density``, ``fixes``, ``redesign_whole``,
+    ``max_joint_speed``, ``max_joint_accel``; ``certify`` has nothing to
     certify there: closed-loop goals have no structural obstacles).
 
     Example:
@@ -54,7 +60,13 @@ def simplify(
 
     if not isinstance(robot, ClosedLoopRobot):
         raise TypeError(f"simplify takes a Robot or a ClosedLoopRobot, got {type(robot).__name__}")
+    for name, default in SERIAL_ONLY.items():
+        if name in options and options[name] != default:
+            raise ModelError(f"{robot.name} is a closed-loop arm: {name} is not supported for it yet", field=name)
+        options.pop(name, None)
     options.pop("certify", None)
+    if options.get("max_added_mass") == "auto":  # the default bound: the arm's own moving mass
+        options["max_added_mass"] = float(sum(max(link.inertial.mass, 0.0) for link in robot.tree.links))
     from .closed_loop import simplify_closed_loop
 
     return simplify_closed_loop(robot, goal, **options)

@@ -6,7 +6,7 @@ the arm's type (:class:`~dynsimp.loops.ClosedLoopRobot` or a serial :class:`~dyn
 Example:
     >>> import io, dynsimp
     >>> from rich.console import Console
-    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", configurations=500)
+    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights", configurations=500)
     >>> out = Console(file=io.StringIO(), width=120)
     >>> print_summary(result, None, out)
     >>> "verified" in out.file.getvalue()
@@ -19,12 +19,17 @@ from pathlib import Path
 from typing import Any
 
 from rich.console import Console
+from rich.markup import escape  # names and paths are text, not Rich markup
 from rich.table import Table
 
 from ..analysis.tolerance import RELATIVE_TOLERANCE
-from ..io.outputs import print_json  # one standard JSON object (no NaN)
+from ..io.outputs import check_outputs, print_json, write_outputs  # print_json: standard JSON (no NaN)
 from ..loops import ClosedLoopRobot
-from .price import plot_reference_torques, price_figure_path
+from .price import price_figure_path, reference_torques_png
+from .summary import print_fixes, print_limits, print_payload
+
+#: Why the alternatives are left out by default, in the terminal and the JSON alike.
+ALTERNATIVES_NOTE = "a second, fully symbolic analysis, tens of seconds on a 7-joint arm: --conditions full"
 
 
 def console() -> Console:
@@ -33,10 +38,22 @@ def console() -> Console:
     return con if con.is_terminal else Console(width=120)
 
 
-def simplify_command(robot, goal: str, options: dict[str, Any], out: str | None, force: bool, as_json: bool) -> int:
+def simplify_command(
+    robot,
+    goal: str,
+    options: dict[str, Any],
+    out: str | None,
+    force: bool,
+    as_json: bool,
+    model: str | None = None,
+    conditions: str = "goal",
+) -> int:
     """Simplify ``robot`` with the command line's ``options`` (:func:`dynsimp.cli.simplify_options`),
-    print the result, write ``out``; the exit code. A closed-loop arm goes to
-    :func:`closed_loop_command` (the same options).
+    print the result, write ``out``; the exit code (``conditions``: ``"goal"`` or ``"full"``, see
+    :meth:`dynsimp.synthesis.SimplifyResult.to_dict`). A closed-loop arm goes to
+    :func:`closed_loop_command` (the same options, refusing those it does not take yet:
+    :data:`UNSUPPORTED`). ``model``: the file
+    read, named in an error about its data found late (a link no envelope can hold).
 
     Example:
         >>> from dynsimp import models
@@ -47,39 +64,89 @@ def simplify_command(robot, goal: str, options: dict[str, Any], out: str | None,
         0
     """
     if isinstance(robot, ClosedLoopRobot):
+        refuse_unsupported(
+            max_joint_speed=options.get("max_joint_speed") is not None,
+            max_joint_accel=options.get("max_joint_accel") is not None,
+            kinematics=options.get("kinematics") is not None,
+        )
+        bound = options["max_added_mass"]
+        if bound == "auto":  # the default bound: the arm's own moving mass, as for a serial arm
+            bound = float(sum(max(link.inertial.mass, 0.0) for link in robot.tree.links))
         return closed_loop_command(
             robot, goal, options["freedom"], options["lock"], out, force, as_json,
-            objective=options["objective"], max_added_mass=options["max_added_mass"],
+            objective=options["objective"], max_added_mass=bound,
             envelopes=options["envelopes"], envelope_margin=options["envelope_margin"],
             envelope_overrides=options["envelope_overrides"], best_effort=options["best_effort"],
             joints=options["joints"], elements=options["elements"], payload=options["payload"],
         )  # fmt: skip
-    return serial_command(robot, goal, options, out, force, as_json)
+    return serial_command(robot, goal, options, out, force, as_json, model=model, conditions=conditions)
 
 
-def serial_command(robot, goal: str, options: dict[str, Any], out: str | None, force: bool, as_json: bool) -> int:
-    """Run :func:`dynsimp.simplify` on a serial arm, print, write ``out`` and its torque figure."""
+def serial_command(
+    robot,
+    goal: str,
+    options: dict[str, Any],
+    out: str | None,
+    force: bool,
+    as_json: bool,
+    model: str | None = None,
+    conditions: str = "goal",
+) -> int:
+    """Run :func:`dynsimp.simplify` on a serial arm, print, write ``out`` and its torque figure.
+    The terminal and the JSON show the same conditions from the same analysis: the goal's, and
+    with ``conditions="full"`` the alternatives as well."""
     from .. import synthesis  # looked up on use: the one dispatching entry (tests replace it)
+    from ..model import ModelError
 
     figure = price_figure_path(out) if out is not None else None
-    if figure is not None and Path(figure).exists() and not force:
-        raise FileExistsError(f"{figure} exists; add --force to overwrite it")
-    result = synthesis.simplify(robot, goal, **options)
+    if figure is not None:  # refused before the computation, as --out is
+        check_outputs([figure], force=force)
+    try:
+        result = synthesis.simplify(robot, goal, **options)
+    except ModelError as exc:  # a problem of the model's data found late: name the file too
+        if exc.file is not None or model is None or not Path(model).is_file():
+            raise
+        raise ModelError(exc.message, file=model, link=exc.link, joint=exc.joint, field=exc.field) from None
     written = None
     if out is not None and result.modified is not None and (result.feasible or options["best_effort"]):
-        Path(out).parent.mkdir(parents=True, exist_ok=True)
-        result.save(out, overwrite=force)
+        png = reference_torques_png(result.price, title=f"{robot.name}: reference-motion torques before/after")
+        write_outputs({out: result.design_content(out), figure: png}, force=force)  # both or neither
         written = str(out)
-        plot_reference_torques(result.price, figure, title=f"{robot.name}: reference-motion torques before/after")
     if as_json:
-        data = result.to_dict(output=written)
+        data = result.to_dict(output=written, conditions=conditions)
         data["price_figure"] = str(figure) if written else None
         print_json(data)
     else:
-        print_summary(result, written, console())
+        print_summary(result, written, console(), conditions=conditions)
         if written:
-            console().print(f"reference-motion torques before/after plotted in {figure}")
+            console().print(f"reference-motion torques before/after plotted in {escape(str(figure))}")
     return 0
+
+
+#: Options of ``dynsimp simplify`` that closed-loop arms do not take yet, as the user wrote them.
+UNSUPPORTED = {
+    "max_joint_speed": "--max-joint-speed",
+    "max_joint_accel": "--max-joint-accel",
+    "kinematics": "--kinematics",
+}
+
+
+def refuse_unsupported(**given: bool) -> None:
+    """Refuse (``ValueError``, exit 2) an option a closed-loop ``simplify`` would otherwise ignore.
+
+    Example:
+        >>> refuse_unsupported(kinematics=True, max_joint_speed=False)  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        ValueError: --kinematics is not supported for closed-loop arms yet (they take --goal, --freedom, ...)
+    """
+    used = [UNSUPPORTED[name] for name, value in given.items() if value]
+    if used:
+        raise ValueError(
+            f"{', '.join(used)} {'is' if len(used) == 1 else 'are'} not supported for closed-loop arms yet (they take "
+            "--goal, --freedom, --lock, --joints, --elements, --payload, --best-effort, --objective, --max-added-mass, "
+            "--envelope*, --no-envelope, --out)"
+        )
 
 
 def closed_loop_command(
@@ -116,11 +183,9 @@ def closed_loop_command(
     formats = (".yaml", ".yml") + ((".xml", ".mjcf") if getattr(robot.source, "format", None) == "mjcf" else ())
     if out is not None and Path(out).suffix.lower() not in formats:
         raise ValueError(f"{out}: a closed-loop design is written as {' or '.join(formats)} (the input's format)")
-    if out is not None and Path(out).exists() and not force:
-        raise FileExistsError(f"{out} exists; add --force to overwrite it")
     figure = price_figure_path(out) if out is not None else None  # beside the design, as for serial arms
-    if figure is not None and figure.exists() and not force:
-        raise FileExistsError(f"{figure} exists; add --force to overwrite it")
+    if out is not None:  # refused before the work: an existing file (without --force), a link
+        check_outputs([out, figure], force=force)
     result = simplify_closed_loop(
         robot,
         goal,
@@ -139,12 +204,14 @@ def closed_loop_command(
     )
     written = None
     if out is not None and (result.feasible or result.best_effort) and result.modified is not None:
-        Path(out).parent.mkdir(parents=True, exist_ok=True)
-        result.save(out, overwrite=force)
-        written = str(out)
+        from ..io import design_content
+
+        files = {out: design_content(result.modified, out)}
         if result.price is not None:
             title = f"{robot.name}: torques of the reference sweep of the actuated joints, before/after"
-            plot_reference_torques(result.price, figure, title=title)
+            files[figure] = reference_torques_png(result.price, title=title)
+        write_outputs(files, force=force)  # the design and its figure, both or neither
+        written = str(out)
     if as_json:
         data = result.to_dict(output=written)
         data["price_figure"] = str(figure) if written else None
@@ -153,16 +220,19 @@ def closed_loop_command(
     con = console()
     carried = ""
     if result.payload is not None:
-        carried = f", payload 0..{result.payload.mass:g} kg on {robot.tree.links[-1].name}"
-    con.print(f"[bold]{robot.name}[/bold] (closed loop): goal {result.goal.label}, freedom {result.freedom}{carried}")
+        carried = f", payload 0..{result.payload.mass:g} kg on {escape(robot.tree.links[-1].name)}"
+    con.print(
+        f"[bold]{escape(robot.name)}[/bold] (closed loop): goal {escape(result.goal.label)}, freedom {result.freedom}"
+        f"{carried}"
+    )
     if result.conditions:
         con.print("conditions on the barycentric parameters (link frames; h = m c, inertia about the frame origin):")
         for label, equations in result.conditions.items():
             for equation in equations:
-                con.print(f"  {label}:  {equation}")
+                con.print(escape(f"  {label}:  {equation}"))
     print_envelopes(result, con)  # the same table as for a serial arm, per tree link
     if not result.feasible:
-        con.print(f"[bold red]infeasible[/bold red]: {result.reason}")
+        con.print(f"[bold red]infeasible[/bold red]: {escape(result.reason)}")
         if not result.best_effort:
             return 0
         con.print("best effort: the closest realizable design (least squares of the requirements), figures below")
@@ -171,11 +241,12 @@ def closed_loop_command(
         for name in ("link", "parameter", "from", "to"):
             table.add_column(name)
         for c in result.changes:
-            table.add_row(c["link"], c["parameter"], f"{c['from']:.6g}", f"{c['to']:.6g}")
+            table.add_row(escape(c["link"]), escape(c["parameter"]), f"{c['from']:.6g}", f"{c['to']:.6g}")
         con.print(table)
     for c in result.counterweights:
         where = ", ".join(f"{x:.4g}" for x in c.position)
-        con.print(f"counterweight on {robot.tree.links[c.link - 1].name}: {c.mass:.4g} kg at ({where}) m (its frame)")
+        link = escape(robot.tree.links[c.link - 1].name)
+        con.print(f"counterweight on {link}: {c.mass:.4g} kg at ({where}) m (its frame)")
     if result.counterweights:
         con.print(f"added mass {result.added_mass:.4g} kg (folded into the links' inertial data of the design)")
     v = result.verification
@@ -197,11 +268,11 @@ def closed_loop_command(
         for j, name in enumerate(robot.actuated):
             ranges = [price.reflected_inertia[s][j] for s in (0, 1)]
             ranges = [f"{lo:.4g}" if abs(hi - lo) <= 1e-9 * abs(hi) else f"{lo:.4g}..{hi:.4g}" for lo, hi in ranges]
-            table.add_row(name, *ranges, *(f"{price.peak_torque[s][j]:.4g}" for s in (0, 1)))
+            table.add_row(escape(name), *ranges, *(f"{price.peak_torque[s][j]:.4g}" for s in (0, 1)))
         con.print(table)
         con.print(f"total mass {price.total_mass[0]:.4g} kg -> {price.total_mass[1]:.4g} kg")
     if written:
-        con.print(f"design written to {written}; reference-sweep torques plotted in {figure}")
+        con.print(escape(f"design written to {written}; reference-sweep torques plotted in {figure}"))
     return 0
 
 
@@ -213,12 +284,13 @@ def _figure(value: float) -> str:
     return f"{value:.3g}"
 
 
-def print_summary(result, written: str | None, console: Console) -> None:
-    """Print a short, readable account of a :class:`~dynsimp.synthesis.SimplifyResult`."""
+def print_summary(result, written: str | None, console: Console, conditions: str = "goal") -> None:
+    """Print a short, readable account of a :class:`~dynsimp.synthesis.SimplifyResult`
+    (``conditions="full"``: with the alternatives, kinematics symbolic)."""
     robot = result.original
     goal = result.goal.label
-    carried = "" if result.payload is None else f", payload 0..{result.payload.mass:g} kg"
-    console.print(f"[bold]{robot.name}[/bold]: goal [bold]{goal}[/bold], freedom {result.freedom}{carried}")
+    carried = "" if result.payload is None else f", {result.payload.describe()}"
+    console.print(f"[bold]{escape(robot.name)}[/bold]: goal [bold]{goal}[/bold], freedom {result.freedom}{carried}")
     varying = [
         f"{'g' if r.kind == 'balanced' else 'i'}_{r.row}{'' if r.kind == 'balanced' else r.col}"
         for r in _unmet_requirements(result)
@@ -229,11 +301,20 @@ def print_summary(result, written: str | None, console: Console) -> None:
         console.print(f"conditions on the inertial parameters ({len(result.conditions)} independent):")
         for c in result.conditions:
             console.print(f"  {_readable(c['equation'])}")
+    if not result.structural and conditions == "full":
+        count = len(result.alternatives)
+        console.print(f"alternatives, kinematics symbolic ({count}; each a set that holds together):")
+        for option in result.alternatives:
+            console.print(f"  {' and '.join(_readable(c['equation']) for c in option)}")
+    elif not result.structural:
+        console.print(f"alternatives with the kinematics symbolic: not derived ({ALTERNATIVES_NOTE})")
     print_envelopes(result, console)
+    print_limits(result, console)
     if not result.feasible:
-        console.print(f"[bold red]infeasible[/bold red]: {result.reason}")
+        console.print(f"[bold red]infeasible[/bold red]: {escape(result.reason)}")
         if result.certificate:
             console.print(f"certificate: {result.certificate}")
+        print_fixes(result, console)
         if not result.best_effort:
             return
         reduced = ", ".join(f"{name} by {100 * value:.1f}%" for name, value in result.reduction.items())
@@ -243,7 +324,7 @@ def print_summary(result, written: str | None, console: Console) -> None:
         for name in ("link", "parameter", "from", "to"):
             table.add_column(name, justify="right" if name in ("from", "to") else "left")
         for c in result.changes:
-            table.add_row(f"{c['link']} {c['name']}", c["parameter"], f"{c['from']:.6g}", f"{c['to']:.6g}")
+            table.add_row(escape(f"{c['link']} {c['name']}"), c["parameter"], f"{c['from']:.6g}", f"{c['to']:.6g}")
         console.print(table)
     if result.counterweights:
         console.print(f"counterweights: {result.added_mass:.6g} kg in all")
@@ -263,13 +344,14 @@ def print_summary(result, written: str | None, console: Console) -> None:
     for check in result.payload_checks:
         verdict = "meets the goal" if check["meets"] else "[bold red]misses the goal[/bold red]"
         console.print(f"with a payload of {check['mass']:g} kg the design {verdict} (verified)")
+    print_payload(result, console)
     if result.feasible:
         console.print(
             f"[bold green]verified[/bold green]: the goal holds within {RELATIVE_TOLERANCE:g} of the GIM scale "
             f"({after.gim_scale:.3g}) and of the arm's weight at reach ({after.gravity_scale:.3g})"
         )
     if written:
-        console.print(f"modified design written to {written}")
+        console.print(f"modified design written to {escape(str(written))}")
 
 
 def _span(pair) -> str:
@@ -279,13 +361,19 @@ def _span(pair) -> str:
 
 def print_price(result, console: Console) -> None:
     """The price table: mass, each joint's reflected inertia (range over the verified states),
-    largest gravity torque, peak and RMS torque along the reference motion, before and after."""
+    largest gravity torque, peak and RMS torque along the reference motion and peak / effort
+    limit, the payload capacity, before and after; then a line for an arm over its limits."""
     price = result.price
     has_after = price.total_mass[1] is not None
+    speeds = ", ".join(f"{v:.3g}" for v in price.motion.peak_speed)
+    limited = any(v is not None for v in (*price.motion.speed_limit, *price.motion.accel_limit))
+    pace = "within the joints' speed limits" if limited else "(no speed limits: the default duration)"
     table = Table(
         title="the price of the design",
         caption=f"reflected inertia: range over the {result.verification.configurations} verified states; torques: "
-        f"the {price.duration:g} s reference motion (docs/synthesis.md), inverse dynamics with gravity",
+        f"the {price.duration:.3g} s reference motion {pace} (peak speeds {speeds}; "
+        "docs/synthesis.md), inverse dynamics with gravity; RMS weighted by time; payload capacity: the largest "
+        "point mass at the tip with every joint within its effort limit along that motion",
         min_width=60,
     )
     for name in ("figure", "before", "after"):
@@ -294,6 +382,12 @@ def print_price(result, console: Console) -> None:
     def row(name: str, before: str, after) -> None:
         table.add_row(name, before, after if has_after else "-")
 
+    def ratio(value) -> str:
+        if value is None:
+            return "no limit"
+        text = f"{value:.3g}"
+        return f"[bold red]{text} over[/bold red]" if value > 1 else text
+
     row("total mass (kg)", _figure(price.total_mass[0]), has_after and _figure(price.total_mass[1]))
     if price.added_mass:
         row("added mass (kg)", "0", _figure(price.added_mass))
@@ -301,12 +395,30 @@ def print_price(result, console: Console) -> None:
     inertia_before, inertia_after = price.reflected_inertia
     peak_before, peak_after = price.peak_torque
     rms_before, rms_after = price.rms_torque
+    limit_before, limit_after = price.peak_to_limit(0), price.peak_to_limit(1)
     for j in range(len(inertia_before)):
         after = has_after and _span(inertia_after[j])
         row(f"joint {j + 1} reflected inertia i_{j + 1}{j + 1}", _span(inertia_before[j]), after)
         after = has_after and f"{peak_after[j]:.3g} | {rms_after[j]:.3g}"
         row(f"joint {j + 1} peak | RMS torque", f"{peak_before[j]:.3g} | {rms_before[j]:.3g}", after)
+        if price.effort_limit[j] is not None:
+            row(f"joint {j + 1} peak / effort limit {price.effort_limit[j]:g}", ratio(limit_before[j]),
+                has_after and ratio(limit_after[j]))
+    if any(e is not None for e in price.effort_limit):
+        row("payload capacity (kg)", _capacity(price.payload_capacity[0]),
+            has_after and _capacity(price.payload_capacity[1]))
     console.print(table)
+    for which, name in ((0, "the original"), (1, "the design")):
+        if price.within_limits(which) is False:
+            ratios = price.peak_to_limit(which)
+            over = ", ".join(f"joint {j + 1} at {r:.2f}x" for j, r in enumerate(ratios) if r is not None and r > 1)
+            console.print(f"[bold red]over its effort limits[/bold red]: {name} along the reference motion ({over})")
+
+
+def _capacity(value) -> str:
+    if value is None:
+        return "none (over a limit unloaded)"
+    return "unbounded" if value == float("inf") else f"{value:.3g}"
 
 
 def print_envelopes(result, console: Console) -> None:
@@ -327,7 +439,7 @@ def print_envelopes(result, console: Console) -> None:
         design = f"{row['scale_design']:.3g}" if "scale_design" in row else "-"
         exact = "exact" if row["exact"] else "necessary"
         original = f"{row['scale_original']:.3g}"
-        table.add_row(f"{row['link']} {row['name']}", row["source"], shape, exact, original, design)
+        table.add_row(escape(f"{row['link']} {row['name']}"), escape(row["source"]), shape, exact, original, design)
     table.caption = (
         "original, design: the smallest scale of the envelope that admits the body, from tr(J Q) (<= 1: inside)"
     )

@@ -94,10 +94,10 @@ def tree_ends(robot: ClosedLoopRobot) -> list[list[np.ndarray]]:
     for k, parent in enumerate(tree.parents):
         if parent >= 0:
             ends[parent].append(tree.placements[k][0][:3, 3].copy())
-    names = tree.link_names
-    for loop in robot.loops:
-        ends[names.index(loop.link_a)].append(np.asarray(loop.point_a, dtype=float))
-        ends[names.index(loop.link_b)].append(np.asarray(loop.point_b, dtype=float))
+    for loop, pair in zip(robot.loops, robot.closure.link_index, strict=True):
+        for link, point in zip(pair, (loop.point_a, loop.point_b), strict=True):
+            if link >= 0:  # an end on the fixed base needs no envelope
+                ends[link].append(np.asarray(point, dtype=float))
     return ends
 
 
@@ -333,12 +333,10 @@ def varying_transmissions(robot: ClosedLoopRobot) -> list[tuple[str, float]]:
     loop's rows of G over the samples)``."""
     Qa, _ = samples(robot, 64, seed=5)
     G = robot.velocity_map(robot.assemble(Qa))
-    A = robot.tree.ancestors
-    names = robot.tree.link_names
+    tree = robot.tree
     out = []
-    for loop in robot.loops:
-        a, b = names.index(loop.link_a), names.index(loop.link_b)
-        in_loop = [k for k in robot.passive_index if A[k, a] != A[k, b]]
+    for loop, (a, b) in zip(robot.loops, robot.closure.link_index, strict=True):
+        in_loop = [k for k in robot.passive_index if tree.path(a)[k] != tree.path(b)[k]]
         spread = float(np.ptp(G[:, in_loop], axis=0).max()) if in_loop else 0.0
         if spread > 1e-9:
             out.append((loop.name, spread))
@@ -373,7 +371,8 @@ def simplify_closed_loop(
     minimises the largest diagonal element of ``M_r`` at the reference. ``joints`` (``"1-2"``,
     actuated coordinates) and ``elements`` (``"i11,i21,g2"``) make the goal partial, as for a
     serial arm (every tree link stays free: a tree link does not belong to one actuated
-    coordinate). ``payload`` (``"MASS@x,y,z"``, on the tree's last link, its frame): the goal
+    coordinate). ``payload`` (``"MASS@x,y,z"`` or ``"0..MASS@x,y,z"``, on the tree's last link, its frame;
+    unlike a serial arm's, ``MASS`` is a range from 0 here, not a fixed tool): the goal
     must hold for every payload mass from 0 to its mass (linear in the mass, as for a serial arm:
     :mod:`dynsimp.synthesis.payload`); the design is verified at 0, half and the whole mass.
     ``best_effort``: when the goal is infeasible, the least-squares best design is returned
@@ -384,6 +383,16 @@ def simplify_closed_loop(
     """
     goal = goal if isinstance(goal, Goal) else Goal.parse(goal, joints=joints, elements=elements)
     payload = Payload.parse(payload) if isinstance(payload, str) else payload
+    if payload is not None and payload.low not in (None, 0.0):
+        # a serial arm takes LO..HI (and MASS as a fixed tool); a closed-loop arm so far only the
+        # range from no payload: MASS and 0..MASS both mean every mass from 0 to MASS here
+        from ..model import ModelError
+
+        raise ModelError(
+            f"{robot.name} is a closed-loop arm: its payload ranges from 0 so far (MASS or 0..MASS), "
+            f"got {payload.low:g}..{payload.mass:g}",
+            field="payload",
+        )
     if freedom not in FREEDOMS:
         raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
     if objective not in (None, "nearest", "mass", "inertia"):

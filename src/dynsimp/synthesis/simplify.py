@@ -3,9 +3,11 @@ balanced arm, the nearest realizable design that does it, and its numerical veri
 
 Example:
     >>> import dynsimp
-    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant")
+    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights")
     >>> result.feasible, result.verification.configurations
     (True, 10000)
+    >>> result.limits.keep, result.limits.density     # half of each link kept, no denser than steel
+    (0.5, 7850.0)
     >>> dynsimp.simplify(dynsimp.models.planar2r(), "decoupled").reason  # doctest: +ELLIPSIS
     'joints 1 and 2 have parallel axes: ...'
 """
@@ -20,13 +22,15 @@ import numpy as np
 from ..analysis.tolerance import RELATIVE_TOLERANCE
 from ..core.regressor import barycentric_parameters
 from ..model import INERTIA_KEYS, Inertial, Robot
-from .conditions import element_conditions, goal_alternatives, goal_conditions
 from .design import Counterweight, design_inertials, growth_report, locks, realize_counterweights
 from .explain import explain
-from .payload import Payload, unit_point_mass, with_payload
+from .limits import DENSITY, KEEP, Limits, binding_limits, default_added_mass, violations
+from .parts import locked_parameters, own_bodies
+from .payload import Payload, carried_bodies, unit_point_mass, verify_carrying, with_payload
 from .price import Price, design_price
+from .price import motion_limits as reference_limits
 from .program import FREEDOMS, Design, _fixed_mask, solve_design
-from .requirements import Goal, Requirement, parameter_scales, requirements
+from .requirements import Goal, Requirement, parameter_scales, reach, requirements
 from .structure import kept_data_obstacles, obstacles
 from .verify import Verification, verify
 
@@ -58,8 +62,14 @@ class SimplifyResult:
     #: what backs an infeasible verdict, in words (empty when feasible)
     certificate: str = ""
     payload: Payload | None = None
-    #: the verification of the design at payload masses 0, mass/2 and mass
+    #: the verification of the design at the payload's masses (:attr:`Payload.masses`)
     payload_checks: list[dict] = field(default_factory=list)
+    #: the limits the design respects, and the binding ones when infeasible (:mod:`.limits`)
+    limits: Limits | None = None
+    #: fixes tried for an infeasible goal, each proved (or not) by solving again (:mod:`.fixes`)
+    fixes: list[dict] = field(default_factory=list)
+    #: the kinematic change applied (``kinematics=``): changes, links redesigned whole, workspace
+    kinematics: dict | None = None
 
     @cached_property
     def element_conditions(self) -> dict[str, list[dict]]:
@@ -70,18 +80,26 @@ class SimplifyResult:
     @cached_property
     def conditions(self) -> list[dict]:
         """An independent set of exact conditions for the whole goal (computed on first use)."""
+        from .conditions import goal_conditions  # sympy: only when the conditions are asked for
+
         return [c.to_dict() for c in goal_conditions(self.original, self.goal, self._per_element)]
 
     @cached_property
     def alternatives(self) -> list[list[dict]]:
         """Alternative ways to meet the conditions, kinematics symbolic (computed on first use)."""
+        from .conditions import goal_alternatives
+
         return [[c.to_dict() for c in option] for option in goal_alternatives(self.original, self.goal)]
 
     @cached_property
     def _per_element(self):
+        from .conditions import element_conditions
+
         return element_conditions(self.original, self.goal)
     envelopes: tuple | None = field(default=None, repr=False)  # per link Envelope | None; None: off
     envelope_growth: dict | None = None  # when only bigger envelopes admit the goal (see simplify)
+    #: the reference motion's speed and acceleration limits given by the caller (``None``: the model's)
+    motion_limits: tuple = (None, None)
 
     @property
     def reduction(self) -> dict[str, float]:
@@ -105,10 +123,16 @@ class SimplifyResult:
     def price(self) -> Price:
         """What the design costs against the original (:mod:`dynsimp.synthesis.price`),
         measured once on first use; its ``after`` figures are ``None`` without a design."""
-        return design_price(self.original, self.modified, self.added_mass, self.verification.configurations)
+        max_speed, max_accel = self.motion_limits
+        position = self.payload.position if self.payload is not None else (0.0, 0.0, 0.0)
+        return design_price(
+            self.original, self.modified, self.added_mass, self.verification.configurations,
+            max_speed=max_speed, max_accel=max_accel, payload_position=position,
+        )
 
     def save(self, path, overwrite: bool = False) -> None:
-        """Write the modified design to a ``.urdf`` or ``.yaml`` file.
+        """Write the modified design to a ``.urdf`` or ``.yaml`` file (atomically; a symbolic
+        link at ``path`` is refused: :func:`dynsimp.io.outputs.write_output`).
 
         A URDF read from a file is written back into that document: every link and joint kept,
         only the changed inertial data replaced, and each counterweight added as a point-mass
@@ -117,22 +141,31 @@ class SimplifyResult:
         """
         from pathlib import Path
 
-        from ..io import save
+        from ..io.outputs import write_output
+
+        path = Path(path)
+        content = self.design_content(path)
+        if path.exists() and not overwrite:
+            raise FileExistsError(f"{path} exists; pass overwrite=True (CLI: --force) to replace it")
+        write_output(path, content, force=overwrite)
+
+    def design_content(self, path):
+        """What :meth:`save` writes to ``path`` (see :func:`dynsimp.io.design_content`)."""
+        from pathlib import Path
+
+        from ..io import design_content
         from ..io.urdf import to_urdf
 
         if self.modified is None:
             raise ValueError("there is no design to write: the goal is infeasible (try best_effort=True)")
         path = Path(path)
-        if path.exists() and not overwrite:
-            raise FileExistsError(f"{path} exists; pass overwrite=True (CLI: --force) to replace it")
         if path.suffix.lower() != ".urdf" or not self.counterweights:
-            save(self._with_envelopes(path), path, overwrite=True)
-            return
+            return design_content(self._with_envelopes(path), path)
         extra = []
         for i, cw in enumerate(self.counterweights, start=1):
             name = f"{self.original.links[cw.link - 1].name}_counterweight{i}"
             extra.append((cw.link, name, Inertial(cw.mass, cw.position, (0.0,) * 6)))
-        path.write_text(to_urdf(self.original, extra_bodies=tuple(extra)))
+        return to_urdf(self.original, extra_bodies=tuple(extra))
 
     def _repr_latex_(self) -> str:
         """The conditions as an ``aligned`` block (none for a structural verdict: not computed)."""
@@ -156,12 +189,19 @@ class SimplifyResult:
         )
         return self.modified.replace(links=links)
 
-    def to_dict(self, output: str | None = None) -> dict:
+    def to_dict(self, output: str | None = None, conditions: str = "goal") -> dict:
         """The ``dynsimp simplify --json`` object. When the kinematics rules the goal out
         (``structural``), the symbolic conditions are not computed (they cannot be met, and
         they take tens of seconds on a 6-joint arm): ``conditions``, ``alternatives`` and
-        ``element_conditions`` are then ``null``; the attributes still compute them."""
+        ``element_conditions`` are then ``null``; the attributes still compute them.
+
+        ``conditions="goal"`` (the default, what the terminal shows too): ``conditions`` and
+        ``element_conditions`` come from one symbolic analysis, the goal's elements only;
+        ``alternatives`` is ``null`` unless already computed (``conditions_scope`` says which).
+        ``"full"`` adds the alternatives, which need a second analysis with every kinematic
+        parameter symbolic as well (tens of seconds on a 7-joint arm)."""
         symbolic = not self.structural
+        full = conditions == "full" or "alternatives" in vars(self)
         return {
             "goal": self.goal.names,
             "freedom": self.freedom,
@@ -173,8 +213,12 @@ class SimplifyResult:
             "joints": list(self.goal.joints) or None,
             "elements": [f"{k}{r}{c}" if k == "i" else f"g{r}" for k, r, c in self.goal.elements] or None,
             "payload": None if self.payload is None else {**self.payload.to_dict(), "checks": self.payload_checks},
+            "limits": None if self.limits is None else self.limits.to_dict(),
+            "fixes": self.fixes,
+            "kinematics": self.kinematics,
             "conditions": self.conditions if symbolic else None,
-            "alternatives": self.alternatives if symbolic else None,
+            "alternatives": self.alternatives if symbolic and full else None,
+            "conditions_scope": "full" if full else "goal",
             "changes": self.changes,
             "added_mass": self.added_mass,
             "counterweights": [
@@ -210,13 +254,20 @@ def simplify(
     configurations: int = 10_000,
     certify: bool = True,
     objective: str | None = None,
-    max_added_mass: float | None = None,
+    max_added_mass: float | str | None = "auto",
     joints: str | None = None,
     elements: str | None = None,
     payload: Payload | str | None = None,
     envelopes: bool = True,
     envelope_margin: float = 0.0,
     envelope_overrides=None,
+    max_joint_speed=None,
+    max_joint_accel=None,
+    keep: float = KEEP,
+    density: float | None = DENSITY,
+    redesign_whole: tuple[int, ...] = (),
+    kinematics=None,
+    fixes: bool | str = True,
 ) -> SimplifyResult:
     """Make the GIM invariant / decoupled, or gravity balanced, by changing inertial data only.
 
@@ -228,13 +279,19 @@ def simplify(
     A goal the architecture rules out (:mod:`dynsimp.synthesis.structure`) is recognized from
     the kinematics first; with ``certify`` each such obstacle is then confirmed by the convex
     program on its own (a feasibility problem), and ``certified`` says whether that happened.
-    ``objective`` and ``max_added_mass``: see :func:`~dynsimp.synthesis.program.solve_design`.
+    ``objective``: see :func:`~dynsimp.synthesis.program.solve_design`.
+
+    The limits (:mod:`dynsimp.synthesis.limits`): every changed link keeps the fraction ``keep``
+    of its body; moved mass and counterweights are no denser than ``density`` (kg/m^3, ``None``:
+    no cap); the design adds at most ``max_added_mass`` kg (``"auto"``: the arm's own moving
+    mass; ``None``: no bound). A design that breaks one is never called feasible; when the goal
+    is infeasible, ``limits.binding`` names the limits whose relaxation makes it feasible.
 
     ``joints`` (``"1-3"``) and ``elements`` (``"i11,i21,g2"``) make the goal partial
     (:class:`~dynsimp.synthesis.requirements.Goal`); with ``joints``, the links of the joints
     outside the block keep their data (they are the block's payload). ``payload``
-    (:class:`~dynsimp.synthesis.payload.Payload` or ``"MASS@x,y,z"``): the goal must hold for
-    every payload mass from 0 to its mass (see :mod:`dynsimp.synthesis.payload`).
+    (:class:`~dynsimp.synthesis.payload.Payload`, ``"MASS@x,y,z"`` for a fixed tool or
+    ``"LO..HI@x,y,z"`` for a range; see :mod:`dynsimp.synthesis.payload`).
 
     With ``envelopes`` (the default) every designed body, and every counterweight, stays inside
     its link's envelope (:func:`dynsimp.synthesis.envelopes.link_envelopes`: collision geometry,
@@ -242,28 +299,53 @@ def simplify(
     ``envelope_overrides`` maps a link number or name to an :class:`~dynsimp.model.Envelope`
     or ``None``). When the goal can be met only with mass outside them, the result is infeasible
     and ``envelope_growth`` says by how much each link's envelope would have to grow.
+
+    ``max_joint_speed`` and ``max_joint_accel`` (one value, or one per joint) set the limits of
+    the price's reference motion (:func:`dynsimp.synthesis.price.motion_limits`).
+
+    ``kinematics`` (``"a2=0,alpha3=90deg"`` or ``(name, value)`` pairs) changes the kinematics
+    first (:mod:`dynsimp.synthesis.kinematics`): the design is of the changed arm, the links the
+    change alters are redesigned whole (``redesign_whole``, 0-based), and ``kinematics`` in the
+    result says what changed and what it costs in workspace. With ``fixes`` an infeasible goal
+    tries the smallest directed room per blocking link and the kinematic alternatives the
+    conditions admit (``"room"``: the room only), each proved by solving again
+    (:mod:`dynsimp.synthesis.fixes`).
     """
+    arguments = dict(locals())  # the call as given, for solving again with a kinematic change
+    reference_limits(robot, max_joint_speed, max_joint_accel)  # bad values fail before the work
+    if kinematics:
+        return _with_kinematics(arguments)
     goal = goal if isinstance(goal, Goal) else Goal.parse(goal, joints=joints, elements=elements)
     payload = Payload.parse(payload) if isinstance(payload, str) else payload
     if freedom not in FREEDOMS:
         raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
+    if max_added_mass == "auto":
+        max_added_mass = default_added_mass(robot) if freedom != "redistribute" else None
+    limits = Limits(keep=keep, density=density, max_added_mass=max_added_mass, whole=tuple(redesign_whole))
+    carried, carried_range = carried_bodies(robot, payload)
+    # parts behind locked joints stay as they are when written: the program designs the rest
+    parts = locked_parameters(robot)
+    program = robot if parts is None else own_bodies(robot, parts)
+    if parts is not None:
+        carried = parts if carried is None else carried + parts
+        carried_range = None if carried_range is None else carried_range + parts
     locked, partial = locks(robot, lock)
     goal.entries(robot.dof)  # joint numbers in range
     if goal.joints:  # the links outside the block keep their data: the block's payload
         locked = locked | frozenset(k for k in range(robot.dof) if k + 1 not in goal.joints)
     # "inertia": the largest of the diagonal elements the goal makes constant (all when none is)
     constant_diagonal = tuple(r - 1 for kind, r, c in goal.entries(robot.dof) if kind == "constant" and r == c)
-    options = {"objective": objective, "max_added_mass": max_added_mass, "inertia_joints": constant_diagonal or None}
+    options = {"objective": objective, "inertia_joints": constant_diagonal or None,
+               **limits.program_options(robot.dof)}
+    options["carried"] = carried
     reqs = requirements(robot, goal)
-    before = verify(robot, configurations)
+    before = verify_carrying(robot, payload, configurations)
     met = before.meets(goal)
     found = [] if met else obstacles(robot, reqs)
     if found and certify:  # each obstacle alone must be infeasible for the program too
-        found = [
-            (r, text)
-            for r, text in found
-            if not solve_design(robot, [r], freedom, objective="feasibility").feasible
-        ]
+        from .certify import confirm_infeasible  # the same program, built without cvxpy
+
+        found = [(r, text) for r, text in found if confirm_infeasible(robot, r, freedom)]
     structural, certified = bool(found), bool(found) and certify
     confirmed = "each obstacle confirmed infeasible by the convex program on its own"
     certificate = (
@@ -278,7 +360,7 @@ def simplify(
         if found:
             structural, certified = True, True
             certificate = "exact: the requirement's linear equations have no solution with the kept data"
-    if payload is not None:  # what the payload itself does, no design can undo (linearity: exact)
+    if payload is not None and not payload.fixed:  # what a range does, no design can undo (linearity: exact)
         carried = payload.mass * unit_point_mass(robot, payload.position).ravel()
         broken = [r for r in reqs if len(r.rows) and np.abs(r.rows @ carried).max() > RELATIVE_TOLERANCE]
         if broken:
@@ -296,15 +378,31 @@ def simplify(
     elif structural:
         design = Design("structurally infeasible", None, None, float("inf"))
     else:
-        design = solve_design(robot, reqs, freedom, locked, partial=partial, envelopes=envs or None, **options)
+        design = solve_design(program, reqs, freedom, locked, partial=partial, envelopes=envs or None, **options)
         certified = True
     reason, blamed = "", []
     infeasible = not design.feasible
     growth = None
+    lifted_fixes: list[dict] = []
     if structural:
         reason, blamed = "; ".join(dict.fromkeys(text for _, text in found)), [r.label for r, _ in found]
-    elif infeasible and envs:  # is it only the envelopes? the smallest growth that admits a design
-        grown = solve_design(robot, reqs, freedom, locked, partial=partial, envelopes=envs, growth=True, **options)
+    if infeasible and not structural and limits.active(freedom):  # which limit binds: solve again without it
+        def solvable(relaxed: Limits) -> bool:
+            again = {**options, **relaxed.program_options(robot.dof), "objective": "feasibility"}
+            return solve_design(program, reqs, freedom, locked, partial=partial, envelopes=envs or None,
+                                **again).feasible
+
+        limits = binding_limits(solvable, limits, freedom)
+        flags = {"keep": "--keep 0", "density": "--density none", "max_added_mass": "--max-added-mass none"}
+        groups = [limits.binding] if limits.jointly else [(name,) for name in limits.binding]
+        lifted_fixes = [
+            {"kind": "limit", "change": f"lift the limit{'s' if len(names) > 1 else ''} {' and '.join(names)}",
+             "option": " ".join(flags[name] for name in names), "feasible": True,
+             "proof": "the convex program, solved again without it"}
+            for names in groups
+        ]
+    if infeasible and envs and not structural:  # is it only the envelopes? the smallest growth that admits a design
+        grown = solve_design(program, reqs, freedom, locked, partial=partial, envelopes=envs, growth=True, **options)
         if grown.feasible and grown.growth is not None:
             growth = growth_report(robot, envs, grown.growth, freedom)
             reason = growth["reason"]
@@ -314,27 +412,48 @@ def simplify(
             names = [robot.links[k].name for k in sorted(locked)]
             names += [f"the {part} of {robot.links[k].name}" for k, part in partial]
             reason += f" (with {', '.join(names)} locked)"
+    if infeasible and limits.binding:
+        joined = " and ".join(limits.binding)
+        reason += (f"; the limit{'s' if len(limits.binding) > 1 else ''} {joined} "
+                   f"{'bind together' if limits.jointly else 'binds' if len(limits.binding) == 1 else 'each bind'}"
+                   " (without it a design exists)")
     if infeasible and best_effort:
         design = solve_design(
-            robot, reqs, freedom, locked, best_effort=True, partial=partial, envelopes=envs or None, **options
+            program, reqs, freedom, locked, best_effort=True, partial=partial, envelopes=envs or None,
+            **options, carried_range=carried_range,
         )
+    if parts is not None and design.phi is not None and design.status != "already met":
+        from dataclasses import replace as replaced
+
+        design = replaced(design, phi=design.phi + parts)  # the link as written: its design and its parts
     modified = None
     if design.status == "already met":
         modified = robot
     elif design.phi is not None:
         modified = robot.with_inertials(design_inertials(robot, design.phi, locked, freedom, partial))
-    after = verify(modified, configurations) if modified is not None else before
+    after = verify_carrying(modified, payload, configurations) if modified is not None else before
     feasible = not infeasible and after.meets(goal)
     payload_checks = []
     if payload is not None and modified is not None:
-        for mu in (0.0, payload.mass / 2, payload.mass):
+        for mu in payload.masses:
             check = verify(with_payload(modified, mu, payload.position), configurations)
             payload_checks.append({"mass": mu, "meets": check.meets(goal), **check.to_dict()})
-        feasible = feasible and all(c["meets"] for c in payload_checks)
-    if not infeasible and not feasible:
+        if not payload.fixed:  # a fixed tool's +-50% is a sensitivity, not a requirement
+            feasible = feasible and all(c["meets"] for c in payload_checks)
+    broken = []
+    if modified is not None and design.status != "already met":
+        phi0, phi = barycentric_parameters(robot), barycentric_parameters(modified)
+        if parts is not None:  # the limits are of what was designed: the links less their parts
+            phi0, phi = phi0 - parts, phi - parts
+        designed = np.abs(phi - phi0).max(axis=1) > 1e-12 * np.abs(phi0).max(axis=1).clip(1e-300)
+        broken = violations(phi0, phi, design.added, designed, envs or None, limits, reach(robot))
+    if not infeasible and feasible and broken:
+        feasible = False
+        reason = "the design found breaks the limits: " + "; ".join(broken)
+    elif not infeasible and not feasible:
         reason = "the design found did not pass the numerical verification (solver inaccuracy)"
     counterweights = realize_counterweights(design.added) if design.added is not None else []
-    return SimplifyResult(
+    result = SimplifyResult(
         goal=goal,
         freedom=freedom,
         feasible=feasible,
@@ -355,7 +474,63 @@ def simplify(
         certificate=certificate if not feasible else "",
         envelopes=envs,
         envelope_growth=growth,
+        motion_limits=(max_joint_speed, max_joint_accel),
+        limits=limits,
     )
+    if limits.binding and fixes:  # each proved by the program solved again without the limit
+        result.fixes.extend(lifted_fixes)
+    if not feasible and not structural and fixes and growth and design.status != "already met":
+        from .fixes import ROOM_LINKS, room_fixes
+
+        # room where the envelopes are what blocks (the growth program found a design with them
+        # grown): the links that need the most growth first
+        blocking = [row["link"] - 1 for row in growth["links"]][:ROOM_LINKS]
+
+        def admits(trial) -> bool:
+            again = {**options, "objective": "feasibility"}
+            return solve_design(program, reqs, freedom, locked, partial=partial, envelopes=trial, **again).feasible
+
+        def confirm(k: int, envelope) -> SimplifyResult:
+            overrides = {**dict(envelope_overrides or {}), k + 1: envelope}
+            again = {"envelope_overrides": overrides, "fixes": False, "best_effort": False, "envelopes": True}
+            return simplify(**{**arguments, **again})
+
+        result.fixes.extend(room_fixes(robot, envs, blocking, admits, confirm))
+    if not feasible and not structural and fixes is True and not goal.partial and payload is None:
+        from .conditions import goal_alternatives  # sympy: only when fixes are sought
+        from .fixes import kinematic_fixes
+
+        options_now = goal_alternatives(robot, goal)
+        # the result's own attribute would derive them again (seconds of symbolic work)
+        result.__dict__["alternatives"] = [[c.to_dict() for c in option] for option in options_now]
+
+        def solve(changes):
+            return simplify(**{**arguments, "kinematics": changes, "fixes": "room", "best_effort": False})
+
+        result.fixes.extend(kinematic_fixes(robot, options_now, solve))
+    return result
+
+
+def _with_kinematics(arguments: dict) -> SimplifyResult:
+    """:func:`simplify` of the arm with its kinematics changed (``arguments["kinematics"]``)."""
+    from dataclasses import replace
+
+    from .kinematics import apply_kinematics, describe_change, parse_kinematics, workspace
+
+    robot, given = arguments["robot"], arguments["kinematics"]
+    changes = parse_kinematics(given) if isinstance(given, str) else tuple((str(n), float(v)) for n, v in given)
+    changed, altered = apply_kinematics(robot, changes)
+    whole = tuple(sorted(set(arguments["redesign_whole"]) | set(altered)))
+    result = simplify(**{**arguments, "robot": changed, "kinematics": None, "redesign_whole": whole})
+    before, after = workspace(robot), workspace(changed)
+    info = {
+        "changes": [{"parameter": name, "value": value} for name, value in changes],
+        "said": describe_change(changes),
+        "redesigned_whole": [k + 1 for k in altered],
+        "reach": [before["reach"], after["reach"]],
+        "workspace_volume": [before["volume"], after["volume"]],
+    }
+    return replace(result, kinematics=info)
 
 
 def _payload_reason(requirement: Requirement, payload: Payload) -> str:
