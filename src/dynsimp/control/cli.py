@@ -86,14 +86,20 @@ def simulate_command(
         raise ValueError(f"--starts must be at least 1, got {starts}")
     if out is not None:  # refused before the run: an existing figure (without --force), a link
         check_outputs(figure_paths(Path(out)), force=force)
-    from ..loops import refuse_closed_loop
-
     robot = load(model, tip=tip)
-    refuse_closed_loop(robot, "simulate")
     arms = [(robot.name, robot)]
     if compare is not None:
         design = load(compare, tip=tip)
-        refuse_closed_loop(design, "simulate")
+        from ..loops import ClosedLoopRobot
+
+        kinds = {True: "a closed-loop arm", False: "a serial arm"}
+        looped = isinstance(design, ClosedLoopRobot), isinstance(robot, ClosedLoopRobot)
+        if looped[0] != looped[1]:
+            raise ModelError(
+                f"the design is {kinds[looped[0]]}, the arm {kinds[looped[1]]}: compare a design with the arm it was "
+                "made from",
+                file=compare,
+            )
         if design.dof != robot.dof:
             raise ModelError(
                 f"the design has {design.dof} joints, the arm {robot.dof}: they cannot follow one reference",
@@ -162,7 +168,7 @@ def compare_arms(
             where = sources[k] if sources is not None and k < len(sources) and sources[k] else label
             along = "" if reference.name == "min-jerk" else f" along {reference.name}"
             raise ModelError(f"{controller}{along}: {exc}", file=where) from None
-        cost = controller_cost(arm, law)
+        cost = controller_cost(arm, law)  # a closed-loop arm: no generated code, ops None
         kind = "none" if law.model is None else law.model.kind
         done = [r for r in split or [] if r["arm"] == label and r["controller"] == controller and r["model"] == kind]
         steps = done[0] if done else step_responses(arm, controller, None, conditions, starts, STEP_DURATION, seed, Q0)
@@ -174,7 +180,7 @@ def compare_arms(
                 "peak_error": run.peak_error.tolist(),
                 "peak_torque": run.peak_torque.tolist(),
                 "tracking_saturated": run.saturated,
-                "controller_ops": int(cost.ops),
+                "controller_ops": None if cost.ops is None else int(cost.ops),
                 "controller_time_us": float(cost.time_us),
                 "pole_spread": float(pole_spread(arm, law)),
                 "settling_time": steps["settling_time"],
@@ -212,6 +218,8 @@ def _print_tables(result: dict, runs, written) -> None:
     from rich.markup import escape  # names and paths are text, not Rich markup
     from rich.table import Table
 
+    from .trajectory import actuated_joints
+
     console = Console() if Console().is_terminal else Console(width=120)
     first = runs[0][1]
     gains = first.controller.gains
@@ -229,7 +237,7 @@ def _print_tables(result: dict, runs, written) -> None:
     for column in ("arm", "joint", "RMS error", "peak error", "peak torque"):
         table.add_column(column, justify="left" if column == "arm" else "right")
     for arm, (_, run) in zip(result["arms"], runs, strict=True):
-        for k, joint in enumerate(run.robot.joints):
+        for k, joint in enumerate(actuated_joints(run.robot)):
             unit, torque_unit = ("rad", "N·m") if joint.is_revolute else ("m", "N")
             table.add_row(
                 escape(arm["name"]) if k == 0 else "",
@@ -243,9 +251,9 @@ def _print_tables(result: dict, runs, written) -> None:
     for column in ("arm", "controller ops / cycle", "time / call", "pole spread", "torque at a limit"):
         summary.add_column(column, justify="left" if column == "arm" else "right")
     for arm in result["arms"]:
+        ops = "–" if arm["controller_ops"] is None else str(arm["controller_ops"])
         summary.add_row(
-            escape(arm["name"]), str(arm["controller_ops"]), f"{arm['controller_time_us']:.2f} µs",
-            f"{arm['pole_spread']:.3g}",
+            escape(arm["name"]), ops, f"{arm['controller_time_us']:.2f} µs", f"{arm['pole_spread']:.3g}",
             f"{100 * arm['tracking_saturated']:.3g}% of the ticks",
         )
     console.print(summary)
@@ -278,6 +286,12 @@ def _print_tables(result: dict, runs, written) -> None:
         "time = median of 5×2000 calls, the model run as that generated NumPy code; pole spread = the largest "
         "diameter of a joint's PD poles over the GIM diagonal's range (2000 configurations), in units of ω."
     )
+    if any(arm["controller_ops"] is None for arm in result["arms"]):
+        console.print(
+            "A closed-loop arm has no generated code yet (dynsimp codegen refuses it): its ops are not counted, and "
+            "its time is that of the engine's reduced dynamics (median of 3×20 calls); the state is its actuated "
+            "coordinates."
+        )
     for path in written:
         console.print(f"wrote {escape(str(path))}")
 

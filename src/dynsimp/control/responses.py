@@ -45,12 +45,17 @@ START_SEED = 0
 
 
 def step_sizes(robot: Robot) -> np.ndarray:
-    """The step of every joint: 0.2 rad (revolute) or 0.02 m (prismatic)."""
-    return np.array([STEP_REVOLUTE if j.is_revolute else STEP_PRISMATIC for j in robot.joints])
+    """The step of every joint: 0.2 rad (revolute) or 0.02 m (prismatic); a closed-loop arm's
+    actuated joints."""
+    from .trajectory import actuated_joints
+
+    return np.array([STEP_REVOLUTE if j.is_revolute else STEP_PRISMATIC for j in actuated_joints(robot)])
 
 
 def start_configurations(robot: Robot, count: int = DEFAULT_STARTS, seed: int = START_SEED) -> np.ndarray:
     """``(count, n)`` starts drawn uniformly within the joint ranges, leaving room for the step.
+    A closed-loop arm's are actuated coordinates of assembled states near its reference
+    (:func:`dynsimp.control.controllers.workspace_samples`), the reference first.
 
     Example:
         >>> import dynsimp
@@ -59,13 +64,24 @@ def start_configurations(robot: Robot, count: int = DEFAULT_STARTS, seed: int = 
     """
     if count < 1:
         raise ValueError(f"--starts must be at least 1, got {count}")
+    from ..loops import ClosedLoopRobot
+
+    if isinstance(robot, ClosedLoopRobot):
+        from .controllers import workspace_samples
+
+        return workspace_samples(robot, count, seed)
     low, high = joint_ranges(robot).T
     high = np.maximum(low, high - step_sizes(robot))
     return np.random.default_rng(seed).uniform(low, high, size=(count, robot.dof))
 
 
 def tuning_configuration(robot: Robot) -> np.ndarray:
-    """Where the gains are tuned: the centre of the joint ranges."""
+    """Where the gains are tuned: the centre of the joint ranges (a closed-loop arm: its
+    reference)."""
+    from ..loops import ClosedLoopRobot
+
+    if isinstance(robot, ClosedLoopRobot):
+        return np.asarray(robot.reference_actuated, dtype=float).copy()
     return joint_ranges(robot).mean(axis=1)
 
 

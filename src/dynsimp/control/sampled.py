@@ -105,7 +105,7 @@ def parse_model_error(text: str) -> tuple[str, object]:
 
     Example:
         >>> parse_model_error("payload=0.5")
-        ('payload', Payload(mass=0.5, position=(0.0, 0.0, 0.0)))
+        ('payload', Payload(mass=0.5, position=(0.0, 0.0, 0.0), low=None))
         >>> parse_model_error("mass=±10%"), parse_model_error("mass=-5%")
         (('mass', ('±', 0.1)), ('mass', ('-', 0.05)))
     """
@@ -145,6 +145,10 @@ def plant_with_error(robot: Robot, model_error=(), seed: int = 0) -> Robot:
     from ..model import Inertial
     from ..synthesis.payload import with_payload
 
+    if model_error:
+        from ..loops import refuse_closed_loop
+
+        refuse_closed_loop(robot, "--model-error")
     plant = robot
     for text in model_error:
         kind, value = parse_model_error(text)
@@ -166,9 +170,13 @@ def plant_with_error(robot: Robot, model_error=(), seed: int = 0) -> Robot:
 
 
 def effort_vector(robot: Robot) -> np.ndarray:
-    """Each joint's effort limit, ``inf`` where the model gives none."""
+    """Each joint's effort limit, ``inf`` where the model gives none (a closed-loop arm: its
+    actuated joints')."""
+    from .trajectory import actuated_joints
+
     return np.array(
-        [j.limits.effort if j.limits.effort is not None and j.limits.effort > 0 else np.inf for j in robot.joints]
+        [j.limits.effort if j.limits.effort is not None and j.limits.effort > 0 else np.inf
+         for j in actuated_joints(robot)]
     )
 
 
@@ -176,7 +184,9 @@ def encoder_steps(robot: Robot, bits: int | None) -> np.ndarray | None:
     """Each joint's measurement step for a ``bits``-bit encoder (``None``: exact)."""
     if bits is None:
         return None
-    return np.array([(2 * np.pi if j.is_revolute else 1.0) / 2.0**bits for j in robot.joints])
+    from .trajectory import actuated_joints
+
+    return np.array([(2 * np.pi if j.is_revolute else 1.0) / 2.0**bits for j in actuated_joints(robot)])
 
 
 @dataclass(frozen=True)

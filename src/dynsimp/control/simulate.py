@@ -30,6 +30,10 @@ from .trajectory import MAX_DURATION, MIN_DURATION, Trajectory
 
 RTOL = 1e-10
 ATOL = 1e-12
+#: A closed-loop arm's forward dynamics carry the assembly's Newton error (its tolerance, about
+#: 1e-10 of the arm's size): tighter integration tolerances would only chase that noise.
+LOOP_RTOL = 1e-8
+LOOP_ATOL = 1e-10
 #: Output times per second by default, and the most output times of one run.
 SAMPLES_PER_SECOND = 500
 MAX_SAMPLES = int(SAMPLES_PER_SECOND * MAX_DURATION) + 1
@@ -97,8 +101,8 @@ def simulate(
     duration: float | None = None,
     q0=None,
     qd0=None,
-    rtol: float = RTOL,
-    atol: float = ATOL,
+    rtol: float | None = None,
+    atol: float | None = None,
     samples: int | None = None,
     progress: bool = False,
 ) -> SimulationResult:
@@ -107,16 +111,16 @@ def simulate(
     ``samples`` output times, equally spaced (default 500 per second, at least 201, at most
     :data:`MAX_SAMPLES`); the duration is bounded by :data:`MIN_DURATION` and
     :data:`MAX_DURATION`. ``progress=True`` shows a Rich progress bar on stderr (for long runs).
-    A run whose state leaves every sensible range (a joint beyond :data:`DIVERGED` rad or m, or
-    not finite) raises :class:`TrackingDiverged`.
+    ``rtol``, ``atol``: the integrator's tolerances (default :data:`RTOL`, :data:`ATOL`; for a
+    closed-loop arm, whose state is its actuated coordinates and the dynamics its reduced ones,
+    :data:`LOOP_RTOL`, :data:`LOOP_ATOL`). A run whose state leaves every sensible range (a joint
+    beyond :data:`DIVERGED` rad or m, or not finite) raises :class:`TrackingDiverged`.
     """
     import warnings
 
     from scipy.integrate import solve_ivp
 
-    from ..loops import refuse_closed_loop
-
-    refuse_closed_loop(robot, "simulate")
+    rtol, atol = tolerances(robot, rtol, atol)
     T = check_duration(trajectory.duration if duration is None else duration)
     if samples is not None and not (isinstance(samples, int) and 2 <= samples <= MAX_SAMPLES):
         raise ValueError(f"samples must be an integer from 2 to {MAX_SAMPLES}, got {samples!r}")
@@ -164,6 +168,21 @@ def simulate(
     q_ref, _, _ = trajectory.sample(times)
     tau = np.array([controller.torque(q[k], qd[k], trajectory(t)) for k, t in enumerate(times)])
     return SimulationResult(robot, controller, trajectory, times, q, qd, q_ref, tau, evaluations)
+
+
+def tolerances(robot, rtol: float | None = None, atol: float | None = None) -> tuple[float, float]:
+    """The integrator's ``(rtol, atol)`` for ``robot``: those given, else the defaults for its kind.
+
+    Example:
+        >>> import dynsimp
+        >>> tolerances(dynsimp.models.planar2r()), tolerances(dynsimp.models.fivebar())
+        ((1e-10, 1e-12), (1e-08, 1e-10))
+    """
+    from ..loops import ClosedLoopRobot
+
+    loop = isinstance(robot, ClosedLoopRobot)
+    return (rtol if rtol is not None else LOOP_RTOL if loop else RTOL,
+            atol if atol is not None else LOOP_ATOL if loop else ATOL)  # fmt: skip
 
 
 def _progress(total: float):

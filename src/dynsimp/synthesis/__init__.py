@@ -31,8 +31,7 @@ if TYPE_CHECKING:
 __all__ = ["FREEDOMS", "Goal", "Price", "SimplifyResult", "simplify", "simplify_serial"]
 
 #: Keywords of the serial synthesis a closed-loop arm does not take yet, with their defaults.
-SERIAL_ONLY = {"best_effort": False, "joints": None, "elements": None, "payload": None, "kinematics": None,
-               "keep": 0.5, "density": 7850.0, "fixes": True, "redesign_whole": (),
+SERIAL_ONLY = {"kinematics": None, "keep": 0.5, "density": 7850.0, "fixes": True, "redesign_whole": (),
                "max_joint_speed": None, "max_joint_accel": None}
 
 
@@ -43,8 +42,8 @@ def simplify(
     data only: :func:`dynsimp.synthesis.simplify.simplify` for a serial :class:`~dynsimp.model.Robot`
     (every keyword documented there), :func:`dynsimp.synthesis.closed_loop.simplify_closed_loop`
     for a :class:`~dynsimp.loops.ClosedLoopRobot` (it refuses, naming them, the serial-only
-    keywords ``best_effort``, ``joints``, ``elements``, ``payload``, ``max_joint_speed``,
-    ``max_joint_accel``; ``certify`` has nothing to
+    keywords ``kinematics``, ``keep``, ``density``, ``fixes``, ``redesign_whole``,
+    ``max_joint_speed``, ``max_joint_accel``; ``certify`` has nothing to
     certify there: closed-loop goals have no structural obstacles).
 
     Example:
@@ -52,10 +51,8 @@ def simplify(
         >>> result = dynsimp.simplify(dynsimp.models.fivebar(), "decoupled", configurations=300)
         >>> result.feasible, result.goal.names
         (True, ['invariant', 'decoupled'])
-        >>> dynsimp.simplify(dynsimp.models.fivebar(), "decoupled", payload="1")
-        Traceback (most recent call last):
-        ...
-        dynsimp.model.ModelError: payload: fivebar is a closed-loop arm: payload is not supported for it yet
+        >>> dynsimp.simplify(dynsimp.models.fivebar(), "invariant", joints="1", configurations=300).goal.label
+        'invariant (joints 1)'
     """
     if isinstance(robot, Robot):
         return simplify_serial(robot, goal, **options)
