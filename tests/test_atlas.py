@@ -150,7 +150,9 @@ def cluster():
 @pytest.fixture(scope="module")
 def atlas2(tmp_path_factory, cluster):
     out = tmp_path_factory.mktemp("atlas") / "atlas2.duckdb"
-    settings = Settings(goals=("decoupled", "balanced"), **QUICK)
+    # keep=0: free redistribution, the question the classical results answer (structure kept is
+    # a design limit, not kinematics)
+    settings = Settings(goals=("decoupled", "balanced"), keep=0.0, **QUICK)
     summary = run_atlas(2, settings, out, scheduler=cluster.scheduler_address, progress=False)
     return out, settings, summary
 

@@ -39,6 +39,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..model import DHRow, Envelope, Inertial, Joint, Limits, Link, Origin, Robot, matrix_rpy
+from ..synthesis.limits import KEEP
 from .defaults import DEFAULT_FREEDOMS, DEFAULT_GOALS, DEFAULT_MOTOR, DEFAULT_TUBE
 from .space import Architecture
 
@@ -52,7 +53,8 @@ class Settings:
 
     ``lengths``: the non-zero lengths (m) by level; empty: one level, ``reach`` divided by the
     number of non-zero lengths and offsets (a stroke counts one half). ``envelope_radius``
-    ``None``: ``0.1 * reach``.
+    ``None``: ``0.1 * reach``. ``keep``: the fraction of each changed link's body that stays
+    (:mod:`dynsimp.synthesis.limits`; 0: free redistribution, the classical question).
     """
 
     reach: float = 1.0
@@ -63,6 +65,7 @@ class Settings:
     goals: tuple[str, ...] = DEFAULT_GOALS
     freedoms: tuple[str, ...] = DEFAULT_FREEDOMS
     configurations: int = 10_000
+    keep: float = KEEP
     #: test hook: a file whose presence makes the task of ``crash_code`` kill its worker once
     crash_marker: str | None = field(default=None, compare=False)
     crash_code: str | None = field(default=None, compare=False)
@@ -216,7 +219,8 @@ def run_task(code: str, settings: Settings, run_id: str = "") -> dict:
             t0 = time.perf_counter()
             try:
                 result = simplify(
-                    robot, goal.replace("+", ","), freedom=freedom, configurations=settings.configurations
+                    robot, goal.replace("+", ","), freedom=freedom, configurations=settings.configurations,
+                    keep=settings.keep,
                 )
                 results.append(_result_row(code, goal, freedom, result, time.perf_counter() - t0, run_id))
             except Exception as error:  # recorded, and the other goals still run
