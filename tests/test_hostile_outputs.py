@@ -392,12 +392,12 @@ def snapshot(folder: Path) -> dict[str, bytes]:
     (["codegen", "saha3", "--out", "out", "--force"],
      ["saha3.h", "saha3_gim.c", "saha3_gravity.c", "saha3_inverse_dynamics.c", "saha3_forward_dynamics.c",
       "saha3_coriolis.c"]),
-    (["simplify", "planar2r", "--goal", "invariant", "--out", "out/keep.yaml", "--force"],
+    (["simplify", "planar2r", "--goal", "invariant", "--keep", "0", "--out", "out/keep.yaml", "--force"],
      ["keep.yaml", "keep-torques.png"]),
     (["simulate", "planar2r", "--duration", "0.05", "--out", "out", "--force"],
      ["torque.png", "torque.svg", "tracking_error.png", "tracking_error.svg"]),
     (["report", "planar2r", "--out", "out/r.html", "--force"], ["r.html"]),
-    (["simplify", "arm.xml", "--goal", "invariant", "--out", "out/keep.xml", "--force"],
+    (["simplify", "arm.xml", "--goal", "invariant", "--keep", "0", "--out", "out/keep.xml", "--force"],
      ["keep.xml", "keep-torques.png"]),  # an MJCF design written back into its document
 ])
 def test_a_full_disk_leaves_the_old_files(tmp_path, command, files):

@@ -319,7 +319,7 @@ def test_invariant_design_written_elsewhere_is_invariant_in_mujoco(tmp_path, mon
     out_dir = tmp_path / "designs" if where == "elsewhere" else source.parent
     out_dir.mkdir(exist_ok=True)
     out = out_dir / "planar-invariant.xml"
-    result = CliRunner().invoke(app, ["simplify", str(source), "--goal", "invariant", "--out", str(out)])
+    result = CliRunner().invoke(app, ["simplify", str(source), "--goal", "invariant", "--keep", "0", "--out", str(out)])
     assert result.exit_code == 0, result.output
     monkeypatch.chdir(tmp_path / "assets")  # run from another folder: the paths must still hold
     model = mujoco.MjModel.from_xml_path(str(out))

@@ -157,9 +157,10 @@ EXAMPLES = (
     ("saha3, invariant and balanced (counterweights)",
      "dynsimp simplify saha3 --goal invariant,balanced --freedom counterweights --no-envelope",
      dynsimp.models.saha3, None, "invariant,balanced", {"freedom": "counterweights", "envelopes": False}),
-    ("UR5 wrist, invariant (joints 5-6, 1 kg payload, within the collision envelopes)",
-     "dynsimp simplify ur5_robot.urdf --tip tool0 --goal invariant --joints 5-6 --payload 1",
-     lambda: dynsimp.load(str(ur5_path()), tip="tool0"), ur5_path, "invariant", {"joints": "5-6", "payload": "1"}),
+    ("UR5 wrist, invariant (joints 5-6, a 1 kg tool, within the collision envelopes, links free to change whole)",
+     "dynsimp simplify ur5_robot.urdf --tip tool0 --goal invariant --joints 5-6 --payload 1 --keep 0",
+     lambda: dynsimp.load(str(ur5_path()), tip="tool0"), ur5_path, "invariant",
+     {"joints": "5-6", "payload": "1", "keep": 0.0}),
 )
 
 

@@ -186,7 +186,8 @@ def run_task(code: str, settings: Settings, run_id: str = "") -> dict:
     A goal that raises is one failure row (with its error), not the end of the task.
 
     Example:
-        >>> out = run_task("R+ R0a", Settings(goals=("decoupled",), freedoms=("redistribute",), configurations=500))
+        >>> settings = Settings(goals=("decoupled",), freedoms=("redistribute",), configurations=500, keep=0.0)
+        >>> out = run_task("R+ R0a", settings)
         >>> [(r["goal"], r["feasible"]) for r in out["results"]]
         [('decoupled', True)]
     """
