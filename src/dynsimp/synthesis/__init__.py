@@ -18,6 +18,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from ..model import ModelError, Robot
+from .limits import default_added_mass
 from .price import Price
 from .program import FREEDOMS
 from .requirements import Goal
@@ -66,7 +67,7 @@ def simplify(
         options.pop(name, None)
     options.pop("certify", None)
     if options.get("max_added_mass") == "auto":  # the default bound: the arm's own moving mass
-        options["max_added_mass"] = float(sum(max(link.inertial.mass, 0.0) for link in robot.tree.links))
+        options["max_added_mass"] = default_added_mass(robot)
     from .closed_loop import simplify_closed_loop
 
     return simplify_closed_loop(robot, goal, **options)

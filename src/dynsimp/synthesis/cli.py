@@ -71,7 +71,9 @@ def simplify_command(
         )
         bound = options["max_added_mass"]
         if bound == "auto":  # the default bound: the arm's own moving mass, as for a serial arm
-            bound = float(sum(max(link.inertial.mass, 0.0) for link in robot.tree.links))
+            from .limits import default_added_mass
+
+            bound = default_added_mass(robot)
         return closed_loop_command(
             robot, goal, options["freedom"], options["lock"], out, force, as_json,
             objective=options["objective"], max_added_mass=bound,

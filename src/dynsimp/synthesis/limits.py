@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core.regressor import pseudo_inertia
+from ..loops import ClosedLoopRobot
 from ..model import ModelError, Robot
 
 #: Default fraction of each changed link's original body kept as it is.
@@ -79,9 +80,11 @@ def density_margin(phi, density: float) -> float:
     return float(central - density_coefficient(density) * m ** (5.0 / 3.0))
 
 
-def default_added_mass(robot: Robot) -> float:
-    """The default bound on the added mass: the arm's own moving mass (kg)."""
-    return float(sum(max(lk.inertial.mass, 0.0) for lk in robot.links))
+def default_added_mass(robot: Robot | ClosedLoopRobot) -> float:
+    """The default bound on the added mass: the arm's own moving mass (kg; of every tree link
+    for a closed-loop arm)."""
+    links = robot.tree.links if isinstance(robot, ClosedLoopRobot) else robot.links
+    return float(sum(max(lk.inertial.mass, 0.0) for lk in links))
 
 
 @dataclass(frozen=True)
