@@ -26,6 +26,7 @@ _EXPORTS = {
     "Origin": "dynsimp.model",
     "DHRow": "dynsimp.model",
     "Limits": "dynsimp.model",
+    "Spring": "dynsimp.model",
     "ModelError": "dynsimp.model",
     "load": "dynsimp.io",
     "save": "dynsimp.io",
@@ -37,6 +38,7 @@ _EXPORTS = {
     "gim_derivatives": "dynsimp.core.dynamics",
     "kinetic_energy": "dynsimp.core.dynamics",
     "potential_energy": "dynsimp.core.dynamics",
+    "static_torques": "dynsimp.core.dynamics",
     "denoc_matrices": "dynsimp.core.denoc",
     "analyze": "dynsimp.analysis",
     "simplify": "dynsimp.synthesis",
@@ -76,7 +78,8 @@ if TYPE_CHECKING:  # for type checkers and IDEs
         inverse_dynamics,
         kinetic_energy,
         potential_energy,
+        static_torques,
     )
     from .io import load, save  # noqa: F401
-    from .model import DHRow, Inertial, Joint, Limits, Link, ModelError, Origin, Robot  # noqa: F401
+    from .model import DHRow, Inertial, Joint, Limits, Link, ModelError, Origin, Robot, Spring  # noqa: F401
     from .synthesis import simplify  # noqa: F401

@@ -56,8 +56,10 @@ class ModelError(ValueError):
         link: str | None = None,
         joint: str | None = None,
         field: str | None = None,
+        spring: str | None = None,
     ) -> None:
         self.message, self.file, self.link, self.joint, self.field = message, file, link, joint, field
+        self.spring = spring
         super().__init__(self._text())
 
     def _text(self) -> str:
@@ -66,6 +68,8 @@ class ModelError(ValueError):
             parts.append(f"link {self.link}")
         if self.joint:
             parts.append(f"joint {self.joint}")
+        if self.spring:
+            parts.append(f"spring {self.spring}")
         if self.field:
             parts.append(self.field)
         return ": ".join([*parts, self.message])
@@ -74,10 +78,12 @@ class ModelError(ValueError):
         """The same error, naming ``file`` if it named none."""
         if self.file:
             return self
-        return ModelError(self.message, file=file, link=self.link, joint=self.joint, field=self.field)
+        return ModelError(
+            self.message, file=file, link=self.link, joint=self.joint, field=self.field, spring=self.spring
+        )
 
     def __reduce__(self):  # keep keyword fields through pickling (multiprocessing, pytest-xdist)
-        return (_rebuild_model_error, (self.message, self.file, self.link, self.joint, self.field))
+        return (_rebuild_model_error, (self.message, self.file, self.link, self.joint, self.field, self.spring))
 
 
 class ModelWarning(UserWarning):
@@ -85,8 +91,8 @@ class ModelWarning(UserWarning):
     prints it as one line on stderr."""
 
 
-def _rebuild_model_error(message, file, link, joint, field) -> ModelError:
-    return ModelError(message, file=file, link=link, joint=joint, field=field)
+def _rebuild_model_error(message, file, link, joint, field, spring=None) -> ModelError:
+    return ModelError(message, file=file, link=link, joint=joint, field=field, spring=spring)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -412,13 +418,38 @@ class Source:
 
 
 @dataclass(frozen=True)
+class Spring:
+    """A linear spring between a point of one body and a point of another.
+
+    ``link_a``/``link_b`` name a moving link or the fixed base (``Robot.base_link``); the points
+    are given in those bodies' link frames (the frames their inertial data uses). The spring's
+    tension is ``stiffness * (length - free_length)`` (N, stiffness in N/m), its energy
+    ``stiffness * (length - free_length)**2 / 2``. A zero free length (the default) is the
+    classical balancing spring of Herder, and of Streit and Shin: its energy is a quadratic
+    form in the two attachment points.
+
+    Example:
+        >>> Spring("shoulder", "base", (0.0, 0.0, 0.3), "upper_arm", (0.1, 0.0, 0.0), 250.0).free_length
+        0.0
+    """
+
+    name: str
+    link_a: str
+    point_a: tuple[float, float, float]
+    link_b: str
+    point_b: tuple[float, float, float]
+    stiffness: float
+    free_length: float = 0.0
+
+
+@dataclass(frozen=True)
 class Robot:
     """An immutable serial manipulator: ``joints[k]`` moves ``links[k]``.
 
     ``convention`` says how joints are placed: ``"standard"`` or ``"modified"`` DH, or ``"urdf"``
     for origin/axis placements. ``base`` places the frame of link 0 (the fixed base) in the world
-    frame, in which ``gravity`` is given. ``source`` (not part of equality) remembers the file
-    the robot came from.
+    frame, in which ``gravity`` is given. ``springs`` are linear springs between its bodies
+    (:class:`Spring`). ``source`` (not part of equality) remembers the file the robot came from.
 
     Example:
         >>> from dynsimp import models
@@ -434,6 +465,7 @@ class Robot:
     gravity: tuple[float, float, float] = DEFAULT_GRAVITY
     base: Origin = field(default_factory=Origin)
     base_link: str = "base"
+    springs: tuple[Spring, ...] = ()
     source: Source | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -697,4 +729,52 @@ def check_robot(robot: Robot, file: str | None = None) -> Robot:
         check_inertial(link.inertial, link=link.name, file=file)
     if not all(math.isfinite(float(g)) for g in robot.gravity):
         raise ModelError("gravity must be finite", file=file, field="gravity")
+    check_springs(robot, file)
     return robot
+
+
+#: The largest spring stiffness a model may hold (N/m): stiffer than any balancing spring made.
+MAX_STIFFNESS = 1e9
+
+
+def check_springs(robot: Robot, file: str | None = None) -> None:
+    """Raise :class:`ModelError`, naming the spring and field, unless every spring joins two
+    different bodies of the robot with finite points, a stiffness in ``[0, MAX_STIFFNESS]`` and
+    a non-negative free length.
+
+    Example:
+        >>> from dynsimp import models
+        >>> arm = models.planar2r()
+        >>> bad = arm.replace(springs=(Spring("s", "base", (0, 0, 0), "nowhere", (0, 0, 0), 10.0),))
+        >>> check_springs(bad)  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        dynsimp.model.ModelError: spring s: link_b: no body named 'nowhere' ...
+    """
+    bodies = (robot.base_link, *robot.link_names)
+    names = [sp.name for sp in robot.springs]
+    for spring in robot.springs:
+        where = {"file": file, "spring": spring.name}
+        if names.count(spring.name) > 1:
+            raise ModelError("duplicate spring name", field="name", **where)
+        for fld in ("link_a", "link_b"):
+            if getattr(spring, fld) not in bodies:
+                raise ModelError(
+                    f"no body named {getattr(spring, fld)!r} (the base {robot.base_link!r} or a moving link)",
+                    field=fld,
+                    **where,
+                )
+        if spring.link_a == spring.link_b:
+            raise ModelError("both ends are on one body, so the spring does nothing", field="link_b", **where)
+        for fld in ("point_a", "point_b"):
+            point = getattr(spring, fld)
+            if len(point) != 3 or not all(math.isfinite(float(v)) and abs(float(v)) <= MAX_LENGTH for v in point):
+                raise ModelError(f"must be 3 finite coordinates within {MAX_LENGTH:g} m", field=fld, **where)
+        if not (math.isfinite(spring.stiffness) and 0.0 <= spring.stiffness <= MAX_STIFFNESS):
+            raise ModelError(
+                f"stiffness {spring.stiffness:g} N/m is outside [0, {MAX_STIFFNESS:g}]", field="stiffness", **where
+            )
+        if not (math.isfinite(spring.free_length) and 0.0 <= spring.free_length <= MAX_LENGTH):
+            raise ModelError(
+                f"free length {spring.free_length:g} m must be in [0, {MAX_LENGTH:g}]", field="free_length", **where
+            )

@@ -11,7 +11,10 @@ their recursion (the same equations over a chunk of states at once, see
 :mod:`dynsimp.core.lanes`), on the calling thread when they fit in one chunk.
 
 The equation of motion is ``I(q) qdd + C(q, qd) qd + g(q) = tau`` (seed eq. 1, with gravity
-written apart), joint torques in N·m for revolute and forces in N for prismatic joints.
+written apart), joint torques in N·m for revolute and forces in N for prismatic joints. A robot
+with springs (``robot.springs``) adds their torques ``dV/dq`` (:mod:`dynsimp.core.springs`) on
+the left: :func:`inverse_dynamics`, :func:`forward_dynamics`, :func:`static_torques` and
+:func:`potential_energy` include them, :func:`gravity_torques` is gravity alone.
 
 A model that is not a serial :class:`~dynsimp.model.Robot` (a closed-loop arm of
 :mod:`dynsimp.loops`) brings its own algorithms as ``robot.reduced_dynamics``, a namespace with
@@ -32,6 +35,7 @@ from . import inverse_dynamics as ID
 from .kinematics import kinematics_single
 from .lanes import LANES
 from .packing import MASS, PIVOT_TOLERANCE, packed
+from .springs import spring_energy, spring_torques
 from .threads import run_batch  # threads = the free cores, per batch
 
 _F64 = np.dtype(np.float64)
@@ -129,6 +133,10 @@ def inverse_dynamics(robot: Robot, q, qd, qdd) -> np.ndarray:
     if robot.__class__ is not Robot:  # a closed-loop arm: its own algorithms
         return robot.reduced_dynamics.inverse_dynamics(robot, q, qd, qdd)
     jtype, P, gravity, shape, _ = packed(robot)
+    if robot.springs:
+        single, (Q, Qd, Qdd) = states(robot, q, qd, qdd, names=("q", "qd", "qdd"))
+        rigid = inverse_dynamics(robot.replace(springs=()), Q, Qd, Qdd) + spring_torques(robot, Q)
+        return rigid[0] if single else rigid
     if _one(q, shape) and _one(qd, shape) and _one(qdd, shape):
         return ID.inverse_dynamics_single(jtype, P, gravity, q, qd, qdd)
     single, (Q, Qd, Qdd) = states(robot, q, qd, qdd, names=("q", "qd", "qdd"))
@@ -166,6 +174,10 @@ def forward_dynamics(robot: Robot, q, qd, tau) -> np.ndarray:
             joint=massless,
             field="inertial",
         )
+    if robot.springs:  # the springs' torques oppose the motors'
+        single, (Q, Qd, T) = states(robot, q, qd, tau, names=("q", "qd", "tau"))
+        qdd = forward_dynamics(robot.replace(springs=()), Q, Qd, T - spring_torques(robot, Q))
+        return qdd[0] if single else qdd
     if _one(q, shape) and _one(qd, shape) and _one(tau, shape):
         qdd = FD.forward_dynamics_single(jtype, P, gravity, q, qd, tau)
         if qdd[0] != qdd[0]:  # NaN: a failed pivot reaches joint 1 (see packing.PIVOT_TOLERANCE)
@@ -274,8 +286,24 @@ def kinetic_energy(robot: Robot, q, qd) -> np.ndarray | float:
     return float(energy[0]) if single else energy
 
 
+def static_torques(robot: Robot, q) -> np.ndarray:
+    """Joint torques that hold the arm still: gravity ``g(q)`` plus the springs' ``dV/dq``.
+
+    Example:
+        >>> import dynsimp
+        >>> arm = dynsimp.models.planar2r()   # no springs: the gravity torques
+        >>> bool(np.allclose(static_torques(arm, [0.2, 0.1]), dynsimp.gravity_torques(arm, [0.2, 0.1])))
+        True
+    """
+    held = gravity_torques(robot, q)
+    if robot.__class__ is Robot and robot.springs:
+        held = held + spring_torques(robot, q)
+    return held
+
+
 def potential_energy(robot: Robot, q) -> np.ndarray | float:
-    """Gravitational potential energy ``-sum_k m_k g . c_k`` (J), zero at the world origin.
+    """Potential energy (J): gravity's ``-sum_k m_k g . c_k`` (zero at the world origin) plus the
+    springs' elastic energy.
 
     Example:
         >>> import dynsimp
@@ -292,6 +320,8 @@ def potential_energy(robot: Robot, q) -> np.ndarray | float:
     for s, qs in enumerate(Q):
         _, O, _, c, _ = kinematics_single(pk.jtype, pk.P, qs)
         energy[s] = -float(masses @ ((O + c) @ pk.gravity))
+    if robot.springs:
+        energy += spring_energy(robot, Q)
     return float(energy[0]) if single else energy
 
 

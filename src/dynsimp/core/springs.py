@@ -1,0 +1,168 @@
+"""Linear springs between bodies: their energy, tensions and the joint torques they need.
+
+A spring (:class:`~dynsimp.model.Spring`) joins point ``a`` of one body to point ``b`` of
+another. With ``x_a``, ``x_b`` the world positions, ``l = |x_a - x_b|`` and tension
+``T = k (l - l_0)``, its energy is ``V = k (l - l_0)^2 / 2`` and the joint torques that hold the
+arm against it are the gradient::
+
+    dV/dq = T u^T (J_a - J_b),      u = (x_a - x_b) / l
+
+with ``J_x`` the point Jacobian of a body point (column ``j``: ``e_j x (x - O_j)`` for a
+revolute joint ``j`` that moves the body, ``e_j`` for a prismatic one, zero otherwise). For a
+zero free length ``T u = k (x_a - x_b)``, which stays defined when the ends meet. The equation of
+motion becomes ``I qdd + C qd + g + dV/dq = tau`` (:func:`dynsimp.inverse_dynamics` adds the
+last term when the robot has springs).
+
+The poses are computed here from the model's placements in plain NumPy (the link frames the
+springs' points are given in), apart from the compiled recursions, which carry joint frames.
+
+Example:
+    >>> import numpy as np
+    >>> from dynsimp import models
+    >>> from dynsimp.model import Spring
+    >>> arm = models.planar2r()
+    >>> upper = arm.links[0].name  # its frame (standard DH: distal) is at (0.5, 0, 0) when q = 0
+    >>> arm = arm.replace(springs=(Spring("s", arm.base_link, (0.5, 0, 0.2), upper, (0, 0, 0), 100.0),))
+    >>> round(float(spring_energy(arm, [0.0, 0.0])), 6)   # 100 N/m stretched 0.2 m
+    2.0
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model import Robot
+
+
+def _motion(axis: np.ndarray, value: float, revolute: bool) -> np.ndarray:
+    """The 4x4 motion of a joint about (revolute) or along (prismatic) a unit ``axis``."""
+    out = np.eye(4)
+    if revolute:
+        u = axis / np.linalg.norm(axis)
+        W = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
+        out[:3, :3] = np.eye(3) + np.sin(value) * W + (1.0 - np.cos(value)) * (W @ W)  # Rodrigues
+    else:
+        out[:3, 3] = value * axis
+    return out
+
+
+def link_frames(robot: Robot, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """World poses of the base (index 0) and of each link frame (index ``k + 1``), shape
+    ``(n + 1, 4, 4)``, with each joint's axis point ``O_k`` and unit direction ``e_k`` (world).
+
+    Example:
+        >>> from dynsimp import models
+        >>> frames, O, e = link_frames(models.planar2r(), [0.0, 0.0])
+        >>> frames.shape, O.shape
+        ((3, 4, 4), (2, 3))
+    """
+    q = np.asarray(q, dtype=float)
+    n = robot.dof
+    frames = np.empty((n + 1, 4, 4))
+    O, e = np.empty((n, 3)), np.empty((n, 3))
+    frames[0] = robot.base.matrix
+    for k, ((pre, axis, post), joint) in enumerate(zip(robot.placements, robot.joints, strict=True)):
+        before = frames[k] @ pre
+        O[k], e[k] = before[:3, 3], before[:3, :3] @ axis
+        frames[k + 1] = before @ _motion(axis, q[k], joint.is_revolute) @ post
+    return frames, O, e
+
+
+def _ends(robot: Robot, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[tuple[int, int]]]:
+    """World positions of every spring's two ends, and the body index (0 = base) of each end."""
+    index = {robot.base_link: 0, **{name: k + 1 for k, name in enumerate(robot.link_names)}}
+    xa, xb, bodies = [], [], []
+    for spring in robot.springs:
+        ia, ib = index[spring.link_a], index[spring.link_b]
+        xa.append(frames[ia, :3, :3] @ np.asarray(spring.point_a, dtype=float) + frames[ia, :3, 3])
+        xb.append(frames[ib, :3, :3] @ np.asarray(spring.point_b, dtype=float) + frames[ib, :3, 3])
+        bodies.append((ia, ib))
+    return np.array(xa).reshape(-1, 3), np.array(xb).reshape(-1, 3), bodies
+
+
+def _batch(robot: Robot, q) -> tuple[bool, np.ndarray]:
+    Q = np.asarray(q, dtype=float)
+    if Q.shape[-1:] != (robot.dof,) or Q.ndim not in (1, 2):
+        raise ValueError(f"q has shape {Q.shape}; expected ({robot.dof},) or (N, {robot.dof}) for {robot.name}")
+    return Q.ndim == 1, np.atleast_2d(Q)
+
+
+def spring_lengths(robot: Robot, q) -> np.ndarray:
+    """Length of each spring (m), shape ``(s,)`` or ``(N, s)``.
+
+    Example:
+        >>> from dynsimp import models
+        >>> spring_lengths(models.planar2r(), [0.0, 0.0]).shape   # no springs
+        (0,)
+    """
+    single, Q = _batch(robot, q)
+    out = np.empty((Q.shape[0], len(robot.springs)))
+    for s, qs in enumerate(Q):
+        xa, xb, _ = _ends(robot, link_frames(robot, qs)[0])
+        out[s] = np.linalg.norm(xa - xb, axis=1)
+    return out[0] if single else out
+
+
+def spring_tensions(robot: Robot, q) -> np.ndarray:
+    """Tension ``k (l - l_0)`` of each spring (N; negative: compressed), shape ``(s,)`` or ``(N, s)``.
+
+    Example:
+        >>> from dynsimp import models
+        >>> spring_tensions(models.planar2r(), [0.0, 0.0]).shape
+        (0,)
+    """
+    stiffness = np.array([sp.stiffness for sp in robot.springs])
+    free = np.array([sp.free_length for sp in robot.springs])
+    return stiffness * (spring_lengths(robot, q) - free)
+
+
+def spring_energy(robot: Robot, q) -> np.ndarray | float:
+    """Elastic energy ``sum k (l - l_0)^2 / 2`` of the springs (J).
+
+    Example:
+        >>> from dynsimp import models
+        >>> spring_energy(models.planar2r(), [0.0, 0.0])
+        0.0
+    """
+    stiffness = np.array([sp.stiffness for sp in robot.springs])
+    free = np.array([sp.free_length for sp in robot.springs])
+    stretch = spring_lengths(robot, q) - free
+    energy = 0.5 * (stretch**2) @ stiffness if robot.springs else np.zeros(np.shape(stretch)[:-1])
+    return float(energy) if np.ndim(energy) == 0 else energy
+
+
+def spring_torques(robot: Robot, q) -> np.ndarray:
+    """Joint torques ``dV/dq`` that hold the arm against its springs, shape ``(n,)`` or ``(N, n)``.
+
+    Example:
+        >>> import numpy as np
+        >>> from dynsimp import models
+        >>> from dynsimp.model import Spring
+        >>> arm = models.planar2r()
+        >>> arm = arm.replace(springs=(Spring("s", arm.base_link, (0, 0.3, 0), arm.links[0].name, (0, 0, 0), 100.0),))
+        >>> q = np.array([0.3, -0.2]); h = 1e-6
+        >>> step = np.array([h, 0.0])
+        >>> numeric = (spring_energy(arm, q + step) - spring_energy(arm, q - step)) / (2 * h)
+        >>> bool(abs(spring_torques(arm, q)[0] - numeric) < 1e-6)
+        True
+    """
+    single, Q = _batch(robot, q)
+    out = np.zeros_like(Q)
+    revolute = np.array([j.is_revolute for j in robot.joints])
+    for s, qs in enumerate(Q):
+        frames, O, e = link_frames(robot, qs)
+        xa, xb, bodies = _ends(robot, frames)
+        for spring, a, b, (ia, ib) in zip(robot.springs, xa, xb, bodies, strict=True):
+            d = a - b
+            length = float(np.linalg.norm(d))
+            if spring.free_length == 0.0:
+                force = spring.stiffness * d  # T u, defined even when the ends meet
+            elif length > 0.0:
+                force = spring.stiffness * (length - spring.free_length) * d / length
+            else:  # a stretched-to-nothing real spring pushes in no defined direction
+                continue
+            for x, body, sign in ((a, ia, 1.0), (b, ib, -1.0)):
+                for j in range(body):  # joints 1..body move this body (index j moves link j + 1)
+                    column = np.cross(e[j], x - O[j]) if revolute[j] else e[j]
+                    out[s, j] += sign * float(force @ column)
+    return out[0] if single else out
