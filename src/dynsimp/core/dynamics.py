@@ -295,8 +295,10 @@ def static_torques(robot: Robot, q) -> np.ndarray:
         >>> bool(np.allclose(static_torques(arm, [0.2, 0.1]), dynsimp.gravity_torques(arm, [0.2, 0.1])))
         True
     """
+    if robot.__class__ is not Robot:  # a closed-loop arm: its own algorithms
+        return robot.reduced_dynamics.static_torques(robot, q)
     held = gravity_torques(robot, q)
-    if robot.__class__ is Robot and robot.springs:
+    if robot.springs:
         held = held + spring_torques(robot, q)
     return held
 

@@ -1,7 +1,8 @@
 """Dynamics of a closed-loop arm in its actuated coordinates (constraint-Jacobian projection).
 
-With the tree's equations of motion ``M(q) qdd + h(q, qd) = tau + J^T lambda`` (``h`` Coriolis
-and gravity, ``lambda`` the closure forces) and the velocity map ``qd = G qd_a`` of the closure
+With the tree's equations of motion ``M(q) qdd + h(q, qd) = tau + J^T lambda`` (``h`` Coriolis,
+gravity and the springs' ``dV/dq``, ``lambda`` the closure forces) and the velocity map
+``qd = G qd_a`` of the closure
 (:mod:`dynsimp.loops.robot`), ``G^T J^T = 0`` removes the closure forces (d'Alembert: they do
 no work on motions that keep the loops closed) and ``qdd = G qdd_a + Gd qd_a``:
 
@@ -84,14 +85,30 @@ def gim(robot: ClosedLoopRobot, q) -> np.ndarray:
 
 
 def gravity_torques(robot: ClosedLoopRobot, q) -> np.ndarray:
-    """Actuator torques that hold the arm still, ``g_r = G^T g``."""
+    """Actuator torques that hold the arm still against gravity, ``g_r = G^T g``."""
     single, (Qa,) = _actuated(robot, q, names=("q",))
     state = State(robot, Qa)
     return _out(single, np.einsum("nia,ni->na", state.G, robot.tree.gravity_torques(state.Q)))
 
 
+def static_torques(robot: ClosedLoopRobot, q) -> np.ndarray:
+    """Actuator torques that hold the arm still against gravity and its springs,
+    ``G^T (g + dV/dq)`` (the springs' energy ``V`` is a function of the tree joints; by the chain
+    rule its gradient in the actuated coordinates is ``G^T dV/dq``).
+
+    Example:
+        >>> import numpy as np, dynsimp
+        >>> arm = dynsimp.models.fivebar()   # no springs: the gravity torques
+        >>> bool(np.allclose(static_torques(arm, [0.9, 2.6]), gravity_torques(arm, [0.9, 2.6])))
+        True
+    """
+    single, (Qa,) = _actuated(robot, q, names=("q",))
+    state = State(robot, Qa)
+    return _out(single, np.einsum("nia,ni->na", state.G, robot.tree.static_torques(state.Q)))
+
+
 def inverse_dynamics(robot: ClosedLoopRobot, q, qd, qdd) -> np.ndarray:
-    """Actuator torques of a motion of the actuated joints (gravity included).
+    """Actuator torques of a motion of the actuated joints (gravity and springs included).
 
     Example:
         >>> import numpy as np, dynsimp
@@ -110,7 +127,8 @@ def inverse_dynamics(robot: ClosedLoopRobot, q, qd, qdd) -> np.ndarray:
 
 
 def forward_dynamics(robot: ClosedLoopRobot, q, qd, tau) -> np.ndarray:
-    """Actuated accelerations under actuator torques ``tau``: ``M_r qdd_a = tau - G^T h``."""
+    """Actuated accelerations under actuator torques ``tau``: ``M_r qdd_a = tau - G^T h``
+    (``h``: Coriolis, gravity and springs)."""
     single, (Qa, Qda, T) = _actuated(robot, q, qd, tau, names=("q", "qd", "tau"))
     state = State(robot, Qa)
     Qd = np.einsum("nij,nj->ni", state.G, Qda)
@@ -156,7 +174,7 @@ def kinetic_energy(robot: ClosedLoopRobot, q, qd) -> np.ndarray | float:
 
 
 def potential_energy(robot: ClosedLoopRobot, q) -> np.ndarray | float:
-    """Gravitational potential energy (J), zero at the world origin."""
+    """Potential energy (J): gravity's (zero at the world origin) plus the springs' elastic energy."""
     single, (Qa,) = _actuated(robot, q, names=("q",))
     energy = robot.tree.potential_energy(robot.assemble(Qa))
     return float(energy[0]) if single else energy

@@ -24,12 +24,12 @@ Example:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
 
-from ..model import ModelError, Source
+from ..model import ModelError, Source, Spring
 from .closure import Closure, Loop
 from .tree import Tree
 
@@ -50,8 +50,8 @@ class ClosedLoopRobot:
     the generalized coordinates (in their order), ``reference`` is one assembled configuration of
     every tree joint (tree order), which selects the assembly branch.
 
-    ``dynsimp.gim``, ``inverse_dynamics``, ``forward_dynamics``, ``coriolis_matrix`` and
-    ``gravity_torques`` take such a robot and actuated coordinates ``(n_a,)`` or ``(N, n_a)``.
+    ``dynsimp.gim``, ``inverse_dynamics``, ``forward_dynamics``, ``coriolis_matrix``,
+    ``gravity_torques`` and ``static_torques`` take such a robot and actuated coordinates ``(n_a,)`` or ``(N, n_a)``.
     """
 
     name: str
@@ -100,6 +100,27 @@ class ClosedLoopRobot:
     @property
     def gravity(self) -> tuple[float, float, float]:
         return self.tree.gravity
+
+    @property
+    def springs(self) -> tuple[Spring, ...]:
+        """The tree's springs (:class:`~dynsimp.model.Spring`), between tree links or the base."""
+        return self.tree.springs
+
+    def with_springs(self, springs) -> ClosedLoopRobot:
+        """A copy whose tree carries ``springs`` (checked: bodies, points, stiffness).
+
+        Example:
+            >>> from dynsimp import models
+            >>> from dynsimp.model import Spring
+            >>> arm = models.fivebar()
+            >>> upper = arm.tree.link_names[0]
+            >>> sprung = arm.with_springs((Spring("s", "base", (0, 0.2, 0), upper, (0.1, 0, 0), 80.0),))
+            >>> [sp.name for sp in sprung.springs], arm.springs
+            (['s'], ())
+        """
+        tree = replace(self.tree, springs=tuple(springs))
+        tree.check(self.source.file if self.source else None)
+        return replace(self, tree=tree)
 
     @property
     def reference_actuated(self) -> np.ndarray:

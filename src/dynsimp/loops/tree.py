@@ -47,7 +47,9 @@ from ..model import (
     ModelError,
     Origin,
     Robot,
+    Spring,
     check_robot,
+    check_springs,
     check_unique_names,
     joint_placement,
 )
@@ -59,7 +61,9 @@ class Tree:
     ``parents[k]`` (an index, ``-1`` for the base); every parent comes before its children.
 
     Placement conventions are those of :class:`~dynsimp.model.Robot`: a joint is placed from
-    its parent's link frame.
+    its parent's link frame. ``springs`` (:class:`~dynsimp.model.Spring`) join points of two
+    tree links or of a link and the base (``base_link``), given in those links' frames; the
+    tree's inverse dynamics and potential energy include them, its gravity torques do not.
     """
 
     name: str
@@ -70,6 +74,7 @@ class Tree:
     gravity: tuple[float, float, float] = DEFAULT_GRAVITY
     base: Origin = field(default_factory=Origin)
     base_link: str = "base"
+    springs: tuple[Spring, ...] = ()
 
     def __post_init__(self) -> None:
         if not (len(self.joints) == len(self.links) == len(self.parents)):
@@ -169,6 +174,7 @@ class Tree:
         """Validate every joint and link as :func:`dynsimp.model.check_robot` does; returns the tree."""
         for _, chain in self.chains:
             check_robot(chain, file)
+        check_springs(self, file)  # type: ignore[arg-type]  # it reads base_link, link_names, springs
         return self
 
     def with_inertials(self, inertials) -> Tree:
@@ -199,8 +205,14 @@ class Tree:
         return self._scatter(serial.gravity_torques, Q)
 
     def inverse_dynamics(self, Q, Qd, Qdd) -> np.ndarray:
-        """Tree joint torques ``(N, n)`` of a motion (gravity included)."""
-        return self._scatter(serial.inverse_dynamics, Q, Qd, Qdd)
+        """Tree joint torques ``(N, n)`` of a motion (gravity and springs included)."""
+        tau = self._scatter(serial.inverse_dynamics, Q, Qd, Qdd)
+        return tau + self.spring_torques(Q) if self.springs else tau
+
+    def static_torques(self, Q) -> np.ndarray:
+        """Tree joint torques ``(N, n)`` that hold the tree still: gravity plus springs."""
+        held = self.gravity_torques(Q)
+        return held + self.spring_torques(Q) if self.springs else held
 
     def gim_derivatives(self, Q) -> np.ndarray:
         """``D[s, k, i, j] = d M_ij / d q_k`` of the tree, ``(N, n, n, n)``."""
@@ -209,7 +221,81 @@ class Tree:
     def potential_energy(self, Q) -> np.ndarray:
         """Gravitational potential energy ``(N,)`` (J), zero at the world origin."""
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
-        return sum(np.atleast_1d(serial.potential_energy(chain, Q[:, idx])) for idx, chain in self.chains)
+        energy = sum(np.atleast_1d(serial.potential_energy(chain, Q[:, idx])) for idx, chain in self.chains)
+        return energy + self.spring_energy(Q) if self.springs else energy
+
+    # -----------------------------------------------------------------------------------------
+    # springs (numpy, batched): see dynsimp.core.springs for the serial arm's
+
+    def _spring_ends(self, kin: Kinematics) -> list[tuple[Spring, int, int, np.ndarray, np.ndarray]]:
+        """Per spring: its two bodies (tree link indices, ``-1`` the base) and end positions ``(N, 3)``."""
+        out = []
+        for spring in self.springs:
+            a, b = self.link_index(spring.link_a), self.link_index(spring.link_b)
+            if a is None or b is None:
+                check_springs(self)  # type: ignore[arg-type]  # names the spring and the field
+            out.append((spring, a, b, kin.point(a, spring.point_a), kin.point(b, spring.point_b)))
+        return out
+
+    def spring_lengths(self, Q) -> np.ndarray:
+        """Length of each spring (m), ``(N, s)``.
+
+        Example:
+            >>> from dynsimp import models
+            >>> models.fivebar().tree.spring_lengths([[0.0, 0.0, 0.0, 0.0]]).shape   # no springs
+            (1, 0)
+        """
+        kin = self.kinematics(Q)
+        N = kin.poses.shape[0]
+        ends = self._spring_ends(kin)
+        return np.array([np.linalg.norm(xa - xb, axis=1) for _, _, _, xa, xb in ends]).T.reshape(N, len(ends))
+
+    def spring_tensions(self, Q) -> np.ndarray:
+        """Tension ``k (l - l_0)`` of each spring (N; negative: compressed), ``(N, s)``."""
+        stiffness = np.array([sp.stiffness for sp in self.springs])
+        free = np.array([sp.free_length for sp in self.springs])
+        return stiffness * (self.spring_lengths(Q) - free)
+
+    def spring_energy(self, Q) -> np.ndarray:
+        """Elastic energy ``sum k (l - l_0)^2 / 2`` of the springs (J), ``(N,)``."""
+        stiffness = np.array([sp.stiffness for sp in self.springs])
+        free = np.array([sp.free_length for sp in self.springs])
+        return 0.5 * ((self.spring_lengths(Q) - free) ** 2) @ stiffness.reshape(-1)
+
+    def spring_torques(self, Q) -> np.ndarray:
+        """Tree joint torques ``dV/dq`` ``(N, n)`` that hold the tree against its springs:
+        ``T u^T (J_a - J_b)`` per spring, with the point Jacobians of its two ends (column ``j``:
+        ``e_j x (x - o_j)`` for a revolute joint on the body's path, ``e_j`` for a prismatic).
+
+        Example:
+            >>> import numpy as np
+            >>> from dataclasses import replace
+            >>> from dynsimp import models
+            >>> from dynsimp.model import Spring
+            >>> tree = models.fivebar().tree
+            >>> tree = replace(tree, springs=(Spring("s", "base", (0, 0.3, 0), tree.link_names[0], (0.1, 0, 0), 50.0),))
+            >>> q, h = np.array([[0.4, 0.1, 2.0, -0.5]]), 1e-6
+            >>> step = np.array([[h, 0.0, 0.0, 0.0]])
+            >>> numeric = (tree.spring_energy(q + step) - tree.spring_energy(q - step)) / (2 * h)
+            >>> bool(abs(tree.spring_torques(q)[0, 0] - numeric[0]) < 1e-6)
+            True
+        """
+        kin = self.kinematics(Q)
+        N = kin.poses.shape[0]
+        out = np.zeros((N, self.dof))
+        for spring, a, b, xa, xb in self._spring_ends(kin):
+            d = xa - xb
+            if spring.free_length == 0.0:
+                force = spring.stiffness * d  # T u, defined even where the ends meet
+            else:
+                length = np.linalg.norm(d, axis=1, keepdims=True)
+                safe = np.where(length > 0.0, length, 1.0)  # ends that meet: no defined direction, no force
+                force = np.where(length > 0.0, spring.stiffness * (length - spring.free_length) * d / safe, 0.0)
+            for x, body, sign in ((xa, a, 1.0), (xb, b, -1.0)):
+                for j in np.flatnonzero(self.path(body)):
+                    column = np.cross(kin.axes[:, j], x - kin.points[:, j]) if self.revolute[j] else kin.axes[:, j]
+                    out[:, j] += sign * np.einsum("ni,ni->n", force, column)
+        return out
 
     # -----------------------------------------------------------------------------------------
     # kinematics (numpy, batched)
