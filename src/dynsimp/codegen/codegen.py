@@ -215,6 +215,14 @@ def codegen(robot: Robot, what: str | list[str] | tuple[str, ...] = WHATS, lang:
 
     refuse_closed_loop(robot, "codegen")  # the generated code is of serial recursions
     items = parse_what(what)
+    springy = [w for w in items if w in ("gravity", "id", "fd")]
+    if getattr(robot, "springs", ()) and springy:  # the GIM and the Coriolis matrix do not see springs
+        raise ModelError(
+            f"{robot.name} has springs, and the generated {', '.join(springy)} would leave their torques out; "
+            "generate gim and coriolis only, or add the springs' torques (dynsimp.core.springs) yourself",
+            spring=robot.springs[0].name,
+            field="springs",
+        )
     if lang not in LANGS:
         raise ValueError(f"--lang: unknown {lang!r}; choose from {', '.join(LANGS)}")
     prefix = check_prefix(c_identifier(robot.name) if prefix is None else prefix)

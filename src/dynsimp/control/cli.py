@@ -288,9 +288,9 @@ def _print_tables(result: dict, runs, written) -> None:
     )
     if any(arm["controller_ops"] is None for arm in result["arms"]):
         console.print(
-            "A closed-loop arm has no generated code yet (dynsimp codegen refuses it): its ops are not counted, and "
-            "its time is that of the engine's reduced dynamics (median of 3×20 calls); the state is its actuated "
-            "coordinates."
+            "A closed-loop arm, or an arm with springs, has no generated model code yet (dynsimp codegen refuses "
+            "it): its ops are not counted, and its time is that of the engine's dynamics (a closed loop's: its "
+            "reduced dynamics, median of 3×20 calls, the state its actuated coordinates)."
         )
     for path in written:
         console.print(f"wrote {escape(str(path))}")

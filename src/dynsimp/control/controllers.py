@@ -4,7 +4,9 @@ Each controller maps the measured state ``(q, qd)`` and the reference ``(q_d, qd
 joint torques; with the error ``e = q_d - q``:
 
 - ``pd``: ``tau = Kp e + Kd ė``, one fixed gain pair per joint and no model at all;
-- ``pd-gravity``: ``tau = Kp e + Kd ė + ĝ(q)``, the model's gravity torques added;
+- ``pd-gravity``: ``tau = Kp e + Kd ė + ĝ(q)``, the model's torques that hold the arm still added
+  (gravity, plus the springs' ``dV/dq`` for an arm with springs:
+  :func:`~dynsimp.core.dynamics.static_torques`);
 - ``computed-torque``: ``tau = Î(q) (qdd_d + Kd ė + Kp e) + Ĉ(q, qd) qd + ĝ(q)``, one inverse
   dynamics of the model with the servo acceleration (seed eq. 1 solved for ``tau``). With a
   perfect model the error obeys ``ë + Kd ė + Kp e = 0`` exactly, at every configuration.
@@ -37,7 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..analysis.tolerance import RELATIVE_TOLERANCE
-from ..core.dynamics import gim, gravity_torques, inverse_dynamics
+from ..core.dynamics import gim, inverse_dynamics, static_torques
 from ..model import Robot
 from ..motion import joint_ranges
 from .trajectory import State
@@ -91,8 +93,9 @@ class FullModel:
         return gim(self.robot, q)
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
+        """The torques that hold the arm still at ``q``: gravity, and the springs' if it has any."""
         if np.ndim(q) == 1:
-            return gravity_torques(self.robot, q)
+            return static_torques(self.robot, q)
         # A batch (many starts at once): the inverse dynamics at rest is g(q) too, and its batch
         # path runs in SIMD lanes, where the batched gravity kernel starts threads, which on a
         # small batch costs more (measured on 20 rows of saha3, 2 shared cores: 3-4x after the
@@ -106,7 +109,7 @@ class FullModel:
 
 @dataclass(frozen=True)
 class ConstantModel:
-    """A constant GIM ``M`` and constant gravity torques ``g``; no convective terms.
+    """A constant GIM ``M`` and constant static torques ``g`` (gravity and springs); no convective terms.
 
     :meth:`of` builds it from an invariant design, after measuring that the design's GIM is
     constant (and, unless ``g`` is kept, its gravity zero) over the workspace.
@@ -129,8 +132,9 @@ class ConstantModel:
     def of(robot: Robot, tolerance: float = RELATIVE_TOLERANCE * 10) -> ConstantModel:
         """The constant model of an invariant (and balanced) design, checked over the workspace.
 
-        Raises ``ValueError`` when the GIM varies or gravity does not vanish by more than
-        ``tolerance`` times the largest diagonal element (the arm's weight at its reach).
+        Raises ``ValueError`` when the GIM varies or the static torques (gravity, and springs
+        for an arm with springs) do not vanish by more than ``tolerance`` times the largest
+        diagonal element (the arm's weight at its reach).
 
         Example:
             >>> import dynsimp
@@ -149,11 +153,11 @@ class ConstantModel:
                 f"{robot.name}'s GIM is not constant: its elements change by up to {spread:.3g} "
                 f"over {len(Q)} configurations (largest diagonal element {scale:.3g})"
             )
-        G = gravity_torques(robot, Q)
+        G = static_torques(robot, Q)  # balanced: gravity and springs hold each other still
         gravity_scale = max(_weight_at_reach(robot, weight_at_reach), 1e-300)
         if float(np.abs(G).max()) > tolerance * gravity_scale:
             raise ValueError(
-                f"{robot.name} is not balanced: gravity torques up to {float(np.abs(G).max()):.3g} "
+                f"{robot.name} is not balanced: static torques (gravity and springs) up to {np.abs(G).max():.3g} "
                 f"over {len(Q)} configurations"
             )
         return ConstantModel(0.5 * (Ms[0] + Ms[0].T), np.zeros(robot.dof))

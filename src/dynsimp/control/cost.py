@@ -158,6 +158,8 @@ def controller_cost(robot: Robot, controller: Controller) -> Cost:
         return Cost(**law, time_us=time_per_call(robot, controller, calls=20, repeats=3), counted=False)
     if isinstance(robot, ClosedLoopRobot):
         return Cost(**law, time_us=time_per_call(robot, controller, calls=200, repeats=3))
+    if robot.springs and isinstance(controller.model, FullModel):  # no generated code of spring torques
+        return Cost(**law, time_us=time_per_call(robot, controller), counted=False)
     model = model_counts(robot, controller)
     timed = controller
     if isinstance(controller.model, FullModel):

@@ -12,9 +12,16 @@ named ``world``), the joints of ``<actuator>`` elements as the actuated coordina
 ``<keyframe>`` as the reference. A joint's ``ref`` (MuJoCo's ``qpos0``) turns its origin by
 ``-ref``, so that dynsimp's ``q`` is MuJoCo's ``qpos``. A serial file without loops gives a
 serial :class:`~dynsimp.model.Robot`. Elements that would change the dynamics dynsimp computes
-are refused by name: free and ball joints, several joints in one body, tendons, flex, equality
+are refused by name: free and ball joints, several joints in one body, flex, equality
 constraints other than ``connect``, actuators on anything but a joint, joint damping, stiffness
 and friction loss, gravity compensation, fluid forces (``density``, ``viscosity``, ``wind``).
+A ``<tendon><spatial>`` through exactly two sites is a spring (:class:`~dynsimp.model.Spring`):
+``stiffness`` in N/m, ``springlength`` its free length (one value, or two equal ones; MuJoCo's
+default is the tendon's length at ``qpos0``), an end on the world or a body fixed to it on the
+fixed base. MuJoCo's passive force on it is ``-stiffness (length - springlength)``, the linear
+spring dynsimp computes. Refused by name: fixed tendons, pulleys, wrapping around geoms, more
+sites, tendon limits, friction, armature, a dead band, nonlinear and plastic springs; tendon
+damping acts on velocities only and is left out with a warning.
 Unnamed objects are called ``~body3`` (kind and id, with more ``~`` until no real name clashes).
 
 The link frame of a jointed body sits at its joint's anchor (``pos`` of the joint in the body),
@@ -23,7 +30,9 @@ into that frame.
 
 Write (:func:`save_mjcf`): a design goes back into its source text by span edits: only the
 ``<inertial>`` of changed bodies is replaced (``pos``, ``mass``, ``fullinertia`` in the body
-frame); the declaration, comments and everything else stay byte for byte; relative include and
+frame); a spring of the design that the document does not have is added as a ``<site>`` in each
+of its two bodies and a ``<spatial>`` tendon, one that it has gets its ``stiffness`` and
+``springlength`` set; the declaration, comments and everything else stay byte for byte; relative include and
 asset paths are rewritten when the design is written to another folder.
 
 Example:
@@ -41,13 +50,28 @@ import os
 import re
 import sys
 import tempfile
+import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from ..model import Inertial, Joint, Limits, Link, ModelError, Origin, Robot, Source, check_inertial, check_robot
+from ..model import (
+    Inertial,
+    Joint,
+    Limits,
+    Link,
+    ModelError,
+    ModelWarning,
+    Origin,
+    Robot,
+    Source,
+    Spring,
+    check_inertial,
+    check_robot,
+)
 from .strict import check_regular, decode_xml, read_bytes
 
 log = logging.getLogger("dynsimp.mjcf")
@@ -155,9 +179,8 @@ def _read_model(mujoco, model, text: str, file: str):
     OBJ = mujoco.mjtObj
     body_names = _names(mujoco, model, OBJ.mjOBJ_BODY, model.nbody)
     joint_names = _names(mujoco, model, OBJ.mjOBJ_JOINT, model.njnt)
-    for what, count in (("tendon", model.ntendon), ("flex", model.nflex)):
-        if count:
-            fail(f"<{what}> changes the dynamics and is not supported", field=what)
+    if model.nflex:
+        fail("<flex> changes the dynamics and is not supported", field="flex")
     if np.any(model.body_gravcomp):
         fail("gravcomp changes the dynamics and is not supported", field="gravcomp")
     # fluid forces (MuJoCo's inertia-box or ellipsoid model) act on velocities: not in M, C, g
@@ -236,6 +259,7 @@ def _read_model(mujoco, model, text: str, file: str):
     gravity = (0.0, 0.0, 0.0) if disabled & int(mujoco.mjtDisableBit.mjDSBL_GRAVITY) else (
         tuple(float(v) for v in model.opt.gravity)
     )
+    springs = _springs(mujoco, model, body_link, link_frame, [lk.name for lk in links], fail)
     source = Source("mjcf", text, file)
     from ..loops import ClosedLoopRobot, Loop, Tree
 
@@ -246,6 +270,7 @@ def _read_model(mujoco, model, text: str, file: str):
         tuple(parents),
         gravity=gravity,
         base_link="world",  # MuJoCo's name of the fixed base (a body may well be called "base")
+        springs=springs,
     ).check(file)
     extra = {"parts": inertia_parts, "body_names": body_names}
     loops_spec = []
@@ -279,7 +304,12 @@ def _read_model(mujoco, model, text: str, file: str):
     if not loops_spec:
         if any(p != k - 1 for k, p in enumerate(tree.parents)):
             fail("a branching tree without <connect> loops is not supported; dynsimp reads chains or closed loops")
-        return check_robot(Robot(tree.name, tree.joints, tree.links, gravity=gravity, source=source), file), extra
+        # a serial arm's base keeps the name "base"; the springs' ends on the world move to it
+        on_base = tuple(
+            replace(sp, **{f"link_{e}": "base" for e in "ab" if getattr(sp, f"link_{e}") == "world"}) for sp in springs
+        )
+        serial = Robot(tree.name, tree.joints, tree.links, gravity=gravity, springs=on_base, source=source)
+        return check_robot(serial, file), extra
     if model.nkey == 0:
         fail("a closed-loop model needs a <keyframe> with an assembled configuration (the reference)", field="keyframe")
     qpos = np.asarray(model.key_qpos[0], dtype=float)
@@ -307,6 +337,62 @@ def _read_model(mujoco, model, text: str, file: str):
         return ClosedLoopRobot(tree.name, tree, tuple(loops), tuple(actuated), values, source), extra
     except ModelError as exc:
         raise exc.located(file) from None
+
+
+def _springs(mujoco, model, body_link: dict, link_frame: dict, links: list[str], fail) -> tuple[Spring, ...]:
+    """The springs of the compiled model: each spatial tendon through two sites with a linear
+    stiffness (MuJoCo's passive force ``-stiffness (length - springlength)`` along it). What would
+    act otherwise is refused by name (wrapping, pulleys, more sites, limits, friction, armature,
+    a dead band, nonlinear or plastic springs); damping acts on velocities only and is left out
+    with a warning. With ``<flag spring="disable"/>`` MuJoCo applies no spring: none is read."""
+    if model.ntendon == 0:
+        return ()
+    names = _names(mujoco, model, mujoco.mjtObj.mjOBJ_TENDON, model.ntendon)
+    if int(model.opt.disableflags) & int(mujoco.mjtDisableBit.mjDSBL_SPRING):
+        return ()
+    site = int(mujoco.mjtWrap.mjWRAP_SITE)
+    out = []
+    for t, name in enumerate(names):
+        where = f"tendon {name}"
+        adr, num = int(model.tendon_adr[t]), int(model.tendon_num[t])
+        kinds = [int(k) for k in model.wrap_type[adr : adr + num]]
+        if any(k != site for k in kinds):
+            fail(
+                "only a spatial tendon through sites is read (a spring between two points); fixed tendons, "
+                "pulleys and wrapping around geoms are not supported",
+                field=where,
+            )
+        if num != 2:
+            fail(f"a spring needs exactly two sites, this tendon has {num}", field=where)
+        refused = (
+            ("limited", bool(model.tendon_limited[t])),
+            ("frictionloss", float(model.tendon_frictionloss[t]) != 0),
+            ("armature", float(model.tendon_armature[t]) != 0),
+            ("a nonlinear stiffness (stiffnesspoly)", bool(np.any(model.tendon_stiffnesspoly[t] != 0))),
+            ("springyield or plasticity", model.tendon_springyield[t] != 0 or model.tendon_plasticadr[t] >= 0),
+        )
+        for what, present in refused:
+            if present:
+                fail(f"{what} changes the dynamics and is not supported (a linear spring is)", field=where)
+        low, high = (float(v) for v in model.tendon_lengthspring[t])
+        if low != high:
+            fail(f"springlength {low:g} {high:g} is a dead band; a spring has one free length", field=where)
+        if float(model.tendon_damping[t]) != 0 or np.any(model.tendon_dampingpoly[t] != 0):
+            warnings.warn(
+                f"{where}: damping acts on velocities only; dynsimp reads the spring and leaves the damping out",
+                ModelWarning,
+                3,
+            )
+        ends = []
+        for s in (int(model.wrap_objid[adr]), int(model.wrap_objid[adr + 1])):
+            body = int(model.site_bodyid[s])
+            # a body fixed to the world is on the fixed base, whose frame is the world's
+            T = link_frame[body] if body in body_link else _world_pose(mujoco, model, body)
+            point = T[:3, :3] @ np.asarray(model.site_pos[s], dtype=float) + T[:3, 3]
+            ends.append(("world" if body not in body_link else links[body_link[body]], tuple(float(v) for v in point)))
+        (link_a, point_a), (link_b, point_b) = ends
+        out.append(Spring(name, link_a, point_a, link_b, point_b, float(model.tendon_stiffness[t]), max(low, 0.0)))
+    return tuple(out)
 
 
 def _compile(mujoco, text: str, file: str, directory: Path | None):
@@ -626,12 +712,96 @@ def save_mjcf(robot, path: str | Path) -> None:
             line_start = data.rfind(b"\n", 0, element.start) + 1
             indent = re.match(rb"[ \t]*", data[line_start : element.start]).group(0) + b"  "
             edits.append((element.tag_end, element.tag_end, b"\n" + indent + text))
+    edits += _spring_edits(data, root, robot, original, parts, body_names, bodies if in_order else None, by_name, file)
     if compiler is not None and compiler.attrs.get("inertiafromgeom") == "true":
         edits.append(_set_attribute(data, compiler, "inertiafromgeom", "auto"))  # so that the written <inertial> counts
     edits += _moved_paths(data, root, compiler, folder, Path(path))
     for start, end, text in sorted(edits, key=lambda e: e[0], reverse=True):
         data = data[:start] + text + data[end:]
     Path(path).write_bytes(data)
+
+
+def _insert_into(data: bytes, element: _Element, text: str) -> tuple[int, int, bytes]:
+    """The edit that puts ``text`` (one line, indented one level) as ``element``'s last child."""
+    line_start = data.rfind(b"\n", 0, element.start) + 1
+    indent = re.match(rb"[ \t]*", data[line_start : element.start]).group(0)
+    if element.end == element.tag_end:  # self-closing: <tendon/> becomes <tendon>...</tendon>
+        tag = data[element.start : element.tag_end - 2].rstrip()
+        body = tag + b">\n" + indent + b"  " + text.encode() + b"\n" + indent + f"</{element.tag}>".encode()
+        return element.start, element.end, body
+    close = data.rfind(b"</", 0, element.end)
+    return close, close, b"  " + text.encode() + b"\n" + indent
+
+
+def _spring_edits(data, root, robot, original, parts, body_names, in_order, by_name, file) -> list:
+    """Edits that give the document the design's springs: a spring it has (by name, same ends)
+    gets its ``stiffness`` and ``springlength``; a new one a ``<site>`` in each of its bodies and
+    a ``<spatial>`` tendon through them. A spring removed or moved is refused (its sites may be
+    shared with other elements)."""
+    new, old = {sp.name: sp for sp in robot.springs}, {sp.name: sp for sp in original.springs}
+    elements = list(_walk(root))
+    for name in old:
+        if name not in new:
+            raise ModelError("the design drops this spring; dynsimp does not remove tendons from an MJCF document",
+                             file=file, spring=name)
+    edits: list[tuple[int, int, bytes]] = []
+    tendons = {e.attrs.get("name"): e for e in elements if e.tag == "spatial"}
+    sites = {e.attrs.get("name") for e in elements if e.tag == "site"}
+    added = []
+    links = robot.tree.link_names if hasattr(robot, "tree") else robot.link_names
+    for name, sp in new.items():
+        length = f'{_number(sp.free_length)}'
+        if name in old:
+            before = old[name]
+            moved = (before.link_a, before.link_b) != (sp.link_a, sp.link_b) or not np.allclose(
+                [*before.point_a, *before.point_b], [*sp.point_a, *sp.point_b], rtol=0, atol=1e-12
+            )
+            if moved:
+                raise ModelError("the design moves this spring's ends; dynsimp does not move sites in an MJCF document",
+                                 file=file, spring=name)
+            if (before.stiffness, before.free_length) == (sp.stiffness, sp.free_length):
+                continue
+            element = tendons.get(name)
+            if element is None:
+                raise ModelError(
+                    "the tendon is not in the main document (an <include> makes it)", file=file, spring=name
+                )
+            edits.append(_set_attribute(data, element, "stiffness", _number(sp.stiffness)))
+            edits.append(_set_attribute(data, element, "springlength", length))
+            continue
+        ends = []
+        for end in ("a", "b"):
+            link, point = getattr(sp, f"link_{end}"), np.asarray(getattr(sp, f"point_{end}"), dtype=float)
+            site = f"{name}_{end}"
+            while site in sites:  # a name of its own
+                site = "~" + site
+            sites.add(site)
+            if link not in links:  # the fixed base: the world body, whose frame the base's is
+                holder = next((e for e in elements if e.tag == "worldbody"), None)
+                local = point
+            else:
+                (b, frame), *_ = parts[links.index(link)]
+                holder = in_order[b - 1] if in_order is not None else by_name.get(body_names[b])
+                to_body = np.linalg.inv(frame)  # link frame -> the jointed body's frame
+                local = to_body[:3, :3] @ point + to_body[:3, 3]
+            if holder is None:
+                raise ModelError("the body is not in the main document; dynsimp writes designs into it only",
+                                 file=file, spring=name)
+            text = f'<site name="{_quote(site)}" pos="{" ".join(_number(v) for v in local)}"/>'
+            edits.append(_insert_into(data, holder, text))
+            ends.append(site)
+        added.append(
+            f'<spatial name="{_quote(name)}" stiffness="{_number(sp.stiffness)}" springlength="{length}">'
+            f'<site site="{_quote(ends[0])}"/><site site="{_quote(ends[1])}"/></spatial>'
+        )
+    if added:
+        holder = next((e for e in root.children if e.tag == "tendon"), None)
+        if holder is not None:
+            edits.extend(_insert_into(data, holder, text) for text in added)
+        else:
+            inner = "\n".join(f"    {text}" for text in added)
+            edits.append(_insert_into(data, root, f"<tendon>\n{inner}\n  </tendon>"))
+    return edits
 
 
 def _moved_paths(data: bytes, root: _Element, compiler: _Element | None, folder: Path | None, out: Path):

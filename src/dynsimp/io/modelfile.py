@@ -27,6 +27,13 @@ Schema (every length in m, mass in kg, inertia in kg·m², angle in rad or as a 
           envelope: {type: cylinder, radius: 0.04, length: 0.5,   # optional: where the link's mass
                      origin: {xyz: [-0.25, 0, 0], rpy: [0, 90deg, 0]}}   # may be (link frame)
 
+    springs:                        # optional: linear springs between two bodies
+      - name: balancer
+        between: [base, link1]      # two bodies: the base (base_link) or moving links
+        points: [[0, 0, 0.3], [-0.1, 0, 0]]   # one point per body, in that body's link frame (m)
+        stiffness: 250              # N/m
+        free_length: 0              # optional (m): tension stiffness * (length - free_length)
+
 The link frame is the frame the joint's motion ends in after ``post`` (see :mod:`dynsimp.model`):
 for standard DH the distal frame ``k+1`` of link ``k`` (the one whose x axis runs along the
 common normal ``a_k`` and whose origin sits on the joint-``k+1`` axis); for modified DH the
@@ -59,13 +66,16 @@ tree, parents listed first::
 
 The reference is one assembled configuration (every tree joint) and picks the assembly branch.
 A loop may close on the fixed base: ``link_b: base`` (or the ``base_link`` name), its point in
-the base link's frame.
+the base link's frame. ``springs:`` join tree links or a tree link and the base, as in a serial
+file (points in the links' frames; for a tree read from a URDF a spring end on a link welded to a
+moving body is carried onto that body, as a loop's is).
 """
 
 from __future__ import annotations
 
 import math
 import re
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -83,6 +93,7 @@ from ..model import (
     Origin,
     Robot,
     Source,
+    Spring,
     check_robot,
     check_unique_names,
 )
@@ -94,7 +105,11 @@ if TYPE_CHECKING:
 _ANGLE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|rad)\s*$")
 _ANGLE_FIELDS = {"alpha", "theta", "rpy", "lower", "upper"}
 #: the top-level keys of a serial model file (a closed-loop one adds LOOP_KEYS)
-MODEL_KEYS = {"name", "convention", "gravity", "base", "base_link", "joints", "description", "source", "dynsimp"}
+MODEL_KEYS = {
+    "name", "convention", "gravity", "base", "base_link", "joints", "springs", "description", "source", "dynsimp",
+}
+#: the keys of one ``springs:`` entry
+SPRING_KEYS = ("name", "between", "points", "stiffness", "free_length")
 
 
 class _Reader:
@@ -172,6 +187,58 @@ class _Reader:
             origin = self.origin(spec["origin"], "envelope.origin", link=link)
             spec = {**spec, "origin": {"xyz": list(origin.xyz), "rpy": list(origin.rpy)}}
         return envelope_from_spec(spec, file=self.file, link=link)
+
+    def springs(self, value: Any, base_link: str, links: list[str]) -> tuple[Spring, ...]:
+        """The ``springs:`` list (absent: none); errors name the spring and the field. A body is
+        the base (``base_link``, or ``base`` when no link is called so) or a moving link."""
+        if value is None:
+            return ()
+        if not isinstance(value, list):
+            self.fail(f"expected a list of springs, got {value!r}", field="springs")
+        out = []
+        for index, spec in enumerate(value):
+            if not isinstance(spec, dict):
+                self.fail(f"spring {index + 1} must be a mapping, got {spec!r}", field=f"springs[{index + 1}]")
+            name = str(spec.get("name", f"spring{index + 1}"))
+
+            def fail(message: str, fld: str, name: str = name):
+                raise ModelError(message, file=self.file, spring=name, field=fld)
+
+            unknown = sorted(str(k) for k in set(spec) - set(SPRING_KEYS))
+            if unknown:
+                fail(f"unknown key(s) {unknown}; allowed: {list(SPRING_KEYS)}", "springs")
+            for key in ("between", "points", "stiffness"):
+                if key not in spec:
+                    fail(f"'{key}' is missing", key)
+            between, points = spec["between"], spec["points"]
+            if not isinstance(between, list) or len(between) != 2:
+                fail(f"expected the two bodies [link_a, link_b], got {between!r}", "between")
+            bodies = []
+            for body in map(str, between):
+                if body == "base" and "base" not in links:
+                    body = base_link
+                if body != base_link and body not in links:
+                    fail(f"no body named {body!r} (the base {base_link!r} or a moving link)", "between")
+                bodies.append(body)
+            if not isinstance(points, list) or len(points) != 2:
+                fail(f"expected two points [[x, y, z], [x, y, z]], one per body, got {points!r}", "points")
+            ends = []
+            for k, point in enumerate(points):
+                if not isinstance(point, list | tuple) or len(point) != 3:
+                    fail(f"expected a list of 3 numbers, got {point!r}", f"points[{k}]")
+                try:
+                    ends.append(tuple(strict_number(v) for v in point))
+                except ValueError as exc:
+                    fail(f"expected a number: {exc}", f"points[{k}]")
+            numbers = {}
+            for key, default in (("stiffness", None), ("free_length", 0.0)):
+                try:
+                    numbers[key] = strict_number(spec.get(key, default))
+                except ValueError as exc:
+                    fail(f"expected a number: {exc}", key)
+            stiffness, free = numbers["stiffness"], numbers["free_length"]
+            out.append(Spring(name, bodies[0], ends[0], bodies[1], ends[1], stiffness, free))
+        return tuple(out)
 
     def joint(self, spec: Any, index: int, convention: str) -> tuple[Joint, Link]:
         if not isinstance(spec, dict):
@@ -253,14 +320,17 @@ def parse_model(text: str, *, file: str = "<string>") -> Robot:
     convention, joints = reader.convention_and_joints(data)
     pairs = [reader.joint(spec, i + 1, convention) for i, spec in enumerate(joints)]
     check_unique_names([j.name for j, _ in pairs], [lk.name for _, lk in pairs], file=file)
+    base_link = str(data.get("base_link", "base"))
+    links = tuple(lk for _, lk in pairs)
     robot = Robot(
         name=str(data.get("name", Path(file).stem)),
         joints=tuple(j for j, _ in pairs),
-        links=tuple(lk for _, lk in pairs),
+        links=links,
         convention=convention,
         gravity=reader.vector(data.get("gravity", list(DEFAULT_GRAVITY)), "gravity"),
         base=reader.origin(data.get("base", {}), "base"),
-        base_link=str(data.get("base_link", "base")),
+        base_link=base_link,
+        springs=reader.springs(data.get("springs"), base_link, [lk.name for lk in links]),
     )
     return check_robot(robot, file)
 
@@ -325,7 +395,27 @@ def model_dict(robot: Robot) -> dict:
         data["base"] = {"xyz": [_num(v) for v in robot.base.xyz], "rpy": [_angle(v) for v in robot.base.rpy]}
     data["base_link"] = robot.base_link
     data["joints"] = joints
+    if robot.springs:
+        data["springs"] = springs_spec(robot.springs)
     return data
+
+
+def springs_spec(springs) -> list[dict]:
+    """The ``springs:`` entries of a model file (round-trip exactly).
+
+    Example:
+        >>> springs_spec([Spring("s", "base", (0, 0, 0.3), "link1", (0.1, 0, 0), 250.0)])
+        [{'name': 's', 'between': ['base', 'link1'], 'points': [[0, 0, 0.3], [0.1, 0, 0]], 'stiffness': 250}]
+    """
+    out = []
+    for sp in springs:
+        spec: dict[str, Any] = {"name": sp.name, "between": [sp.link_a, sp.link_b]}
+        spec["points"] = [[_num(v) for v in sp.point_a], [_num(v) for v in sp.point_b]]
+        spec["stiffness"] = _num(sp.stiffness)
+        if sp.free_length:
+            spec["free_length"] = _num(sp.free_length)
+        out.append(spec)
+    return out
 
 
 def _envelope_spec(envelope) -> dict:
@@ -438,6 +528,7 @@ def parse_loop_model(data: dict, *, file: str = "<string>") -> ClosedLoopRobot:
             gravity=reader.vector(data.get("gravity", list(DEFAULT_GRAVITY)), "gravity"),
             base=reader.origin(data.get("base", {}), "base"),
             base_link=base_link,
+            springs=reader.springs(data.get("springs"), base_link, [lk.name for lk in links]),
         ).check(file)
         loops = tuple(_loop(reader, spec, i) for i, spec in enumerate(_list(reader, data["loops"], "loops")))
         actuated = tuple(str(a) for a in _list(reader, data["actuated"], "actuated"))
@@ -453,7 +544,7 @@ def _parse_urdf_loop_model(reader, data: dict, file: str) -> ClosedLoopRobot:
     from ..loops import ClosedLoopRobot
     from .urdf_tree import load_urdf_tree
 
-    allowed = {"name", "urdf", "gravity", "description", "source", "dynsimp"}
+    allowed = {"name", "urdf", "gravity", "springs", "description", "source", "dynsimp"}
     for key in sorted(set(data) & {"joints", "convention", "base", "base_link"}):
         reader.fail(f"'{key}' comes from the URDF named by 'urdf'; remove it from the model file", field=key)
     reader.mapping(data, "model", allowed | LOOP_KEYS)
@@ -472,6 +563,9 @@ def _parse_urdf_loop_model(reader, data: dict, file: str) -> ClosedLoopRobot:
     urdf = Source("urdf", decode_xml(read_bytes(path), file=str(path)), str(path))  # its collision geometry
     try:
         tree = found.tree
+        if data.get("springs") is not None:  # ends on any URDF link, carried onto the tree bodies
+            springs = reader.springs(data["springs"], tree.base_link, [*found.welded])
+            tree = replace(tree, springs=tuple(found.spring_in_tree(sp) for sp in springs)).check(file)
         loops = tuple(
             found.loop_in_tree(_loop(reader, spec, i)) for i, spec in enumerate(_list(reader, data["loops"], "loops"))
         )
@@ -552,8 +646,11 @@ def _reference(reader, value: Any, tree: Tree) -> tuple[float, ...]:
 def loop_model_dict(robot: ClosedLoopRobot) -> dict:
     """The model file content of a closed-loop arm as plain data (round-trips exactly)."""
     tree = robot.tree
-    serial = Robot(tree.name, tree.joints, tree.links, tree.convention, tree.gravity, tree.base, tree.base_link)
+    serial = Robot(
+        tree.name, tree.joints, tree.links, tree.convention, tree.gravity, tree.base, tree.base_link, tree.springs
+    )
     data = model_dict(serial)
+    springs = data.pop("springs", None)  # after the loops, as a reader expects them
     for k, (spec, parent) in enumerate(zip(data["joints"], tree.parents, strict=True)):
         if parent != k - 1:
             name = tree.base_link if parent < 0 else tree.links[parent].name
@@ -572,6 +669,8 @@ def loop_model_dict(robot: ClosedLoopRobot) -> dict:
         j.name: _angle(v) if j.is_revolute else _num(v)
         for j, v in zip(tree.joints, robot.reference, strict=True)
     }
+    if springs:
+        data["springs"] = springs
     return data
 
 

@@ -571,6 +571,31 @@ def _combine(parts: list[Inertial]) -> Inertial:
 # writing
 
 
+def refuse_springs(robot) -> None:
+    """Refuse a robot with springs, which URDF cannot describe (it has no element for a force
+    between two bodies, and writing the design without them would hand on a different arm).
+
+    Example:
+        >>> from dynsimp import models
+        >>> from dynsimp.model import Spring
+        >>> arm = models.planar2r()
+        >>> refuse_springs(arm)  # none: fine
+        >>> sprung = arm.replace(springs=(Spring("s", "base", (0, 0, 0.3), arm.links[0].name, (0, 0, 0), 50.0),))
+        >>> refuse_springs(sprung)  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        dynsimp.model.ModelError: spring s: springs: URDF cannot describe springs; ...
+    """
+    springs = getattr(robot, "springs", ())
+    if springs:
+        raise ModelError(
+            "URDF cannot describe springs; write the design as a model file (.yaml), or as MJCF (.xml) when it "
+            "was read from MJCF (each spring a <tendon><spatial>)",
+            spring=springs[0].name,
+            field="springs",
+        )
+
+
 def to_urdf(robot: Robot, extra_bodies: tuple[tuple[int, str, Inertial], ...] = ()) -> str:
     """The robot as a URDF document (see the module docstring for what is and is not kept).
 
@@ -589,6 +614,7 @@ def to_urdf(robot: Robot, extra_bodies: tuple[tuple[int, str, Inertial], ...] = 
         >>> twin.convention, twin.links[0].inertial.com   # the mass centre, now in the joint frame
         ('urdf', (0.5, 0.0, 0.0))
     """
+    refuse_springs(robot)
     _check_names(robot)
     written = _into_source(robot)
     root = written if written is not None else _fresh_document(robot)

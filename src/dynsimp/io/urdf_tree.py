@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from ..loops import Loop, Tree
-from ..model import DEFAULT_GRAVITY, Inertial, Link, ModelError, ModelWarning, Origin, check_inertial
+from ..model import DEFAULT_GRAVITY, Inertial, Link, ModelError, ModelWarning, Origin, Spring, check_inertial
 from .strict import decode_xml, read_bytes
 from .urdf import _UNSUPPORTED, _chain_joint, _combine, _compose, _read_document, _transform
 
@@ -75,6 +75,24 @@ class UrdfTree:
             if end == "a" and loop.axis is not None:
                 changes["axis"] = tuple(float(v) for v in pose[:3, :3] @ np.asarray(loop.axis, dtype=float))
         return replace(loop, **changes) if changes else loop
+
+
+    def spring_in_tree(self, spring: Spring) -> Spring:
+        """``spring`` with an end on a link welded into a body carried onto that body (its point
+        into the body's frame); an end on a link welded to the root is on the fixed base."""
+        changes: dict = {}
+        for end in ("a", "b"):
+            name = getattr(spring, f"link_{end}")
+            if name not in self.welded:
+                continue  # an unknown link: the spring check names it
+            body, pose = self.welded[name]
+            if body == name:
+                continue
+            changes[f"link_{end}"] = body
+            if pose is not None:
+                point = pose[:3, :3] @ np.asarray(getattr(spring, f"point_{end}"), dtype=float) + pose[:3, 3]
+                changes[f"point_{end}"] = tuple(float(v) for v in point)
+        return replace(spring, **changes) if changes else spring
 
 
 def load_urdf_tree(path: str | Path, *, gravity=DEFAULT_GRAVITY, name: str | None = None) -> UrdfTree:

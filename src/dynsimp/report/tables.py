@@ -83,7 +83,32 @@ def model_tables(robot: Robot) -> list[Table]:
         links.add_row(str(k), escape(link.name), f"{i.mass:.5g}", _vec(i.com, 4), *(f"{v:.4g}" for v in i.inertia))
     gravity = Table(show_header=False, box=None)
     gravity.add_row("gravity [m/s²]", _vec(robot.gravity), "base link", escape(robot.base_link))
+    if robot.springs:
+        from ..core.springs import spring_lengths  # imported on use: the numeric engine
+
+        return [joints, links, spring_table(robot.springs, spring_lengths(robot, np.zeros(robot.dof)), "q = 0"),
+                gravity]
     return [joints, links, gravity]
+
+
+def spring_table(springs, lengths: np.ndarray, where: str) -> Table:
+    """The springs: their two ends (body and point in its link frame), stiffness, free length,
+    and the length and tension at one configuration (``where`` says which).
+
+    Example:
+        >>> from dynsimp.model import Spring
+        >>> spring_table([Spring("s", "base", (0, 0, 0.3), "l1", (0, 0, 0), 100.0)], np.array([0.3]), "q = 0").title
+        'springs (points in their link frames; tension k (l - l0))'
+    """
+    table = Table(title="springs (points in their link frames; tension k (l - l0))")
+    for name in ("spring", "link_a", "point_a [m]", "link_b", "point_b [m]", "stiffness [N/m]", "free length [m]",
+                 f"length at {where} [m]", f"tension at {where} [N]"):
+        table.add_column(escape(name), justify="left" if name.startswith(("spring", "link", "point")) else "right")
+    for sp, length in zip(springs, lengths, strict=True):
+        table.add_row(escape(sp.name), escape(sp.link_a), _vec(sp.point_a), escape(sp.link_b), _vec(sp.point_b),
+                      f"{sp.stiffness:.6g}", f"{sp.free_length:.6g}", f"{length:.6g}",
+                      f"{sp.stiffness * (length - sp.free_length):.6g}")
+    return table
 
 
 def matrix_table(matrix: np.ndarray, title: str) -> Table:
@@ -244,4 +269,7 @@ def loop_info_tables(robot: ClosedLoopRobot) -> list[Table]:
         f"{check['passive_rank']} of {tree.dof - robot.dof}",
     )
     summary.add_row(escape("gravity [m/s²]"), escape(f"{_vec(robot.gravity)}, base link {tree.base_link}"))
+    if robot.springs:
+        lengths = tree.spring_lengths(np.asarray(robot.reference, dtype=float)[None, :])[0]
+        return [joints, links, loops, spring_table(robot.springs, lengths, "the reference"), summary]
     return [joints, links, loops, summary]
