@@ -262,6 +262,32 @@ class Tree:
         free = np.array([sp.free_length for sp in self.springs])
         return 0.5 * ((self.spring_lengths(Q) - free) ** 2) @ stiffness.reshape(-1)
 
+    def spring_forces(self, Q) -> np.ndarray:
+        """The force ``T u`` ``(N, s, 3)`` (world, N) each spring exerts on its ``b`` end, with
+        ``u = (x_a - x_b) / l`` and ``T`` its tension (on its ``a`` end: the opposite force).
+
+        Example:
+            >>> from dataclasses import replace
+            >>> from dynsimp import models
+            >>> from dynsimp.model import Spring
+            >>> tree = models.fivebar().tree
+            >>> tree = replace(tree, springs=(Spring("s", "base", (0, 0, 0.3), tree.link_names[0], (0, 0, 0), 50.0),))
+            >>> force = tree.spring_forces([[0.0, 0.0, 0.0, 0.0]])   # the link's origin is the base's
+            >>> force.shape, round(float(np.linalg.norm(force)), 9)   # 50 N/m x 0.3 m
+            ((1, 1, 3), 15.0)
+        """
+        kin = self.kinematics(Q)
+        out = np.zeros((kin.poses.shape[0], len(self.springs), 3))
+        for s, (spring, _, _, xa, xb) in enumerate(self._spring_ends(kin)):
+            d = xa - xb
+            if spring.free_length == 0.0:
+                out[:, s] = spring.stiffness * d
+                continue
+            length = np.linalg.norm(d, axis=1, keepdims=True)
+            safe = np.where(length > 0.0, length, 1.0)  # ends that meet: no defined direction, no force
+            out[:, s] = np.where(length > 0.0, spring.stiffness * (length - spring.free_length) * d / safe, 0.0)
+        return out
+
     def spring_torques(self, Q) -> np.ndarray:
         """Tree joint torques ``dV/dq`` ``(N, n)`` that hold the tree against its springs:
         ``T u^T (J_a - J_b)`` per spring, with the point Jacobians of its two ends (column ``j``:
@@ -283,14 +309,9 @@ class Tree:
         kin = self.kinematics(Q)
         N = kin.poses.shape[0]
         out = np.zeros((N, self.dof))
-        for spring, a, b, xa, xb in self._spring_ends(kin):
-            d = xa - xb
-            if spring.free_length == 0.0:
-                force = spring.stiffness * d  # T u, defined even where the ends meet
-            else:
-                length = np.linalg.norm(d, axis=1, keepdims=True)
-                safe = np.where(length > 0.0, length, 1.0)  # ends that meet: no defined direction, no force
-                force = np.where(length > 0.0, spring.stiffness * (length - spring.free_length) * d / safe, 0.0)
+        forces = self.spring_forces(Q)  # T u, defined even where a zero-free-length spring's ends meet
+        for s, (_, a, b, xa, xb) in enumerate(self._spring_ends(kin)):
+            force = forces[:, s]
             for x, body, sign in ((xa, a, 1.0), (xb, b, -1.0)):
                 for j in np.flatnonzero(self.path(body)):
                     column = np.cross(kin.axes[:, j], x - kin.points[:, j]) if self.revolute[j] else kin.axes[:, j]

@@ -361,6 +361,30 @@ def _span(pair) -> str:
     return _figure(low) if abs(high - low) <= RELATIVE_TOLERANCE * max(abs(high), 1e-300) else f"{low:.3g}..{high:.3g}"
 
 
+def _spring_rows(price, row) -> None:
+    """Rows of the springs' peak loads (N), for the arms that have springs."""
+    loads = price.springs
+    if loads[0] is None and loads[1] is None:
+        return
+
+    def each(which: int, pick) -> str:
+        return "-" if loads[which] is None else pick(loads[which])
+
+    names = list(dict.fromkeys([*(loads[0].springs if loads[0] else ()), *(loads[1].springs if loads[1] else ())]))
+    for name in names:
+        def tension(sl, name=name) -> str:
+            return _figure(sl.peak_tension[sl.springs.index(name)]) if name in sl.springs else "-"
+
+        row(f"spring {escape(name)}: peak tension = load on each attachment (N)", each(0, tension), each(1, tension))
+    joints = [sl for sl in loads if sl is not None and sl.joint_force is not None]
+    if joints:
+        for j in range(len(joints[0].joint_force)):
+            def through(sl, j=j) -> str:
+                return _figure(sl.joint_force[j]) if sl.joint_force else "-"
+
+            row(f"joint {j + 1}: peak spring force through its bearing (N)", each(0, through), each(1, through))
+
+
 def print_price(result, console: Console) -> None:
     """The price table: mass, each joint's reflected inertia (range over the verified states),
     largest gravity torque, peak and RMS torque along the reference motion and peak / effort
@@ -394,6 +418,7 @@ def print_price(result, console: Console) -> None:
     if price.added_mass:
         row("added mass (kg)", "0", _figure(price.added_mass))
     row("max |gravity torque|", _figure(price.max_gravity[0]), has_after and _figure(price.max_gravity[1]))
+    _spring_rows(price, row)
     inertia_before, inertia_after = price.reflected_inertia
     peak_before, peak_after = price.peak_torque
     rms_before, rms_after = price.rms_torque

@@ -15,6 +15,9 @@ The figures are measured with the engine on the original and on the modified rob
   samples;
 - **peak torque / effort limit** of each joint (the model's ``effort``), and whether every joint
   stays within its limit (``within_limits``);
+- **springs** (an arm with springs): each spring's peak tension, the load on its two attachments,
+  and the spring force on each body and, for a serial arm, through each joint's bearing, over the
+  sampled configurations and the reference motion (:mod:`dynsimp.synthesis.spring_loads`);
 - **payload capacity**: the largest point mass at the tip (the last link's frame origin, or the
   ``--payload`` position) the arm can carry along the reference motion with every joint within
   its effort limit (see :func:`payload_capacity`), and the peak and RMS torque ratios
@@ -276,6 +279,8 @@ class Price:
     effort_limit: tuple = ()
     payload_capacity: tuple[float | None, float | None] = (None, None)
     payload_position: tuple[float, float, float] | None = None
+    #: the springs' peak loads (:class:`~dynsimp.synthesis.spring_loads.SpringLoads`), ``None``: no springs
+    springs: tuple = (None, None)
 
     def peak_to_limit(self, which: int) -> list[float | None] | None:
         """Peak torque / effort limit per joint (``which`` 0: before, 1: after)."""
@@ -334,6 +339,8 @@ class Price:
                 "position": None if self.payload_position is None else list(self.payload_position),
             },
             "torque_ratio": {"peak": self.torque_ratio("peak"), "rms": self.torque_ratio("rms")},
+            "springs": {"before": None if self.springs[0] is None else self.springs[0].to_dict(),
+                        "after": None if self.springs[1] is None else self.springs[1].to_dict()},
         }
 
 
@@ -372,7 +379,15 @@ def price_over(
         effort_limit=effort,
         payload_capacity=(before[6], after[6]),
         payload_position=None if position is None else tuple(float(v) for v in position),
+        springs=(_springs(original, Q, motion), None if modified is None else _springs(modified, Q, motion)),
     )
+
+
+def _springs(robot, Q: np.ndarray, motion: ReferenceMotion):
+    """The springs' peak loads over the states and the reference motion (``None``: no springs)."""
+    from .spring_loads import spring_loads
+
+    return spring_loads(robot, np.vstack([Q, motion.q])) if robot.springs else None
 
 
 def effort_limits(robot: Robot) -> tuple[float | None, ...]:
