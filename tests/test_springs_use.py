@@ -54,7 +54,8 @@ def test_springs_on_welded_urdf_links_move_onto_their_bodies(tmp_path):
     out) and one on the URDF's base link (welded to the root, turned by the mount) land on the
     tree's forearm and fixed base; its energy is that of the same spring on the built-in five-bar."""
     extra = '<link name="tool"/>' + joint("tool_mount", "forearm", "tool", "0.4 0 0", kind="fixed")
-    springs = "springs:\n  - {name: s, between: [base, tool], points: [[0.1, 0.0, 0.3], [-0.6, 0.02, 0]], stiffness: 90}\n"
+    spec = "{name: s, between: [base, tool], points: [[0.1, 0.0, 0.3], [-0.6, 0.02, 0]], stiffness: 90}"
+    springs = f"springs:\n  - {spec}\n"
     arm = dynsimp.load(write(tmp_path, fivebar_urdf(extra=extra), model_text(more=springs)))
     (spring,) = arm.springs
     assert (spring.link_a, spring.link_b) == (arm.tree.base_link, "forearm")
