@@ -149,6 +149,23 @@ def test_closed_loop_mjcf_springs_are_what_mujoco_computes():
         assert np.allclose(ours, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
 
 
+def test_closed_loop_design_springs_written_into_mjcf(tmp_path):
+    source = tmp_path / "fivebar.xml"
+    source.write_text(sprung_fivebar())
+    arm = dynsimp.load(source)
+    extra = Spring("extra", "world", (0.2, 0.1, 0.5), "coupler", (0.3, 0, 0.01), 55.0)
+    design = arm.with_springs((*arm.springs, extra))
+    dynsimp.save(design, tmp_path / "design.xml")
+    text = (tmp_path / "design.xml").read_text()
+    assert [sp.name for sp in dynsimp.load(tmp_path / "design.xml").springs] == ["lift", "tie", "extra"]
+    model = mujoco.MjModel.from_xml_string(text)
+    data = mujoco.MjData(model)
+    q = arm.assemble(arm.reference_actuated + 0.1)
+    data.qpos[:] = q
+    mujoco.mj_forward(model, data)
+    assert np.allclose(design.tree.spring_torques(q[None])[0], -data.qfrc_passive, rtol=0, atol=1e-10)
+
+
 LIFT = '<spatial name="lift" stiffness="300">'
 TOP_MID = '<site site="top"/><site site="mid"/>'
 
