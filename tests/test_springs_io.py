@@ -205,6 +205,10 @@ def test_tendon_damping_is_left_out_with_a_warning():
         off = parse_mjcf(text.replace("<worldbody>", '<option><flag spring="disable" damper="disable"/></option>'
                                       "<worldbody>"))
     assert off.springs == ()  # MuJoCo applies no spring then
+    inert = '<fixed name="drawn"><joint joint="motor1" coef="1"/></fixed>'  # no force: not a spring, not refused
+    with pytest.warns(ModelWarning, match="tendon lift: damping"):
+        arm = parse_mjcf(text.replace("</tendon>", inert + "</tendon>"))
+    assert [sp.name for sp in arm.springs] == ["lift", "tie"]
 
 
 def test_model_file_springs_round_trip_and_errors(tmp_path):

@@ -21,7 +21,8 @@ default is the tendon's length at ``qpos0``), an end on the world or a body fixe
 fixed base. MuJoCo's passive force on it is ``-stiffness (length - springlength)``, the linear
 spring dynsimp computes. Refused by name: fixed tendons, pulleys, wrapping around geoms, more
 sites, tendon limits, friction, armature, a dead band, nonlinear and plastic springs; tendon
-damping acts on velocities only and is left out with a warning.
+damping acts on velocities only and is left out with a warning; a tendon that exerts no force
+(no stiffness, damping, limits, friction or armature) is ignored, whatever its path.
 Unnamed objects are called ``~body3`` (kind and id, with more ``~`` until no real name clashes).
 
 The link frame of a jointed body sits at its joint's anchor (``pos`` of the joint in the body),
@@ -355,6 +356,11 @@ def _springs(mujoco, model, body_link: dict, link_frame: dict, links: list[str],
     for t, name in enumerate(names):
         where = f"tendon {name}"
         adr, num = int(model.tendon_adr[t]), int(model.tendon_num[t])
+        acts = (model.tendon_stiffness[t], model.tendon_damping[t], model.tendon_frictionloss[t],
+                model.tendon_armature[t], model.tendon_limited[t], *model.tendon_stiffnesspoly[t],
+                *model.tendon_dampingpoly[t])
+        if not any(acts):  # no force at all (a tendon drawn or measured only): nothing to read
+            continue
         kinds = [int(k) for k in model.wrap_type[adr : adr + num]]
         if any(k != site for k in kinds):
             fail(
