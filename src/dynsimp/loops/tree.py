@@ -277,8 +277,11 @@ class Tree:
             ((1, 1, 3), 15.0)
         """
         kin = self.kinematics(Q)
-        out = np.zeros((kin.poses.shape[0], len(self.springs), 3))
-        for s, (spring, _, _, xa, xb) in enumerate(self._spring_ends(kin)):
+        return self._spring_forces(self._spring_ends(kin), kin.poses.shape[0])
+
+    def _spring_forces(self, ends, N: int) -> np.ndarray:
+        out = np.zeros((N, len(ends), 3))
+        for s, (spring, _, _, xa, xb) in enumerate(ends):
             d = xa - xb
             if spring.free_length == 0.0:
                 out[:, s] = spring.stiffness * d
@@ -307,10 +310,10 @@ class Tree:
             True
         """
         kin = self.kinematics(Q)
-        N = kin.poses.shape[0]
-        out = np.zeros((N, self.dof))
-        forces = self.spring_forces(Q)  # T u, defined even where a zero-free-length spring's ends meet
-        for s, (_, a, b, xa, xb) in enumerate(self._spring_ends(kin)):
+        out = np.zeros((kin.poses.shape[0], self.dof))
+        ends = self._spring_ends(kin)
+        forces = self._spring_forces(ends, kin.poses.shape[0])  # T u: defined where zero-length ends meet
+        for s, (_, a, b, xa, xb) in enumerate(ends):
             force = forces[:, s]
             for x, body, sign in ((xa, a, 1.0), (xb, b, -1.0)):
                 for j in np.flatnonzero(self.path(body)):
