@@ -120,8 +120,8 @@ def test_reduced_static_torques_and_energy(arm):
     for s in range(len(Qa)):
         G = pin_ref.velocity_map(Q[s])
         expected = G.T @ (pin_ref.gravity(Q[s]) + pin_ref.energy_and_torques(Q[s])[1])
-        assert np.allclose(held[s], expected, rtol=1e-8, atol=1e-8 * np.abs(expected).max())
-        assert np.allclose(gravity[s], G.T @ pin_ref.gravity(Q[s]), rtol=1e-8, atol=1e-8 * np.abs(expected).max())
+        assert np.allclose(held[s], expected, rtol=1e-10, atol=1e-10 * np.abs(expected).max())
+        assert np.allclose(gravity[s], G.T @ pin_ref.gravity(Q[s]), rtol=1e-10, atol=1e-10 * np.abs(expected).max())
     # the reduced potential energy (gravity + springs) has the static torques as its gradient
     qa, h = Qa[0], 1e-6
     numeric = [
@@ -146,7 +146,7 @@ def test_forward_and_inverse_dynamics_match_pinocchio_constraint_dynamics(arm):
         tau[arm.active_index] = T[s]
         tau -= pin_ref.energy_and_torques(Q[s])[1]  # the springs act on the tree joints
         qdd = pin_ref.accelerations(Q[s], pin_ref.velocity_map(Q[s]) @ Qda[s], tau)
-        assert np.allclose(Qdda[s], qdd[arm.active_index], rtol=1e-6, atol=1e-6 * np.abs(qdd).max())
+        assert np.allclose(Qdda[s], qdd[arm.active_index], rtol=1e-9, atol=1e-9 * np.abs(qdd).max())  # 1e-14 seen
     assert np.allclose(dynsimp.inverse_dynamics(arm, Qa, Qda, Qdda), T, rtol=1e-9, atol=1e-9)
     rigid = arm.with_springs(())
     assert not np.allclose(dynsimp.forward_dynamics(rigid, Qa, Qda, T), Qdda, rtol=1e-3)  # the springs matter
