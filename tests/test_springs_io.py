@@ -22,7 +22,9 @@ from dynsimp.cli import app
 from dynsimp.io.mjcf import FIVEBAR_EXAMPLE, parse_mjcf
 from dynsimp.io.modelfile import parse_model, to_loop_model_text, to_model_text
 from dynsimp.model import ModelError, ModelWarning, Spring
+from random_robots import random_inertial, random_robot, random_state
 from test_mjcf import SERIAL
+from test_springs_core import with_random_springs
 
 # SERIAL (tests/test_mjcf.py: joint refs, a slide, a welded body "weight") with three springs: the
 # world to the upper arm, the upper arm to the welded weight (so, to the elbow's link), the
@@ -240,6 +242,29 @@ def test_model_file_springs_round_trip_and_errors(tmp_path):
         result = CliRunner().invoke(app, ["info", str(path)])
         assert result.exit_code == 2, result.output
         assert result.output.startswith(f"dynsimp: error: {path}: {message}"), result.output
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_new_mjcf_of_an_arm_with_springs_is_what_mujoco_computes(tmp_path, seed):
+    rng = np.random.default_rng(300 + seed)
+    robot = with_random_springs(rng, random_robot(rng, n=int(rng.integers(2, 6))), free=seed == 1)
+    path = tmp_path / "arm.mjcf"
+    massless = [lk.name for lk in robot.links if lk.inertial.mass == 0]
+    if massless:  # MuJoCo takes no moving body without mass: refused, naming the link
+        with pytest.raises(ModelError, match=f"link {massless[0]}: inertial: MuJoCo needs mass"):
+            dynsimp.save(robot, path)
+        robot = robot.with_inertials([random_inertial(rng) for _ in robot.links])
+    dynsimp.save(robot, path)
+    model = mujoco.MjModel.from_xml_string(path.read_text())
+    for _ in range(3):
+        q, qd, qdd = random_state(rng, robot)
+        expected = mujoco_inverse(model, q, qd, qdd)
+        assert np.allclose(dynsimp.inverse_dynamics(robot, q, qd, qdd), expected, rtol=0, atol=1e-9)
+    back = dynsimp.load(path)
+    assert [sp.name for sp in back.springs] == [sp.name for sp in robot.springs]
+    assert np.allclose(dynsimp.inverse_dynamics(back, q, qd, qdd), expected, rtol=0, atol=1e-9)
+    with pytest.raises(ModelError, match="closed-loop arm: a new MJCF document is written for serial arms only"):
+        dynsimp.save(dynsimp.models.fivebar(), tmp_path / "fivebar.mjcf")
 
 
 def test_urdf_refuses_springs(tmp_path):

@@ -105,7 +105,7 @@ def checked_out(out: str | None, force: bool, suffixes: tuple[str, ...] | None =
     from .io import MODEL_SUFFIXES, URDF_SUFFIXES
     from .io.outputs import check_output
 
-    check_output(out, force=force, suffixes=suffixes or URDF_SUFFIXES + MODEL_SUFFIXES)
+    check_output(out, force=force, suffixes=suffixes or (*URDF_SUFFIXES, *MODEL_SUFFIXES, ".mjcf"))
     return out
 
 
@@ -373,7 +373,7 @@ def simplify(
     freedom: FreedomOpt = "redistribute",
     lock: LockOpt = None,
     best_effort: BestEffortOpt = False,
-    out: Annotated[str | None, typer.Option("--out", help="Write the modified design (.urdf or .yaml).")] = None,
+    out: Annotated[str | None, typer.Option("--out", help="Write the modified design (.urdf, .yaml or .mjcf).")] = None,
     force: ForceOpt = False,
     envelope_margin: EnvelopeMarginOpt = 0.0,
     envelope: EnvelopeOpt = None,

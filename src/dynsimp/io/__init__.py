@@ -72,7 +72,8 @@ def _warn_inertia_free(robot: Robot, path: Path) -> Robot:
 
 
 def save(robot: Robot, path: str | Path, *, overwrite: bool = False) -> None:
-    """Write a robot as URDF (``.urdf``) or model file (``.yaml``), by the file's suffix.
+    """Write a robot as URDF (``.urdf``), model file (``.yaml``) or MJCF (``.mjcf``; ``.xml`` too
+    for an arm read from MJCF, written back into its document), by the file's suffix.
 
     An existing file is kept unless ``overwrite=True``; the file is written atomically and a
     symbolic link at ``path`` is refused (:func:`dynsimp.io.outputs.write_output`).
@@ -107,6 +108,10 @@ def design_content(robot: Robot, path: str | Path):
                 raise ValueError(str(exc).replace(str(temporary), str(path))) from None
 
         return write_mjcf
+    if suffix == ".mjcf":  # a new MJCF document (serial arms): springs as spatial tendons
+        from .mjcf import to_mjcf
+
+        return to_mjcf(robot)
     if suffix in URDF_SUFFIXES:
         from .urdf import to_urdf
 
@@ -119,7 +124,7 @@ def design_content(robot: Robot, path: str | Path):
         from .modelfile import to_model_text
 
         return to_model_text(robot)
-    raise ValueError(f"{path}: unknown file type {suffix!r}; use .urdf or .yaml")
+    raise ValueError(f"{path}: unknown file type {suffix!r}; use .urdf, .yaml or .mjcf")
 
 
 def _xml_format(path: Path) -> str:

@@ -29,6 +29,9 @@ The link frame of a jointed body sits at its joint's anchor (``pos`` of the join
 so each joint is an ``origin`` + ``axis`` placement; inertial data and loop points are carried
 into that frame.
 
+Write anew (:func:`to_mjcf`, ``dynsimp.save(arm, "arm.mjcf")``): a serial arm not read from MJCF
+as a fresh document, one body per link and its springs as spatial tendons.
+
 Write (:func:`save_mjcf`): a design goes back into its source text by span edits: only the
 ``<inertial>`` of changed bodies is replaced (``pos``, ``mass``, ``fullinertia`` in the body
 frame); a spring of the design that the document does not have is added as a ``<site>`` in each
@@ -725,6 +728,98 @@ def save_mjcf(robot, path: str | Path) -> None:
     for start, end, text in sorted(edits, key=lambda e: e[0], reverse=True):
         data = data[:start] + text + data[end:]
     Path(path).write_bytes(data)
+
+
+def to_mjcf(robot: Robot) -> str:
+    """A new MJCF document of a serial arm, its springs as spatial tendons (for an arm not read
+    from MJCF; one that was goes back into its own document, :func:`save_mjcf`).
+
+    Each link is a ``<body>`` whose frame is its joint's frame (the placement's ``pre``: the joint
+    at the body's origin, its ``axis`` there), placed in its parent's body by the parent's ``post``
+    and its own ``pre`` (``xyaxes``, exact); the link frame's inertial data and spring points are
+    carried into the body frame; limits become ``range``, the armature ``armature``; each spring a
+    ``<site>`` in each of its two bodies (the world body for the base) and a ``<spatial>`` through
+    them with its ``stiffness`` and ``springlength``. Angles are radians (``<compiler
+    angle="radian">``). Reading it back gives the same dynamics (``tests/test_springs_io.py``:
+    MuJoCo's ``mj_inverse`` against dynsimp's inverse dynamics).
+
+    Example:
+        >>> from dynsimp import models
+        >>> text = to_mjcf(models.planar2r())
+        >>> text.count("<body"), '<compiler angle="radian"/>' in text
+        (2, True)
+    """
+    if not isinstance(robot, Robot):
+        raise ModelError(
+            f"{robot.name} is a closed-loop arm: a new MJCF document is written for serial arms only; write it as a "
+            "model file (.yaml), or into the MJCF document it was read from",
+            field="format",
+        )
+
+    def numbers(values) -> str:
+        return " ".join(_number(v) for v in values)
+
+    def placement(T: np.ndarray) -> str:
+        R = T[:3, :3]
+        return f'pos="{numbers(T[:3, 3])}" xyaxes="{numbers([*R[:, 0], *R[:, 1]])}"'
+
+    ends: dict[int, list[str]] = {}  # body index (0: the world) -> its <site> lines
+    index = {robot.base_link: 0, **{name: k + 1 for k, name in enumerate(robot.link_names)}}
+    posts = [np.eye(4), *(post for _, _, post in robot.placements)]
+    base = robot.base.matrix
+    tendons = []
+    for sp in robot.springs:
+        sites = []
+        for end in ("a", "b"):
+            body = index[getattr(sp, f"link_{end}")]
+            frame = base if body == 0 else posts[body]  # the link frame in its body's (world's) frame
+            point = frame[:3, :3] @ np.asarray(getattr(sp, f"point_{end}"), dtype=float) + frame[:3, 3]
+            site = f"{sp.name}_{end}"
+            sites.append(site)
+            ends.setdefault(body, []).append(f'<site name="{_quote(site)}" pos="{numbers(point)}"/>')
+        tendons.append(
+            f'<spatial name="{_quote(sp.name)}" stiffness="{_number(sp.stiffness)}" '
+            f'springlength="{_number(sp.free_length)}"><site site="{_quote(sites[0])}"/>'
+            f'<site site="{_quote(sites[1])}"/></spatial>'
+        )
+    lines = [f'<mujoco model="{_quote(robot.name)}">', '  <compiler angle="radian"/>',
+             f'  <option gravity="{numbers(robot.gravity)}"/>', "  <worldbody>"]
+    lines += [f"    {site}" for site in ends.get(0, [])]
+    parent = base
+    for k, (joint, link, (pre, axis, post)) in enumerate(zip(robot.joints, robot.links, robot.placements,
+                                                                strict=True)):
+        pad = "  " * (k + 2)
+        lines.append(f'{pad}<body name="{_quote(link.name)}" {placement(parent @ pre)}>')
+        kind = "hinge" if joint.is_revolute else "slide"
+        attrs = f'name="{_quote(joint.name)}" type="{kind}" axis="{numbers(axis / np.linalg.norm(axis))}"'
+        lim = joint.limits
+        if lim.lower is not None and lim.upper is not None:
+            attrs += f' limited="true" range="{_number(lim.lower)} {_number(lim.upper)}"'
+        if joint.armature:
+            attrs += f' armature="{_number(joint.armature)}"'
+        lines.append(f"{pad}  <joint {attrs}/>")
+        inertial = link.inertial
+        if inertial.mass < 1e-15 or np.linalg.eigvalsh(inertial.tensor)[0] < 1e-15:  # MuJoCo's mjMINVAL
+            raise ModelError(
+                "MuJoCo needs mass and inertia on every moving body, and this link has none (or no inertia): "
+                "give it some, or write the arm as a model file (.yaml)",
+                link=link.name,
+                field="inertial",
+            )
+        R = post[:3, :3]
+        com = R @ np.asarray(inertial.com, dtype=float) + post[:3, 3]
+        t = R @ inertial.tensor @ R.T
+        full = numbers((t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2]))
+        mass = _number(inertial.mass)
+        lines.append(f'{pad}  <inertial pos="{numbers(com)}" mass="{mass}" fullinertia="{full}"/>')
+        lines += [f"{pad}  {site}" for site in ends.get(k + 1, [])]
+        parent = post  # the next body is placed from this link's frame
+    lines += ["  " * (k + 2) + "</body>" for k in reversed(range(robot.dof))]
+    lines.append("  </worldbody>")
+    if tendons:
+        lines += ["  <tendon>", *(f"    {t}" for t in tendons), "  </tendon>"]
+    lines.append("</mujoco>")
+    return "\n".join(lines) + "\n"
 
 
 def _insert_into(data: bytes, element: _Element, text: str) -> tuple[int, int, bytes]:

@@ -589,8 +589,8 @@ def refuse_springs(robot) -> None:
     springs = getattr(robot, "springs", ())
     if springs:
         raise ModelError(
-            "URDF cannot describe springs; write the design as a model file (.yaml), or as MJCF (.xml) when it "
-            "was read from MJCF (each spring a <tendon><spatial>)",
+            "URDF cannot describe springs; write the design as a model file (.yaml) or as MJCF (.mjcf, or .xml "
+            "for an arm read from MJCF: each spring a <tendon><spatial>)",
             spring=springs[0].name,
             field="springs",
         )
