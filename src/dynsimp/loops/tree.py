@@ -210,7 +210,14 @@ class Tree:
         return tau + self.spring_torques(Q) if self.springs else tau
 
     def static_torques(self, Q) -> np.ndarray:
-        """Tree joint torques ``(N, n)`` that hold the tree still: gravity plus springs."""
+        """Tree joint torques ``(N, n)`` that hold the tree still: gravity plus springs.
+
+        Example:
+            >>> from dynsimp import models
+            >>> tree = models.fivebar().tree   # no springs: gravity alone
+            >>> bool(np.allclose(tree.static_torques([[0.3, 0, 1, 0]]), tree.gravity_torques([[0.3, 0, 1, 0]])))
+            True
+        """
         held = self.gravity_torques(Q)
         return held + self.spring_torques(Q) if self.springs else held
 
@@ -251,13 +258,30 @@ class Tree:
         return np.array([np.linalg.norm(xa - xb, axis=1) for _, _, _, xa, xb in ends]).T.reshape(N, len(ends))
 
     def spring_tensions(self, Q) -> np.ndarray:
-        """Tension ``k (l - l_0)`` of each spring (N; negative: compressed), ``(N, s)``."""
+        """Tension ``k (l - l_0)`` of each spring (N; negative: compressed), ``(N, s)``.
+
+        Example:
+            >>> from dataclasses import replace
+            >>> from dynsimp import models
+            >>> from dynsimp.model import Spring
+            >>> tree = models.fivebar().tree
+            >>> spring = Spring("s", "base", (0, 0, 0.3), tree.link_names[0], (0, 0, 0), 50.0, 0.1)
+            >>> tree = replace(tree, springs=(spring,))
+            >>> tree.spring_tensions([[0.0, 0.0, 0.0, 0.0]]).round(9).tolist()   # 50 N/m x (0.3 - 0.1) m
+            [[10.0]]
+        """
         stiffness = np.array([sp.stiffness for sp in self.springs])
         free = np.array([sp.free_length for sp in self.springs])
         return stiffness * (self.spring_lengths(Q) - free)
 
     def spring_energy(self, Q) -> np.ndarray:
-        """Elastic energy ``sum k (l - l_0)^2 / 2`` of the springs (J), ``(N,)``."""
+        """Elastic energy ``sum k (l - l_0)^2 / 2`` of the springs (J), ``(N,)``.
+
+        Example:
+            >>> from dynsimp import models
+            >>> models.fivebar().tree.spring_energy([[0.0, 0.0, 0.0, 0.0]]).tolist()   # no springs
+            [0.0]
+        """
         stiffness = np.array([sp.stiffness for sp in self.springs])
         free = np.array([sp.free_length for sp in self.springs])
         return 0.5 * ((self.spring_lengths(Q) - free) ** 2) @ stiffness.reshape(-1)

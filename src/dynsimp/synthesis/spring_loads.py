@@ -51,7 +51,12 @@ class SpringLoads:
     joint_force: list[float] | None
 
     def to_dict(self) -> dict:
-        """The ``"springs"`` part of the price's JSON."""
+        """The ``"springs"`` part of the price's JSON.
+
+        Example:
+            >>> SpringLoads(("s",), [5.0], [1.0], ("base", "l1"), [5.0, 5.0], [5.0]).to_dict()["peak_tension"]
+            {'s': 5.0}
+        """
         return {
             "peak_tension": dict(zip(self.springs, self.peak_tension, strict=True)),
             "least_tension": dict(zip(self.springs, self.least_tension, strict=True)),
@@ -77,7 +82,13 @@ def serial_tree(robot: Robot) -> Tree:
 
 def spring_loads(robot: Robot | ClosedLoopRobot, Q) -> SpringLoads | None:
     """The springs' peak figures over configurations ``Q`` ``(N, n)`` (a closed-loop arm's:
-    actuated coordinates), or ``None`` for an arm without springs (module docstring)."""
+    actuated coordinates), or ``None`` for an arm without springs (module docstring).
+
+    Example:
+        >>> from dynsimp import models
+        >>> spring_loads(models.planar2r(), np.zeros((3, 2))) is None
+        True
+    """
     if not robot.springs:
         return None
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
