@@ -55,6 +55,8 @@ class Design:
     added: np.ndarray | None
     residual: float
     growth: np.ndarray | None = None  # per link, the envelope scale the design needs (growth=True)
+    #: per spring candidate ``(k, k r)`` (SI) with ``springs=`` (:mod:`dynsimp.synthesis.springs`)
+    springs: np.ndarray | None = None
 
     @property
     def feasible(self) -> bool:
@@ -98,6 +100,7 @@ def solve_design(
     carried: np.ndarray | None = None,
     carried_range: np.ndarray | None = None,
     inertia_regressor: np.ndarray | None = None,
+    springs=None,
 ) -> Design:
     """Find the nearest realizable parameters that satisfy every requirement.
 
@@ -139,6 +142,10 @@ def solve_design(
     is a second set the requirements must also hold with; with ``best_effort`` the worse of
     the two residuals is minimized (a payload range: the worst case is at one of its ends).
 
+    ``springs`` (a :class:`~dynsimp.synthesis.springs.SpringProgram`) adds candidate springs'
+    ``(k, k r)`` as unknowns: requirements may then have rows on them too (columns after the
+    links'; narrower rows act on the links only), and ``Design.springs`` holds the solution.
+
     Example:
         >>> from dynsimp import models
         >>> from dynsimp.synthesis.requirements import Goal, requirements
@@ -159,17 +166,23 @@ def solve_design(
     scales = parameter_scales(robot)
     length = reach(robot) if length is None else float(length)  # given for a closed-loop arm's stand-in
     x0 = phi0 / scales
-    B = np.vstack([r.rows for r in requirements]) if requirements else np.zeros((0, 10 * n))
-    B_nat = B * scales.ravel()  # acting on natural-unit parameters x
-    c_nat = np.zeros(10 * n) if carried is None else (np.asarray(carried, dtype=float) / scales).ravel()
+    extra = 0 if springs is None else springs.size  # the springs' unknowns, after the links'
+    width = 10 * n + extra
+    B = np.vstack([_widened(r.rows, width) for r in requirements]) if requirements else np.zeros((0, width))
+    all_scales = scales.ravel() if springs is None else np.concatenate([scales.ravel(), springs.scales])
+    B_nat = B * all_scales  # acting on natural-unit parameters x (and springs z)
+    c_nat = np.zeros(width) if carried is None else _widened((np.asarray(carried, dtype=float) / scales).ravel(), width)
     # the other end of a payload range: B (x + c2) = 0 too, which differs from B (x + c) = 0 by
     # B (c2 - c), fixed data the caller has checked; it matters only to a best effort
-    c2_nat = None if carried_range is None else (np.asarray(carried_range, dtype=float) / scales).ravel()
+    c2_nat = (
+        None if carried_range is None else _widened((np.asarray(carried_range, dtype=float) / scales).ravel(), width)
+    )
     masses = phi0[:, 0]
     # a link that no requirement involves keeps its data exactly (nothing to gain by moving it)
     size = np.linalg.norm(B_nat) if len(B_nat) else 0.0
     untouched = {k for k in range(n) if np.linalg.norm(B_nat[:, 10 * k : 10 * k + 10]) <= 1e-12 * size}
     locked = frozenset(locked | untouched)
+    z = cp.Variable(extra) if extra else None
 
     keeps = np.broadcast_to(np.asarray(keep, dtype=float), (n,))
     x = cp.Variable((n, 10))
@@ -213,16 +226,20 @@ def solve_design(
             moved_mass = (1.0 - kept) * masses if freedom == "redistribute" else masses
             constraints += _inside(J_moved, envelopes, k, length, moved_mass, stretch)
             constraints += _dense_enough(moved, density, length)
-    violation = B_nat @ (cp.vec(x, order="C") + c_nat) if len(B_nat) else None
-    violation_other = B_nat @ (cp.vec(x, order="C") + c2_nat) if len(B_nat) and c2_nat is not None else None
+    unknowns = cp.vec(x, order="C") if z is None else cp.hstack([cp.vec(x, order="C"), z])
+    if z is not None:
+        constraints += springs.constraints(z, cp)
+    violation = B_nat @ (unknowns + c_nat) if len(B_nat) else None
+    violation_other = B_nat @ (unknowns + c2_nat) if len(B_nat) and c2_nat is not None else None
     if violation is not None and not best_effort:
         # as constraints, the rows' numerical row space: rounded input numbers (1.5708 for a right
         # angle) make rows nearly dependent, and such a system stalls the interior-point solver
         R = _row_basis(B_nat)
-        constraints.append(R @ cp.vec(x, order="C") == -(R @ c_nat))
+        constraints.append(R @ unknowns == -(R @ c_nat))
     L_rows, L_rhs = _lock_rows(partial, phi0, scales)
+    L_rows = _widened(L_rows, width)
     if len(L_rows):
-        constraints.append(L_rows @ cp.vec(x, order="C") == L_rhs)
+        constraints.append(L_rows @ unknowns == L_rhs)
     if max_added_mass is not None:
         mass_growth = cp.sum(cp.multiply(x[:, 0] - x0[:, 0], scales[:, 0]))
         constraints.append(mass_growth <= float(max_added_mass))
@@ -254,6 +271,8 @@ def solve_design(
             cost = 1e6 * worst + cost
         if largest is not None:  # the smallest growth of the envelopes that admits a design
             cost = largest + 1e-3 * cp.sum(stretch)
+        if z is not None and objective != "feasibility":  # among equal designs, the softest springs
+            cost = cost + springs.cost(z, cp)
         status = _solve(cp.Problem(cp.Minimize(cost), constraints))
         if x.value is None or objective == "feasibility" or largest is not None:
             break
@@ -277,12 +296,22 @@ def solve_design(
     if x.value is None:
         return Design(status, None, None, float("inf"))
     fixed = _fixed_mask(n, locked, masses, freedom)
-    x_value = _project(x.value, B_nat if not best_effort else B_nat[:0], x0, fixed, L_rows, L_rhs, c_nat)
+    if z is not None:  # x and z projected together; unused springs stay exactly at zero
+        unused = np.repeat(~springs.used(z.value * springs.scales), 4)
+        start = np.concatenate([x.value.ravel(), z.value])
+        origin = np.concatenate([x0.ravel(), np.zeros(extra)])
+        both = _project(start, B_nat if not best_effort else B_nat[:0], origin,
+                        np.concatenate([fixed.ravel(), unused]), L_rows, L_rhs, c_nat)  # fmt: skip
+        x_value, z_value = both[: 10 * n].reshape(n, 10), both[10 * n :]
+    else:
+        x_value = _project(x.value, B_nat if not best_effort else B_nat[:0], x0, fixed, L_rows, L_rhs, c_nat)
+        z_value = np.zeros(0)
     phi = x_value * scales
     if not best_effort and not _realizable(phi, fixed, masses, length):
         # the solver's answer sits on (or beyond) the realizability margin: not shown feasible
         return Design("not realizable", None, None, float("inf"))
-    residual = float(np.linalg.norm(B_nat @ (x_value.ravel() + c_nat))) if len(B_nat) else 0.0
+    solution = np.concatenate([x_value.ravel(), z_value])
+    residual = float(np.linalg.norm(B_nat @ (solution + c_nat))) if len(B_nat) else 0.0
     scales_needed = None
     if stretch is not None:
         from .envelopes import needed_scale
@@ -291,7 +320,18 @@ def solve_design(
         scales_needed = np.array(
             [needed_scale(body[k], e) if e is not None and not fixed[k].all() else 0.0 for k, e in enumerate(envelopes)]
         )
-    return Design(status, phi, phi - phi0 if added is not None else None, residual, scales_needed)
+    sprung = None if z is None else (z_value * springs.scales).reshape(-1, 4)
+    return Design(status, phi, phi - phi0 if added is not None else None, residual, scales_needed, sprung)
+
+
+def _widened(rows: np.ndarray, width: int) -> np.ndarray:
+    """Rows (or a vector) padded with zero columns to ``width``: what acts on the links only
+    acts on no spring."""
+    rows = np.asarray(rows, dtype=float)
+    missing = width - rows.shape[-1]
+    if missing <= 0:
+        return rows
+    return np.concatenate([rows, np.zeros((*rows.shape[:-1], missing))], axis=-1)
 
 
 def _dense_enough(body, density: float | None, length: float) -> list[cp.Constraint]:

@@ -147,7 +147,9 @@ class Requirement:
 
     ``kind`` is ``"constant"`` or ``"zero"`` (in every configuration) for GIM element
     ``(row, col)`` (1-based, row >= col),
-    or ``"balanced"`` for the gravity torque of joint ``row``. ``scale`` is the element's natural
+    or ``"balanced"`` for the gravity torque of joint ``row``, or ``"energy"`` (rows on the links'
+    parameters and the springs', :mod:`dynsimp.synthesis.springs`) for the whole arm's potential
+    energy constant. ``scale`` is the element's natural
     size (kg m^2, kg m, N m), used to judge residuals.
     """
 
@@ -161,6 +163,8 @@ class Requirement:
     def label(self) -> str:
         if self.kind == "balanced":
             return f"g_{self.row} = 0"
+        if self.kind == "energy":  # gravity and springs together (dynsimp.synthesis.springs)
+            return "gravity + spring energy constant"
         return f"i_{self.row}{self.col} {'constant' if self.kind == 'constant' else '= 0'}"
 
 

@@ -31,10 +31,11 @@ from .price import Price, design_price
 from .price import motion_limits as reference_limits
 from .program import FREEDOMS, Design, _fixed_mask, solve_design
 from .requirements import Goal, Requirement, parameter_scales, reach, requirements
+from .springs import SPRING_FREEDOMS
 from .structure import kept_data_obstacles, obstacles
 from .verify import Verification, verify
 
-__all__ = ["FREEDOMS", "Goal", "Price", "SimplifyResult", "simplify"]
+__all__ = ["FREEDOMS", "SPRING_FREEDOMS", "Goal", "Price", "SimplifyResult", "simplify"]
 
 
 @dataclass(frozen=True)
@@ -70,6 +71,9 @@ class SimplifyResult:
     fixes: list[dict] = field(default_factory=list)
     #: the kinematic change applied (``kinematics=``): changes, links redesigned whole, workspace
     kinematics: dict | None = None
+    #: with a spring freedom: the springs' free length and how far the design's balance is off
+    #: (``residual``: its largest static torque over the verification states, N m)
+    spring_balance: dict | None = None
 
     @cached_property
     def element_conditions(self) -> dict[str, list[dict]]:
@@ -119,6 +123,28 @@ class SimplifyResult:
     def added_mass(self) -> float:
         return float(sum(c.mass for c in self.counterweights))
 
+    @property
+    def springs(self) -> tuple:
+        """The springs the design added (:class:`~dynsimp.model.Spring`; none without a spring freedom)."""
+        if self.modified is None:
+            return ()
+        return self.modified.springs[len(self.original.springs) :]
+
+    @cached_property
+    def spring_rows(self) -> list[dict]:
+        """Each added spring: ends, stiffness, free length, peak tension along the price's
+        reference motion (:func:`dynsimp.synthesis.springs.spring_rows`)."""
+        if not self.springs:
+            return []
+        from ..core.springs import spring_tensions
+        from .price import reference_motion
+        from .springs import spring_rows
+
+        max_speed, max_accel = self.motion_limits
+        motion = reference_motion(self.original, max_speed=max_speed, max_accel=max_accel)
+        only = self.modified.replace(springs=self.springs)
+        return spring_rows(self.springs, np.atleast_2d(spring_tensions(only, motion.q)))
+
     @cached_property
     def price(self) -> Price:
         """What the design costs against the original (:mod:`dynsimp.synthesis.price`),
@@ -159,6 +185,10 @@ class SimplifyResult:
         if self.modified is None:
             raise ValueError("there is no design to write: the goal is infeasible (try best_effort=True)")
         path = Path(path)
+        if self.modified.springs and path.suffix.lower() == ".urdf":
+            raise ValueError(
+                f"{path}: URDF has no springs; write a design with springs as a model file (.yaml) or MJCF (.xml)"
+            )
         if path.suffix.lower() != ".urdf" or not self.counterweights:
             return design_content(self._with_envelopes(path), path)
         extra = []
@@ -224,6 +254,8 @@ class SimplifyResult:
             "counterweights": [
                 {"link": c.link, "mass": c.mass, "position": list(c.position)} for c in self.counterweights
             ],
+            "springs": self.spring_rows,
+            "spring_balance": self.spring_balance,
             "verification": self.verification.to_dict(),
             "verification_before": self.verification_before.to_dict(),
             "reduction": self.reduction,
@@ -268,6 +300,8 @@ def simplify(
     redesign_whole: tuple[int, ...] = (),
     kinematics=None,
     fixes: bool | str = True,
+    max_stiffness: float | None = None,
+    spring_free_length: float = 0.0,
 ) -> SimplifyResult:
     """Make the GIM invariant / decoupled, or gravity balanced, by changing inertial data only.
 
@@ -310,6 +344,14 @@ def simplify(
     tries the smallest directed room per blocking link and the kinematic alternatives the
     conditions admit (``"room"``: the room only), each proved by solving again
     (:mod:`dynsimp.synthesis.fixes`).
+
+    ``freedom="springs"`` (or ``"springs+counterweights"``) balances gravity with zero-free-length
+    springs (:mod:`dynsimp.synthesis.springs`): the goal must include ``balanced`` (whole, not
+    partial); with ``balanced`` alone the links keep their inertial data (the springs do it all,
+    with counterweights where springs cannot), with ``invariant``/``decoupled`` too mass is also
+    redistributed (or counterweights added) for the GIM. ``max_stiffness`` (N/m) bounds each spring;
+    ``spring_free_length`` (m) makes them real springs, put in after the design: the balance is then
+    approximate, and ``spring_balance`` says by how much.
     """
     arguments = dict(locals())  # the call as given, for solving again with a kinematic change
     reference_limits(robot, max_joint_speed, max_joint_accel)  # bad values fail before the work
@@ -317,8 +359,14 @@ def simplify(
         return _with_kinematics(arguments)
     goal = goal if isinstance(goal, Goal) else Goal.parse(goal, joints=joints, elements=elements)
     payload = Payload.parse(payload) if isinstance(payload, str) else payload
-    if freedom not in FREEDOMS:
-        raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
+    named = freedom  # as asked; below, the mass freedom the program works with
+    if freedom not in FREEDOMS and freedom not in SPRING_FREEDOMS:
+        raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join((*FREEDOMS, *SPRING_FREEDOMS))}")
+    if freedom in SPRING_FREEDOMS:
+        from .springs import base_freedom, check_spring_options
+
+        check_spring_options(robot, goal, max_stiffness, spring_free_length)
+        freedom = base_freedom(freedom)
     if max_added_mass == "auto":
         max_added_mass = default_added_mass(robot) if freedom != "redistribute" else None
     limits = Limits(keep=keep, density=density, max_added_mass=max_added_mass, whole=tuple(redesign_whole))
@@ -339,9 +387,18 @@ def simplify(
                **limits.program_options(robot.dof)}
     options["carried"] = carried
     reqs = requirements(robot, goal)
+    solved_reqs, mass_reqs = reqs, reqs  # what the program meets; what mass alone must meet
+    spring_program = None
+    if named in SPRING_FREEDOMS:
+        from .springs import serial_program
+
+        spring_program, solved_reqs = serial_program(robot, reqs, max_stiffness)
+        mass_reqs = [r for r in reqs if r.kind != "balanced"]
+        if not mass_reqs:  # gravity alone: the springs do it, the links keep their data
+            locked = locked | frozenset(range(robot.dof))
     before = verify_carrying(robot, payload, configurations)
     met = before.meets(goal)
-    found = [] if met else obstacles(robot, reqs)
+    found = [] if met else obstacles(robot, mass_reqs)
     if found and certify:  # each obstacle alone must be infeasible for the program too
         from .certify import confirm_infeasible  # the same program, built without cvxpy
 
@@ -356,7 +413,7 @@ def simplify(
     if not found and not met and (locked or freedom == "redistribute"):  # kept data no design can offset
         fixed = _fixed_mask(robot.dof, locked, barycentric_parameters(robot)[:, 0], freedom)
         kept = [robot.links[k].name for k in sorted(locked)] or ["the masses"]
-        found = kept_data_obstacles(robot, reqs, fixed, kept)
+        found = kept_data_obstacles(robot, mass_reqs, fixed, kept)
         if found:
             structural, certified = True, True
             certificate = "exact: the requirement's linear equations have no solution with the kept data"
@@ -373,12 +430,17 @@ def simplify(
 
         sought = not met and (not structural or best_effort)
         envs = link_envelopes(robot, envelope_margin, envelope_overrides) if sought else ()
+    if spring_program is not None:  # each spring's moving end inside its link's envelope
+        from dataclasses import replace as replaced
+
+        spring_program = replaced(spring_program, envelopes=envs or None)
+        options["springs"] = spring_program
     if met:  # nothing to do: keep every number as it is
         design = Design("already met", barycentric_parameters(robot), None, 0.0)
     elif structural:
         design = Design("structurally infeasible", None, None, float("inf"))
     else:
-        design = solve_design(program, reqs, freedom, locked, partial=partial, envelopes=envs or None, **options)
+        design = solve_design(program, solved_reqs, freedom, locked, partial=partial, envelopes=envs or None, **options)
         certified = True
     reason, blamed = "", []
     infeasible = not design.feasible
@@ -389,7 +451,7 @@ def simplify(
     if infeasible and not structural and limits.active(freedom):  # which limit binds: solve again without it
         def solvable(relaxed: Limits) -> bool:
             again = {**options, **relaxed.program_options(robot.dof), "objective": "feasibility"}
-            return solve_design(program, reqs, freedom, locked, partial=partial, envelopes=envs or None,
+            return solve_design(program, solved_reqs, freedom, locked, partial=partial, envelopes=envs or None,
                                 **again).feasible
 
         limits = binding_limits(solvable, limits, freedom)
@@ -402,11 +464,14 @@ def simplify(
             for names in groups
         ]
     if infeasible and envs and not structural:  # is it only the envelopes? the smallest growth that admits a design
-        grown = solve_design(program, reqs, freedom, locked, partial=partial, envelopes=envs, growth=True, **options)
+        grown = solve_design(program, solved_reqs, freedom, locked, partial=partial, envelopes=envs, growth=True,
+                             **options)  # fmt: skip
         if grown.feasible and grown.growth is not None:
             growth = growth_report(robot, envs, grown.growth, freedom)
             reason = growth["reason"]
-    if infeasible and not structural and growth is None:
+    if infeasible and not structural and growth is None and spring_program is not None:
+        reason = spring_program.infeasible_reason(freedom)
+    elif infeasible and not structural and growth is None:
         reason, blamed = explain(robot, reqs, freedom, locked, partial)
         if locked or partial:
             names = [robot.links[k].name for k in sorted(locked)]
@@ -419,7 +484,7 @@ def simplify(
                    " (without it a design exists)")
     if infeasible and best_effort:
         design = solve_design(
-            program, reqs, freedom, locked, best_effort=True, partial=partial, envelopes=envs or None,
+            program, solved_reqs, freedom, locked, best_effort=True, partial=partial, envelopes=envs or None,
             **options, carried_range=carried_range,
         )
     if parts is not None and design.phi is not None and design.status != "already met":
@@ -431,8 +496,29 @@ def simplify(
         modified = robot
     elif design.phi is not None:
         modified = robot.with_inertials(design_inertials(robot, design.phi, locked, freedom, partial))
+    spring_balance = None
+    if spring_program is not None and modified is not None and design.springs is not None:
+        from .springs import realize, serial_bodies
+
+        added = realize(serial_bodies(robot, reach(robot)), spring_program.found, design.springs, spring_free_length)
+        modified = modified.replace(springs=robot.springs + added)
     after = verify_carrying(modified, payload, configurations) if modified is not None else before
     feasible = not infeasible and after.meets(goal)
+    if spring_program is not None and modified is not None and spring_free_length > 0:
+        # real springs: the design is the zero-free-length one, put in with the free length; its
+        # balance is judged as what it is, approximate (the zero-length design must be exact)
+        from dataclasses import replace as replaced
+
+        ideal = modified.replace(springs=tuple(replaced(sp, free_length=0.0) for sp in modified.springs))
+        exact = verify_carrying(ideal, payload, configurations)
+        feasible = not infeasible and exact.meets(goal)
+        spring_balance = {"free_length": spring_free_length, "residual": after.max_gravity,
+                          "relative": after.max_gravity / max(after.gravity_scale, 1e-300),
+                          "zero_free_length_residual": exact.max_gravity}  # fmt: skip
+    elif spring_program is not None and modified is not None:
+        spring_balance = {"free_length": 0.0, "residual": after.max_gravity,
+                          "relative": after.max_gravity / max(after.gravity_scale, 1e-300),
+                          "zero_free_length_residual": after.max_gravity}  # fmt: skip
     payload_checks = []
     if payload is not None and modified is not None:
         for mu in payload.masses:
@@ -455,7 +541,7 @@ def simplify(
     counterweights = realize_counterweights(design.added) if design.added is not None else []
     result = SimplifyResult(
         goal=goal,
-        freedom=freedom,
+        freedom=named,
         feasible=feasible,
         reason=reason,
         original=robot,
@@ -476,6 +562,7 @@ def simplify(
         envelope_growth=growth,
         motion_limits=(max_joint_speed, max_joint_accel),
         limits=limits,
+        spring_balance=spring_balance,
     )
     if limits.binding and fixes:  # each proved by the program solved again without the limit
         result.fixes.extend(lifted_fixes)
@@ -488,7 +575,8 @@ def simplify(
 
         def admits(trial) -> bool:
             again = {**options, "objective": "feasibility"}
-            return solve_design(program, reqs, freedom, locked, partial=partial, envelopes=trial, **again).feasible
+            found = solve_design(program, solved_reqs, freedom, locked, partial=partial, envelopes=trial, **again)
+            return found.feasible
 
         def confirm(k: int, envelope) -> SimplifyResult:
             overrides = {**dict(envelope_overrides or {}), k + 1: envelope}

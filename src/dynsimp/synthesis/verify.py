@@ -2,7 +2,8 @@
 
 Nothing is claimed before it is measured here: the spread of every GIM element, the largest
 Coriolis-matrix entry (joint rates up to 1 rad/s or 1 m/s), the largest off-diagonal element,
-the largest gravity torque and the smallest GIM eigenvalue (on a subset of 500 states), each
+the largest gravity torque (with the springs' torques, when the arm has springs: the static
+torque) and the smallest GIM eigenvalue (on a subset of 500 states), each
 judged against the shared relative tolerance times the natural size of the quantity (the
 largest diagonal GIM element; the arm's weight at its reach).
 """
@@ -14,7 +15,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..analysis.tolerance import RELATIVE_TOLERANCE
-from ..core.dynamics import coriolis_matrix, gim, gravity_torques
+from ..core.dynamics import coriolis_matrix, gim, static_torques
 from ..model import Robot
 from .requirements import Goal, sample_configurations, weight_at_reach
 
@@ -84,7 +85,7 @@ def verify(robot: Robot, configurations: int = CONFIGURATIONS, seed: int = 1) ->
     Qd = rng.uniform(-1.0, 1.0, Q.shape)
     M = gim(robot, Q)
     C = coriolis_matrix(robot, Q, Qd)
-    g = gravity_torques(robot, Q)
+    g = static_torques(robot, Q)  # gravity, and the springs' dV/dq when the arm has springs
     n = robot.dof
     off = M[:, ~np.eye(n, dtype=bool)] if n > 1 else np.zeros((len(Q), 1))
     return Verification(
