@@ -52,6 +52,7 @@ from .payload import Payload, unit_point_mass, with_payload
 from .price import Price, closed_loop_price
 from .program import FREEDOMS, solve_design
 from .requirements import Goal, Requirement, parameter_scales, row_space
+from .springs import SPRING_FREEDOMS
 
 
 def stand_in(robot: ClosedLoopRobot) -> Robot:
@@ -220,6 +221,25 @@ class LoopSimplifyResult:
     best_effort: bool = False  # True: infeasible, and ``modified`` is the least-squares best effort
     payload: Payload | None = None  # on the tree's last link (its frame)
     payload_checks: list[dict] = field(default_factory=list)  # the design verified at 0, mass/2, mass
+    spring_balance: dict | None = None  # with a spring freedom (as for a serial arm)
+
+    @property
+    def springs(self) -> tuple:
+        """The springs the design added (:class:`~dynsimp.model.Spring`, between tree links or the base)."""
+        return () if self.modified is None else self.modified.springs[len(self.original.springs) :]
+
+    @property
+    def spring_rows(self) -> list[dict]:
+        """Each added spring: ends, stiffness, free length, peak tension along the price's
+        reference sweep (:func:`dynsimp.synthesis.springs.spring_rows`)."""
+        if not self.springs:
+            return []
+        from .price import loop_reference_motion
+        from .springs import spring_rows
+
+        motion = loop_reference_motion(self.original, self.verification["spread"])
+        only = self.modified.with_springs(self.springs)
+        return spring_rows(self.springs, only.tree.spring_tensions(self.modified.assemble(motion.q)))
 
     @property
     def added_mass(self) -> float:
@@ -241,6 +261,8 @@ class LoopSimplifyResult:
                 {"link": self.original.tree.links[c.link - 1].name, "mass": c.mass, "position": list(c.position)}
                 for c in self.counterweights
             ],
+            "springs": self.spring_rows,
+            "spring_balance": self.spring_balance,
             "price": None if self.price is None else self.price.to_dict(),
             "envelopes": self.envelope_rows(),
             "envelope_growth": self.envelope_growth,
@@ -285,7 +307,8 @@ def verify_closed_loop(
     Qd = rng.uniform(-1.0, 1.0, Qa.shape)
     state = State(robot, Qa, Q)  # assembled once for M_r and g_r
     M = state.project(robot.tree.mass_matrix(state.Q))
-    g = np.einsum("nia,ni->na", state.G, robot.tree.gravity_torques(state.Q))
+    # gravity and the springs' dV/dq (tree coordinates), reduced: what holds the arm still
+    g = np.einsum("nia,ni->na", state.G, robot.tree.static_torques(state.Q))
     C = dynamics.coriolis_matrix(robot, Qa[:500], Qd[:500])
     n = robot.dof
     off = M[:, ~np.eye(n, dtype=bool)] if n > 1 else np.zeros((len(Qa), 1))
@@ -358,6 +381,8 @@ def simplify_closed_loop(
     joints: str | None = None,
     elements: str | None = None,
     payload: Payload | str | None = None,
+    max_stiffness: float | None = None,
+    spring_free_length: float = 0.0,
 ) -> LoopSimplifyResult:
     """Make ``M_r`` invariant / decoupled or ``g_r`` balanced by changing inertial data only.
 
@@ -375,6 +400,9 @@ def simplify_closed_loop(
     unlike a serial arm's, ``MASS`` is a range from 0 here, not a fixed tool): the goal
     must hold for every payload mass from 0 to its mass (linear in the mass, as for a serial arm:
     :mod:`dynsimp.synthesis.payload`); the design is verified at 0, half and the whole mass.
+    ``freedom="springs"`` / ``"springs+counterweights"``, ``max_stiffness`` and
+    ``spring_free_length``: springs between tree links or the base, as for a serial arm
+    (:func:`dynsimp.synthesis.simplify`, :mod:`dynsimp.synthesis.springs`).
     ``best_effort``: when the goal is infeasible, the least-squares best design is returned
     (``modified``, ``best_effort=True``; ``feasible`` stays false). ``envelopes``,
     ``envelope_margin`` and ``envelope_overrides`` as for a serial arm: every designed tree link
@@ -393,8 +421,14 @@ def simplify_closed_loop(
             f"got {payload.low:g}..{payload.mass:g}",
             field="payload",
         )
-    if freedom not in FREEDOMS:
-        raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
+    named = freedom
+    if freedom not in FREEDOMS and freedom not in SPRING_FREEDOMS:
+        raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join((*FREEDOMS, *SPRING_FREEDOMS))}")
+    if freedom in SPRING_FREEDOMS:
+        from .springs import base_freedom, check_spring_options
+
+        check_spring_options(robot, goal, max_stiffness, spring_free_length)
+        freedom = base_freedom(freedom)
     if objective not in (None, "nearest", "mass", "inertia"):
         raise ValueError(f"unknown objective {objective!r}; use nearest, mass or inertia")
     serial = stand_in(robot)
@@ -403,6 +437,14 @@ def simplify_closed_loop(
     reqs = reduced_requirements(robot, goal)
     conditions = {r.label: condition_equations(robot, r) for r in reqs if len(r.rows)}
     envs = loop_envelopes(robot, envelope_margin, envelope_overrides) if envelopes else None
+    spring_program, solved = None, reqs
+    if named in SPRING_FREEDOMS:  # gravity and springs together: the energy constant
+        from .springs import tree_program
+
+        spring_program, solved = tree_program(robot, reqs, max_stiffness)
+        spring_program = replace(spring_program, envelopes=envs or None)
+        if all(r.kind == "energy" for r in solved):  # gravity alone: the springs do it, the links keep their data
+            locked = locked | frozenset(range(serial.dof))
     before = verify_closed_loop(robot, configurations, goal=goal)
     broken = []
     if payload is not None:  # what the payload itself does, no design can undo (linearity: exact)
@@ -416,40 +458,58 @@ def simplify_closed_loop(
         )
         price = closed_loop_price(robot, None, 0.0, configurations)
         return LoopSimplifyResult(
-            goal, freedom, False, reason, conditions, robot, None, [], before, before, [], price, envs,
+            goal, named, False, reason, conditions, robot, None, [], before, before, [], price, envs,
             payload=payload,
         )  # fmt: skip
     if meets(before, goal) and payload is None:
         price = closed_loop_price(robot, robot, 0.0, configurations)
         return LoopSimplifyResult(
-            goal, freedom, True, "", conditions, robot, robot, [], before, before, [], price, envs
+            goal, named, True, "", conditions, robot, robot, [], before, before, [], price, envs
         )
     options = {"partial": partial, "objective": objective, "max_added_mass": max_added_mass}
     options["length"] = tree_reach(robot)
+    if spring_program is not None:
+        options["springs"] = spring_program
     if objective == "inertia":  # the largest diagonal element of M_r at the reference, over the goal's block
         constant = tuple(r - 1 for kind, r, c in goal.entries(robot.dof) if kind == "constant" and r == c)
         options["inertia_regressor"] = reference_gim_regressor(robot)
         options["inertia_joints"] = constant or None
-    design = solve_design(serial, reqs, freedom, locked, envelopes=envs or None, **options)
+    design = solve_design(serial, solved, freedom, locked, envelopes=envs or None, **options)
     growth = None
     if not design.feasible and envs:  # is it only the envelopes? the smallest growth that admits a design
-        grown = solve_design(serial, reqs, freedom, locked, envelopes=envs, growth=True, **options)
+        grown = solve_design(serial, solved, freedom, locked, envelopes=envs, growth=True, **options)
         if grown.feasible and grown.growth is not None:
             growth = growth_report(serial, envs, grown.growth, freedom)
     reason, modified, changes, after = "", None, [], before
     counterweights: list = []
     effort = not design.feasible and best_effort
     if effort:  # the requirements as the objective: the closest the realizable designs come
-        design = solve_design(serial, reqs, freedom, locked, envelopes=envs or None, best_effort=True, **options)
+        design = solve_design(serial, solved, freedom, locked, envelopes=envs or None, best_effort=True, **options)
     if design.phi is not None and (design.feasible or effort):
         inertials = design_inertials(serial, design.phi, locked, freedom, partial)
         modified = ClosedLoopRobot(
             robot.name, robot.tree.with_inertials(inertials), robot.loops, robot.actuated, robot.reference, robot.source
         )
+        if spring_program is not None and design.springs is not None:
+            from .springs import realize, tree_bodies
+
+            bodies = tree_bodies(robot, tree_reach(robot))
+            added = realize(bodies, spring_program.found, design.springs, spring_free_length)
+            modified = modified.with_springs(robot.springs + added)
         after = verify_closed_loop(modified, configurations, goal=goal)
         changes = _changes(robot, modified)
         counterweights = realize_counterweights(design.added) if design.added is not None else []
     feasible = modified is not None and not effort and meets(after, goal)
+    spring_balance = None
+    if spring_program is not None and modified is not None:
+        from .springs import balance
+
+        ideal = after
+        if spring_free_length > 0:  # real springs: the balance is approximate; the zero-length design must be exact
+            zero = modified.with_springs(replace(sp, free_length=0.0) for sp in modified.springs)
+            ideal = verify_closed_loop(zero, configurations, goal=goal)
+            feasible = modified is not None and not effort and meets(ideal, goal)
+        spring_balance = balance(after["max_gravity"], after["gravity_scale"], spring_free_length, ideal["max_gravity"])
     payload_checks = []
     if payload is not None and modified is not None:
         for mu in (0.0, payload.mass / 2, payload.mass):
@@ -462,6 +522,8 @@ def simplify_closed_loop(
             reason = "the design found did not pass the numerical verification (solver inaccuracy)"
         elif growth is not None:
             reason = growth["reason"]
+        elif spring_program is not None and modified is None:
+            reason = spring_program.infeasible_reason(freedom)
         elif varying and (goal.invariant or goal.decoupled):
             reason = "; ".join(
                 f"the transmission ratio of loop {name} changes with the configuration (its entries of "
@@ -480,8 +542,8 @@ def simplify_closed_loop(
     added = float(sum(c.mass for c in counterweights))
     price = closed_loop_price(robot, modified, added, configurations)
     return LoopSimplifyResult(
-        goal, freedom, feasible, reason, conditions, robot, modified, changes, after, before, counterweights, price,
-        envs, growth, effort, payload, payload_checks,
+        goal, named, feasible, reason, conditions, robot, modified, changes, after, before, counterweights, price,
+        envs, growth, effort, payload, payload_checks, spring_balance,
     )
 
 

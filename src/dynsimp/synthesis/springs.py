@@ -438,3 +438,40 @@ def serial_program(robot: Robot, reqs: list[Requirement], max_stiffness: float |
     weight = max(float(np.linalg.norm(robot.gravity)), 1.0) * total_mass(robot) / n
     return _program(bodies, Q, reqs, parameter_scales(robot).ravel(), weight, weight_at_reach(robot) or weight * length,
                     max_stiffness)  # fmt: skip
+
+
+def tree_program(robot, reqs: list[Requirement], max_stiffness: float | None = None,
+                 count: int | None = None) -> tuple[SpringProgram, list[Requirement]]:
+    """The spring part of a closed-loop arm's program (:func:`serial_program` for its tree, over
+    assembled states near the reference: the energy is then constant on the assembly branch).
+
+    Example:
+        >>> from dynsimp import models
+        >>> from dynsimp.synthesis.closed_loop import reduced_requirements
+        >>> from dynsimp.synthesis.requirements import Goal
+        >>> arm = models.palletizer()
+        >>> program, reqs = tree_program(arm, reduced_requirements(arm, Goal.parse("balanced")), count=40)
+        >>> [r.label for r in reqs]
+        ['gravity + spring energy constant']
+    """
+    from ..analysis.closed_loop import samples
+    from .closed_loop import stand_in, tree_reach
+    from .requirements import parameter_scales
+
+    length = tree_reach(robot)
+    n = robot.tree.dof
+    Qa, _ = samples(robot, count or max(60, 40 * n), seed=3)
+    Q = robot.assemble(np.vstack([robot.reference_actuated, Qa]))
+    mass = max(sum(lk.inertial.mass for lk in robot.tree.links), 1e-12)
+    g = max(float(np.linalg.norm(robot.gravity)), 1.0)
+    weight = g * mass / n
+    scales = parameter_scales(stand_in(robot)).ravel()
+    return _program(tree_bodies(robot, length), Q, reqs, scales, weight, g * mass * robot.length, max_stiffness)
+
+
+def balance(verification_max: float, scale: float, free_length: float, ideal_max: float) -> dict:
+    """The ``spring_balance`` entry: free length, the design's largest static torque over the
+    verification states (``residual``, N m), that relative to the arm's weight at its reach, and
+    the same design's with zero free length."""
+    return {"free_length": free_length, "residual": verification_max,
+            "relative": verification_max / max(scale, 1e-300), "zero_free_length_residual": ideal_max}  # fmt: skip
