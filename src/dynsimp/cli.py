@@ -199,7 +199,25 @@ def analyze(
 # --- the options of a simplification, shared by `simplify` and `report` (defined once) ---------
 
 FreedomOpt = Annotated[
-    str, typer.Option("--freedom", help="redistribute (keep masses), counterweights, or free.")
+    str,
+    typer.Option(
+        "--freedom",
+        help="redistribute (keep masses), counterweights, free; for balanced also springs or "
+        "springs+counterweights (zero-free-length springs balance gravity).",
+    ),
+]
+MaxStiffnessOpt = Annotated[
+    str | None,
+    typer.Option("--max-stiffness", help="With --freedom springs: the stiffest spring allowed (N/m); default none."),
+]
+SpringFreeLengthOpt = Annotated[
+    float,
+    typer.Option(
+        "--spring-free-length",
+        help="With --freedom springs: give the springs this free length (m); the balance is then approximate "
+        "and its residual is reported.",
+        metavar="L",
+    ),
 ]
 LockOpt = Annotated[
     list[str] | None,
@@ -328,6 +346,8 @@ def simplify_options(
     keep: float = 0.5,
     density: str = "7850",
     kinematics: str | None = None,
+    max_stiffness: str | None = None,
+    spring_free_length: float = 0.0,
 ) -> dict[str, Any]:
     """The command line's simplification options as :func:`dynsimp.simplify` keywords (``--lock``
     entries split at commas, ``--envelope`` texts parsed); the defaults are the options' defaults.
@@ -339,7 +359,16 @@ def simplify_options(
     from .io.geometry import parse_envelope_option
     from .synthesis.limits import parse_limit
 
+    springs = {}
+    if max_stiffness is not None or spring_free_length:  # only what was given: other syntheses take no such keyword
+        if not freedom.startswith("springs"):
+            raise ValueError(
+                "--max-stiffness and --spring-free-length go with --freedom springs or springs+counterweights"
+            )
+        springs = {"max_stiffness": None if max_stiffness is None else parse_limit(max_stiffness, "--max-stiffness"),
+                   "spring_free_length": spring_free_length}  # fmt: skip
     return {
+        **springs,
         "freedom": freedom,
         "lock": [item for entry in lock or [] for item in entry.split(",") if item],
         "best_effort": best_effort,
@@ -373,7 +402,9 @@ def simplify(
     freedom: FreedomOpt = "redistribute",
     lock: LockOpt = None,
     best_effort: BestEffortOpt = False,
-    out: Annotated[str | None, typer.Option("--out", help="Write the modified design (.urdf or .yaml).")] = None,
+    out: Annotated[
+        str | None, typer.Option("--out", help="Write the modified design (.urdf, .yaml; with springs .yaml or .xml).")
+    ] = None,
     force: ForceOpt = False,
     envelope_margin: EnvelopeMarginOpt = 0.0,
     envelope: EnvelopeOpt = None,
@@ -390,6 +421,8 @@ def simplify(
     keep: KeepOpt = 0.5,
     density: DensityOpt = "7850",
     kinematics: KinematicsOpt = None,
+    max_stiffness: MaxStiffnessOpt = None,
+    spring_free_length: SpringFreeLengthOpt = 0.0,
     conditions: Annotated[
         str,
         typer.Option(
@@ -407,6 +440,7 @@ def simplify(
     options = simplify_options(
         freedom, lock, best_effort, envelope_margin, envelope, no_envelope, certify, objective, max_added_mass,
         joints, elements, payload, max_joint_speed, max_joint_accel, keep, density, kinematics,
+        max_stiffness, spring_free_length,
     )
     if conditions not in CONDITION_SCOPES:
         raise ValueError(f"--conditions: unknown scope {conditions!r}; use {' or '.join(CONDITION_SCOPES)}")

@@ -80,6 +80,7 @@ def simplify_command(
             envelopes=options["envelopes"], envelope_margin=options["envelope_margin"],
             envelope_overrides=options["envelope_overrides"], best_effort=options["best_effort"],
             joints=options["joints"], elements=options["elements"], payload=options["payload"],
+            **{key: options[key] for key in ("max_stiffness", "spring_free_length") if key in options},
         )  # fmt: skip
     return serial_command(robot, goal, options, out, force, as_json, model=model, conditions=conditions)
 
@@ -101,6 +102,9 @@ def serial_command(
     from ..model import ModelError
 
     figure = price_figure_path(out) if out is not None else None
+    sprung = str(options.get("freedom", "")).startswith("springs")
+    if out is not None and sprung and Path(out).suffix.lower() == ".urdf":  # before the work, as --out is
+        raise ValueError(f"{out}: URDF has no springs; write a design with springs as a model file (.yaml) or MJCF")
     if figure is not None:  # refused before the computation, as --out is
         check_outputs([figure], force=force)
     try:
@@ -169,6 +173,8 @@ def closed_loop_command(
     joints: str | None = None,
     elements: str | None = None,
     payload: str | None = None,
+    max_stiffness: float | None = None,
+    spring_free_length: float = 0.0,
 ) -> int:
     """Run :func:`dynsimp.synthesis.closed_loop.simplify_closed_loop`, print, write ``out``; the exit code.
 
@@ -203,6 +209,8 @@ def closed_loop_command(
         joints=joints,
         elements=elements,
         payload=payload,
+        max_stiffness=max_stiffness,
+        spring_free_length=spring_free_length,
     )
     written = None
     if out is not None and (result.feasible or result.best_effort) and result.modified is not None:
@@ -251,12 +259,13 @@ def closed_loop_command(
         con.print(f"counterweight on {link}: {c.mass:.4g} kg at ({where}) m (its frame)")
     if result.counterweights:
         con.print(f"added mass {result.added_mass:.4g} kg (folded into the links' inertial data of the design)")
+    print_springs(result.spring_rows, result.spring_balance, con)
     v = result.verification
     con.print(
         f"verified over {v['configurations']} assembled states within {v['spread']} of the reference "
         f"(Coriolis at {v['coriolis_configurations']}): max spread of M_r {v['max_gim_spread']:.3g}, "
         f"max off-diagonal {v['max_offdiagonal']:.3g}, max Coriolis {v['max_coriolis']:.3g}, "
-        f"max gravity torque {v['max_gravity']:.3g}"
+        f"max {'static torque (gravity + springs)' if result.springs else 'gravity torque'} {v['max_gravity']:.3g}"
     )
     for check in result.payload_checks:
         verdict = "meets the goal" if check["meets"] else "[bold red]misses the goal[/bold red]"
@@ -333,6 +342,7 @@ def print_summary(result, written: str | None, console: Console, conditions: str
         for cw in result.counterweights:
             pos = ", ".join(f"{v:.4g}" for v in cw.position)
             console.print(f"  link {cw.link}: {cw.mass:.4g} kg at ({pos}) m")
+    print_springs(result.spring_rows, result.spring_balance, console)
     before, after = result.verification_before, result.verification
     table = Table(title=f"verification: {after.configurations} random states, |joint rates| <= 1", min_width=60)
     for name in ("figure", "before", "after"):
@@ -340,7 +350,10 @@ def print_summary(result, written: str | None, console: Console, conditions: str
     table.add_row("max spread of a GIM element", _figure(before.max_gim_spread), _figure(after.max_gim_spread))
     table.add_row("max |Coriolis-matrix entry|", _figure(before.max_coriolis), _figure(after.max_coriolis))
     table.add_row("max |off-diagonal GIM element|", _figure(before.max_offdiagonal), _figure(after.max_offdiagonal))
-    table.add_row("max |gravity torque|", _figure(before.max_gravity), _figure(after.max_gravity))
+    held = "max |static torque| (gravity + springs)" if result.modified is not None and result.modified.springs else (
+        "max |gravity torque|"
+    )
+    table.add_row(held, _figure(before.max_gravity), _figure(after.max_gravity))
     console.print(table)
     print_price(result, console)
     for check in result.payload_checks:
@@ -354,6 +367,39 @@ def print_summary(result, written: str | None, console: Console, conditions: str
         )
     if written:
         console.print(f"modified design written to {escape(str(written))}")
+
+
+def print_springs(rows: list[dict], balance: dict | None, console: Console) -> None:
+    """The design's springs (:mod:`dynsimp.synthesis.springs`): each one's ends (points in the
+    bodies' link frames), stiffness and peak tension along the reference motion; then, with a
+    free length, how far the balance is off.
+
+    Example:
+        >>> import io
+        >>> out = Console(file=io.StringIO(), width=120)
+        >>> rows = [{"name": "arm_spring1", "link_a": "base", "point_a": [0, 0, 0.5], "link_b": "arm",
+        ...          "point_b": [0.2, 0, 0], "stiffness": 300.0, "free_length": 0.0, "peak_tension": 150.0}]
+        >>> print_springs(rows, None, out)
+        >>> "300 N/m" in out.file.getvalue()
+        True
+    """
+    if not rows:
+        return
+    table = Table(title="springs (zero free length)" if not balance or not balance["free_length"] else
+                  f"springs (free length {balance['free_length']:g} m)")  # fmt: skip
+    for name in ("spring", "from (its frame, m)", "to (its frame, m)", "stiffness", "peak tension"):
+        table.add_column(name, justify="right" if name in ("stiffness", "peak tension") else "left")
+    for row in rows:
+        ends = [f"{row[f'link_{e}']} ({', '.join(f'{v:.4g}' for v in row[f'point_{e}'])})" for e in "ab"]
+        table.add_row(escape(row["name"]), *(escape(e) for e in ends), f"{row['stiffness']:.4g} N/m",
+                      f"{row['peak_tension']:.4g} N")  # fmt: skip
+    console.print(table)
+    if balance and balance["free_length"]:
+        console.print(
+            f"with free length {balance['free_length']:g} m the balance is approximate: largest static torque "
+            f"{balance['residual']:.3g} N m over the verification states ({100 * balance['relative']:.3g}% of the "
+            f"arm's weight at reach; {balance['zero_free_length_residual']:.3g} N m with zero free length)"
+        )
 
 
 def _span(pair) -> str:
