@@ -443,7 +443,7 @@ def simplify_closed_loop(
 
         spring_program, solved = tree_program(robot, reqs, max_stiffness)
         spring_program = replace(spring_program, envelopes=envs or None)
-        if all(r.kind == "energy" for r in solved):  # gravity alone: the springs do it, the links keep their data
+        if named == "springs" and all(r.kind == "energy" for r in solved):  # gravity alone: springs only
             locked = locked | frozenset(range(serial.dof))
     before = verify_closed_loop(robot, configurations, goal=goal)
     broken = []
@@ -474,7 +474,15 @@ def simplify_closed_loop(
         constant = tuple(r - 1 for kind, r, c in goal.entries(robot.dof) if kind == "constant" and r == c)
         options["inertia_regressor"] = reference_gim_regressor(robot)
         options["inertia_joints"] = constant or None
-    design = solve_design(serial, solved, freedom, locked, envelopes=envs or None, **options)
+    design = None
+    if spring_program is not None and named == "springs+counterweights" and all(r.kind == "energy" for r in solved):
+        # springs alone add no mass: when they balance the arm, that is the least added mass
+        alone = locked | frozenset(range(serial.dof))
+        springs_only = {**options, "objective": None}  # solved as the springs freedom is (nothing else moves)
+        first = solve_design(serial, solved, "redistribute", alone, envelopes=envs or None, **springs_only)
+        design, locked = (first, alone) if first.feasible else (None, locked)
+    if design is None:
+        design = solve_design(serial, solved, freedom, locked, envelopes=envs or None, **options)
     growth = None
     if not design.feasible and envs:  # is it only the envelopes? the smallest growth that admits a design
         grown = solve_design(serial, solved, freedom, locked, envelopes=envs, growth=True, **options)

@@ -40,6 +40,9 @@ FREEDOMS = ("redistribute", "counterweights", "free")
 #: design exists (the certificate of an impossible goal).
 OBJECTIVES = ("nearest", "inertia", "mass", "feasibility")
 
+#: Re-solves with reweighted spring stiffnesses that make a design with springs use few of them.
+SPARSITY_PASSES = 3
+
 #: Minimum pseudo-inertia eigenvalue, relative to the body's mass (see the module docstring).
 REALIZABILITY_MARGIN = 1e-6
 
@@ -271,6 +274,7 @@ def solve_design(
             cost = 1e6 * worst + cost
         if largest is not None:  # the smallest growth of the envelopes that admits a design
             cost = largest + 1e-3 * cp.sum(stretch)
+        plain = cost
         if z is not None and objective != "feasibility":  # among equal designs, the softest springs
             cost = cost + springs.cost(z, cp)
         status = _solve(cp.Problem(cp.Minimize(cost), constraints))
@@ -293,7 +297,18 @@ def solve_design(
         if np.abs(moved - centres).max() <= 1e-9 * length:
             break
         centres = moved
-    if x.value is None:
+    if z is not None and x.value is not None and objective != "feasibility" and largest is None:
+        # the total stiffness has many minimizers (several springs can store the same energy);
+        # reweighted l1 (Candes, Wakin, Boyd 2008) picks one with few springs
+        for _ in range(SPARSITY_PASSES):
+            stiff = np.clip(z.value[0::4], 0.0, None)
+            weights = 1.0 / (stiff + 1e-3 * max(float(stiff.max(initial=0.0)), 1e-12))
+            weights *= len(weights) / weights.sum()
+            again = _solve(cp.Problem(cp.Minimize(plain + springs.cost(z, cp, weights)), constraints))
+            if z.value is None:
+                break
+            status = again
+    if x.value is None or (z is not None and z.value is None):
         return Design(status, None, None, float("inf"))
     fixed = _fixed_mask(n, locked, masses, freedom)
     if z is not None:  # x and z projected together; unused springs stay exactly at zero

@@ -394,7 +394,7 @@ def simplify(
 
         spring_program, solved_reqs = serial_program(robot, reqs, max_stiffness)
         mass_reqs = [r for r in reqs if r.kind != "balanced"]
-        if not mass_reqs:  # gravity alone: the springs do it, the links keep their data
+        if not mass_reqs and named == "springs":  # gravity alone: the springs do it, the links keep their data
             locked = locked | frozenset(range(robot.dof))
     before = verify_carrying(robot, payload, configurations)
     met = before.meets(goal)
@@ -440,7 +440,17 @@ def simplify(
     elif structural:
         design = Design("structurally infeasible", None, None, float("inf"))
     else:
-        design = solve_design(program, solved_reqs, freedom, locked, partial=partial, envelopes=envs or None, **options)
+        design = None
+        if spring_program is not None and named == "springs+counterweights" and not mass_reqs:
+            # springs alone add no mass: when they balance the arm, that is the least added mass
+            alone = locked | frozenset(range(robot.dof))
+            # (solved as the springs freedom is: no counterweight can move, the program is the same)
+            first = solve_design(program, solved_reqs, "redistribute", alone, partial=partial, envelopes=envs or None,
+                                 **{**options, "objective": None})  # fmt: skip
+            design, locked = (first, alone) if first.feasible else (None, locked)
+        if design is None:
+            design = solve_design(program, solved_reqs, freedom, locked, partial=partial, envelopes=envs or None,
+                                  **options)  # fmt: skip
         certified = True
     reason, blamed = "", []
     infeasible = not design.feasible

@@ -293,9 +293,12 @@ class SpringProgram:
                 out.append(cp.norm(F @ (w - k * centre) / self.length) <= k)
         return out
 
-    def cost(self, z, cp):
-        """The softest springs: ``STIFFNESS_WEIGHT`` times the total stiffness (natural units)."""
-        return STIFFNESS_WEIGHT * cp.sum(z[0::4])
+    def cost(self, z, cp, weights=None):
+        """The softest springs: ``STIFFNESS_WEIGHT`` times the total stiffness (natural units),
+        each spring's weighted by ``weights`` when given (the reweighting that makes few springs)."""
+        if weights is None:
+            return STIFFNESS_WEIGHT * cp.sum(z[0::4])
+        return STIFFNESS_WEIGHT * (np.asarray(weights) @ z[0::4])
 
     def infeasible_reason(self, freedom: str) -> str:
         """Why the program found nothing, in words."""
