@@ -197,3 +197,31 @@ def test_a_stiffness_bound_too_low_is_infeasible_and_says_so() -> None:
     result = dynsimp.simplify(dynsimp.models.saha3(), "balanced", freedom="springs", max_stiffness=1.0,
                               configurations=CONFIGURATIONS, fixes=False)  # fmt: skip
     assert not result.feasible and "each at most 1 N/m" in result.reason
+
+
+def test_a_design_with_springs_written_as_mjcf_is_balanced_in_mujoco(tmp_path) -> None:
+    source = tmp_path / "saha3.xml"
+    source.write_text(mjcf(dynsimp.models.saha3()))  # an MJCF arm with no tendons
+    robot = dynsimp.load(source)
+    result = dynsimp.simplify(robot, "balanced", freedom="springs", configurations=CONFIGURATIONS)
+    assert result.feasible and result.springs
+    result.save(tmp_path / "design.xml")  # springio's writer: each spring a <tendon><spatial>
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "design.xml"))
+    assert model.ntendon == len(result.springs)
+    data = mujoco.MjData(model)
+    bias, potential = [], []
+    for q in np.random.default_rng(6).uniform(-np.pi, np.pi, (30, robot.dof)):
+        data.qpos[:] = q
+        data.qvel[:] = 0.0
+        mujoco.mj_forward(model, data)
+        bias.append(np.abs(data.qfrc_bias).max())
+        potential.append(data.energy[0])
+        assert np.abs(data.qfrc_bias - data.qfrc_passive).max() < 1e-9 * max(bias)
+    assert max(bias) > 1.0 and np.ptp(potential) < 1e-9 * max(bias)
+    done = CliRunner().invoke(app, ["simplify", str(source), "--goal", "balanced", "--freedom", "springs", "--out",
+                                    str(tmp_path / "cli.yaml")])  # fmt: skip
+    assert done.exit_code == 0, done.output
+    written = {sp.name: sp for sp in dynsimp.load(tmp_path / "cli.yaml").springs}
+    for sp in dynsimp.load(tmp_path / "design.xml").springs:  # the same design through both writers
+        assert (written[sp.name].link_a, written[sp.name].link_b) == (sp.link_a, sp.link_b)
+        assert written[sp.name].stiffness == pytest.approx(sp.stiffness, rel=1e-6)
