@@ -52,7 +52,7 @@ from .payload import Payload, unit_point_mass, with_payload
 from .price import Price, closed_loop_price
 from .program import FREEDOMS, solve_design
 from .requirements import Goal, Requirement, parameter_scales, row_space
-from .springs import SPRING_FREEDOMS
+from .springs import SPRING_FREEDOMS, SpringProgram, spring_requirements, tree_bodies
 
 
 def stand_in(robot: ClosedLoopRobot) -> Robot:
@@ -198,6 +198,32 @@ def condition_equations(robot: ClosedLoopRobot, requirement: Requirement, digits
         rhs = " + ".join(f"{v:.{digits}g} {name}" for v, name in terms).replace("+ -", "- ") or "0"
         out.append(f"{names[c]} = {rhs}")
     return out
+
+
+def springs_program(robot, reqs: list[Requirement], max_stiffness: float | None = None,
+                 count: int | None = None) -> tuple[SpringProgram, list[Requirement]]:
+    """The spring part of a closed-loop arm's program
+    (:func:`dynsimp.synthesis.springs.serial_program` for its tree, over
+    assembled states near the reference: the energy is then constant on the assembly branch).
+
+    Example:
+        >>> from dynsimp import models
+        >>> from dynsimp.synthesis.requirements import Goal
+        >>> arm = models.palletizer()
+        >>> program, reqs = springs_program(arm, reduced_requirements(arm, Goal.parse("balanced")), count=40)
+        >>> [r.label for r in reqs]
+        ['gravity + spring energy constant']
+    """
+    length = tree_reach(robot)
+    n = robot.tree.dof
+    Qa, _ = samples(robot, count or max(60, 40 * n), seed=3)
+    Q = robot.assemble(np.vstack([robot.reference_actuated, Qa]))
+    mass = max(sum(lk.inertial.mass for lk in robot.tree.links), 1e-12)
+    g = max(float(np.linalg.norm(robot.gravity)), 1.0)
+    weight = g * mass / n
+    scales = parameter_scales(stand_in(robot)).ravel()
+    bodies = tree_bodies(robot, length)
+    return spring_requirements(bodies, Q, reqs, scales, weight, g * mass * robot.length, max_stiffness)
 
 
 @dataclass
@@ -439,9 +465,7 @@ def simplify_closed_loop(
     envs = loop_envelopes(robot, envelope_margin, envelope_overrides) if envelopes else None
     spring_program, solved = None, reqs
     if named in SPRING_FREEDOMS:  # gravity and springs together: the energy constant
-        from .springs import tree_program
-
-        spring_program, solved = tree_program(robot, reqs, max_stiffness)
+        spring_program, solved = springs_program(robot, reqs, max_stiffness)
         spring_program = replace(spring_program, envelopes=envs or None)
         if named == "springs" and all(r.kind == "energy" for r in solved):  # gravity alone: springs only
             locked = locked | frozenset(range(serial.dof))

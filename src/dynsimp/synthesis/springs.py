@@ -409,8 +409,13 @@ def check_spring_options(robot, goal, max_stiffness: float | None, free_length: 
         raise ValueError(f"--spring-free-length must be a length >= 0 (m), got {free_length!r}")
 
 
-def _program(bodies: Bodies, Q: np.ndarray, reqs: list[Requirement], phi_scales: np.ndarray, weight: float,
-             energy_scale: float, max_stiffness: float | None) -> tuple[SpringProgram, list[Requirement]]:
+def spring_requirements(
+    bodies: Bodies, Q: np.ndarray, reqs: list[Requirement], phi_scales: np.ndarray, weight: float,
+    energy_scale: float, max_stiffness: float | None,
+) -> tuple[SpringProgram, list[Requirement]]:
+    """The candidates found on ``Q`` (its first row the reference), and ``reqs`` with the gravity
+    ones replaced by the energy requirement over ``Q`` (``weight``, N, and ``energy_scale``, J:
+    the natural sizes of a link's weight and of the energy)."""
     found = candidates(bodies, Q[1:])
     z_scales = spring_scales(found, weight, bodies.length)
     energy = energy_requirement(bodies, found, Q, np.concatenate([phi_scales, z_scales]), energy_scale)
@@ -439,37 +444,8 @@ def serial_program(robot: Robot, reqs: list[Requirement], max_stiffness: float |
     Q = np.vstack([np.zeros(n), sample_configurations(robot, count or max(60, 40 * n), np.random.default_rng(7))])
     bodies = serial_bodies(robot, length)
     weight = max(float(np.linalg.norm(robot.gravity)), 1.0) * total_mass(robot) / n
-    return _program(bodies, Q, reqs, parameter_scales(robot).ravel(), weight, weight_at_reach(robot) or weight * length,
-                    max_stiffness)  # fmt: skip
-
-
-def tree_program(robot, reqs: list[Requirement], max_stiffness: float | None = None,
-                 count: int | None = None) -> tuple[SpringProgram, list[Requirement]]:
-    """The spring part of a closed-loop arm's program (:func:`serial_program` for its tree, over
-    assembled states near the reference: the energy is then constant on the assembly branch).
-
-    Example:
-        >>> from dynsimp import models
-        >>> from dynsimp.synthesis.closed_loop import reduced_requirements
-        >>> from dynsimp.synthesis.requirements import Goal
-        >>> arm = models.palletizer()
-        >>> program, reqs = tree_program(arm, reduced_requirements(arm, Goal.parse("balanced")), count=40)
-        >>> [r.label for r in reqs]
-        ['gravity + spring energy constant']
-    """
-    from ..analysis.closed_loop import samples
-    from .closed_loop import stand_in, tree_reach
-    from .requirements import parameter_scales
-
-    length = tree_reach(robot)
-    n = robot.tree.dof
-    Qa, _ = samples(robot, count or max(60, 40 * n), seed=3)
-    Q = robot.assemble(np.vstack([robot.reference_actuated, Qa]))
-    mass = max(sum(lk.inertial.mass for lk in robot.tree.links), 1e-12)
-    g = max(float(np.linalg.norm(robot.gravity)), 1.0)
-    weight = g * mass / n
-    scales = parameter_scales(stand_in(robot)).ravel()
-    return _program(tree_bodies(robot, length), Q, reqs, scales, weight, g * mass * robot.length, max_stiffness)
+    energy = weight_at_reach(robot) or weight * length
+    return spring_requirements(bodies, Q, reqs, parameter_scales(robot).ravel(), weight, energy, max_stiffness)
 
 
 def balance(verification_max: float, scale: float, free_length: float, ideal_max: float) -> dict:
