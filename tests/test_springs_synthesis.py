@@ -225,3 +225,44 @@ def test_a_design_with_springs_written_as_mjcf_is_balanced_in_mujoco(tmp_path) -
     for sp in dynsimp.load(tmp_path / "design.xml").springs:  # the same design through both writers
         assert (written[sp.name].link_a, written[sp.name].link_b) == (sp.link_a, sp.link_b)
         assert written[sp.name].stiffness == pytest.approx(sp.stiffness, rel=1e-6)
+
+
+def pinocchio_energy_spread(robot, count: int = 40) -> tuple[float, float]:
+    """(spread of gravity + spring energy, spread of gravity's alone) at random configurations."""
+    model = pin_model(robot)
+    data = model.createData()
+    Q = np.random.default_rng(8).uniform(-np.pi, np.pi, (count, robot.dof))
+    energies = np.array([serial_energy(robot, model, data, q) for q in Q])
+    return float(np.ptp(energies.sum(axis=1))), float(np.ptp(energies[:, 0]))
+
+
+def test_stiff_springs_refused_leave_the_rest_to_counterweights() -> None:
+    arm = dynsimp.models.saha3()
+    options = {"envelopes": False, "configurations": CONFIGURATIONS, "fixes": False}
+    weights = dynsimp.simplify(arm, "balanced", freedom="counterweights", **options)
+    both = dynsimp.simplify(arm, "balanced", freedom="springs+counterweights", max_stiffness=20.0, **options)
+    assert weights.feasible and both.feasible and both.springs
+    assert all(sp.stiffness <= 20.0 * (1 + 1e-9) for sp in both.springs)
+    assert 0.0 < both.added_mass < weights.added_mass  # the springs take part of the weight
+    total, gravity = pinocchio_energy_spread(both.modified)
+    assert gravity > 1.0 and total < 1e-9 * gravity
+
+
+def test_fivebar_decoupled_and_balanced_with_springs_for_pinocchio() -> None:
+    arm = dynsimp.models.fivebar()
+    assert not simplify_closed_loop(arm, "decoupled,balanced", configurations=CONFIGURATIONS).feasible
+    result = simplify_closed_loop(arm, "decoupled,balanced", freedom="springs", configurations=CONFIGURATIONS)
+    assert result.feasible and result.springs and result.changes  # mass moved for the GIM, springs for gravity
+    design = result.modified
+    ref = PinSprings(design)
+    Qa, _ = samples(design, 20, seed=12)
+    energy, off = [], []
+    for q in design.assemble(Qa):
+        config = ref.to_pin(q)
+        springs, _ = ref.energy_and_torques(q)
+        energy.append(float(pin.computePotentialEnergy(ref.model, ref.data, config)) + springs)
+        off.append(abs(ref.reduced_gim(q)[0, 1]))
+    scale = float(np.abs(ref.reduced_gim(design.assemble(Qa[:1])[0])).max())
+    assert max(off) < 1e-9 * scale
+    weight = 9.81 * sum(lk.inertial.mass for lk in design.tree.links) * design.length
+    assert np.ptp(energy) < 1e-9 * weight

@@ -61,6 +61,9 @@ SPRING_FREEDOMS = {"springs": "redistribute", "springs+counterweights": "counter
 #: Distance of a spring's fixed end from its joint, as a fraction of the arm's reach.
 SPRING_ARM = 0.25
 
+#: A spring this much softer than the stiffest (relative) is none.
+NEGLIGIBLE = 1e-5
+
 #: Weight of the springs' total stiffness (natural units) in the program's objective: a tie-break
 #: that picks the softest springs among designs otherwise equal.
 STIFFNESS_WEIGHT = 1e-6
@@ -311,9 +314,11 @@ class SpringProgram:
         )
 
     def used(self, z: np.ndarray) -> np.ndarray:
-        """Per candidate, whether the program gave it a stiffness that counts."""
+        """Per candidate, whether the program gave it a stiffness that counts (more than
+        ``NEGLIGIBLE`` of the stiffest: below, solver noise; the projection then balances the
+        arm with the others)."""
         k = z[0::4]
-        return k > 1e-7 * max(float(k.max(initial=0.0)), 1e-300)
+        return k > NEGLIGIBLE * max(float(k.max(initial=0.0)), 1e-300)
 
 
 def realize(bodies: Bodies, found, springs: np.ndarray, free_length: float = 0.0) -> tuple[Spring, ...]:
@@ -328,7 +333,7 @@ def realize(bodies: Bodies, found, springs: np.ndarray, free_length: float = 0.0
         [('base', (0.1, 0.0, 0.0), 100.0)]
     """
     k = springs[:, 0]
-    keep = k > 1e-7 * max(float(k.max(initial=0.0)), 1e-300)
+    keep = k > NEGLIGIBLE * max(float(k.max(initial=0.0)), 1e-300)
     ends = [(c.fixed, np.asarray(c.point, dtype=float), c.moving, row[0], row[1:] / row[0])
             for c, row, kept in zip(found, springs, keep, strict=True) if kept]  # fmt: skip
     ends = _merged(ends, bodies.length)
