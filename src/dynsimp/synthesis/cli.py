@@ -312,6 +312,8 @@ def print_summary(result, written: str | None, console: Console, conditions: str
         console.print(f"conditions on the inertial parameters ({len(result.conditions)} independent):")
         for c in result.conditions:
             console.print(f"  {_readable(c['equation'])}")
+        if result.freedom.startswith("springs"):  # the design meets the energy requirement instead
+            console.print("  (for mass alone: with springs, the energy of gravity and springs is kept constant)")
     if not result.structural and conditions == "full":
         count = len(result.alternatives)
         console.print(f"alternatives, kinematics symbolic ({count}; each a set that holds together):")
