@@ -70,6 +70,8 @@ def _statements(program: Program, lanes: bool, prefix: str) -> list[str]:
             lines.append(f"const double t{i} = {x[0]} {symbol[op]} {x[1]};")
         elif op == "neg":
             lines.append(f"const double t{i} = -{x[0]};")
+        elif op in ("sqrt", "atan2"):  # a closed loop's assembly (the C library's, in both forms)
+            lines.append(f"const double t{i} = {op}({', '.join(x)});")
         elif not lanes:  # sin, cos
             lines.append(f"const double t{i} = {op}({x[0]});")
         elif args[0] not in paired:
@@ -187,7 +189,7 @@ static inline void {prefix}_cos_sin(double x, double *c, double *s)
                      + z * (-1.38888888888741095749e-03 + z * (2.48015872894767294178e-05
                      + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09
                      + z * -1.13596475577881948265e-11))))));
-    const int quadrant = (int)k & 3;
+    const int quadrant = (int)(k == k ? k : 0.0) & 3; /* NaN (a loop that cannot close) stays NaN, defined */
     const double sn = (quadrant & 1) ? cr : sr;
     const double cs = (quadrant & 1) ? sr : cr;
     *c = cs * (1.0 - (double)((quadrant + 1) & 2));

@@ -28,12 +28,16 @@ from __future__ import annotations
 import re
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..model import ModelError, Robot
 from .c import c_files
 from .forms import ArmGraph
 from .program import FUNCTIONS, Program
 from .python import load_module, python_module
+
+if TYPE_CHECKING:
+    from ..loops import ClosedLoopRobot
 
 WHATS = tuple(FUNCTIONS)
 LANGS = ("c", "python")
@@ -71,7 +75,7 @@ class Generated:
     prefix: str
     files: dict[str, str]
     functions: list[FunctionCount]
-    model: Robot
+    model: Robot | ClosedLoopRobot
     programs: list[Program] = field(default_factory=list, repr=False)
 
     def function(self, what: str) -> FunctionCount:
@@ -106,10 +110,16 @@ class Generated:
 
         from ..core import dynamics as D
 
+        from ..loops import ClosedLoopRobot
+
         namespace = vars(load_module(python_module(self.programs, self.robot, self.model.dof)))
         rng = np.random.default_rng(seed)
         q, qd, x = rng.uniform(-np.pi, np.pi, (3, states, self.model.dof))
         m = self.model
+        if isinstance(m, ClosedLoopRobot):  # assembled states near the reference
+            from ..analysis.closed_loop import samples
+
+            q = samples(m, states, seed=seed)[0]
         torque = np.abs(D.inverse_dynamics(m, q, qd, x)).max()
         engine = {
             "gim": lambda: (namespace["gim"](q), D.gim(m, q), None),
@@ -193,7 +203,7 @@ def check_prefix(prefix: str) -> str:
     return prefix
 
 
-def codegen(robot: Robot, what: str | list[str] | tuple[str, ...] = WHATS, lang: str = "c",
+def codegen(robot: Robot | ClosedLoopRobot, what: str | list[str] | tuple[str, ...] = WHATS, lang: str = "c",
             prefix: str | None = None, *, analytic: bool = True) -> Generated:
     """Generate straight-line code of ``what`` (``gim``, ``gravity``, ``id``, ``fd``,
     ``coriolis``) for ``robot`` in ``lang`` (``"c"`` or ``"python"``).
@@ -211,14 +221,20 @@ def codegen(robot: Robot, what: str | list[str] | tuple[str, ...] = WHATS, lang:
         >>> sorted(code.files)
         ['saha.h', 'saha_gravity.c']
     """
-    from ..loops import refuse_closed_loop
+    from ..loops import ClosedLoopRobot
 
-    refuse_closed_loop(robot, "codegen")  # the generated code is of serial recursions
     items = parse_what(what)
     if lang not in LANGS:
         raise ValueError(f"--lang: unknown {lang!r}; choose from {', '.join(LANGS)}")
     prefix = check_prefix(c_identifier(robot.name) if prefix is None else prefix)
-    arm = ArmGraph(robot, analytic=analytic)
+    if isinstance(robot, ClosedLoopRobot):  # the reduced dynamics in the actuated coordinates
+        from .closed_loop import LoopGraph, described_loop_model
+
+        model = described_loop_model(robot)
+        arm = LoopGraph(model)
+    else:
+        model = described_model(robot)
+        arm = ArmGraph(robot, analytic=analytic)
     programs = [_program(arm, w) for w in items]
     n = robot.dof
     if lang == "c":
@@ -228,7 +244,7 @@ def codegen(robot: Robot, what: str | list[str] | tuple[str, ...] = WHATS, lang:
         files = {f"{prefix}.py": python_module(programs, robot.name, n)}
         names = [p.function for p in programs]
     functions = [FunctionCount(name, p.what, **p.counts, form=p.form) for name, p in zip(names, programs, strict=True)]
-    return Generated(robot.name, lang, prefix, files, functions, described_model(robot), programs)
+    return Generated(robot.name, lang, prefix, files, functions, model, programs)
 
 
 def _program(arm: ArmGraph, what: str) -> Program:

@@ -529,7 +529,7 @@ class ArmGraph:
             d = M[i][i] - sum_nodes([E[i][k] * L[i][k] for k in range(i)])
             if d.is_zero():
                 raise ModelError("the joint moves only massless links (and has no armature), so its "
-                                 "acceleration is undetermined", joint=self.robot.joints[i].name, field="inertial")
+                                 "acceleration is undetermined", joint=self.robot.joint_names[i], field="inertial")
             inv_d[i] = 1.0 / d
         y = [None] * n
         for i in range(n):

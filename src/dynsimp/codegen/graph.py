@@ -211,6 +211,20 @@ class Graph:
     def cos(self, a: Sym) -> Sym:
         return self.const(math.cos(a.value)) if a.is_const else self._node("cos", (a.id,))
 
+    def sqrt(self, a: Sym) -> Sym:
+        """``sqrt(a)`` (NaN in the generated code where ``a < 0``: a closed loop that cannot close)."""
+        if a.is_const:
+            if a.value < 0.0:
+                raise ValueError(f"square root of the negative constant {a.value!r} in generated code")
+            return self.const(math.sqrt(a.value))
+        return self._node("sqrt", (a.id,))
+
+    def atan2(self, y: Sym, x: Sym) -> Sym:
+        """The angle of the vector ``(x, y)``, in ``[-pi, pi]``."""
+        if y.is_const and x.is_const:
+            return self.const(math.atan2(y.value, x.value))
+        return self._node("atan2", (y.id, x.id))
+
     # --- calculus ------------------------------------------------------------------------
 
     def diff(self, node: Sym, wrt: Sym) -> Sym:
@@ -250,6 +264,10 @@ class Graph:
                 out = self.cos(x[0]) * da[0]
             elif op == "cos":
                 out = -(self.sin(x[0]) * da[0])
+            elif op == "sqrt":
+                out = da[0] * 0.5 / Sym(self, i)
+            elif op == "atan2":  # d atan2(y, x) = (x dy - y dx) / (x^2 + y^2)
+                out = (x[1] * da[0] - x[0] * da[1]) / (x[0] * x[0] + x[1] * x[1])
             else:  # pragma: no cover - every op is listed above
                 raise ValueError(op)
         self._diff[key] = out
@@ -272,9 +290,11 @@ class Graph:
 
     def count(self, outputs: Iterable[Sym]) -> dict[str, int]:
         """Operations to compute ``outputs``: multiplications, additions and subtractions,
-        sines and cosines, divisions (sign changes are free, as in the counts of SYMORO)."""
+        sines, cosines and arc tangents (``trig``), divisions and square roots (``div``: about
+        the same cost in hardware); sign changes are free, as in the counts of SYMORO."""
         tally = {"mul": 0, "add": 0, "trig": 0, "div": 0}
-        kind = {"mul": "mul", "add": "add", "sub": "add", "sin": "trig", "cos": "trig", "div": "div"}
+        kind = {"mul": "mul", "add": "add", "sub": "add", "sin": "trig", "cos": "trig", "atan2": "trig",
+                "div": "div", "sqrt": "div"}
         for i in self.reached(outputs):
             k = kind.get(self.ops[i])
             if k:
@@ -284,5 +304,5 @@ class Graph:
 
 def total(counts: dict[str, int]) -> int:
     """One number to choose between equivalent programs: every operation counts once, except
-    a sine or cosine (about 10) and a division (about 4)."""
+    a sine, cosine or arc tangent (about 10) and a division or square root (about 4)."""
     return counts["mul"] + counts["add"] + 10 * counts["trig"] + 4 * counts["div"]

@@ -58,7 +58,9 @@ def python_function(program: Program, n: int) -> str:
             expr = f"{x[0]} {symbol[op]} {x[1]}"
         elif op == "neg":
             expr = f"-{x[0]}"
-        else:
+        elif op == "atan2":
+            expr = f"np.arctan2({x[0]}, {x[1]})"
+        else:  # sin, cos, sqrt
             expr = f"np.{op}({x[0]})"
         lines.append(f"    t{i} = {expr}")
     for k, node in enumerate(program.outputs):

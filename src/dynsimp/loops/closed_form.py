@@ -107,12 +107,10 @@ class ClosedForm:
     def __init__(self, robot, steps: tuple[LoopSolution, ...]) -> None:
         self.robot, self.steps = robot, steps
 
-    @classmethod
-    def of(cls, robot) -> ClosedForm | None:
-        """The closed form of ``robot``'s loops, or ``None`` where some loop has none."""
-        tree, closure = robot.tree, robot.closure
-        reference = np.asarray(robot.reference, dtype=float)[None, :]
-        kin = tree.kinematics(reference)
+    @staticmethod
+    def _order(robot, kin) -> tuple[list[tuple], list[int]]:
+        """The loops' plans in an order that solves each from the ones before, and the loops left
+        over (none of them has exactly two unknown joints in one plane)."""
         unknown = set(robot.passive_index.tolist())
         pending = list(range(len(robot.loops)))
         plans = []
@@ -122,11 +120,34 @@ class ClosedForm:
                 if plan is not None:
                     break
             else:
-                return None
+                return plans, pending
             pending.remove(i)
             unknown -= {plan[0], plan[1]}
             plans.append((i, *plan))
-        if unknown:
+        return plans, []
+
+    @staticmethod
+    def unsolved(robot) -> list[str]:
+        """The names of the loops the closed form cannot solve (empty when :meth:`of` succeeds
+        on the order of the loops; what a refusal names).
+
+        Example:
+            >>> from dynsimp import models
+            >>> ClosedForm.unsolved(models.palletizer())
+            []
+        """
+        kin = robot.tree.kinematics(np.asarray(robot.reference, dtype=float)[None, :])
+        return [robot.loops[i].name for i in ClosedForm._order(robot, kin)[1]]
+
+    @classmethod
+    def of(cls, robot) -> ClosedForm | None:
+        """The closed form of ``robot``'s loops, or ``None`` where some loop has none."""
+        tree, closure = robot.tree, robot.closure
+        reference = np.asarray(robot.reference, dtype=float)[None, :]
+        kin = tree.kinematics(reference)
+        plans, pending = cls._order(robot, kin)
+        solved = {j for plan in plans for j in plan[1:3]}
+        if pending or set(robot.passive_index.tolist()) - solved:
             return None
         steps = []
         for i, first, second, serial, end, normal in plans:

@@ -1,0 +1,401 @@
+"""The dynamics of a closed-loop arm in its actuated coordinates as one expression graph.
+
+A :class:`~dynsimp.loops.ClosedLoopRobot` is a spanning tree closed by loops; its generalized
+coordinates are the actuated joints ``q_a``. The generated code has three parts, all straight-line
+code on one :class:`~dynsimp.codegen.graph.Graph` (so every subexpression is computed once):
+
+1. **Assembly** ``q = q(q_a)``: the closed form of :mod:`dynsimp.loops.closed_form`, loop after
+   loop in its order. Each loop is solved in its root link's frame (where a yawing column does not
+   turn it): the two pivots ``c_1, c_2`` and the sides ``r_1^2, r_2^2`` from the tree kinematics
+   written on the graph, then the triangle's apex on the reference's branch ``sigma``,
+
+       k = (d^2 + r_1^2 - r_2^2) / (2 d^2),   X = c_1 + k b + sigma sqrt(r_1^2 / d^2 - k^2) b_perp
+
+   (``b = c_2 - c_1``, ``d = |b|``: the law of cosines of :func:`~dynsimp.loops.closed_form.
+   triangle_apex` with one division and one square root), and the unknown joints turn their pieces
+   onto it: ``q_j = q_j^ref + s_j atan2(v x w, v . w)`` from the piece's direction ``v`` at the
+   reference angle to ``w`` (``s_j = +-1``: the joint's axis along or against the loop's normal).
+2. **Velocity map** ``G = dq/dq_a`` by differentiating the assembly on the graph (forward rules,
+   ``d sqrt u = du / (2 sqrt u)``, ``d atan2(y, x) = (x dy - y dx) / (x^2 + y^2)``), and the
+   convective acceleration ``Gd qd_a = sum_b d(G qd_a)/dq_ab qd_ab`` by differentiating once more.
+   This is the ``G = [1; -J_p^-1 J_a]`` of the closure Jacobians, exactly: the closed form
+   satisfies the closure identically, so its derivative does too.
+3. **Dynamics** of the tree, the sums of the serial recursions of its covering chains
+   (:class:`~dynsimp.codegen.forms.ArmGraph` with the assembled angles as joint values),
+   projected: ``M_r = G^T M G``, ``g_r = G^T g``, ``tau_a = G^T ID(q, G qd_a, G qdd_a + Gd qd_a)``
+   (Newton-Euler on the tree; the closure forces do no work along ``G``). Forward dynamics and the
+   Coriolis matrix follow from ``M_r`` and the bias as for serial arms (LDL^T, Christoffel symbols
+   in ``q_a``).
+
+The branch is the reference's, fixed: where the engine's assembly follows a path from the
+reference without passing a dead centre the two agree; where a loop cannot close the code gives
+NaN. A loop without a closed form (spatial, prismatic, more than two unknown joints) is refused by
+name (:func:`require_closed_form`).
+
+Example:
+    >>> import numpy as np, dynsimp
+    >>> arm = dynsimp.models.fivebar()
+    >>> graph = LoopGraph(arm)
+    >>> [len(row) for row in graph.gim]
+    [2, 2]
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from functools import cached_property
+
+import numpy as np
+
+from ..loops import ClosedLoopRobot
+from ..loops.closed_form import ClosedForm
+from ..model import ModelError, Robot
+from .forms import ArmGraph, _cos_sin, _rot, _rpy, sum_nodes
+from .graph import Graph, Sym
+
+
+def require_closed_form(robot: ClosedLoopRobot) -> ClosedForm:
+    """``robot``'s closed-form assembly, or a :class:`~dynsimp.model.ModelError` naming the loops
+    that have none (generated code is straight-line: no Newton iterations).
+
+    Example:
+        >>> from dynsimp import models
+        >>> [s.branch for s in require_closed_form(models.palletizer()).steps]
+        [1]
+    """
+    solution = robot.closed_form
+    if solution is None:
+        names = ClosedForm.unsolved(robot) or [lp.name for lp in robot.loops]
+        raise ModelError(
+            f"{robot.name}: loop {', '.join(names)} has no closed form (codegen needs every loop to be a planar "
+            "four-bar of revolute joints with two unknown joints once the loops before it are solved)",
+            field="loops",
+        )
+    return solution
+
+
+def _placement(joint, convention: str):
+    """``(pre_R, pre_p, axis, post_R, post_p)`` with the cosines and sines of multiples of 15 deg
+    exact, as :class:`~dynsimp.codegen.forms.ArmGraph` takes them (structural zeros)."""
+    eye, zero = np.eye(3), np.zeros(3)
+    if convention == "urdf":
+        axis = np.asarray(joint.axis, dtype=float)
+        return _rpy(joint.origin.rpy), np.asarray(joint.origin.xyz, dtype=float), axis / np.linalg.norm(axis), eye, zero
+    row, z = joint.dh, np.array([0.0, 0.0, 1.0])
+    rz, rx = _rot(2, _cos_sin(row.theta)), _rot(0, _cos_sin(row.alpha))
+    if convention == "standard":
+        return rz, np.array([0.0, 0.0, row.b]), z, rx, np.array([row.a, 0.0, 0.0])
+    return rx @ rz, np.array([row.a, 0.0, 0.0]) + rx @ np.array([0.0, 0.0, row.b]), z, eye, zero
+
+
+class _Frames:
+    """Link and joint frames of the tree relative to one root link (``-1``: the base), written on
+    the graph for joint values ``Q`` (nodes or floats)."""
+
+    def __init__(self, owner: LoopGraph, Q: list, root: int) -> None:
+        self.owner, self.Q, self.root = owner, Q, root
+        self._links: dict[int, tuple] = {}
+
+    def joint(self, k: int) -> tuple:
+        """Joint ``k``'s frame (its parent's frame times the placement before the motion)."""
+        tree = self.owner.robot.tree
+        R, p = self.link(tree.parents[k])
+        pre_R, pre_p = self.owner.placements[k][:2]
+        return _matmul(R, pre_R), _add(_matvec(R, pre_p), p)
+
+    def link(self, k: int) -> tuple:
+        """Link ``k``'s frame ``(R, p)`` in the root's frame (a link at or above the root: identity)."""
+        if k == self.root or k < 0:
+            return [[1.0 if i == j else 0.0 for j in range(3)] for i in range(3)], [0.0, 0.0, 0.0]
+        if k in self._links:
+            return self._links[k]
+        g, tree = self.owner.g, self.owner.robot.tree
+        R, p = self.joint(k)
+        _, _, axis, post_R, post_p = self.owner.placements[k]
+        q = self.Q[k]
+        if tree.revolute[k]:
+            c, s = _cos(g, q), _sin(g, q)
+            R = _matmul(R, _rotation(axis, c, s))
+        else:
+            p = _add(p, [_mul(q, x) for x in _matvec(R, axis)])
+        out = _matmul(R, post_R), _add(_matvec(R, post_p), p)
+        self._links[k] = out
+        return out
+
+    def point(self, k: int, local) -> list:
+        R, p = self.link(k)
+        return _add(_matvec(R, local), p)
+
+
+class LoopGraph(ArmGraph):
+    """The reduced dynamics of a closed-loop arm as graph nodes, in the interface of
+    :class:`~dynsimp.codegen.forms.ArmGraph` (inputs ``q``, ``qd``, ``qdd``, ``tau`` of the
+    actuated coordinates; ``gim``, ``gravity``, ``inverse_dynamics``, ``forward_dynamics``,
+    ``coriolis``)."""
+
+    def __init__(self, robot: ClosedLoopRobot, graph: Graph | None = None) -> None:  # noqa: D107
+        self.robot = robot
+        self.analytic = False
+        self.n = robot.dof
+        self.g = graph or Graph()
+        g = self.g
+        self.q = [g.input("q", k) for k in range(self.n)]
+        self.qd = [g.input("qd", k) for k in range(self.n)]
+        self.qdd = [g.input("qdd", k) for k in range(self.n)]
+        self.tau = [g.input("tau", k) for k in range(self.n)]
+        self.forms = {}
+        self._products = {}
+        self.solution = require_closed_form(robot)
+        tree = robot.tree
+        self.placements = [_placement(j, tree.convention) for j in tree.joints]
+        self.Q = self._assembly()
+        act = robot.active_index.tolist()
+        # G = dq/dq_a: the identity on the actuated rows, the assembly's derivative on the others
+        self.G = [[g.const(1.0 if act[a] == j else 0.0) for a in range(self.n)] if j in act
+                  else [g.diff(self._node(self.Q[j]), self.q[a]) for a in range(self.n)]
+                  for j in range(tree.dof)]
+        self.chains = []
+        for idx, chain in tree.chains:
+            arm = ArmGraph(chain, graph=g, analytic=False)
+            arm.q = [self._node(self.Q[j]) for j in idx]  # the assembled angles drive the recursions
+            self.chains.append((idx.tolist(), arm))
+
+    def _node(self, x) -> Sym:
+        return x if isinstance(x, Sym) else self.g.const(float(x))
+
+    # --- 1. the closed-form assembly -----------------------------------------------------
+
+    def _assembly(self) -> list:
+        """Every tree joint's value as a node (actuated: an input; passive: the closed form)."""
+        robot, g = self.robot, self.g
+        tree, closure = robot.tree, robot.closure
+        Q: list = [float(v) for v in robot.reference]
+        for a, j in enumerate(robot.active_index.tolist()):
+            Q[j] = self.q[a]
+        kin = tree.kinematics(np.asarray(robot.reference, dtype=float)[None, :])
+        for step in self.solution.steps:
+            root = closure.roots[step.loop]
+            loop = robot.loops[step.loop]
+            a, b = closure.link_index[step.loop]
+            n = np.asarray(step.normal, dtype=float)  # in the root's frame
+            ex = _perpendicular(n)
+            ey = np.cross(n, ex)
+            frames = _Frames(self, Q, root)
+
+            def flat(v, ex=ex, ey=ey):
+                return [_dot(v, ex), _dot(v, ey)]
+
+            o1, o2 = flat(frames.joint(step.first)[1]), flat(frames.joint(step.second)[1])
+            pa, pb = flat(frames.point(a, loop.point_a)), flat(frames.point(b, loop.point_b))
+            normal_world = kin.pose(root)[0, :3, :3] @ n
+            s1, s2 = (float(np.sign(kin.axes[0, j] @ normal_world)) for j in (step.first, step.second))
+            sigma = float(step.branch)
+            if step.serial:
+                tip, target = (pa, pb) if step.end == "a" else (pb, pa)
+                v = _sub2(o2, o1)
+                r1sq = _dot2(v, v)
+                X = _apex(g, o1, target, r1sq, _dot2(_sub2(tip, o2), _sub2(tip, o2)), sigma)
+                w = _sub2(X, o1)
+                # the turn of j_1 taking o_2 to X (|o_2 - o_1| = |X - o_1| = r_1), then j_2's
+                inv = 1.0 / r1sq if isinstance(r1sq, float) else g.const(1.0) / r1sq
+                c, s = _dot2(v, w) * inv, _cross2(v, w) * inv
+                t = _sub2(tip, o2)
+                turned = [c * t[0] - s * t[1], s * t[0] + c * t[1]]
+                d1 = _angle(g, v, w)
+                d2 = _angle(g, turned, _sub2(target, X))
+            else:
+                v1, v2 = _sub2(pa, o1), _sub2(pb, o2)
+                X = _apex(g, o1, o2, _dot2(v1, v1), _dot2(v2, v2), sigma)
+                d1, d2 = _angle(g, v1, _sub2(X, o1)), _angle(g, v2, _sub2(X, o2))
+            Q[step.first] = Q[step.first] + d1 * s1
+            Q[step.second] = Q[step.second] + d2 * s2
+        return Q
+
+    # --- 3. the dynamics ----------------------------------------------------------------
+
+    def _tree_sum(self, per_chain) -> list:
+        """``sum_c S_c^T v_c`` of one vector per chain."""
+        out = [[] for _ in range(self.robot.tree.dof)]
+        for idx, arm in self.chains:
+            for k, value in zip(idx, per_chain(idx, arm), strict=True):
+                out[k].append(value)
+        return [self._node(sum_nodes(terms)) for terms in out]
+
+    def _project(self, vector: list) -> list[Sym]:
+        """``G^T v``."""
+        n_tree = self.robot.tree.dof
+        return [self._node(sum_nodes([self.G[j][a] * vector[j] for j in range(n_tree)
+                                      if not self.G[j][a].is_zero() and not vector[j].is_zero()]))
+                for a in range(self.n)]
+
+    @cached_property
+    def gim(self) -> list[list[Sym]]:
+        """``M_r = G^T M G`` with the tree's GIM from the chains' composite bodies."""
+        n_tree = self.robot.tree.dof
+        M = [[[] for _ in range(n_tree)] for _ in range(n_tree)]
+        for idx, arm in self.chains:
+            Mc = arm.gim_recursive()
+            for r, i in enumerate(idx):
+                for c, j in enumerate(idx):
+                    M[i][j].append(Mc[r][c])
+        M = [[self._node(sum_nodes(x)) for x in row] for row in M]
+        MG = [[self._node(sum_nodes([M[i][j] * self.G[j][b] for j in range(n_tree)
+                                     if not M[i][j].is_zero() and not self.G[j][b].is_zero()]))
+               for b in range(self.n)] for i in range(n_tree)]
+        out = [[None] * self.n for _ in range(self.n)]
+        for a in range(self.n):
+            column = self._project([MG[i][a] for i in range(n_tree)])
+            for b in range(a, self.n):
+                out[a][b] = out[b][a] = column[b]
+        self.forms["gim"] = "recursive"
+        return out
+
+    @cached_property
+    def gravity(self) -> list[Sym]:
+        """``g_r = G^T g`` with the tree's gravity torques from the chains' Newton-Euler."""
+        self.forms["gravity"] = "recursive"
+        return self._project(self._tree_sum(lambda idx, arm: arm.newton_euler(None, None)))
+
+    @property
+    def analytic_allowed(self) -> bool:  # the analysis' polynomials are of serial chains
+        return False
+
+    def inverse_dynamics(self, qdd: list[Sym] | None = None) -> list[Sym]:
+        """``G^T ID_tree(q, G qd_a, G qdd_a + Gd qd_a)`` (``qdd`` the actuated accelerations)."""
+        g, n_tree = self.g, self.robot.tree.dof
+        self.forms["id" if qdd is None else "bias"] = "recursive"
+        qdd = self.qdd if qdd is None else qdd
+        rates = [self._node(sum_nodes([self.G[j][a] * self.qd[a] for a in range(self.n) if not self.G[j][a].is_zero()]))
+                 for j in range(n_tree)]
+        accelerations = []
+        for j in range(n_tree):
+            terms = [self.G[j][a] * qdd[a] for a in range(self.n) if not self.G[j][a].is_zero() and not qdd[a].is_zero()]
+            terms += [g.diff(rates[j], self.q[b]) * self.qd[b] for b in range(self.n)]  # Gd qd_a
+            accelerations.append(self._node(sum_nodes(terms)))
+        tau = self._tree_sum(lambda idx, arm: arm.newton_euler([rates[j] for j in idx],
+                                                               [accelerations[j] for j in idx]))
+        return self._project(tau)
+
+    def form_of(self, what: str) -> str:
+        """How the code of ``what`` was derived, in words (for comments and reports)."""
+        base = "closed-form assembly; G = dq/dq_a by differentiation"
+        return {
+            "gim": f"{base}; G^T M G of the recursive tree GIM",
+            "gravity": f"{base}; G^T g of the tree's Newton-Euler",
+            "id": f"{base}; G^T ID(q, G qd, G qdd + Gd qd) by the tree's Newton-Euler",
+            "fd": f"{base}; LDL^T of G^T M G, bias by the tree's Newton-Euler",
+            "coriolis": f"{base}; Christoffel symbols of G^T M G",
+        }[what]
+
+
+def described_loop_model(robot: ClosedLoopRobot) -> ClosedLoopRobot:
+    """``robot`` with the tree's angles that the code takes as multiples of ``pi/12`` made exact
+    (as :func:`dynsimp.codegen.codegen.described_model` does for a serial arm): the model the
+    generated code computes, to rounding."""
+    from ..analysis.derive import snapped_angles, snapped_robot
+
+    tree = robot.tree
+    serial = Robot(tree.name, tree.joints, tree.links, tree.convention, tree.gravity, tree.base, tree.base_link)
+    snapped = snapped_angles(serial)
+    if not snapped:
+        return robot
+    exact = snapped_robot(serial, snapped)
+    return replace(robot, tree=replace(tree, joints=exact.joints, base=exact.base))
+
+
+# ---------------------------------------------------------------------------------------------
+# small helpers on nodes and floats
+
+
+def _zero(x) -> bool:
+    return x.is_zero() if isinstance(x, Sym) else x == 0.0
+
+
+def _cos(g: Graph, q):
+    return g.cos(q) if isinstance(q, Sym) else math.cos(q)
+
+
+def _sin(g: Graph, q):
+    return g.sin(q) if isinstance(q, Sym) else math.sin(q)
+
+
+def _mul(a, b):
+    if _zero(a) or _zero(b):
+        return 0.0
+    return a * b
+
+
+def _sum(terms):
+    terms = [t for t in terms if not _zero(t)]
+    if not terms:
+        return 0.0
+    out = terms[0]
+    for t in terms[1:]:
+        out = out + t
+    return out
+
+
+def _dot(u, v) -> object:
+    return _sum([_mul(a, b) for a, b in zip(u, v, strict=True)])
+
+
+def _add(u, v) -> list:
+    return [_sum([a, b]) for a, b in zip(u, v, strict=True)]
+
+
+def _matvec(R, v) -> list:
+    return [_dot(row, [float(x) for x in v]) for row in R]
+
+
+def _matmul(A, B) -> list:
+    return [[_dot(A[i], [B[0][j], B[1][j], B[2][j]]) for j in range(3)] for i in range(3)]
+
+
+def _rotation(axis: np.ndarray, c, s) -> list:
+    """The rotation by the angle of cosine ``c`` and sine ``s`` about the unit ``axis`` (Rodrigues;
+    a coordinate axis gives the structural zeros)."""
+    skew = [[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]]
+    one_c = 1.0 - c
+    return [[_sum([c if i == j else 0.0, _mul(s, float(skew[i][j])), _mul(one_c, float(axis[i] * axis[j]))])
+             for j in range(3)] for i in range(3)]
+
+
+def _perpendicular(n: np.ndarray) -> np.ndarray:
+    helper = np.eye(3)[int(np.argmin(np.abs(n)))]
+    v = np.cross(n, helper)
+    return v / np.linalg.norm(v)
+
+
+def _sub2(u, v) -> list:
+    return [_sum([a, _mul(b, -1.0)]) for a, b in zip(u, v, strict=True)]
+
+
+def _dot2(u, v):
+    return _sum([_mul(u[0], v[0]), _mul(u[1], v[1])])
+
+
+def _cross2(u, v):
+    return _sum([_mul(u[0], v[1]), _mul(_mul(u[1], v[0]), -1.0)])
+
+
+def _as_node(g: Graph, x) -> Sym:
+    return x if isinstance(x, Sym) else g.const(float(x))
+
+
+def _angle(g: Graph, v, w) -> Sym:
+    """The signed angle from 2-D vector ``v`` to ``w`` (counter-clockwise)."""
+    return g.atan2(_as_node(g, _cross2(v, w)), _as_node(g, _dot2(v, w)))
+
+
+def _apex(g: Graph, c1, c2, r1sq, r2sq, sigma: float) -> list:
+    """The apex of the triangle on base ``c1 -> c2`` with squared sides ``r1sq`` (from ``c1``)
+    and ``r2sq``, left of the base for ``sigma = +1``: the law of cosines with one division and
+    one square root (NaN where the triangle does not exist)."""
+    base = [_as_node(g, x) for x in _sub2(c2, c1)]
+    dsq = _as_node(g, _dot2(base, base))
+    inv = g.const(1.0) / dsq
+    k = (dsq + r1sq - r2sq) * inv * 0.5
+    h = g.sqrt(_as_node(g, r1sq) * inv - k * k) * sigma
+    perp = [-base[1], base[0]]  # the base turned +90 deg: its left
+    return [c1[i] + k * base[i] + h * perp[i] for i in range(2)]
