@@ -180,9 +180,3 @@ def test_python_entries_take_closed_loop_arms():
     assert dynsimp.analyze(arm).method == "symbolic"
     assert dynsimp.simplify(arm, "decoupled", configurations=300).feasible
     assert "<math" in dynsimp.report(arm, goal="invariant", samples=100, configurations=300).html
-
-
-def test_codegen_on_a_closed_loop_arm_is_one_line_exit_2():
-    result = runner.invoke(app, ["codegen", "fivebar"])
-    assert result.exit_code == 2 and len(result.output.strip().splitlines()) == 1
-    assert "fivebar is a closed-loop arm" in result.output

@@ -68,8 +68,9 @@ def require_closed_form(robot: ClosedLoopRobot) -> ClosedForm:
     if solution is None:
         names = ClosedForm.unsolved(robot) or [lp.name for lp in robot.loops]
         raise ModelError(
-            f"{robot.name}: loop {', '.join(names)} has no closed form (codegen needs every loop to be a planar "
-            "four-bar of revolute joints with two unknown joints once the loops before it are solved)",
+            f"loop {', '.join(names)} has no closed form, and generated code is straight-line (no Newton "
+            "iterations): codegen needs every loop to be planar, of revolute joints, with two unknown joints once "
+            "the loops before it are solved",
             field="loops",
         )
     return solution
@@ -134,7 +135,7 @@ class LoopGraph(ArmGraph):
     actuated coordinates; ``gim``, ``gravity``, ``inverse_dynamics``, ``forward_dynamics``,
     ``coriolis``)."""
 
-    def __init__(self, robot: ClosedLoopRobot, graph: Graph | None = None) -> None:  # noqa: D107
+    def __init__(self, robot: ClosedLoopRobot, graph: Graph | None = None) -> None:
         self.robot = robot
         self.analytic = False
         self.n = robot.dof
@@ -149,7 +150,9 @@ class LoopGraph(ArmGraph):
         self.solution = require_closed_form(robot)
         tree = robot.tree
         self.placements = [_placement(j, tree.convention) for j in tree.joints]
-        self.Q = self._assembly()
+        linear = linear_assembly(robot)
+        self.assembly = "closed-form assembly" if linear is None else "linear closure"
+        self.Q = self._assembly() if linear is None else self._linear(*linear)
         act = robot.active_index.tolist()
         # G = dq/dq_a: the identity on the actuated rows, the assembly's derivative on the others
         self.G = [[g.const(1.0 if act[a] == j else 0.0) for a in range(self.n)] if j in act
@@ -212,6 +215,17 @@ class LoopGraph(ArmGraph):
             Q[step.second] = Q[step.second] + d2 * s2
         return Q
 
+    def _linear(self, G: np.ndarray, offset: np.ndarray) -> list:
+        """Every tree joint's value where the closure is linear: ``q_p = offset + G_p q_a``."""
+        robot = self.robot
+        Q: list = [None] * robot.tree.dof
+        for a, j in enumerate(robot.active_index.tolist()):
+            Q[j] = self.q[a]
+        for row, j in enumerate(robot.passive_index.tolist()):
+            Q[j] = self._node(sum_nodes([self.q[a] * float(G[row, a]) for a in range(self.n) if G[row, a]])
+                              + float(offset[row]))
+        return Q
+
     # --- 3. the dynamics ----------------------------------------------------------------
 
     def _tree_sum(self, per_chain) -> list:
@@ -270,7 +284,8 @@ class LoopGraph(ArmGraph):
                  for j in range(n_tree)]
         accelerations = []
         for j in range(n_tree):
-            terms = [self.G[j][a] * qdd[a] for a in range(self.n) if not self.G[j][a].is_zero() and not qdd[a].is_zero()]
+            terms = [self.G[j][a] * qdd[a] for a in range(self.n)
+                     if not self.G[j][a].is_zero() and not qdd[a].is_zero()]
             terms += [g.diff(rates[j], self.q[b]) * self.qd[b] for b in range(self.n)]  # Gd qd_a
             accelerations.append(self._node(sum_nodes(terms)))
         tau = self._tree_sum(lambda idx, arm: arm.newton_euler([rates[j] for j in idx],
@@ -279,7 +294,7 @@ class LoopGraph(ArmGraph):
 
     def form_of(self, what: str) -> str:
         """How the code of ``what`` was derived, in words (for comments and reports)."""
-        base = "closed-form assembly; G = dq/dq_a by differentiation"
+        base = f"{self.assembly}; G = dq/dq_a by differentiation"
         return {
             "gim": f"{base}; G^T M G of the recursive tree GIM",
             "gravity": f"{base}; G^T g of the tree's Newton-Euler",
@@ -287,6 +302,39 @@ class LoopGraph(ArmGraph):
             "fd": f"{base}; LDL^T of G^T M G, bias by the tree's Newton-Euler",
             "coriolis": f"{base}; Christoffel symbols of G^T M G",
         }[what]
+
+
+#: The closure counts as linear when the passive joints are ``offset + G_p q_a`` with an integer
+#: ``G_p`` to this (rad, and in ``G``) at every sample: a parallelogram's, where the closed form's
+#: square roots and arc tangents give way to sums of joint angles (and ``Gd = 0``).
+LINEAR_TOLERANCE = 1e-12
+
+
+def linear_assembly(robot: ClosedLoopRobot, count: int = 64) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(G_p, offset)`` when the closure is linear (:data:`LINEAR_TOLERANCE`) at ``count``
+    assembled states near the reference (:func:`dynsimp.analysis.closed_loop.samples`), else ``None``.
+
+    Example:
+        >>> from dynsimp import models
+        >>> G, offset = linear_assembly(models.fivebar())   # elbow = motor2 - motor1 - pi, knee = motor1 - motor2
+        >>> G.tolist(), [round(float(x), 12) for x in offset]
+        ([[-1.0, 1.0], [1.0, -1.0]], [-3.141592653590, 0.0])
+    """
+    from ..analysis.closed_loop import samples
+
+    pas = robot.passive_index
+    if not robot.tree.revolute[pas].all():
+        return None
+    Qa, _, Q = samples(robot, count, seed=1, assembled=True)
+    G = robot.velocity_map(Q)[:, pas]
+    G0 = np.round(G[0])
+    if np.abs(G - G0).max() > LINEAR_TOLERANCE:
+        return None
+    offset = Q[:, pas] - Qa @ G0.T
+    spread = (offset - offset[:1] + np.pi) % (2.0 * np.pi) - np.pi
+    if np.abs(spread).max() > LINEAR_TOLERANCE:
+        return None
+    return G0, offset[0]
 
 
 def described_loop_model(robot: ClosedLoopRobot) -> ClosedLoopRobot:

@@ -109,7 +109,6 @@ class Generated:
         import numpy as np
 
         from ..core import dynamics as D
-
         from ..loops import ClosedLoopRobot
 
         namespace = vars(load_module(python_module(self.programs, self.robot, self.model.dof)))

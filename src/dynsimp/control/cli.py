@@ -168,7 +168,7 @@ def compare_arms(
             where = sources[k] if sources is not None and k < len(sources) and sources[k] else label
             along = "" if reference.name == "min-jerk" else f" along {reference.name}"
             raise ModelError(f"{controller}{along}: {exc}", file=where) from None
-        cost = controller_cost(arm, law)  # a closed-loop arm: no generated code, ops None
+        cost = controller_cost(arm, law)  # a loop without a closed form: no generated code, ops None
         kind = "none" if law.model is None else law.model.kind
         done = [r for r in split or [] if r["arm"] == label and r["controller"] == controller and r["model"] == kind]
         steps = done[0] if done else step_responses(arm, controller, None, conditions, starts, STEP_DURATION, seed, Q0)
@@ -288,7 +288,8 @@ def _print_tables(result: dict, runs, written) -> None:
     )
     if any(arm["controller_ops"] is None for arm in result["arms"]):
         console.print(
-            "A closed-loop arm has no generated code yet (dynsimp codegen refuses it): its ops are not counted, and "
+            "A closed-loop arm with a loop that has no closed form has no generated code (dynsimp codegen refuses "
+            "it): its ops are not counted, and "
             "its time is that of the engine's reduced dynamics (median of 3×20 calls); the state is its actuated "
             "coordinates."
         )

@@ -16,7 +16,10 @@ operation count (multiplications, additions, sin/cos, divisions) of the arm's ge
 The generated code of a simplified design drops every term the analysis finds zero, so the count
 shows what simplification buys. The time is the median over repeated calls of the controller's
 ``torque``, its model evaluated by that generated NumPy code (:class:`GeneratedModel`), in
-microseconds. (This module is the one place where control uses code generation.)
+microseconds. A closed-loop arm's generated code is its reduced dynamics in the actuated
+coordinates, with the loops' closed-form assembly (:mod:`dynsimp.codegen.closed_loop`); an arm
+with a loop that has no closed form has no generated code, and its ops are not counted. (This
+module is the one place where control uses code generation.)
 """
 
 from __future__ import annotations
@@ -42,7 +45,7 @@ class Cost:
     trig: int
     div: int
     time_us: float
-    counted: bool = True  # False: the model has no generated code (a closed-loop arm), ops unknown
+    counted: bool = True  # False: the model has no generated code (a loop without a closed form), ops unknown
 
     @property
     def ops(self) -> int | None:
@@ -153,11 +156,9 @@ def controller_cost(robot: Robot, controller: Controller) -> Cost:
     from ..loops import ClosedLoopRobot
 
     law = law_counts(controller.name, robot.dof)
-    if isinstance(robot, ClosedLoopRobot) and controller.name != "pd":
-        # no generated code for the reduced dynamics yet: time the engine's, fewer calls (each assembles)
+    if isinstance(robot, ClosedLoopRobot) and controller.name != "pd" and robot.closed_form is None:
+        # no generated code without a closed-form assembly: time the engine's, fewer calls (each assembles)
         return Cost(**law, time_us=time_per_call(robot, controller, calls=20, repeats=3), counted=False)
-    if isinstance(robot, ClosedLoopRobot):
-        return Cost(**law, time_us=time_per_call(robot, controller, calls=200, repeats=3))
     model = model_counts(robot, controller)
     timed = controller
     if isinstance(controller.model, FullModel):
