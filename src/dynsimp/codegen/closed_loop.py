@@ -194,11 +194,26 @@ class LoopGraph(ArmGraph):
             normal_world = kin.pose(root)[0, :3, :3] @ n
             s1, s2 = (float(np.sign(kin.axes[0, j] @ normal_world)) for j in (step.first, step.second))
             sigma = float(step.branch)
+            world = {"o1": kin.points[0, step.first], "o2": kin.points[0, step.second],
+                     "pa": kin.point(a, loop.point_a)[0], "pb": kin.point(b, loop.point_b)[0]}
+
+            def side(u, v, joint: int, link: int, ends: tuple[str, str], normal=normal_world, world=world):
+                """``|u - v|^2`` in the plane; a number where no joint between ``joint`` and
+                ``link`` (on the path to it) can change it, as along a rigid link."""
+                if not _strictly_below(tree, joint, link):
+                    d = world[ends[0]] - world[ends[1]]
+                    d = d - (d @ normal) * normal
+                    return float(d @ d)
+                w = _sub2(u, v)
+                return _dot2(w, w)
+
             if step.serial:
                 tip, target = (pa, pb) if step.end == "a" else (pb, pa)
+                tip_link, tip_name = (a, "pa") if step.end == "a" else (b, "pb")
                 v = _sub2(o2, o1)
-                r1sq = _dot2(v, v)
-                X = _apex(g, o1, target, r1sq, _dot2(_sub2(tip, o2), _sub2(tip, o2)), sigma)
+                r1sq = side(o2, o1, step.first, tree.parents[step.second], ("o2", "o1"))
+                r2sq = side(tip, o2, step.second, tip_link, (tip_name, "o2"))
+                X = _apex(g, o1, target, r1sq, r2sq, sigma)
                 w = _sub2(X, o1)
                 # the turn of j_1 taking o_2 to X (|o_2 - o_1| = |X - o_1| = r_1), then j_2's
                 inv = 1.0 / r1sq if isinstance(r1sq, float) else g.const(1.0) / r1sq
@@ -209,7 +224,9 @@ class LoopGraph(ArmGraph):
                 d2 = _angle(g, turned, _sub2(target, X))
             else:
                 v1, v2 = _sub2(pa, o1), _sub2(pb, o2)
-                X = _apex(g, o1, o2, _dot2(v1, v1), _dot2(v2, v2), sigma)
+                r1sq = side(pa, o1, step.first, a, ("pa", "o1"))
+                r2sq = side(pb, o2, step.second, b, ("pb", "o2"))
+                X = _apex(g, o1, o2, r1sq, r2sq, sigma)
                 d1, d2 = _angle(g, v1, _sub2(X, o1)), _angle(g, v2, _sub2(X, o2))
             Q[step.first] = Q[step.first] + d1 * s1
             Q[step.second] = Q[step.second] + d2 * s2
@@ -315,10 +332,11 @@ def linear_assembly(robot: ClosedLoopRobot, count: int = 64) -> tuple[np.ndarray
     assembled states near the reference (:func:`dynsimp.analysis.closed_loop.samples`), else ``None``.
 
     Example:
+        >>> import numpy as np
         >>> from dynsimp import models
         >>> G, offset = linear_assembly(models.fivebar())   # elbow = motor2 - motor1 - pi, knee = motor1 - motor2
-        >>> G.tolist(), [round(float(x), 12) for x in offset]
-        ([[-1.0, 1.0], [1.0, -1.0]], [-3.141592653590, 0.0])
+        >>> G.tolist(), ((offset / np.pi).round(12) + 0.0).tolist()   # offsets in units of pi
+        ([[-1.0, 1.0], [1.0, -1.0]], [-1.0, 0.0])
     """
     from ..analysis.closed_loop import samples
 
@@ -354,6 +372,12 @@ def described_loop_model(robot: ClosedLoopRobot) -> ClosedLoopRobot:
 
 # ---------------------------------------------------------------------------------------------
 # small helpers on nodes and floats
+
+
+def _strictly_below(tree, joint: int, link: int) -> list[int]:
+    """The joints on the path to ``link`` below ``joint`` (not ``joint`` itself)."""
+    A = tree.ancestors
+    return [i for i in range(tree.dof) if link >= 0 and i != joint and A[i, link] and A[joint, i]]
 
 
 def _zero(x) -> bool:
