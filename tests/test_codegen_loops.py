@@ -26,6 +26,7 @@ from typer.testing import CliRunner
 
 import dynsimp
 from dynsimp.cli import app
+from dynsimp.loops.reduced import State
 from dynsimp.model import ModelError
 from loop_robots import random_loop_arm
 from test_codegen import count_c
@@ -126,6 +127,22 @@ def test_generated_c_and_python_match_the_engine(tmp_path):
             counted["trig"] += len(re.findall(r"\batan2\(", body))
             counted["div"] += len(re.findall(r"\bsqrt\(", body))
             assert counted == {"mul": f.mul, "add": f.add, "trig": f.trig, "div": f.div}, (name, f.name)
+    # where a loop cannot close (no triangle: the closed form of dynsimp.loops says NaN) the code
+    # gives NaN in that state's lane only
+    arm = arms["column"]
+    q = arm.reference_actuated + np.stack(np.meshgrid([0.0], np.linspace(-3, 3, 8), [-1.0, 2.0]), -1).reshape(-1, 3)
+    Q = np.repeat(np.asarray(arm.reference)[None], len(q), axis=0)
+    Q[:, arm.active_index] = q
+    unreachable = np.isnan(arm.closed_form.solve(Q)).any(axis=1)
+    assert len(q) == 16 and 0 < unreachable.sum() < 16
+    batch = np.zeros((16, 3, 3))
+    fn = lib.column_gim_batch
+    fn.restype = None
+    fn(ctypes.c_long(16), _pointer(np.ascontiguousarray(q)), _pointer(batch))
+    assert (np.isnan(batch).any(axis=(1, 2)) == unreachable).all()
+    good = ~unreachable  # the engine's G^T M G at the closed form's configurations (some lie beyond
+    state = State(arm, q[good], Q=arm.closed_form.solve(Q[good]))  # a straight path from the reference)
+    assert _deviation(batch[good], state.project(arm.tree.mass_matrix(state.Q)), None) < TOLERANCE
     # the closed form is in the code where it is needed: square roots and arc tangents
     ground = codes["ground"].files["ground_gim.c"]
     assert "sqrt(" in ground and "atan2(" in ground and "sqrt(" not in codes["fivebar"].files["fivebar_gim.c"]
