@@ -61,7 +61,8 @@ def _print_table(code, paths) -> None:
     for f in code.functions:
         table.add_row(f.name, str(f.mul), str(f.add), str(f.trig), str(f.div), f.form, f"{deviation[f.what]:.1e}")
     table.caption = ("deviation: the generated expressions (run as NumPy code) against dynsimp's engine on 100 random "
-                     "states, relative to the largest GIM entry, torque or acceleration of the batch. Wrote: "
+                     "states (of a closed-loop arm: assembled near its reference), relative to the largest GIM entry, "
+                     "torque or acceleration of the batch. Wrote: "
                      + escape(", ".join(map(str, paths))))
     con = Console()
     (con if con.is_terminal else Console(width=120)).print(table)

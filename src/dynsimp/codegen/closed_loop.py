@@ -311,7 +311,8 @@ class LoopGraph(ArmGraph):
 
     def form_of(self, what: str) -> str:
         """How the code of ``what`` was derived, in words (for comments and reports)."""
-        base = f"{self.assembly}; G = dq/dq_a by differentiation"
+        base = ("linear closure q_p = offset + G_p q_a, G constant" if self.assembly == "linear closure"
+                else "closed-form assembly, G = dq/dq_a by differentiation")
         return {
             "gim": f"{base}; G^T M G of the recursive tree GIM",
             "gravity": f"{base}; G^T g of the tree's Newton-Euler",

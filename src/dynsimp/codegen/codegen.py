@@ -95,7 +95,8 @@ class Generated:
 
     def verify(self, states: int = 100, seed: int = 0) -> dict[str, float]:
         """Largest deviation, per ``what``, of the generated expressions (run as the generated
-        NumPy code) from dynsimp's engine on :attr:`model` over random states, relative to the
+        NumPy code) from dynsimp's engine on :attr:`model` over random states (of a closed-loop
+        arm: actuated coordinates of assembled states near its reference), relative to the
         batch's scale of that quantity: the largest GIM entry for ``gim``, the largest
         inverse-dynamics torque at the same states for ``gravity``, ``id`` (and divided by the
         largest rate for ``coriolis``), the largest acceleration for ``fd``.
