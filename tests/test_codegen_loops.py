@@ -166,6 +166,26 @@ def test_closed_form_assembly_code_on_the_parallelograms(monkeypatch, name):
         assert error < TOLERANCE, f"{function}: {error:.2g}"
 
 
+def test_a_simplified_five_bar_shows_the_simplification():
+    """The invariant and balanced five-bar from ``simplify``: its code is ``tau = diag(I) qdd``,
+    two multiplications, and still the engine's dynamics of the design (to the terms the analysis
+    drops as negligible, at most RELATIVE_TOLERANCE of an element's scale)."""
+    result = dynsimp.simplify(dynsimp.models.fivebar(), "invariant,balanced", configurations=300,
+                              freedom="counterweights")
+    assert result.feasible
+    design = result.modified
+    code = dynsimp.codegen(design, "gim,gravity,id", "python")
+    assert [(f.mul, f.add, f.trig, f.div) for f in code.functions] == [(0, 0, 0, 0), (0, 0, 0, 0), (2, 0, 0, 0)]
+    original = dynsimp.codegen(dynsimp.models.fivebar(), "id", "python").function("id")
+    assert original.trig > 0 and original.mul > 2
+    namespace: dict = {}
+    exec(code.files["fivebar.py"], namespace)
+    q, qd, x = _states(design, count=20, seed=9)
+    for function, (inputs, expected, scale) in _reference(design, q, qd, x).items():
+        if function in namespace:
+            assert _deviation(namespace[function](*inputs), expected, scale) < 1e-9, function
+
+
 def test_linear_closure_is_the_parallelogram_and_not_the_four_bar(tmp_path):
     from dynsimp.codegen.closed_loop import linear_assembly
 

@@ -150,9 +150,8 @@ class LoopGraph(ArmGraph):
         self.solution = require_closed_form(robot)
         tree = robot.tree
         self.placements = [_placement(j, tree.convention) for j in tree.joints]
-        linear = linear_assembly(robot)
-        self.assembly = "closed-form assembly" if linear is None else "linear closure"
-        self.Q = self._assembly() if linear is None else self._linear(*linear)
+        self._linear = linear = linear_assembly(robot)
+        self.Q = self._assembly() if linear is None else self._linear_assembly(*linear)
         act = robot.active_index.tolist()
         # G = dq/dq_a: the identity on the actuated rows, the assembly's derivative on the others
         self.G = [[g.const(1.0 if act[a] == j else 0.0) for a in range(self.n)] if j in act
@@ -232,7 +231,7 @@ class LoopGraph(ArmGraph):
             Q[step.second] = Q[step.second] + d2 * s2
         return Q
 
-    def _linear(self, G: np.ndarray, offset: np.ndarray) -> list:
+    def _linear_assembly(self, G: np.ndarray, offset: np.ndarray) -> list:
         """Every tree joint's value where the closure is linear: ``q_p = offset + G_p q_a``."""
         robot = self.robot
         Q: list = [None] * robot.tree.dof
@@ -260,8 +259,7 @@ class LoopGraph(ArmGraph):
                                       if not self.G[j][a].is_zero() and not vector[j].is_zero()]))
                 for a in range(self.n)]
 
-    @cached_property
-    def gim(self) -> list[list[Sym]]:
+    def gim_projected(self) -> list[list[Sym]]:
         """``M_r = G^T M G`` with the tree's GIM from the chains' composite bodies."""
         n_tree = self.robot.tree.dof
         M = [[[] for _ in range(n_tree)] for _ in range(n_tree)]
@@ -279,23 +277,56 @@ class LoopGraph(ArmGraph):
             column = self._project([MG[i][a] for i in range(n_tree)])
             for b in range(a, self.n):
                 out[a][b] = out[b][a] = column[b]
-        self.forms["gim"] = "recursive"
         return out
 
     @cached_property
+    def analysis(self):
+        """The symbolic analysis of a linear closure (:mod:`dynsimp.analysis.closed_loop`: ``M_r``
+        and ``g_r`` as sums of harmonics of the actuated angles, negligible terms dropped), or
+        ``None`` (another closure, or offsets that are not multiples of 15 deg, which the analysis
+        would round)."""
+        if self._linear is None or not _exact_offsets(self._linear[1]):
+            return None
+        from ..analysis.closed_loop import analyze_closed_loop
+
+        try:
+            result = analyze_closed_loop(self.robot)
+        except (AssertionError, ValueError):  # its own check against the engine failed: not used
+            return None
+        return result if result.method == "symbolic" else None
+
+    def _harmonic(self, expression) -> Sym:
+        return self._node(_from_sympy(self.g, expression, self.q))
+
+    @cached_property
+    def gim(self) -> list[list[Sym]]:
+        """The cheaper of ``G^T M G`` and the analysis' harmonics."""
+        candidates = {"projected": self.gim_projected()}
+        if self.analysis is not None:
+            n = self.n
+            M = [[None] * n for _ in range(n)]
+            for (i, j), element in self.analysis.gim.items():
+                M[i - 1][j - 1] = M[j - 1][i - 1] = self._harmonic(element.expression)
+            candidates["analytic"] = M
+        return self.cheapest("gim", candidates, flat=lambda M: [x for row in M for x in row])
+
+    @cached_property
     def gravity(self) -> list[Sym]:
-        """``g_r = G^T g`` with the tree's gravity torques from the chains' Newton-Euler."""
-        self.forms["gravity"] = "recursive"
-        return self._project(self._tree_sum(lambda idx, arm: arm.newton_euler(None, None)))
+        """The cheaper of ``G^T g`` (the tree's Newton-Euler) and the analysis' harmonics."""
+        candidates = {"projected": self._project(self._tree_sum(lambda idx, arm: arm.newton_euler(None, None)))}
+        if self.analysis is not None:
+            candidates["analytic"] = [self._harmonic(e.expression) for e in self.analysis.gravity]
+        return self.cheapest("gravity", candidates)
 
     @property
-    def analytic_allowed(self) -> bool:  # the analysis' polynomials are of serial chains
+    def analytic_allowed(self) -> bool:  # the serial analysis' polynomials are not used here
         return False
 
     def inverse_dynamics(self, qdd: list[Sym] | None = None) -> list[Sym]:
-        """``G^T ID_tree(q, G qd_a, G qdd_a + Gd qd_a)`` (``qdd`` the actuated accelerations)."""
+        """The cheaper of ``G^T ID_tree(q, G qd_a, G qdd_a + Gd qd_a)`` and ``M_r qdd + C_r qd + g_r``
+        of the chosen ``M_r`` and ``g_r`` (``qdd``: the actuated accelerations)."""
         g, n_tree = self.g, self.robot.tree.dof
-        self.forms["id" if qdd is None else "bias"] = "recursive"
+        key = "id" if qdd is None else "bias"
         qdd = self.qdd if qdd is None else qdd
         rates = [self._node(sum_nodes([self.G[j][a] * self.qd[a] for a in range(self.n) if not self.G[j][a].is_zero()]))
                  for j in range(n_tree)]
@@ -307,18 +338,33 @@ class LoopGraph(ArmGraph):
             accelerations.append(self._node(sum_nodes(terms)))
         tau = self._tree_sum(lambda idx, arm: arm.newton_euler([rates[j] for j in idx],
                                                                [accelerations[j] for j in idx]))
-        return self._project(tau)
+        projected = self._project(tau)
+        # the Lagrangian in q_a: M_r qdd + (dM_r/dt qd - 1/2 d(qd^T M_r qd)/dq_a) + g_r, exact for any closure
+        M, h, gr = self.gim, self.convective(), self.gravity
+        assembled = [self._node(sum_nodes([M[i][j] * qdd[j] for j in range(self.n)]) + h[i] + gr[i])
+                     for i in range(self.n)]
+        return self.cheapest(key, {"recursive": projected, "assembled": assembled})
 
     def form_of(self, what: str) -> str:
         """How the code of ``what`` was derived, in words (for comments and reports)."""
-        base = ("linear closure q_p = offset + G_p q_a, G constant" if self.assembly == "linear closure"
+        base = ("linear closure q_p = offset + G_p q_a, G constant" if self._linear is not None
                 else "closed-form assembly, G = dq/dq_a by differentiation")
+        gim = {"projected": "G^T M G of the recursive tree GIM",
+               "analytic": "the analysis' harmonics of M_r"}[self.forms.get("gim", "projected")]
+        gravity = {"projected": "G^T g of the tree's Newton-Euler",
+                   "analytic": "the analysis' harmonics of g_r"}[self.forms.get("gravity", "projected")]
+
+        def torques(key: str) -> str:
+            if self.forms.get(key, "recursive") == "recursive":
+                return "G^T ID(q, G qd, G qdd + Gd qd) by the tree's Newton-Euler"
+            return f"M_r qdd + C_r qd + g_r, M_r from {gim}, g_r from {gravity}"
+
         return {
-            "gim": f"{base}; G^T M G of the recursive tree GIM",
-            "gravity": f"{base}; G^T g of the tree's Newton-Euler",
-            "id": f"{base}; G^T ID(q, G qd, G qdd + Gd qd) by the tree's Newton-Euler",
-            "fd": f"{base}; LDL^T of G^T M G, bias by the tree's Newton-Euler",
-            "coriolis": f"{base}; Christoffel symbols of G^T M G",
+            "gim": f"{base}; {gim}",
+            "gravity": f"{base}; {gravity}",
+            "id": f"{base}; {torques('id')}",
+            "fd": f"{base}; LDL^T of M_r from {gim}, bias {torques('bias')}",
+            "coriolis": f"{base}; Christoffel symbols of M_r from {gim}",
         }[what]
 
 
@@ -353,7 +399,11 @@ def linear_assembly(robot: ClosedLoopRobot, count: int = 64) -> tuple[np.ndarray
     spread = (offset - offset[:1] + np.pi) % (2.0 * np.pi) - np.pi
     if np.abs(spread).max() > LINEAR_TOLERANCE:
         return None
-    return G0, offset[0]
+    # an offset that is a multiple of 15 deg to the tolerance is taken as it (elbow = motor2 -
+    # motor1 - pi, not - pi + 4e-16), as the analysis takes it
+    step = math.pi / 12
+    exact = np.round(offset[0] / step) * step
+    return G0, np.where(np.abs(offset[0] - exact) <= LINEAR_TOLERANCE, exact, offset[0])
 
 
 def described_loop_model(robot: ClosedLoopRobot) -> ClosedLoopRobot:
@@ -373,6 +423,41 @@ def described_loop_model(robot: ClosedLoopRobot) -> ClosedLoopRobot:
 
 # ---------------------------------------------------------------------------------------------
 # small helpers on nodes and floats
+
+
+def _exact_offsets(offset: np.ndarray) -> bool:
+    """Whether every offset is a multiple of 15 deg to :data:`LINEAR_TOLERANCE`."""
+    steps = np.asarray(offset) / (math.pi / 12)
+    return bool(np.all(np.abs(steps - np.round(steps)) * (math.pi / 12) <= LINEAR_TOLERANCE))
+
+
+def _from_sympy(g: Graph, expression, q: list[Sym]):
+    """A sum of harmonics of the analysis (numbers, ``q1``.., sums, products, integer powers,
+    ``cos``, ``sin``) as a graph node."""
+    import sympy
+
+    e = expression
+    if e.is_Number:
+        return g.const(float(e))
+    if e.is_Symbol:
+        return q[int(e.name[1:]) - 1]
+    if e.is_Add or e.is_Mul:
+        parts = [_from_sympy(g, a, q) for a in e.args]
+        out = parts[0]
+        for p in parts[1:]:
+            out = out + p if e.is_Add else out * p
+        return out
+    if e.is_Pow and e.exp.is_Integer and e.exp > 0:
+        base = _from_sympy(g, e.base, q)
+        out = base
+        for _ in range(int(e.exp) - 1):
+            out = out * base
+        return out
+    if isinstance(e, sympy.cos | sympy.sin):
+        argument = _from_sympy(g, e.args[0], q)
+        argument = argument if isinstance(argument, Sym) else g.const(float(argument))
+        return g.cos(argument) if isinstance(e, sympy.cos) else g.sin(argument)
+    raise ValueError(f"unexpected term {e} in the analysis of a closed loop")
 
 
 def _strictly_below(tree, joint: int, link: int) -> list[int]:
