@@ -289,3 +289,29 @@ def test_closed_loop_names_never_become_code(tmp_path, monkeypatch, name):
     assert name == module.ROBOT and not (tmp_path / MARKER).exists()
     q = robot.reference_actuated + 0.1
     assert np.abs(module.gim(q) - dynsimp.gim(robot, q)).max() < 1e-12
+
+
+def test_closed_loop_controllers_are_counted_on_their_generated_code():
+    """``simulate``'s cost per cycle: the law plus the generated model code, timed on that code
+    (before, a closed-loop arm's ops were not counted); a loop without a closed form stays uncounted."""
+    from dynsimp.control import make_controller
+    from dynsimp.control.cost import GeneratedModel, controller_cost
+
+    arm = dynsimp.models.palletizer()
+    law = make_controller("computed-torque", arm)
+    cost = controller_cost(arm, law)
+    model = dynsimp.codegen(arm, "id", "python").function("id")
+    n = arm.dof
+    assert cost.counted and cost.ops == 2 * n + 4 * n + model.total  # servo: 2n mul, 4n add
+    q, qd, x = _states(arm, count=5)
+    assert np.abs(GeneratedModel(arm).inverse_dynamics(q, qd, x) - dynsimp.inverse_dynamics(arm, q, qd, x)).max() < 1e-9
+
+
+def test_a_loop_without_closed_form_has_no_controller_count(tmp_path):
+    from dynsimp.control import make_controller
+    from dynsimp.control.cost import controller_cost
+
+    path = tmp_path / "slider.yaml"
+    path.write_text(slider_crank_text(), encoding="utf-8")
+    arm = dynsimp.load(path)
+    assert controller_cost(arm, make_controller("pd-gravity", arm)).ops is None
