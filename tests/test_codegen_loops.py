@@ -28,7 +28,7 @@ import dynsimp
 from dynsimp.cli import app
 from dynsimp.loops.reduced import State
 from dynsimp.model import ModelError
-from loop_robots import random_loop_arm
+from loop_robots import random_loop_arm, three_loop_palletizer
 from test_codegen import count_c
 from test_hostile_outputs import HOSTILE, MARKER, compile_c, import_file, outcome
 from test_loops_ground import fourbar
@@ -148,19 +148,20 @@ def test_generated_c_and_python_match_the_engine(tmp_path):
     assert "sqrt(" in ground and "atan2(" in ground and "sqrt(" not in codes["fivebar"].files["fivebar_gim.c"]
 
 
-@pytest.mark.parametrize("name", ["fivebar", "palletizer"])
+@pytest.mark.parametrize("name", ["fivebar", "palletizer", "three_loops"])
 def test_closed_form_assembly_code_on_the_parallelograms(monkeypatch, name):
-    """The parallelograms' code without the linear shortcut: the triangle solution on the graph,
+    """The parallelograms' code without the linear shortcut: the triangle solution on the graph
+    (for the palletizer with three parallelograms, loop after loop, each from the ones before),
     its derivative for ``G`` and ``Gd``, against the engine (the Python, the same graph as the C)."""
     from dynsimp.codegen import closed_loop
 
     monkeypatch.setattr(closed_loop, "linear_assembly", lambda robot: None)
-    arm = getattr(dynsimp.models, name)()
-    code = dynsimp.codegen(arm, WHAT, "python")
+    arm = three_loop_palletizer() if name == "three_loops" else getattr(dynsimp.models, name)()
+    code = dynsimp.codegen(arm, WHAT, "python", prefix="arm")
     assert code.function("gim").form.startswith("closed-form") and code.function("gim").div > 0
     q, qd, x = _states(arm, count=20, seed=7)
     namespace: dict = {}
-    exec(code.files[f"{name}.py"], namespace)
+    exec(code.files["arm.py"], namespace)
     for function, (inputs, expected, scale) in _reference(arm, q, qd, x).items():
         error = _deviation(namespace[function](*inputs), expected, scale)
         assert error < TOLERANCE, f"{function}: {error:.2g}"

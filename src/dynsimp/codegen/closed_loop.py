@@ -135,9 +135,9 @@ class LoopGraph(ArmGraph):
     actuated coordinates; ``gim``, ``gravity``, ``inverse_dynamics``, ``forward_dynamics``,
     ``coriolis``)."""
 
-    def __init__(self, robot: ClosedLoopRobot, graph: Graph | None = None) -> None:
+    def __init__(self, robot: ClosedLoopRobot, graph: Graph | None = None, analytic: bool = True) -> None:
         self.robot = robot
-        self.analytic = False
+        self.analytic = analytic  # False: the projections of the recursions only
         self.n = robot.dof
         self.g = graph or Graph()
         g = self.g
@@ -285,7 +285,7 @@ class LoopGraph(ArmGraph):
         and ``g_r`` as sums of harmonics of the actuated angles, negligible terms dropped), or
         ``None`` (another closure, or offsets that are not multiples of 15 deg, which the analysis
         would round)."""
-        if self._linear is None or not _exact_offsets(self._linear[1]):
+        if not self.analytic or self._linear is None or not _exact_offsets(self._linear[1]):
             return None
         from ..analysis.closed_loop import analyze_closed_loop
 
@@ -339,6 +339,9 @@ class LoopGraph(ArmGraph):
         tau = self._tree_sum(lambda idx, arm: arm.newton_euler([rates[j] for j in idx],
                                                                [accelerations[j] for j in idx]))
         projected = self._project(tau)
+        self.forms[key] = "recursive"
+        if not self.analytic:
+            return projected
         # the Lagrangian in q_a: M_r qdd + (dM_r/dt qd - 1/2 d(qd^T M_r qd)/dq_a) + g_r, exact for any closure
         M, h, gr = self.gim, self.convective(), self.gravity
         assembled = [self._node(sum_nodes([M[i][j] * qdd[j] for j in range(self.n)]) + h[i] + gr[i])

@@ -231,7 +231,7 @@ def codegen(robot: Robot | ClosedLoopRobot, what: str | list[str] | tuple[str, .
         from .closed_loop import LoopGraph, described_loop_model
 
         model = described_loop_model(robot)
-        arm = LoopGraph(model)
+        arm = LoopGraph(model, analytic=analytic)
     else:
         model = described_model(robot)
         arm = ArmGraph(robot, analytic=analytic)
