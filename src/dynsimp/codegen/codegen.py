@@ -213,7 +213,10 @@ def codegen(robot: Robot | ClosedLoopRobot, what: str | list[str] | tuple[str, .
     :mod:`dynsimp.codegen.forms`). ``prefix`` (C only) starts every C name; default: the
     robot's name made a C identifier. ``analytic=False`` uses the recursions only (no analysis,
     no negligible terms dropped); by default the analysis' formulas are also tried for arms of up
-    to ``ANALYTIC_MAX_DOF`` joints and the cheaper program kept.
+    to ``ANALYTIC_MAX_DOF`` joints and the cheaper program kept. A
+    :class:`~dynsimp.loops.ClosedLoopRobot` gives its reduced dynamics in the actuated
+    coordinates, the loops' assembly written out (:mod:`dynsimp.codegen.closed_loop`; a loop
+    without a closed form is a :class:`~dynsimp.model.ModelError` naming it).
 
     Example:
         >>> import dynsimp
