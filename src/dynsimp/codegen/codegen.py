@@ -28,12 +28,16 @@ from __future__ import annotations
 import re
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..model import ModelError, Robot
 from .c import c_files
 from .forms import ArmGraph
 from .program import FUNCTIONS, Program
 from .python import load_module, python_module
+
+if TYPE_CHECKING:
+    from ..loops import ClosedLoopRobot
 
 WHATS = tuple(FUNCTIONS)
 LANGS = ("c", "python")
@@ -71,7 +75,7 @@ class Generated:
     prefix: str
     files: dict[str, str]
     functions: list[FunctionCount]
-    model: Robot
+    model: Robot | ClosedLoopRobot
     programs: list[Program] = field(default_factory=list, repr=False)
 
     def function(self, what: str) -> FunctionCount:
@@ -91,7 +95,8 @@ class Generated:
 
     def verify(self, states: int = 100, seed: int = 0) -> dict[str, float]:
         """Largest deviation, per ``what``, of the generated expressions (run as the generated
-        NumPy code) from dynsimp's engine on :attr:`model` over random states, relative to the
+        NumPy code) from dynsimp's engine on :attr:`model` over random states (of a closed-loop
+        arm: actuated coordinates of assembled states near its reference), relative to the
         batch's scale of that quantity: the largest GIM entry for ``gim``, the largest
         inverse-dynamics torque at the same states for ``gravity``, ``id`` (and divided by the
         largest rate for ``coriolis``), the largest acceleration for ``fd``.
@@ -105,11 +110,16 @@ class Generated:
         import numpy as np
 
         from ..core import dynamics as D
+        from ..loops import ClosedLoopRobot
 
         namespace = vars(load_module(python_module(self.programs, self.robot, self.model.dof)))
         rng = np.random.default_rng(seed)
         q, qd, x = rng.uniform(-np.pi, np.pi, (3, states, self.model.dof))
         m = self.model
+        if isinstance(m, ClosedLoopRobot):  # assembled states near the reference
+            from ..analysis.closed_loop import samples
+
+            q = samples(m, states, seed=seed)[0]
         torque = np.abs(D.inverse_dynamics(m, q, qd, x)).max()
         engine = {
             "gim": lambda: (namespace["gim"](q), D.gim(m, q), None),
@@ -193,7 +203,7 @@ def check_prefix(prefix: str) -> str:
     return prefix
 
 
-def codegen(robot: Robot, what: str | list[str] | tuple[str, ...] = WHATS, lang: str = "c",
+def codegen(robot: Robot | ClosedLoopRobot, what: str | list[str] | tuple[str, ...] = WHATS, lang: str = "c",
             prefix: str | None = None, *, analytic: bool = True) -> Generated:
     """Generate straight-line code of ``what`` (``gim``, ``gravity``, ``id``, ``fd``,
     ``coriolis``) for ``robot`` in ``lang`` (``"c"`` or ``"python"``).
@@ -203,7 +213,10 @@ def codegen(robot: Robot, what: str | list[str] | tuple[str, ...] = WHATS, lang:
     :mod:`dynsimp.codegen.forms`). ``prefix`` (C only) starts every C name; default: the
     robot's name made a C identifier. ``analytic=False`` uses the recursions only (no analysis,
     no negligible terms dropped); by default the analysis' formulas are also tried for arms of up
-    to ``ANALYTIC_MAX_DOF`` joints and the cheaper program kept.
+    to ``ANALYTIC_MAX_DOF`` joints and the cheaper program kept. A
+    :class:`~dynsimp.loops.ClosedLoopRobot` gives its reduced dynamics in the actuated
+    coordinates, the loops' assembly written out (:mod:`dynsimp.codegen.closed_loop`; a loop
+    without a closed form is a :class:`~dynsimp.model.ModelError` naming it).
 
     Example:
         >>> import dynsimp
@@ -211,9 +224,8 @@ def codegen(robot: Robot, what: str | list[str] | tuple[str, ...] = WHATS, lang:
         >>> sorted(code.files)
         ['saha.h', 'saha_gravity.c']
     """
-    from ..loops import refuse_closed_loop
+    from ..loops import ClosedLoopRobot
 
-    refuse_closed_loop(robot, "codegen")  # the generated code is of serial recursions
     items = parse_what(what)
     springy = [w for w in items if w in ("gravity", "id", "fd")]
     if getattr(robot, "springs", ()) and springy:  # the GIM and the Coriolis matrix do not see springs
@@ -226,7 +238,14 @@ def codegen(robot: Robot, what: str | list[str] | tuple[str, ...] = WHATS, lang:
     if lang not in LANGS:
         raise ValueError(f"--lang: unknown {lang!r}; choose from {', '.join(LANGS)}")
     prefix = check_prefix(c_identifier(robot.name) if prefix is None else prefix)
-    arm = ArmGraph(robot, analytic=analytic)
+    if isinstance(robot, ClosedLoopRobot):  # the reduced dynamics in the actuated coordinates
+        from .closed_loop import LoopGraph, described_loop_model
+
+        model = described_loop_model(robot)
+        arm = LoopGraph(model, analytic=analytic)
+    else:
+        model = described_model(robot)
+        arm = ArmGraph(robot, analytic=analytic)
     programs = [_program(arm, w) for w in items]
     n = robot.dof
     if lang == "c":
@@ -236,7 +255,7 @@ def codegen(robot: Robot, what: str | list[str] | tuple[str, ...] = WHATS, lang:
         files = {f"{prefix}.py": python_module(programs, robot.name, n)}
         names = [p.function for p in programs]
     functions = [FunctionCount(name, p.what, **p.counts, form=p.form) for name, p in zip(names, programs, strict=True)]
-    return Generated(robot.name, lang, prefix, files, functions, described_model(robot), programs)
+    return Generated(robot.name, lang, prefix, files, functions, model, programs)
 
 
 def _program(arm: ArmGraph, what: str) -> Program:
