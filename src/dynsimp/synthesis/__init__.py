@@ -17,8 +17,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from ..model import ModelError, Robot
-from .limits import default_added_mass
+from ..model import Robot
 from .price import Price
 from .program import FREEDOMS
 from .requirements import Goal
@@ -31,21 +30,15 @@ if TYPE_CHECKING:
 
 __all__ = ["FREEDOMS", "Goal", "Price", "SimplifyResult", "simplify", "simplify_serial"]
 
-#: Keywords of the serial synthesis a closed-loop arm does not take yet, with their defaults.
-SERIAL_ONLY = {"kinematics": None, "keep": 0.5, "density": 7850.0, "fixes": True, "redesign_whole": (),
-               "max_joint_speed": None, "max_joint_accel": None}
-
-
 def simplify(
     robot: Robot | ClosedLoopRobot, goal: str | Goal, **options: Any
 ) -> SimplifyResult | LoopSimplifyResult:
     """Make the arm's dynamics invariant / decoupled, or gravity balanced, by changing inertial
     data only: :func:`dynsimp.synthesis.simplify.simplify` for a serial :class:`~dynsimp.model.Robot`
     (every keyword documented there), :func:`dynsimp.synthesis.closed_loop.simplify_closed_loop`
-    for a :class:`~dynsimp.loops.ClosedLoopRobot` (it refuses, naming them, the serial-only
-    keywords ``kinematics``, ``keep``, ``density``, ``fixes``, ``redesign_whole``,
-    ``max_joint_speed``, ``max_joint_accel``; ``certify`` has nothing to
-    certify there: closed-loop goals have no structural obstacles).
+    for a :class:`~dynsimp.loops.ClosedLoopRobot` (it refuses, naming it, a kinematic change:
+    :data:`dynsimp.synthesis.closed_loop.SERIAL_ONLY`; ``certify`` has nothing to certify
+    there: closed-loop goals have no structural obstacles).
 
     Example:
         >>> import dynsimp
@@ -61,13 +54,9 @@ def simplify(
 
     if not isinstance(robot, ClosedLoopRobot):
         raise TypeError(f"simplify takes a Robot or a ClosedLoopRobot, got {type(robot).__name__}")
-    for name, default in SERIAL_ONLY.items():
-        if name in options and options[name] != default:
-            raise ModelError(f"{robot.name} is a closed-loop arm: {name} is not supported for it yet", field=name)
-        options.pop(name, None)
-    options.pop("certify", None)
-    if options.get("max_added_mass") == "auto":  # the default bound: the arm's own moving mass
-        options["max_added_mass"] = default_added_mass(robot)
-    from .closed_loop import simplify_closed_loop
+    from .closed_loop import refuse_serial_only, simplify_closed_loop
 
+    options = dict(options)
+    refuse_serial_only(robot, options)
+    options.pop("certify", None)
     return simplify_closed_loop(robot, goal, **options)

@@ -51,8 +51,8 @@ def simplify_command(
     """Simplify ``robot`` with the command line's ``options`` (:func:`dynsimp.cli.simplify_options`),
     print the result, write ``out``; the exit code (``conditions``: ``"goal"`` or ``"full"``, see
     :meth:`dynsimp.synthesis.SimplifyResult.to_dict`). A closed-loop arm goes to
-    :func:`closed_loop_command` (the same options, refusing those it does not take yet:
-    :data:`UNSUPPORTED`). ``model``: the file
+    :func:`closed_loop_command` (the same options, refusing a kinematic change:
+    :data:`dynsimp.synthesis.closed_loop.SERIAL_ONLY`). ``model``: the file
     read, named in an error about its data found late (a link no envelope can hold).
 
     Example:
@@ -60,27 +60,17 @@ def simplify_command(
         >>> from dynsimp.cli import simplify_options
         >>> options = simplify_options(payload="1@0,0,0", joints="1")
         >>> simplify_command(models.fivebar(), "invariant", options, None, False, False)  # doctest: +ELLIPSIS
-        fivebar (closed loop): goal invariant (joints 1), freedom redistribute, payload 0..1 kg on ...
+        fivebar (closed loop): goal invariant (joints 1), freedom redistribute, a 1 kg tool at (0, 0, 0) m on ...
         0
     """
     if isinstance(robot, ClosedLoopRobot):
-        refuse_unsupported(
-            max_joint_speed=options.get("max_joint_speed") is not None,
-            max_joint_accel=options.get("max_joint_accel") is not None,
-            kinematics=options.get("kinematics") is not None,
-        )
-        bound = options["max_added_mass"]
-        if bound == "auto":  # the default bound: the arm's own moving mass, as for a serial arm
-            from .limits import default_added_mass
+        from .closed_loop import refuse_serial_only
 
-            bound = default_added_mass(robot)
-        return closed_loop_command(
-            robot, goal, options["freedom"], options["lock"], out, force, as_json,
-            objective=options["objective"], max_added_mass=bound,
-            envelopes=options["envelopes"], envelope_margin=options["envelope_margin"],
-            envelope_overrides=options["envelope_overrides"], best_effort=options["best_effort"],
-            joints=options["joints"], elements=options["elements"], payload=options["payload"],
-        )  # fmt: skip
+        options = dict(options)
+        refuse_serial_only(robot, options)  # one list of what a closed-loop arm refuses
+        options.pop("certify", None)  # closed-loop goals have no structural obstacles to certify
+        freedom, lock = options.pop("freedom"), options.pop("lock")
+        return closed_loop_command(robot, goal, freedom, lock, out, force, as_json, **options)
     return serial_command(robot, goal, options, out, force, as_json, model=model, conditions=conditions)
 
 
@@ -125,32 +115,6 @@ def serial_command(
     return 0
 
 
-#: Options of ``dynsimp simplify`` that closed-loop arms do not take yet, as the user wrote them.
-UNSUPPORTED = {
-    "max_joint_speed": "--max-joint-speed",
-    "max_joint_accel": "--max-joint-accel",
-    "kinematics": "--kinematics",
-}
-
-
-def refuse_unsupported(**given: bool) -> None:
-    """Refuse (``ValueError``, exit 2) an option a closed-loop ``simplify`` would otherwise ignore.
-
-    Example:
-        >>> refuse_unsupported(kinematics=True, max_joint_speed=False)  # doctest: +ELLIPSIS
-        Traceback (most recent call last):
-        ...
-        ValueError: --kinematics is not supported for closed-loop arms yet (they take --goal, --freedom, ...)
-    """
-    used = [UNSUPPORTED[name] for name, value in given.items() if value]
-    if used:
-        raise ValueError(
-            f"{', '.join(used)} {'is' if len(used) == 1 else 'are'} not supported for closed-loop arms yet (they take "
-            "--goal, --freedom, --lock, --joints, --elements, --payload, --best-effort, --objective, --max-added-mass, "
-            "--envelope*, --no-envelope, --out)"
-        )
-
-
 def closed_loop_command(
     robot: ClosedLoopRobot,
     goal: str,
@@ -160,17 +124,10 @@ def closed_loop_command(
     force: bool,
     as_json: bool,
     configurations: int = 10_000,
-    objective: str | None = None,
-    max_added_mass: float | None = None,
-    envelopes: bool = True,
-    envelope_margin: float = 0.0,
-    envelope_overrides=None,
-    best_effort: bool = False,
-    joints: str | None = None,
-    elements: str | None = None,
-    payload: str | None = None,
+    **options: Any,
 ) -> int:
-    """Run :func:`dynsimp.synthesis.closed_loop.simplify_closed_loop`, print, write ``out``; the exit code.
+    """Run :func:`dynsimp.synthesis.closed_loop.simplify_closed_loop` (``options``: its keywords),
+    print, write ``out``; the exit code.
 
     Example:
         >>> from dynsimp import models
@@ -188,22 +145,7 @@ def closed_loop_command(
     figure = price_figure_path(out) if out is not None else None  # beside the design, as for serial arms
     if out is not None:  # refused before the work: an existing file (without --force), a link
         check_outputs([out, figure], force=force)
-    result = simplify_closed_loop(
-        robot,
-        goal,
-        freedom=freedom,
-        lock=lock,
-        configurations=configurations,
-        objective=objective,
-        max_added_mass=max_added_mass,
-        envelopes=envelopes,
-        envelope_margin=envelope_margin,
-        envelope_overrides=envelope_overrides,
-        best_effort=best_effort,
-        joints=joints,
-        elements=elements,
-        payload=payload,
-    )
+    result = simplify_closed_loop(robot, goal, freedom=freedom, lock=lock, configurations=configurations, **options)
     written = None
     if out is not None and (result.feasible or result.best_effort) and result.modified is not None:
         from ..io import design_content
@@ -222,7 +164,7 @@ def closed_loop_command(
     con = console()
     carried = ""
     if result.payload is not None:
-        carried = f", payload 0..{result.payload.mass:g} kg on {escape(robot.tree.links[-1].name)}"
+        carried = f", {result.payload.describe()} on {escape(robot.tree.links[-1].name)}"
     con.print(
         f"[bold]{escape(robot.name)}[/bold] (closed loop): goal {escape(result.goal.label)}, freedom {result.freedom}"
         f"{carried}"
@@ -233,9 +175,12 @@ def closed_loop_command(
             for equation in equations:
                 con.print(escape(f"  {label}:  {equation}"))
     print_envelopes(result, con)  # the same table as for a serial arm, per tree link
+    print_limits(result, con)
     if not result.feasible:
         con.print(f"[bold red]infeasible[/bold red]: {escape(result.reason)}")
+        print_fixes(result, con)
         if not result.best_effort:
+            print_price(result, con)
             return 0
         con.print("best effort: the closest realizable design (least squares of the requirements), figures below")
     if result.changes:
@@ -258,21 +203,16 @@ def closed_loop_command(
         f"max off-diagonal {v['max_offdiagonal']:.3g}, max Coriolis {v['max_coriolis']:.3g}, "
         f"max gravity torque {v['max_gravity']:.3g}"
     )
+    print_price(result, con)
     for check in result.payload_checks:
         verdict = "meets the goal" if check["meets"] else "[bold red]misses the goal[/bold red]"
         con.print(f"with a payload of {check['mass']:g} kg the design {verdict} (verified)")
-    if result.price is not None and result.price.reflected_inertia[1] is not None:
-        price = result.price
-        title = f"price (reflected inertia of M_r over the verified states; {price.duration:g} s reference sweep)"
-        table = Table(title=title)
-        for name in ("joint", "i_jj before", "i_jj after", "peak torque before", "peak torque after"):
-            table.add_column(name, justify="left" if name == "joint" else "right")
-        for j, name in enumerate(robot.actuated):
-            ranges = [price.reflected_inertia[s][j] for s in (0, 1)]
-            ranges = [f"{lo:.4g}" if abs(hi - lo) <= 1e-9 * abs(hi) else f"{lo:.4g}..{hi:.4g}" for lo, hi in ranges]
-            table.add_row(escape(name), *ranges, *(f"{price.peak_torque[s][j]:.4g}" for s in (0, 1)))
-        con.print(table)
-        con.print(f"total mass {price.total_mass[0]:.4g} kg -> {price.total_mass[1]:.4g} kg")
+    print_payload(result, con)
+    if result.feasible:
+        con.print(
+            f"[bold green]verified[/bold green]: the goal holds within {RELATIVE_TOLERANCE:g} of the scale of M_r "
+            f"({v['gim_scale']:.3g}) and of the arm's weight at reach ({v['gravity_scale']:.3g})"
+        )
     if written:
         con.print(escape(f"design written to {written}; reference-sweep torques plotted in {figure}"))
     return 0
@@ -370,12 +310,17 @@ def print_price(result, console: Console) -> None:
     speeds = ", ".join(f"{v:.3g}" for v in price.motion.peak_speed)
     limited = any(v is not None for v in (*price.motion.speed_limit, *price.motion.accel_limit))
     pace = "within the joints' speed limits" if limited else "(no speed limits: the default duration)"
+    loop = isinstance(result.original, ClosedLoopRobot)
+    verified = result.verification["configurations"] if loop else result.verification.configurations
+    motion = "sweep of the actuated joints around the reference" if loop else "motion"
+    dynamics = "the reduced inverse dynamics" if loop else "inverse dynamics"
+    tip = f"on {result.original.tree.links[-1].name}" if loop else "at the tip"
     table = Table(
         title="the price of the design",
-        caption=f"reflected inertia: range over the {result.verification.configurations} verified states; torques: "
-        f"the {price.duration:.3g} s reference motion {pace} (peak speeds {speeds}; "
-        "docs/synthesis.md), inverse dynamics with gravity; RMS weighted by time; payload capacity: the largest "
-        "point mass at the tip with every joint within its effort limit along that motion",
+        caption=f"reflected inertia: range over the {verified} verified states; torques: "
+        f"the {price.duration:.3g} s reference {motion} {pace} (peak speeds {speeds}; "
+        f"docs/{'loops' if loop else 'synthesis'}.md), {dynamics} with gravity; RMS weighted by time; payload "
+        f"capacity: the largest point mass {tip} with every joint within its effort limit along that motion",
         min_width=60,
     )
     for name in ("figure", "before", "after"):

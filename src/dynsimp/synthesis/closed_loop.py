@@ -48,8 +48,9 @@ from ..loops.reduced import State
 from ..loops.robot import ClosedLoopRobot
 from ..model import Robot
 from .design import Counterweight, design_inertials, growth_report, locks, realize_counterweights
-from .payload import Payload, unit_point_mass, with_payload
-from .price import Price, closed_loop_price
+from .limits import DENSITY, KEEP, Limits, binding_limits, binding_reason, default_added_mass, limit_fixes, violations
+from .payload import Payload, carried_bodies, unit_point_mass, with_payload
+from .price import Price, closed_loop_price, motion_limits
 from .program import FREEDOMS, solve_design
 from .requirements import Goal, Requirement, parameter_scales, row_space
 
@@ -219,7 +220,10 @@ class LoopSimplifyResult:
     envelope_growth: dict | None = None  # when only bigger envelopes admit the goal
     best_effort: bool = False  # True: infeasible, and ``modified`` is the least-squares best effort
     payload: Payload | None = None  # on the tree's last link (its frame)
-    payload_checks: list[dict] = field(default_factory=list)  # the design verified at 0, mass/2, mass
+    payload_checks: list[dict] = field(default_factory=list)  # the design verified at Payload.masses
+    limits: Limits | None = None  # the limits the design respects, the binding ones when infeasible
+    fixes: list[dict] = field(default_factory=list)  # fixes tried, each proved (or not) by solving again
+    kinematics: None = None  # no kinematic change on a closed-loop arm (the serial result's field)
 
     @property
     def added_mass(self) -> float:
@@ -247,6 +251,8 @@ class LoopSimplifyResult:
             "joints": list(self.goal.joints) or None,
             "elements": [f"{k}{r}{c}" if k == "i" else f"g{r}" for k, r, c in self.goal.elements] or None,
             "best_effort": self.best_effort,
+            "limits": None if self.limits is None else self.limits.to_dict(),
+            "fixes": self.fixes,
             "payload": None
             if self.payload is None
             else {**self.payload.to_dict(), "link": self.original.tree.links[-1].name, "checks": self.payload_checks},
@@ -343,6 +349,38 @@ def varying_transmissions(robot: ClosedLoopRobot) -> list[tuple[str, float]]:
     return out
 
 
+#: Keywords of the serial synthesis a closed-loop arm refuses, each with its serial default and
+#: the command-line option that sets it (``None``: none). The one list ``dynsimp.simplify`` and
+#: ``dynsimp simplify`` refuse by.
+SERIAL_ONLY = {
+    "kinematics": (None, "--kinematics"),
+    "redesign_whole": ((), None),
+}
+
+
+def refuse_serial_only(robot: ClosedLoopRobot, options: dict) -> None:
+    """Refuse (:class:`~dynsimp.model.ModelError`, one line and exit 2 on the command line) a
+    keyword of :data:`SERIAL_ONLY` set away from its default, naming its option; drop the others.
+
+    Example:
+        >>> from dynsimp import models
+        >>> refuse_serial_only(models.fivebar(), {"kinematics": "a1=0"})  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        dynsimp.model.ModelError: --kinematics: not supported for closed-loop arms: ...
+    """
+    from ..model import ModelError
+
+    for name, (default, option) in SERIAL_ONLY.items():
+        value = options.pop(name, default)
+        if value is not None and value != default and not (isinstance(value, tuple | list) and not value):
+            raise ModelError(
+                "not supported for closed-loop arms: a changed tree need not close its loops on the same branch "
+                "(simplify changes their inertial data only)",
+                field=option or name,
+            )
+
+
 def simplify_closed_loop(
     robot: ClosedLoopRobot,
     goal: str | Goal,
@@ -350,7 +388,7 @@ def simplify_closed_loop(
     lock=(),
     configurations: int = 10_000,
     objective: str | None = None,
-    max_added_mass: float | None = None,
+    max_added_mass: float | str | None = "auto",
     envelopes: bool = True,
     envelope_margin: float = 0.0,
     envelope_overrides=None,
@@ -358,6 +396,11 @@ def simplify_closed_loop(
     joints: str | None = None,
     elements: str | None = None,
     payload: Payload | str | None = None,
+    keep: float = KEEP,
+    density: float | None = DENSITY,
+    fixes: bool | str = True,
+    max_joint_speed=None,
+    max_joint_accel=None,
 ) -> LoopSimplifyResult:
     """Make ``M_r`` invariant / decoupled or ``g_r`` balanced by changing inertial data only.
 
@@ -366,97 +409,126 @@ def simplify_closed_loop(
     masses, :attr:`LoopSimplifyResult.counterweights`, and folded into the links' data of the
     design). ``lock``: tree links (name or 1-based tree index) that keep their data, or
     ``LINK.mass``, ``LINK.com``, ``LINK.inertia`` that keep one part (as for serial arms,
-    :func:`dynsimp.synthesis.simplify`). ``objective`` (``nearest`` or ``mass``) and
-    ``max_added_mass`` (kg) as for :func:`dynsimp.synthesis.program.solve_design`; ``inertia``
-    minimises the largest diagonal element of ``M_r`` at the reference. ``joints`` (``"1-2"``,
-    actuated coordinates) and ``elements`` (``"i11,i21,g2"``) make the goal partial, as for a
-    serial arm (every tree link stays free: a tree link does not belong to one actuated
-    coordinate). ``payload`` (``"MASS@x,y,z"`` or ``"0..MASS@x,y,z"``, on the tree's last link, its frame;
-    unlike a serial arm's, ``MASS`` is a range from 0 here, not a fixed tool): the goal
-    must hold for every payload mass from 0 to its mass (linear in the mass, as for a serial arm:
-    :mod:`dynsimp.synthesis.payload`); the design is verified at 0, half and the whole mass.
-    ``best_effort``: when the goal is infeasible, the least-squares best design is returned
-    (``modified``, ``best_effort=True``; ``feasible`` stays false). ``envelopes``,
-    ``envelope_margin`` and ``envelope_overrides`` as for a serial arm: every designed tree link
-    (and counterweight) stays in its link's envelope (:func:`loop_envelopes`); when only larger
-    envelopes admit the goal, ``envelope_growth`` says by how much each would have to grow.
+    :func:`dynsimp.synthesis.simplify`). ``objective`` (``nearest`` or ``mass``) as for
+    :func:`dynsimp.synthesis.program.solve_design`; ``inertia`` minimises the largest diagonal
+    element of ``M_r`` at the reference. ``joints`` (``"1-2"``, actuated coordinates) and
+    ``elements`` (``"i11,i21,g2"``) make the goal partial, as for a serial arm (every tree link
+    stays free: a tree link does not belong to one actuated coordinate).
+
+    The limits, as for a serial arm (:mod:`dynsimp.synthesis.limits`): each changed tree link
+    keeps the fraction ``keep`` of its body, moved mass and counterweights are no denser than
+    ``density`` (kg/m^3, ``None``: no cap), the design adds at most ``max_added_mass`` kg
+    (``"auto"``: the tree's own mass, ``None``: no bound). A design breaking one is never
+    feasible; when the goal is infeasible ``limits.binding`` names the limits whose relaxation
+    makes it feasible, and with ``fixes`` each binding limit lifted and the smallest directed
+    room for the link whose envelope blocks most (:func:`dynsimp.synthesis.fixes.room_fixes`)
+    are reported, each proved by solving again.
+
+    ``payload`` (on the tree's last link, its frame; :mod:`dynsimp.synthesis.payload`):
+    ``"MASS@x,y,z"`` a fixed tool (designed and verified with it attached; the goal's figures
+    at 0.5 and 1.5 times its mass are the sensitivity), ``"LO..HI@x,y,z"`` every mass in the
+    range (verified at both ends and the middle). ``best_effort``: when the goal is infeasible,
+    the least-squares best design is returned (``modified``, ``best_effort=True``; ``feasible``
+    stays false). ``envelopes``, ``envelope_margin`` and ``envelope_overrides`` as for a serial
+    arm: every designed tree link (and counterweight) stays in its link's envelope
+    (:func:`loop_envelopes`); when only larger envelopes admit the goal, ``envelope_growth`` says
+    by how much each would have to grow. ``max_joint_speed``, ``max_joint_accel``: the limits of
+    the price's reference motion (actuated joints; :func:`dynsimp.synthesis.price.loop_reference_motion`).
     """
+    arguments = dict(locals())  # the call as given, for solving again with a fix
+    motion_limits(robot, max_joint_speed, max_joint_accel)  # bad values fail before the work
     goal = goal if isinstance(goal, Goal) else Goal.parse(goal, joints=joints, elements=elements)
     payload = Payload.parse(payload) if isinstance(payload, str) else payload
-    if payload is not None and payload.low not in (None, 0.0):
-        # a serial arm takes LO..HI (and MASS as a fixed tool); a closed-loop arm so far only the
-        # range from no payload: MASS and 0..MASS both mean every mass from 0 to MASS here
-        from ..model import ModelError
-
-        raise ModelError(
-            f"{robot.name} is a closed-loop arm: its payload ranges from 0 so far (MASS or 0..MASS), "
-            f"got {payload.low:g}..{payload.mass:g}",
-            field="payload",
-        )
     if freedom not in FREEDOMS:
         raise ValueError(f"unknown freedom {freedom!r}; use one of {', '.join(FREEDOMS)}")
     if objective not in (None, "nearest", "mass", "inertia"):
         raise ValueError(f"unknown objective {objective!r}; use nearest, mass or inertia")
+    if max_added_mass == "auto":  # the default bound: the arm's own moving mass, as for a serial arm
+        max_added_mass = default_added_mass(robot) if freedom != "redistribute" else None
+    limits = Limits(keep=keep, density=density, max_added_mass=max_added_mass)
     serial = stand_in(robot)
+    carried, carried_range = carried_bodies(serial, payload)
     lock = [lock] if isinstance(lock, str) else list(lock)
     locked, partial = locks(serial, [item for entry in lock for item in str(entry).split(",") if item])
     reqs = reduced_requirements(robot, goal)
     conditions = {r.label: condition_equations(robot, r) for r in reqs if len(r.rows)}
     envs = loop_envelopes(robot, envelope_margin, envelope_overrides) if envelopes else None
-    before = verify_closed_loop(robot, configurations, goal=goal)
+    before = verify_carrying_loop(robot, payload, configurations, goal)
+    price_options = {"max_speed": max_joint_speed, "max_accel": max_joint_accel,
+                     "payload_position": (0.0, 0.0, 0.0) if payload is None else payload.position}
+
+    def finish(feasible, reason, modified, changes, after, counterweights=(), growth=None, effort=False,
+               checks=(), fixes_found=()):
+        added = float(sum(c.mass for c in counterweights))
+        price = closed_loop_price(robot, modified, added, configurations, **price_options)
+        return LoopSimplifyResult(
+            goal, freedom, feasible, reason, conditions, robot, modified, list(changes), after, before,
+            list(counterweights), price, envs, growth, effort, payload, list(checks), limits, list(fixes_found),
+        )  # fmt: skip
+
     broken = []
-    if payload is not None:  # what the payload itself does, no design can undo (linearity: exact)
-        carried = payload.mass * unit_point_mass(serial, payload.position).ravel()
-        broken = [r for r in reqs if len(r.rows) and np.abs(r.rows @ carried).max() > RELATIVE_TOLERANCE]
+    if payload is not None and not payload.fixed:  # what a range does, no design can undo (linearity: exact)
+        unit = payload.mass * unit_point_mass(serial, payload.position).ravel()
+        broken = [r for r in reqs if len(r.rows) and np.abs(r.rows @ unit).max() > RELATIVE_TOLERANCE]
     if broken:
         reason = "; ".join(
             f"the payload itself breaks {r.label}: its contribution is linear in its mass, so no design of the links "
-            f"cancels it for every payload mass from 0 to {payload.mass:g} kg"
+            f"cancels it for every payload mass from {payload.low:g} to {payload.mass:g} kg"
             for r in broken
         )
-        price = closed_loop_price(robot, None, 0.0, configurations)
-        return LoopSimplifyResult(
-            goal, freedom, False, reason, conditions, robot, None, [], before, before, [], price, envs,
-            payload=payload,
-        )  # fmt: skip
-    if meets(before, goal) and payload is None:
-        price = closed_loop_price(robot, robot, 0.0, configurations)
-        return LoopSimplifyResult(
-            goal, freedom, True, "", conditions, robot, robot, [], before, before, [], price, envs
-        )
-    options = {"partial": partial, "objective": objective, "max_added_mass": max_added_mass}
-    options["length"] = tree_reach(robot)
+        return finish(False, reason, None, [], before)
+    if meets(before, goal):  # nothing to do: keep every number as it is
+        return finish(True, "", robot, [], before, checks=payload_checks(robot, payload, configurations, goal))
+    options = {"partial": partial, "objective": objective, "length": tree_reach(robot), "carried": carried,
+               **limits.program_options()}
     if objective == "inertia":  # the largest diagonal element of M_r at the reference, over the goal's block
         constant = tuple(r - 1 for kind, r, c in goal.entries(robot.dof) if kind == "constant" and r == c)
         options["inertia_regressor"] = reference_gim_regressor(robot)
         options["inertia_joints"] = constant or None
     design = solve_design(serial, reqs, freedom, locked, envelopes=envs or None, **options)
+    infeasible = not design.feasible
+    lifted: list[dict] = []
+    if infeasible and limits.active(freedom):  # which limit binds: solve again without it
+
+        def solvable(relaxed: Limits) -> bool:
+            again = {**options, **relaxed.program_options(), "objective": "feasibility"}
+            return solve_design(serial, reqs, freedom, locked, envelopes=envs or None, **again).feasible
+
+        limits = binding_limits(solvable, limits, freedom)
+        lifted = limit_fixes(limits)
     growth = None
-    if not design.feasible and envs:  # is it only the envelopes? the smallest growth that admits a design
+    if infeasible and envs:  # is it only the envelopes? the smallest growth that admits a design
         grown = solve_design(serial, reqs, freedom, locked, envelopes=envs, growth=True, **options)
         if grown.feasible and grown.growth is not None:
             growth = growth_report(serial, envs, grown.growth, freedom)
     reason, modified, changes, after = "", None, [], before
     counterweights: list = []
-    effort = not design.feasible and best_effort
+    effort = infeasible and best_effort
     if effort:  # the requirements as the objective: the closest the realizable designs come
-        design = solve_design(serial, reqs, freedom, locked, envelopes=envs or None, best_effort=True, **options)
+        design = solve_design(serial, reqs, freedom, locked, envelopes=envs or None, best_effort=True,
+                              **options, carried_range=carried_range)  # fmt: skip
     if design.phi is not None and (design.feasible or effort):
         inertials = design_inertials(serial, design.phi, locked, freedom, partial)
         modified = ClosedLoopRobot(
             robot.name, robot.tree.with_inertials(inertials), robot.loops, robot.actuated, robot.reference, robot.source
         )
-        after = verify_closed_loop(modified, configurations, goal=goal)
+        after = verify_carrying_loop(modified, payload, configurations, goal)
         changes = _changes(robot, modified)
         counterweights = realize_counterweights(design.added) if design.added is not None else []
     feasible = modified is not None and not effort and meets(after, goal)
-    payload_checks = []
-    if payload is not None and modified is not None:
-        for mu in (0.0, payload.mass / 2, payload.mass):
-            check = verify_closed_loop(_carrying(modified, mu, payload), configurations, goal=goal)
-            payload_checks.append({"mass": mu, "meets": meets(check, goal), **check})
-        feasible = feasible and all(c["meets"] for c in payload_checks)
-    if not feasible:
+    checks = payload_checks(modified, payload, configurations, goal) if modified is not None else []
+    if payload is not None and not payload.fixed:  # a fixed tool's +-50% is a sensitivity, not a requirement
+        feasible = feasible and all(c["meets"] for c in checks)
+    violated = []
+    if modified is not None:
+        phi0 = barycentric_parameters(serial)
+        phi = barycentric_parameters(stand_in(modified))
+        designed = np.abs(phi - phi0).max(axis=1) > 1e-12 * np.abs(phi0).max(axis=1).clip(1e-300)
+        violated = violations(phi0, phi, design.added, designed, envs or None, limits, tree_reach(robot))
+    if feasible and violated:
+        feasible = False
+        reason = "the design found breaks the limits: " + "; ".join(violated)
+    elif not feasible:
         varying = varying_transmissions(robot)
         if modified is not None and not effort:
             reason = "the design found did not pass the numerical verification (solver inaccuracy)"
@@ -473,25 +545,75 @@ def simplify_closed_loop(
             reason = "no physically realizable mass distribution meets these equations (the program is infeasible)"
             kept = [robot.tree.links[k].name for k in sorted(locked)]
             kept += [f"the {part} of {robot.tree.links[k].name}" for k, part in partial]
-            if kept and modified is None:
+            if kept and infeasible:
                 reason += f" with {', '.join(kept)} kept as locked"
-            if max_added_mass is not None and modified is None:
-                reason += f" within --max-added-mass {max_added_mass:g} kg"
-    added = float(sum(c.mass for c in counterweights))
-    price = closed_loop_price(robot, modified, added, configurations)
-    return LoopSimplifyResult(
-        goal, freedom, feasible, reason, conditions, robot, modified, changes, after, before, counterweights, price,
-        envs, growth, effort, payload, payload_checks,
-    )
+        if infeasible:
+            reason += binding_reason(limits)
+    found = list(lifted) if fixes else []
+    if not feasible and infeasible and fixes and growth:  # room where the envelopes block: the worst link first
+        from .fixes import ROOM_LINKS, room_fixes
+
+        blocking = [row["link"] - 1 for row in growth["links"]][:ROOM_LINKS]
+
+        def admits(trial) -> bool:
+            again = {**options, "objective": "feasibility"}
+            return solve_design(serial, reqs, freedom, locked, envelopes=trial, **again).feasible
+
+        def confirm(k: int, envelope) -> LoopSimplifyResult:
+            overrides = {**dict(envelope_overrides or {}), k + 1: envelope}
+            again = {"envelope_overrides": overrides, "fixes": False, "best_effort": False, "envelopes": True}
+            return simplify_closed_loop(**{**arguments, **again})
+
+        found += room_fixes(serial, envs, blocking, admits, confirm, segments=tree_segments(robot),
+                            scale=tree_reach(robot))  # fmt: skip
+    return finish(feasible, reason, modified, changes, after, counterweights, growth, effort, checks, found)
 
 
-def _carrying(robot: ClosedLoopRobot, mass: float, payload: Payload) -> ClosedLoopRobot:
-    """``robot`` with ``mass`` kg at the payload's point on its tree's last link."""
-    carried = with_payload(stand_in(robot), mass, payload.position)
-    inertials = [link.inertial for link in carried.links]
-    return ClosedLoopRobot(
-        robot.name, robot.tree.with_inertials(inertials), robot.loops, robot.actuated, robot.reference, robot.source
-    )
+def tree_segments(robot: ClosedLoopRobot) -> list[tuple[np.ndarray, np.ndarray | None]]:
+    """Per tree link, the segment its default envelope is built around (its frame): its joint's
+    point and the farthest of :func:`tree_ends` (``None`` without any), for the room fixes.
+
+    Example:
+        >>> from dynsimp import models
+        >>> [None if b is None else b.round(3).tolist() for _, b in tree_segments(models.fivebar())]
+        [[0.5, 0.0, 0.0], [-0.2, 0.0, 0.0], [0.2, 0.0, 0.0], [0.5, 0.0, 0.0]]
+    """
+    out = []
+    for (_, _, post), ends in zip(robot.tree.placements, tree_ends(robot), strict=True):
+        a = np.linalg.solve(post, np.array([0.0, 0.0, 0.0, 1.0]))[:3]  # link frame = joint frame . post
+        b = max(ends, key=lambda p: float(np.linalg.norm(p - a))) if ends else None
+        out.append((a, b))
+    return out
+
+
+def verify_carrying_loop(robot: ClosedLoopRobot, payload: Payload | None, configurations: int, goal: Goal) -> dict:
+    """The verification a verdict rests on: the arm with the tool attached (fixed), the worse of
+    the range's two ends (range), or the arm alone (:func:`verify_closed_loop`)."""
+    if payload is None:
+        return verify_closed_loop(robot, configurations, goal=goal)
+    if payload.fixed:
+        return verify_closed_loop(with_payload(robot, payload.mass, payload.position), configurations, goal=goal)
+    ends = [verify_closed_loop(with_payload(robot, mu, payload.position), configurations, goal=goal)
+            for mu in (payload.low, payload.mass)]  # fmt: skip
+    worst = dict(ends[0])
+    for name in ("max_gim_spread", "max_coriolis", "max_offdiagonal", "max_gravity"):
+        worst[name] = max(v[name] for v in ends)
+    for name in ("gim_scale", "gravity_scale"):
+        worst[name] = min(v[name] for v in ends)
+    worst["elements"] = [max(pair, key=lambda e: e["spread"]) for pair in zip(*(v["elements"] for v in ends))]
+    return worst
+
+
+def payload_checks(robot: ClosedLoopRobot, payload: Payload | None, configurations: int, goal: Goal) -> list[dict]:
+    """The design verified at the payload's masses (:attr:`~dynsimp.synthesis.payload.Payload.masses`:
+    a fixed tool and +-50%, or a range's ends and middle)."""
+    if payload is None:
+        return []
+    checks = []
+    for mu in payload.masses:
+        check = verify_closed_loop(with_payload(robot, mu, payload.position), configurations, goal=goal)
+        checks.append({"mass": mu, "meets": meets(check, goal), **check})
+    return checks
 
 
 def _changes(original: ClosedLoopRobot, modified: ClosedLoopRobot) -> list[dict]:

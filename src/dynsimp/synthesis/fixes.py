@@ -114,13 +114,15 @@ ROOM_REPORTED = 2
 ROOM_LINKS = 1
 
 
-def _segment_frame(robot: Robot, k: int, envelope) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _segment_frame(robot: Robot, k: int, envelope, segment=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Link ``k``'s segment: the point of joint ``k``, a rotation whose x axis runs from it
     towards joint ``k+1`` (or the envelope's centre for the last link), and the envelope's
-    extent ``(3, 2)`` along those axes (its bounding ellipsoid: ``c.d -+ |diag(s) R^T d|``)."""
+    extent ``(3, 2)`` along those axes (its bounding ellipsoid: ``c.d -+ |diag(s) R^T d|``).
+    ``segment``: the two points ``(a, b or None)`` in link ``k``'s frame instead of the serial
+    joints' (a closed-loop tree link's)."""
     from .envelopes import _frame_along, joint_points
 
-    a, b = joint_points(robot, k)
+    a, b = joint_points(robot, k) if segment is None else segment
     towards = (b if b is not None else envelope.centre) - a
     if np.linalg.norm(towards) < 1e-9:
         towards = envelope.rotation[:, 0]
@@ -134,13 +136,13 @@ def _segment_frame(robot: Robot, k: int, envelope) -> tuple[np.ndarray, np.ndarr
     return a, frame, extent
 
 
-def room_envelope(robot: Robot, k: int, envelope, direction: str, length: float):
+def room_envelope(robot: Robot, k: int, envelope, direction: str, length: float, segment=None):
     """The box that holds link ``k``'s envelope and ``length`` metres more room ``behind``
     joint ``k`` (away from the far joint), ``past`` the far joint, or ``aside`` (across the
-    segment, on the side of the segment frame's y axis)."""
+    segment, on the side of the segment frame's y axis); ``segment`` as for :func:`_segment_frame`."""
     from ..model import Envelope, matrix_rpy
 
-    a, frame, extent = _segment_frame(robot, k, envelope)
+    a, frame, extent = _segment_frame(robot, k, envelope, segment)
     extent = extent.copy()
     if direction in ("behind", "past"):
         if direction == "behind":
@@ -168,23 +170,27 @@ def envelope_option(k: int, envelope) -> str:
 WHERE = {"behind": "behind joint {j}", "past": "past joint {next}", "aside": "beside link {link}"}
 
 
-def room_fixes(robot: Robot, envelopes, blocking, feasible, confirm) -> list[dict]:
+def room_fixes(robot: Robot, envelopes, blocking, feasible, confirm, segments=None, scale=None) -> list[dict]:
     """The smallest directed room that admits a design, per blocking link (0-based indices)
     and direction: ``feasible(envelopes)`` answers the convex program with changed envelopes;
     the cheapest few are confirmed by ``confirm(k, envelope)`` (a full, verified
-    :func:`~dynsimp.synthesis.simplify` with the pasted ``--envelope``)."""
+    :func:`~dynsimp.synthesis.simplify` with the pasted ``--envelope``). A closed-loop arm's
+    stand-in gives ``segments`` (per link, its two points: :func:`_segment_frame`) and ``scale``
+    (its reach), which its own kinematics do not."""
     from .requirements import reach
 
-    scale = reach(robot)
+    scale = reach(robot) if scale is None else float(scale)
     found = []
     for k in blocking:
         if envelopes[k] is None:
             continue
+        segment = None if segments is None else segments[k]
+        last = k == robot.dof - 1 if segment is None else segment[1] is None
         for direction in ("behind", "past", "aside"):
-            if direction == "past" and k == robot.dof - 1:
+            if direction == "past" and last:
                 continue
-            def admits(fraction: float, k=k, direction=direction):
-                candidate = room_envelope(robot, k, envelopes[k], direction, fraction * scale)
+            def admits(fraction: float, k=k, direction=direction, segment=segment):
+                candidate = room_envelope(robot, k, envelopes[k], direction, fraction * scale, segment)
                 trial = tuple(candidate if i == k else e for i, e in enumerate(envelopes))
                 return candidate if feasible(trial) else None
 
@@ -207,6 +213,8 @@ def room_fixes(robot: Robot, envelopes, blocking, feasible, confirm) -> list[dic
     for length, k, direction, candidate in found[:ROOM_REPORTED]:
         result = confirm(k, candidate)
         where = WHERE[direction].format(j=k + 1, next=k + 2, link=k + 1)
+        if segments is not None and direction == "past":  # a tree link's far end need not be joint k + 2
+            where = "past its far end"
         sizes = " x ".join(f"{v:.3g}" for v in candidate.size)
         rows.append(
             {

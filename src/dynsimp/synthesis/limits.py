@@ -228,3 +228,38 @@ def binding_limits(solve, limits: Limits, freedom: str) -> Limits:
     if solve(together):
         return replace(limits, binding=active, jointly=True)
     return limits
+
+
+#: The command-line option that lifts each limit.
+LIFT_OPTIONS = {"keep": "--keep 0", "density": "--density none", "max_added_mass": "--max-added-mass none"}
+
+
+def binding_reason(limits: Limits) -> str:
+    """The words an infeasible verdict ends with when ``limits.binding`` is filled (empty when not).
+
+    Example:
+        >>> binding_reason(Limits(binding=("keep",)))
+        '; the limit keep binds (without it a design exists)'
+    """
+    if not limits.binding:
+        return ""
+    joined = " and ".join(limits.binding)
+    verb = "bind together" if limits.jointly else "binds" if len(limits.binding) == 1 else "each bind"
+    return f"; the limit{'s' if len(limits.binding) > 1 else ''} {joined} {verb} (without it a design exists)"
+
+
+def limit_fixes(limits: Limits) -> list[dict]:
+    """The fixes ``binding`` proves: each binding limit lifted (or all together when they bind
+    only jointly), proved by the convex program solved again without it (:func:`binding_limits`).
+
+    Example:
+        >>> [fix["option"] for fix in limit_fixes(Limits(binding=("keep", "density")))]
+        ['--keep 0', '--density none']
+    """
+    groups = [limits.binding] if limits.jointly else [(name,) for name in limits.binding]
+    return [
+        {"kind": "limit", "change": f"lift the limit{'s' if len(names) > 1 else ''} {' and '.join(names)}",
+         "option": " ".join(LIFT_OPTIONS[name] for name in names), "feasible": True,
+         "proof": "the convex program, solved again without it"}
+        for names in groups
+    ]

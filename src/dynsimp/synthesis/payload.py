@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.regressor import barycentric_parameters, inertial_from_barycentric
+from ..loops.robot import ClosedLoopRobot
 from ..model import Robot
 
 
@@ -108,8 +109,23 @@ def unit_point_mass(robot: Robot, position) -> np.ndarray:
     return e
 
 
-def with_payload(robot: Robot, mass: float, position) -> Robot:
-    """The robot carrying ``mass`` kg at ``position`` on its last link (folded into its data)."""
+def with_payload(robot, mass: float, position):
+    """The robot carrying ``mass`` kg at ``position`` on its last link (folded into its data); a
+    :class:`~dynsimp.loops.ClosedLoopRobot` carries it on its tree's last link (its frame).
+
+    Example:
+        >>> from dynsimp import models
+        >>> arm = with_payload(models.fivebar(), 0.5, (0.0, 0.0, 0.0))
+        >>> arm.tree.links[-1].name, arm.tree.links[-1].inertial.mass   # the coupler: 1 kg + 0.5 kg
+        ('coupler', 1.5)
+    """
+    if isinstance(robot, ClosedLoopRobot):
+        tree = robot.tree
+        serial = Robot(tree.name, tree.joints, tree.links, tree.convention, tree.gravity, tree.base, tree.base_link)
+        inertials = [lk.inertial for lk in with_payload(serial, mass, position).links]
+        return ClosedLoopRobot(
+            robot.name, tree.with_inertials(inertials), robot.loops, robot.actuated, robot.reference, robot.source
+        )
     phi = barycentric_parameters(robot) + mass * unit_point_mass(robot, position)
     inertials = [lk.inertial for lk in robot.links[:-1]] + [inertial_from_barycentric(phi[-1])]
     return robot.with_inertials(inertials)

@@ -98,10 +98,25 @@ def _per_joint(value, n: int, name: str) -> list[float | None]:
     return [None if v is None else float(v) for v in values]
 
 
-def motion_limits(robot: Robot, max_speed=None, max_accel=None) -> tuple[list, list]:
+def driven_joints(robot) -> tuple:
+    """The joints the reference motion drives and whose limits count: a serial arm's joints, a
+    closed-loop arm's actuated joints (in coordinate order).
+
+    Example:
+        >>> from dynsimp import models
+        >>> [j.name for j in driven_joints(models.fivebar())]
+        ['motor1', 'motor2']
+    """
+    if isinstance(robot, ClosedLoopRobot):
+        return tuple(robot.tree.joints[k] for k in robot.active_index)
+    return tuple(robot.joints)
+
+
+def motion_limits(robot, max_speed=None, max_accel=None) -> tuple[list, list]:
     """Each joint's velocity and acceleration limit for the reference motion: ``max_speed`` /
     ``max_accel`` (one value for every joint, or one per joint) where given, else the model's
-    velocity limit (and no acceleration limit: the model has none).
+    velocity limit (and no acceleration limit: the model has none). A closed-loop arm: its
+    actuated joints (:func:`driven_joints`).
 
     Example:
         >>> from dynsimp import models
@@ -110,10 +125,11 @@ def motion_limits(robot: Robot, max_speed=None, max_accel=None) -> tuple[list, l
         >>> motion_limits(models.saha3(), max_speed=1.0, max_accel=[5, None, 5])[1]
         [5.0, None, 5.0]
     """
-    n = robot.dof
+    joints = driven_joints(robot)
+    n = len(joints)
     speeds = _per_joint(max_speed, n, "max joint speed")
     accels = _per_joint(max_accel, n, "max joint acceleration")
-    for k, joint in enumerate(robot.joints):
+    for k, joint in enumerate(joints):
         velocity = joint.limits.velocity
         if speeds[k] is None and velocity is not None and velocity > 0:
             speeds[k] = float(velocity)
@@ -262,7 +278,7 @@ class Price:
     """The price of a design; every pair is ``(before, after)``, ``after`` is ``None`` when
     there is no design. Per-joint arrays are in joint order 1..n; ``effort_limit`` holds
     ``None`` for a joint without one, and the payload figures are ``None`` when they do not
-    apply (no effort limit, a closed-loop arm, or an arm over its limits unloaded)."""
+    apply (no effort limit, or an arm over its limits unloaded)."""
 
     total_mass: tuple[float, float | None]
     added_mass: float
@@ -375,8 +391,9 @@ def price_over(
     )
 
 
-def effort_limits(robot: Robot) -> tuple[float | None, ...]:
-    """Each joint's effort limit (N m or N), ``None`` where the model gives none (or zero).
+def effort_limits(robot) -> tuple[float | None, ...]:
+    """Each joint's effort limit (N m or N), ``None`` where the model gives none (or zero); a
+    closed-loop arm's actuated joints (:func:`driven_joints`).
 
     Example:
         >>> from dynsimp import models
@@ -384,7 +401,8 @@ def effort_limits(robot: Robot) -> tuple[float | None, ...]:
         (60.0, 60.0, 30.0)
     """
     return tuple(
-        float(j.limits.effort) if j.limits.effort is not None and j.limits.effort > 0 else None for j in robot.joints
+        float(j.limits.effort) if j.limits.effort is not None and j.limits.effort > 0 else None
+        for j in driven_joints(robot)
     )
 
 
@@ -495,27 +513,41 @@ def reference_torques_png(price: Price, title: str = "") -> bytes:
         plt.close(fig)
 
 # --- Closed-loop arms -----------------------------------------------------------------------------
-# The price of a closed-loop design: mass, reflected inertia of ``M_r``, gravity load and the
-# torques of a reference motion of the actuated coordinates, before and after.
-#
-# The figures of :mod:`dynsimp.synthesis.price`, measured on the reduced dynamics:
+# The price of a closed-loop design: the figures above, measured on the reduced dynamics.
 #
 # - **reflected inertia** of each actuated joint: the range ``[min, max]`` of the diagonal of
 #   ``M_r`` over the assembled states the verification uses (:func:`verify_closed_loop`: same
 #   sampler, seed and count, within ``spread`` of the reference);
 # - **largest gravity torque** ``max |g_r|`` over those states;
-# - **peak and RMS torque** of each actuated joint along the reference motion by the reduced
-#   inverse dynamics ``tau_a = G^T ID_tree(q, G qd_a, G qdd_a + Gd qd_a)``. A closed-loop arm's
-#   joint ranges are not its workspace (the loops close only on the reference's branch), so the
-#   motion sweeps every actuated coordinate from ``reference - 0.8 spread`` to ``reference + 0.8
-#   spread`` and back (minimum jerk, 2 s, :func:`dynsimp.synthesis.price.sweep_motion`), inside
-#   the verified region.
+# - **peak and RMS torque** (time-weighted) of each actuated joint along the reference motion by
+#   the reduced inverse dynamics ``tau_a = G^T ID_tree(q, G qd_a, G qdd_a + Gd qd_a)``, against
+#   the actuated joints' effort limits; **payload capacity**: a point mass on the tree's last
+#   link (where ``--payload`` puts it), the same affine bound as for a serial arm (the reduced
+#   torques are linear in the tree's parameters too). A closed-loop arm's joint ranges are not
+#   its workspace (the loops close only on the reference's branch), so the motion sweeps every
+#   actuated coordinate from ``reference - 0.8 spread`` to ``reference + 0.8 spread`` and back
+#   (minimum jerk, :func:`dynsimp.synthesis.price.sweep_motion`), inside the verified region, in
+#   the shortest time within the actuated joints' velocity (and acceleration) limits, 2 s
+#   without limits (:func:`limited_duration`).
 
 
-def loop_reference_motion(robot: ClosedLoopRobot, spread: float) -> ReferenceMotion:
-    """Every actuated coordinate from ``reference - 0.8 spread`` to ``+ 0.8 spread`` and back."""
+def loop_reference_motion(robot: ClosedLoopRobot, spread: float, max_speed=None, max_accel=None) -> ReferenceMotion:
+    """Every actuated coordinate from ``reference - 0.8 spread`` to ``+ 0.8 spread`` and back,
+    within the actuated joints' limits (:func:`motion_limits`; ``max_speed``, ``max_accel``
+    override them).
+
+    Example:
+        >>> from dynsimp import models
+        >>> motion = loop_reference_motion(models.fivebar(), 0.5)   # 0.8 rad strokes at 4 rad/s
+        >>> round(motion.duration, 6), round(float(motion.peak_speed.max()), 6)   # 2 x 15/8 x 0.8 / 4
+        (0.75, 4.0)
+    """
     half_span = REFERENCE_FRACTION * spread
-    return sweep_motion(robot.reference_actuated - half_span, np.full(robot.dof, 2 * half_span))
+    strokes = np.full(robot.dof, 2 * half_span)
+    speeds, accels = motion_limits(robot, max_speed, max_accel)
+    duration = limited_duration(strokes, speeds, accels) or REFERENCE_DURATION
+    motion = sweep_motion(robot.reference_actuated - half_span, strokes, duration)
+    return ReferenceMotion(motion.t, motion.q, motion.qd, motion.qdd, tuple(speeds), tuple(accels))
 
 
 def closed_loop_price(
@@ -524,22 +556,28 @@ def closed_loop_price(
     added_mass: float = 0.0,
     configurations: int = 10_000,
     seed: int = 1,
+    max_speed=None,
+    max_accel=None,
+    payload_position=(0.0, 0.0, 0.0),
 ) -> Price:
     """Measure ``modified`` against ``original`` (see the comment above); the designs share
-    the kinematics, so the same assembled states and motion serve both.
+    the kinematics, so the same assembled states and motion serve both. ``payload_position``:
+    where on the tree's last link (its frame) the payload capacity is measured.
 
     Example:
         >>> from dynsimp import models
         >>> arm = models.fivebar()
         >>> cost = closed_loop_price(arm, arm, configurations=200)
-        >>> cost.total_mass[0] == cost.total_mass[1], cost.reflected_inertia[0].shape
-        (True, (2, 2))
+        >>> cost.total_mass[0] == cost.total_mass[1], cost.reflected_inertia[0].shape, cost.effort_limit
+        (True, (2, 2), (60.0, 40.0))
     """
     from ..analysis.closed_loop import samples  # analysis sits below synthesis; imported on use
 
     Qa, spread = samples(original, configurations, seed=seed)
-    motion = loop_reference_motion(original, spread)
-    return price_over(original, modified, Qa, motion, added_mass, _tree_mass)
+    motion = loop_reference_motion(original, spread, max_speed, max_accel)
+    return price_over(
+        original, modified, Qa, motion, added_mass, _tree_mass, effort_limits(original), payload_position
+    )
 
 
 def _tree_mass(robot: ClosedLoopRobot) -> float:

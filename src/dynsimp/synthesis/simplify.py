@@ -24,7 +24,7 @@ from ..core.regressor import barycentric_parameters
 from ..model import INERTIA_KEYS, Inertial, Robot
 from .design import Counterweight, design_inertials, growth_report, locks, realize_counterweights
 from .explain import explain
-from .limits import DENSITY, KEEP, Limits, binding_limits, default_added_mass, violations
+from .limits import DENSITY, KEEP, Limits, binding_limits, binding_reason, default_added_mass, limit_fixes, violations
 from .parts import locked_parameters, own_bodies
 from .payload import Payload, carried_bodies, unit_point_mass, verify_carrying, with_payload
 from .price import Price, design_price
@@ -393,14 +393,7 @@ def simplify(
                                 **again).feasible
 
         limits = binding_limits(solvable, limits, freedom)
-        flags = {"keep": "--keep 0", "density": "--density none", "max_added_mass": "--max-added-mass none"}
-        groups = [limits.binding] if limits.jointly else [(name,) for name in limits.binding]
-        lifted_fixes = [
-            {"kind": "limit", "change": f"lift the limit{'s' if len(names) > 1 else ''} {' and '.join(names)}",
-             "option": " ".join(flags[name] for name in names), "feasible": True,
-             "proof": "the convex program, solved again without it"}
-            for names in groups
-        ]
+        lifted_fixes = limit_fixes(limits)
     if infeasible and envs and not structural:  # is it only the envelopes? the smallest growth that admits a design
         grown = solve_design(program, reqs, freedom, locked, partial=partial, envelopes=envs, growth=True, **options)
         if grown.feasible and grown.growth is not None:
@@ -413,10 +406,7 @@ def simplify(
             names += [f"the {part} of {robot.links[k].name}" for k, part in partial]
             reason += f" (with {', '.join(names)} locked)"
     if infeasible and limits.binding:
-        joined = " and ".join(limits.binding)
-        reason += (f"; the limit{'s' if len(limits.binding) > 1 else ''} {joined} "
-                   f"{'bind together' if limits.jointly else 'binds' if len(limits.binding) == 1 else 'each bind'}"
-                   " (without it a design exists)")
+        reason += binding_reason(limits)
     if infeasible and best_effort:
         design = solve_design(
             program, reqs, freedom, locked, best_effort=True, partial=partial, envelopes=envs or None,
