@@ -600,7 +600,8 @@ def verify_carrying_loop(robot: ClosedLoopRobot, payload: Payload | None, config
         worst[name] = max(v[name] for v in ends)
     for name in ("gim_scale", "gravity_scale"):
         worst[name] = min(v[name] for v in ends)
-    worst["elements"] = [max(pair, key=lambda e: e["spread"]) for pair in zip(*(v["elements"] for v in ends))]
+    pairs = zip(*(v["elements"] for v in ends), strict=True)
+    worst["elements"] = [max(pair, key=lambda e: e["spread"]) for pair in pairs]
     return worst
 
 
