@@ -98,13 +98,13 @@ def _carrying(design, mass: float, point):
 
 
 def test_simplify_closed_loop_with_payload_and_a_partial_goal_checked_by_pinocchio():
-    """The five-bar's coupler carries up to 0.4 kg at its joint (the point moves with motor 2
+    """A payload range: the five-bar's coupler carries up to 0.4 kg at its joint (the point moves with motor 2
     only): a design with i21 = 0 for every payload exists; 5 cm along the coupler, the payload
     alone couples the motors and the synthesis says so. Both checked with Pinocchio."""
     from pin_loops import PinLoops
 
     arm = dynsimp.models.fivebar()
-    result = dynsimp.simplify(arm, "decoupled", elements="i21", payload="0.4@0,0,0", configurations=500)
+    result = dynsimp.simplify(arm, "decoupled", elements="i21", payload="0..0.4@0,0,0", configurations=500)
     assert result.feasible and result.goal.elements == (("i", 2, 1),)
     assert [c["mass"] for c in result.payload_checks] == [0.0, 0.2, 0.4]
     design = result.modified
@@ -117,7 +117,7 @@ def test_simplify_closed_loop_with_payload_and_a_partial_goal_checked_by_pinocch
             assert abs(M[1, 0]) <= 1e-8 * abs(M).max(), (mass, M)
     M0 = PinLoops(arm).reduced_gim(arm.assemble(states[0]))  # the original's i21 is not zero
     assert abs(M0[1, 0]) > 1e-3 * abs(M0).max()
-    refused = dynsimp.simplify(arm, "decoupled", elements="i21", payload="0.4@0.05,0,0", configurations=300)
+    refused = dynsimp.simplify(arm, "decoupled", elements="i21", payload="0..0.4@0.05,0,0", configurations=300)
     assert not refused.feasible and "the payload itself breaks i_21" in refused.reason
     # Pinocchio: the payload's own contribution to i21 (the design's difference with and without it)
     with_it, without = (PinLoops(_carrying(design, m, (0.05, 0.0, 0.0))).reduced_gim(design.assemble(states[0]))

@@ -73,29 +73,33 @@ def test_tight_envelope_blames_the_coupler_and_its_growth_admits_the_goal():
     arm = models.fivebar()
     name, tight = parse_envelope_option("coupler:sphere:0.3")
     result = simplify_closed_loop(
-        arm, "decoupled", configurations=CONF, lock=["forearm"], envelope_overrides={name: tight}
+        arm, "decoupled", configurations=CONF, lock=["forearm"], keep=0.0, envelope_overrides={name: tight}
     )
     assert not result.feasible and result.modified is None
     growth = result.envelope_growth
     assert [row["name"] for row in growth["links"]] == ["coupler"]
     assert "coupler" in result.reason and "outside the envelopes" in result.reason
     # with the forearm locked, decoupling needs h_x(coupler) = m_f c_f l1 / l2 (hand derived): a
-    # coupler of that first moment has E|x|^2 >= (h_x / m_c)^2, so the sphere needs that radius
+    # coupler of that first moment has E|x|^2 = (h_x / m_c)^2 + tr(Sigma_c) / m_c, and no denser
+    # than steel tr(Sigma_c) >= (3/5) m_c r_b^2 (the steel ball of its mass, radius r_b), so the
+    # sphere needs the radius sqrt((h_x / m_c)^2 + (3/5) r_b^2)
     joints = {j.name: j for j in arm.tree.joints}
     l1, l2 = joints["elbow"].origin.xyz[0], joints["knee"].origin.xyz[0]
     forearm, coupler = arm.tree.links[1].inertial, arm.tree.links[3].inertial
-    radius = forearm.mass * forearm.com[0] * l1 / l2 / coupler.mass
-    assert growth["scale"] == pytest.approx(radius / 0.3, rel=1e-3)
+    ball = (3 * coupler.mass / (4 * np.pi * 7850.0)) ** (1 / 3)
+    radius = np.hypot(forearm.mass * forearm.com[0] * l1 / l2 / coupler.mass, np.sqrt(0.6) * ball)
+    assert growth["scale"] == pytest.approx(radius / 0.3, rel=1e-5)
     # an override slightly larger than the growth found admits a design inside it
     name, grown = parse_envelope_option(f"coupler:sphere:{0.3 * growth['scale'] * 1.01}")
-    ok = simplify_closed_loop(arm, "decoupled", configurations=CONF, lock=["forearm"], envelope_overrides={name: grown})
+    ok = simplify_closed_loop(arm, "decoupled", configurations=CONF, lock=["forearm"], keep=0.0, envelope_overrides={name: grown})
     assert ok.feasible, ok.reason
     assert_inside(ok.modified, ok.envelopes)
     assert_decoupled_by_pinocchio(ok.modified)
 
 
 def test_cli_margin_from_the_growth_and_no_envelope():
-    base = ["simplify", "fivebar", "--goal", "decoupled", "--lock", "forearm", "--json"]
+    # --keep 0: the hand-derived first moment below moves the whole coupler (a structure kept binds)
+    base = ["simplify", "fivebar", "--goal", "decoupled", "--lock", "forearm", "--keep", "0", "--json"]
     on = runner.invoke(app, base)
     assert on.exit_code == 0, on.output
     data = json.loads(on.stdout)
@@ -117,7 +121,7 @@ def test_cli_margin_from_the_growth_and_no_envelope():
     hx = next(c["to"] for c in off["changes"] if (c["link"], c["parameter"]) == ("coupler", "hx"))
     l1, l2 = joints["elbow"].origin.xyz[0], joints["knee"].origin.xyz[0]
     assert hx == pytest.approx(forearm.mass * forearm.com[0] * l1 / l2)
-    old = simplify_closed_loop(models.fivebar(), "decoupled", lock=["forearm"], envelopes=False)
+    old = simplify_closed_loop(models.fivebar(), "decoupled", lock=["forearm"], keep=0.0, envelopes=False)
     assert [(c["link"], c["parameter"]) for c in off["changes"]] == [(c["link"], c["parameter"]) for c in old.changes]
     assert np.allclose([c["to"] for c in off["changes"]], [c["to"] for c in old.changes], rtol=1e-6, atol=1e-9)
 
@@ -128,7 +132,7 @@ def test_urdf_tree_collision_geometry_is_the_envelope(tmp_path):
     box = '<collision><origin xyz="0.25 0 0"/><geometry><box size="0.6 0.05 0.05"/></geometry></collision>'
     text = fivebar_urdf().replace('<link name="coupler">', f'<link name="coupler">{box}')
     arm = dynsimp.load(write(tmp_path, text, model_text()))
-    result = simplify_closed_loop(arm, "decoupled", configurations=CONF, lock=["forearm"])
+    result = simplify_closed_loop(arm, "decoupled", configurations=CONF, lock=["forearm"], keep=0.0)
     coupler = result.envelopes[arm.tree.link_names.index("coupler")]
     assert coupler.kind == "box" and np.allclose(coupler.size, (0.6, 0.05, 0.05))
     assert np.allclose(coupler.origin.xyz, (0.25, 0, 0)) and "collision" in coupler.source
@@ -146,7 +150,7 @@ def test_model_file_envelope_entry_is_used():
         if spec["link"]["name"] == "coupler":
             spec["link"]["envelope"] = {"type": "sphere", "radius": 0.3}
     arm = parse_loop_model(data)
-    result = simplify_closed_loop(arm, "decoupled", configurations=CONF, lock=["forearm"])
+    result = simplify_closed_loop(arm, "decoupled", configurations=CONF, lock=["forearm"], keep=0.0)
     envelope = result.envelopes[3]
     assert envelope.kind == "sphere" and envelope.size == (0.3,) and envelope.source == "model file"
     assert not result.feasible and [row["name"] for row in result.envelope_growth["links"]] == ["coupler"]

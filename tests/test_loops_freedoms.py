@@ -56,9 +56,22 @@ def test_fivebar_counterweights_add_point_masses_only():
     # counterweight mu at distance |p| <= L behind the elbow (the program's bound: one reach, the
     # extent of joint points and mass centres at the reference: x from the knee at 0.2 cos 150deg
     # to the forearm's mass centre at 0.5 cos 60deg + 0.2 cos 30deg, L = 0.25 + 0.4 cos 30deg)
+    # A point mass is infinitely dense: no denser than steel (the default), a body of mass mu has
+    # tr(Sigma_c) >= (3/5) mu r_b^2 (the steel ball of that mass, radius r_b), and with its first
+    # moment H = mu |p| it needs tr(Sigma) = H^2 / mu + tr(Sigma_c) <= mu L^2: the least mass solves
+    # mu L^2 = H^2 / mu + (3/5) mu r_b(mu)^2 (a point mass at L, H / L, without the density)
+    from scipy.optimize import brentq
+
     reach = 0.25 + 0.4 * np.cos(np.radians(30))
     needed = 1.6 * 0.2 - 1.0 * 0.25 * 0.2 / 0.5  # m_f c_f - m_c c_c l2 / l1 (examples/fivebar.yaml)
-    assert abs(result.added_mass - needed / reach) < 1e-6 * result.added_mass
+
+    def excess(mu: float) -> float:
+        ball = (3 * mu / (4 * np.pi * 7850.0)) ** (1 / 3)
+        return mu * reach**2 - needed**2 / mu - 0.6 * mu * ball**2
+
+    least = brentq(excess, needed / reach, 2 * needed / reach, xtol=1e-14)
+    assert least > needed / reach * (1 + 1e-4)  # the density costs mass
+    assert abs(result.added_mass - least) < 1e-6 * result.added_mass
     original_mass = sum(lk.inertial.mass for lk in arm.tree.links)
     assert abs(result.added_mass - sum(lk.inertial.mass for lk in result.modified.tree.links) + original_mass) < 1e-8
     data = result.to_dict()
@@ -83,7 +96,14 @@ def test_fivebar_partial_locks_keep_their_part():
     stuck = simplify_closed_loop(arm, "decoupled", lock=["forearm.com", "coupler.com"], configurations=500)
     assert not stuck.feasible and stuck.modified is None
     assert stuck.reason.endswith("with the com of forearm, the com of coupler kept as locked"), stuck.reason
+    # the forearm locked, the coupler alone must take h_x = m_f c_f l1 / l2 = 0.8 kg m: with half of it
+    # kept at 0.25 m, the moved half sits 1.35 m out, beyond the program's distance bound (twice the
+    # reach, 1.19 m): the structure kept binds, and without it (the fix offered) a design exists
     whole = simplify_closed_loop(arm, "decoupled", lock="forearm", configurations=500, envelopes=False)  # one name
+    assert not whole.feasible and whole.limits.binding == ("keep",), whole.reason
+    assert "the limit keep binds" in whole.reason
+    assert [fix["option"] for fix in whole.fixes] == ["--keep 0"]
+    whole = simplify_closed_loop(arm, "decoupled", lock="forearm", configurations=500, envelopes=False, keep=0.0)
     assert whole.feasible and whole.modified.tree.links[1] == arm.tree.links[1]
 
 
@@ -139,4 +159,6 @@ def test_cli_refuses_bad_partial_goals_and_bounds_added_mass():
     tight = json.loads(runner.invoke(app, [*base, "--max-added-mass", "0.3"]).output)
     loose = json.loads(runner.invoke(app, [*base, "--max-added-mass", "0.5"]).output)
     assert not tight["feasible"] and loose["feasible"] and loose["added_mass"] <= 0.5
-    assert tight["reason"].endswith("within --max-added-mass 0.3 kg")
+    assert tight["reason"].endswith("the limit max_added_mass binds (without it a design exists)")
+    assert tight["limits"]["binding"] == ["max_added_mass"] and tight["limits"]["max_added_mass"] == 0.3
+    assert [fix["option"] for fix in tight["fixes"]] == ["--max-added-mass none"]
