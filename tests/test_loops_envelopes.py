@@ -91,7 +91,9 @@ def test_tight_envelope_blames_the_coupler_and_its_growth_admits_the_goal():
     assert growth["scale"] == pytest.approx(radius / 0.3, rel=1e-5)
     # an override slightly larger than the growth found admits a design inside it
     name, grown = parse_envelope_option(f"coupler:sphere:{0.3 * growth['scale'] * 1.01}")
-    ok = simplify_closed_loop(arm, "decoupled", configurations=CONF, lock=["forearm"], keep=0.0, envelope_overrides={name: grown})
+    ok = simplify_closed_loop(
+        arm, "decoupled", configurations=CONF, lock=["forearm"], keep=0.0, envelope_overrides={name: grown}
+    )
     assert ok.feasible, ok.reason
     assert_inside(ok.modified, ok.envelopes)
     assert_decoupled_by_pinocchio(ok.modified)

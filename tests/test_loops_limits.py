@@ -177,7 +177,8 @@ def test_price_effort_limits_and_capacity_against_pinocchio_constraint_dynamics(
 
 def test_cli_limits_flags_fixes_and_the_kinematics_refusal():
     base = ["simplify", "fivebar", "--goal", "decoupled", "--json"]
-    data = json.loads(runner.invoke(app, [*base, "--keep", "0.3", "--density", "2700", "--max-joint-speed", "2"]).stdout)
+    flags = ["--keep", "0.3", "--density", "2700", "--max-joint-speed", "2"]
+    data = json.loads(runner.invoke(app, [*base, *flags]).stdout)
     assert data["feasible"] and (data["limits"]["keep"], data["limits"]["density"]) == (0.3, 2700.0)
     assert data["price"]["reference_motion"]["duration"] == pytest.approx(2 * 15 / 8 * 0.8 / 2.0)
     assert data["price"]["within_limits"]["after"] is True
