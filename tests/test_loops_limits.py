@@ -175,6 +175,28 @@ def test_price_effort_limits_and_capacity_against_pinocchio_constraint_dynamics(
     assert rms == pytest.approx((price.rms_torque[1] / price.rms_torque[0]).tolist(), rel=1e-12)
 
 
+def test_keep_and_envelope_blocking_together_get_a_proved_combined_fix():
+    """The forearm locked, default keep and envelopes: neither lifting keep alone nor growing the
+    envelopes alone admits a design; the fix offered lifts keep and gives the coupler room. Pasted
+    back, it gives a design inside that box (the envelope's own numbers) decoupled by Pinocchio."""
+    from dynsimp.io.geometry import parse_envelope_option
+    from test_loops_envelopes import assert_inside
+    from test_loops_freedoms import assert_decoupled_by_pinocchio
+
+    arm = models.fivebar()
+    result = simplify_closed_loop(arm, "decoupled", lock="forearm", configurations=CONF)
+    assert not result.feasible and result.limits.binding == () and result.envelope_growth is None
+    assert "with the limit keep lifted, the goal needs mass outside the envelopes: link 4 (coupler)" in result.reason
+    fix = next(fix for fix in result.fixes if fix["feasible"])
+    assert fix["option"].startswith("--keep 0 --envelope ") and fix["lifted"] == "keep"
+    name, box = parse_envelope_option(fix["option"].removeprefix("--keep 0 --envelope "))
+    again = simplify_closed_loop(arm, "decoupled", lock="forearm", keep=0.0, configurations=CONF,
+                                 envelope_overrides={name: box})  # fmt: skip
+    assert again.feasible, again.reason
+    assert_inside(again.modified, again.envelopes)
+    assert_decoupled_by_pinocchio(again.modified)
+
+
 def test_cli_limits_flags_fixes_and_the_kinematics_refusal():
     base = ["simplify", "fivebar", "--goal", "decoupled", "--json"]
     flags = ["--keep", "0.3", "--density", "2700", "--max-joint-speed", "2"]

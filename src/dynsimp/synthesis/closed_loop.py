@@ -48,7 +48,17 @@ from ..loops.reduced import State
 from ..loops.robot import ClosedLoopRobot
 from ..model import Robot
 from .design import Counterweight, design_inertials, growth_report, locks, realize_counterweights
-from .limits import DENSITY, KEEP, Limits, binding_limits, binding_reason, default_added_mass, limit_fixes, violations
+from .limits import (
+    DENSITY,
+    KEEP,
+    LIFT_OPTIONS,
+    Limits,
+    binding_limits,
+    binding_reason,
+    default_added_mass,
+    limit_fixes,
+    violations,
+)
 from .payload import Payload, carried_bodies, unit_point_mass, with_payload
 from .price import Price, closed_loop_price, motion_limits
 from .program import FREEDOMS, solve_design
@@ -550,22 +560,42 @@ def simplify_closed_loop(
         if infeasible:
             reason += binding_reason(limits)
     found = list(lifted) if fixes else []
-    if not feasible and infeasible and fixes and growth:  # room where the envelopes block: the worst link first
+    attempts = []  # (the limit lifted too or None, the growth that admits a design, the program's limits)
+    if not feasible and infeasible and fixes and envs:
+        if growth:
+            attempts.append((None, growth, limits.program_options()))
+        elif not limits.binding:  # the limits and the envelopes block together: room once one limit is lifted
+            for name in limits.active(freedom):
+                relaxed = limits.relaxed(name).program_options()
+                grown = solve_design(serial, reqs, freedom, locked, envelopes=envs, growth=True,
+                                     **{**options, **relaxed})  # fmt: skip
+                if grown.feasible and grown.growth is not None:
+                    report = growth_report(serial, envs, grown.growth, freedom)
+                    attempts.append((name, report, relaxed))
+                    reason += f"; with the limit {name} lifted, {report['reason']}"
+                    break
+    for name, report, relaxed in attempts:  # room where the envelopes block: the worst link first
         from .fixes import ROOM_LINKS, room_fixes
 
-        blocking = [row["link"] - 1 for row in growth["links"]][:ROOM_LINKS]
+        blocking = [row["link"] - 1 for row in report["links"]][:ROOM_LINKS]
 
-        def admits(trial) -> bool:
-            again = {**options, "objective": "feasibility"}
+        def admits(trial, relaxed=relaxed) -> bool:
+            again = {**options, **relaxed, "objective": "feasibility"}
             return solve_design(serial, reqs, freedom, locked, envelopes=trial, **again).feasible
 
-        def confirm(k: int, envelope) -> LoopSimplifyResult:
+        def confirm(k: int, envelope, name=name) -> LoopSimplifyResult:
             overrides = {**dict(envelope_overrides or {}), k + 1: envelope}
             again = {"envelope_overrides": overrides, "fixes": False, "best_effort": False, "envelopes": True}
+            if name is not None:
+                again[name] = {"keep": 0.0, "density": None, "max_added_mass": None}[name]
             return simplify_closed_loop(**{**arguments, **again})
 
-        found += room_fixes(serial, envs, blocking, admits, confirm, segments=tree_segments(robot),
-                            scale=tree_reach(robot))  # fmt: skip
+        rows = room_fixes(serial, envs, blocking, admits, confirm, segments=tree_segments(robot),
+                          scale=tree_reach(robot))  # fmt: skip
+        for row in rows if name is not None else []:
+            row.update({"change": f"lift the limit {name}, and {row['change']}",
+                        "option": f"{LIFT_OPTIONS[name]} {row['option']}", "lifted": name})  # fmt: skip
+        found += rows
     return finish(feasible, reason, modified, changes, after, counterweights, growth, effort, checks, found)
 
 
