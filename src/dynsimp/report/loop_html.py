@@ -129,14 +129,21 @@ def design_section(robot: ClosedLoopRobot, result) -> str:
     """The closed-loop simplification: verdict, conditions, changes, verification and price."""
     goal = f"Goal <b>{_e(result.goal.label)}</b>, freedom <b>{_e(result.freedom)}</b>"
     if result.payload is not None:
-        where = ", ".join(f"{v:g}" for v in result.payload.position)
-        goal += f", payload <b>0 to {result.payload.mass:g} kg</b> at ({where}) m on {_e(robot.tree.links[-1].name)}"
+        goal += f", <b>{_e(result.payload.describe())}</b> on {_e(robot.tree.links[-1].name)}"
     if result.feasible:
         out = [f'<p>{goal}: <span class="ok">feasible, verified</span></p>']
     else:
         out = [f'<p>{goal}: <span class="bad">infeasible</span>: {_e(result.reason)}</p>']
         if result.best_effort:
             out.append("<p>Best effort: the closest realizable design (least squares of the requirements).</p>")
+    limits = getattr(result, "limits", None)
+    if limits is not None:  # the serial limits, the same words as the terminal's
+        density = "no density cap" if limits.density is None else f"density at most {limits.density:g} kg/m³"
+        added = "no added-mass bound" if limits.max_added_mass is None else (
+            f"added mass at most {limits.max_added_mass:.4g} kg")
+        binding = f"; binding: {', '.join(limits.binding)}" if limits.binding else ""
+        out.append(f'<p class="note">Limits: keep {limits.keep:g} of each changed link, {density}, {added}'
+                   f"{_e(binding)}.</p>")  # fmt: skip
     equations = [[_e(label), f"<code>{_e(eq)}</code>"] for label, eqs in result.conditions.items() for eq in eqs]
     if equations:
         out.append('<h3>Conditions</h3><p class="note">On the barycentric parameters of the tree\'s links (link '
@@ -174,6 +181,12 @@ def design_section(robot: ClosedLoopRobot, result) -> str:
             rows.append([f"{_e(name)}: reflected inertia", *spans])
             torques = [f"{price.peak_torque[s][j]:.4g} | {price.rms_torque[s][j]:.4g}" for s in (0, 1)]
             rows.append([f"{_e(name)}: peak | RMS torque", *torques])
+            if price.effort_limit[j] is not None:
+                ratios = [f"{price.peak_to_limit(s)[j]:.3g}" for s in (0, 1)]
+                rows.append([f"{_e(name)}: peak / effort limit {price.effort_limit[j]:g}", *ratios])
+        if any(e is not None for e in price.effort_limit):
+            rows.append(["payload capacity [kg]", *(
+                "none" if c is None else f"{c:.4g}" for c in price.payload_capacity)])  # fmt: skip
         out.append('<h3 id="price">The price of the design</h3>' + _table(["figure", "original", "design"], rows))
         svg = figures.torques_svg(price.motion.t, *price.torques)
         out.append(
