@@ -59,15 +59,16 @@ def pin_velocity_map(ref: PinLoops, arm: ClosedLoopRobot, q) -> np.ndarray:
     return N @ np.linalg.inv(N[arm.active_index])
 
 
-def pin_actuated_torques(arm: ClosedLoopRobot, motion) -> np.ndarray:
+def pin_actuated_torques(arm: ClosedLoopRobot, motion, kinematics=None) -> np.ndarray:
     """The actuated torques Pinocchio's constraint dynamics needs for ``motion``'s accelerations:
-    ``qdd_a`` is affine in ``tau_a``, so two or three calls of ``constraintDynamics`` per sample."""
+    ``qdd_a`` is affine in ``tau_a``, so ``n_a + 1`` calls of ``constraintDynamics`` per sample.
+    ``kinematics``: the assembled states and tree velocities (the same for every inertial data)."""
     ref = PinLoops(arm)
     act = arm.active_index
+    if kinematics is None:
+        kinematics = assembled_motion(arm, motion)
     out = []
-    for qa, qda, qdda in zip(motion.q, motion.qd, motion.qdd, strict=True):
-        q = arm.assemble(qa)
-        v = pin_velocity_map(ref, arm, q) @ qda
+    for (q, v), qdda in zip(kinematics, motion.qdd, strict=True):
         tau = np.zeros(arm.tree.dof)
         free = ref.accelerations(q, v, tau)[act]
         A = np.empty((arm.dof, arm.dof))
@@ -77,6 +78,12 @@ def pin_actuated_torques(arm: ClosedLoopRobot, motion) -> np.ndarray:
             A[:, j] = ref.accelerations(q, v, tau)[act] - free
         out.append(np.linalg.solve(A, qdda - free))
     return np.array(out)
+
+
+def assembled_motion(arm: ClosedLoopRobot, motion) -> list:
+    """Each sample's tree state and tree velocity (from Pinocchio's constraint Jacobian)."""
+    ref = PinLoops(arm)
+    return [(q, pin_velocity_map(ref, arm, q) @ qda) for q, qda in zip(arm.assemble(motion.q), motion.qd, strict=True)]
 
 
 def test_limits_hold_on_every_changed_link_and_the_json_says_them():
@@ -153,8 +160,9 @@ def test_price_effort_limits_and_capacity_against_pinocchio_constraint_dynamics(
     price = result.price
     assert price.effort_limit == (60.0, 40.0)
     motion = price.motion
+    kinematics = assembled_motion(arm, motion)  # the designs share the kinematics
     for design, torques in ((arm, price.torques[0]), (result.modified, price.torques[1])):
-        expected = pin_actuated_torques(design, motion)
+        expected = pin_actuated_torques(design, motion, kinematics)
         assert np.abs(torques - expected).max() <= 1e-6 * np.abs(expected).max()
     ratios = price.to_dict()["peak_to_limit"]
     assert ratios["before"] == pytest.approx((np.abs(price.torques[0]).max(axis=0) / [60, 40]).tolist(), rel=1e-12)
@@ -166,7 +174,7 @@ def test_price_effort_limits_and_capacity_against_pinocchio_constraint_dynamics(
         assert capacity is not None and 0 < capacity < np.inf
 
         def worst(mass, design=design):
-            tau = pin_actuated_torques(_carrying(design, mass, (0.0, 0.0, 0.0)), motion)
+            tau = pin_actuated_torques(_carrying(design, mass, (0.0, 0.0, 0.0)), motion, kinematics)
             return float((np.abs(tau) / [60.0, 40.0]).max())
 
         assert worst(capacity) == pytest.approx(1.0, rel=1e-6)
