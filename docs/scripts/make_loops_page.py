@@ -150,6 +150,7 @@ def build(out: Path = OUT) -> str:
     assert result.verification["max_gim_spread"] <= TOL * result.verification["gim_scale"]
     masses = [lk.inertial.mass for lk in five.tree.links]
     assert masses == [lk.inertial.mass for lk in result.modified.tree.links]
+    assert (result.limits.keep, result.limits.density) == (0.5, 7850.0)
     lines += [
         "## 2. The decoupling condition and the design",
         "",
@@ -163,7 +164,8 @@ def build(out: Path = OUT) -> str:
         f"`{ratio:g} = l2 / l1`: the first is `m_f c_f l1 = m_c c_c l2` — the forearm's first moment about "
         "the elbow times the upper arm's length equals the coupler's about the knee times the crank's — and "
         "the second its companion for mass centres off the links' x axes (a `sin(q1 - q2)` term). The "
-        "nearest realizable design with the masses kept (`freedom redistribute`, pseudo-inertia LMIs):",
+        "nearest realizable design with the masses kept (`freedom redistribute`, pseudo-inertia LMIs; the "
+        "default limits: half of each changed link kept as it is, the moved half no denser than steel):",
         "",
         *changes_table(result),
         "",
