@@ -221,3 +221,25 @@ def test_cli_limits_flags_fixes_and_the_kinematics_refusal():
     refused = runner.invoke(app, ["simplify", "fivebar", "--goal", "decoupled", "--kinematics", "a1=0"])
     assert refused.exit_code == 2 and len(refused.output.strip().splitlines()) == 1
     assert "--kinematics" in refused.output and "closed-loop" in refused.output
+
+
+def test_a_design_breaking_a_limit_is_never_verified(monkeypatch):
+    """A solver that ignored the structure limit: its design decouples the arm (the verification
+    passes) but the coupler's moved part, design - 0.5 original, is not a physical body (1.35 m
+    out), so the verdict is not "verified"."""
+    from dynsimp.synthesis import closed_loop
+
+    real = closed_loop.solve_design
+
+    def careless(*args, **options):
+        return real(*args, **{**options, "keep": 0.0})
+
+    monkeypatch.setattr(closed_loop, "solve_design", careless)
+    arm = models.fivebar()
+    result = simplify_closed_loop(arm, "decoupled", lock="forearm", envelopes=False, configurations=CONF)
+    assert result.verification["max_offdiagonal"] <= 1e-9 * result.verification["gim_scale"]
+    assert not result.feasible and result.reason.startswith("the design found breaks the limits: link 4"), result.reason
+    old, new = parameters(arm.tree.links[3].inertial), parameters(result.modified.tree.links[3].inertial)
+    m, h, origin = (b - 0.5 * a for a, b in zip(old, new, strict=True))
+    sigma = np.trace(origin) / 2 * np.eye(3) - origin
+    assert np.linalg.eigvalsh(np.block([[sigma, h[:, None]], [h[None, :], np.array([[m]])]])).min() < 0
