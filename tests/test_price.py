@@ -187,7 +187,9 @@ def test_price_json_schema_and_figure(tmp_path):
     data = json.loads(res.output)
     price = data["price"]
     assert set(price) == {"total_mass", "added_mass", "reflected_inertia", "max_gravity", "reference_motion",
-                          "effort_limit", "peak_to_limit", "within_limits", "payload_capacity", "torque_ratio"}
+                          "effort_limit", "peak_to_limit", "within_limits", "payload_capacity", "torque_ratio",
+                          "springs"}
+    assert price["springs"] == {"before": None, "after": None}  # saha3 has none
     assert set(price["reference_motion"]) == {"duration", "peak_speed", "speed_limit", "accel_limit",
                                               "peak_torque", "rms_torque"}
     assert len(price["reflected_inertia"]["before"]) == 3 and len(price["reflected_inertia"]["after"][0]) == 2
