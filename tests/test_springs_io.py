@@ -22,7 +22,9 @@ from dynsimp.cli import app
 from dynsimp.io.mjcf import FIVEBAR_EXAMPLE, parse_mjcf
 from dynsimp.io.modelfile import parse_model, to_loop_model_text, to_model_text
 from dynsimp.model import ModelError, ModelWarning, Spring
+from random_robots import random_inertial, random_robot, random_state
 from test_mjcf import SERIAL
+from test_springs_core import with_random_springs
 
 # SERIAL (tests/test_mjcf.py: joint refs, a slide, a welded body "weight") with three springs: the
 # world to the upper arm, the upper arm to the welded weight (so, to the elbow's link), the
@@ -149,6 +151,23 @@ def test_closed_loop_mjcf_springs_are_what_mujoco_computes():
         assert np.allclose(ours, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
 
 
+def test_closed_loop_design_springs_written_into_mjcf(tmp_path):
+    source = tmp_path / "fivebar.xml"
+    source.write_text(sprung_fivebar())
+    arm = dynsimp.load(source)
+    extra = Spring("extra", "world", (0.2, 0.1, 0.5), "coupler", (0.3, 0, 0.01), 55.0)
+    design = arm.with_springs((*arm.springs, extra))
+    dynsimp.save(design, tmp_path / "design.xml")
+    text = (tmp_path / "design.xml").read_text()
+    assert [sp.name for sp in dynsimp.load(tmp_path / "design.xml").springs] == ["lift", "tie", "extra"]
+    model = mujoco.MjModel.from_xml_string(text)
+    data = mujoco.MjData(model)
+    q = arm.assemble(arm.reference_actuated + 0.1)
+    data.qpos[:] = q
+    mujoco.mj_forward(model, data)
+    assert np.allclose(design.tree.spring_torques(q[None])[0], -data.qfrc_passive, rtol=0, atol=1e-10)
+
+
 LIFT = '<spatial name="lift" stiffness="300">'
 TOP_MID = '<site site="top"/><site site="mid"/>'
 
@@ -188,6 +207,10 @@ def test_tendon_damping_is_left_out_with_a_warning():
         off = parse_mjcf(text.replace("<worldbody>", '<option><flag spring="disable" damper="disable"/></option>'
                                       "<worldbody>"))
     assert off.springs == ()  # MuJoCo applies no spring then
+    inert = '<fixed name="drawn"><joint joint="motor1" coef="1"/></fixed>'  # no force: not a spring, not refused
+    with pytest.warns(ModelWarning, match="tendon lift: damping"):
+        arm = parse_mjcf(text.replace("</tendon>", inert + "</tendon>"))
+    assert [sp.name for sp in arm.springs] == ["lift", "tie"]
 
 
 def test_model_file_springs_round_trip_and_errors(tmp_path):
@@ -219,6 +242,29 @@ def test_model_file_springs_round_trip_and_errors(tmp_path):
         result = CliRunner().invoke(app, ["info", str(path)])
         assert result.exit_code == 2, result.output
         assert result.output.startswith(f"dynsimp: error: {path}: {message}"), result.output
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_new_mjcf_of_an_arm_with_springs_is_what_mujoco_computes(tmp_path, seed):
+    rng = np.random.default_rng(300 + seed)
+    robot = with_random_springs(rng, random_robot(rng, n=int(rng.integers(2, 6))), free=seed == 1)
+    path = tmp_path / "arm.mjcf"
+    massless = [lk.name for lk in robot.links if lk.inertial.mass == 0]
+    if massless:  # MuJoCo takes no moving body without mass: refused, naming the link
+        with pytest.raises(ModelError, match=f"link {massless[0]}: inertial: MuJoCo needs mass"):
+            dynsimp.save(robot, path)
+        robot = robot.with_inertials([random_inertial(rng) for _ in robot.links])
+    dynsimp.save(robot, path)
+    model = mujoco.MjModel.from_xml_string(path.read_text())
+    for _ in range(3):
+        q, qd, qdd = random_state(rng, robot)
+        expected = mujoco_inverse(model, q, qd, qdd)
+        assert np.allclose(dynsimp.inverse_dynamics(robot, q, qd, qdd), expected, rtol=0, atol=1e-9)
+    back = dynsimp.load(path)
+    assert [sp.name for sp in back.springs] == [sp.name for sp in robot.springs]
+    assert np.allclose(dynsimp.inverse_dynamics(back, q, qd, qdd), expected, rtol=0, atol=1e-9)
+    with pytest.raises(ModelError, match="closed-loop arm: a new MJCF document is written for serial arms only"):
+        dynsimp.save(dynsimp.models.fivebar(), tmp_path / "fivebar.mjcf")
 
 
 def test_urdf_refuses_springs(tmp_path):

@@ -105,7 +105,7 @@ def checked_out(out: str | None, force: bool, suffixes: tuple[str, ...] | None =
     from .io import MODEL_SUFFIXES, URDF_SUFFIXES
     from .io.outputs import check_output
 
-    check_output(out, force=force, suffixes=suffixes or URDF_SUFFIXES + MODEL_SUFFIXES)
+    check_output(out, force=force, suffixes=suffixes or (*URDF_SUFFIXES, *MODEL_SUFFIXES, ".mjcf"))
     return out
 
 
@@ -403,7 +403,8 @@ def simplify(
     lock: LockOpt = None,
     best_effort: BestEffortOpt = False,
     out: Annotated[
-        str | None, typer.Option("--out", help="Write the modified design (.urdf, .yaml; with springs .yaml or .xml).")
+        str | None,
+        typer.Option("--out", help="Write the modified design (.urdf, .yaml or .mjcf; with springs not .urdf)."),
     ] = None,
     force: ForceOpt = False,
     envelope_margin: EnvelopeMarginOpt = 0.0,

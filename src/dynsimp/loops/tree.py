@@ -210,7 +210,14 @@ class Tree:
         return tau + self.spring_torques(Q) if self.springs else tau
 
     def static_torques(self, Q) -> np.ndarray:
-        """Tree joint torques ``(N, n)`` that hold the tree still: gravity plus springs."""
+        """Tree joint torques ``(N, n)`` that hold the tree still: gravity plus springs.
+
+        Example:
+            >>> from dynsimp import models
+            >>> tree = models.fivebar().tree   # no springs: gravity alone
+            >>> bool(np.allclose(tree.static_torques([[0.3, 0, 1, 0]]), tree.gravity_torques([[0.3, 0, 1, 0]])))
+            True
+        """
         held = self.gravity_torques(Q)
         return held + self.spring_torques(Q) if self.springs else held
 
@@ -251,16 +258,62 @@ class Tree:
         return np.array([np.linalg.norm(xa - xb, axis=1) for _, _, _, xa, xb in ends]).T.reshape(N, len(ends))
 
     def spring_tensions(self, Q) -> np.ndarray:
-        """Tension ``k (l - l_0)`` of each spring (N; negative: compressed), ``(N, s)``."""
+        """Tension ``k (l - l_0)`` of each spring (N; negative: compressed), ``(N, s)``.
+
+        Example:
+            >>> from dataclasses import replace
+            >>> from dynsimp import models
+            >>> from dynsimp.model import Spring
+            >>> tree = models.fivebar().tree
+            >>> spring = Spring("s", "base", (0, 0, 0.3), tree.link_names[0], (0, 0, 0), 50.0, 0.1)
+            >>> tree = replace(tree, springs=(spring,))
+            >>> tree.spring_tensions([[0.0, 0.0, 0.0, 0.0]]).round(9).tolist()   # 50 N/m x (0.3 - 0.1) m
+            [[10.0]]
+        """
         stiffness = np.array([sp.stiffness for sp in self.springs])
         free = np.array([sp.free_length for sp in self.springs])
         return stiffness * (self.spring_lengths(Q) - free)
 
     def spring_energy(self, Q) -> np.ndarray:
-        """Elastic energy ``sum k (l - l_0)^2 / 2`` of the springs (J), ``(N,)``."""
+        """Elastic energy ``sum k (l - l_0)^2 / 2`` of the springs (J), ``(N,)``.
+
+        Example:
+            >>> from dynsimp import models
+            >>> models.fivebar().tree.spring_energy([[0.0, 0.0, 0.0, 0.0]]).tolist()   # no springs
+            [0.0]
+        """
         stiffness = np.array([sp.stiffness for sp in self.springs])
         free = np.array([sp.free_length for sp in self.springs])
         return 0.5 * ((self.spring_lengths(Q) - free) ** 2) @ stiffness.reshape(-1)
+
+    def spring_forces(self, Q) -> np.ndarray:
+        """The force ``T u`` ``(N, s, 3)`` (world, N) each spring exerts on its ``b`` end, with
+        ``u = (x_a - x_b) / l`` and ``T`` its tension (on its ``a`` end: the opposite force).
+
+        Example:
+            >>> from dataclasses import replace
+            >>> from dynsimp import models
+            >>> from dynsimp.model import Spring
+            >>> tree = models.fivebar().tree
+            >>> tree = replace(tree, springs=(Spring("s", "base", (0, 0, 0.3), tree.link_names[0], (0, 0, 0), 50.0),))
+            >>> force = tree.spring_forces([[0.0, 0.0, 0.0, 0.0]])   # the link's origin is the base's
+            >>> force.shape, round(float(np.linalg.norm(force)), 9)   # 50 N/m x 0.3 m
+            ((1, 1, 3), 15.0)
+        """
+        kin = self.kinematics(Q)
+        return self._spring_forces(self._spring_ends(kin), kin.poses.shape[0])
+
+    def _spring_forces(self, ends, N: int) -> np.ndarray:
+        out = np.zeros((N, len(ends), 3))
+        for s, (spring, _, _, xa, xb) in enumerate(ends):
+            d = xa - xb
+            if spring.free_length == 0.0:
+                out[:, s] = spring.stiffness * d
+                continue
+            length = np.linalg.norm(d, axis=1, keepdims=True)
+            safe = np.where(length > 0.0, length, 1.0)  # ends that meet: no defined direction, no force
+            out[:, s] = np.where(length > 0.0, spring.stiffness * (length - spring.free_length) * d / safe, 0.0)
+        return out
 
     def spring_torques(self, Q) -> np.ndarray:
         """Tree joint torques ``dV/dq`` ``(N, n)`` that hold the tree against its springs:
@@ -281,16 +334,11 @@ class Tree:
             True
         """
         kin = self.kinematics(Q)
-        N = kin.poses.shape[0]
-        out = np.zeros((N, self.dof))
-        for spring, a, b, xa, xb in self._spring_ends(kin):
-            d = xa - xb
-            if spring.free_length == 0.0:
-                force = spring.stiffness * d  # T u, defined even where the ends meet
-            else:
-                length = np.linalg.norm(d, axis=1, keepdims=True)
-                safe = np.where(length > 0.0, length, 1.0)  # ends that meet: no defined direction, no force
-                force = np.where(length > 0.0, spring.stiffness * (length - spring.free_length) * d / safe, 0.0)
+        out = np.zeros((kin.poses.shape[0], self.dof))
+        ends = self._spring_ends(kin)
+        forces = self._spring_forces(ends, kin.poses.shape[0])  # T u: defined where zero-length ends meet
+        for s, (_, a, b, xa, xb) in enumerate(ends):
+            force = forces[:, s]
             for x, body, sign in ((xa, a, 1.0), (xb, b, -1.0)):
                 for j in np.flatnonzero(self.path(body)):
                     column = np.cross(kin.axes[:, j], x - kin.points[:, j]) if self.revolute[j] else kin.axes[:, j]
