@@ -166,9 +166,12 @@ def test_palletizer_balanced_by_springs_without_added_mass_for_pinocchio() -> No
     assert scale > 100.0  # the palletizer's weight moves a lot
     assert np.ptp(gravity + springs) < 1e-9 * scale
     assert np.abs(held).max() < 1e-8 * scale
-    # the counterweight design of the same goal adds hundreds of kilograms
-    weights = simplify_closed_loop(arm, "balanced", freedom="counterweights", configurations=CONFIGURATIONS)
-    assert weights.added_mass > 100.0
+    # counterweights cannot do it within the default envelopes; without them they add tens of kilograms
+    inside = simplify_closed_loop(arm, "balanced", freedom="counterweights", configurations=CONFIGURATIONS)
+    assert not inside.feasible
+    weights = simplify_closed_loop(arm, "balanced", freedom="counterweights", configurations=CONFIGURATIONS,
+                                   envelopes=False)  # fmt: skip
+    assert weights.feasible and weights.added_mass > 10.0
 
 
 def test_cli_json_names_each_spring_and_urdf_is_refused(tmp_path) -> None:

@@ -404,7 +404,7 @@ def simplify(
     best_effort: BestEffortOpt = False,
     out: Annotated[
         str | None,
-        typer.Option("--out", help="Write the modified design (.urdf, .yaml or .mjcf; with springs .yaml or .mjcf)."),
+        typer.Option("--out", help="Write the modified design (.urdf, .yaml or .mjcf; with springs not .urdf)."),
     ] = None,
     force: ForceOpt = False,
     envelope_margin: EnvelopeMarginOpt = 0.0,
