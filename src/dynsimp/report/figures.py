@@ -24,10 +24,19 @@ import numpy as np
 
 from ..model import Robot, homogeneous
 
-__all__ = ["arm_frames", "arm_svg", "drawn_envelopes", "inertia_ellipsoid", "svg_of", "sweep_svg"]
+__all__ = ["arm_frames", "arm_svg", "drawn_envelopes", "inertia_ellipsoid", "svg_of", "sweep_svg", "sweeps_svg",
+           "targeted_svg", "torques_svg"]
 
-#: Colours: before (the original arm) and after (the design), shared by drawings and sweeps.
-BEFORE, AFTER = "#1f5fa8", "#d9480f"
+#: One colour per meaning in every figure of the report (the page's legend names them:
+#: :data:`LEGEND`): the original arm and the design. Joints are never told apart by colour but
+#: by panel or line style (:data:`STYLES`).
+ORIGINAL, DESIGN = "#1f5fa8", "#d9480f"
+BEFORE, AFTER = ORIGINAL, DESIGN  # the names the drawings use
+#: An effort limit (torque figures) and a tolerance (verification figure).
+LIMIT = "#862e9c"
+#: Line styles of the configurations the other joints are held at in a sweep: the zero
+#: configuration, then sampled states (Matplotlib names, and the SVG dash patterns of the legend).
+STYLES = ("-", "--", ":", "-.")
 
 
 def svg_of(figure) -> str:
@@ -143,6 +152,11 @@ def _envelope_lines(envelope, pose: np.ndarray) -> list[np.ndarray]:
 #: Colours of envelopes: those the design keeps its mass in, and the grown ones a goal would need.
 ENVELOPE, NEEDED = "#2b8a3e", "#c92a2a"
 
+#: Every colour a figure draws data in, with its meaning (the page's legend; a test holds the
+#: figures to it). Axes, grids and joint axes are grey or black.
+LEGEND = ((ORIGINAL, "original arm"), (DESIGN, "design"), (ENVELOPE, "envelope (room for the mass)"),
+          (NEEDED, "envelope the goal needs"), (LIMIT, "effort limit / tolerance"))
+
 
 def drawn_envelopes(robot: Robot) -> tuple:
     """The envelopes an arm drawing shows without a design: per link its URDF collision geometry
@@ -254,8 +268,9 @@ def sweep_svg(title: str, curves: list[dict], unit: str, size: tuple[float, floa
     return svg_of(figure)
 
 
-def torques_svg(t: np.ndarray, before: np.ndarray, after: np.ndarray | None) -> str:
-    """Each joint's torque along a motion, the original (grey) and the design, one panel per joint."""
+def torques_svg(t: np.ndarray, before: np.ndarray, after: np.ndarray | None, limits=None) -> str:
+    """Each joint's torque along a motion, the original and the design, one panel per joint;
+    ``limits`` (per joint, ``None``: none) drawn where the curves come within half of them."""
     from matplotlib.figure import Figure
 
     n = before.shape[1]
@@ -268,9 +283,14 @@ def torques_svg(t: np.ndarray, before: np.ndarray, after: np.ndarray | None) -> 
         if j >= n:
             ax.set_visible(False)
             continue
-        ax.plot(t, before[:, j], color="0.5", lw=1.4, label="original")
+        ax.plot(t, before[:, j], color=ORIGINAL, lw=1.4, label="original")
         if after is not None:
-            ax.plot(t, after[:, j], color=AFTER, lw=1.4, label="design")
+            ax.plot(t, after[:, j], color=DESIGN, lw=1.4, label="design")
+        limit = limits[j] if limits is not None and j < len(limits) else None
+        top = max(np.abs(before[:, j]).max(), 0.0 if after is None else np.abs(after[:, j]).max())
+        if limit is not None and top >= 0.5 * limit:
+            for sign in (1, -1):
+                ax.axhline(sign * limit, color=LIMIT, ls="--", lw=0.9, label="effort limit" if sign > 0 else None)
         ax.set_title(f"joint {j + 1}", fontsize=9)
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
@@ -279,4 +299,59 @@ def torques_svg(t: np.ndarray, before: np.ndarray, after: np.ndarray | None) -> 
     axes[0][0].legend(fontsize=7, frameon=False)
     figure.subplots_adjust(left=0.07, right=0.98, bottom=0.22 / rows, top=1 - 0.12 / rows, wspace=0.25,
                            hspace=0.35)
+    return svg_of(figure)
+
+
+def sweeps_svg(title: str, panels: list[dict], unit: str, height: float = 2.1) -> str:
+    """One element swept along each joint it depends on, one panel per joint (sharing the
+    element axis). A panel is ``{"label", "x", "curves", "bands"}``: ``curves`` are ``{"y",
+    "design": bool, "style": i}`` (:data:`STYLES`: the configuration the other joints are held
+    at), ``bands`` ``{"low", "high", "design": bool}`` the element's range over the sampled
+    states, shaded behind the curves."""
+    from matplotlib.figure import Figure
+
+    columns = max(1, len(panels))
+    figure = Figure(figsize=(0.6 + 2.05 * columns, height))
+    axes = figure.subplots(1, columns, squeeze=False, sharey=True)[0]
+    for ax, panel in zip(axes, panels, strict=True):
+        for band in panel.get("bands", ()):
+            colour = DESIGN if band["design"] else ORIGINAL
+            ax.axhspan(band["low"], band["high"], color=colour, alpha=0.10, lw=0)
+        for c in panel["curves"]:
+            colour = DESIGN if c["design"] else ORIGINAL
+            ax.plot(panel["x"], c["y"], color=colour, ls=STYLES[c["style"] % len(STYLES)], lw=1.2)
+        ax.set_xlabel(panel["label"], fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel(unit, fontsize=8)
+    figure.suptitle(title, fontsize=9, x=0.02, ha="left")
+    left = 0.62 / (0.6 + 2.05 * columns)
+    figure.subplots_adjust(left=left, right=0.98, bottom=0.24, top=0.84, wspace=0.12)
+    return svg_of(figure)
+
+
+def targeted_svg(labels: list[str], before: list[float], after: list[float] | None, tolerance: float,
+                 floor: float = 1e-17) -> str:
+    """The figure a goal is judged by, per element it targets (spread of an element made
+    constant, largest value of one made zero or of a balanced torque), original and design, on
+    a log axis with the tolerance; values below ``floor`` are drawn at it."""
+    from matplotlib.figure import Figure
+
+    n = len(labels)
+    figure = Figure(figsize=(6.4, 0.55 + 0.2 * n * (2 if after is not None else 1)))
+    ax = figure.add_subplot()
+    y = np.arange(n)[::-1].astype(float)
+    height = 0.38 if after is not None else 0.7
+    ax.barh(y + (height / 2 if after is not None else 0), np.maximum(before, floor), height=height, color=ORIGINAL,
+            left=0)
+    if after is not None:
+        ax.barh(y - height / 2, np.maximum(after, floor), height=height, color=DESIGN)
+    ax.axvline(tolerance, color=LIMIT, ls="--", lw=1.0)
+    ax.set_xscale("log")
+    ax.set_xlim(left=floor / 3)
+    ax.set_yticks(y, labels, fontsize=7)
+    ax.tick_params(axis="x", labelsize=7)
+    ax.grid(alpha=0.3, axis="x")
+    figure.subplots_adjust(left=0.1, right=0.98, bottom=0.35 / figure.get_figheight() + 0.02,
+                           top=1 - 0.12 / figure.get_figheight())
     return svg_of(figure)

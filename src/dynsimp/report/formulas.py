@@ -33,7 +33,8 @@ import sympy
 from sympy.printing.mathml import MathMLPresentationPrinter
 from sympy.simplify.fu import TR8, TR10i
 
-__all__ = ["TermPrinter", "analysis_names", "compact", "mathml", "printed_length"]
+__all__ = ["TermPrinter", "analysis_names", "compact", "equation_html", "formula_html", "formula_terms", "mathml",
+           "printed_length"]
 
 #: Significant digits of the numbers typeset in formulas (the JSON output keeps them exact).
 DIGITS = 4
@@ -256,3 +257,42 @@ class TermPrinter:
 
 def _number(x: sympy.Expr) -> str:
     return str(int(x)) if x.is_Integer else f"{float(x):.{DIGITS}g}"
+
+
+def formula_terms(expr: sympy.Expr, printer: TermPrinter) -> list[str]:
+    """The terms of ``expr`` as MathML, each with its sign (``<mo>−</mo>``, or ``<mo>+</mo>``
+    after the first)."""
+    terms = expr.as_ordered_terms() if isinstance(expr, sympy.Add) else [expr]
+    out = []
+    for i, term in enumerate(terms):
+        negative, text = printer.term(term)
+        sign = "<mo>−</mo>" if negative else "<mo>+</mo>" if i > 0 else ""
+        out.append(sign + text)
+    return out
+
+
+def equation_html(lhs: str, terms: list[str], rhs: str | None = None) -> str:
+    """``lhs = term term ...`` laid out by the browser: the left side, then every term (with its
+    sign) as its own ``<math>``, in a box that wraps between terms at any page width (MathML has
+    no automatic line breaking in browsers), continuation lines aligned after the ``=``.
+    ``rhs`` (MathML) ends the line as ``= rhs`` (an equation with the sum on the left)."""
+    if rhs is None:
+        head, tail = f"<math><mrow>{lhs}<mo>=</mo></mrow></math>", ""
+    else:
+        head, tail = "", f"<math><mrow><mo>=</mo>{rhs}</mrow></math>"
+        terms = [lhs + terms[0], *terms[1:]] if terms else [lhs]
+    chunks = "".join(f"<math><mrow>{t}</mrow></math>" for t in terms) + tail
+    left = f'<span class="lhs">{head}</span>' if head else ""
+    return f'<span class="equation">{left}<span class="terms">{chunks}</span></span>'
+
+
+def formula_html(lhs: str, expr: sympy.Expr, names: dict, printer: TermPrinter | None = None) -> str:
+    """``lhs = expr`` as :func:`equation_html` (``printer``, a
+    :class:`~dynsimp.report.formulas.TermPrinter`, may be shared between formulas).
+
+    Example:
+        >>> q1, q2 = sympy.symbols("q1 q2")
+        >>> formula_html("<mi>x</mi>", 2 * sympy.cos(q1) - sympy.sin(q2), {}).count("<math>")   # x =, 2 cos, - sin
+        3
+    """
+    return equation_html(lhs, formula_terms(expr, printer or TermPrinter(names)))

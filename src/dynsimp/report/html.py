@@ -26,6 +26,7 @@ Example:
 from __future__ import annotations
 
 import hashlib
+import importlib
 import json
 import math
 import time
@@ -38,7 +39,16 @@ import sympy
 
 from ..model import Robot
 from . import figures
-from .formulas import COMPACT_MAX_TERMS, TermPrinter, analysis_names, compact, mathml
+from .formulas import (
+    COMPACT_MAX_TERMS,
+    TermPrinter,
+    analysis_names,
+    compact,
+    equation_html,
+    formula_html,
+    formula_terms,
+    mathml,
+)
 from .page import STYLE, Report, _e, _table
 
 __all__ = ["Report", "analysis_html", "report", "result_html"]
@@ -52,7 +62,6 @@ TERMS_PER_LINE = 4
 
 _CONVENTION = {"standard": "standard DH", "modified": "modified DH", "urdf": "URDF origins"}
 _LINK_FRAME = {"standard": "distal DH frame k+1", "modified": "proximal DH frame k", "urdf": "child link frame"}
-_JOINT_COLOURS = ("#1f5fa8", "#d9480f", "#2b8a3e", "#862e9c", "#e67700", "#0b7285", "#c2255c")
 
 
 def _g(x: float | None, digits: int = 6) -> str:
@@ -76,22 +85,11 @@ def _variable_mathml(robot: Robot, k: int) -> str:
 
 def formula_mathml(lhs: str, expr: sympy.Expr, names: dict, terms_per_line: int = TERMS_PER_LINE,
                    printer: TermPrinter | None = None) -> str:
-    """``lhs = expr`` as one display ``<math>``; a long sum is broken into aligned lines of
-    ``terms_per_line`` terms (MathML has no automatic line breaking in browsers). ``printer``
-    (a :class:`~dynsimp.report.formulas.TermPrinter`) may be shared between formulas."""
-    printer = printer or TermPrinter(names)
-    terms = expr.as_ordered_terms() if isinstance(expr, sympy.Add) else [expr]
-    lines = []
-    for start in range(0, len(terms), terms_per_line):
-        parts = []
-        for i, term in enumerate(terms[start : start + terms_per_line]):
-            negative, text = printer.term(term)
-            if negative:
-                parts.append("<mo>−</mo>")
-            elif start + i > 0:
-                parts.append("<mo>+</mo>")
-            parts.append(text)
-        lines.append("".join(parts))
+    """``lhs = expr`` as one display ``<math>`` (for a notebook or a document); a long sum is
+    broken into aligned lines of ``terms_per_line`` terms. The page uses :func:`formula_html`,
+    which the browser wraps to its width."""
+    terms = formula_terms(expr, printer or TermPrinter(names))
+    lines = ["".join(terms[start : start + terms_per_line]) for start in range(0, len(terms), terms_per_line)]
     if len(lines) == 1:
         return f'<math display="block"><mrow>{lhs}<mo>=</mo>{lines[0]}</mrow></math>'
     rows = []
@@ -242,7 +240,7 @@ def formulas_html(analysis, formulas: _Formulas | None = None) -> str:
             tag = f'<span class="tag {e.classification}">{e.classification}{" in " + deps if deps else ""}</span>'
             out.append(
                 f'<div class="formula" data-element="{_e(e.name)}" data-class="{e.classification}">'
-                f"{tag}{formula_mathml(_element_lhs(e.name), formulas.compact[e.name], names, printer=printer)}</div>"
+                f"{tag}{formula_html(_element_lhs(e.name), formulas.compact[e.name], names, printer=printer)}</div>"
             )
     return "".join(out)
 
@@ -292,30 +290,45 @@ def sample_configurations(robot: Robot, count: int, rng: np.random.Generator) ->
     return rng.uniform(lows, highs, size=(count, robot.dof))
 
 
-def _sweeps(robot: Robot, joints: set[int]) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """For each joint k: its grid, and the GIM and gravity torques with joint k swept over its
-    range and the other joints at zero (clipped into their limits)."""
+#: Sampled states the sweeps also hold the other joints at, besides the zero configuration (the
+#: first of the page's states, which are the first of the verification's).
+SWEEP_STATES = 3
+
+
+def sweep_bases(robot: Robot, Q: np.ndarray) -> np.ndarray:
+    """The configurations a sweep holds the other joints at: zero (clipped into the limits),
+    then the first :data:`SWEEP_STATES` of the sampled states ``Q``."""
+    rest = np.array([min(max(0.0, lo), hi) for lo, hi in map(_joint_range, robot.joints)])
+    return np.vstack([rest, Q[:SWEEP_STATES]])
+
+
+def _sweeps(robot: Robot, joints: set[int], bases: np.ndarray) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """For each joint k: its grid, and the GIM ``(b, p, n, n)`` and gravity torques ``(b, p, n)``
+    with joint k swept over its range and the other joints at each of the ``bases``."""
     from ..core.dynamics import gim, gravity_torques
 
-    rest = np.array([min(max(0.0, lo), hi) for lo, hi in map(_joint_range, robot.joints)])
     out = {}
     for k in sorted(joints):
         lo, hi = _joint_range(robot.joints[k - 1])
         x = np.linspace(lo, hi, SWEEP_POINTS)
-        Q = np.tile(rest, (SWEEP_POINTS, 1))
-        Q[:, k - 1] = x
-        out[k] = (x, gim(robot, Q), gravity_torques(robot, Q))
+        Q = np.repeat(bases, SWEEP_POINTS, axis=0)
+        Q[:, k - 1] = np.tile(x, len(bases))
+        M, g = gim(robot, Q), gravity_torques(robot, Q)
+        out[k] = (x, M.reshape(len(bases), SWEEP_POINTS, *M.shape[1:]), g.reshape(len(bases), SWEEP_POINTS, -1))
     return out
 
 
 def _element_values(e, M: np.ndarray, g: np.ndarray) -> np.ndarray:
-    return M[:, e.row - 1, e.col - 1] if e.kind == "gim" else g[:, e.row - 1]
+    return M[..., e.row - 1, e.col - 1] if e.kind == "gim" else g[..., e.row - 1]
 
 
 def variation_html(robot: Robot, analysis, Q: np.ndarray, M: np.ndarray, g: np.ndarray,
                    design: Robot | None = None, design_samples: tuple | None = None) -> str:
-    """Range of each varying element over the random configurations ``Q`` (engine values ``M``,
-    ``g``) and its sweeps; with ``design``, the design's values on the same axes."""
+    """Range of each varying element over the sampled configurations ``Q`` (engine values ``M``,
+    ``g``) and its one-joint sweeps, the other joints at zero and at a few of the sampled states
+    (:func:`sweep_bases`), over the range shaded; with ``design``, the design's on the same axes."""
+    from .design import legend_html
+
     varying = [e for e in [*analysis.elements, *analysis.gravity] if e.classification == "varying"]
     if not varying:
         return '<p class="note">No element varies: the GIM is constant and there is nothing to sweep.</p>'
@@ -333,34 +346,44 @@ def variation_html(robot: Robot, analysis, Q: np.ndarray, M: np.ndarray, g: np.n
         head += ["design min", "design max", "design spread"]
     out = [_table(head, rows, text_columns=2)]
     out.append(
-        f'<p class="note">Engine values at {len(Q)} random configurations within the joint limits (the sampler '
-        "of the synthesis verification). Units: GIM elements in kg·m² (revolute–revolute), kg·m (mixed), kg "
-        "(prismatic–prismatic); gravity torques in N·m (revolute) or N (prismatic).</p>"
+        f'<p class="note">Engine values at {len(Q)} random configurations within the joint limits: the first '
+        f"{len(Q)} states of the synthesis verification (its sampler and seed). Units: GIM elements in kg·m² "
+        "(revolute–revolute), kg·m (mixed), kg (prismatic–prismatic); gravity torques in N·m (revolute) or N "
+        "(prismatic).</p>"
     )
+    bases = sweep_bases(robot, Q)
     joints = {k for e in varying for k in e.depends_on}
-    before = _sweeps(robot, joints)
-    after = _sweeps(design, joints) if design is not None else None
+    before = _sweeps(robot, joints, bases)
+    after = _sweeps(design, joints, bases) if design is not None else None
+    states = "; ".join(f"{'ABC'[i]} = ({', '.join(f'{v:.3g}' for v in q)})" for i, q in enumerate(bases[1:]))
+    out.append(legend_html(styles=True))
     out.append('<div class="sweeps">')
     for e in varying:
-        curves = []
+        band = _element_values(e, M, g)
+        bands = [{"low": float(band.min()), "high": float(band.max()), "design": False}]
+        if design_samples is not None:
+            w = _element_values(e, *design_samples)
+            bands.append({"low": float(w.min()), "high": float(w.max()), "design": True})
+        panels = []
         for k in e.depends_on:
-            colour = _JOINT_COLOURS[(k - 1) % len(_JOINT_COLOURS)]
             x, Ms, gs = before[k]
-            label = _variable_label(robot, k)
-            curves.append({"x": x, "y": _element_values(e, Ms, gs), "colour": colour,
-                           "label": label + (" original" if after else "")})
+            curves = [{"y": y, "design": False, "style": b} for b, y in enumerate(_element_values(e, Ms, gs))]
             if after is not None:
-                xd, Md, gd = after[k]
-                curves.append({"x": xd, "y": _element_values(e, Md, gd), "label": f"{label} design", "colour": colour,
-                               "dash": True})
+                _, Md, gd = after[k]
+                curves += [{"y": y, "design": True, "style": b} for b, y in enumerate(_element_values(e, Md, gd))]
+            unit_k = "rad" if robot.joints[k - 1].is_revolute else "m"
+            label = f"{_variable_label(robot, k)} [{unit_k}]"
+            panels.append({"label": label, "x": x, "curves": curves, "bands": bands})
         unit = "GIM element" if e.kind == "gim" else "torque"
-        svg = figures.sweep_svg(e.name.replace("_", " "), curves, unit)
+        letter, index = e.name.split("_", 1)
+        svg = figures.sweeps_svg(f"${letter}_{{{index}}}$", panels, unit)
         out.append(f'<figure data-sweep="{_e(e.name)}">{svg}</figure>')
     out.append("</div>")
     out.append(
-        '<p class="note">Each sweep moves one joint the element depends on over its range, the other joints at '
-        "zero (clipped into their limits); values from the engine."
-        + (" Solid: the original arm; dashed: the design, on the same axes." if after else "")
+        '<p class="note">Each panel moves one joint the element depends on over its range, the other joints held at '
+        f"zero (clipped into their limits; solid) and at the first sampled states ({_e(states)}; dashed, dotted, "
+        "dash-dotted); the shaded band is the element's range over all the sampled states. Values from the engine."
+        + (" Original and design (the legend's colours) on the same axes." if after else "")
         + "</p>"
     )
     return "".join(out)
@@ -375,72 +398,11 @@ def _condition_mathml(equation: str, names: dict) -> str:
     return f'<math display="block"><mrow>{_inner(lhs, names)}<mo>=</mo>{_inner(rhs, names)}</mrow></math>'
 
 
-def _span(pair) -> str:
-    """``[min, max]`` of a reflected inertia: one number when it is constant."""
-    from ..analysis.tolerance import RELATIVE_TOLERANCE
-
-    low, high = (float(v) for v in pair)
-    return f"{low:.4g}" if abs(high - low) <= RELATIVE_TOLERANCE * max(abs(high), 1e-300) else f"{low:.4g} … {high:.4g}"
-
-
-def price_html(result) -> str:
-    """The price of the design (:mod:`dynsimp.synthesis.price`): mass, each joint's reflected
-    inertia over the verified states, the largest gravity torque, and peak and RMS torques along
-    the reference motion, before and after; with a figure of those torques."""
-    price = result.price
-    has_after = price.total_mass[1] is not None
-
-    def after(text: str) -> str:
-        return text if has_after else "–"
-
-    rows = [["total mass [kg]", f"{price.total_mass[0]:.5g}", after(has_after and f"{price.total_mass[1]:.5g}")]]
-    if price.added_mass:
-        rows.append(["added mass [kg]", "0", after(f"{price.added_mass:.5g}")])
-    gravity = price.max_gravity
-    rows.append(["max |gravity torque|", f"{gravity[0]:.4g}", after(has_after and f"{gravity[1]:.4g}")])
-    inertia, peak, rms = price.reflected_inertia, price.peak_torque, price.rms_torque
-    for j in range(len(inertia[0])):
-        rows.append([f"joint {j + 1}: reflected inertia i<sub>{j + 1}{j + 1}</sub>", _span(inertia[0][j]),
-                     after(has_after and _span(inertia[1][j]))])
-        rows.append([f"joint {j + 1}: peak | RMS torque", f"{peak[0][j]:.4g} | {rms[0][j]:.4g}",
-                     after(has_after and f"{peak[1][j]:.4g} | {rms[1][j]:.4g}")])
-        if price.effort_limit[j] is not None:
-            ratios = [price.peak_to_limit(0), price.peak_to_limit(1)]
-            cells = [f"{r[j]:.3g}" + (" <b>over</b>" if r[j] > 1 else "") if r else "–" for r in ratios]
-            rows.append([f"joint {j + 1}: peak / effort limit {price.effort_limit[j]:g}", cells[0], after(cells[1])])
-    if any(e is not None for e in price.effort_limit):
-        capacity = ["–" if c is None else ("unbounded" if c == float("inf") else f"{c:.4g}")
-                    for c in price.payload_capacity]
-        rows.append(["payload capacity at the effort limits [kg]", capacity[0], after(capacity[1])])
-    out = ['<h3 id="price">The price of the design</h3>',
-           _table(["figure", "original", "design"], rows, text_columns=1)]
-    before_tau, after_tau = price.torques
-    svg = figures.torques_svg(price.motion.t, before_tau, after_tau)
-    out.append(
-        f"<figure>{svg}<figcaption>Joint torques (N·m or N) along the {price.duration:.3g} s reference motion — every "
-        "joint from 10% to 90% of its range and back, minimum-jerk, as fast as the joints' speed limits allow — by "
-        "the engine's inverse dynamics with gravity: the original (grey) and the design. RMS: weighted by time. "
-        "Payload capacity: the largest point mass at the tip with every joint within its effort limit along that "
-        "motion. Reflected inertia: the range of i<sub>jj</sub> over "
-        f"the {result.verification.configurations} verified states.</figcaption></figure>"
-    )
-    return "".join(out)
-
-
-def _verdict_html(result) -> str:
-    """The goal, the verdict and what backs it."""
-    goal = f"Goal <b>{_e(result.goal.label)}</b>, freedom <b>{_e(result.freedom)}</b>"
-    if result.payload is not None:
-        where = ", ".join(f"{v:g}" for v in result.payload.position)
-        amount = (f"tool <b>{result.payload.mass:g} kg</b>" if result.payload.fixed
-                  else f"payload <b>{result.payload.low:g} to {result.payload.mass:g} kg</b>")
-        goal += f", {amount} at ({where}) m in the last link's frame"
-    if result.feasible:
-        return f'<p>{goal}: <span class="ok">feasible, verified</span></p>'
-    out = [f'<p>{goal}: <span class="bad">infeasible</span>: {_e(result.reason)}</p>']
-    if result.certificate:
-        out.append(f'<p class="verdict">What backs the verdict: {_e(result.certificate)}.</p>')
-    return "".join(out)
+def _condition_html(equation: str, names: dict) -> str:
+    """A condition ``sum = rhs`` wrapped between the terms of its sum (:func:`equation_html`)."""
+    eq = sympy.sympify(equation)
+    lhs, rhs = (eq.lhs, eq.rhs) if isinstance(eq, sympy.Equality) else (eq, sympy.Integer(0))
+    return equation_html("", formula_terms(lhs, TermPrinter(names)), _inner(rhs, names))
 
 
 def envelopes_html(result) -> str:
@@ -517,15 +479,15 @@ def result_html(result, sweeps: bool = True, samples: tuple | None = None, analy
     checks, price, and (``sweeps``) the sweeps before/after. A structural verdict (the
     kinematics, the kept data or the payload rule the goal out) lists no conditions: they are not
     computed, as in ``simplify --json`` where they are null."""
-    from ..analysis.tolerance import RELATIVE_TOLERANCE
+    from .design import changes_html, price_html, verdict_html, verification_html
 
     robot = result.original
     names = _parameter_names(robot)
-    out = [_verdict_html(result)]
+    out = [verdict_html(result)]
     conditions = None if result.structural else result.conditions
     if conditions:
         out.append(f"<h3>Conditions on the inertial parameters ({len(conditions)} independent)</h3>")
-        out += [f'<div class="formula condition">{_condition_mathml(c["equation"], names)}</div>'
+        out += [f'<div class="formula condition">{_condition_html(c["equation"], names)}</div>'
                 for c in conditions]
         out.append('<p class="note">Parameters of link k: mass m<sub>k</sub>, mass centre c<sub>k</sub> and central '
                    "inertia I<sub>k</sub> in its link frame; the equations are exact in the model's numbers.</p>")
@@ -543,18 +505,7 @@ def result_html(result, sweeps: bool = True, samples: tuple | None = None, analy
     if result.best_effort and result.reduction:
         reduced = ", ".join(f"{_e(k.replace('_', ' '))} by {100 * v:.1f}%" for k, v in result.reduction.items())
         out.append(f"<p>Best effort: the closest realizable design reduces {reduced}.</p>")
-    if result.changes:
-        out.append("<h3>Changes to the inertial data (link frames)</h3>")
-        rows = [[f"{c['link']} {_e(c['name'])}", _e(c["parameter"]), f"{c['from']:.6g}", f"{c['to']:.6g}"]
-                for c in result.changes]
-        out.append(_table(["link", "parameter", "from", "to"], rows, text_columns=2))
-    elif result.modified is not None:
-        out.append("<p>No inertial number changes: the arm already meets the goal.</p>")
-    if result.counterweights:
-        out.append(f"<h3>Counterweights ({result.added_mass:.6g} kg in all)</h3>")
-        rows = [[str(cw.link), f"{cw.mass:.4g}", "(" + ", ".join(f"{v:.4g}" for v in cw.position) + ")"]
-                for cw in result.counterweights]
-        out.append(_table(["link", "mass [kg]", "position in the link frame [m]"], rows, text_columns=1))
+    out.append(changes_html(result))
     out.append(envelopes_html(result))
     needed = _needed_envelopes(result)
     if result.modified is not None or needed is not None:
@@ -566,24 +517,9 @@ def result_html(result, sweeps: bool = True, samples: tuple | None = None, analy
         out.append(f"<figure>{svg}<figcaption>{panels}, at the zero configuration, on the same axes limits: mass "
                    "centres, inertia ellipsoids, counterweights (squares) and the envelopes a design must keep the "
                    f"mass in (green){grown}.</figcaption></figure>")
-    before, after = result.verification_before, result.verification
-    out.append(f"<h3>Verification ({after.configurations} random states, |joint rates| ≤ 1)</h3>")
-    figures_rows = [
-        ("max spread of a GIM element", before.max_gim_spread, after.max_gim_spread),
-        ("max |Coriolis-matrix entry|", before.max_coriolis, after.max_coriolis),
-        ("max |off-diagonal GIM element|", before.max_offdiagonal, after.max_offdiagonal),
-        ("max |gravity torque|", before.max_gravity, after.max_gravity),
-        ("min GIM eigenvalue", before.min_gim_eigenvalue, after.min_gim_eigenvalue),
-    ]
-    has_design = result.modified is not None
-    out.append(_table(["figure", "original", "design" if has_design else "design (none)"],
-                      [[name, f"{b:.3g}", f"{a:.3g}" if has_design else "–"] for name, b, a in figures_rows]))
-    if result.feasible:
-        out.append(f'<p><span class="ok">verified</span>: the goal holds within {RELATIVE_TOLERANCE:g} of the GIM '
-                   f"scale ({after.gim_scale:.3g}) and of the arm's weight at reach ({after.gravity_scale:.3g}), "
-                   "measured with the engine at every one of these states.</p>")
+    out.append(verification_html(result))
     out.append(payload_html(result))
-    out.append(price_html(result))
+    out.append(price_html(result.price, result.verification.configurations))
     if sweeps and result.modified is not None and samples is not None:
         from ..analysis import analyze
         from ..core.dynamics import gim, gravity_torques
@@ -729,6 +665,9 @@ def report(
         text_columns=2,
     )
     sections.append(("provenance", "How this page was made", provenance))
+    from .design import summary_html
+
+    opening = summary_html(result) if result is not None else ""
     nav = "".join(f'<li><a href="#{key}">{_e(title)}</a></li>' for key, title, _ in sections)
     body = "".join(f'<section id="{key}"><h2>{_e(title)}</h2>{content}</section>' for key, title, content in sections)
     title = f"{robot.name} — dynsimp report" + (f" ({result.goal.label})" if result else "")
@@ -740,7 +679,7 @@ def report(
         f'<body class="dynsimp"><header><h1>{_e(robot.name)}</h1><p class="note">{robot.dof} joints '
         f"({_e(''.join('R' if j.is_revolute else 'P' for j in robot.joints))}), "
         f"{_e(_CONVENTION[robot.convention])}; dynsimp {_e(__version__)}</p></header>"
-        f"<nav><ol>{nav}</ol></nav>{body}</body></html>\n"
+        f"{opening}<nav><ol>{nav}</ol></nav>{body}</body></html>\n"
     )
     lap("page")
     written = Report(page, robot, analysis, result, None, seconds)
@@ -764,27 +703,52 @@ def analysis_html(analysis) -> str:
 
 def result_fragment(result) -> str:
     """A :class:`~dynsimp.synthesis.SimplifyResult` for a notebook (no sweeps: they need samples)."""
-    return f'<div class="dynsimp"><style>{STYLE}</style>{result_html(result, sweeps=False)}</div>'
+    from .design import legend_html, summary_html
+
+    return (f'<div class="dynsimp"><style>{STYLE}</style>{summary_html(result)}{legend_html()}'
+            f"{result_html(result, sweeps=False)}</div>")
+
+
+def robot_fragment(robot) -> str:
+    """A :class:`~dynsimp.model.Robot` (or a closed-loop arm) for a notebook: its placements,
+    inertial data and drawing (the page's section "The arm")."""
+    from ..loops import ClosedLoopRobot
+
+    if isinstance(robot, ClosedLoopRobot):
+        from .loop_html import robot_fragment as loop_fragment
+
+        return loop_fragment(robot)
+    kinds = "".join("R" if j.is_revolute else "P" for j in robot.joints)
+    head = f"<p><b>{_e(robot.name)}</b>: {robot.dof} joints ({kinds}), {_e(_CONVENTION[robot.convention])}</p>"
+    return f'<div class="dynsimp"><style>{STYLE}</style>{head}{model_html(robot)}</div>'
+
+
+def price_fragment(price) -> str:
+    """A :class:`~dynsimp.synthesis.price.Price` for a notebook: the page's price table and
+    torque figure (not its raw arrays)."""
+    from .design import legend_html, price_html
+
+    return f'<div class="dynsimp"><style>{STYLE}</style>{legend_html()}{price_html(price, None)}</div>'
 
 
 def attach_views() -> None:
-    """Give :class:`~dynsimp.analysis.Analysis` and :class:`~dynsimp.synthesis.SimplifyResult`
-    their ``_repr_html_`` / ``_repr_markdown_`` (done when this module is imported; under IPython
-    :func:`dynsimp.report.notebook.register_ipython` registers the same views by class name).
+    """Give every class of :data:`dynsimp.report.notebook.VIEWS` (analyses, designs, arms and
+    prices, serial and closed-loop) its ``_repr_html_`` / ``_repr_markdown_`` (done when this
+    module is imported; under IPython :func:`dynsimp.report.notebook.register_ipython` registers
+    the same views by class name).
 
     Example:
         >>> import dynsimp
         >>> "<math" in dynsimp.analyze(dynsimp.models.planar2r())._repr_html_()
         True
+        >>> "<table" in dynsimp.models.planar2r()._repr_html_()
+        True
     """
-    from ..analysis.result import Analysis
-    from ..synthesis.simplify import SimplifyResult
-    from .markdown import analysis_markdown, result_markdown
+    from . import notebook
 
-    Analysis._repr_html_ = analysis_html  # type: ignore[attr-defined]
-    Analysis._repr_markdown_ = analysis_markdown  # type: ignore[attr-defined]
-    SimplifyResult._repr_html_ = result_fragment  # type: ignore[attr-defined]
-    SimplifyResult._repr_markdown_ = result_markdown  # type: ignore[attr-defined]
+    for module, name, kind, view in notebook.VIEWS:
+        cls = getattr(importlib.import_module(module), name)
+        setattr(cls, notebook.METHOD[kind], getattr(notebook, view))
 
 
 attach_views()  # the renderer registers itself on the results: they never import it

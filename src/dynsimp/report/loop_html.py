@@ -34,8 +34,7 @@ import sympy
 from rich.text import Text
 
 from ..loops import ClosedLoopRobot
-from . import figures
-from .formulas import mathml
+from .formulas import TermPrinter, formula_html
 from .page import STYLE, Report, _e, _table
 
 __all__ = ["report_closed_loop"]
@@ -74,6 +73,7 @@ def analysis_section(robot: ClosedLoopRobot, analysis, Qa: np.ndarray, M: np.nda
     """The reduced GIM and gravity: one row per element (formula or sampled class), and for the
     formulas their largest difference from the engine at the states ``Qa``."""
     names = _names(robot)
+    printer = TermPrinter(names)
     variables = [sympy.Symbol(f"q{k + 1}") for k in range(robot.dof)]
     worst, scale = 0.0, float(np.abs(np.diagonal(M, axis1=1, axis2=2)).max())
     rows = []
@@ -83,8 +83,7 @@ def analysis_section(robot: ClosedLoopRobot, analysis, Qa: np.ndarray, M: np.nda
         if e.expression is None:
             formula = "(sampled)"
         else:
-            body = mathml(e.expression, names)
-            formula = f'<div class="formula"><math display="block"><mrow>{lhs}<mo>=</mo>{body}</mrow></math></div>'
+            formula = f'<div class="formula">{formula_html(lhs, e.expression, names, printer)}</div>'
             engine = M[:, e.index[0] - 1, e.index[1] - 1] if e.kind == "gim" else g[:, e.index[0] - 1]
             f = sympy.lambdify(variables, e.expression, "numpy")
             values = np.broadcast_to(np.asarray(f(*Qa.T), dtype=float), (len(Qa),))
@@ -112,76 +111,61 @@ def analysis_section(robot: ClosedLoopRobot, analysis, Qa: np.ndarray, M: np.nda
     return summary + _table(["element", "class", "depends on", "formula"], rows, text_columns=3)
 
 
-def _figures_table(before: dict, after: dict) -> str:
-    rows = [
-        [label, f"{before[key]:.3g}", f"{after[key]:.3g}"]
-        for label, key in (
-            ("max spread of an element of M<sub>r</sub>", "max_gim_spread"),
-            ("max |off-diagonal element|", "max_offdiagonal"),
-            ("max |Coriolis-matrix entry|", "max_coriolis"),
-            ("max |gravity torque|", "max_gravity"),
-        )
-    ]
-    return _table(["figure", "original", "design"], rows)
-
-
 def design_section(robot: ClosedLoopRobot, result) -> str:
-    """The closed-loop simplification: verdict, conditions, changes, verification and price."""
-    goal = f"Goal <b>{_e(result.goal.label)}</b>, freedom <b>{_e(result.freedom)}</b>"
-    if result.payload is not None:
-        where = ", ".join(f"{v:g}" for v in result.payload.position)
-        goal += f", payload <b>0 to {result.payload.mass:g} kg</b> at ({where}) m on {_e(robot.tree.links[-1].name)}"
-    if result.feasible:
-        out = [f'<p>{goal}: <span class="ok">feasible, verified</span></p>']
-    else:
-        out = [f'<p>{goal}: <span class="bad">infeasible</span>: {_e(result.reason)}</p>']
-        if result.best_effort:
-            out.append("<p>Best effort: the closest realizable design (least squares of the requirements).</p>")
+    """The closed-loop simplification: verdict, conditions, changes, verification and price
+    (the pieces of the serial page, :mod:`dynsimp.report.design`)."""
+    from .design import changes_html, price_html, verdict_html, verification_html
+
+    out = [verdict_html(result, where=f"on {robot.tree.links[-1].name}")]
     equations = [[_e(label), f"<code>{_e(eq)}</code>"] for label, eqs in result.conditions.items() for eq in eqs]
     if equations:
         out.append('<h3>Conditions</h3><p class="note">On the barycentric parameters of the tree\'s links (link '
                    "frames; h = m c, inertia about the frame origin).</p>")
         out.append(_table(["requirement", "equation"], equations, text_columns=2))
-    if result.changes:
-        rows = [[_e(c["link"]), _e(c["parameter"]), f"{c['from']:.6g}", f"{c['to']:.6g}"] for c in result.changes]
-        out.append("<h3>Changes to the inertial data</h3>" + _table(["link", "parameter", "from", "to"], rows, 2))
-    if result.counterweights:
-        rows = [[_e(robot.tree.links[c.link - 1].name), f"{c.mass:.4g}", ", ".join(f"{x:.4g}" for x in c.position)]
-                for c in result.counterweights]  # fmt: skip
-        out.append(f"<h3>Counterweights ({result.added_mass:.4g} kg in all)</h3>"
-                   + _table(["link", "mass [kg]", "position [m] (its frame)"], rows))  # fmt: skip
-    if result.modified is not None:
-        v = result.verification
-        out.append(
-            f'<h3>Verification</h3><p class="note">{v["configurations"]} assembled states within {v["spread"]} of the '
-            f"reference (Coriolis at {v['coriolis_configurations']}).</p>"
-        )
-        out.append(_figures_table(result.verification_before, v))
+    out.append(changes_html(result))
+    out.append(verification_html(result))
     for check in result.payload_checks:
         verdict = "meets the goal" if check["meets"] else "misses the goal"
         out.append(f"<p>With a payload of {check['mass']:g} kg the design {verdict} (verified).</p>")
-    price = result.price
-    if price is not None and price.total_mass[1] is not None:
-        rows = [["total mass [kg]", f"{price.total_mass[0]:.5g}", f"{price.total_mass[1]:.5g}"]]
-        if price.added_mass:
-            rows.append(["added mass [kg]", "0", f"{price.added_mass:.5g}"])
-        rows.append(["max |gravity torque|", f"{price.max_gravity[0]:.4g}", f"{price.max_gravity[1]:.4g}"])
-        for j, name in enumerate(robot.actuated):
-            spans = []
-            for s in (0, 1):
-                lo, hi = (float(x) for x in price.reflected_inertia[s][j])
-                spans.append(f"{lo:.4g}" if abs(hi - lo) <= 1e-9 * max(abs(hi), 1e-300) else f"{lo:.4g} … {hi:.4g}")
-            rows.append([f"{_e(name)}: reflected inertia", *spans])
-            torques = [f"{price.peak_torque[s][j]:.4g} | {price.rms_torque[s][j]:.4g}" for s in (0, 1)]
-            rows.append([f"{_e(name)}: peak | RMS torque", *torques])
-        out.append('<h3 id="price">The price of the design</h3>' + _table(["figure", "original", "design"], rows))
-        svg = figures.torques_svg(price.motion.t, *price.torques)
-        out.append(
-            f"<figure>{svg}<figcaption>Actuator torques along the {price.duration:g} s reference sweep of the actuated "
-            "coordinates, by the engine's reduced inverse dynamics with gravity: the original (grey) and the design."
-            "</figcaption></figure>"
-        )
+    if result.price is not None and result.price.total_mass[1] is not None:
+        motion = "a sweep of the actuated coordinates about the reference, minimum-jerk"
+        out.append(price_html(result.price, result.verification.get("configurations"), list(robot.actuated), motion))
     return "".join(out)
+
+
+def robot_fragment(robot: ClosedLoopRobot) -> str:
+    """A closed-loop arm for a notebook: the page's tables of the tree, links and loops."""
+    body = "".join(rich_table_html(t) for t in _info_tables(robot))
+    return f'<div class="dynsimp"><style>{STYLE}</style><p><b>{_e(robot.name)}</b> (closed loop)</p>{body}</div>'
+
+
+def _info_tables(robot: ClosedLoopRobot):
+    from .tables import loop_info_tables
+
+    return loop_info_tables(robot)
+
+
+def analysis_fragment(analysis, samples: int = 100) -> str:
+    """A :class:`~dynsimp.analysis.closed_loop.LoopAnalysis` for a notebook: the page's table
+    of the reduced elements, the formulas checked at ``samples`` fresh assembled states."""
+    from ..analysis.closed_loop import samples as loop_samples
+    from ..core.dynamics import gim, gravity_torques
+
+    robot = analysis.robot
+    Qa, _ = loop_samples(robot, samples, seed=11)
+    body = analysis_section(robot, analysis, Qa, gim(robot, Qa), gravity_torques(robot, Qa))
+    return f'<div class="dynsimp"><style>{STYLE}</style><p><b>{_e(robot.name)}</b> (closed loop)</p>{body}</div>'
+
+
+def result_fragment(result) -> str:
+    """A :class:`~dynsimp.synthesis.closed_loop.LoopSimplifyResult` for a notebook: the page's
+    summary and design section."""
+    from .design import legend_html, summary_html
+
+    robot = result.original
+    where = f"on {robot.tree.links[-1].name}"
+    return (f'<div class="dynsimp"><style>{STYLE}</style>{summary_html(result, where)}{legend_html()}'
+            f"{design_section(robot, result)}</div>")
 
 
 def _identity(model, robot: ClosedLoopRobot) -> tuple[str, str]:
@@ -247,6 +231,9 @@ def report_closed_loop(
         text_columns=2,
     )  # fmt: skip
     sections.append(("provenance", "How this page was made", provenance))
+    from .design import summary_html
+
+    opening = summary_html(result, where=f"on {robot.tree.links[-1].name}") if result is not None else ""
     nav = "".join(f'<li><a href="#{key}">{_e(title)}</a></li>' for key, title, _ in sections)
     body = "".join(f'<section id="{key}"><h2>{_e(title)}</h2>{content}</section>' for key, title, content in sections)
     title = f"{robot.name} — dynsimp report" + (f" ({result.goal.label})" if result else "")
@@ -259,7 +246,7 @@ def report_closed_loop(
         f'<body class="dynsimp"><header><h1>{_e(robot.name)}</h1><p class="note">closed loop: {robot.dof} actuated '
         f"coordinates ({_e(', '.join(robot.actuated))}), {robot.tree.dof} tree joints, loops {_e(loops)}; "
         f"dynsimp {_e(__version__)}</p></header>"
-        f"<nav><ol>{nav}</ol></nav>{body}</body></html>\n"
+        f"{opening}<nav><ol>{nav}</ol></nav>{body}</body></html>\n"
     )
     written = Report(page, robot, analysis, result, None, seconds)
     if out is not None:

@@ -33,8 +33,14 @@ VIEWS = (
     ("dynsimp.analysis.result", "Analysis", "text/markdown", "analysis_markdown"),
     ("dynsimp.synthesis.simplify", "SimplifyResult", "text/html", "result_html"),
     ("dynsimp.synthesis.simplify", "SimplifyResult", "text/markdown", "result_markdown"),
+    ("dynsimp.model", "Robot", "text/html", "robot_html"),
+    ("dynsimp.loops.robot", "ClosedLoopRobot", "text/html", "robot_html"),
+    ("dynsimp.analysis.closed_loop", "LoopAnalysis", "text/html", "loop_analysis_html"),
+    ("dynsimp.synthesis.closed_loop", "LoopSimplifyResult", "text/html", "loop_result_html"),
+    ("dynsimp.synthesis.price", "Price", "text/html", "price_html"),
 )
-_METHOD = {"text/html": "_repr_html_", "text/markdown": "_repr_markdown_"}
+#: The method of each format.
+METHOD = {"text/html": "_repr_html_", "text/markdown": "_repr_markdown_"}
 
 
 def analysis_html(analysis: Any) -> str:
@@ -61,6 +67,34 @@ def result_markdown(result: Any) -> str:
     from .markdown import result_markdown as render
 
     return render(result)
+
+
+def robot_html(robot: Any) -> str:
+    """Notebook display of an arm (serial or closed-loop): its tables and drawing."""
+    from .html import robot_fragment
+
+    return robot_fragment(robot)
+
+
+def loop_analysis_html(analysis: Any) -> str:
+    """Notebook display of a closed-loop analysis: the page's table of the reduced elements."""
+    from .loop_html import analysis_fragment
+
+    return analysis_fragment(analysis)
+
+
+def loop_result_html(result: Any) -> str:
+    """Notebook display of a closed-loop design: the page's summary and design section."""
+    from .loop_html import result_fragment
+
+    return result_fragment(result)
+
+
+def price_html(price: Any) -> str:
+    """Notebook display of a design's price: its table and torque figure."""
+    from .html import price_fragment
+
+    return price_fragment(price)
 
 
 def register_ipython() -> bool:

@@ -26,15 +26,34 @@ body.dynsimp { max-width: 1100px; margin: 0 auto; padding: 1.5rem 2rem 3rem; }
 .dynsimp th, .dynsimp td { border: 1px solid #d0d7de; padding: .2rem .55rem; text-align: right; }
 .dynsimp th { background: #f3f5f7; }
 .dynsimp td.text, .dynsimp th.text { text-align: left; }
-.dynsimp .formula { display: flex; align-items: center; gap: .8rem; overflow-x: auto; padding: .2rem 0;
-  break-inside: avoid; }
+.dynsimp .formula { display: flex; align-items: baseline; gap: .8rem; padding: .2rem 0; break-inside: avoid;
+  min-width: 0; }
 .dynsimp .formula .tag { flex: 0 0 auto; min-width: 7.5rem; text-align: center; }
 .dynsimp .formula math[display="block"] { margin: 0; }
 .dynsimp .formula math { font-size: 1.05rem; }
+.dynsimp .equation { display: flex; align-items: baseline; gap: .3em; flex: 1 1 auto; min-width: 0; }
+.dynsimp .equation .lhs { flex: 0 0 auto; }
+.dynsimp .equation .terms { display: flex; flex-wrap: wrap; align-items: baseline; column-gap: .3em; row-gap: .3em;
+  min-width: 0; }
+.dynsimp .equation .terms math { white-space: nowrap; }
+.dynsimp td .formula { display: block; }
+.dynsimp .summary { border: 2px solid #d0d7de; border-radius: .5rem; padding: .4rem 1rem .2rem; margin: .6rem 0 1rem;
+  background: #fbfcfd; }
+.dynsimp .summary p.verdict { font-size: 1.08rem; margin: .3rem 0; }
+.dynsimp .summary ul.numbers { margin: .3rem 0 .4rem; padding-left: 1.2rem; }
+.dynsimp .summary ul.numbers li { margin: .15rem 0; }
+.dynsimp .summary ul.fixes { margin: .1rem 0 .4rem; padding-left: 1.2rem; font-size: .92rem; }
+.dynsimp .summary p.fixes-head { margin: .3rem 0 0; font-weight: 600; }
+.dynsimp .legend { display: flex; flex-wrap: wrap; gap: .3rem 1.1rem; font-size: .85rem; margin: .4rem 0; }
+.dynsimp .legend .key { display: inline-flex; align-items: center; gap: .35rem; }
+.dynsimp .legend .key i { display: inline-block; width: 1.4rem; height: .55rem; border-radius: .15rem; }
+.dynsimp .beside { display: flex; flex-wrap: wrap; gap: 0 2rem; align-items: flex-start; }
+.dynsimp .beside > div { min-width: 0; max-width: 100%; }
+.dynsimp table { max-width: 100%; }
 .dynsimp .tag { display: inline-block; padding: 0 .45rem; border-radius: .6rem; font-size: .8rem; }
 .dynsimp .zero { background: #d3f9d8; } .dynsimp .constant { background: #d0ebff; }
 .dynsimp .varying { background: #ffec99; }
-.dynsimp .grid td.dep { background: #e8590c; color: white; }
+.dynsimp .grid td.dep { background: #343a40; color: white; }
 .dynsimp .grid td.nodep { background: #f8f9fa; color: #adb5bd; }
 .dynsimp .grid td { text-align: center; min-width: 2.2rem; }
 .dynsimp .sweeps { display: flex; flex-wrap: wrap; gap: .6rem; }
@@ -50,7 +69,6 @@ body.dynsimp { max-width: 1100px; margin: 0 auto; padding: 1.5rem 2rem 3rem; }
   .dynsimp h2 { break-after: avoid; }
   .dynsimp h3 { break-after: avoid; }
   .dynsimp table, .dynsimp figure, .dynsimp .formula { break-inside: avoid; }
-  .dynsimp .formula { overflow: visible; }
   .dynsimp .formula math { font-size: 9pt; }
   .dynsimp .sweeps figure { width: 48%; }
   .dynsimp a { color: inherit; text-decoration: none; }
