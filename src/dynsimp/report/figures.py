@@ -39,6 +39,9 @@ LIMIT = "#862e9c"
 STYLES = ("-", "--", ":", "-.")
 
 
+_DECIMALS = re.compile(r"(\d\.\d\d)\d+")
+
+
 def svg_of(figure) -> str:
     """A Matplotlib figure as an ``<svg>`` element to inline in HTML (text as paths, no fonts)."""
     import matplotlib
@@ -49,6 +52,8 @@ def svg_of(figure) -> str:
         figure.savefig(buffer, format="svg")
     text = buffer.getvalue()
     text = re.sub(r"<metadata>.*?</metadata>", "", text, flags=re.S)  # RDF boilerplate
+    # path coordinates to 0.01 pt (Matplotlib writes 6 decimals): a page of many sweeps is half the size
+    text = re.sub(r' d="[^"]*"', lambda m: _DECIMALS.sub(r"\1", m.group(0)), text)
     return text[text.index("<svg") :]
 
 
@@ -309,6 +314,7 @@ def sweeps_svg(title: str, panels: list[dict], unit: str, height: float = 2.1) -
     at), ``bands`` ``{"low", "high", "design": bool}`` the element's range over the sampled
     states, shaded behind the curves."""
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
 
     columns = max(1, len(panels))
     figure = Figure(figsize=(0.6 + 2.05 * columns, height))
@@ -322,7 +328,9 @@ def sweeps_svg(title: str, panels: list[dict], unit: str, height: float = 2.1) -
             ax.plot(panel["x"], c["y"], color=colour, ls=STYLES[c["style"] % len(STYLES)], lw=1.2)
         ax.set_xlabel(panel["label"], fontsize=8)
         ax.tick_params(labelsize=7)
+        ax.xaxis.set_major_locator(MaxNLocator(4))  # few ticks: each is drawn as text paths, for every panel
         ax.grid(alpha=0.3)
+    axes[0].yaxis.set_major_locator(MaxNLocator(5))
     axes[0].set_ylabel(unit, fontsize=8)
     figure.suptitle(title, fontsize=9, x=0.02, ha="left")
     left = 0.62 / (0.6 + 2.05 * columns)

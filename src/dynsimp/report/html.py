@@ -56,7 +56,7 @@ __all__ = ["Report", "analysis_html", "report", "result_html"]
 #: Random configurations for the element ranges and the check of the typeset formulas.
 SAMPLES = 2000
 #: Points of each sweep.
-SWEEP_POINTS = 121
+SWEEP_POINTS = 81
 #: Terms per line of a typeset formula (long sums are broken into aligned lines).
 TERMS_PER_LINE = 4
 
