@@ -166,3 +166,145 @@ def test_a_page_that_fetches_is_caught(browser, tmp_path):
         assert opened.refused == ["https://cdn.example.org/x.css"]
     finally:
         opened.close()
+
+
+# --- the first screen, wrapping, the targeted verification and the legend (issue 16) ---------
+
+FIRST_SCREEN = {"width": 1280, "height": 800}
+
+
+@pytest.fixture(scope="module")
+def block_page(tmp_path_factory):
+    """saha3, invariant on the joint 2-3 block (i_11 stays varying), limits lifted."""
+    from no_envelopes import LIFTED
+
+    folder = tmp_path_factory.mktemp("block")
+    return report("saha3", goal="invariant", joints="2-3", out=folder / "saha3-block.html", samples=300,
+                  configurations=2000, envelopes=False, **LIFTED)
+
+
+def _opened(browser, path: Path, viewport: dict) -> Opened:
+    opened = Opened(browser, path)
+    opened.page.set_viewport_size(viewport)
+    return opened
+
+
+def test_first_screen_shows_the_verdict_and_its_three_numbers(browser, block_page):
+    """At 1280 x 800, without scrolling: the verdict, the targeted spread (Pinocchio's, over the
+    verification's states), the added mass and the worst peak torque vs its effort limit."""
+    import numpy as np
+    from pin_reference import PinReference
+
+    opened = _opened(browser, block_page.path, FIRST_SCREEN)
+    try:
+        page = opened.page
+        inside = page.evaluate(
+            """() => Array.from(document.querySelectorAll('#summary .verdict, #summary [data-number]')).map(e => {
+                 const r = e.getBoundingClientRect();
+                 return {text: e.innerText, top: r.top, bottom: r.bottom, left: r.left, right: r.right,
+                         shown: r.width > 0 && r.height > 0 && getComputedStyle(e).visibility === 'visible'};
+               })"""
+        )
+        assert len(inside) == 4  # the verdict and three numbers
+        for item in inside:
+            assert item["shown"] and item["top"] >= 0 and item["bottom"] <= FIRST_SCREEN["height"]
+            assert item["right"] <= FIRST_SCREEN["width"]
+        verdict, spread, mass, peak = (item["text"] for item in inside)
+        assert "feasible, verified" in verdict
+        robot = block_page.robot
+        lows = [j.limits.lower for j in robot.joints]
+        highs = [j.limits.upper for j in robot.joints]
+        Q = np.random.default_rng(1).uniform(lows, highs, size=(2000, robot.dof))
+        reference = PinReference(robot)
+        M = np.array([reference.gim(q) for q in Q])
+        expected = max(np.ptp(M[:, i, j]) for i, j in ((1, 1), (2, 1), (2, 2)))
+        assert f"{expected:.3g} →" in spread and "the joint 2-3 block" in spread
+        assert "added mass" in mass and "kg" in mass
+        assert "worst peak torque vs effort limit: joint" in peak and "of the limit" in peak
+    finally:
+        opened.close()
+
+
+def _overflow(page) -> dict:
+    """The page's horizontal overflow: document scroll width, elements past the body's right
+    edge, and scroll boxes whose content is wider than they are."""
+    return page.evaluate(
+        """() => {
+             const body = document.body.getBoundingClientRect();
+             const width = document.documentElement.clientWidth;
+             const past = Array.from(document.querySelectorAll('body *'))
+               .filter(e => e.getBoundingClientRect().right > Math.min(width, body.right) + 1)
+               .map(e => e.tagName + ' ' + (e.closest('[data-element]') || {dataset: {}}).dataset.element);
+             const scrolled = Array.from(document.querySelectorAll('body *'))
+               .filter(e => e.scrollWidth > e.clientWidth + 1 && e.clientWidth > 0 &&
+                            ['auto', 'scroll'].includes(getComputedStyle(e).overflowX))
+               .map(e => e.tagName);
+             return {scroll: document.documentElement.scrollWidth, width: width, past: past.slice(0, 10),
+                     scrolled: scrolled.slice(0, 10)};
+           }"""
+    )
+
+
+@pytest.mark.parametrize("width", [1280, 800])
+def test_long_formulas_wrap_inside_the_page(browser, tmp_path, width):
+    """PUMA 560's GIM elements (its i_11 has dozens of terms) wrap at the page width: nothing
+    reaches past the page, nothing scrolls sideways, and the longest formula takes several lines."""
+    from dynsimp.report.html import analysis_html
+
+    analysis = analyze(dynsimp.models.puma560())
+    path = tmp_path / "puma560-formulas.html"
+    path.write_text(f'<!DOCTYPE html><html><head><meta charset="utf-8"></head><body class="dynsimp">'
+                    f"{analysis_html(analysis)}</body></html>")
+    opened = _opened(browser, path, {"width": width, "height": 800})
+    try:
+        found = _overflow(opened.page)
+        assert found["scroll"] <= found["width"], found
+        assert found["past"] == [] and found["scrolled"] == [], found
+        lines = opened.page.evaluate(
+            """() => Array.from(document.querySelectorAll('.formula[data-element] .terms')).map(t => {
+                 const tops = new Set(Array.from(t.children).map(m => Math.round(m.getBoundingClientRect().top)));
+                 return tops.size; })"""
+        )
+        assert max(lines) >= 3  # the longest sum is broken over lines, not cut or scrolled
+    finally:
+        opened.close()
+
+
+def test_page_has_no_element_wider_than_the_page(browser, block_page):
+    opened = _opened(browser, block_page.path, FIRST_SCREEN)
+    try:
+        found = _overflow(opened.page)
+        assert found["scroll"] <= found["width"] and found["past"] == [] and found["scrolled"] == [], found
+    finally:
+        opened.close()
+
+
+def test_targeted_verification_and_the_colour_legend_are_shown(browser, block_page):
+    """The verification lists the targeted block's elements (beside the whole matrix, labelled),
+    and the legend's swatches are drawn in the colours the figures use."""
+    from dynsimp.report.figures import LEGEND
+
+    opened = _opened(browser, block_page.path, FIRST_SCREEN)
+    try:
+        page = opened.page
+        targeted = page.locator('[data-verification="targeted"]')
+        assert targeted.is_visible()
+        names = page.evaluate("""() => Array.from(document.querySelectorAll(
+            '[data-verification="targeted"] tbody tr td:first-child')).map(td => td.innerText)""")
+        assert sorted(names) == ["i_22", "i_32", "i_33"]
+        assert "not targeted by the goal" in page.locator('[data-verification="whole"]').inner_text()
+        assert page.locator('[data-figure="targeted"] svg').bounding_box()["height"] > 0
+        legend = page.locator("[data-legend]").first
+        assert legend.is_visible()
+        swatches = page.evaluate("""() => Array.from(document.querySelector('[data-legend]')
+            .querySelectorAll('[data-colour] i')).map(i => getComputedStyle(i).backgroundColor)""")
+
+        def rgb(hex_colour: str) -> str:
+            r, g, b = (int(hex_colour[k : k + 2], 16) for k in (1, 3, 5))
+            return f"rgb({r}, {g}, {b})"
+
+        assert swatches == [rgb(c) for c, _ in LEGEND]
+        texts = page.evaluate("() => Array.from(document.querySelectorAll('[data-legend] .key')).map(k => k.innerText)")
+        assert "original arm" in texts and "design" in texts
+    finally:
+        opened.close()
