@@ -193,6 +193,7 @@ def test_first_screen_shows_the_verdict_and_its_three_numbers(browser, block_pag
     """At 1280 x 800, without scrolling: the verdict, the targeted spread (Pinocchio's, over the
     verification's states), the added mass and the worst peak torque vs its effort limit."""
     import numpy as np
+
     from pin_reference import PinReference
 
     opened = _opened(browser, block_page.path, FIRST_SCREEN)

@@ -162,7 +162,7 @@ def test_wrapped_formula_is_one_math_per_term():
 def test_notebook_views_of_arms_loops_and_the_price():
     """Robot, ClosedLoopRobot, LoopAnalysis, LoopSimplifyResult and Price display as HTML
     tables and figures, not raw arrays."""
-    import dynsimp.report.html  # noqa: F401  (attaches the views)
+    import dynsimp.report.html
 
     arm = dynsimp.models.saha3()
     shown = arm._repr_html_()
