@@ -205,3 +205,34 @@ def test_closed_loop_summary_targets_the_element_by_pinocchio(tmp_path):
     assert bold_numbers(targeted)[0] == pytest.approx(np.ptp(values), rel=5e-3)
     assert "the joint 1 block" in targeted
     assert written.html.index('id="summary"') < written.html.index("<nav>")
+
+
+def test_ipython_registers_every_view_by_class_name(monkeypatch):
+    """Under IPython the views are registered by (module, class name), so nothing is imported
+    until a result is shown; every class named exists there and its view renders it."""
+    import importlib
+    import types
+
+    from dynsimp.report import notebook
+
+    registered: dict[tuple[str, str, str], object] = {}
+
+    class Formatter:
+        def __init__(self, kind: str) -> None:
+            self.kind = kind
+
+        def for_type_by_name(self, module: str, name: str, function) -> None:
+            registered[(module, name, self.kind)] = function
+
+    shell = types.SimpleNamespace(display_formatter=types.SimpleNamespace(
+        formatters={kind: Formatter(kind) for kind in ("text/html", "text/markdown")}))
+    monkeypatch.setitem(sys.modules, "IPython", types.SimpleNamespace(get_ipython=lambda: shell, version_info=(9, 0)))
+    assert notebook.register_ipython()
+    for module, name in (("dynsimp.model", "Robot"), ("dynsimp.loops.robot", "ClosedLoopRobot"),
+                         ("dynsimp.analysis.closed_loop", "LoopAnalysis"),
+                         ("dynsimp.synthesis.closed_loop", "LoopSimplifyResult"),
+                         ("dynsimp.synthesis.price", "Price")):
+        assert (module, name, "text/html") in registered
+        assert hasattr(importlib.import_module(module), name)
+    view = registered[("dynsimp.model", "Robot", "text/html")]
+    assert "<table" in view(dynsimp.models.planar2r())

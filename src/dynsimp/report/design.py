@@ -19,6 +19,7 @@ Example:
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import Any
 
@@ -172,8 +173,9 @@ def worst_peak(price) -> dict | None:
             "ratio_after": None if limit is None or after is None else after / limit}
 
 
-def verdict_html(result, where: str = "in the last link's frame") -> str:
-    """The goal, the verdict and what backs it; ``where`` the payload's position is given."""
+def goal_html(result, where: str = "in the last link's frame") -> str:
+    """``Goal <b>invariant</b>, freedom <b>redistribute</b>[, payload ...]`` (``where``: the
+    frame the payload's position is given in)."""
     goal = f"Goal <b>{_e(result.goal.label)}</b>, freedom <b>{_e(result.freedom)}</b>"
     if result.payload is not None:
         at = ", ".join(f"{v:g}" for v in result.payload.position)
@@ -183,15 +185,25 @@ def verdict_html(result, where: str = "in the last link's frame") -> str:
         amount = (f"tool <b>{result.payload.mass:g} kg</b>" if low is None
                   else f"payload <b>{low:g} to {result.payload.mass:g} kg</b>")
         goal += f", {amount} at ({at}) m {_e(where)}"
-    if result.feasible:
-        return f'<p class="verdict">{goal}: <span class="ok">feasible, verified</span></p>'
-    out = [f'<p class="verdict">{goal}: <span class="bad">infeasible</span>: {_e(result.reason)}</p>']
+    return goal
+
+
+def _why(result) -> str:
+    out = []
     certificate = getattr(result, "certificate", "")
     if certificate:
         out.append(f'<p class="note">What backs the verdict: {_e(certificate)}.</p>')
     if result.best_effort:
         out.append("<p>Best effort: the closest realizable design (least squares of the requirements).</p>")
     return "".join(out)
+
+
+def verdict_html(result, where: str = "in the last link's frame") -> str:
+    """The goal, the verdict and what backs it; ``where`` the payload's position is given."""
+    goal = goal_html(result, where)
+    if result.feasible:
+        return f'<p class="verdict">{goal}: <span class="ok">feasible, verified</span></p>'
+    return f'<p class="verdict">{goal}: <span class="bad">infeasible</span>: {_e(result.reason)}</p>' + _why(result)
 
 
 def fixes_html(result) -> str:
@@ -258,8 +270,13 @@ def summary_html(result, where: str = "in the last link's frame") -> str:
             text = (f"worst peak torque: joint {j}, {_arrow(peak['before'], peak['after'])} "
                     "(the model gives no effort limits)")
         numbers.append(f'<li data-number="peak">{text}</li>')
-    body = [verdict_html(result, where), f'<ul class="numbers">{"".join(numbers)}</ul>']
+    # the verdict and the numbers first; the reason (which may run long) after them
+    verdict = ('<span class="ok">feasible, verified</span>' if result.feasible
+               else '<span class="bad">infeasible</span>')
+    body = [f'<p class="verdict">{goal_html(result, where)}: {verdict}</p>',
+            f'<ul class="numbers">{"".join(numbers)}</ul>']
     if not result.feasible:
+        body.append(f'<p class="reason">Why: {_e(result.reason)}</p>{_why(result)}')
         body.append(fixes_html(result))
     body.append('<p class="note">Details: <a href="#verification">verification</a>, <a href="#price">price</a>, '
                 '<a href="#design">the design</a>.</p>')
@@ -311,7 +328,8 @@ def verification_html(result) -> str:
     out.append("</div></div>")
     if rows:
         tolerance = max(r.tolerance for r in rows) or 1e-300
-        svg = figures.targeted_svg([r.label.replace("_", " ") for r in rows], [r.before for r in rows],
+        labels = [re.sub(r"^([ig])_([\d,]+)$", r"$\1_{\2}$", r.label) for r in rows]  # i_21 as mathtext
+        svg = figures.targeted_svg(labels, [r.before for r in rows],
                                    [r.after for r in rows] if design else None, tolerance)
         out.append(f'<figure data-figure="targeted">{svg}<figcaption>What the goal targets ({_e(scope)}), per '
                    "element: its figure on the original and on the design (log scale; below 1e-17 drawn at 1e-17) "

@@ -350,8 +350,7 @@ def targeted_svg(labels: list[str], before: list[float], after: list[float] | No
     ax = figure.add_subplot()
     y = np.arange(n)[::-1].astype(float)
     height = 0.38 if after is not None else 0.7
-    ax.barh(y + (height / 2 if after is not None else 0), np.maximum(before, floor), height=height, color=ORIGINAL,
-            left=0)
+    ax.barh(y + (height / 2 if after is not None else 0), np.maximum(before, floor), height=height, color=ORIGINAL)
     if after is not None:
         ax.barh(y - height / 2, np.maximum(after, floor), height=height, color=DESIGN)
     ax.axvline(tolerance, color=LIMIT, ls="--", lw=1.0)
@@ -360,6 +359,7 @@ def targeted_svg(labels: list[str], before: list[float], after: list[float] | No
     ax.set_yticks(y, labels, fontsize=7)
     ax.tick_params(axis="x", labelsize=7)
     ax.grid(alpha=0.3, axis="x")
-    figure.subplots_adjust(left=0.1, right=0.98, bottom=0.35 / figure.get_figheight() + 0.02,
+    left = (0.2 + 0.06 * max(len(label) for label in labels)) / figure.get_figwidth()  # room for the labels
+    figure.subplots_adjust(left=min(0.45, left), right=0.98, bottom=0.35 / figure.get_figheight() + 0.02,
                            top=1 - 0.12 / figure.get_figheight())
     return svg_of(figure)

@@ -746,9 +746,9 @@ def attach_views() -> None:
     """
     from . import notebook
 
-    for module, name, kind, view in notebook.VIEWS:
+    for module, name, kind, target in notebook.VIEWS:
         cls = getattr(importlib.import_module(module), name)
-        setattr(cls, notebook.METHOD[kind], getattr(notebook, view))
+        setattr(cls, notebook.METHOD[kind], notebook.view(target))
 
 
 attach_views()  # the renderer registers itself on the results: they never import it

@@ -1,7 +1,10 @@
-"""Notebook views of analyses and designs, registered from the reporting side.
+"""Notebook views of arms, analyses, designs and prices, registered from the reporting side.
 
-The result classes (:class:`dynsimp.analysis.Analysis`, :class:`dynsimp.synthesis.SimplifyResult`)
-live below :mod:`dynsimp.report` and do not import it. Their HTML and Markdown views are attached
+The classes (:class:`dynsimp.model.Robot`, :class:`dynsimp.loops.ClosedLoopRobot`,
+:class:`dynsimp.analysis.Analysis`, :class:`dynsimp.analysis.closed_loop.LoopAnalysis`,
+:class:`dynsimp.synthesis.SimplifyResult`, the closed-loop ``LoopSimplifyResult`` and
+:class:`dynsimp.synthesis.price.Price`: :data:`VIEWS`) live below :mod:`dynsimp.report` and do
+not import it. Their HTML and Markdown views are attached
 from here instead, as sympy's ``init_printing`` registers its printers from the printing side:
 
 * :func:`register_ipython` registers the views with a running IPython by the classes' *names*
@@ -24,77 +27,44 @@ Example:
 
 from __future__ import annotations
 
+import importlib
 import sys
+from collections.abc import Callable
 from typing import Any
 
-#: (module, class, format, view) of every notebook view; the views are this module's functions.
+#: (module, class, format, view) of every notebook view; a view is named ``module:function`` and
+#: looked up when first used, so this module imports no renderer (they import it: no cycle).
 VIEWS = (
-    ("dynsimp.analysis.result", "Analysis", "text/html", "analysis_html"),
-    ("dynsimp.analysis.result", "Analysis", "text/markdown", "analysis_markdown"),
-    ("dynsimp.synthesis.simplify", "SimplifyResult", "text/html", "result_html"),
-    ("dynsimp.synthesis.simplify", "SimplifyResult", "text/markdown", "result_markdown"),
-    ("dynsimp.model", "Robot", "text/html", "robot_html"),
-    ("dynsimp.loops.robot", "ClosedLoopRobot", "text/html", "robot_html"),
-    ("dynsimp.analysis.closed_loop", "LoopAnalysis", "text/html", "loop_analysis_html"),
-    ("dynsimp.synthesis.closed_loop", "LoopSimplifyResult", "text/html", "loop_result_html"),
-    ("dynsimp.synthesis.price", "Price", "text/html", "price_html"),
+    ("dynsimp.analysis.result", "Analysis", "text/html", "dynsimp.report.html:analysis_html"),
+    ("dynsimp.analysis.result", "Analysis", "text/markdown", "dynsimp.report.markdown:analysis_markdown"),
+    ("dynsimp.synthesis.simplify", "SimplifyResult", "text/html", "dynsimp.report.html:result_fragment"),
+    ("dynsimp.synthesis.simplify", "SimplifyResult", "text/markdown", "dynsimp.report.markdown:result_markdown"),
+    ("dynsimp.model", "Robot", "text/html", "dynsimp.report.html:robot_fragment"),
+    ("dynsimp.loops.robot", "ClosedLoopRobot", "text/html", "dynsimp.report.html:robot_fragment"),
+    ("dynsimp.analysis.closed_loop", "LoopAnalysis", "text/html", "dynsimp.report.loop_html:analysis_fragment"),
+    ("dynsimp.synthesis.closed_loop", "LoopSimplifyResult", "text/html", "dynsimp.report.loop_html:result_fragment"),
+    ("dynsimp.synthesis.price", "Price", "text/html", "dynsimp.report.html:price_fragment"),
 )
 #: The method of each format.
 METHOD = {"text/html": "_repr_html_", "text/markdown": "_repr_markdown_"}
 
 
-def analysis_html(analysis: Any) -> str:
-    """Notebook display of an analysis: the report's dependence grid and MathML formulas."""
-    from .html import analysis_html as render
+def view(target: str) -> Callable[[Any], str]:
+    """The function ``module:function`` names, imported on its first call.
 
-    return render(analysis)
+    Example:
+        >>> import dynsimp
+        >>> "<table" in view("dynsimp.report.html:robot_fragment")(dynsimp.models.planar2r())
+        True
+    """
+    module, function = target.split(":")
 
+    def show(obj: Any) -> str:
+        return getattr(importlib.import_module(module), function)(obj)
 
-def analysis_markdown(analysis: Any) -> str:
-    from .markdown import analysis_markdown as render
-
-    return render(analysis)
-
-
-def result_html(result: Any) -> str:
-    """Notebook display of a design: the report's design section (conditions, changes, drawings)."""
-    from .html import result_fragment
-
-    return result_fragment(result)
-
-
-def result_markdown(result: Any) -> str:
-    from .markdown import result_markdown as render
-
-    return render(result)
-
-
-def robot_html(robot: Any) -> str:
-    """Notebook display of an arm (serial or closed-loop): its tables and drawing."""
-    from .html import robot_fragment
-
-    return robot_fragment(robot)
-
-
-def loop_analysis_html(analysis: Any) -> str:
-    """Notebook display of a closed-loop analysis: the page's table of the reduced elements."""
-    from .loop_html import analysis_fragment
-
-    return analysis_fragment(analysis)
-
-
-def loop_result_html(result: Any) -> str:
-    """Notebook display of a closed-loop design: the page's summary and design section."""
-    from .loop_html import result_fragment
-
-    return result_fragment(result)
-
-
-def price_html(price: Any) -> str:
-    """Notebook display of a design's price: its table and torque figure."""
-    from .html import price_fragment
-
-    return price_fragment(price)
+    show.__name__ = function
+    show.__doc__ = f"Notebook view: :func:`{module}.{function}`."
+    return show
 
 
 def register_ipython() -> bool:
@@ -109,7 +79,7 @@ def register_ipython() -> bool:
     if shell is None:
         return False
     formatters = shell.display_formatter.formatters
-    for module, name, kind, view in VIEWS:
+    for module, name, kind, target in VIEWS:
         if kind in formatters:
-            formatters[kind].for_type_by_name(module, name, globals()[view])
+            formatters[kind].for_type_by_name(module, name, view(target))
     return True

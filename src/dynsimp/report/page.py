@@ -41,6 +41,7 @@ body.dynsimp { max-width: 1100px; margin: 0 auto; padding: 1.5rem 2rem 3rem; }
   background: #fbfcfd; }
 .dynsimp .summary p.verdict { font-size: 1.08rem; margin: .3rem 0; }
 .dynsimp .summary ul.numbers { margin: .3rem 0 .4rem; padding-left: 1.2rem; }
+.dynsimp .summary p.reason { margin: .3rem 0; font-size: .92rem; }
 .dynsimp .summary ul.numbers li { margin: .15rem 0; }
 .dynsimp .summary ul.fixes { margin: .1rem 0 .4rem; padding-left: 1.2rem; font-size: .92rem; }
 .dynsimp .summary p.fixes-head { margin: .3rem 0 0; font-weight: 600; }
