@@ -1,19 +1,25 @@
 """The self-contained HTML report of one arm, and the HTML pieces notebooks display.
 
 :func:`report` writes ONE file that needs nothing else when opened: styles in a ``<style>``
-element, formulas as MathML (rendered natively by browsers), figures as inline SVG with their
-text drawn as paths (no fonts), no scripts, no links to anything outside the page. It holds
+element, formulas as MathML (rendered natively by browsers, a long sum wrapped between its terms
+at the page's width), figures as inline SVG with their text drawn as paths (no fonts) in one
+colour per meaning (:data:`dynsimp.report.figures.LEGEND`, shown as a legend), no scripts, no
+links to anything outside the page. It holds
 
+* with a goal, first, a summary (:func:`dynsimp.report.design.summary_html`): the verdict, the
+  goal's figure over what it targets before and after, the added mass, the worst peak torque
+  against its effort limit, and the proved fixes of an infeasible goal;
 * the arm: placements (DH table or URDF origins), inertial data, a drawing at the zero
   configuration (:func:`dynsimp.report.figures.arm_svg`);
 * every GIM element and gravity torque in the seed's notation, in the shortest of the product
   and sum-of-angles forms (:mod:`dynsimp.report.formulas`), each checked against the engine at
   random configurations; the dependence grid (element x joint);
-* for each varying element its range over random configurations and sweeps over the joints it
-  depends on;
+* for each varying element its range over the sampled configurations (the first of the
+  verification's) and its sweeps over the joints it depends on, the other joints at zero and at
+  a few sampled states, over that range;
 * with a goal, the :func:`dynsimp.simplify` result: conditions, changes, drawings before/after,
-  verification figures, the price of the design (when the result carries one), sweeps
-  before/after on the same axes;
+  the verification of what the goal targets beside the whole-matrix figures, the price of the
+  design, sweeps before/after on the same axes;
 * the dynsimp version, the command that produced the page and the SHA-256 of the input file.
 
 Example:
@@ -479,7 +485,7 @@ def result_html(result, sweeps: bool = True, samples: tuple | None = None, analy
     checks, price, and (``sweeps``) the sweeps before/after. A structural verdict (the
     kinematics, the kept data or the payload rule the goal out) lists no conditions: they are not
     computed, as in ``simplify --json`` where they are null."""
-    from .design import changes_html, price_html, verdict_html, verification_html
+    from .design import changes_html, legend_html, price_html, verdict_html, verification_html
 
     robot = result.original
     names = _parameter_names(robot)
@@ -506,6 +512,7 @@ def result_html(result, sweeps: bool = True, samples: tuple | None = None, analy
         reduced = ", ".join(f"{_e(k.replace('_', ' '))} by {100 * v:.1f}%" for k, v in result.reduction.items())
         out.append(f"<p>Best effort: the closest realizable design reduces {reduced}.</p>")
     out.append(changes_html(result))
+    out.append(legend_html())  # the colours of the drawings, the verification and the torques below
     out.append(envelopes_html(result))
     needed = _needed_envelopes(result)
     if result.modified is not None or needed is not None:
@@ -703,10 +710,9 @@ def analysis_html(analysis) -> str:
 
 def result_fragment(result) -> str:
     """A :class:`~dynsimp.synthesis.SimplifyResult` for a notebook (no sweeps: they need samples)."""
-    from .design import legend_html, summary_html
+    from .design import summary_html
 
-    return (f'<div class="dynsimp"><style>{STYLE}</style>{summary_html(result)}{legend_html()}'
-            f"{result_html(result, sweeps=False)}</div>")
+    return f'<div class="dynsimp"><style>{STYLE}</style>{summary_html(result)}{result_html(result, sweeps=False)}</div>'
 
 
 def robot_fragment(robot) -> str:

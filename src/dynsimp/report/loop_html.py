@@ -114,7 +114,7 @@ def analysis_section(robot: ClosedLoopRobot, analysis, Qa: np.ndarray, M: np.nda
 def design_section(robot: ClosedLoopRobot, result) -> str:
     """The closed-loop simplification: verdict, conditions, changes, verification and price
     (the pieces of the serial page, :mod:`dynsimp.report.design`)."""
-    from .design import changes_html, price_html, verdict_html, verification_html
+    from .design import changes_html, legend_html, price_html, verdict_html, verification_html
 
     out = [verdict_html(result, where=f"on {robot.tree.links[-1].name}")]
     equations = [[_e(label), f"<code>{_e(eq)}</code>"] for label, eqs in result.conditions.items() for eq in eqs]
@@ -123,6 +123,7 @@ def design_section(robot: ClosedLoopRobot, result) -> str:
                    "frames; h = m c, inertia about the frame origin).</p>")
         out.append(_table(["requirement", "equation"], equations, text_columns=2))
     out.append(changes_html(result))
+    out.append(legend_html())  # the colours of the verification and the torques below
     out.append(verification_html(result))
     for check in result.payload_checks:
         verdict = "meets the goal" if check["meets"] else "misses the goal"
@@ -160,12 +161,12 @@ def analysis_fragment(analysis, samples: int = 100) -> str:
 def result_fragment(result) -> str:
     """A :class:`~dynsimp.synthesis.closed_loop.LoopSimplifyResult` for a notebook: the page's
     summary and design section."""
-    from .design import legend_html, summary_html
+    from .design import summary_html
 
     robot = result.original
     where = f"on {robot.tree.links[-1].name}"
-    return (f'<div class="dynsimp"><style>{STYLE}</style>{summary_html(result, where)}{legend_html()}'
-            f"{design_section(robot, result)}</div>")
+    body = summary_html(result, where) + design_section(robot, result)
+    return f'<div class="dynsimp"><style>{STYLE}</style>{body}</div>'
 
 
 def _identity(model, robot: ClosedLoopRobot) -> tuple[str, str]:
