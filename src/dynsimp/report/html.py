@@ -352,8 +352,8 @@ def variation_html(robot: Robot, analysis, Q: np.ndarray, M: np.ndarray, g: np.n
         head += ["design min", "design max", "design spread"]
     out = [_table(head, rows, text_columns=2)]
     out.append(
-        f'<p class="note">Engine values at {len(Q)} random configurations within the joint limits: the first '
-        f"{len(Q)} states of the synthesis verification (its sampler and seed). Units: GIM elements in kg·m² "
+        f'<p class="note">Engine values at {len(Q)} random configurations within the joint limits, drawn with the '
+        "synthesis verification's sampler and seed (the same states, in the same order). Units: GIM elements in kg·m² "
         "(revolute–revolute), kg·m (mixed), kg (prismatic–prismatic); gravity torques in N·m (revolute) or N "
         "(prismatic).</p>"
     )
