@@ -322,9 +322,9 @@ def verification_html(result) -> str:
                       text_columns=2))
     out.append("</div>")
     whole_rows = [[label, f"{b:.3g}", _n(a)] for label, b, a in whole(result)]
-    label = ("Whole matrix" + (f" (not targeted by the goal, which asks only of {_e(scope)})" if result.goal.partial
-                               else " (what the goal targets)"))
-    out.append(f'<div data-verification="whole"><p><b>{label}</b></p>')
+    label = (f"not targeted by the goal, which asks only of {_e(scope)}" if result.goal.partial
+             else "what the goal targets")
+    out.append(f'<div data-verification="whole"><p><b>Whole matrix</b><br><span class="note">{label}</span></p>')
     out.append(_table(["figure", "original", "design" if design else "design (none)"], whole_rows))
     out.append("</div></div>")
     if rows:

@@ -21,7 +21,7 @@ body.dynsimp { max-width: 1100px; margin: 0 auto; padding: 1.5rem 2rem 3rem; }
 .dynsimp h1 { font-size: 1.7rem; margin: 0 0 .3rem; }
 .dynsimp h2 { font-size: 1.3rem; border-bottom: 2px solid #d0d7de; padding-bottom: .2rem; margin-top: 2.2rem; }
 .dynsimp h3 { font-size: 1.05rem; margin: 1.4rem 0 .4rem; }
-.dynsimp p.note, .dynsimp figcaption { color: #555; font-size: .9rem; }
+.dynsimp p.note, .dynsimp span.note, .dynsimp figcaption { color: #555; font-size: .9rem; }
 .dynsimp table { border-collapse: collapse; margin: .5rem 0 1rem; font-size: .88rem; }
 .dynsimp th, .dynsimp td { border: 1px solid #d0d7de; padding: .2rem .55rem; text-align: right; }
 .dynsimp th { background: #f3f5f7; }
@@ -48,7 +48,7 @@ body.dynsimp { max-width: 1100px; margin: 0 auto; padding: 1.5rem 2rem 3rem; }
 .dynsimp .legend { display: flex; flex-wrap: wrap; gap: .3rem 1.1rem; font-size: .85rem; margin: .4rem 0; }
 .dynsimp .legend .key { display: inline-flex; align-items: center; gap: .35rem; }
 .dynsimp .legend .key i { display: inline-block; width: 1.4rem; height: .55rem; border-radius: .15rem; }
-.dynsimp .beside { display: flex; flex-wrap: wrap; gap: 0 2rem; align-items: flex-start; }
+.dynsimp .beside { display: flex; flex-wrap: wrap; gap: 0 1.5rem; align-items: flex-start; }
 .dynsimp .beside > div { min-width: 0; max-width: 100%; }
 .dynsimp table { max-width: 100%; }
 .dynsimp .tag { display: inline-block; padding: 0 .45rem; border-radius: .6rem; font-size: .8rem; }
