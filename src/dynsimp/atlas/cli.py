@@ -20,7 +20,7 @@ from typing import Annotated
 
 import typer
 
-from .defaults import DEFAULT_FREEDOMS, DEFAULT_GOALS, DEFAULT_MOTOR, DEFAULT_TUBE
+from .defaults import DEFAULT_FREEDOMS, DEFAULT_GOALS, DEFAULT_KEEP, DEFAULT_MOTOR, DEFAULT_TUBE
 from .query import counts, ranked
 
 __all__ = ["atlas_app", "atlas_command", "parse_goals", "parse_links", "show_command"]
@@ -103,6 +103,18 @@ def parse_goals(text: str) -> tuple[str, ...]:
     return goals
 
 
+def parse_keep(value: float) -> float:
+    """``--keep``: the fraction of each changed link's body kept (:mod:`dynsimp.synthesis.limits`).
+
+    Example:
+        >>> parse_keep(0.25)
+        0.25
+    """
+    if not math.isfinite(value) or not 0.0 <= value <= 1.0:
+        raise ValueError(f"--keep: must be a fraction from 0 to 1, got {value!r}")
+    return float(value)
+
+
 def _positive(value: float, name: str) -> float:
     if not math.isfinite(value) or value <= 0:
         raise ValueError(f"{name} must be a positive number, got {value!r}")
@@ -127,6 +139,7 @@ def atlas_command(
     parquet: str | None,
     progress: bool,
     as_json: bool,
+    keep: float = DEFAULT_KEEP,
 ) -> int:
     """Compute an atlas (see :func:`dynsimp.atlas.atlas.run_atlas`); returns the exit code."""
     from ..synthesis import FREEDOMS
@@ -162,6 +175,7 @@ def atlas_command(
         goals=parse_goals(goals),
         freedoms=chosen,
         configurations=configurations,
+        keep=parse_keep(keep),
     )
     summary = run_atlas(
         dof, settings, out, joints=kinds, resume=resume, force=force, workers=workers, scheduler=scheduler,
@@ -266,6 +280,7 @@ def near_command(
     configurations: int,
     progress: bool,
     as_json: bool,
+    keep: float = DEFAULT_KEEP,
 ) -> int:
     """Compute (or resume) the atlas at ``model``'s joint count and reach for ``goal`` into
     ``out``, then list the architectures that reach it, nearest to the model first."""
@@ -299,6 +314,7 @@ def near_command(
         goals=(goal,),
         freedoms=tuple(f.strip() for f in freedoms.split(",") if f.strip()),
         configurations=configurations,
+        keep=parse_keep(keep),
     )
     run_atlas(robot.dof, settings, out, joints=kinds, resume=Path(out).exists(), workers=workers,
               scheduler=scheduler, progress=progress and not as_json)
@@ -362,6 +378,12 @@ def atlas(
     configurations: Annotated[
         int, typer.Option("--configurations", help="Random states each design is verified on.")
     ] = 10_000,
+    keep: Annotated[
+        float,
+        typer.Option(
+            "--keep", help="Fraction of each changed link's body kept as it is (0: free redistribution, 1: frozen)."
+        ),
+    ] = DEFAULT_KEEP,
     parquet: Annotated[str | None, typer.Option("--parquet", help="Also export every table to this directory.")] = None,
     progress: Annotated[bool, typer.Option("--progress/--no-progress", help="Show a progress bar.")] = True,
     as_json: Annotated[bool, typer.Option("--json", help="Print the run's summary as one JSON object.")] = False,
@@ -378,12 +400,12 @@ def atlas(
     if near is not None:
         code = near_command(
             near, goal, top, out, scheduler, workers, joints, freedoms, lengths, links, envelope_radius, configurations,
-            progress, as_json,
+            progress, as_json, keep,
         )
         raise typer.Exit(code)
     code = atlas_command(
         dof, joints, goals, freedoms, out, scheduler, workers, resume, force, reach, lengths, links,
-        envelope_radius, configurations, parquet, progress, as_json,
+        envelope_radius, configurations, parquet, progress, as_json, keep,
     )
     if code:
         raise typer.Exit(code)

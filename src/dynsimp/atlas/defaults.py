@@ -7,3 +7,6 @@ DEFAULT_FREEDOMS = ("redistribute", "counterweights")
 #: 2 kg motor at each joint.
 DEFAULT_TUBE = 2.47
 DEFAULT_MOTOR = 2.0
+#: ``--keep``: the synthesis's own default (:data:`dynsimp.synthesis.limits.KEEP`, checked by a
+#: test), written here so that ``dynsimp --help`` imports no synthesis.
+DEFAULT_KEEP = 0.5

@@ -193,6 +193,7 @@ def run_task(code: str, settings: Settings, run_id: str = "") -> dict:
     """
     from ..analysis import analyze
     from ..synthesis import simplify
+    from .conic import direct_programs
 
     _maybe_crash(code, settings)
     started = time.perf_counter()
@@ -219,10 +220,14 @@ def run_task(code: str, settings: Settings, run_id: str = "") -> dict:
         for freedom in settings.freedoms:
             t0 = time.perf_counter()
             try:
-                result = simplify(
-                    robot, goal.replace("+", ","), freedom=freedom, configurations=settings.configurations,
-                    keep=settings.keep,
-                )
+                # the programs built for Clarabel directly (the same programs, a thirtieth of the
+                # time: :mod:`.conic`); no fixes sought (the atlas stores none, and they never
+                # change the verdict)
+                with direct_programs():
+                    result = simplify(
+                        robot, goal.replace("+", ","), freedom=freedom, configurations=settings.configurations,
+                        keep=settings.keep, fixes=False,
+                    )
                 results.append(_result_row(code, goal, freedom, result, time.perf_counter() - t0, run_id))
             except Exception as error:  # recorded, and the other goals still run
                 failures.append(

@@ -12,6 +12,7 @@ no redistribution of mass in real bodies meets the goal.
 from __future__ import annotations
 
 import warnings
+from contextvars import ContextVar
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,6 +43,11 @@ OBJECTIVES = ("nearest", "inertia", "mass", "feasibility")
 
 #: Minimum pseudo-inertia eigenvalue, relative to the body's mass (see the module docstring).
 REALIZABILITY_MARGIN = 1e-6
+
+#: Another construction of the same program, called with :func:`solve_design`'s arguments; it
+#: returns a :class:`Design`, or ``None`` for what it does not build (cvxpy then models it). The
+#: atlas sets one that builds the program for Clarabel directly (:mod:`dynsimp.atlas.conic`).
+DIRECT: ContextVar = ContextVar("DIRECT", default=None)
 
 
 @dataclass(frozen=True)
@@ -154,6 +160,14 @@ def solve_design(
         raise ValueError(f"unknown objective {objective!r}; use one of {', '.join(OBJECTIVES[:3])}")
     if objective == "mass" and freedom == "redistribute":
         raise ValueError("objective mass needs --freedom counterweights or free (redistribute keeps every mass)")
+    direct = DIRECT.get()
+    if direct is not None:
+        design = direct(
+            robot, requirements, freedom, locked, best_effort, partial, objective, max_added_mass, inertia_joints,
+            envelopes, growth, length, keep, density, carried, carried_range, inertia_regressor,
+        )
+        if design is not None:
+            return design
     n = robot.dof
     phi0 = barycentric_parameters(robot)
     scales = parameter_scales(robot)
