@@ -152,7 +152,7 @@ def atlas2(tmp_path_factory, cluster):
     out = tmp_path_factory.mktemp("atlas") / "atlas2.duckdb"
     # keep=0: free redistribution, the question the classical results answer (structure kept is
     # a design limit, not kinematics)
-    settings = Settings(goals=("decoupled", "balanced"), keep=0.0, **QUICK)
+    settings = Settings(goals=("invariant", "decoupled", "balanced"), keep=0.0, **QUICK)
     summary = run_atlas(2, settings, out, scheduler=cluster.scheduler_address, progress=False)
     return out, settings, summary
 
@@ -264,9 +264,10 @@ def test_classical_perpendicular_revolute_axes_decouple(atlas2):
     ``I_P`` the inertia of link 2 about the point ``P`` of axis 2 on the normal (``r2 - (c - P)``
     is along ``e2`` and ``r1 - (c - P)`` across ``e2``). ``e1`` turns about
     ``e2`` with ``q2``: ``i_21 = 0`` for all ``q2`` iff ``e2`` is a principal axis of ``I_P``,
-    and ``i_11`` is constant iff the two other principal moments are equal: a link 2 whose mass
-    is symmetric about its axis. Such bodies exist, so the atlas must say feasible, with a
-    design that is one of them."""
+    and with it ``i_11 = J_1 + e1 . I_P e1 + m |n|^2 + 2 m (c - P) . n`` (``n`` the normal from
+    axis 1 to ``P``) is constant iff the two other principal moments are equal and, when the
+    axes do not meet, the mass centre is on axis 2: a link 2 whose mass is symmetric about its
+    axis. Such bodies exist, so the atlas must say feasible, with a design that is one of them."""
     out, settings, _ = atlas2
     rows = _rows(out, "SELECT * FROM results WHERE goal = 'decoupled'")
     perpendicular = [r for r in rows if _perpendicular_rr(r["code"])]
@@ -286,6 +287,10 @@ def test_classical_perpendicular_revolute_axes_decouple(atlas2):
             assert np.linalg.norm(w - (e2 @ w) * e2) < 1e-6 * np.abs(I_p).max()
             t1 = np.cross(e2, e1)
             assert abs(e1 @ I_p @ e1 - t1 @ I_p @ t1) < 1e-6 * np.abs(I_p).max()
+            # axes apart (a common normal n from axis 1 to P): i_11 = J_1 + e1.I_P e1 + m |n|^2
+            # + 2 m (c - P).n, and (c - P) turns about e2 with q2, so the centre is on axis 2
+            if robot.joints[0].dh.a > 0:
+                assert np.linalg.norm(np.cross(e2, d)) < 1e-6 * settings.reach, r["code"]
 
 
 def _perpendicular_rr(code: str) -> bool:
@@ -293,13 +298,108 @@ def _perpendicular_rr(code: str) -> bool:
     return all(j.type == "R" for j in arch.joints) and arch.joints[0].twist != 0
 
 
+def _two_joint_class(code: str, goal: str) -> str:
+    """What the mechanics says of a 2-joint architecture (docs/atlas.md, "Classical results"):
+    ``never`` (no real body meets the goal), ``already`` (the atlas's arm meets it as built) or
+    ``design`` (bodies that meet it exist, the atlas's arm is not one).
+
+    Gravity is along axis 1. A prismatic joint moving along gravity carries the weight of what
+    follows (``g_j = m g . e_j``); a vertical revolute axis, or a horizontal prismatic one, does
+    no work against gravity. For two revolute joints: parallel axes never decouple (``i_21``
+    holds ``J_2``), and are invariant iff link 2's mass centre is on axis 2 (or the axes
+    coincide); perpendicular axes: invariant iff decoupled iff link 2's inertia about ``P`` is
+    symmetric about axis 2, and its mass centre on axis 2 when the axes do not meet. A
+    revolute-prismatic pair: ``i_11`` grows with ``q_2^2`` unless the stroke is along axis 1,
+    which makes every element constant and ``i_21 = 0``. A prismatic-revolute pair: ``i_21 = m_2
+    r_2 . (e_1 x e_2)``, zero iff the axes are parallel or link 2's mass centre is on axis 2.
+    Two prismatic joints: ``i_21 = m_2 e_1 . e_2``. The atlas's link 2 is a tube from joint 2's
+    point to joint 3's plus a ball at the far end: symmetric about axis 2, and its centre on it,
+    exactly when ``a_2 = 0``."""
+    j1, j2 = Architecture.parse(code).joints
+    parallel, on_axis = j1.twist == 0, j2.a == 0
+    if goal == "balanced":
+        if j1.type == "P" or (j2.type == "P" and parallel):
+            return "never"
+        return "already" if parallel or j2.type == "P" or on_axis else "design"
+    pair = j1.type + j2.type
+    if pair == "RR" and parallel:
+        if goal == "decoupled":
+            return "never"
+        return "already" if on_axis or j1.a == 0 else "design"
+    if pair == "RP":
+        return "already" if parallel else "never"
+    if pair == "PP":
+        return "never" if parallel and goal == "decoupled" else "already"
+    return "already" if (pair == "PR" and parallel) or on_axis else "design"  # RR perpendicular, PR
+
+
+def test_classical_two_joint_classes(atlas2):
+    """Every 2-joint verdict against the class the mechanics gives it (:func:`_two_joint_class`):
+    ``never`` is infeasible with a structural certificate, ``already`` is feasible with the arm
+    unchanged, ``design`` feasible (free redistribution inside the envelopes) with a new body."""
+    out, settings, _ = atlas2
+    seen = set()
+    for r in _rows(out, "SELECT * FROM results"):
+        expected = _two_joint_class(r["code"], r["goal"])
+        seen.add(expected)
+        robot = build_robot(Architecture.parse(r["code"]), settings)
+        if expected == "never":
+            assert not r["feasible"] and r["structural"], (r["code"], r["goal"])
+            continue
+        assert r["feasible"], (r["code"], r["goal"], r["reason"])
+        designed, _ = _design_model(r, settings)
+        unchanged = all(
+            np.allclose([a.mass, *a.com, *a.inertia], [b.mass, *b.com, *b.inertia], rtol=1e-12, atol=0)
+            for a, b in ((x.inertial, y.inertial) for x, y in zip(robot.links, designed.links, strict=True))
+        )
+        assert unchanged == (expected == "already"), (r["code"], r["goal"])
+    assert seen == {"never", "already", "design"}
+
+
+def test_classical_parallel_revolute_axes_invariant_with_the_centre_on_axis_2(atlas2):
+    """With ``e1 = e2 = e``, ``i_21 = J_2 + m (e x r2) . (e x d)`` is constant in ``q2`` iff link
+    2's mass centre is on axis 2 (``e x r2 = 0``) or the axes coincide (``d = 0``); then
+    ``i_11 = J_1 + e . I_c e + m |e x r1|^2`` is constant too. The invariant designs must be such
+    bodies, and Pinocchio must find their GIM constant."""
+    out, settings, _ = atlas2
+    rows = [r for r in _rows(out, "SELECT * FROM results WHERE goal = 'invariant'") if _parallel_rr(r["code"])]
+    rng = np.random.default_rng(4)
+    for r in rows:
+        assert r["feasible"], r["code"]
+        robot, model = _design_model(r, settings)
+        data = model.createData()
+        Ms = []
+        for q in rng.uniform(-np.pi, np.pi, (6, 2)):
+            _, _, e2, p2, c, _, _ = _m21_closed_form(robot, q)
+            if robot.joints[0].dh.a > 0:  # axes apart: the centre on axis 2
+                assert np.linalg.norm(np.cross(e2, c - p2)) < 1e-6 * settings.reach, r["code"]
+            M = pin.crba(model, data, q)
+            Ms.append(np.triu(M) + np.triu(M, 1).T)
+        assert np.ptp(np.array(Ms), axis=0).max() < 1e-6 * np.abs(Ms).max(), r["code"]
+
+
 # ---------------------------------------------------------------------------------------------
 # runs that stop: kill and resume, a dying worker
 
 
-# a small atlas for the runs that stop: two prismatic joints (8 architectures), one goal
-SMALL = ["--dof", "2", "--joints", "P", "--goals", "decoupled", "--freedoms", "redistribute", "--configurations", "300"]
+# a small atlas for the runs that stop: two revolute joints (16 architectures, enough that a kill
+# after two lands midway), one goal
+SMALL = ["--dof", "2", "--joints", "R", "--goals", "decoupled", "--freedoms", "redistribute", "--configurations", "300"]
 SMALL_SETTINGS = Settings(goals=("decoupled",), **QUICK)
+SMALL_TASKS = 16
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory, cluster):
+    """The small atlas computed in one run, during which one task kills its worker once: the run
+    a dying worker must not disturb, and the database a killed-and-resumed run must equal."""
+    tmp = tmp_path_factory.mktemp("uninterrupted")
+    marker = tmp / "crash-once"
+    marker.write_text("the task of R+ R0a kills its worker while this file exists\n")
+    settings = Settings(goals=("decoupled",), **QUICK, crash_marker=str(marker), crash_code="R+ R0a")
+    out = tmp / "whole.duckdb"
+    summary = run_atlas(2, settings, out, joints="R", scheduler=cluster.scheduler_address, progress=False)
+    return out, marker, summary
 
 
 def _compare(a, b):
@@ -308,7 +408,16 @@ def _compare(a, b):
             assert x.rows(table) == y.rows(table), table
 
 
-def test_kill_and_resume_gives_the_uninterrupted_database(tmp_path, cluster):
+def test_a_worker_that_dies_is_survived(uninterrupted):
+    out, marker, summary = uninterrupted
+    assert not marker.exists()  # the worker did die
+    assert summary["computed"] == SMALL_TASKS and summary["failed"] == 0, summary
+    with Store(out) as db:
+        assert "R+ R0a" in db.done()
+        assert db.con.execute("SELECT count(*) FROM failures").fetchone()[0] == 0
+
+
+def test_kill_and_resume_gives_the_uninterrupted_database(tmp_path, cluster, uninterrupted):
     from typer.testing import CliRunner
 
     from dynsimp.cli import app
@@ -332,36 +441,23 @@ def test_kill_and_resume_gives_the_uninterrupted_database(tmp_path, cluster):
     proc.wait()
     with Store(out) as db:
         partial = len(db.done())
-    assert 2 <= partial < 8, partial
+    assert 2 <= partial < SMALL_TASKS, partial
     resumed = CliRunner().invoke(
         app, ["atlas", *SMALL, "--out", str(out), "--scheduler", cluster.scheduler_address, "--resume", "--json"]
     )
     assert resumed.exit_code == 0, resumed.output
     summary = json.loads(resumed.stdout)
-    assert summary["already"] == partial and summary["computed"] == 8 - partial
-    fresh = tmp_path / "fresh.duckdb"
-    run_atlas(2, SMALL_SETTINGS, fresh, joints="P", scheduler=cluster.scheduler_address, progress=False)
-    _compare(out, fresh)
+    assert summary["already"] == partial and summary["computed"] == SMALL_TASKS - partial
+    _compare(out, uninterrupted[0])
     # a second resume has nothing left to do; a resume needs the same settings; no overwriting
-    again = run_atlas(2, SMALL_SETTINGS, out, joints="P", resume=True, local=False, progress=False)
+    again = run_atlas(2, SMALL_SETTINGS, out, joints="R", resume=True, local=False, progress=False)
     assert again["computed"] == 0
     other = CliRunner().invoke(app, ["atlas", *SMALL[:-1], "400", "--out", str(out), "--resume"])
     assert other.exit_code == 2 and other.stderr.startswith("dynsimp: error:") and "other settings" in other.stderr
+    kept = CliRunner().invoke(app, ["atlas", *SMALL, "--keep", "0", "--out", str(out), "--resume"])
+    assert kept.exit_code == 2 and "other settings" in kept.stderr  # --keep is one of the settings
     exists = CliRunner().invoke(app, ["atlas", *SMALL, "--out", str(out)])
     assert exists.exit_code == 2 and "--resume" in exists.stderr
-
-
-def test_a_worker_that_dies_is_survived(tmp_path, cluster):
-    marker = tmp_path / "crash-once"
-    marker.write_text("the task of P+ P0a kills its worker while this file exists\n")
-    settings = Settings(goals=("decoupled",), **QUICK, crash_marker=str(marker), crash_code="P+ P0a")
-    out = tmp_path / "crash.duckdb"
-    summary = run_atlas(2, settings, out, joints="P", scheduler=cluster.scheduler_address, progress=False)
-    assert not marker.exists()  # the worker did die
-    assert summary["computed"] == 8 and summary["failed"] == 0, summary
-    with Store(out) as db:
-        assert "P+ P0a" in db.done()
-        assert db.con.execute("SELECT count(*) FROM failures").fetchone()[0] == 0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -446,6 +542,7 @@ def test_near_ranks_the_architectures_closest_to_an_arm(atlas2):
         (["--dof", "0"], "--dof must be at least 1"),
         (["--joints", "Q"], "--joints: use R, P"),
         (["--reach", "-1"], "--reach must be a positive number"),
+        (["--keep", "1.5"], "--keep: must be a fraction from 0 to 1"),
         (["--out", "/no/such/dir/a.duckdb"], "no such directory"),
     ],
 )
@@ -469,3 +566,22 @@ def test_a_file_that_is_no_database(tmp_path):
     result = CliRunner().invoke(app, ["atlas", "show", str(bad)])
     assert result.exit_code == 2 and "not a valid DuckDB database" in result.stderr
     assert bad.read_text() == "my notes\n"
+
+
+def test_keep_is_the_synthesis_default_and_reaches_the_task(monkeypatch):
+    import dynsimp.atlas.atlas as atlas_module
+    from dynsimp.atlas.cli import atlas_command
+    from dynsimp.atlas.defaults import DEFAULT_KEEP
+    from dynsimp.synthesis.limits import KEEP
+
+    assert DEFAULT_KEEP == KEEP == Settings().keep
+    seen = {}
+
+    def capture(dof, settings, out, **_):
+        seen["keep"] = settings.keep
+        return {"total": 0, "normalized": 0, "canonical": 0, "already": 0, "computed": 0, "failed": 0, "seconds": 0}
+
+    monkeypatch.setattr(atlas_module, "run_atlas", capture)
+    atlas_command(1, "R", "invariant", "redistribute", "x.duckdb", None, 1, False, False, 1.0, None, "tube:1", None,
+                  300, None, False, True, keep=0.25)
+    assert seen["keep"] == 0.25

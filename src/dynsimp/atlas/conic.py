@@ -345,7 +345,10 @@ def solve_direct(
 
         designed = phi - phi0 if counterweights else phi
         needed = np.array(
-            [needed_scale(designed[k], e) if e is not None and not fixed[k].all() else 0.0 for k, e in enumerate(envelopes)]
+            [
+                needed_scale(designed[k], e) if e is not None and not fixed[k].all() else 0.0
+                for k, e in enumerate(envelopes)
+            ]
         )
     return Design(status, phi, phi - phi0 if counterweights else None, residual, needed)
 
