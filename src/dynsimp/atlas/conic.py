@@ -61,7 +61,7 @@ from ..synthesis.program import (
 )
 from ..synthesis.requirements import Requirement, parameter_scales, reach
 
-__all__ = ["direct_programs", "solve_direct"]
+__all__ = ["direct_programs", "shared_verifications", "solve_direct"]
 
 #: The tolerances ``program._solve`` gives Clarabel.
 TOLERANCES = {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12, "tol_ktratio": 1e-10}
@@ -89,6 +89,29 @@ def direct_programs() -> Iterator[None]:
         yield
     finally:
         DIRECT.reset(token)
+
+
+@contextmanager
+def shared_verifications() -> Iterator[None]:
+    """Within the block, :func:`dynsimp.synthesis.verify.verify` measures each robot object once
+    (the same states, so the same figures): an atlas task verifies its arm once per goal and
+    freedom.
+
+    Example:
+        >>> from dynsimp import models
+        >>> from dynsimp.synthesis.verify import verify
+        >>> arm = models.planar2r()
+        >>> with shared_verifications():
+        ...     verify(arm, 200) is verify(arm, 200)
+        True
+    """
+    from ..synthesis.verify import MEMO
+
+    token = MEMO.set({})
+    try:
+        yield
+    finally:
+        MEMO.reset(token)
 
 
 class _Program:

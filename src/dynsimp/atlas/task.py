@@ -192,8 +192,7 @@ def run_task(code: str, settings: Settings, run_id: str = "") -> dict:
         [('decoupled', True)]
     """
     from ..analysis import analyze
-    from ..synthesis import simplify
-    from .conic import direct_programs
+    from .conic import shared_verifications
 
     _maybe_crash(code, settings)
     started = time.perf_counter()
@@ -216,6 +215,16 @@ def run_task(code: str, settings: Settings, run_id: str = "") -> dict:
         "seconds": 0.0,
     }
     results, failures = [], []
+    with shared_verifications():  # the arm as built is measured once, not once per goal and freedom
+        _run_goals(robot, code, settings, run_id, results, failures)
+    arch_row["seconds"] = time.perf_counter() - started
+    return {"architecture": arch_row, "results": results, "failures": failures}
+
+
+def _run_goals(robot: Robot, code: str, settings: Settings, run_id: str, results: list, failures: list) -> None:
+    from ..synthesis import simplify
+    from .conic import direct_programs
+
     for goal in settings.goals:
         for freedom in settings.freedoms:
             t0 = time.perf_counter()
@@ -240,8 +249,6 @@ def run_task(code: str, settings: Settings, run_id: str = "") -> dict:
                         "run_id": run_id,
                     }
                 )
-    arch_row["seconds"] = time.perf_counter() - started
-    return {"architecture": arch_row, "results": results, "failures": failures}
 
 
 def _result_row(code: str, goal: str, freedom: str, result, seconds: float, run_id: str) -> dict:

@@ -9,6 +9,7 @@ largest diagonal GIM element; the arm's weight at its reach).
 
 from __future__ import annotations
 
+from contextvars import ContextVar
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -19,6 +20,11 @@ from ..model import Robot
 from .requirements import Goal, sample_configurations, weight_at_reach
 
 CONFIGURATIONS = 10_000
+
+#: An opt-in memo of :func:`verify` (a dict; ``None``: off), for a caller that measures one robot
+#: object many times: the atlas verifies the same arm once per goal and freedom. Keyed by the
+#: robot object itself (its identity), the number of states and the seed.
+MEMO: ContextVar[dict | None] = ContextVar("MEMO", default=None)
 
 
 @dataclass(frozen=True)
@@ -79,6 +85,11 @@ def verify(robot: Robot, configurations: int = CONFIGURATIONS, seed: int = 1) ->
         >>> v.max_gim_spread > 0, v.max_gravity > 0
         (True, True)
     """
+    memo = MEMO.get()
+    if memo is not None:
+        hit = memo.get((id(robot), configurations, seed))
+        if hit is not None and hit[0] is robot:
+            return hit[1]
     rng = np.random.default_rng(seed)
     Q = sample_configurations(robot, configurations, rng)
     Qd = rng.uniform(-1.0, 1.0, Q.shape)
@@ -87,7 +98,7 @@ def verify(robot: Robot, configurations: int = CONFIGURATIONS, seed: int = 1) ->
     g = gravity_torques(robot, Q)
     n = robot.dof
     off = M[:, ~np.eye(n, dtype=bool)] if n > 1 else np.zeros((len(Q), 1))
-    return Verification(
+    measured = Verification(
         configurations=configurations,
         max_gim_spread=float(np.ptp(M, axis=0).max()),
         max_coriolis=float(np.abs(C).max()),
@@ -100,3 +111,6 @@ def verify(robot: Robot, configurations: int = CONFIGURATIONS, seed: int = 1) ->
         element_max=np.abs(M).max(axis=0),
         gravity_max=np.abs(g).max(axis=0),
     )
+    if memo is not None:  # the robot is held too, so that its id cannot be reused while the memo lives
+        memo[(id(robot), configurations, seed)] = (robot, measured)
+    return measured
