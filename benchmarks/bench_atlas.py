@@ -108,8 +108,9 @@ def atlas3_figures(path: Path) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--before", type=Path, default=None, help="an older source tree (its src/)")
-    parser.add_argument("--tasks3", type=int, default=4, help="3-joint architectures in the per-task sample")
-    parser.add_argument("--tasks2", type=int, default=6, help="2-joint architectures in the per-task sample")
+    parser.add_argument("--tasks3", type=int, default=16, help="3-joint architectures in the per-task sample")
+    parser.add_argument("--tasks2", type=int, default=16, help="2-joint architectures in the per-task sample")
+    parser.add_argument("--before-tasks", type=int, default=3, help="how many of the 3-joint sample --before runs")
     parser.add_argument("--cluster-tasks", type=int, default=16, help="3-joint tasks for 1 vs 2 workers")
     parser.add_argument("--atlas3", type=Path, default=None)
     parser.add_argument("--cores", type=int, default=256, help="cluster size for the 4-joint projection")
@@ -121,9 +122,9 @@ def main() -> None:
     codes3, codes2 = sample(3, args.tasks3, 1), sample(2, args.tasks2, 2)
     load0 = os.getloadavg()[0]
     after3, after2 = per_task(here, codes3), per_task(here, codes2)
-    before3 = per_task(args.before, codes3) if args.before else None
+    before3 = per_task(args.before, codes3[: args.before_tasks]) if args.before else None
     if before3 is not None:
-        for a, b in zip(after3, before3, strict=True):
+        for a, b in zip(after3, before3, strict=False):
             assert a["verdicts"] == b["verdicts"], (a["code"], a["verdicts"], b["verdicts"])
     cpu3 = sum(r["cpu"] for r in after3) / len(after3)
     cpu2 = sum(r["cpu"] for r in after2) / len(after2)
@@ -148,14 +149,17 @@ def main() -> None:
     ]
     if before3 is not None:
         cpu_before = sum(r["cpu"] for r in before3) / len(before3)
-        lines.append(f"| {len(codes3)} of 3 joints | before (`{args.before}`: cvxpy modelling, fixes sought) | "
+        same = sum(r["cpu"] for r in after3[: len(before3)]) / len(before3)
+        lines.append(f"| first {len(before3)} of them | before (`{args.before}`: cvxpy modelling, fixes sought) | "
                      f"{cpu_before:.2f} | {1 / cpu_before:.3f} |")
+        lines.append(f"| first {len(before3)} of them | this tree | {same:.2f} | {1 / same:.3f} |")
     lines.append(f"| {len(codes3)} of 3 joints | this tree (programs built for Clarabel, no fixes) | {cpu3:.2f} | "
                  f"{1 / cpu3:.3f} |")
     lines.append(f"| {len(codes2)} of 2 joints | this tree | {cpu2:.2f} | {1 / cpu2:.3f} |")
     if before3 is not None:
-        lines += ["", f"Speed-up per task: **{cpu_before / cpu3:.1f}x**, the same verdicts on every goal and "
-                  f"freedom of the sample ({', '.join(f'`{c}`' for c in codes3)})."]
+        named = ", ".join(f"`{r['code']}`" for r in before3)
+        lines += ["", f"Speed-up per task on the same architectures: **{cpu_before / same:.1f}x**, the same verdicts "
+                  f"on every goal and freedom ({named})."]
     lines += [
         "",
         f"**1 vs 2 local workers** ({len(cluster_codes)} 3-joint tasks, LocalCluster, one thread per worker process, "
@@ -173,9 +177,10 @@ def main() -> None:
         "core count a second worker process does not get a second core).",
         "",
         f"**4 joints, projected.** The CPU time per task grows {ratio:.1f}x from 2 to 3 joints here; at the same "
-        f"growth a 4-joint task takes about {cpu4:.0f} CPU s, and the {four} architectures after equivalence "
-        f"removal {four * cpu4 / 3600:.0f} core-hours: about {four * cpu4 / args.cores / 3600:.1f} h on a cluster "
-        f"of {args.cores} cores, {four * cpu4 / 64 / 3600:.1f} h on 64.",
+        f"growth a 4-joint task takes about {cpu4:.2f} CPU s, and the {four} architectures after equivalence "
+        f"removal {four * cpu4 / 3600:.1f} core-hours: about {four * cpu4 / args.cores / 60:.1f} min on a cluster "
+        f"of {args.cores} cores, {four * cpu4 / 64 / 60:.0f} min on 64, {four * cpu4 / 2 / 3600:.1f} h on this "
+        "machine's 2 cores if they were free.",
     ]
     if args.atlas3 is not None:
         f3 = atlas3_figures(args.atlas3)

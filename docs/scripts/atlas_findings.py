@@ -9,7 +9,8 @@ Asserted (a failed assertion stops the script before anything is written):
 * every infeasible result has a certificate and a reason, every feasible one was verified on the
   run's number of states, and no task failed;
 * 2 joints, default limits: every feasible design is the arm as built (nothing that needs a
-  design gets one inside the default limits);
+  design gets one inside the default limits); 3 joints: likewise for redistribution, and no arm
+  is both decoupled and balanced (each by a structural certificate);
 * 3 joints: no all-revolute arm decouples, each by a structural certificate; an all-revolute arm
   with ``alpha_1`` and ``alpha_2`` both +-90 deg is never invariant, by a structural certificate;
   an all-revolute arm with a zero among them is never ruled out by the kinematics for invariance.
@@ -117,19 +118,25 @@ def _reaches(code: str) -> bool:
     return any(j.a or (j.b and k > 0) or j.type == "P" for k, j in enumerate(Architecture.parse(code).joints))
 
 
-def _cheapest(con, top: int) -> list[str]:
+def _cheapest(con, top: int, settings: Settings) -> list[str]:
+    """Per goal and freedom, the cheapest arms that reach (none of them already simplified as
+    built, which cost nothing) and the cheapest that needed a design."""
     lines = []
     for goal, freedom in _grouped(con):
-        rows = con.execute(
-            "SELECT code, added_mass, peak_torque_sum FROM results WHERE feasible AND goal = ? AND freedom = ? "
-            "ORDER BY added_mass, peak_torque_sum, code",
-            [goal, freedom],
-        ).fetchall()
-        best = [r for r in rows if _reaches(r[0])][:top]
-        if best:
-            ranked = ", ".join(f"`{c}` ({m:.3g}, {p:.3g})" for c, m, p in best)
-            lines += ["", f"Cheapest for **{goal}** by {freedom}, among arms that reach (added kg, sum of peak "
-                      f"torques): {ranked}."]
+        rows = _rows(con, "SELECT * FROM results WHERE feasible AND goal = ? AND freedom = ? "
+                     "ORDER BY added_mass, peak_torque_sum, code", [goal, freedom])
+        rows = [r for r in rows if _reaches(r["code"])]
+        if not rows:
+            continue
+        built = [r for r in rows if _unchanged(r, settings)]
+        designed = [r for r in rows if not _unchanged(r, settings)]
+        said = ", ".join(f"`{r['code']}` ({r['peak_torque_sum']:.3g})" for r in built[:top])
+        lines += ["", f"**{goal}** by {freedom}: {len(built)} arms that reach meet it as built, lowest sum of peak "
+                  f"torques first: {said or 'none'}."]
+        if designed:
+            said = ", ".join(f"`{r['code']}` ({r['added_mass']:.3g} kg, {r['peak_torque_sum']:.3g})"
+                             for r in designed[:top])
+            lines[-1] += f" {len(designed)} need a design; the cheapest (added mass, sum of peak torques): {said}."
     return lines
 
 
@@ -152,7 +159,7 @@ def findings2(db: Path, top: int = 5) -> str:
         feasible = _rows(con, "SELECT * FROM results WHERE feasible")
         if typed.keep > 0:  # the docs' claim: inside the default limits, only arms already simplified
             assert all(_unchanged(r, typed) for r in feasible), "a 2-joint design was found inside the limits"
-        lines += _cheapest(con, top) + _reasons(con)
+        lines += _cheapest(con, top, _settings(settings)) + _reasons(con)
     return "\n".join(lines)
 
 
@@ -162,6 +169,12 @@ def findings3(db: Path, top: int = 5) -> str:
         lines, settings = _header(con, db)
         _common_checks(con, settings)
         results = _rows(con, "SELECT r.*, a.types FROM results r JOIN architectures a USING (code)")
+        typed = _settings(settings)
+        for r in results:
+            if r["feasible"] and r["freedom"] == "redistribute" and typed.keep > 0:
+                assert _unchanged(r, typed), ("a redistribution inside the default limits", r["code"], r["goal"])
+            if r["goal"] == "decoupled+balanced":
+                assert not r["feasible"] and r["structural"], r["code"]
         revolute = [r for r in results if r["types"] == "RRR"]
         for r in revolute:
             twists = _twists(r["code"])
@@ -190,7 +203,7 @@ def findings3(db: Path, top: int = 5) -> str:
             )
             + ".",
         ]
-        lines += _cheapest(con, top) + _reasons(con)
+        lines += _cheapest(con, top, _settings(settings)) + _reasons(con)
     return "\n".join(lines)
 
 
