@@ -35,8 +35,8 @@ Example:
     >>> reqs = requirements(arm, Goal.parse("invariant"))
     >>> fast = solve_direct(arm, reqs, "redistribute", keep=0.5)
     >>> slow = solve_design(arm, reqs, "redistribute", keep=0.5)
-    >>> fast.status, bool(abs(fast.phi - slow.phi).max() < 1e-6)
-    ('optimal', True)
+    >>> fast.feasible, slow.feasible, bool(abs(fast.phi - slow.phi).max() < 1e-6 * abs(slow.phi).max())
+    (True, True, True)
 """
 
 from __future__ import annotations
