@@ -34,21 +34,24 @@ import numpy as np
 from ..model import Robot
 
 
-def _motion(axis: np.ndarray, value: float, revolute: bool) -> np.ndarray:
-    """The 4x4 motion of a joint about (revolute) or along (prismatic) a unit ``axis``."""
-    out = np.eye(4)
+def _motions(axis: np.ndarray, values: np.ndarray, revolute: bool) -> np.ndarray:
+    """The 4x4 motions ``(N, 4, 4)`` of a joint about (revolute) or along (prismatic) a unit
+    ``axis`` by each of ``values``."""
+    out = np.repeat(np.eye(4)[None], values.shape[0], axis=0)
     if revolute:
         u = axis / np.linalg.norm(axis)
         W = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
-        out[:3, :3] = np.eye(3) + np.sin(value) * W + (1.0 - np.cos(value)) * (W @ W)  # Rodrigues
+        sin, cos = np.sin(values)[:, None, None], np.cos(values)[:, None, None]
+        out[:, :3, :3] = np.eye(3) + sin * W + (1.0 - cos) * (W @ W)  # Rodrigues
     else:
-        out[:3, 3] = value * axis
+        out[:, :3, 3] = values[:, None] * axis
     return out
 
 
 def link_frames(robot: Robot, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """World poses of the base (index 0) and of each link frame (index ``k + 1``), shape
-    ``(n + 1, 4, 4)``, with each joint's axis point ``O_k`` and unit direction ``e_k`` (world).
+    ``(n + 1, 4, 4)``, with each joint's axis point ``O_k`` and unit direction ``e_k`` (world);
+    for a batch ``q`` of shape ``(N, n)`` each gains a leading ``N``.
 
     Example:
         >>> from dynsimp import models
@@ -56,28 +59,31 @@ def link_frames(robot: Robot, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         >>> frames.shape, O.shape
         ((3, 4, 4), (2, 3))
     """
-    q = np.asarray(q, dtype=float)
-    n = robot.dof
-    frames = np.empty((n + 1, 4, 4))
-    O, e = np.empty((n, 3)), np.empty((n, 3))
-    frames[0] = robot.base.matrix
+    single, Q = _batch(robot, q)
+    N, n = Q.shape[0], robot.dof
+    frames = np.empty((N, n + 1, 4, 4))
+    O, e = np.empty((N, n, 3)), np.empty((N, n, 3))
+    frames[:, 0] = robot.base.matrix
     for k, ((pre, axis, post), joint) in enumerate(zip(robot.placements, robot.joints, strict=True)):
-        before = frames[k] @ pre
-        O[k], e[k] = before[:3, 3], before[:3, :3] @ axis
-        frames[k + 1] = before @ _motion(axis, q[k], joint.is_revolute) @ post
-    return frames, O, e
+        before = frames[:, k] @ pre
+        O[:, k], e[:, k] = before[:, :3, 3], before[:, :3, :3] @ axis
+        frames[:, k + 1] = before @ _motions(axis, Q[:, k], joint.is_revolute) @ post
+    return (frames[0], O[0], e[0]) if single else (frames, O, e)
 
 
 def _ends(robot: Robot, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[tuple[int, int]]]:
-    """World positions of every spring's two ends, and the body index (0 = base) of each end."""
+    """World positions ``(N, s, 3)`` of every spring's two ends in a batch of ``frames``, and the
+    body index (0 = base) of each end."""
     index = {robot.base_link: 0, **{name: k + 1 for k, name in enumerate(robot.link_names)}}
-    xa, xb, bodies = [], [], []
-    for spring in robot.springs:
+    N = frames.shape[0]
+    xa, xb = np.empty((N, len(robot.springs), 3)), np.empty((N, len(robot.springs), 3))
+    bodies = []
+    for s, spring in enumerate(robot.springs):
         ia, ib = index[spring.link_a], index[spring.link_b]
-        xa.append(frames[ia, :3, :3] @ np.asarray(spring.point_a, dtype=float) + frames[ia, :3, 3])
-        xb.append(frames[ib, :3, :3] @ np.asarray(spring.point_b, dtype=float) + frames[ib, :3, 3])
+        xa[:, s] = frames[:, ia, :3, :3] @ np.asarray(spring.point_a, dtype=float) + frames[:, ia, :3, 3]
+        xb[:, s] = frames[:, ib, :3, :3] @ np.asarray(spring.point_b, dtype=float) + frames[:, ib, :3, 3]
         bodies.append((ia, ib))
-    return np.array(xa).reshape(-1, 3), np.array(xb).reshape(-1, 3), bodies
+    return xa, xb, bodies
 
 
 def _batch(robot: Robot, q) -> tuple[bool, np.ndarray]:
@@ -96,10 +102,8 @@ def spring_lengths(robot: Robot, q) -> np.ndarray:
         (0,)
     """
     single, Q = _batch(robot, q)
-    out = np.empty((Q.shape[0], len(robot.springs)))
-    for s, qs in enumerate(Q):
-        xa, xb, _ = _ends(robot, link_frames(robot, qs)[0])
-        out[s] = np.linalg.norm(xa - xb, axis=1)
+    xa, xb, _ = _ends(robot, link_frames(robot, Q)[0])
+    out = np.linalg.norm(xa - xb, axis=2)
     return out[0] if single else out
 
 
@@ -148,21 +152,19 @@ def spring_torques(robot: Robot, q) -> np.ndarray:
     """
     single, Q = _batch(robot, q)
     out = np.zeros_like(Q)
-    revolute = np.array([j.is_revolute for j in robot.joints])
-    for s, qs in enumerate(Q):
-        frames, O, e = link_frames(robot, qs)
-        xa, xb, bodies = _ends(robot, frames)
-        for spring, a, b, (ia, ib) in zip(robot.springs, xa, xb, bodies, strict=True):
-            d = a - b
-            length = float(np.linalg.norm(d))
-            if spring.free_length == 0.0:
-                force = spring.stiffness * d  # T u, defined even when the ends meet
-            elif length > 0.0:
-                force = spring.stiffness * (length - spring.free_length) * d / length
-            else:  # a stretched-to-nothing real spring pushes in no defined direction
-                continue
-            for x, body, sign in ((a, ia, 1.0), (b, ib, -1.0)):
-                for j in range(body):  # joints 1..body move this body (index j moves link j + 1)
-                    column = np.cross(e[j], x - O[j]) if revolute[j] else e[j]
-                    out[s, j] += sign * float(force @ column)
+    revolute = [j.is_revolute for j in robot.joints]
+    frames, O, e = link_frames(robot, Q)
+    xa, xb, bodies = _ends(robot, frames)
+    for s, (spring, (ia, ib)) in enumerate(zip(robot.springs, bodies, strict=True)):
+        d = xa[:, s] - xb[:, s]
+        if spring.free_length == 0.0:
+            force = spring.stiffness * d  # T u, defined even when the ends meet
+        else:  # ends that meet: a real spring pushes in no defined direction, no force
+            length = np.linalg.norm(d, axis=1, keepdims=True)
+            safe = np.where(length > 0.0, length, 1.0)
+            force = np.where(length > 0.0, spring.stiffness * (length - spring.free_length) * d / safe, 0.0)
+        for x, body, sign in ((xa[:, s], ia, 1.0), (xb[:, s], ib, -1.0)):
+            for j in range(body):  # joints 1..body move this body (index j moves link j + 1)
+                column = np.cross(e[:, j], x - O[:, j]) if revolute[j] else e[:, j]
+                out[:, j] += sign * np.einsum("ni,ni->n", force, column)
     return out[0] if single else out

@@ -120,7 +120,7 @@ def serial_bodies(robot: Robot, length: float) -> Bodies:
         robot.link_names, robot.base_link, tuple(range(-1, robot.dof - 1)),
         np.array([p[:3, 3] for p in pre]),
         np.array([p[:3, :3] @ (a / np.linalg.norm(a)) for p, (_, a, _) in zip(pre, robot.placements, strict=True)]),
-        lambda Q: np.array([link_frames(robot, q)[0] for q in np.atleast_2d(Q)]),
+        lambda Q: link_frames(robot, np.atleast_2d(Q))[0],
         np.zeros(robot.dof), np.asarray(robot.gravity, dtype=float), float(length),
     )  # fmt: skip
 
