@@ -9,6 +9,7 @@ Jacobian: ``tests/pin_loops.py``) over the same states, drawn here as the synthe
 
 from __future__ import annotations
 
+import html
 import re
 import sys
 from pathlib import Path
@@ -236,3 +237,20 @@ def test_ipython_registers_every_view_by_class_name(monkeypatch):
         assert hasattr(importlib.import_module(module), name)
     view = registered[("dynsimp.model", "Robot", "text/html")]
     assert "<table" in view(dynsimp.models.planar2r())
+
+
+def test_summary_says_the_limits_and_a_kinematic_change():
+    """A design of a changed arm says so in the opening box (the arm tables above it show the
+    original), with the limits it respects; the lines are the terminal's."""
+    from dynsimp.report.design import summary_html
+    from dynsimp.synthesis.summary import limits_lines
+
+    result = dynsimp.simplify(dynsimp.models.saha3(), "invariant", kinematics="a2=0", keep=0.0, envelopes=False,
+                              configurations=500, fixes=False)  # fmt: skip
+    assert result.feasible
+    box = summary_html(result)
+    lines = limits_lines(result)
+    assert any(line.startswith("kinematics changed: a2 = 0") for line in lines), lines
+    assert all(html.escape(line) in box for line in lines)
+    joint = result.modified.joints[1]
+    assert joint.dh.a == 0.0  # the written arm carries the change the box names

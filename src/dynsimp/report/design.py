@@ -275,6 +275,11 @@ def summary_html(result, where: str = "in the last link's frame") -> str:
                else '<span class="bad">infeasible</span>')
     body = [f'<p class="verdict">{goal_html(result, where)}: {verdict}</p>',
             f'<ul class="numbers">{"".join(numbers)}</ul>']
+    from ..synthesis.summary import limits_lines  # the terminal's words
+
+    said = limits_lines(result)
+    if said:  # what the design respects, and a kinematic change applied: the arm is not the one above
+        body.append('<p class="note" data-limits>' + "<br>".join(_e(line) for line in said) + "</p>")
     if not result.feasible:
         body.append(f'<p class="reason">Why: {_e(result.reason)}</p>{_why(result)}')
         body.append(fixes_html(result))
@@ -366,7 +371,8 @@ def price_table(price, joint_names: list[str] | None = None) -> str:
     if price.added_mass:
         rows.append(["added mass [kg]", "0", after(f"{price.added_mass:.5g}")])
     gravity = price.max_gravity
-    rows.append(["max |gravity torque|", f"{gravity[0]:.4g}", after(has_after and f"{gravity[1]:.4g}")])
+    held = "max |gravity + spring torque|" if any(price.springs) else "max |gravity torque|"
+    rows.append([held, f"{gravity[0]:.4g}", after(has_after and f"{gravity[1]:.4g}")])
     inertia, peak, rms = price.reflected_inertia, price.peak_torque, price.rms_torque
     limits = list(price.effort_limit) or [None] * n
     ratios = [price.peak_to_limit(0), price.peak_to_limit(1)] if price.effort_limit else [None, None]

@@ -405,7 +405,8 @@ def print_price(result, console: Console) -> None:
     row("total mass (kg)", _figure(price.total_mass[0]), has_after and _figure(price.total_mass[1]))
     if price.added_mass:
         row("added mass (kg)", "0", _figure(price.added_mass))
-    row("max |gravity torque|", _figure(price.max_gravity[0]), has_after and _figure(price.max_gravity[1]))
+    held = "max |gravity + spring torque|" if any(price.springs) else "max |gravity torque|"
+    row(held, _figure(price.max_gravity[0]), has_after and _figure(price.max_gravity[1]))
     _spring_rows(price, row)
     inertia_before, inertia_after = price.reflected_inertia
     peak_before, peak_after = price.peak_torque

@@ -8,7 +8,8 @@ The figures are measured with the engine on the original and on the modified rob
   ``i_jj`` over the same random configurations the verification uses
   (:func:`~dynsimp.synthesis.requirements.sample_configurations`, same seed and count), so
   ``after`` is one value twice when the design makes it constant;
-- **largest gravity torque** ``max |g_j(q)|`` over those configurations (N m or N);
+- **largest gravity torque** ``max |g_j(q)|`` over those configurations (N m or N); for an arm
+  with springs the largest static torque, gravity and springs together;
 - **peak and RMS torque** of each joint along the :func:`reference_motion`, by the engine's
   inverse dynamics (:func:`dynsimp.core.dynamics.inverse_dynamics`, gravity included). The RMS
   is time-weighted: ``sqrt((1/T) ∫ tau² dt)``, the integral by the trapezoid rule over the
@@ -47,7 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.dynamics import gim, gravity_torques, inverse_dynamics
+from ..core.dynamics import gim, inverse_dynamics, static_torques
 from ..loops.robot import ClosedLoopRobot
 from ..model import Robot
 from ..motion import joint_ranges, min_jerk_profile
@@ -363,7 +364,7 @@ class Price:
 def _measure(robot, Q: np.ndarray, motion: ReferenceMotion, mass: float, effort, position):
     diagonal = np.diagonal(gim(robot, Q), axis1=1, axis2=2)
     reflected = np.column_stack([diagonal.min(axis=0), diagonal.max(axis=0)])
-    gravity = float(np.abs(gravity_torques(robot, Q)).max())
+    gravity = float(np.abs(static_torques(robot, Q)).max())  # with springs: gravity + springs
     tau = reference_torques(robot, motion)
     capacity = None
     if position is not None:
@@ -533,7 +534,7 @@ def reference_torques_png(price: Price, title: str = "") -> bytes:
 # - **reflected inertia** of each actuated joint: the range ``[min, max]`` of the diagonal of
 #   ``M_r`` over the assembled states the verification uses (:func:`verify_closed_loop`: same
 #   sampler, seed and count, within ``spread`` of the reference);
-# - **largest gravity torque** ``max |g_r|`` over those states;
+# - **largest gravity torque** ``max |g_r|`` over those states (with springs: ``G^T (g + dV/dq)``);
 # - **peak and RMS torque** (time-weighted) of each actuated joint along the reference motion by
 #   the reduced inverse dynamics ``tau_a = G^T ID_tree(q, G qd_a, G qdd_a + Gd qd_a)``, against
 #   the actuated joints' effort limits; **payload capacity**: a point mass on the tree's last

@@ -15,9 +15,18 @@ from __future__ import annotations
 from rich.console import Console
 
 
-def print_limits(result, console: Console) -> None:
-    """Which limits the design respects (and which bind, when infeasible), the kinematic change."""
-    limits = result.limits
+def limits_lines(result) -> list[str]:
+    """The limits a design respects (and which bind, when infeasible) and the kinematic change
+    applied, one sentence each: the words the terminal and the report both use.
+
+    Example:
+        >>> import dynsimp
+        >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", keep=0.0, configurations=500)
+        >>> limits_lines(result)[0].startswith("limits: keep 0 of each changed link")
+        True
+    """
+    lines = []
+    limits = getattr(result, "limits", None)
     if limits is not None:
         density = "no density cap" if limits.density is None else f"density <= {limits.density:g} kg/m^3"
         added = "no added-mass bound" if limits.max_added_mass is None else (
@@ -26,18 +35,25 @@ def print_limits(result, console: Console) -> None:
         if limits.whole:
             whole = f" (link{'s' if len(limits.whole) > 1 else ''} {', '.join(str(k + 1) for k in limits.whole)} " \
                     "redesigned whole: the kinematic change alters them)"
-        console.print(f"limits: keep {limits.keep:g} of each changed link{whole}, {density}, {added}")
+        lines.append(f"limits: keep {limits.keep:g} of each changed link{whole}, {density}, {added}")
         if limits.binding:
             together = " (together)" if limits.jointly else ""
-            console.print(f"binding limits{together}: {', '.join(limits.binding)} (solved again without each)")
-    if result.kinematics:
-        info = result.kinematics
+            lines.append(f"binding limits{together}: {', '.join(limits.binding)} (solved again without each)")
+    info = getattr(result, "kinematics", None)
+    if info:
         reach = info["reach"]
         volume = info["workspace_volume"]
         said = f"kinematics changed: {info['said']}; reach {reach[0]:.3g} -> {reach[1]:.3g} m"
         if volume[0] and volume[1]:
             said += f", workspace volume {volume[0]:.3g} -> {volume[1]:.3g} m^3"
-        console.print(said)
+        lines.append(said)
+    return lines
+
+
+def print_limits(result, console: Console) -> None:
+    """Print :func:`limits_lines` (markup in them is text: a name from a model is data)."""
+    for line in limits_lines(result):
+        console.print(line, markup=False)
 
 
 def print_payload(result, console: Console) -> None:
