@@ -40,7 +40,7 @@ import numpy as np
 
 from ..core.regressor import barycentric_parameters, pseudo_inertia
 from ..model import Robot
-from .program import REALIZABILITY_MARGIN, _fixed_mask, _project, _realizable, _row_basis, solve_design
+from .program import REALIZABILITY_MARGIN, _fixed_mask, _lock_rows, _project, _realizable, _row_basis, solve_design
 from .requirements import Requirement, parameter_scales, reach
 
 #: The solver tolerances ``program._solve`` gives Clarabel.
@@ -61,15 +61,43 @@ def confirm_infeasible(robot: Robot, requirement: Requirement, freedom: str = "r
     """Whether the convex program finds no realizable design meeting ``requirement`` alone:
     what ``not solve_design(robot, [requirement], freedom, objective="feasibility").feasible``
     says, computed without cvxpy where possible (see the module docstring)."""
-    if freedom not in ("redistribute", "free") or not len(requirement.rows):
-        return not solve_design(robot, [requirement], freedom, objective="feasibility").feasible
-    verdict = _clarabel_verdict(robot, requirement, freedom)
-    if verdict is None:  # not a clear answer: the modelled program decides, as before
-        return not solve_design(robot, [requirement], freedom, objective="feasibility").feasible
-    return verdict
+    return not feasible(robot, [requirement], freedom)
 
 
-def _clarabel_verdict(robot: Robot, requirement: Requirement, freedom: str) -> bool | None:
+def feasible(
+    robot: Robot,
+    reqs: list[Requirement],
+    freedom: str = "redistribute",
+    locked: frozenset[int] = frozenset(),
+    partial: tuple[tuple[int, str], ...] = (),
+) -> bool:
+    """Whether the convex program has a realizable design meeting every requirement of ``reqs``
+    (with the links ``locked`` and the parts ``partial`` kept): what
+    ``solve_design(robot, reqs, freedom, locked, partial=partial, objective="feasibility").feasible``
+    says, built for Clarabel directly where possible (see the module docstring; the locked
+    links and parts are substituted or kept by equalities, as there).
+
+    Example:
+        >>> from dynsimp import models
+        >>> from dynsimp.synthesis.requirements import Goal, requirements
+        >>> arm = models.planar2r()
+        >>> feasible(arm, requirements(arm, Goal.parse("invariant")))
+        True
+    """
+    rows = [r for r in reqs if len(r.rows)]
+    if freedom in ("redistribute", "free") and rows:
+        verdict = _clarabel_verdict(robot, rows, freedom, frozenset(locked), tuple(partial))
+        if verdict is not None:
+            return verdict
+    # counterweights, nothing to meet, or not a clear answer: the modelled program decides
+    return solve_design(robot, list(reqs), freedom, locked, partial=partial, objective="feasibility").feasible
+
+
+def _clarabel_verdict(
+    robot: Robot, reqs: list[Requirement], freedom: str, locked: frozenset[int], partial: tuple
+) -> bool | None:
+    """``True`` (a realizable design exists), ``False`` (none) or ``None`` (Clarabel gave no
+    clear answer)."""
     import clarabel
     from scipy import sparse
 
@@ -79,21 +107,23 @@ def _clarabel_verdict(robot: Robot, requirement: Requirement, freedom: str) -> b
     length = reach(robot)
     x0 = phi0 / scales
     masses = phi0[:, 0]
-    B_nat = requirement.rows * scales.ravel()
+    B_nat = np.vstack([r.rows for r in reqs]) * scales.ravel()
     size = np.linalg.norm(B_nat)
     untouched = {k for k in range(n) if np.linalg.norm(B_nat[:, 10 * k : 10 * k + 10]) <= 1e-12 * size}
-    fixed = _fixed_mask(n, frozenset(untouched), masses, freedom)
+    fixed = _fixed_mask(n, frozenset(locked | untouched), masses, freedom)
     free = ~fixed.ravel()
     columns = np.flatnonzero(free)  # the variables: free parameters, natural units
     if not len(columns):
         return None
     R = _row_basis(B_nat)
+    L_rows, L_rhs = _lock_rows(partial, phi0, scales)
     flat0 = x0.ravel()
     blocks_A, blocks_b, cones = [], [], []
-    if len(R):
-        blocks_A.append(R[:, free])
-        blocks_b.append(-R[:, ~free] @ flat0[~free])
-        cones.append(clarabel.ZeroConeT(len(R)))
+    for E, e in ((R, np.zeros(len(R))), (L_rows, L_rhs)):
+        if len(E):  # E x = e with the fixed parameters moved to the right-hand side
+            blocks_A.append(E[:, free])
+            blocks_b.append(e - E[:, ~free] @ flat0[~free])
+            cones.append(clarabel.ZeroConeT(len(E)))
     D = np.diag([1.0 / length, 1.0 / length, 1.0 / length, 1.0])
     index = {c: i for i, c in enumerate(columns)}
     for k in range(n):
@@ -129,10 +159,10 @@ def _clarabel_verdict(robot: Robot, requirement: Requirement, freedom: str) -> b
     solution = solver.solve()
     status = solution.status
     if status in (clarabel.SolverStatus.PrimalInfeasible, clarabel.SolverStatus.AlmostPrimalInfeasible):
-        return True
+        return False
     if status not in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved):
         return None
     x = x0.copy().ravel()
     x[columns] = np.asarray(solution.x)
-    x = _project(x.reshape(n, 10), B_nat, x0, fixed)
-    return not _realizable(x * scales, fixed, masses, length)
+    x = _project(x.reshape(n, 10), B_nat, x0, fixed, L_rows, L_rhs)
+    return _realizable(x * scales, fixed, masses, length)

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..core.regressor import joint_frames
 from ..model import Robot
-from .program import solve_design
+from .certify import feasible
 from .requirements import Requirement, sample_configurations
 
 _PARALLEL = 1e-9  # |1 - |cos|| below this: parallel axes; |spread of cos| above: varying angle
@@ -22,13 +22,17 @@ def culprits(
     robot: Robot, reqs: list[Requirement], freedom: str, locked: frozenset[int], partial: tuple = ()
 ) -> list[Requirement]:
     """Requirements that are infeasible on their own; failing that, the shortest prefix of the
-    list (in its order) that is infeasible, whose last member is the one that breaks it."""
+    list (in its order) that is infeasible, whose last member is the one that breaks it.
+
+    Each question is the feasibility program of :func:`dynsimp.synthesis.certify.feasible`
+    (built for Clarabel directly: a dozen programs or more on a 7-joint arm, each a few
+    milliseconds instead of a few tenths of a second through cvxpy)."""
     active = [r for r in reqs if len(r.rows)]
-    alone = [r for r in active if not solve_design(robot, [r], freedom, locked, partial=partial).feasible]
+    alone = [r for r in active if not feasible(robot, [r], freedom, locked, partial)]
     if alone:
         return alone
     for end in range(1, len(active) + 1):
-        if not solve_design(robot, active[:end], freedom, locked, partial=partial).feasible:
+        if not feasible(robot, active[:end], freedom, locked, partial):
             return active[:end]
     return []
 
@@ -116,7 +120,7 @@ def explain(
     blamed = culprits(robot, reqs, freedom, locked, partial)
     if not blamed:
         return "the solver could not find a design (numerical difficulty)", []
-    if len(blamed) == 1 or all(not solve_design(robot, [r], freedom, locked, partial=partial).feasible for r in blamed):
+    if len(blamed) == 1 or all(not feasible(robot, [r], freedom, locked, partial) for r in blamed):
         reasons = list(dict.fromkeys(reason(robot, r) for r in blamed))
         return "; ".join(reasons), [r.label for r in blamed]
     labels = ", ".join(r.label for r in blamed)
