@@ -62,18 +62,25 @@ class Design:
 
 
 def _pseudo_inertia(phi_k, length: float):
-    """Scaled pseudo-inertia ``D J D`` with ``D = diag(1/L, 1/L, 1/L, 1)``, affine in ``phi_k``."""
-    m, hx, hy, hz, ixx, iyy, izz, ixy, ixz, iyz = (phi_k[p] for p in range(10))
-    half_trace = (ixx + iyy + izz) / 2
-    L2 = length**2
-    return cp.bmat(
-        [
-            [(half_trace - ixx) / L2, -ixy / L2, -ixz / L2, hx / length],
-            [-ixy / L2, (half_trace - iyy) / L2, -iyz / L2, hy / length],
-            [-ixz / L2, -iyz / L2, (half_trace - izz) / L2, hz / length],
-            [hx / length, hy / length, hz / length, m],
-        ]
-    )
+    """Scaled pseudo-inertia ``D J D`` with ``D = diag(1/L, 1/L, 1/L, 1)``, affine in ``phi_k``:
+    one constant ``16 x 10`` map (:func:`_pseudo_inertia_map`) and a reshape, so that cvxpy
+    canonicalizes two nodes instead of a tree of sixteen scalar entries (most of the modelling
+    time of a program)."""
+    return cp.reshape(_pseudo_inertia_map(length) @ phi_k, (4, 4), order="C")
+
+
+def _pseudo_inertia_map(length: float) -> np.ndarray:
+    """The matrix ``M`` with ``vec(D J(phi) D) = M phi`` (row by row), from
+    :func:`dynsimp.core.regressor.pseudo_inertia` at the unit vectors.
+
+    Example:
+        >>> phi = np.arange(1.0, 11.0)
+        >>> D = np.diag([0.5, 0.5, 0.5, 1.0])
+        >>> bool(np.allclose(_pseudo_inertia_map(2.0) @ phi, (D @ pseudo_inertia(phi) @ D).ravel()))
+        True
+    """
+    D = np.diag([1.0 / length, 1.0 / length, 1.0 / length, 1.0])
+    return np.column_stack([(D @ pseudo_inertia(unit) @ D).ravel() for unit in np.eye(10)])
 
 
 def _psd(expr) -> cp.Constraint:
