@@ -12,9 +12,34 @@ from collections.abc import Callable
 from typing import Annotated, Any
 
 import typer
+from typer.core import TyperGroup
+
+
+class _Group(TyperGroup):
+    """The top command group, with a help flag that needs no validator.
+
+    Typer builds a pydantic validator for every option it processes whose value is not a plain
+    ``bool``; the group's ``--help`` is ``None`` when not given (``dynsimp simplify --help`` asks
+    the subcommand), so every command paid pydantic's import (a sixth of a second) for it. A
+    flag's ``None`` passes through unchanged either way, so it gets the pass-through instead."""
+
+    def get_help_option(self, ctx):  # noqa: ANN001, ANN201 (typer's signature)
+        option = super().get_help_option(ctx)
+        if option is not None and getattr(option, "_runtime_param", False) is None:
+            try:
+                from typer._coercion import PassThroughRuntimeParam
+
+                option._runtime_param = PassThroughRuntimeParam(
+                    parameter_info=option.type_descriptor.parameter_info, annotation=bool
+                )
+            except (ImportError, AttributeError, TypeError):  # another typer: its own way, only slower
+                pass
+        return option
+
 
 app = typer.Typer(
     name="dynsimp",
+    cls=_Group,
     help="Dynamics of serial manipulators (DeNOC) and dynamic-model simplification.\n\n"
     "MODEL is a .urdf file, a dynsimp model file (.yaml) or a built-in name (saha3, puma560, ...).",
     no_args_is_help=True,
