@@ -149,3 +149,72 @@ def test_help_and_uncertified_verdict_do_not_import_cvxpy():
     assert not _imports_cvxpy("simplify", "puma560", "--goal", "invariant", "--no-certify", "--json")
     # a design does
     assert _imports_cvxpy("simplify", "planar2r", "--goal", "invariant", "--json", "--no-envelope")
+
+
+@pytest.mark.parametrize(
+    ("name", "goal", "freedom", "locked", "partial"),
+    [
+        ("puma560", "decoupled", "redistribute", frozenset(), ()),
+        ("puma560", "invariant", "free", frozenset({0}), ((2, "com"),)),
+        ("saha3", "invariant", "redistribute", frozenset(), ((1, "inertia"),)),
+        ("saha3", "balanced", "free", frozenset({2}), ((1, "mass"),)),
+        # the kept mass centre of link 2 is what rules the goal out: the lock rows must count
+        ("planar2r", "invariant", "redistribute", frozenset(), ((1, "com"),)),
+        ("planar2r", "invariant", "free", frozenset({1}), ()),
+    ],
+)
+def test_culprit_programs_match_the_modelled_program(name, goal, freedom, locked, partial):
+    # explain.culprits asks these questions (one requirement, then growing prefixes), with the
+    # links locked and the parts kept; cvxpy's model of the same program must answer alike
+    from dynsimp.synthesis.certify import feasible
+
+    arm = getattr(models, name)()
+    active = [r for r in requirements(arm, Goal.parse(goal)) if len(r.rows)]
+    questions = [[r] for r in active] + [active[:end] for end in range(2, len(active) + 1)]
+    answers = []
+    for reqs in questions:
+        modelled = solve_design(arm, reqs, freedom, locked, partial=partial, objective="feasibility").feasible
+        assert feasible(arm, reqs, freedom, locked, partial) == modelled, [r.label for r in reqs]
+        answers.append(modelled)
+    assert answers
+
+
+def test_culprit_questions_see_both_answers():
+    from dynsimp.synthesis.certify import feasible
+
+    arm = models.puma560()
+    active = [r for r in requirements(arm, Goal.parse("invariant")) if len(r.rows)]
+    seen = {feasible(arm, [r], "free", frozenset({0}), ((2, "com"),)) for r in active}
+    assert seen == {True, False}
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_numbers_put_back_give_the_numeric_derivation(seed):
+    # the numeric analysis a page shows comes from the conditions' symbolic one: it must be the
+    # derivation done with numbers from the start, polynomial for polynomial
+    import numpy as np
+
+    from dynsimp.analysis import analyze, with_values
+    from dynsimp.analysis.derive import derive
+    from dynsimp.analysis.parameters import resolve_symbolic
+    from random_robots import random_robot
+
+    arm = random_robot(np.random.default_rng(seed), n=3)
+    numeric = with_values(analyze(arm, symbolic="inertial"))
+    reference = derive(arm, ())
+    assert numeric.parameters == {} and numeric._derivation.gim == reference.gim
+    assert numeric._derivation.gravity == reference.gravity
+    assert [e.expression for e in numeric.elements] == [e.expression for e in analyze(arm).elements]
+    # a symbolic angle: its cosine is no number of the numeric ring, so it is derived again
+    kept = [n for n in resolve_symbolic(arm, "kinematic") if n.startswith(("alpha", "theta"))]
+    if kept:
+        assert with_values(analyze(arm, symbolic=kept[:1]))._derivation.gim == reference.gim
+
+
+def test_report_with_a_goal_derives_no_numeric_analysis(derive_calls, tmp_path):
+    from dynsimp.report.html import report
+
+    report("saha3", None, "invariant", out=tmp_path / "r.html", samples=200, configurations=300, envelopes=False)
+    # the conditions' analysis (inertial symbolic) and the alternatives' (all symbolic); the
+    # formulas come from the first, not from a third derivation with every number
+    assert len(derive_calls) == 2 and all(derive_calls), derive_calls

@@ -89,6 +89,25 @@ def analyze(robot: Robot | ClosedLoopRobot, symbolic: str | list[str] | tuple[st
     return Analysis(robot, derivation.derive(robot, names))
 
 
+def with_values(analysis: Analysis) -> Analysis:
+    """``analyze(analysis.robot)`` -- every parameter a number -- from an analysis that keeps
+    inertial parameters symbolic, without a second derivation (the same exact polynomials:
+    :func:`dynsimp.analysis.derive.with_values`); derived again when a kept symbol is an angle.
+
+    Example:
+        >>> from dynsimp import models
+        >>> arm = models.planar2r()
+        >>> with_values(analyze(arm, symbolic="inertial")).element(2, 1).expression == analyze(arm).element(
+        ...     2, 1).expression
+        True
+    """
+    from . import derive as derivation
+    from .result import Analysis
+
+    numeric = derivation.with_values(analysis._derivation, analysis.robot)
+    return analyze(analysis.robot) if numeric is None else Analysis(analysis.robot, numeric)
+
+
 __all__ = [
     "ANGLE_SNAP_TOLERANCE",
     "RELATIVE_TOLERANCE",
@@ -98,4 +117,5 @@ __all__ = [
     "analyze",
     "parameter_table",
     "resolve_symbolic",
+    "with_values",
 ]

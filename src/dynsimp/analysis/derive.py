@@ -393,3 +393,53 @@ def derive(robot: Robot, symbolic: tuple[str, ...]) -> Derivation:
     parameter names ``symbolic`` (see :func:`dynsimp.analysis.parameters.resolve_symbolic`)."""
     return _Builder(robot, symbolic).run()
 
+
+
+def with_values(derivation: Derivation, robot: Robot) -> Derivation | None:
+    """``derivation`` with its symbolic parameters replaced by the model's numbers: exactly what
+    ``derive(robot, ())`` gives, without deriving again (a command that shows the conditions on
+    the inertial parameters and the numeric formulas needs one derivation, not two).
+
+    The derivation is exact polynomial arithmetic, and a parameter enters it only through
+    :meth:`_Builder.number` (its exact rational, or its generator), so evaluating the
+    generator at that rational afterwards is the same ring map applied to every result. The
+    square rules touch only the trigonometric and radical generators, which stay. ``None`` when
+    a kept symbol is an angle (its cosine and sine would become radicals: derive again).
+
+    Example:
+        >>> from dynsimp import models
+        >>> arm = models.planar2r()
+        >>> numeric = with_values(derive(arm, ("m2", "c2x")), arm)
+        >>> numeric.gim == derive(arm, ()).gim, numeric.parameters
+        (True, {})
+    """
+    if any(p.is_angle for p in derivation.parameters.values()):
+        return None
+    plain = _Builder(robot, ())
+    old, new = derivation.algebra, plain.algebra
+    names = [g.name for g in old.generators]
+    kept = [names.index(g.name) for g in new.generators if g.name in old.index]
+    if len(kept) != len(new.generators) or len(kept) + len(derivation.parameters) != len(names):
+        return None  # not the same generators but for the parameters: derive again
+    values = {old.index[name]: new.constant(exact_rational(p.value)).LC for name, p in derivation.parameters.items()}
+    ring = new.ring
+
+    def evaluate(p: PolyElement) -> PolyElement:
+        out = ring.zero.copy()
+        for monomial, coeff in p.items():
+            for index, value in values.items():
+                if monomial[index]:
+                    coeff = coeff * value ** monomial[index]
+            reduced = tuple(monomial[i] for i in kept) if new.generators else (0,)
+            out[reduced] = out.get(reduced, ring.domain.zero) + coeff
+        out.strip_zero()
+        return out
+
+    return replace(
+        derivation,
+        algebra=new,
+        gim={key: evaluate(p) for key, p in derivation.gim.items()},
+        gravity=[evaluate(p) for p in derivation.gravity],
+        composite_mass=[evaluate(p) for p in derivation.composite_mass],
+        parameters={},
+    )

@@ -639,7 +639,7 @@ def report(
     only with ``overwrite=True``). ``command`` is printed on the page as what produced it.
     """
     from .._version import __version__
-    from ..analysis import analyze
+    from ..analysis import analyze, with_values
     from ..core.dynamics import gim, gravity_torques
     from ..io import load
 
@@ -668,7 +668,16 @@ def report(
         args += [f"{k}={v!r}" for k, v in (("tip", tip), ("goal", goal)) if v is not None]
         args += [f"{k}={v!r}" for k, v in simplify_options.items()]
         command = f"dynsimp.report({', '.join(args)})"
-    analysis = analyze(robot)
+    result = None
+    if goal is not None:
+        from ..synthesis import simplify
+
+        result = simplify(robot, goal, **simplify_options)
+        lap("simplify")
+    # one derivation: the numeric formulas from the conditions' symbolic analysis when the page
+    # shows conditions (not for a structural verdict, which has none, nor a changed kinematics)
+    symbolic = result is not None and not result.structural and result.original is robot
+    analysis = with_values(result.symbolic_analysis) if symbolic else analyze(robot)
     lap("analysis")
     formulas = _compact_formulas(analysis)
     lap("compact formulas")
@@ -677,12 +686,6 @@ def report(
     M, g = gim(robot, Q), gravity_torques(robot, Q)
     _check_formulas(robot, formulas, Q, M, g)
     lap("formula check")
-    result = None
-    if goal is not None:
-        from ..synthesis import simplify
-
-        result = simplify(robot, goal, **simplify_options)
-        lap("simplify")
 
     sections: list[tuple[str, str, str]] = []
     sections.append(("arm", "The arm", model_html(robot)))

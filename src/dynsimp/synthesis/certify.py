@@ -1,5 +1,6 @@
-"""The certificate of a structural obstacle: the feasibility program of one requirement, built
-as a conic problem and handed to Clarabel directly.
+"""The feasibility program of a set of requirements, built as a conic problem and handed to
+Clarabel directly: the certificate of a structural obstacle (:func:`confirm_infeasible`) and the
+questions :func:`dynsimp.synthesis.explain.culprits` asks (:func:`feasible`).
 
 :func:`dynsimp.synthesis.simplify.simplify` confirms every obstacle the kinematics rules out
 (:mod:`.structure`) with the convex program, one requirement at a time:
@@ -12,12 +13,13 @@ the *same* program without the modelling layer:
   ``solve_design`` holds every other parameter at its original value with an equality (a link the
   requirement does not involve, a massless link, the mass under ``redistribute``); here those
   values are substituted, which leaves the feasible set as it is;
-* the equalities are the requirement's numerical row space (``program._row_basis``, the rows
-  ``solve_design`` uses), the substituted parameters moved to the right-hand side;
+* the equalities are the requirements' numerical row space (``program._row_basis``, the rows
+  ``solve_design`` uses) and the rows that keep parts of links (``program._lock_rows``), the
+  substituted parameters moved to the right-hand side; a locked link is substituted whole;
 * the LMIs are the scaled pseudo-inertias with the realizability margin, as in ``solve_design``,
   one 4x4 positive-semidefinite cone per free link.
 
-A solution is checked as ``solve_design`` checks it (projection onto the equalities, then every
+A solution is checked as ``solve_design`` checks it (projection onto the equalities and the locks, then every
 body keeps half the margin), so the verdict "infeasible" has the same meaning as before: the
 interior-point solver found the program infeasible, or the point it returned is not a
 realizable design. Any other outcome of Clarabel (iteration limit, numerical trouble), and the

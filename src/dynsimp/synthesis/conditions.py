@@ -103,8 +103,9 @@ def _element_requirements(robot: Robot, goal: Goal, analysis) -> list[tuple[str,
     return [(label, [c for c in coeffs if c != 0]) for label, coeffs in found]
 
 
-def element_conditions(robot: Robot, goal: Goal) -> dict[str, list[Condition]]:
-    """Per constrained element (``"i_32"``, ``"g_2"``), its exact conditions, kinematics kept.
+def element_conditions(robot: Robot, goal: Goal, analysis=None) -> dict[str, list[Condition]]:
+    """Per constrained element (``"i_32"``, ``"g_2"``), its exact conditions, kinematics kept
+    (``analysis``: ``analyze(robot, symbolic="inertial")``, if already derived).
 
     Example:
         >>> from dynsimp import models
@@ -112,7 +113,7 @@ def element_conditions(robot: Robot, goal: Goal) -> dict[str, list[Condition]]:
         >>> {label: [c.text for c in conds] for label, conds in found.items()}
         {'i_11': ['c2y = 0', '5*c2x + 2 = 0'], 'i_21': ['c2y = 0', '5*c2x + 2 = 0'], 'i_22': []}
     """
-    analysis = analyze(robot, symbolic="inertial")
+    analysis = analyze(robot, symbolic="inertial") if analysis is None else analysis
     masses = {analysis.symbols[f"m{k}"] for k in range(1, robot.dof + 1)}
     found: dict[str, list[Condition]] = {}
     for label, coefficients in _element_requirements(robot, goal, analysis):

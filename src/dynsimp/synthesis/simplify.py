@@ -92,10 +92,18 @@ class SimplifyResult:
         return [[c.to_dict() for c in option] for option in goal_alternatives(self.original, self.goal)]
 
     @cached_property
+    def symbolic_analysis(self):
+        """The analysis with the inertial parameters symbolic behind the conditions, derived once
+        (:func:`dynsimp.analysis.with_values` gives the numeric one from it)."""
+        from ..analysis import analyze
+
+        return analyze(self.original, symbolic="inertial")
+
+    @cached_property
     def _per_element(self):
         from .conditions import element_conditions
 
-        return element_conditions(self.original, self.goal)
+        return element_conditions(self.original, self.goal, self.symbolic_analysis)
     envelopes: tuple | None = field(default=None, repr=False)  # per link Envelope | None; None: off
     envelope_growth: dict | None = None  # when only bigger envelopes admit the goal (see simplify)
     #: the reference motion's speed and acceleration limits given by the caller (``None``: the model's)
