@@ -23,7 +23,7 @@ class _Group(TyperGroup):
     the subcommand), so every command paid pydantic's import (a sixth of a second) for it. A
     flag's ``None`` passes through unchanged either way, so it gets the pass-through instead."""
 
-    def get_help_option(self, ctx):  # noqa: ANN001, ANN201 (typer's signature)
+    def get_help_option(self, ctx):  # typer's signature
         option = super().get_help_option(ctx)
         if option is not None and getattr(option, "_runtime_param", False) is None:
             try:
