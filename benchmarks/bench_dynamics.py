@@ -451,9 +451,9 @@ def busy_core(case: Case, count: int, repeats: int) -> dict[str, dict[str, float
     }
     every = str(numba.get_num_threads())
 
-    def all_threads(call: Callable[[], object]) -> Callable[[], object]:
+    def fixed(call: Callable[[], object], count: str) -> Callable[[], object]:
         def run() -> object:
-            saved, threads.FIXED = threads.FIXED, every
+            saved, threads.FIXED = threads.FIXED, count
             try:
                 return call()
             finally:
@@ -466,7 +466,8 @@ def busy_core(case: Case, count: int, repeats: int) -> dict[str, dict[str, float
         time.sleep(0.5)  # let it start spinning
         out = {}
         for op in OPERATIONS:
-            calls = {"chosen": ours[op], "all threads": all_threads(ours[op]), "pin": loops[op]}
+            calls = {"chosen": ours[op], "all threads": fixed(ours[op], every), "one thread": fixed(ours[op], "1"),
+                     "pin": loops[op]}
             out[op] = interleaved(calls, dict.fromkeys(calls, count), repeats)
             out[op]["threads chosen"] = float(threads.batch_threads())
     finally:
@@ -479,19 +480,21 @@ def busy_report(case: Case, rows: dict[str, dict[str, float]], count: int) -> st
     lines = [
         f"### One core busy: batch of {count:,} {case.name} states beside Pinocchio's loop, same run",
         "",
-        "A second process spins on one core throughout (`python -c 'while True: pass'`). *chosen*: the",
-        "thread count dynsimp picks per batch from the free cores (`dynsimp.core.threads`);",
-        f"*all threads*: the choice switched off ({numba.get_num_threads()} threads, as before issue 20).",
+        "A second process spins on one core throughout (`python -c 'while True: pass'`). *chosen*: what",
+        "dynsimp does per batch (`dynsimp.core.threads`: with a core busy, a work queue of blocks over every",
+        f"core); *all threads*: Numba's static split on {numba.get_num_threads()} threads (as before issue 20);",
+        "*one thread*: the one-thread driver (`DYNSIMP_THREADS=1`).",
         f"Threading layer: {numba.threading_layer()}.",
         "",
-        "| operation | chosen (us/state) | all threads (us/state) | Pinocchio loop (us/state) "
-        "| speed-up chosen | speed-up all threads |",
-        "|---|---:|---:|---:|---:|---:|",
+        "| operation | chosen (us/state) | all threads (us/state) | one thread (us/state) "
+        "| Pinocchio loop (us/state) | speed-up chosen | speed-up all threads | speed-up one thread |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for op, r in rows.items():
         lines.append(
-            f"| {op} | {r['chosen'] / 1e3:.3f} | {r['all threads'] / 1e3:.3f} | {r['pin'] / 1e3:.3f} "
-            f"| {r['pin'] / r['chosen']:.1f}x | {r['pin'] / r['all threads']:.1f}x |"
+            f"| {op} | {r['chosen'] / 1e3:.3f} | {r['all threads'] / 1e3:.3f} | {r['one thread'] / 1e3:.3f} "
+            f"| {r['pin'] / 1e3:.3f} | {r['pin'] / r['chosen']:.1f}x | {r['pin'] / r['all threads']:.1f}x "
+            f"| {r['pin'] / r['one thread']:.1f}x |"
         )
     return "\n".join(lines)
 

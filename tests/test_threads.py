@@ -41,9 +41,9 @@ def test_batch_agrees_with_the_reference_whatever_the_threads(monkeypatch, chose
     calls = []
     real = threads.run_batch
 
-    def spy(parallel, serial, *args):
+    def spy(parallel, serial, *args, **options):
         calls.append(min(chosen, numba.get_num_threads()))
-        return real(parallel, serial, *args)
+        return real(parallel, serial, *args, **options)
 
     monkeypatch.setattr("dynsimp.core.dynamics.run_batch", spy)
     arm = dynsimp.models.puma560()
@@ -53,3 +53,44 @@ def test_batch_agrees_with_the_reference_whatever_the_threads(monkeypatch, chose
     for k in range(0, 300, 37):
         np.testing.assert_allclose(M[k], reference_gim(arm, q[k]), rtol=1e-10, atol=1e-12)
     assert numba.get_num_threads() >= 1
+
+
+@pytest.mark.parametrize("operation", ["gim", "inverse_dynamics", "forward_dynamics"])
+def test_work_queue_of_a_busy_machine_gives_the_one_thread_answer(monkeypatch, operation):
+    # a core busy: the batch runs as blocks taken by two threads; every row must be the row the
+    # one-thread driver computes for the whole batch (blocks cover the states once, in place)
+    arm = dynsimp.models.puma560()
+    rng = np.random.default_rng(5)
+    states = [rng.uniform(-2, 2, (1100, arm.dof)) for _ in range(3)]
+    args = states[:1] if operation == "gim" else states
+    monkeypatch.setattr(threads, "FIXED", "1")
+    alone = getattr(dynsimp, operation)(arm, *args)
+    used = []
+    real = threads.work_queue
+
+    def spy(serial, args, per_state, workers):
+        used.append((per_state, workers))
+        return real(serial, args, per_state, workers)
+
+    monkeypatch.setattr(threads, "FIXED", None)
+    monkeypatch.setattr(threads, "batch_threads", lambda: 1)
+    monkeypatch.setattr(threads, "_cores", lambda: 2)
+    monkeypatch.setattr(numba, "get_num_threads", lambda: 2)
+    monkeypatch.setattr(threads, "work_queue", spy)
+    queued = getattr(dynsimp, operation)(arm, *args)
+    assert used == [(2 if operation == "gim" else 4, 2)]
+    assert np.array_equal(queued, alone)
+    if operation == "gim":
+        for k in range(0, 1100, 157):
+            np.testing.assert_allclose(queued[k], reference_gim(arm, args[0][k]), rtol=1e-10, atol=1e-12)
+
+
+def test_work_queue_blocks_cover_every_state_once():
+    seen = np.zeros(5000, dtype=int)
+
+    def mark(rows, out):
+        out[:, 0] += 1
+        rows[:, 0] += 1
+
+    threads.work_queue(mark, (seen[:, None], np.zeros((5000, 1))), per_state=2, workers=2)
+    assert (seen == 1).all()

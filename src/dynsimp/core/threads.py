@@ -13,6 +13,14 @@ thread would be counted as busy by the next batch, and it takes a core from ever
 ``OMP_WAIT_POLICY=passive`` (set here unless the user set it, before the OpenMP runtime is
 loaded by the first parallel batch) makes them sleep at once.
 
+When some core is busy, Numba's pool is no help: its threading layers split a loop statically,
+one equal share per thread, so the batch ends when the thread that shares a busy core finishes
+its share. :func:`run_batch` then runs the batch as a work queue instead: blocks of states, taken
+one at a time by the calling thread and by helper threads (one per further core) as each becomes
+free, every block computed by the one-thread driver (compiled ``nogil``, so the threads run at
+once). A thread on a free core takes more blocks, one on a busy core fewer; nothing spins (a
+helper waits on a queue). On a quiet machine the static split is kept (it has no dispatch cost).
+
 Example:
     >>> 1 <= batch_threads() <= numba.config.NUMBA_NUM_THREADS
     True
@@ -20,7 +28,10 @@ Example:
 
 from __future__ import annotations
 
+import itertools
 import os
+import queue
+import threading
 from collections.abc import Callable
 
 import numba
@@ -62,16 +73,93 @@ def batch_threads() -> int:
     return max(1, min(allowed, _cores() - others_running()))
 
 
-def run_batch(parallel: Callable, serial: Callable, *args) -> None:
+#: The work queue splits a batch into at most this many blocks (each dispatch from Python costs
+#: some microseconds), of at least :data:`MIN_BLOCK` states.
+MAX_BLOCKS = 24
+MIN_BLOCK = 256
+
+_helpers: list[queue.SimpleQueue] = []
+_helpers_lock = threading.Lock()
+
+
+def _helper(inbox: queue.SimpleQueue) -> None:
+    while True:
+        inbox.get()()
+
+
+def _helper_inboxes(count: int) -> list[queue.SimpleQueue]:
+    """``count`` helper threads (daemons, started on first use), by their inboxes."""
+    with _helpers_lock:
+        while len(_helpers) < count:
+            inbox: queue.SimpleQueue = queue.SimpleQueue()
+            threading.Thread(target=_helper, args=(inbox,), daemon=True, name="dynsimp-batch").start()
+            _helpers.append(inbox)
+        return _helpers[:count]
+
+
+def work_queue(serial: Callable, args: tuple, per_state: int, workers: int) -> None:
+    """Run ``serial(*args)`` as blocks of states taken from a queue by ``workers`` threads (the
+    calling one included). The last ``per_state`` arguments hold one row per state (the outputs
+    among them): each block passes their rows ``a:b``, the other arguments whole.
+
+    Example:
+        >>> import numpy as np
+        >>> def double(scale, x, out):
+        ...     out[:] = scale * x
+        >>> x, out = np.arange(1000.0)[:, None], np.empty((1000, 1))
+        >>> work_queue(double, (2.0, x, out), per_state=2, workers=2)
+        >>> bool((out == 2 * x).all())
+        True
+    """
+    whole, rows = args[: len(args) - per_state], args[len(args) - per_state :]
+    count = rows[-1].shape[0]
+    blocks = max(1, min(MAX_BLOCKS, count // MIN_BLOCK))
+    size = -(-count // blocks)
+    taken = itertools.count()  # next() is one C call: atomic under the GIL
+    failed: list[BaseException] = []
+
+    def work() -> None:
+        try:
+            for block in taken:
+                if block >= blocks or failed:
+                    return
+                a, b = block * size, min(count, (block + 1) * size)
+                serial(*whole, *(x[a:b] for x in rows))
+        except BaseException as exc:  # raised again in the calling thread
+            failed.append(exc)
+
+    done: queue.SimpleQueue = queue.SimpleQueue()
+
+    def helper_work() -> None:
+        work()
+        done.put(None)
+
+    helpers = _helper_inboxes(min(workers, blocks) - 1)
+    for inbox in helpers:
+        inbox.put(helper_work)
+    work()
+    for _ in helpers:
+        done.get()
+    if failed:
+        raise failed[0]
+
+
+def run_batch(parallel: Callable, serial: Callable, *args, per_state: int = 0) -> None:
     """Run a chunk driver on :func:`batch_threads` threads (``serial``, its twin on the calling
-    thread, when that is one), restoring numba's thread count afterwards."""
+    thread, when that is one), restoring numba's thread count afterwards. With ``per_state``
+    (the last that many arguments hold one row per state) and a core busy, the batch runs as a
+    :func:`work_queue` over every core instead (see the module docstring)."""
     allowed = numba.get_num_threads()
     threads = batch_threads()
+    if threads == allowed:
+        (parallel if allowed > 1 else serial)(*args)
+        return
+    workers = min(allowed, _cores())
+    if per_state and FIXED is None and workers > 1 and args[-1].shape[0] >= 2 * MIN_BLOCK:
+        work_queue(serial, args, per_state, workers)
+        return
     if threads == 1:
         serial(*args)
-        return
-    if threads == allowed:
-        parallel(*args)
         return
     numba.set_num_threads(threads)
     try:
