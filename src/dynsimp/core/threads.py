@@ -19,7 +19,9 @@ its share. :func:`run_batch` then runs the batch as a work queue instead: blocks
 one at a time by the calling thread and by helper threads (one per further core) as each becomes
 free, every block computed by the one-thread driver (compiled ``nogil``, so the threads run at
 once). A thread on a free core takes more blocks, one on a busy core fewer; nothing spins (a
-helper waits on a queue). On a quiet machine the static split is kept (it has no dispatch cost).
+helper waits on a queue), and the caller waits only for blocks under way, never for a helper to
+wake (on a loaded machine that can take longer than the whole batch). On a quiet machine the
+static split is kept (it has no dispatch cost).
 
 Example:
     >>> 1 <= batch_threads() <= numba.config.NUMBA_NUM_THREADS
@@ -75,7 +77,7 @@ def batch_threads() -> int:
 
 #: The work queue splits a batch into at most this many blocks (each dispatch from Python costs
 #: some microseconds), of at least :data:`MIN_BLOCK` states.
-MAX_BLOCKS = 24
+MAX_BLOCKS = 16
 MIN_BLOCK = 256
 
 _helpers: list[queue.SimpleQueue] = []
@@ -116,30 +118,30 @@ def work_queue(serial: Callable, args: tuple, per_state: int, workers: int) -> N
     blocks = max(1, min(MAX_BLOCKS, count // MIN_BLOCK))
     size = -(-count // blocks)
     taken = itertools.count()  # next() is one C call: atomic under the GIL
+    finished = itertools.count(1)
     failed: list[BaseException] = []
+    all_done = threading.Event()
 
     def work() -> None:
-        try:
-            for block in taken:
-                if block >= blocks or failed:
-                    return
-                a, b = block * size, min(count, (block + 1) * size)
+        for block in taken:
+            if block >= blocks or failed:
+                return
+            a, b = block * size, min(count, (block + 1) * size)
+            try:
                 serial(*whole, *(x[a:b] for x in rows))
-        except BaseException as exc:  # raised again in the calling thread
-            failed.append(exc)
+            except BaseException as exc:  # raised again in the calling thread
+                failed.append(exc)
+                all_done.set()
+                return
+            if next(finished) == blocks:
+                all_done.set()
 
-    done: queue.SimpleQueue = queue.SimpleQueue()
-
-    def helper_work() -> None:
-        work()
-        done.put(None)
-
-    helpers = _helper_inboxes(min(workers, blocks) - 1)
-    for inbox in helpers:
-        inbox.put(helper_work)
+    # the caller waits for the blocks, not for the helpers: on a loaded machine a helper may
+    # wake only after the caller has done every block, and then finds none left
+    for inbox in _helper_inboxes(min(workers, blocks) - 1):
+        inbox.put(work)
     work()
-    for _ in helpers:
-        done.get()
+    all_done.wait()
     if failed:
         raise failed[0]
 
