@@ -468,7 +468,10 @@ def busy_core(case: Case, count: int, repeats: int) -> dict[str, dict[str, float
         for op in OPERATIONS:
             calls = {"chosen": ours[op], "all threads": fixed(ours[op], every), "one thread": fixed(ours[op], "1"),
                      "pin": loops[op]}
-            out[op] = interleaved(calls, dict.fromkeys(calls, count), repeats)
+            times = timed_turns(calls, dict.fromkeys(calls, count), repeats)
+            out[op] = {k: statistics.median(v) for k, v in times.items()}
+            # the fastest turn of each: the moments when little but the spinning process ran
+            out[op].update({f"best {k}": min(v) for k, v in times.items()})
             out[op]["threads chosen"] = float(threads.batch_threads())
     finally:
         busy.kill()
@@ -486,16 +489,23 @@ def busy_report(case: Case, rows: dict[str, dict[str, float]], count: int) -> st
         "*one thread*: the one-thread driver (`DYNSIMP_THREADS=1`).",
         f"Threading layer: {numba.threading_layer()}.",
         "",
+        "Medians of the repeats, taken in turns:",
+        "",
         "| operation | chosen (us/state) | all threads (us/state) | one thread (us/state) "
         "| Pinocchio loop (us/state) | speed-up chosen | speed-up all threads | speed-up one thread |",
         "|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
-    for op, r in rows.items():
-        lines.append(
-            f"| {op} | {r['chosen'] / 1e3:.3f} | {r['all threads'] / 1e3:.3f} | {r['one thread'] / 1e3:.3f} "
-            f"| {r['pin'] / 1e3:.3f} | {r['pin'] / r['chosen']:.1f}x | {r['pin'] / r['all threads']:.1f}x "
-            f"| {r['pin'] / r['one thread']:.1f}x |"
-        )
+    for prefix in ("", "best "):
+        if prefix:
+            header = lines[-len(rows) - 2 : -len(rows)]
+            lines += ["", "The fastest of the repeats of each (the moments when little but the spinning process ran):",
+                      "", *header]
+        for op, r in rows.items():
+            c, a, o, p = (r[prefix + k] for k in ("chosen", "all threads", "one thread", "pin"))
+            lines.append(
+                f"| {op} | {c / 1e3:.3f} | {a / 1e3:.3f} | {o / 1e3:.3f} | {p / 1e3:.3f} "
+                f"| {p / c:.1f}x | {p / a:.1f}x | {p / o:.1f}x |"
+            )
     return "\n".join(lines)
 
 
