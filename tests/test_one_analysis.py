@@ -218,3 +218,15 @@ def test_report_with_a_goal_derives_no_numeric_analysis(derive_calls, tmp_path):
     # the conditions' analysis (inertial symbolic) and the alternatives' (all symbolic); the
     # formulas come from the first, not from a third derivation with every number
     assert len(derive_calls) == 2 and all(derive_calls), derive_calls
+
+
+def test_help_does_not_import_pydantic():
+    # typer validates option values with pydantic; the help needs no validator, and its import
+    # was a third of `simplify --help` (the output itself is checked by the CLI tests)
+    code = (
+        "import sys\nfrom dynsimp.cli import app\n"
+        "try:\n    app(['simplify', '--help'])\nexcept SystemExit:\n    pass\n"
+        "sys.stderr.write(str('pydantic' in sys.modules))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert done.stderr.strip().endswith("False"), done.stderr[-500:]
