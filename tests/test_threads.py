@@ -85,12 +85,29 @@ def test_work_queue_of_a_busy_machine_gives_the_one_thread_answer(monkeypatch, o
             np.testing.assert_allclose(queued[k], reference_gim(arm, args[0][k]), rtol=1e-10, atol=1e-12)
 
 
-def test_work_queue_blocks_cover_every_state_once():
-    seen = np.zeros(5000, dtype=int)
+def test_work_queue_does_not_wait_for_a_stalled_helper():
+    # a helper that takes a block and then loses its core (here: blocks until released) must
+    # neither hold the batch up nor write its block after the caller has returned
+    import threading
 
-    def mark(rows, out):
-        out[:, 0] += 1
-        rows[:, 0] += 1
+    entered, release, finished, idle = (threading.Event() for _ in range(4))
 
-    threads.work_queue(mark, (seen[:, None], np.zeros((5000, 1))), per_state=2, workers=2)
-    assert (seen == 1).all()
+    def kernel(x, out):
+        if threading.current_thread().name == "dynsimp-batch":
+            entered.set()
+            release.wait(60)
+            out[:] = -1.0  # what a late copy would leave behind
+            finished.set()
+            return
+        entered.wait(60)  # the caller goes on once the helper holds a block
+        out[:] = 2.0 * x + 1.0
+
+    x = np.arange(4000.0)[:, None]
+    out = np.zeros((4000, 1))
+    threads.work_queue(kernel, (x, out), per_state=2, workers=2)
+    assert entered.is_set() and not finished.is_set()  # returned while the helper was stalled
+    assert (out == 2.0 * x + 1.0).all()
+    release.set()
+    threads._helper_inboxes(1)[0].put(idle.set)  # runs after the helper's current job
+    assert idle.wait(60) and finished.is_set()
+    assert (out == 2.0 * x + 1.0).all()  # its late copy was dropped

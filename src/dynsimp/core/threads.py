@@ -19,9 +19,8 @@ its share. :func:`run_batch` then runs the batch as a work queue instead: blocks
 one at a time by the calling thread and by helper threads (one per further core) as each becomes
 free, every block computed by the one-thread driver (compiled ``nogil``, so the threads run at
 once). A thread on a free core takes more blocks, one on a busy core fewer; nothing spins (a
-helper waits on a queue), and the caller waits only for blocks under way, never for a helper to
-wake (on a loaded machine that can take longer than the whole batch). On a quiet machine the
-static split is kept (it has no dispatch cost).
+helper waits on a queue), and the caller never waits for a helper (see :func:`work_queue`). On
+a quiet machine the static split is kept (it has no dispatch cost).
 
 Example:
     >>> 1 <= batch_threads() <= numba.config.NUMBA_NUM_THREADS
@@ -101,8 +100,17 @@ def _helper_inboxes(count: int) -> list[queue.SimpleQueue]:
 
 def work_queue(serial: Callable, args: tuple, per_state: int, workers: int) -> None:
     """Run ``serial(*args)`` as blocks of states taken from a queue by ``workers`` threads (the
-    calling one included). The last ``per_state`` arguments hold one row per state (the outputs
-    among them): each block passes their rows ``a:b``, the other arguments whole.
+    calling one included). The last ``per_state`` arguments hold one row per state, the very last
+    the output (the only one ``serial`` writes): each block passes their rows ``a:b``, the other
+    arguments whole.
+
+    The caller never waits for a helper: on a loaded machine a helper may take a block and then
+    lose its core for longer than the whole batch takes. A helper computes its block into a
+    buffer of its own and copies it in only if the block is not done yet; the caller, once no
+    block is left to take, computes the blocks still under way itself the same way and returns.
+    Both computations of a block are the same kernel on the same rows, so whichever is copied
+    in, the output is the one-thread answer; a helper that finishes later finds its block done
+    and drops its copy.
 
     Example:
         >>> import numpy as np
@@ -113,37 +121,52 @@ def work_queue(serial: Callable, args: tuple, per_state: int, workers: int) -> N
         >>> bool((out == 2 * x).all())
         True
     """
-    whole, rows = args[: len(args) - per_state], args[len(args) - per_state :]
-    count = rows[-1].shape[0]
+    import numpy as np
+
+    whole, inputs = args[: len(args) - per_state], args[len(args) - per_state : -1]
+    out = args[-1]
+    count = out.shape[0]
     blocks = max(1, min(MAX_BLOCKS, count // MIN_BLOCK))
     size = -(-count // blocks)
     taken = itertools.count()  # next() is one C call: atomic under the GIL
-    finished = itertools.count(1)
-    failed: list[BaseException] = []
-    all_done = threading.Event()
+    done = [False] * blocks
+    lock = threading.Lock()
 
-    def work() -> None:
+    def computed(block: int) -> tuple[slice, np.ndarray]:
+        rows = slice(block * size, min(count, (block + 1) * size))
+        private = np.empty_like(out[rows])
+        serial(*whole, *(x[rows] for x in inputs), private)
+        return rows, private
+
+    def copied(block: int, rows: slice, private: np.ndarray) -> None:
+        with lock:
+            if not done[block]:
+                out[rows] = private
+                done[block] = True
+
+    def helper_work() -> None:
         for block in taken:
-            if block >= blocks or failed:
+            if block >= blocks:
                 return
-            a, b = block * size, min(count, (block + 1) * size)
             try:
-                serial(*whole, *(x[a:b] for x in rows))
-            except BaseException as exc:  # raised again in the calling thread
-                failed.append(exc)
-                all_done.set()
+                rows, private = computed(block)
+            except BaseException:  # the caller computes the block again, and raises
                 return
-            if next(finished) == blocks:
-                all_done.set()
+            copied(block, rows, private)
 
-    # the caller waits for the blocks, not for the helpers: on a loaded machine a helper may
-    # wake only after the caller has done every block, and then finds none left
     for inbox in _helper_inboxes(min(workers, blocks) - 1):
-        inbox.put(work)
-    work()
-    all_done.wait()
-    if failed:
-        raise failed[0]
+        inbox.put(helper_work)
+    for block in taken:  # the caller's own blocks, in place: nobody else writes their rows
+        if block >= blocks:
+            break
+        rows = slice(block * size, min(count, (block + 1) * size))
+        serial(*whole, *(x[rows] for x in inputs), out[rows])
+        with lock:
+            done[block] = True
+    with lock:
+        pending = [block for block in range(blocks) if not done[block]]
+    for block in pending:  # taken by a helper that has not finished it: do not wait
+        copied(block, *computed(block))
 
 
 def run_batch(parallel: Callable, serial: Callable, *args, per_state: int = 0) -> None:
