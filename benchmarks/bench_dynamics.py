@@ -483,9 +483,9 @@ def busy_report(case: Case, rows: dict[str, dict[str, float]], count: int) -> st
     lines = [
         f"### One core busy: batch of {count:,} {case.name} states beside Pinocchio's loop, same run",
         "",
-        "A second process spins on one core throughout (`python -c 'while True: pass'`). *chosen*: what",
-        "dynsimp does per batch (`dynsimp.core.threads`: with a core busy, a work queue of blocks over every",
-        f"core); *all threads*: Numba's static split on {numba.get_num_threads()} threads (as before issue 20);",
+        "A second process spins on one core throughout (`python -c 'while True: pass'`). *chosen*: the",
+        "thread count dynsimp picks per batch from the free cores (`dynsimp.core.threads`); *all threads*:",
+        f"the choice switched off (Numba's static split on {numba.get_num_threads()} threads, as before issue 20);",
         "*one thread*: the one-thread driver (`DYNSIMP_THREADS=1`).",
         f"Threading layer: {numba.threading_layer()}.",
         "",

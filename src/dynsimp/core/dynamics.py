@@ -85,7 +85,7 @@ def gim(robot: Robot, q) -> np.ndarray:
     if Q.shape[0] <= LANES:
         G.gim_serial(jtype, P, Q, out)
     else:
-        run_batch(G.gim_batch, G.gim_serial, jtype, P, Q, out, per_state=2)
+        run_batch(G.gim_batch, G.gim_serial, jtype, P, Q, out)
     return out
 
 
@@ -138,8 +138,7 @@ def inverse_dynamics(robot: Robot, q, qd, qdd) -> np.ndarray:
     if Q.shape[0] <= LANES:
         ID.inverse_dynamics_serial(jtype, P, gravity, Q, Qd, Qdd, out)
     else:
-        run_batch(ID.inverse_dynamics_batch, ID.inverse_dynamics_serial, jtype, P, gravity, Q, Qd, Qdd, out,
-                  per_state=4)
+        run_batch(ID.inverse_dynamics_batch, ID.inverse_dynamics_serial, jtype, P, gravity, Q, Qd, Qdd, out)
     return out
 
 
@@ -180,8 +179,7 @@ def forward_dynamics(robot: Robot, q, qd, tau) -> np.ndarray:
         if Q.shape[0] <= LANES:
             FD.forward_dynamics_serial(jtype, P, gravity, Q, Qd, T, out)
         else:
-            run_batch(FD.forward_dynamics_batch, FD.forward_dynamics_serial, jtype, P, gravity, Q, Qd, T, out,
-                      per_state=4)
+            run_batch(FD.forward_dynamics_batch, FD.forward_dynamics_serial, jtype, P, gravity, Q, Qd, T, out)
     if np.isnan(out[:, 0]).any():
         _refuse_singular(robot, Q, Qd, T)
     return out[0] if single else out

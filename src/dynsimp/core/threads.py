@@ -13,15 +13,6 @@ thread would be counted as busy by the next batch, and it takes a core from ever
 ``OMP_WAIT_POLICY=passive`` (set here unless the user set it, before the OpenMP runtime is
 loaded by the first parallel batch) makes them sleep at once.
 
-When some core is busy, Numba's pool is no help: its threading layers split a loop statically,
-one equal share per thread, so the batch ends when the thread that shares a busy core finishes
-its share. :func:`run_batch` then runs the batch as a work queue instead: blocks of states, taken
-one at a time by the calling thread and by helper threads (one per further core) as each becomes
-free, every block computed by the one-thread driver (compiled ``nogil``, so the threads run at
-once). A thread on a free core takes more blocks, one on a busy core fewer; nothing spins (a
-helper waits on a queue), and the caller never waits for a helper (see :func:`work_queue`). On
-a quiet machine the static split is kept (it has no dispatch cost).
-
 Example:
     >>> 1 <= batch_threads() <= numba.config.NUMBA_NUM_THREADS
     True
@@ -29,10 +20,7 @@ Example:
 
 from __future__ import annotations
 
-import itertools
 import os
-import queue
-import threading
 from collections.abc import Callable
 
 import numba
@@ -74,117 +62,16 @@ def batch_threads() -> int:
     return max(1, min(allowed, _cores() - others_running()))
 
 
-#: The work queue splits a batch into at most this many blocks (each dispatch from Python costs
-#: some microseconds), of at least :data:`MIN_BLOCK` states.
-MAX_BLOCKS = 16
-MIN_BLOCK = 256
-
-_helpers: list[queue.SimpleQueue] = []
-_helpers_lock = threading.Lock()
-
-
-def _helper(inbox: queue.SimpleQueue) -> None:
-    while True:
-        inbox.get()()
-
-
-def _helper_inboxes(count: int) -> list[queue.SimpleQueue]:
-    """``count`` helper threads (daemons, started on first use), by their inboxes."""
-    with _helpers_lock:
-        while len(_helpers) < count:
-            inbox: queue.SimpleQueue = queue.SimpleQueue()
-            threading.Thread(target=_helper, args=(inbox,), daemon=True, name="dynsimp-batch").start()
-            _helpers.append(inbox)
-        return _helpers[:count]
-
-
-def work_queue(serial: Callable, args: tuple, per_state: int, workers: int) -> None:
-    """Run ``serial(*args)`` as blocks of states taken from a queue by ``workers`` threads (the
-    calling one included). The last ``per_state`` arguments hold one row per state, the very last
-    the output (the only one ``serial`` writes): each block passes their rows ``a:b``, the other
-    arguments whole.
-
-    The caller never waits for a helper: on a loaded machine a helper may take a block and then
-    lose its core for longer than the whole batch takes. A helper computes its block into a
-    buffer of its own and copies it in only if the block is not done yet; the caller, once no
-    block is left to take, computes the blocks still under way itself the same way and returns.
-    Both computations of a block are the same kernel on the same rows, so whichever is copied
-    in, the output is the one-thread answer; a helper that finishes later finds its block done
-    and drops its copy.
-
-    Example:
-        >>> import numpy as np
-        >>> def double(scale, x, out):
-        ...     out[:] = scale * x
-        >>> x, out = np.arange(1000.0)[:, None], np.empty((1000, 1))
-        >>> work_queue(double, (2.0, x, out), per_state=2, workers=2)
-        >>> bool((out == 2 * x).all())
-        True
-    """
-    import numpy as np
-
-    whole, inputs = args[: len(args) - per_state], args[len(args) - per_state : -1]
-    out = args[-1]
-    count = out.shape[0]
-    blocks = max(1, min(MAX_BLOCKS, count // MIN_BLOCK))
-    size = -(-count // blocks)
-    taken = itertools.count()  # next() is one C call: atomic under the GIL
-    done = [False] * blocks
-    lock = threading.Lock()
-
-    def computed(block: int) -> tuple[slice, np.ndarray]:
-        rows = slice(block * size, min(count, (block + 1) * size))
-        private = np.empty_like(out[rows])
-        serial(*whole, *(x[rows] for x in inputs), private)
-        return rows, private
-
-    def copied(block: int, rows: slice, private: np.ndarray) -> None:
-        with lock:
-            if not done[block]:
-                out[rows] = private
-                done[block] = True
-
-    def helper_work() -> None:
-        for block in taken:
-            if block >= blocks:
-                return
-            try:
-                rows, private = computed(block)
-            except BaseException:  # the caller computes the block again, and raises
-                return
-            copied(block, rows, private)
-
-    for inbox in _helper_inboxes(min(workers, blocks) - 1):
-        inbox.put(helper_work)
-    for block in taken:  # the caller's own blocks, in place: nobody else writes their rows
-        if block >= blocks:
-            break
-        rows = slice(block * size, min(count, (block + 1) * size))
-        serial(*whole, *(x[rows] for x in inputs), out[rows])
-        with lock:
-            done[block] = True
-    with lock:
-        pending = [block for block in range(blocks) if not done[block]]
-    for block in pending:  # taken by a helper that has not finished it: do not wait
-        copied(block, *computed(block))
-
-
-def run_batch(parallel: Callable, serial: Callable, *args, per_state: int = 0) -> None:
+def run_batch(parallel: Callable, serial: Callable, *args) -> None:
     """Run a chunk driver on :func:`batch_threads` threads (``serial``, its twin on the calling
-    thread, when that is one), restoring numba's thread count afterwards. With ``per_state``
-    (the last that many arguments hold one row per state) and a core busy, the batch runs as a
-    :func:`work_queue` over every core instead (see the module docstring)."""
+    thread, when that is one), restoring numba's thread count afterwards."""
     allowed = numba.get_num_threads()
     threads = batch_threads()
-    if threads == allowed:
-        (parallel if allowed > 1 else serial)(*args)
-        return
-    workers = min(allowed, _cores())
-    if per_state and FIXED is None and workers > 1 and args[-1].shape[0] >= 2 * MIN_BLOCK:
-        work_queue(serial, args, per_state, workers)
-        return
     if threads == 1:
         serial(*args)
+        return
+    if threads == allowed:
+        parallel(*args)
         return
     numba.set_num_threads(threads)
     try:
