@@ -451,9 +451,9 @@ def busy_core(case: Case, count: int, repeats: int) -> dict[str, dict[str, float
     }
     every = str(numba.get_num_threads())
 
-    def all_threads(call: Callable[[], object]) -> Callable[[], object]:
+    def fixed(call: Callable[[], object], count: str) -> Callable[[], object]:
         def run() -> object:
-            saved, threads.FIXED = threads.FIXED, every
+            saved, threads.FIXED = threads.FIXED, count
             try:
                 return call()
             finally:
@@ -466,8 +466,12 @@ def busy_core(case: Case, count: int, repeats: int) -> dict[str, dict[str, float
         time.sleep(0.5)  # let it start spinning
         out = {}
         for op in OPERATIONS:
-            calls = {"chosen": ours[op], "all threads": all_threads(ours[op]), "pin": loops[op]}
-            out[op] = interleaved(calls, dict.fromkeys(calls, count), repeats)
+            calls = {"chosen": ours[op], "all threads": fixed(ours[op], every), "one thread": fixed(ours[op], "1"),
+                     "pin": loops[op]}
+            times = timed_turns(calls, dict.fromkeys(calls, count), repeats)
+            out[op] = {k: statistics.median(v) for k, v in times.items()}
+            # the fastest turn of each: the moments when little but the spinning process ran
+            out[op].update({f"best {k}": min(v) for k, v in times.items()})
             out[op]["threads chosen"] = float(threads.batch_threads())
     finally:
         busy.kill()
@@ -480,19 +484,28 @@ def busy_report(case: Case, rows: dict[str, dict[str, float]], count: int) -> st
         f"### One core busy: batch of {count:,} {case.name} states beside Pinocchio's loop, same run",
         "",
         "A second process spins on one core throughout (`python -c 'while True: pass'`). *chosen*: the",
-        "thread count dynsimp picks per batch from the free cores (`dynsimp.core.threads`);",
-        f"*all threads*: the choice switched off ({numba.get_num_threads()} threads, as before issue 20).",
+        "thread count dynsimp picks per batch from the free cores (`dynsimp.core.threads`); *all threads*:",
+        f"the choice switched off (Numba's static split on {numba.get_num_threads()} threads, as before issue 20);",
+        "*one thread*: the one-thread driver (`DYNSIMP_THREADS=1`).",
         f"Threading layer: {numba.threading_layer()}.",
         "",
-        "| operation | chosen (us/state) | all threads (us/state) | Pinocchio loop (us/state) "
-        "| speed-up chosen | speed-up all threads |",
-        "|---|---:|---:|---:|---:|---:|",
+        "Medians of the repeats, taken in turns:",
+        "",
+        "| operation | chosen (us/state) | all threads (us/state) | one thread (us/state) "
+        "| Pinocchio loop (us/state) | speed-up chosen | speed-up all threads | speed-up one thread |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
-    for op, r in rows.items():
-        lines.append(
-            f"| {op} | {r['chosen'] / 1e3:.3f} | {r['all threads'] / 1e3:.3f} | {r['pin'] / 1e3:.3f} "
-            f"| {r['pin'] / r['chosen']:.1f}x | {r['pin'] / r['all threads']:.1f}x |"
-        )
+    for prefix in ("", "best "):
+        if prefix:
+            header = lines[-len(rows) - 2 : -len(rows)]
+            lines += ["", "The fastest of the repeats of each (the moments when little but the spinning process ran):",
+                      "", *header]
+        for op, r in rows.items():
+            c, a, o, p = (r[prefix + k] for k in ("chosen", "all threads", "one thread", "pin"))
+            lines.append(
+                f"| {op} | {c / 1e3:.3f} | {a / 1e3:.3f} | {o / 1e3:.3f} | {p / 1e3:.3f} "
+                f"| {p / c:.1f}x | {p / a:.1f}x | {p / o:.1f}x |"
+            )
     return "\n".join(lines)
 
 
