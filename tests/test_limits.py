@@ -19,6 +19,7 @@ import dynsimp
 from dynsimp import models
 from dynsimp.cli import app
 from dynsimp.core.regressor import barycentric_parameters, pseudo_inertia
+from dynsimp.io.geometry import envelope_from_spec
 from dynsimp.synthesis.envelopes import needed_scale
 from dynsimp.synthesis.limits import density_coefficient, density_margin
 from dynsimp.synthesis.payload import Payload
@@ -116,9 +117,11 @@ def pin_gim_spread(path, q_samples: int = 200, robot=None) -> tuple[float, float
     return float(np.ptp(Ms, axis=0).max()), float(np.abs(np.diagonal(Ms, axis1=1, axis2=2)).max())
 
 
-def test_counterweight_design_respects_every_limit_and_pinocchio_agrees(tmp_path):
+def test_counterweight_is_one_box_no_denser_than_steel_and_pinocchio_agrees(tmp_path):
     arm = models.planar2r()
-    result = dynsimp.simplify(arm, "invariant", freedom="counterweights", configurations=CONF)
+    # the default forearm envelope is 14 cm thick: 2 cm more lets a steel counterweight do it
+    result = dynsimp.simplify(arm, "invariant", freedom="counterweights", configurations=CONF, envelope_margin=0.02,
+                              fixes=False)
     assert result.feasible, result.reason
     assert result.limits.keep == 0.5 and result.limits.density == STEEL
     assert result.limits.max_added_mass == pytest.approx(sum(lk.inertial.mass for lk in arm.links))
@@ -127,8 +130,37 @@ def test_counterweight_design_respects_every_limit_and_pinocchio_agrees(tmp_path
     result.save(out)
     spread, scale = pin_gim_spread(out)
     assert spread < 1e-6 * scale
+    # written as one rigid body: its inertial is that of a uniform box of the visual's size (closed
+    # form m (b^2 + c^2) / 12 about its own axes), and that box is no denser than steel
+    import xml.etree.ElementTree as ET
+
+    [link] = [lk for lk in ET.parse(out).getroot().findall("link") if lk.get("name").endswith("_counterweight")]
+    m = float(link.find("inertial/mass").get("value"))
+    a, b, c = (float(v) for v in link.find("visual/geometry/box").get("size").split())
+    inertia = {k: float(v) for k, v in link.find("inertial/inertia").attrib.items()}
+    expected = {"ixx": m * (b * b + c * c) / 12, "iyy": m * (a * a + c * c) / 12, "izz": m * (a * a + b * b) / 12}
+    for key, value in expected.items():
+        assert inertia[key] == pytest.approx(value, rel=1e-6, abs=1e-12)
+    assert max(abs(inertia[k]) for k in ("ixy", "ixz", "iyz")) < 1e-9 * max(expected.values())
+    assert m == pytest.approx(result.added_mass, rel=1e-9) and m > 0.1
+    assert m / (a * b * c) <= STEEL * (1 + 1e-6)
     data = result.to_dict()
     assert data["limits"]["keep"] == 0.5 and data["limits"]["binding"] == []
+
+
+def test_counterweight_box_bound_names_density_and_a_proved_room_fix():
+    # in the default envelope, a steel box that does it does not fit: density binds, and room
+    # behind joint 2 is proved by solving again
+    result = dynsimp.simplify(models.planar2r(), "invariant", freedom="counterweights", configurations=CONF,
+                              fixes="room")
+    assert not result.feasible and result.limits.binding == ("density",)
+    assert "density" in result.reason and "numerical" not in result.reason
+    proved = [f for f in result.fixes if f["feasible"]]
+    assert {f["kind"] for f in proved} == {"limit", "room"}
+    room = next(f for f in proved if f["kind"] == "room")
+    again = dynsimp.simplify(models.planar2r(), "invariant", freedom="counterweights", configurations=CONF,
+                             envelope_overrides={2: envelope_from_spec(room["envelope"])}, fixes=False)
+    assert again.feasible and all(cw.density <= STEEL * (1 + 1e-6) for cw in again.counterweights)
 
 
 def test_seed_counterweights_no_longer_add_a_ton():
@@ -324,3 +356,74 @@ def test_parts_behind_locked_joints_are_fixed_bodies_so_the_design_can_be_writte
     for _ in range(50):
         q = pin_config(model, rng.uniform(-1.5, 1.5, model.nv))
         assert np.abs(pin.computeGeneralizedGravity(model, data, q)).max() < 1e-8 * weight
+
+
+def test_room_beside_a_link_is_tried_on_both_sides():
+    from dynsimp.synthesis.envelopes import link_envelopes
+    from dynsimp.synthesis.fixes import DIRECTIONS, room_envelope, side_direction
+
+    arm = models.planar2r()
+    env = link_envelopes(arm)[1]
+    assert {"aside", "opposite"} <= set(DIRECTIONS)
+    u = side_direction(arm, 1, env, "aside")
+    assert np.allclose(side_direction(arm, 1, env, "opposite"), -u)
+    # the envelope's own extent along u, from its semi-axes (closed form of an ellipsoid's support)
+    R = env.rotation
+    half = float(np.linalg.norm(env.semi_axes * (R.T @ u)))
+    lo, hi = float(env.centre @ u) - half, float(env.centre @ u) + half
+    for direction, sign in (("aside", 1.0), ("opposite", -1.0)):
+        grown = room_envelope(arm, 1, env, direction, 0.1)
+        corners = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
+        points = (corners * np.array(grown.size)) @ grown.rotation.T + grown.centre
+        reach = points @ u
+        # 0.1 m more on its own side, nothing more on the other
+        assert (reach.max() if sign > 0 else -reach.min()) == pytest.approx((hi if sign > 0 else -lo) + 0.1)
+        assert (reach.min() if sign > 0 else -reach.max()) == pytest.approx(lo if sign > 0 else -hi)
+
+
+def test_a_limit_that_binds_is_named_not_numerical_difficulty():
+    # every requirement holds alone without the limits: the verdict names the one that binds
+    frozen = dynsimp.simplify(models.planar2r(), "invariant", keep=1.0, configurations=CONF, fixes=False)
+    assert not frozen.feasible and frozen.limits.binding == ("keep",)
+    assert "--keep" in frozen.reason and "numerical" not in frozen.reason
+
+
+def test_masses_kept_offer_the_other_freedoms_proved(tmp_path):
+    arm = models.planar2r()
+    result = dynsimp.simplify(arm, "invariant", configurations=CONF)
+    free = next(f for f in result.fixes if f["kind"] == "freedom" and f["option"] == "--freedom free")
+    assert free["feasible"]
+    again = dynsimp.simplify(arm, "invariant", freedom="free", configurations=CONF, fixes=False)
+    assert again.feasible
+    structure_kept(again, 0.5)
+    again.save(tmp_path / "free.urdf")
+    spread, scale = pin_gim_spread(tmp_path / "free.urdf")
+    assert spread < 1e-8 * scale
+
+
+def test_a_kinematic_obstacle_on_a_real_arm_offers_the_joint_block_it_leaves(tmp_path):
+    # UR5: the wrist axes' angles change, so no inertia makes the whole GIM constant; the largest
+    # block the kinematics leaves is proved by solving again, and Pinocchio agrees on the file
+    from robot_data import erd_path
+
+    urdf = erd_path("ur_description/urdf/ur5_robot.urdf")
+    ur5 = dynsimp.load(urdf, tip="tool0")
+    result = dynsimp.simplify(ur5, "invariant", freedom="free", configurations=CONF)
+    assert not result.feasible and result.structural
+    block = next(f for f in result.fixes if f["kind"] == "joints")
+    assert block["feasible"] and block["option"].startswith("--joints ")
+    joints = block["option"].split()[1]
+    again = dynsimp.simplify(ur5, "invariant", freedom="free", joints=joints, configurations=CONF, fixes=False)
+    assert again.feasible and again.changes
+    structure_kept(again, 0.5)
+    out = tmp_path / "ur5.urdf"
+    again.save(out)
+    model = pin.buildModelFromUrdf(str(out))
+    data = model.createData()
+    first, _, last = joints.partition("-")
+    first, last = int(first), int(last or first)
+    rng = np.random.default_rng(5)
+    Ms = np.array([pin.crba(model, data, pin_config(model, rng.uniform(-3, 3, model.nv))) for _ in range(100)])
+    Ms = np.triu(Ms) + np.transpose(np.triu(Ms, 1), (0, 2, 1))
+    B = Ms[:, first - 1:last, first - 1:last]
+    assert np.ptp(B, axis=0).max() < 1e-8 * np.abs(np.diagonal(Ms, axis1=1, axis2=2)).max()

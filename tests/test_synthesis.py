@@ -515,16 +515,13 @@ def test_twisted_rrr_infeasible(goal):
 # 3. counterweights and free freedoms
 
 
-def _point_masses_added(inertial: Inertial, counterweights) -> Inertial:
-    """Closed form: a body plus point masses (parallel-axis theorem)."""
-    m = inertial.mass + sum(c.mass for c in counterweights)
-    first = inertial.mass * np.asarray(inertial.com) + sum(c.mass * np.asarray(c.position) for c in counterweights)
-    com = first / m
-    c0 = np.asarray(inertial.com) - com
-    tensor = inertial.tensor + inertial.mass * (c0 @ c0 * np.eye(3) - np.outer(c0, c0))
-    for c in counterweights:
-        r = np.asarray(c.position) - com
-        tensor = tensor + c.mass * (r @ r * np.eye(3) - np.outer(r, r))
+def _bodies_added(inertial: Inertial, counterweights) -> Inertial:
+    """Closed form: a body plus rigid bodies, each with its own central inertia (parallel-axis theorem)."""
+    parts = [(inertial.mass, np.asarray(inertial.com), inertial.tensor)]
+    parts += [(c.mass, np.asarray(c.position), c.inertial.tensor) for c in counterweights]
+    m = sum(p[0] for p in parts)
+    com = sum(p[0] * p[1] for p in parts) / m
+    tensor = sum(I + mu * ((r - com) @ (r - com) * np.eye(3) - np.outer(r - com, r - com)) for mu, r, I in parts)
     return Inertial.from_tensor(m, com, tensor)
 
 
@@ -542,7 +539,7 @@ def test_counterweights(name, goal, tmp_path):
     for k, (a, b) in enumerate(zip(arm.links, result.modified.links, strict=True), start=1):
         mine = [c for c in result.counterweights if c.link == k]
         assert b.inertial.mass == pytest.approx(a.inertial.mass + sum(c.mass for c in mine), rel=1e-7)
-        combined = _point_masses_added(a.inertial, mine)
+        combined = _bodies_added(a.inertial, mine)
         assert np.allclose(combined.com, b.inertial.com, atol=1e-7)
         assert np.allclose(combined.tensor, b.inertial.tensor, atol=1e-7)
     # the original's own mass stays (counterweights only add)

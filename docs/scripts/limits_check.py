@@ -1,33 +1,49 @@
-"""Check the limits of issue 15 on real arms (docs/synthesis.md, "Limits"): every goal and
-freedom on the whole arm, with dynsimp's defaults (structure kept 0.5, steel, added mass at
-most the arm's own moving mass, the URDF's collision envelopes).
+"""Check the limits of issue 15 on real arms (docs/synthesis.md, "Limits"), and stop with an
+error at the first verdict that does not hold.
 
-* **feasible**: the design is written to URDF and read by Pinocchio's own parser; over 200
-  random configurations its GIM is constant (``invariant``) / its gravity torques vanish
-  (``balanced``) within 1e-8 of the natural size; and, on the written numbers read back by
-  dynsimp, every changed link's body minus 0.5 times the original is a physical body inside the
-  envelope and no denser than steel, and the added mass is within the bound;
-* **infeasible**: the verdict is structural (kinematics), or names a binding limit, or lists a
-  fix proved by solving again, and the script counts which.
+For each arm, every goal and freedom on the whole arm with dynsimp's defaults (structure kept
+0.5, steel, added mass at most the arm's own moving mass, the URDF's collision envelopes), and
+then **every fix each infeasible verdict lists as proved, applied** (its option text parsed and
+passed to :func:`dynsimp.simplify` again), which is how feasible designs on the real arms arise:
 
-Run: ``.venv/bin/python docs/scripts/limits_check.py [ARM ...]`` (slow: minutes per arm).
+* **infeasible**: the reason names what binds (the kinematics, a limit, or the envelopes), never
+  "numerical difficulty"; and at least one fix is listed as proved by solving again;
+* **feasible** (each applied fix must be): the design is written to URDF and read by Pinocchio's
+  own parser; over 200 random configurations the goal's GIM block is constant (``invariant``),
+  also diagonal (``decoupled``), or its gravity torques vanish (``balanced``) within 1e-8 of the
+  natural size. Then, on Pinocchio's numbers (each link's body moved into dynsimp's link frame):
+  every changed link's design minus ``keep`` times the original (the counterweight with
+  ``counterweights``) is a physical body (pseudo-inertia ``J >= 0``), inside its envelope
+  (``tr(J Q) >= 0`` for quadrics built here from the envelope's own numbers), and no denser than
+  the density (``tr(Sigma_c) >= (3/5) m r^2``, the ball of that mass and density, written out
+  here); each counterweight is, in the file, one link whose inertia is that of its ``<visual>``
+  box (``m (b^2 + c^2) / 12``) and whose mass over the box's volume is within the density; and
+  the added mass is within the bound.
+
+Run: ``.venv/bin/python docs/scripts/limits_check.py [ARM ...]`` (minutes per arm; the times are
+printed).
 """
 
 from __future__ import annotations
 
 import math
+import shlex
 import sys
 import tempfile
 import time
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 import dynsimp
-from dynsimp.core.regressor import barycentric_parameters, pseudo_inertia
-from dynsimp.synthesis.envelopes import needed_scale
-from dynsimp.synthesis.limits import density_margin
+from dynsimp.io.geometry import parse_envelope_option
+from dynsimp.io.urdf import to_urdf
+from dynsimp.synthesis.requirements import sample_configurations
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from real_arm_verdicts import envelope_quadrics, erd, pin_config, pin_model, pseudo_inertia
 
 ARMS = {
     "saha3": (None, None),
@@ -35,100 +51,167 @@ ARMS = {
     "Panda": ("panda_description/urdf/panda.urdf", "panda_hand"),
     "Kinova": ("kinova_description/robots/kinova.urdf", None),
 }
-GOALS = ("invariant", "balanced", "decoupled,balanced")
+GOALS = ("invariant", "decoupled", "balanced", "invariant,balanced")
 FREEDOMS = ("redistribute", "counterweights", "free")
+TOL = 1e-8
+#: tr(J Q) >= -INSIDE m, J >= -INSIDE m L^2: the program keeps its constraints to the solver's tolerance
+INSIDE = 1e-6
 
 
-def erd(relative: str) -> str:
-    for found in Path(sys.prefix).glob("lib/python*/site-packages/cmeel.prefix/share/example-robot-data/robots"):
-        return str(found / relative)
-    raise SystemExit("example-robot-data is not installed")
-
-
-def pin_config(model, q):
-    """Pinocchio's configuration vector (continuous joints take cos, sin)."""
-    out, k = [], 0
-    for joint in model.joints[1:]:
-        if joint.nq == 2:
-            out += [math.cos(q[k]), math.sin(q[k])]
+def fix_arguments(option: str) -> dict:
+    """The :func:`dynsimp.simplify` keywords of a fix's ``--option`` text."""
+    words, out = shlex.split(option), {}
+    for flag, value in zip(words[::2], words[1::2], strict=True):
+        if flag == "--kinematics":
+            out["kinematics"] = value
+        elif flag == "--envelope":
+            key, env = parse_envelope_option(value)
+            out.setdefault("envelope_overrides", {})[int(key) if key.isdigit() else key] = env
+        elif flag == "--joints":
+            out["joints"] = value
+        elif flag == "--freedom":
+            out["freedom"] = value
+        elif flag == "--keep":
+            out["keep"] = float(value)
+        elif flag in ("--density", "--max-added-mass"):
+            out[flag[2:].replace("-", "_")] = None if value == "none" else float(value)
         else:
-            out.append(q[k])
-        k += joint.nv
-    return np.array(out)
+            raise SystemExit(f"a fix with an option this script does not know: {option}")
+    return out
 
 
-def pinocchio_meets(path: Path, goal: str) -> bool:
-    model = pin.buildModelFromUrdf(str(path))
+def goal_holds(model: pin.Model, robot, goal: str, joints: tuple[int, ...]) -> str:
+    """'' when Pinocchio finds the goal met on the block, else what is left."""
     data = model.createData()
-    rng = np.random.default_rng(3)
-    Ms, gs = [], []
-    for _ in range(200):
-        q = pin_config(model, rng.uniform(-math.pi, math.pi, model.nv))
-        Ms.append(pin.crba(model, data, q).copy())
-        gs.append(pin.computeGeneralizedGravity(model, data, q).copy())
-    Ms, gs = np.array(Ms), np.array(gs)
+    Q = sample_configurations(robot, 200, np.random.default_rng(3))
+    Ms = np.array([pin.crba(model, data, pin_config(model, q)) for q in Q])
     Ms = np.triu(Ms) + np.transpose(np.triu(Ms, 1), (0, 2, 1))
+    gs = np.array([pin.computeGeneralizedGravity(model, data, pin_config(model, q)) for q in Q])
+    block = np.array(joints or range(1, robot.dof + 1)) - 1
+    B = Ms[:, block][:, :, block]
     scale = np.abs(np.diagonal(Ms, axis1=1, axis2=2)).max()
-    ok = True
-    if "invariant" in goal or "decoupled" in goal:
-        ok &= np.ptp(Ms, axis=0).max() < 1e-8 * scale
-    if "decoupled" in goal:
-        ok &= np.abs(Ms[:, ~np.eye(model.nv, dtype=bool)]).max() < 1e-8 * scale
-    if "balanced" in goal:
-        weight = 9.81 * sum(i.mass for i in model.inertias) * 1.0
-        ok &= np.abs(gs).max() < 1e-8 * max(weight, 1.0)
-    return bool(ok)
+    if ("invariant" in goal or "decoupled" in goal) and np.ptp(B, axis=0).max() > TOL * scale:
+        return f"the GIM block varies by {np.ptp(B, axis=0).max():.3g}"
+    off = B[:, ~np.eye(len(block), dtype=bool)]
+    if "decoupled" in goal and off.size and np.abs(off).max() > TOL * scale:
+        return "coupling left"
+    weight = 9.81 * sum(i.mass for i in model.inertias)
+    if "balanced" in goal and np.abs(gs[:, block]).max() > TOL * weight:
+        return f"gravity torque {np.abs(gs[:, block]).max():.3g} N m left"
+    return ""
 
 
-def limits_hold(result, written) -> list[str]:
-    """What the written design breaks of the limits (empty: nothing)."""
-    phi0 = barycentric_parameters(result.original)
-    phi = barycentric_parameters(written)
+def denser_than(J: np.ndarray, density: float) -> bool:
+    """The ball bound, written out: tr(Sigma_c) >= (3/5) m r^2, r = (3 m / (4 pi rho))^(1/3)."""
+    m = J[3, 3]
+    central = np.trace(J[:3, :3]) - J[:3, 3] @ J[:3, 3] / m
+    r = (3 * m / (4 * math.pi * density)) ** (1 / 3)
+    return central < 0.6 * m * r**2 * (1 - 1e-6)
+
+
+def counterweight_boxes(path: Path, density: float | None) -> list[str]:
+    """Each counterweight link of the file: one body, a uniform box of its visual's size."""
     problems = []
-    for k in range(result.original.dof):
-        if np.allclose(phi[k], phi0[k], rtol=0, atol=1e-10):
+    for link in ET.parse(path).getroot().findall("link"):
+        if not link.get("name").endswith("_counterweight"):
             continue
-        keep = 1.0 if result.counterweights else result.limits.keep
-        moved = phi[k] - keep * phi0[k]
-        if moved[0] <= 1e-9:
+        m = float(link.find("inertial/mass").get("value"))
+        a, b, c = (float(v) for v in link.find("visual/geometry/box").get("size").split())
+        got = {k: float(v) for k, v in link.find("inertial/inertia").attrib.items()}
+        want = {"ixx": m * (b * b + c * c) / 12, "iyy": m * (a * a + c * c) / 12, "izz": m * (a * a + b * b) / 12}
+        tol = 1e-6 * max(want.values()) + 1e-12 * m  # a flat box (no density limit): its thin sides' terms
+        if any(abs(got[k] - v) > tol for k, v in want.items()) or any(abs(got[k]) > tol for k in ("ixy", "ixz", "iyz")):
+            problems.append(f"{link.get('name')}: its inertia is not that of its box")
+        if density is not None and m / (a * b * c) > density * (1 + 1e-5):
+            problems.append(f"{link.get('name')}: {m:.4g} kg in a {a:.3g} x {b:.3g} x {c:.3g} m box is denser "
+                            f"than {density:g}")
+    return problems
+
+
+def check_design(result, relative: str | None, out: Path) -> list[str]:
+    """Write the design, read it with Pinocchio, check the goal and every limit on its numbers."""
+    robot = result.original  # the arm designed (its kinematics changed when a fix said so)
+    design_path, original_path = out / "design.urdf", out / "original.urdf"
+    result.save(design_path, overwrite=True)
+    original_path.write_text(to_urdf(robot))
+    design, original = pin_model(str(design_path), robot), pin_model(str(original_path), robot)
+    problems = []
+    left = goal_holds(design, robot, "+".join(result.goal.names), result.goal.joints)
+    if left:
+        problems.append(f"Pinocchio: {left}")
+    limits = result.limits
+    whole = set(limits.whole)
+    length = dynsimp.synthesis.requirements.reach(robot)
+    for k in range(robot.dof):
+        post = robot.placements[k][2]
+        Jd = pseudo_inertia(design.inertias[k + 1], post)
+        Jo = pseudo_inertia(original.inertias[k + 1], post)
+        if np.abs(Jd - Jo).max() <= 1e-12 * max(np.abs(Jo).max(), 1e-300):
             continue
-        tol = 1e-6 * max(phi0[k, 0], 1.0)
-        if np.linalg.eigvalsh(pseudo_inertia(moved)).min() < -tol:
-            problems.append(f"link {k + 1}: moved body not physical")
-        if result.envelopes and result.envelopes[k] is not None and needed_scale(moved, result.envelopes[k]) > 1 + 1e-4:
-            problems.append(f"link {k + 1}: moved body outside the envelope")
-        if density_margin(moved, result.limits.density) < -tol:
-            problems.append(f"link {k + 1}: denser than {result.limits.density:g}")
-    added = phi[:, 0].sum() - phi0[:, 0].sum()
-    if result.limits.max_added_mass is not None and added > result.limits.max_added_mass * (1 + 1e-6) + 1e-9:
-        problems.append(f"adds {added:.4g} kg > {result.limits.max_added_mass:.4g}")
+        keep = 1.0 if result.freedom == "counterweights" else (0.0 if k in whole else limits.keep)
+        moved = Jd - keep * Jo
+        m = moved[3, 3]
+        where = f"link {k + 1} ({robot.links[k].name})"
+        if m < -INSIDE * max(Jo[3, 3], 1.0):
+            problems.append(f"{where}: the moved body has negative mass {m:.3g}")
+            continue
+        if m <= 1e-9 * max(Jo[3, 3], 1.0):
+            continue
+        D = np.diag([1 / length] * 3 + [1.0])
+        if np.linalg.eigvalsh(D @ moved @ D).min() < -INSIDE * max(m, Jo[3, 3]):
+            problems.append(f"{where}: the moved body is not physical")
+        env = result.envelopes[k] if result.envelopes else None
+        if env is not None:
+            worst = min(float(np.sum(moved * Q)) for Q in envelope_quadrics(env)) / m
+            if worst < -INSIDE:
+                problems.append(f"{where}: the moved body leaves its envelope (tr(JQ)/m = {worst:.3g})")
+        if limits.density is not None and denser_than(moved, limits.density):
+            problems.append(f"{where}: the moved body is denser than {limits.density:g}")
+    problems += counterweight_boxes(design_path, limits.density)
+    added = sum(i.mass for i in design.inertias) - sum(i.mass for i in original.inertias)
+    if limits.max_added_mass is not None and added > limits.max_added_mass * (1 + 1e-6) + 1e-9:
+        problems.append(f"adds {added:.4g} kg, more than the bound {limits.max_added_mass:.4g}")
     return problems
 
 
 def main(names: list[str]) -> None:
     out = Path(tempfile.mkdtemp())
+    failures, counts = [], {"feasible": 0, "infeasible": 0, "fixes applied": 0}
     for name in names:
+        start = time.perf_counter()
         relative, tip = ARMS[name]
         robot = dynsimp.models.saha3() if relative is None else dynsimp.load(erd(relative), tip=tip)
         for goal in GOALS:
             for freedom in FREEDOMS:
-                start = time.perf_counter()
-                result = dynsimp.simplify(robot, goal, freedom=freedom)
-                seconds = time.perf_counter() - start
+                case = f"{name} | {goal} | {freedom}"
+                result = dynsimp.simplify(robot, goal, freedom=freedom, configurations=2000)
                 if result.feasible:
-                    path = out / f"{name}-{goal}-{freedom}.urdf"
-                    result.save(path, overwrite=True)
-                    written = dynsimp.load(path, tip=tip if relative else None)
-                    problems = limits_hold(result, result.modified)
-                    verdict = "feasible, Pinocchio " + ("agrees" if pinocchio_meets(path, goal) else "DISAGREES")
-                    verdict += "; limits hold" if not problems else f"; LIMITS BROKEN: {problems}"
-                    del written
-                else:
-                    proved = [fix["change"] for fix in result.fixes if fix["feasible"]]
-                    why = "kinematics" if result.structural else (
-                        f"binding {list(result.limits.binding)}" if result.limits.binding else "envelopes/goal")
-                    verdict = f"infeasible ({why}); proved fixes: {proved or 'none'}"
-                print(f"{name} | {goal} | {freedom} | {verdict} | {seconds:.0f} s", flush=True)
+                    counts["feasible"] += 1
+                    problems = check_design(result, relative, out)
+                    print(f"{case} | feasible; {problems or 'checked'}", flush=True)
+                    failures += [f"{case}: {p}" for p in problems]
+                    continue
+                counts["infeasible"] += 1
+                proved = [fix for fix in result.fixes if fix["feasible"]]
+                why = ("kinematics" if result.structural else f"binding {list(result.limits.binding)}"
+                       if result.limits.binding else "envelopes" if result.envelope_growth else "?")
+                print(f"{case} | infeasible ({why}): {result.reason[:140]}", flush=True)
+                if "numerical" in result.reason or why == "?":
+                    failures.append(f"{case}: the reason names nothing that binds: {result.reason}")
+                if not proved:
+                    failures.append(f"{case}: no fix proved")
+                for fix in proved:
+                    again = dynsimp.simplify(robot, goal, **{"freedom": freedom, **fix_arguments(fix["option"])},
+                                             configurations=2000, fixes=False)
+                    counts["fixes applied"] += 1
+                    problems = ["the fix does not give a feasible design: " + again.reason] if not again.feasible \
+                        else check_design(again, relative, out)
+                    print(f"    fix {fix['option']}: {problems or 'checked'}", flush=True)
+                    failures += [f"{case} with {fix['option']}: {p}" for p in problems]
+        print(f"{name}: {time.perf_counter() - start:.0f} s", flush=True)
+    print(counts)
+    if failures:
+        raise SystemExit("limits check failed:\n" + "\n".join(failures))
 
 
 if __name__ == "__main__":

@@ -133,7 +133,14 @@ def check_envelopes(name: str, result, robot, original: pin.Model, design: pin.M
             J = J - pseudo_inertia(original.inertias[k + 1], post)
         elif result.modified.links[k].inertial == robot.links[k].inertial:
             continue  # kept: "a link the goal does not involve keeps its data whatever its envelope says"
+        else:  # the structure kept: only the moved part, design - keep * original, must fit
+            keep = 0.0 if k in result.limits.whole else result.limits.keep
+            J = J - keep * pseudo_inertia(original.inertias[k + 1], post)
         mass = J[3, 3]
+        if np.linalg.eigvalsh(J).min() < -INSIDE * max(mass, 1.0):
+            raise SystemExit(f"{name}: link {k + 1} ({robot.links[k].name}): the moved body is not physical")
+        if mass <= 1e-12:
+            continue
         worst = min(float(np.sum(J * Q)) for Q in envelope_quadrics(env)) / mass
         if worst < -INSIDE:
             where = f"link {k + 1} ({robot.links[k].name})"
@@ -198,7 +205,7 @@ def write_design(name: str, relative: str, tip: str | None, case: tuple[str, str
         stdout=subprocess.DEVNULL,
     )
     out.with_name(f"{out.stem}-torques.png").unlink()  # the price figure: not kept beside the design
-    result = simplify(robot, goal, freedom=freedom, joints=f"{first}-{last}", payload=f"0..{PAYLOAD}")
+    result = simplify(robot, goal, freedom=freedom, joints=f"{first}-{last}", payload=f"0..{PAYLOAD}", fixes=False)
     assert result.feasible, result.reason
     checked = check_design(name, result, robot, erd(relative), first, last, goal, written=out)
     return f"| {name} | `{shown}` | {', '.join(checked) or 'none changed'} |"
@@ -222,7 +229,7 @@ def main(names: list[str]) -> None:
                         continue
                     freedom = "counterweights" if goal == "balanced" else "redistribute"
                     result = simplify(robot, goal, freedom=freedom, joints=f"{first}-{last}", payload=f"0..{PAYLOAD}",
-                                      configurations=2000, envelope_overrides=envelopes)
+                                      configurations=2000, envelope_overrides=envelopes, fixes=False)
                     if result.feasible:
                         checked = check_design(name, result, robot, erd(relative), first, last, goal)
                         print("  inside their envelopes:", ", ".join(checked) or "nothing changed", flush=True)
@@ -232,8 +239,11 @@ def main(names: list[str]) -> None:
                             chosen = (goal, freedom, first, last)
                     elif not result.certified:
                         raise SystemExit(f"{name} {goal} {first}-{last}: infeasible but not certified")
-                    elif result.envelope_growth is not None:
-                        cells[goal].append(f"{first}-{last} {growth_text(result)}")
+                    elif result.envelope_growth is not None or result.limits.binding:
+                        binds = ", ".join(result.limits.binding)
+                        parts = [growth_text(result)] if result.envelope_growth is not None else []
+                        parts += [f"{binds} bind{'s' if len(result.limits.binding) == 1 else ''}"] if binds else []
+                        cells[goal].append(f"{first}-{last} ({'; '.join(parts)})")
                     elif goal == "invariant":
                         invariant_ruled_out = True
                     print(name, goal, first, last, result.feasible, flush=True)
@@ -253,8 +263,12 @@ def main(names: list[str]) -> None:
             "the written URDF at payloads 0 and 1 kg and each designed body checked inside its envelope "
             "(its pseudo-inertia against the envelope's quadrics, built independently; \"as is\": the arm meets the "
             "goal already, nothing changed by more than 1e-6 of its natural unit); then, not bold, the blocks "
-            "feasible only with larger envelopes, with the smallest scale the growth program found and the links "
-            "that need it. Every other block is infeasible with a certified verdict. Generated and checked by "
+            "feasible only with larger envelopes (the smallest scale the growth program found and the links "
+            "that need it) or without a limit (the binding ones: each lifted alone, solved again). The limits are "
+            "dynsimp's defaults: each changed link keeps half its body (the moved half is what is checked "
+            "inside the envelope, physical and no denser than steel), counterweights no denser than steel, "
+            "added mass at most the arm's own. Every other block is infeasible with a certified verdict. "
+            "Generated and checked by "
             f"`docs/scripts/real_arm_verdicts.py` ({', '.join(times)} on 2 shared cores).",
             "",
             "| arm | goal (freedom) | feasible joint blocks |",

@@ -93,6 +93,7 @@ from ..model import (
     Source,
     check_inertial,
     check_robot,
+    matrix_rpy,
     rpy_matrix,
 )
 from .strict import decode_xml, read_bytes, strict_number
@@ -579,7 +580,9 @@ def to_urdf(robot: Robot, extra_bodies: tuple[tuple[int, str, Inertial], ...] = 
     data changed is replaced (the whole body's data goes to its moving link, the links welded to
     it lose theirs). ``extra_bodies`` are ``(k, name, inertial)``: a rigid body, e.g. a
     counterweight, fixed to link ``k`` (1-based) with its data in that link's frame; each becomes
-    a link and a fixed joint of that name.
+    a link and a fixed joint of that name. ``(k, name, inertial, pose, box)``: the body's frame
+    sits at ``pose`` (4x4, in link ``k``'s frame), its data are in that frame, and it is drawn as
+    a box of sides ``box`` centred there (a ``<visual>``: what a counterweight is made of).
 
     Example:
         >>> from dynsimp.model import DHRow
@@ -593,14 +596,24 @@ def to_urdf(robot: Robot, extra_bodies: tuple[tuple[int, str, Inertial], ...] = 
     written = _into_source(robot)
     root = written if written is not None else _fresh_document(robot)
     posts = [post for _, _, post in _placements(robot)] if written is None else [None] * robot.dof
-    for k, name, inertial in extra_bodies:
-        if posts[k - 1] is not None:  # DH link frame -> the written link (joint) frame
-            inertial = _transform(inertial, posts[k - 1])
+    for k, name, inertial, *shape in extra_bodies:
+        pose, box = shape if shape else (None, None)
+        if pose is None:
+            if posts[k - 1] is not None:  # DH link frame -> the written link (joint) frame
+                inertial = _transform(inertial, posts[k - 1])
+            pose = np.eye(4)
+        elif posts[k - 1] is not None:
+            pose = posts[k - 1] @ pose
         joint = ET.SubElement(root, "joint", name=f"{name}_joint", type="fixed")
         ET.SubElement(joint, "parent", link=robot.links[k - 1].name)
         ET.SubElement(joint, "child", link=name)
-        ET.SubElement(joint, "origin", xyz="0.0 0.0 0.0", rpy="0.0 0.0 0.0")
-        _write_inertial(ET.SubElement(root, "link", name=name), inertial)
+        ET.SubElement(joint, "origin", xyz=_fmt(pose[:3, 3]), rpy=_fmt(matrix_rpy(pose[:3, :3])))
+        body = ET.SubElement(root, "link", name=name)
+        _write_inertial(body, inertial)
+        if box is not None:
+            visual = ET.SubElement(body, "visual")
+            ET.SubElement(visual, "origin", xyz="0.0 0.0 0.0", rpy="0.0 0.0 0.0")
+            ET.SubElement(ET.SubElement(visual, "geometry"), "box", size=_fmt(box))
     ET.indent(root, "  ")
     return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 

@@ -5,8 +5,9 @@ counterweights that realize added parameters.
 Example:
     >>> import numpy as np
     >>> from dynsimp.synthesis.design import realize_counterweights
-    >>> [round(c.mass, 6) for c in realize_counterweights(np.array([[1.0, 0, 0, 0, 0.1, 0.1, 0.1, 0, 0, 0]]))]
-    [0.25, 0.25, 0.25, 0.25]
+    >>> [body] = realize_counterweights(np.array([[1.0, 0, 0, 0, 0.1, 0.1, 0.1, 0, 0, 0]]))
+    >>> body.mass, [round(v, 6) for v in body.size]     # a uniform 1 kg box with those moments
+    (1.0, [0.547723, 0.547723, 0.547723])
 """
 
 from __future__ import annotations
@@ -18,16 +19,57 @@ import numpy as np
 from ..core.regressor import inertial_from_barycentric, pseudo_inertia
 from ..model import Inertial, ModelError, Robot
 
-__all__ = ["LOCK_PARTS", "Counterweight", "design_inertials", "growth_report", "locks", "realize_counterweights"]
+__all__ = [
+    "LOCK_PARTS", "Counterweight", "box_of", "design_inertials", "growth_report", "locks", "realize_counterweights",
+]
 
 
 @dataclass(frozen=True)
 class Counterweight:
-    """A point mass added to link ``link`` (1-based) at ``position`` in its link frame."""
+    """A rigid body added to link ``link`` (1-based): ``mass`` (kg) with its mass centre at
+    ``position`` and central inertia ``inertia`` (``ixx, iyy, izz, ixy, ixz, iyz``, kg m^2),
+    both in the link frame. It is realized as the uniform box of the same mass, mass centre and
+    inertia: sides ``size`` (m) along the principal axes, turned by ``rpy`` from the link frame
+    (:func:`realize_counterweights`); its ``density`` is the mass over the box's volume."""
 
     link: int
     mass: float
     position: tuple[float, float, float]
+    inertia: tuple[float, float, float, float, float, float] = (0.0,) * 6
+    size: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    @property
+    def density(self) -> float:
+        """The box's uniform density (kg/m^3; ``inf`` for a body flat in some direction)."""
+        volume = float(np.prod(self.size))
+        return self.mass / volume if volume > 0 else float("inf")
+
+    @property
+    def inertial(self) -> Inertial:
+        return Inertial(self.mass, self.position, self.inertia)
+
+
+def box_of(phi) -> tuple[np.ndarray, np.ndarray]:
+    """The uniform box with the barycentric parameters ``phi`` (a physical body): its sides
+    ``(3,)`` and the rotation ``(3, 3)`` (columns: its axes in the link frame, right-handed).
+
+    A uniform box of mass ``m`` and side ``a`` along an axis has the second moment
+    ``m a^2 / 12`` about its centre along it, so the sides are ``sqrt(12 s_i / m)`` for the
+    eigenvalues ``s_i`` of the central second moment ``Sigma_c = Sigma - h h^T / m``.
+
+    Example:
+        >>> sides, _ = box_of([2.0, 0, 0, 0, *(2 * 0.5**2 / 12 * 2,) * 3, 0, 0, 0])  # a 0.5 m cube
+        >>> [round(v, 12) for v in sides]
+        [0.5, 0.5, 0.5]
+    """
+    J = pseudo_inertia(np.asarray(phi, dtype=float))
+    m = J[3, 3]
+    central = J[:3, :3] - np.outer(J[:3, 3], J[:3, 3]) / m
+    s, R = np.linalg.eigh(central)
+    if np.linalg.det(R) < 0:
+        R[:, 0] = -R[:, 0]
+    return np.sqrt(12.0 * np.clip(s, 0.0, None) / m), R
 
 
 LOCK_PARTS = ("mass", "com", "inertia")
@@ -114,24 +156,20 @@ def design_inertials(robot: Robot, phi: np.ndarray, locked: frozenset[int], free
 
 
 def realize_counterweights(added: np.ndarray) -> list[Counterweight]:
-    """Realize each link's added parameters as four equal point masses.
+    """Realize each link's added parameters as one rigid body: the uniform box of
+    :func:`box_of` (same mass, mass centre and inertia). With the density limit the program
+    keeps every principal second moment at least that of a cube no denser than the limit
+    (:func:`dynsimp.synthesis.limits.box_coefficient`), so the box is no denser either."""
+    from ..model import matrix_rpy
 
-    Any positive-semidefinite pseudo-inertia ``J = F F^T``; an orthogonal change of the factor's
-    columns makes their last entries equal, and a column ``sqrt(mu) (p, 1)`` is a point mass
-    ``mu`` at ``p``. So four point masses reproduce the added mass, first moment and inertia.
-    """
     found = []
     for k, phi in enumerate(added, start=1):
         if phi[0] <= 1e-12 * max(1.0, abs(phi).max()):
             continue
-        w, V = np.linalg.eigh(pseudo_inertia(phi))
-        F = V * np.sqrt(np.clip(w, 0.0, None))
-        r = F[3]  # last row: sqrt of the mass, spread over the columns
-        target = np.full(4, np.linalg.norm(r) / 2.0)
-        v = r - target
-        H = np.eye(4) - 2.0 * np.outer(v, v) / (v @ v) if v @ v > 1e-30 else np.eye(4)
-        G = F @ H  # G[3] == target: every column has the same mass
-        for col in G.T:
-            mu = float(col[3] ** 2)
-            found.append(Counterweight(k, mu, tuple(float(c) for c in col[:3] / col[3])))
+        body = inertial_from_barycentric(phi)
+        sides, R = box_of(phi)
+        found.append(
+            Counterweight(k, float(body.mass), tuple(float(c) for c in body.com), tuple(float(v) for v in body.inertia),
+                          tuple(float(v) for v in sides), matrix_rpy(R))
+        )
     return found

@@ -136,8 +136,9 @@ def _segment_frame(robot: Robot, k: int, envelope) -> tuple[np.ndarray, np.ndarr
 
 def room_envelope(robot: Robot, k: int, envelope, direction: str, length: float):
     """The box that holds link ``k``'s envelope and ``length`` metres more room ``behind``
-    joint ``k`` (away from the far joint), ``past`` the far joint, or ``aside`` (across the
-    segment, on the side of the segment frame's y axis)."""
+    joint ``k`` (away from the far joint), ``past`` the far joint, or across the segment on
+    either side: ``aside`` (towards the segment frame's y axis, :func:`side_direction`) or
+    ``opposite`` (away from it)."""
     from ..model import Envelope, matrix_rpy
 
     a, frame, extent = _segment_frame(robot, k, envelope)
@@ -151,8 +152,12 @@ def room_envelope(robot: Robot, k: int, envelope, direction: str, length: float)
         for i in (1, 2):
             middle = extent[i].mean()
             extent[i] = (min(extent[i, 0], middle - length / 2), max(extent[i, 1], middle + length / 2))
-    else:
+    elif direction == "aside":
         extent[1, 1] += length
+    elif direction == "opposite":
+        extent[1, 0] -= length
+    else:
+        raise ValueError(f"unknown direction {direction!r}; use one of {', '.join(DIRECTIONS)}")
     size = tuple(float(v) for v in extent[:, 1] - extent[:, 0])
     centre = a + frame @ extent.mean(axis=1)
     return Envelope("box", size, Origin(tuple(float(v) for v in centre), matrix_rpy(frame)), source="room")
@@ -165,7 +170,17 @@ def envelope_option(k: int, envelope) -> str:
     return f"--envelope {k + 1}:box:{','.join(f'{v:.4g}' for v in envelope.size)}:{xyz}:{rpy}"
 
 
-WHERE = {"behind": "behind joint {j}", "past": "past joint {next}", "aside": "beside link {link}"}
+#: Where extra room is tried: along the segment before its joint and past its far joint, and
+#: across it on both sides.
+DIRECTIONS = ("behind", "past", "aside", "opposite")
+WHERE = {"behind": "behind joint {j}", "past": "past joint {next}", "aside": "beside link {link}, towards {side}",
+         "opposite": "beside link {link}, towards {side}"}
+
+
+def side_direction(robot: Robot, k: int, envelope, direction: str) -> np.ndarray:
+    """The unit vector (link ``k``'s frame) ``aside`` or ``opposite`` room grows towards."""
+    frame = _segment_frame(robot, k, envelope)[1]
+    return frame[:, 1] if direction == "aside" else -frame[:, 1]
 
 
 def room_fixes(robot: Robot, envelopes, blocking, feasible, confirm) -> list[dict]:
@@ -180,7 +195,7 @@ def room_fixes(robot: Robot, envelopes, blocking, feasible, confirm) -> list[dic
     for k in blocking:
         if envelopes[k] is None:
             continue
-        for direction in ("behind", "past", "aside"):
+        for direction in DIRECTIONS:
             if direction == "past" and k == robot.dof - 1:
                 continue
             def admits(fraction: float, k=k, direction=direction):
@@ -206,7 +221,11 @@ def room_fixes(robot: Robot, envelopes, blocking, feasible, confirm) -> list[dic
     rows = []
     for length, k, direction, candidate in found[:ROOM_REPORTED]:
         result = confirm(k, candidate)
-        where = WHERE[direction].format(j=k + 1, next=k + 2, link=k + 1)
+        side = ""
+        if direction in ("aside", "opposite"):
+            u = side_direction(robot, k, envelopes[k], direction)
+            side = "(" + ", ".join(f"{v + 0.0:.3g}" for v in u) + ") in its frame"
+        where = WHERE[direction].format(j=k + 1, next=k + 2, link=k + 1, side=side)
         sizes = " x ".join(f"{v:.3g}" for v in candidate.size)
         rows.append(
             {
@@ -225,4 +244,93 @@ def room_fixes(robot: Robot, envelopes, blocking, feasible, confirm) -> list[dic
                 "total_mass": result.price.total_mass[1] if result.feasible else None,
             }
         )
+    return rows
+
+
+#: At most this many joint blocks are confirmed for a goal the kinematics rules out.
+BLOCKS_REPORTED = 2
+
+
+def free_blocks(joints: tuple[int, ...], obstacles) -> list[tuple[int, int]]:
+    """The largest contiguous blocks ``(first, last)`` (1-based) of ``joints`` that hold none of
+    the ``obstacles`` (requirements the kinematics rules out: an element ``i_rc`` needs both
+    joints ``r`` and ``c`` in the block, a torque ``g_r`` joint ``r``), largest first.
+
+    Example:
+        >>> from types import SimpleNamespace as R
+        >>> free_blocks((1, 2, 3, 4), [R(kind="constant", row=3, col=2)])
+        [(3, 4), (1, 2)]
+    """
+    bad = [{r.row} if r.kind == "balanced" else {r.row, r.col} for r in obstacles]
+    blocks = []
+    for first in joints:
+        for last in joints:
+            if last < first:
+                continue
+            inside = set(range(first, last + 1))
+            if not any(need <= inside for need in bad):
+                blocks.append((first, last))
+    maximal = [b for b in blocks if not any(o != b and o[0] <= b[0] and b[1] <= o[1] for o in blocks)]
+    return sorted(maximal, key=lambda b: (b[0] - b[1], -b[0]))
+
+
+def block_fixes(joints: tuple[int, ...], obstacles, confirm) -> list[dict]:
+    """For a goal the kinematics rules out, no inertial change helps; what does is asking less:
+    the goal on the largest joint blocks free of the obstacles (:func:`free_blocks`), each
+    confirmed by ``confirm("first-last")`` (a full, verified simplify with ``--joints``)."""
+    rows = []
+    for first, last in free_blocks(joints, obstacles):
+        if len(rows) == BLOCKS_REPORTED:
+            break
+        text = f"{first}-{last}" if last > first else f"{first}"
+        result = confirm(text)
+        row = {
+            "kind": "joints",
+            "change": f"the goal on joints {text} only (the kinematics rules out the rest)",
+            "option": f"--joints {text}",
+            "feasible": True,
+            "reason": "",
+        }
+        if result.feasible:
+            row.update({"added_mass": result.added_mass, "total_mass": result.price.total_mass[1]})
+        else:  # the block needs a fix of its own (proved by its own solve): both together
+            inner = next((fix for fix in result.fixes if fix["feasible"]), None)
+            if inner is None:
+                continue
+            row.update({"change": f"{row['change']}, and {inner['change']}",
+                        "option": f"{row['option']} {inner['option']}",
+                        "added_mass": inner.get("added_mass"), "total_mass": inner.get("total_mass")})
+        rows.append(row)
+    return rows
+
+
+def freedom_fixes(freedom: str, confirm) -> list[dict]:
+    """With the masses kept (``redistribute``) a goal may need mass added: each other freedom,
+    confirmed by ``confirm(freedom, lifted)`` (a full, verified simplify; ``lifted``: limit
+    names relaxed), and when it binds on a limit, with that limit lifted too (its price says
+    what that costs)."""
+    flags = {"keep": "--keep 0", "density": "--density none", "max_added_mass": "--max-added-mass none"}
+    rows = []
+    for other in ("counterweights", "free"):
+        if other == freedom:
+            continue
+        result = confirm(other, ())
+        lifted: tuple[str, ...] = ()
+        binding = () if result.limits is None else tuple(result.limits.binding)
+        if not result.feasible and binding:  # the price (added mass) says what lifting them costs
+            lifted = binding
+            result = confirm(other, lifted)
+        if not result.feasible:
+            continue
+        option = " ".join([f"--freedom {other}", *(flags[name] for name in lifted)])
+        also = f", with {' and '.join(lifted)} lifted" if lifted else ""
+        rows.append({
+            "kind": "freedom",
+            "change": f"let the masses change ({other}{also})",
+            "option": option,
+            "feasible": True,
+            "reason": "",
+            "added_mass": result.added_mass,
+            "total_mass": result.price.total_mass[1],
+        })
     return rows

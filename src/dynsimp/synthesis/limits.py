@@ -22,6 +22,14 @@ constraint is ``tr(Sigma) >= s + t, s >= |h|^2 / m, t >= c_rho m^(5/3)``: convex
 mass is a variable. It is a necessary condition (a body meeting it may still be too thin in one
 direction); a uniform ellipsoid whose semi-axes all reach ``r`` meets it with room.
 
+**Counterweights** are written as one rigid body each, the uniform box of their mass, mass centre
+and inertia (:func:`dynsimp.synthesis.design.box_of`: sides ``a_i = sqrt(12 s_i / m)`` from the
+principal central second moments ``s_i``). For that box to be no denser than ``rho`` every side
+must be at least ``(m / rho)^(1/3)``, i.e. every ``s_i >= c_box m^(5/3)`` with
+``c_box = rho^(-2/3) / 12`` (:func:`box_coefficient`): ``Sigma_c >= c_box m^(5/3) I``, by Schur's
+complement the LMI ``J - diag(t, t, t, 0) >= 0`` with ``t >= c_box m^(5/3)`` (a power cone). It is
+sufficient (the body written exists and obeys the limit) and stronger than the trace bound.
+
 **Added mass.** By default a design adds at most the arm's own moving mass
 (:func:`default_added_mass`).
 
@@ -49,7 +57,9 @@ KEEP = 0.5
 #: Default material density (kg/m^3): steel.
 DENSITY = 7850.0
 
-__all__ = ["DENSITY", "KEEP", "Limits", "default_added_mass", "density_coefficient", "density_margin"]
+__all__ = [
+    "DENSITY", "KEEP", "Limits", "box_coefficient", "default_added_mass", "density_coefficient", "density_margin",
+]
 
 
 def density_coefficient(density: float) -> float:
@@ -61,6 +71,21 @@ def density_coefficient(density: float) -> float:
         0.0005846
     """
     return 0.6 * (3.0 / (4.0 * math.pi * density)) ** (2.0 / 3.0)
+
+
+def box_coefficient(density: float) -> float:
+    """``c_box = rho^(-2/3) / 12``: a uniform box of mass ``m`` whose central second moments
+    ``s_i = m a_i^2 / 12`` are all at least ``c_box m^(5/3)`` has every side ``a_i`` at least
+    ``(m / rho)^(1/3)``, hence a volume at least ``m / rho``: it is no denser than ``rho``.
+    The counterweights, written as such boxes, obey it.
+
+    Example:
+        >>> m, rho = 3.0, 7850.0
+        >>> a = math.sqrt(12 * box_coefficient(rho) * m ** (5 / 3) / m)   # the side it allows
+        >>> round(m / a**3, 6)                                            # that cube's density
+        7850.0
+    """
+    return density ** (-2.0 / 3.0) / 12.0
 
 
 def density_margin(phi, density: float) -> float:
@@ -205,7 +230,16 @@ def violations(
             found.append(f"link {k + 1}: the {what} is not a physical body")
         if envelopes is not None and envelopes[k] is not None and needed_scale(body, envelopes[k]) > 1.0 + 1e-5:
             found.append(f"link {k + 1}: the moved body leaves the envelope")
-        if limits.density is not None and density_margin(body, limits.density) < -tol:
+        if limits.density is not None and added is not None:  # written as one uniform box
+            from .design import box_of
+
+            sides = box_of(body)[0]
+            volume = float(np.prod(sides))
+            if volume <= 0 or m / volume > limits.density * (1 + 1e-5):
+                box = " x ".join(f"{v:.3g}" for v in sides)
+                found.append(f"link {k + 1}: the counterweight (a uniform {box} m box) is denser than "
+                             f"{limits.density:g} kg/m^3")
+        elif limits.density is not None and density_margin(body, limits.density) < -tol:
             found.append(f"link {k + 1}: the moved body is denser than {limits.density:g} kg/m^3")
     if limits.max_added_mass is not None:
         grown = float(design[:, 0].sum() - original[:, 0].sum())

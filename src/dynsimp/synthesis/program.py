@@ -19,7 +19,7 @@ import numpy as np
 from ..core.regressor import barycentric_parameters, pseudo_inertia
 from ..model import Robot
 from .chatter import captured_stdout
-from .limits import density_coefficient
+from .limits import box_coefficient, density_coefficient
 from .requirements import Requirement, parameter_scales, reach
 
 
@@ -183,12 +183,14 @@ def solve_design(
                 constraints.append(added[k] == 0)
                 continue
             a = cp.multiply(added[k], scales[k])
-            constraints.append(_psd(_pseudo_inertia(a, length)))
+            # a counterweight is written as one uniform box (design.realize_counterweights): with
+            # the density limit, every principal second moment at least a cube's no denser than
+            # it, so that box is no denser either (stronger than the trace bound of moved mass)
+            constraints += _box_dense_enough(a, density, length)
             constraints += _inside(_pseudo_inertia(a, length), envelopes, k, length, masses, stretch)
             # keep the counterweight near the link origin: its mass-weighted mean square distance
             # tr(Sigma)/m is at most one reach squared
             constraints.append((a[4] + a[5] + a[6]) / 2 <= length**2 * a[0])
-            constraints += _dense_enough(a, density, length)
         constraints.append(x == x0 + added)
     for k in range(n):
         if k in locked or (masses[k] == 0.0 and freedom != "free"):
@@ -306,6 +308,19 @@ def _dense_enough(body, density: float | None, length: float) -> list[cp.Constra
     trace_sigma = (body[4] + body[5] + body[6]) / 2
     L2 = length**2
     return [trace_sigma / L2 >= cp.quad_over_lin(body[1:4] / length, m) + (c / L2) * cp.power(m, 5.0 / 3.0)]
+
+
+def _box_dense_enough(body, density: float | None, length: float) -> list[cp.Constraint]:
+    """A physical body whose uniform box (same mass, mass centre and inertia) is no denser than
+    ``density``: ``Sigma_c >= t I`` with ``t >= c_box m^(5/3)``
+    (:func:`~dynsimp.synthesis.limits.box_coefficient`), i.e. the LMI ``J - diag(t, t, t, 0) >= 0``
+    (Schur: ``Sigma - t I - h h^T / m >= 0``) and a power cone; without a density, ``J >= 0``."""
+    J = _pseudo_inertia(body, length)
+    if density is None:
+        return [_psd(J)]
+    t = cp.Variable(nonneg=True)  # t / L^2, the smallest principal second moment allowed
+    c = box_coefficient(density) / length**2
+    return [_psd(J - cp.multiply(t, np.diag([1.0, 1.0, 1.0, 0.0]))), t >= c * cp.power(body[0], 5.0 / 3.0)]
 
 
 def _inside(J, envelopes, k: int, length: float, masses: np.ndarray, stretch) -> list[cp.Constraint]:

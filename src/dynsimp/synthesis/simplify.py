@@ -3,7 +3,8 @@ balanced arm, the nearest realizable design that does it, and its numerical veri
 
 Example:
     >>> import dynsimp
-    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights")
+    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights",
+    ...                           envelope_margin=0.02)   # room for a steel counterweight
     >>> result.feasible, result.verification.configurations
     (True, 10000)
     >>> result.limits.keep, result.limits.density     # half of each link kept, no denser than steel
@@ -136,7 +137,9 @@ class SimplifyResult:
 
         A URDF read from a file is written back into that document: every link and joint kept,
         only the changed inertial data replaced, and each counterweight added as a point-mass
-        link on a fixed joint (``<link>_counterweight<i>``). A model file has one body per joint,
+        link on a fixed joint (``<link>_counterweight``): one rigid body, the uniform box of its mass and
+        inertia (a ``<visual>`` box; :class:`~dynsimp.synthesis.design.Counterweight`), its frame at
+        its mass centre along its principal axes. A model file has one body per joint,
         so there the counterweights are folded into their links' data.
         """
         from pathlib import Path
@@ -161,11 +164,7 @@ class SimplifyResult:
         path = Path(path)
         if path.suffix.lower() != ".urdf" or not self.counterweights:
             return design_content(self._with_envelopes(path), path)
-        extra = []
-        for i, cw in enumerate(self.counterweights, start=1):
-            name = f"{self.original.links[cw.link - 1].name}_counterweight{i}"
-            extra.append((cw.link, name, Inertial(cw.mass, cw.position, (0.0,) * 6)))
-        return to_urdf(self.original, extra_bodies=tuple(extra))
+        return to_urdf(self.original, extra_bodies=counterweight_bodies(self.original, self.counterweights))
 
     def _repr_latex_(self) -> str:
         """The conditions as an ``aligned`` block (none for a structural verdict: not computed)."""
@@ -307,9 +306,10 @@ def simplify(
     first (:mod:`dynsimp.synthesis.kinematics`): the design is of the changed arm, the links the
     change alters are redesigned whole (``redesign_whole``, 0-based), and ``kinematics`` in the
     result says what changed and what it costs in workspace. With ``fixes`` an infeasible goal
-    tries the smallest directed room per blocking link and the kinematic alternatives the
-    conditions admit (``"room"``: the room only), each proved by solving again
-    (:mod:`dynsimp.synthesis.fixes`).
+    tries the smallest directed room per blocking link, the kinematic alternatives the
+    conditions admit, the goal on the joint blocks the kinematics leaves possible, and (masses
+    kept) the other freedoms (``"room"``: the room only; ``"inner"``: no blocks or kinematic
+    alternatives), each proved by solving again (:mod:`dynsimp.synthesis.fixes`).
     """
     arguments = dict(locals())  # the call as given, for solving again with a kinematic change
     reference_limits(robot, max_joint_speed, max_joint_accel)  # bad values fail before the work
@@ -347,6 +347,7 @@ def simplify(
 
         found = [(r, text) for r, text in found if confirm_infeasible(robot, r, freedom)]
     structural, certified = bool(found), bool(found) and certify
+    kept_data = False  # the obstacles are of the data kept (locked links, kept masses), not the kinematics
     confirmed = "each obstacle confirmed infeasible by the convex program on its own"
     certificate = (
         f"recognized from the kinematics; {confirmed if certify else 'not certified (--no-certify)'}"
@@ -358,7 +359,7 @@ def simplify(
         kept = [robot.links[k].name for k in sorted(locked)] or ["the masses"]
         found = kept_data_obstacles(robot, reqs, fixed, kept)
         if found:
-            structural, certified = True, True
+            structural, certified, kept_data = True, True, True
             certificate = "exact: the requirement's linear equations have no solution with the kept data"
     if payload is not None and not payload.fixed:  # what a range does, no design can undo (linearity: exact)
         carried = payload.mass * unit_point_mass(robot, payload.position).ravel()
@@ -412,7 +413,11 @@ def simplify(
             names = [robot.links[k].name for k in sorted(locked)]
             names += [f"the {part} of {robot.links[k].name}" for k, part in partial]
             reason += f" (with {', '.join(names)} locked)"
-    if infeasible and limits.binding:
+    if infeasible and not structural and growth is None and not blamed:
+        # every requirement holds alone without the limits and envelopes (explain's programs drop
+        # them): what the verdict rests on is the full program's own answer
+        reason = _limits_reason(design.status, limits, freedom, bool(envs))
+    elif infeasible and limits.binding:
         joined = " and ".join(limits.binding)
         reason += (f"; the limit{'s' if len(limits.binding) > 1 else ''} {joined} "
                    f"{'bind together' if limits.jointly else 'binds' if len(limits.binding) == 1 else 'each bind'}"
@@ -496,6 +501,29 @@ def simplify(
             return simplify(**{**arguments, **again})
 
         result.fixes.extend(room_fixes(robot, envs, blocking, admits, confirm))
+    kinematic_obstacles = structural and (payload is None or payload.fixed) and not goal.elements
+    if not feasible and kinematic_obstacles and fixes is True and design.status != "already met":
+        from dataclasses import replace as replaced
+
+        from .fixes import block_fixes
+
+        def on_block(text: str) -> SimplifyResult:
+            block = replaced(goal, joints=tuple(Goal.parse("invariant", joints=text).joints))
+            # the block's own fixes too (room, freedom, limits), not blocks again
+            return simplify(**{**arguments, "goal": block, "joints": None, "fixes": "inner", "best_effort": False})
+
+        result.fixes.extend(block_fixes(goal.joints or tuple(range(1, robot.dof + 1)), [r for r, _ in found],
+                                        on_block))
+    if not feasible and freedom == "redistribute" and (kept_data or not structural) and fixes in (True, "inner") \
+            and design.status != "already met":
+        from .fixes import freedom_fixes
+
+        def with_freedom(other: str, lifted: tuple[str, ...]) -> SimplifyResult:
+            relaxed = {"keep": 0.0, "density": None, "max_added_mass": None}
+            again = {name: relaxed[name] for name in lifted}
+            return simplify(**{**arguments, "freedom": other, "fixes": False, "best_effort": False, **again})
+
+        result.fixes.extend(freedom_fixes(freedom, with_freedom))
     if not feasible and not structural and fixes is True and not goal.partial and payload is None:
         from .conditions import goal_alternatives  # sympy: only when fixes are sought
         from .fixes import kinematic_fixes
@@ -509,6 +537,22 @@ def simplify(
 
         result.fixes.extend(kinematic_fixes(robot, options_now, solve))
     return result
+
+
+def counterweight_bodies(robot: Robot, counterweights) -> tuple:
+    """The ``extra_bodies`` of :func:`dynsimp.io.urdf.to_urdf` for ``counterweights``: one body
+    per counterweight, its frame at its mass centre along its box's axes (principal inertia)."""
+    from ..model import rpy_matrix
+
+    bodies = []
+    for cw in counterweights:
+        R = rpy_matrix(cw.rpy)
+        pose = np.eye(4)
+        pose[:3, :3], pose[:3, 3] = R, cw.position
+        principal = R.T @ cw.inertial.tensor @ R
+        name = f"{robot.links[cw.link - 1].name}_counterweight"
+        bodies.append((cw.link, name, Inertial.from_tensor(cw.mass, (0.0, 0.0, 0.0), principal), pose, cw.size))
+    return tuple(bodies)
 
 
 def _with_kinematics(arguments: dict) -> SimplifyResult:
@@ -531,6 +575,27 @@ def _with_kinematics(arguments: dict) -> SimplifyResult:
         "workspace_volume": [before["volume"], after["volume"]],
     }
     return replace(result, kinematics=info)
+
+
+#: what each limit is, in the verdict's words
+LIMIT_WORDS = {"keep": "the structure kept (--keep)", "density": "the density (--density)",
+               "max_added_mass": "the added-mass bound (--max-added-mass)"}
+
+
+def _limits_reason(status: str, limits: Limits, freedom: str, envelopes: bool) -> str:
+    """Why a goal every requirement of which holds alone (without the limits) is infeasible: the
+    binding limits when relaxing them proves it; else what the solver certified."""
+    if limits.binding:
+        names = [LIMIT_WORDS[name] for name in limits.binding]
+        together = " together" if limits.jointly else ""
+        return (f"no design meets the goal within {' and '.join(names)}{together}: the convex program is "
+                f"infeasible with {'them' if len(names) > 1 else 'it'} and has a design without "
+                f"{'them' if len(names) > 1 else 'it'} (solved again)")
+    within = [LIMIT_WORDS[name] for name in limits.active(freedom)] + (["the envelopes"] if envelopes else [])
+    if status in ("infeasible", "infeasible_inaccurate"):
+        return ("no design meets the goal within " + ", ".join(within or ["the realizability of the bodies"]) +
+                " (the solver's certificate of infeasibility); each requirement alone, without them, has one")
+    return f"the solver could not decide (status {status!r}: numerical difficulty, not a certificate)"
 
 
 def _payload_reason(requirement: Requirement, payload: Payload) -> str:

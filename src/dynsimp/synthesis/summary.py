@@ -58,7 +58,12 @@ def print_payload(result, console: Console) -> None:
 def print_fixes(result, console: Console) -> None:
     """The fixes tried for an infeasible goal: those proved by solving again, then the others."""
     proved = [fix for fix in result.fixes if fix["feasible"]]
+    # the cheapest first (added mass); lifting a limit, which has no design of its own, last
+    proved.sort(key=lambda fix: (fix["kind"] == "limit", fix.get("added_mass") or 0.0))
     if not result.fixes:
+        if not result.feasible and result.modified is None:
+            console.print("no fix proved: none of the fixes dynsimp tries applies here (see docs/synthesis.md, "
+                          "\"Fixes that are tried and proved\")")
         return
     if proved:
         console.print("fixes proved by solving again:")
