@@ -208,8 +208,11 @@ def build(doc: Path = DOC, figure_dir: Path = FIGURES) -> list[str]:
     speed = float(saha.motion.peak_speed.max() * saha.duration / 2.0)
     lines += [
         f"The pace matters: the same saha3 design moved in 2 s (`--max-joint-speed {speed:.3g}`, "
-        f"{speed / 2.0:.2g}x the model's 2 rad/s, the pace of earlier versions) cuts joint 2's peak "
-        f"torque {fast_gain:.2g}x ({fast.price.peak_torque[0][1]:.3g} → {fast.price.peak_torque[1][1]:.3g} N·m); "
+        f"{speed / 2.0:.2g}x the model's 2 rad/s, the pace of earlier versions) "
+        + (f"cuts joint 2's peak torque {fast_gain:.2g}x" if fast_gain >= 1 else
+           f"raises joint 2's peak torque {1 / fast_gain:.2g}x (the design's larger inertia costs more than its "
+           "gravity saves at that pace)")
+        + f" ({fast.price.peak_torque[0][1]:.3g} → {fast.price.peak_torque[1][1]:.3g} N·m); "
         f"within the limits {slow_gain:.2g}x ({saha.peak_torque[0][1]:.3g} → {saha.peak_torque[1][1]:.3g} N·m): "
         f"at the arm's own pace joint 2 carries mostly gravity (up to {gravity[0]:.3g} N·m along the motion, by "
         f"Pinocchio), which the design removes (its gravity torque at most {gravity[1]:.1g} N·m).",

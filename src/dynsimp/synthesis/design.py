@@ -168,8 +168,13 @@ def realize_counterweights(added: np.ndarray) -> list[Counterweight]:
             continue
         body = inertial_from_barycentric(phi)
         sides, R = box_of(phi)
+        # the box's own inertia (equal to the body's up to the solver's rounding, which may leave a
+        # point mass's principal moments at -1e-10): what is written is exactly that box
+        a2 = sides**2
+        principal = body.mass / 12.0 * np.diag([a2[1] + a2[2], a2[0] + a2[2], a2[0] + a2[1]])
+        box = Inertial.from_tensor(body.mass, body.com, R @ principal @ R.T)
         found.append(
-            Counterweight(k, float(body.mass), tuple(float(c) for c in body.com), tuple(float(v) for v in body.inertia),
+            Counterweight(k, float(body.mass), tuple(float(c) for c in body.com), tuple(float(v) for v in box.inertia),
                           tuple(float(v) for v in sides), matrix_rpy(R))
         )
     return found
