@@ -221,12 +221,11 @@ def test_counterweights_stay_in_their_envelope():
     assert result.feasible, result.reason
     assert {c.link for c in result.counterweights} == {2, 3}
     for k in (2, 3):
-        weights = [c for c in result.counterweights if c.link == k]
-        masses = np.array([c.mass for c in weights])
-        points = np.array([c.position for c in weights])
-        mass = masses.sum()
-        mean = masses @ points / mass
-        cov = (points - mean).T @ ((points - mean) * masses[:, None]) / mass
+        [weight] = [c for c in result.counterweights if c.link == k]  # one rigid body per link
+        mass, mean = weight.mass, np.asarray(weight.position)
+        # its second moment about its centre, from its central inertia: Sigma_c = tr(I)/2 E - I
+        tensor = weight.inertial.tensor
+        cov = (np.trace(tensor) / 2 * np.eye(3) - tensor) / mass
         env = result.envelopes[k - 1]
         assert ellipsoid_distance(mass, mean, cov, env) <= 1 + 1e-6, k
         R = rpy_matrix(env.origin.rpy)

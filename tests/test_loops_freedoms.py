@@ -36,20 +36,23 @@ def assert_decoupled_by_pinocchio(arm) -> None:
     assert abs(coupling) < 1e-9
 
 
-def test_fivebar_counterweights_add_point_masses_only():
+def test_fivebar_counterweights_add_bodies_only():
     arm = models.fivebar()
     result = simplify_closed_loop(arm, "decoupled", freedom="counterweights", configurations=1000, envelopes=False)
     assert result.feasible, result.reason
     assert result.counterweights and result.added_mass > 0
     assert_decoupled_by_pinocchio(result.modified)
-    # each link's design = its original body + the point masses on it, summed here by hand
+    # each link's design = its original body + the rigid bodies added to it (each its mass at its
+    # centre plus its own central inertia: parallel-axis theorem), summed here by hand
     for k, (old, new) in enumerate(zip(arm.tree.links, result.modified.tree.links, strict=True), start=1):
         m0, h0, I0 = first_moment_and_origin_inertia(old.inertial)
         m1, h1, I1 = first_moment_and_origin_inertia(new.inertial)
-        points = [(c.mass, np.asarray(c.position)) for c in result.counterweights if c.link == k]
+        added = [c for c in result.counterweights if c.link == k]
+        points = [(c.mass, np.asarray(c.position)) for c in added]
         dm = sum(m for m, _ in points)
         dh = sum((m * p for m, p in points), np.zeros(3))
         dI = sum((m * (p @ p * np.eye(3) - np.outer(p, p)) for m, p in points), np.zeros((3, 3)))
+        dI = dI + sum((c.inertial.tensor for c in added), np.zeros((3, 3)))
         assert abs(m1 - m0 - dm) < 1e-8 and np.abs(h1 - h0 - dh).max() < 1e-8 and np.abs(I1 - I0 - dI).max() < 1e-8
         assert all(m > 0 for m, _ in points)
     # least added mass by hand: decoupling needs (m_f c_f + mu p) l1 = m_c c_c l2 with the forearm's

@@ -775,7 +775,7 @@ def test_to_dict_infeasible():
 
 def test_counterweights_are_written_as_links_of_the_original_urdf(tmp_path):
     """UR5, balanced by counterweights: the written file is the original document plus one
-    point-mass link per counterweight, and Pinocchio finds it balanced."""
+    link per counterweight (a rigid body: one per link), and Pinocchio finds it balanced."""
     import xml.etree.ElementTree as ET
 
     from robot_data import erd_path

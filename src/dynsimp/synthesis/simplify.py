@@ -421,7 +421,7 @@ def simplify(
         joined = " and ".join(limits.binding)
         reason += (f"; the limit{'s' if len(limits.binding) > 1 else ''} {joined} "
                    f"{'bind together' if limits.jointly else 'binds' if len(limits.binding) == 1 else 'each bind'}"
-                   " (without it a design exists)")
+                   f" (without {'them' if len(limits.binding) > 1 else 'it'} a design exists)")
     if infeasible and best_effort:
         design = solve_design(
             program, reqs, freedom, locked, best_effort=True, partial=partial, envelopes=envs or None,
