@@ -194,7 +194,8 @@ def main(names: list[str]) -> None:
                 counts["infeasible"] += 1
                 proved = [fix for fix in result.fixes if fix["feasible"]]
                 why = ("kinematics" if result.structural else f"binding {list(result.limits.binding)}"
-                       if result.limits.binding else "envelopes" if result.envelope_growth else "?")
+                       if result.limits.binding else "envelopes" if result.envelope_growth else
+                       "limits and envelopes together" if "certificate of infeasibility" in result.reason else "?")
                 print(f"{case} | infeasible ({why}): {result.reason[:140]}", flush=True)
                 if "numerical" in result.reason or why == "?":
                     failures.append(f"{case}: the reason names nothing that binds: {result.reason}")

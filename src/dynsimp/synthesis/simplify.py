@@ -442,7 +442,8 @@ def simplify(
     if payload is not None and modified is not None:
         for mu in payload.masses:
             check = verify(with_payload(modified, mu, payload.position), configurations)
-            payload_checks.append({"mass": mu, "meets": check.meets(goal), **check.to_dict()})
+            payload_checks.append({"mass": mu, "meets": check.meets(goal), **check.to_dict(),
+                                   "targeted": _targeted(check, goal, robot.dof)})
         if not payload.fixed:  # a fixed tool's +-50% is a sensitivity, not a requirement
             feasible = feasible and all(c["meets"] for c in payload_checks)
     broken = []
@@ -596,6 +597,20 @@ def _limits_reason(status: str, limits: Limits, freedom: str, envelopes: bool) -
         return ("no design meets the goal within " + ", ".join(within or ["the realizability of the bodies"]) +
                 " (the solver's certificate of infeasibility); each requirement alone, without them, has one")
     return f"the solver could not decide (status {status!r}: numerical difficulty, not a certificate)"
+
+
+def _targeted(check: Verification, goal: Goal, n: int) -> dict[str, float]:
+    """What the goal asks of each of its elements, measured: the spread of a constant ``i_rc``,
+    the largest ``|i_rc|`` of a zero one, the largest ``|g_r|`` (the sensitivity of a fixed tool)."""
+    out = {}
+    for kind, row, col in goal.entries(n):
+        if kind == "constant":
+            out[f"spread i_{row}{col}"] = float(check.element_spread[row - 1, col - 1])
+        elif kind == "zero":
+            out[f"max |i_{row}{col}|"] = float(check.element_max[row - 1, col - 1])
+        else:
+            out[f"max |g_{row}|"] = float(check.gravity_max[row - 1])
+    return out
 
 
 def _payload_reason(requirement: Requirement, payload: Payload) -> str:

@@ -48,11 +48,13 @@ def print_payload(result, console: Console) -> None:
     for check in result.payload_checks:
         if check["mass"] == payload.mass:
             continue
-        console.print(
-            f"tool off by {100 * (check['mass'] / payload.mass - 1):+.0f}% ({check['mass']:g} kg): max GIM spread "
-            f"{check['max_gim_spread']:.3g}, max |off-diagonal| {check['max_offdiagonal']:.3g}, "
-            f"max |gravity torque| {check['max_gravity']:.3g}"
-        )
+        targeted = check.get("targeted") or {}
+        if not result.goal.partial or not targeted:  # a whole-arm goal: its three figures
+            said = (f"max GIM spread {check['max_gim_spread']:.3g}, max |off-diagonal| {check['max_offdiagonal']:.3g}, "
+                    f"max |gravity torque| {check['max_gravity']:.3g}")
+        else:  # each element the goal targets
+            said = ", ".join(f"{name} {value:.3g}" for name, value in targeted.items())
+        console.print(f"tool off by {100 * (check['mass'] / payload.mass - 1):+.0f}% ({check['mass']:g} kg): {said}")
 
 
 def print_fixes(result, console: Console) -> None:
