@@ -94,7 +94,7 @@ def kinematic_fixes(robot: Robot, alternatives, solve, limit: int = 4) -> list[d
             row.update(
                 {
                     "added_mass": row.get("added_mass", result.added_mass),
-                    "total_mass": row.get("total_mass", result.price.total_mass[1]),
+                    "total_mass": row.get("total_mass", total_mass(result)),
                     "redesigned_whole": [k + 1 for k in result.limits.whole] if result.limits else [],
                     "reach": [before["reach"], after["reach"]],
                     "workspace_volume": [before["volume"], after["volume"]],
@@ -241,14 +241,22 @@ def room_fixes(robot: Robot, envelopes, blocking, feasible, confirm) -> list[dic
                 "feasible": bool(result.feasible),
                 "reason": "" if result.feasible else result.reason,
                 "added_mass": result.added_mass if result.feasible else None,
-                "total_mass": result.price.total_mass[1] if result.feasible else None,
+                "total_mass": total_mass(result) if result.feasible else None,
             }
         )
     return rows
 
 
-#: At most this many joint blocks are confirmed for a goal the kinematics rules out.
-BLOCKS_REPORTED = 2
+def total_mass(result) -> float:
+    """The design's total mass (kg), without the price's reference motion (seconds of inverse
+    dynamics that a fix's row does not need)."""
+    return float(sum(lk.inertial.mass for lk in result.modified.links))
+
+
+#: At most this many joint blocks are reported for a goal the kinematics rules out, of at most
+#: ``BLOCKS_TRIED`` tried (largest first): each is a full, verified solve.
+BLOCKS_REPORTED = 1
+BLOCKS_TRIED = 2
 
 
 def free_blocks(joints: tuple[int, ...], obstacles) -> list[tuple[int, int]]:
@@ -279,7 +287,7 @@ def block_fixes(joints: tuple[int, ...], obstacles, confirm) -> list[dict]:
     the goal on the largest joint blocks free of the obstacles (:func:`free_blocks`), each
     confirmed by ``confirm("first-last")`` (a full, verified simplify with ``--joints``)."""
     rows = []
-    for first, last in free_blocks(joints, obstacles):
+    for first, last in free_blocks(joints, obstacles)[:BLOCKS_TRIED]:
         if len(rows) == BLOCKS_REPORTED:
             break
         text = f"{first}-{last}" if last > first else f"{first}"
@@ -292,7 +300,7 @@ def block_fixes(joints: tuple[int, ...], obstacles, confirm) -> list[dict]:
             "reason": "",
         }
         if result.feasible:
-            row.update({"added_mass": result.added_mass, "total_mass": result.price.total_mass[1]})
+            row.update({"added_mass": result.added_mass, "total_mass": total_mass(result)})
         else:  # the block needs a fix of its own (proved by its own solve): both together
             inner = next((fix for fix in result.fixes if fix["feasible"]), None)
             if inner is None:
@@ -331,6 +339,6 @@ def freedom_fixes(freedom: str, confirm) -> list[dict]:
             "feasible": True,
             "reason": "",
             "added_mass": result.added_mass,
-            "total_mass": result.price.total_mass[1],
+            "total_mass": total_mass(result),
         })
     return rows

@@ -510,8 +510,11 @@ def simplify(
 
         def on_block(text: str) -> SimplifyResult:
             block = replaced(goal, joints=tuple(Goal.parse("invariant", joints=text).joints))
-            # the block's own fixes too (room, freedom, limits), not blocks again
-            return simplify(**{**arguments, "goal": block, "joints": None, "fixes": "inner", "best_effort": False})
+            # the block's own fixes too (room, freedom, limits), not blocks again; verified on at
+            # most 2,000 states (the verdict with the fix applied has the full count)
+            states = min(configurations, BLOCK_CONFIGURATIONS)
+            return simplify(**{**arguments, "goal": block, "joints": None, "fixes": "inner", "best_effort": False,
+                               "configurations": states})
 
         result.fixes.extend(block_fixes(goal.joints or tuple(range(1, robot.dof + 1)), [r for r, _ in found],
                                         on_block))
@@ -577,6 +580,9 @@ def _with_kinematics(arguments: dict) -> SimplifyResult:
     }
     return replace(result, kinematics=info)
 
+
+#: States a joint-block fix is verified on (a kinematic verdict stays within twice its time)
+BLOCK_CONFIGURATIONS = 2_000
 
 #: what each limit is, in the verdict's words
 LIMIT_WORDS = {"keep": "the structure kept (--keep)", "density": "the density (--density)",
