@@ -54,9 +54,10 @@ __all__ = ["collision_envelopes", "minimum_volume_ellipsoid", "resolve_mesh_path
 _CIRCLE_SIDES = 32
 
 
-def collision_envelopes(robot: Robot) -> tuple[Envelope | None, ...]:
+def collision_envelopes(robot: Robot, wanted=None) -> tuple[Envelope | None, ...]:
     """Per chain link, the envelope of its collision geometry (``None``: the link has none, or the
-    robot was not read from a URDF). Errors name the URDF file, the link and the field."""
+    robot was not read from a URDF). Errors name the URDF file, the link and the field.
+    ``wanted`` (0-based link indices; default all): the others' meshes are not read (``None``)."""
     src = robot.source
     if src is None or src.format != "urdf":
         return (None,) * robot.dof
@@ -89,7 +90,10 @@ def collision_envelopes(robot: Robot) -> tuple[Envelope | None, ...]:
             else:
                 where = {"file": src.file, "joint": joint.get("name")}
                 stack.append((child, body, pose @ _origin(joint.find("origin"), where)))
-    return tuple(_body_envelope(parts, base_dir, src.file) for parts in shapes)
+    return tuple(
+        _body_envelope(parts, base_dir, src.file) if wanted is None or k in wanted else None
+        for k, parts in enumerate(shapes)
+    )
 
 
 def _origin(elem: ET.Element | None, where: dict) -> np.ndarray:

@@ -96,7 +96,8 @@ def link_envelopes(
         if envelope is not None and not isinstance(envelope, Envelope):
             raise TypeError(f"envelope_overrides[{name!r}] must be an Envelope or None, got {type(envelope).__name__}")
         chosen[resolve_link(robot, str(name))] = envelope  # a number is 1-based, as users write it
-    collision = collision_envelopes(robot) if len(chosen) < robot.dof else (None,) * robot.dof
+    wanted = {k for k in range(robot.dof) if k not in chosen}  # meshes of overridden links are not read
+    collision = collision_envelopes(robot, wanted) if wanted else (None,) * robot.dof
     length = reach(robot) if length is None else length
     out = []
     for k, link in enumerate(robot.links):

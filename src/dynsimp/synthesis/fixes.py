@@ -28,7 +28,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import sympy
 
 from ..model import Origin, Robot
 from .kinematics import describe_change, workspace
@@ -38,6 +37,8 @@ def kinematic_candidates(robot: Robot, alternatives) -> list[tuple[tuple[str, fl
     """Parameter assignments, one tuple per alternative whose conditions are all kinematic and
     each involve one parameter (``alternatives``: lists of
     :class:`~dynsimp.synthesis.conditions.Condition`)."""
+    import sympy  # only here: the other fixes (a joint block, a freedom) should not pay its import
+
     from ..analysis.parameters import parameter_table
 
     table = parameter_table(robot)

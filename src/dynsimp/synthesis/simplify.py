@@ -506,6 +506,7 @@ def simplify(
     if not feasible and kinematic_obstacles and fixes is True and design.status != "already met":
         from dataclasses import replace as replaced
 
+        from .envelopes import resolve_link
         from .fixes import block_fixes
 
         def on_block(text: str) -> SimplifyResult:
@@ -513,8 +514,17 @@ def simplify(
             # the block's own fixes too (room, freedom, limits), not blocks again; verified on at
             # most 2,000 states (the verdict with the fix applied has the full count)
             states = min(configurations, BLOCK_CONFIGURATIONS)
+            # with the masses kept, whether a design exists is the question (one solve; the nearest
+            # one, re-linearized up to four times, is what the user gets with the fix applied)
+            aim = "feasibility" if freedom == "redistribute" and objective in (None, "nearest") else objective
+            # the links outside the block keep their data: their envelopes (meshes) are not needed
+            inside = set(block.joints)
+            given = dict(envelope_overrides or {})
+            named = {resolve_link(robot, str(key)) for key in given}
+            skipped = {k + 1: None for k in range(robot.dof) if k + 1 not in inside and k not in named}
             return simplify(**{**arguments, "goal": block, "joints": None, "fixes": "inner", "best_effort": False,
-                               "configurations": states})
+                               "configurations": states, "objective": aim,
+                               "envelope_overrides": {**given, **skipped}})
 
         result.fixes.extend(block_fixes(goal.joints or tuple(range(1, robot.dof + 1)), [r for r, _ in found],
                                         on_block))
