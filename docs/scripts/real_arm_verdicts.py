@@ -241,7 +241,8 @@ def main(names: list[str]) -> None:
                         raise SystemExit(f"{name} {goal} {first}-{last}: infeasible but not certified")
                     elif result.envelope_growth is not None or result.limits.binding:
                         binds = ", ".join(result.limits.binding)
-                        parts = [growth_text(result)] if result.envelope_growth is not None else []
+                        grown = result.envelope_growth is not None and result.envelope_growth["links"]
+                        parts = [growth_text(result)] if grown else []
                         parts += [f"{binds} bind{'s' if len(result.limits.binding) == 1 else ''}"] if binds else []
                         cells[goal].append(f"{first}-{last} ({'; '.join(parts)})")
                     elif goal == "invariant":
