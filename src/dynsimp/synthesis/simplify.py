@@ -309,7 +309,8 @@ def simplify(
     tries the smallest directed room per blocking link, the kinematic alternatives the
     conditions admit, the goal on the joint blocks the kinematics leaves possible, and (masses
     kept) the other freedoms (``"room"``: the room only; ``"inner"``: no blocks or kinematic
-    alternatives), each proved by solving again (:mod:`dynsimp.synthesis.fixes`).
+    alternatives; ``"probe"``: none, and an infeasible verdict is not explained), each proved by
+    solving again (:mod:`dynsimp.synthesis.fixes`).
     """
     arguments = dict(locals())  # the call as given, for solving again with a kinematic change
     reference_limits(robot, max_joint_speed, max_joint_accel)  # bad values fail before the work
@@ -402,18 +403,22 @@ def simplify(
              "proof": "the convex program, solved again without it"}
             for names in groups
         ]
-    if infeasible and envs and not structural:  # is it only the envelopes? the smallest growth that admits a design
+    probe = fixes == "probe"  # a fix being tried: whether a design exists, and the binding limits
+    # is it only the envelopes? the smallest growth that admits a design
+    if infeasible and envs and not structural and not probe:
         grown = solve_design(program, reqs, freedom, locked, partial=partial, envelopes=envs, growth=True, **options)
         if grown.feasible and grown.growth is not None:
             growth = growth_report(robot, envs, grown.growth, freedom)
             reason = growth["reason"]
-    if infeasible and not structural and growth is None:
+    if infeasible and not structural and growth is None and probe:
+        reason = "infeasible (a fix tried: not explained)"
+    elif infeasible and not structural and growth is None:
         reason, blamed = explain(robot, reqs, freedom, locked, partial)
         if locked or partial:
             names = [robot.links[k].name for k in sorted(locked)]
             names += [f"the {part} of {robot.links[k].name}" for k, part in partial]
             reason += f" (with {', '.join(names)} locked)"
-    if infeasible and not structural and growth is None and not blamed:
+    if infeasible and not structural and growth is None and not blamed and not probe:
         # every requirement holds alone without the limits and envelopes (explain's programs drop
         # them): what the verdict rests on is the full program's own answer
         reason = _limits_reason(design.status, limits, freedom, bool(envs))
@@ -483,7 +488,7 @@ def simplify(
         motion_limits=(max_joint_speed, max_joint_accel),
         limits=limits,
     )
-    if limits.binding and fixes:  # each proved by the program solved again without the limit
+    if limits.binding and fixes and not probe:  # each proved by the program solved again without the limit
         result.fixes.extend(lifted_fixes)
     if not feasible and not structural and fixes and growth and design.status != "already met":
         from .fixes import ROOM_LINKS, room_fixes
@@ -535,7 +540,8 @@ def simplify(
         def with_freedom(other: str, lifted: tuple[str, ...]) -> SimplifyResult:
             relaxed = {"keep": 0.0, "density": None, "max_added_mass": None}
             again = {name: relaxed[name] for name in lifted}
-            return simplify(**{**arguments, "freedom": other, "fixes": False, "best_effort": False, **again})
+            # a probe: an infeasible answer skips the growth program and the explanation
+            return simplify(**{**arguments, "freedom": other, "fixes": "probe", "best_effort": False, **again})
 
         result.fixes.extend(freedom_fixes(freedom, with_freedom))
     if not feasible and not structural and fixes is True and not goal.partial and payload is None:
