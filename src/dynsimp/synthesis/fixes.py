@@ -95,7 +95,7 @@ def kinematic_fixes(robot: Robot, alternatives, solve, limit: int = 4) -> list[d
             row.update(
                 {
                     "added_mass": row.get("added_mass", result.added_mass),
-                    "total_mass": row.get("total_mass", total_mass(result)),
+                    "total_mass": row["total_mass"] if "total_mass" in row else total_mass(result),
                     "redesigned_whole": [k + 1 for k in result.limits.whole] if result.limits else [],
                     "reach": [before["reach"], after["reach"]],
                     "workspace_volume": [before["volume"], after["volume"]],
@@ -248,9 +248,11 @@ def room_fixes(robot: Robot, envelopes, blocking, feasible, confirm) -> list[dic
     return rows
 
 
-def total_mass(result) -> float:
+def total_mass(result) -> float | None:
     """The design's total mass (kg), without the price's reference motion (seconds of inverse
     dynamics that a fix's row does not need)."""
+    if result.modified is None:
+        return None
     return float(sum(lk.inertial.mass for lk in result.modified.links))
 
 

@@ -540,8 +540,11 @@ def simplify(
         def with_freedom(other: str, lifted: tuple[str, ...]) -> SimplifyResult:
             relaxed = {"keep": 0.0, "density": None, "max_added_mass": None}
             again = {name: relaxed[name] for name in lifted}
-            # a probe: an infeasible answer skips the growth program and the explanation
-            return simplify(**{**arguments, "freedom": other, "fixes": "probe", "best_effort": False, **again})
+            # a probe first: whether a design exists (one feasibility solve; an infeasible answer
+            # skips the growth program and the explanation), then the design the user would get
+            call = {**arguments, "freedom": other, "best_effort": False, **again}
+            tried = simplify(**{**call, "fixes": "probe", "objective": "feasibility"})
+            return simplify(**{**call, "fixes": "probe"}) if tried.feasible else tried
 
         result.fixes.extend(freedom_fixes(freedom, with_freedom))
     if not feasible and not structural and fixes is True and not goal.partial and payload is None:
