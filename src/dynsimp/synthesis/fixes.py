@@ -271,6 +271,8 @@ def free_blocks(joints: tuple[int, ...], obstacles) -> list[tuple[int, int]]:
         >>> from types import SimpleNamespace as R
         >>> free_blocks((1, 2, 3, 4), [R(kind="constant", row=3, col=2)])
         [(3, 4), (1, 2)]
+        >>> free_blocks((1, 2, 3, 4), [R(kind="constant", row=4, col=1)])   # the distal block first
+        [(2, 4), (1, 3)]
     """
     bad = [{r.row} if r.kind == "balanced" else {r.row, r.col} for r in obstacles]
     blocks = []
@@ -282,12 +284,15 @@ def free_blocks(joints: tuple[int, ...], obstacles) -> list[tuple[int, int]]:
             if not any(need <= inside for need in bad):
                 blocks.append((first, last))
     maximal = [b for b in blocks if not any(o != b and o[0] <= b[0] and b[1] <= o[1] for o in blocks)]
-    return sorted(maximal, key=lambda b: (b[0] - b[1], -b[0]))
+    # a block that ends at the last joint carries no kept links beyond it (they act on the block as
+    # a fixed payload, which often rules it out): those first, then the largest
+    last = max(joints, default=0)
+    return sorted(maximal, key=lambda b: (b[1] != last, b[0] - b[1], -b[0]))
 
 
 def block_fixes(joints: tuple[int, ...], obstacles, confirm) -> list[dict]:
     """For a goal the kinematics rules out, no inertial change helps; what does is asking less:
-    the goal on the largest joint blocks free of the obstacles (:func:`free_blocks`), each
+    the goal on the joint blocks free of the obstacles (:func:`free_blocks`: distal, then largest), each
     confirmed by ``confirm("first-last")`` (a full, verified simplify with ``--joints``)."""
     rows = []
     for first, last in free_blocks(joints, obstacles)[:BLOCKS_TRIED]:
