@@ -7,7 +7,7 @@ Example:
     >>> from dynsimp.synthesis.design import realize_counterweights
     >>> [body] = realize_counterweights(np.array([[1.0, 0, 0, 0, 0.1, 0.1, 0.1, 0, 0, 0]]))
     >>> body.mass, [round(v, 6) for v in body.size]     # a uniform 1 kg box with those moments
-    (1.0, [0.547723, 0.547723, 0.547723])
+    (1.0, [0.774597, 0.774597, 0.774597])
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ def box_of(phi) -> tuple[np.ndarray, np.ndarray]:
 
     Example:
         >>> sides, _ = box_of([2.0, 0, 0, 0, *(2 * 0.5**2 / 12 * 2,) * 3, 0, 0, 0])  # a 0.5 m cube
-        >>> [round(v, 12) for v in sides]
+        >>> [round(float(v), 12) for v in sides]
         [0.5, 0.5, 0.5]
     """
     J = pseudo_inertia(np.asarray(phi, dtype=float))
