@@ -1037,31 +1037,35 @@ def design_section(invariant, counter, figures: dict[str, str], lines: list[str]
         per_link[w.link] = per_link.get(w.link, 0.0) + w.mass
     for k, added in per_link.items():
         assert abs(counter.modified.links[k - 1].inertial.mass - ARM.links[k - 1].inertial.mass - added) < 1e-9
+    # each counterweight is one rigid body: its mean square distance from the link origin is
+    # |c|^2 + tr(Sigma_c) / m, with tr(Sigma_c) = tr(I_c) / 2 (parallel axes)
     far = max(float(np.linalg.norm(w.position)) for w in counter.counterweights)
-    rms = {k: math.sqrt(sum(w.mass * float(np.dot(w.position, w.position)) for w in counter.counterweights
-                            if w.link == k) / m) for k, m in per_link.items()}
+    rms = {k: math.sqrt(sum(w.mass * float(np.dot(w.position, w.position)) + np.trace(w.inertial.tensor) / 2
+                            for w in counter.counterweights if w.link == k) / m) for k, m in per_link.items()}
     assert all(abs(r - reach) <= 1e-3 * reach for r in rms.values())  # "at the bound"
     for w in counter.counterweights:  # behind the link's joint, spread across the link, in the plane
         assert w.position[0] < -float(ARM.joints[w.link - 1].dh.a) and abs(w.position[2]) < 1e-4
-    assert all(np.ptp([w.position[1] for w in counter.counterweights if w.link == k]) > 0.5 for k in per_link)
+    assert all(max(w.size) > 0.5 for w in counter.counterweights)  # a long box across the link
     total = sum(lk.inertial.mass for lk in ARM.links)
     lines.append("### With counterweights\n")
     lines.append(
         "`dynsimp.simplify(saha3, \"invariant\", freedom=\"counterweights\", envelopes=False)` keeps every link as "
-        "it is and adds rigid bodies, minimizing the total added mass; each added body is reported as four equal "
-        f"point masses (link frame, to 0.1 mm). It adds **{counter.added_mass:.4g} kg** to the {total:g} kg arm: "
+        "it is and adds rigid bodies, minimizing the total added mass; each added body is one rigid body, written "
+        "as the uniform box of its mass and inertia (link frame, to 0.1 mm). "
+        f"It adds **{counter.added_mass:.4g} kg** to the {total:g} kg arm: "
         + ", ".join(f"{m:.4g} kg to link {k}" for k, m in sorted(per_link.items())) + ".\n"
     )
-    lines.append("| link | mass (kg) | position in the link frame (m) |\n|---|---|---|")
+    lines.append("| link | mass (kg) | mass centre in the link frame (m) | box sides (m) |\n|---|---|---|---|")
     for w in counter.counterweights:
         position = ", ".join(f"{v + 0.0:.4f}" for v in np.round(w.position, 4))  # to 0.1 mm; no "-0.0000"
-        lines.append(f"| {w.link} | {w.mass:.4g} | ({position}) |")
+        sides = " x ".join(f"{v:.3g}" for v in w.size)
+        lines.append(f"| {w.link} | {w.mass:.4g} | ({position}) | {sides} |")
     lines.append("")
     lines.append(
         f"The bound the program uses keeps each link's added mass within one reach ({reach:g} m) of the link "
         "origin *in the root-mean-square sense* (here "
         + ", ".join(f"{r:.3g} m on link {k}" for k, r in sorted(rms.items()))
-        + f", at the bound); single point masses may lie farther (the farthest here, {far:.2f} m). All of them sit "
+        + f", at the bound); a body's mass centre lies nearer (the farthest here, {far:.2f} m). All of them sit "
         "behind their link's joint (link 3's behind joint 3, link 2's behind joint 2), spread across the link "
         "in the plane of motion. Verification:\n"
     )
