@@ -28,7 +28,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import sympy
 
 from ..model import Origin, Robot
 from .kinematics import describe_change, workspace
@@ -38,6 +37,8 @@ def kinematic_candidates(robot: Robot, alternatives) -> list[tuple[tuple[str, fl
     """Parameter assignments, one tuple per alternative whose conditions are all kinematic and
     each involve one parameter (``alternatives``: lists of
     :class:`~dynsimp.synthesis.conditions.Condition`)."""
+    import sympy  # only here: the other fixes (a joint block, a freedom) should not pay its import
+
     from ..analysis.parameters import parameter_table
 
     table = parameter_table(robot)
@@ -94,7 +95,7 @@ def kinematic_fixes(robot: Robot, alternatives, solve, limit: int = 4) -> list[d
             row.update(
                 {
                     "added_mass": row.get("added_mass", result.added_mass),
-                    "total_mass": row.get("total_mass", result.price.total_mass[1]),
+                    "total_mass": row["total_mass"] if "total_mass" in row else total_mass(result),
                     "redesigned_whole": [k + 1 for k in result.limits.whole] if result.limits else [],
                     "reach": [before["reach"], after["reach"]],
                     "workspace_volume": [before["volume"], after["volume"]],
@@ -138,8 +139,9 @@ def _segment_frame(robot: Robot, k: int, envelope, segment=None) -> tuple[np.nda
 
 def room_envelope(robot: Robot, k: int, envelope, direction: str, length: float, segment=None):
     """The box that holds link ``k``'s envelope and ``length`` metres more room ``behind``
-    joint ``k`` (away from the far joint), ``past`` the far joint, or ``aside`` (across the
-    segment, on the side of the segment frame's y axis); ``segment`` as for :func:`_segment_frame`."""
+    joint ``k`` (away from the far joint), ``past`` the far joint, or across the segment on
+    either side: ``aside`` (towards the segment frame's y axis, :func:`side_direction`) or
+    ``opposite`` (away from it); ``segment`` as for :func:`_segment_frame`."""
     from ..model import Envelope, matrix_rpy
 
     a, frame, extent = _segment_frame(robot, k, envelope, segment)
@@ -153,8 +155,12 @@ def room_envelope(robot: Robot, k: int, envelope, direction: str, length: float,
         for i in (1, 2):
             middle = extent[i].mean()
             extent[i] = (min(extent[i, 0], middle - length / 2), max(extent[i, 1], middle + length / 2))
-    else:
+    elif direction == "aside":
         extent[1, 1] += length
+    elif direction == "opposite":
+        extent[1, 0] -= length
+    else:
+        raise ValueError(f"unknown direction {direction!r}; use one of {', '.join(DIRECTIONS)}")
     size = tuple(float(v) for v in extent[:, 1] - extent[:, 0])
     centre = a + frame @ extent.mean(axis=1)
     return Envelope("box", size, Origin(tuple(float(v) for v in centre), matrix_rpy(frame)), source="room")
@@ -167,7 +173,18 @@ def envelope_option(k: int, envelope) -> str:
     return f"--envelope {k + 1}:box:{','.join(f'{v:.4g}' for v in envelope.size)}:{xyz}:{rpy}"
 
 
-WHERE = {"behind": "behind joint {j}", "past": "past joint {next}", "aside": "beside link {link}"}
+#: Where extra room is tried: along the segment before its joint and past its far joint, and
+#: across it on both sides.
+DIRECTIONS = ("behind", "past", "aside", "opposite")
+WHERE = {"behind": "behind joint {j}", "past": "past joint {next}", "aside": "beside link {link}, towards {side}",
+         "opposite": "beside link {link}, towards {side}"}
+
+
+def side_direction(robot: Robot, k: int, envelope, direction: str, segment=None) -> np.ndarray:
+    """The unit vector (link ``k``'s frame) ``aside`` or ``opposite`` room grows towards
+    (``segment`` as for :func:`_segment_frame`)."""
+    frame = _segment_frame(robot, k, envelope, segment)[1]
+    return frame[:, 1] if direction == "aside" else -frame[:, 1]
 
 
 def room_fixes(robot: Robot, envelopes, blocking, feasible, confirm, segments=None, scale=None) -> list[dict]:
@@ -186,7 +203,7 @@ def room_fixes(robot: Robot, envelopes, blocking, feasible, confirm, segments=No
             continue
         segment = None if segments is None else segments[k]
         last = k == robot.dof - 1 if segment is None else segment[1] is None
-        for direction in ("behind", "past", "aside"):
+        for direction in DIRECTIONS:
             if direction == "past" and last:
                 continue
             def admits(fraction: float, k=k, direction=direction, segment=segment):
@@ -212,7 +229,11 @@ def room_fixes(robot: Robot, envelopes, blocking, feasible, confirm, segments=No
     rows = []
     for length, k, direction, candidate in found[:ROOM_REPORTED]:
         result = confirm(k, candidate)
-        where = WHERE[direction].format(j=k + 1, next=k + 2, link=k + 1)
+        side = ""
+        if direction in ("aside", "opposite"):
+            u = side_direction(robot, k, envelopes[k], direction, None if segments is None else segments[k])
+            side = "(" + ", ".join(f"{v + 0.0:.3g}" for v in u) + ") in its frame"
+        where = WHERE[direction].format(j=k + 1, next=k + 2, link=k + 1, side=side)
         if segments is not None and direction == "past":  # a tree link's far end need not be joint k + 2
             where = "past its far end"
         sizes = " x ".join(f"{v:.3g}" for v in candidate.size)
@@ -230,7 +251,111 @@ def room_fixes(robot: Robot, envelopes, blocking, feasible, confirm, segments=No
                 "feasible": bool(result.feasible),
                 "reason": "" if result.feasible else result.reason,
                 "added_mass": result.added_mass if result.feasible else None,
-                "total_mass": result.price.total_mass[1] if result.feasible else None,
+                "total_mass": total_mass(result) if result.feasible else None,
             }
         )
+    return rows
+
+
+def total_mass(result) -> float | None:
+    """The design's total mass (kg), without the price's reference motion (seconds of inverse
+    dynamics that a fix's row does not need)."""
+    if result.modified is None:
+        return None
+    return float(sum(lk.inertial.mass for lk in result.modified.links))
+
+
+#: At most this many joint blocks are reported for a goal the kinematics rules out, of at most
+#: ``BLOCKS_TRIED`` tried (largest first): each is a full, verified solve.
+BLOCKS_REPORTED = 1
+BLOCKS_TRIED = 2
+
+
+def free_blocks(joints: tuple[int, ...], obstacles) -> list[tuple[int, int]]:
+    """The largest contiguous blocks ``(first, last)`` (1-based) of ``joints`` that hold none of
+    the ``obstacles`` (requirements the kinematics rules out: an element ``i_rc`` needs both
+    joints ``r`` and ``c`` in the block, a torque ``g_r`` joint ``r``), largest first.
+
+    Example:
+        >>> from types import SimpleNamespace as R
+        >>> free_blocks((1, 2, 3, 4), [R(kind="constant", row=3, col=2)])
+        [(3, 4), (1, 2)]
+        >>> free_blocks((1, 2, 3, 4), [R(kind="constant", row=4, col=1)])   # the distal block first
+        [(2, 4), (1, 3)]
+    """
+    bad = [{r.row} if r.kind == "balanced" else {r.row, r.col} for r in obstacles]
+    blocks = []
+    for first in joints:
+        for last in joints:
+            if last < first:
+                continue
+            inside = set(range(first, last + 1))
+            if not any(need <= inside for need in bad):
+                blocks.append((first, last))
+    maximal = [b for b in blocks if not any(o != b and o[0] <= b[0] and b[1] <= o[1] for o in blocks)]
+    # a block that ends at the last joint carries no kept links beyond it (they act on the block as
+    # a fixed payload, which often rules it out): those first, then the largest
+    last = max(joints, default=0)
+    return sorted(maximal, key=lambda b: (b[1] != last, b[0] - b[1], -b[0]))
+
+
+def block_fixes(joints: tuple[int, ...], obstacles, confirm) -> list[dict]:
+    """For a goal the kinematics rules out, no inertial change helps; what does is asking less:
+    the goal on the joint blocks free of the obstacles (:func:`free_blocks`: distal, then largest), each
+    confirmed by ``confirm("first-last")`` (a full, verified simplify with ``--joints``)."""
+    rows = []
+    for first, last in free_blocks(joints, obstacles)[:BLOCKS_TRIED]:
+        if len(rows) == BLOCKS_REPORTED:
+            break
+        text = f"{first}-{last}" if last > first else f"{first}"
+        result = confirm(text)
+        row = {
+            "kind": "joints",
+            "change": f"the goal on joints {text} only (the kinematics rules out the rest)",
+            "option": f"--joints {text}",
+            "feasible": True,
+            "reason": "",
+        }
+        if result.feasible:
+            row.update({"added_mass": result.added_mass, "total_mass": total_mass(result)})
+        else:  # the block needs a fix of its own (proved by its own solve): both together
+            inner = next((fix for fix in result.fixes if fix["feasible"]), None)
+            if inner is None:
+                continue
+            row.update({"change": f"{row['change']}, and {inner['change']}",
+                        "option": f"{row['option']} {inner['option']}",
+                        "added_mass": inner.get("added_mass"), "total_mass": inner.get("total_mass")})
+        rows.append(row)
+    return rows
+
+
+def freedom_fixes(freedom: str, confirm) -> list[dict]:
+    """With the masses kept (``redistribute``) a goal may need mass added: each other freedom,
+    confirmed by ``confirm(freedom, lifted)`` (a full, verified simplify; ``lifted``: limit
+    names relaxed), and when it binds on a limit, with that limit lifted too (its price says
+    what that costs)."""
+    flags = {"keep": "--keep 0", "density": "--density none", "max_added_mass": "--max-added-mass none"}
+    rows = []
+    for other in ("counterweights", "free"):
+        if other == freedom:
+            continue
+        result = confirm(other, ())
+        lifted: tuple[str, ...] = ()
+        binding = () if result.limits is None else tuple(result.limits.binding)
+        if not result.feasible and binding:  # the price (added mass) says what lifting them costs
+            lifted = binding
+            result = confirm(other, lifted)
+        if not result.feasible:
+            continue
+        option = " ".join([f"--freedom {other}", *(flags[name] for name in lifted)])
+        also = f", with {' and '.join(lifted)} lifted" if lifted else ""
+        rows.append({
+            "kind": "freedom",
+            "change": f"let the masses change ({other}{also})",
+            "option": option,
+            "feasible": True,
+            "reason": "",
+            "added_mass": result.added_mass,
+            "total_mass": total_mass(result),
+        })
     return rows

@@ -3,7 +3,8 @@ balanced arm, the nearest realizable design that does it, and its numerical veri
 
 Example:
     >>> import dynsimp
-    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights")
+    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights",
+    ...                           envelope_margin=0.02)   # room for a steel counterweight
     >>> result.feasible, result.verification.configurations
     (True, 10000)
     >>> result.limits.keep, result.limits.density     # half of each link kept, no denser than steel
@@ -170,7 +171,9 @@ class SimplifyResult:
 
         A URDF read from a file is written back into that document: every link and joint kept,
         only the changed inertial data replaced, and each counterweight added as a point-mass
-        link on a fixed joint (``<link>_counterweight<i>``). A model file has one body per joint,
+        link on a fixed joint (``<link>_counterweight``): one rigid body, the uniform box of its mass and
+        inertia (a ``<visual>`` box; :class:`~dynsimp.synthesis.design.Counterweight`), its frame at
+        its mass centre along its principal axes. A model file has one body per joint,
         so there the counterweights are folded into their links' data.
         """
         from pathlib import Path
@@ -199,11 +202,7 @@ class SimplifyResult:
             )
         if path.suffix.lower() != ".urdf" or not self.counterweights:
             return design_content(self._with_envelopes(path), path)
-        extra = []
-        for i, cw in enumerate(self.counterweights, start=1):
-            name = f"{self.original.links[cw.link - 1].name}_counterweight{i}"
-            extra.append((cw.link, name, Inertial(cw.mass, cw.position, (0.0,) * 6)))
-        return to_urdf(self.original, extra_bodies=tuple(extra))
+        return to_urdf(self.original, extra_bodies=counterweight_bodies(self.original, self.counterweights))
 
     def _repr_latex_(self) -> str:
         """The conditions as an ``aligned`` block (none for a structural verdict: not computed)."""
@@ -349,9 +348,11 @@ def simplify(
     first (:mod:`dynsimp.synthesis.kinematics`): the design is of the changed arm, the links the
     change alters are redesigned whole (``redesign_whole``, 0-based), and ``kinematics`` in the
     result says what changed and what it costs in workspace. With ``fixes`` an infeasible goal
-    tries the smallest directed room per blocking link and the kinematic alternatives the
-    conditions admit (``"room"``: the room only), each proved by solving again
-    (:mod:`dynsimp.synthesis.fixes`).
+    tries the smallest directed room per blocking link, the kinematic alternatives the
+    conditions admit, the goal on the joint blocks the kinematics leaves possible, and (masses
+    kept) the other freedoms (``"room"``: the room only; ``"inner"``: no blocks or kinematic
+    alternatives; ``"probe"``: none, and an infeasible verdict is not explained), each proved by
+    solving again (:mod:`dynsimp.synthesis.fixes`).
 
     ``freedom="springs"`` (or ``"springs+counterweights"``) balances gravity with zero-free-length
     springs (:mod:`dynsimp.synthesis.springs`): the goal must include ``balanced`` (whole, not
@@ -412,6 +413,7 @@ def simplify(
 
         found = [(r, text) for r, text in found if confirm_infeasible(robot, r, freedom)]
     structural, certified = bool(found), bool(found) and certify
+    kept_data = False  # the obstacles are of the data kept (locked links, kept masses), not the kinematics
     confirmed = "each obstacle confirmed infeasible by the convex program on its own"
     certificate = (
         f"recognized from the kinematics; {confirmed if certify else 'not certified (--no-certify)'}"
@@ -423,7 +425,7 @@ def simplify(
         kept = [robot.links[k].name for k in sorted(locked)] or ["the masses"]
         found = kept_data_obstacles(robot, mass_reqs, fixed, kept)
         if found:
-            structural, certified = True, True
+            structural, certified, kept_data = True, True, True
             certificate = "exact: the requirement's linear equations have no solution with the kept data"
     if payload is not None and not payload.fixed:  # what a range does, no design can undo (linearity: exact)
         carried = payload.mass * unit_point_mass(robot, payload.position).ravel()
@@ -474,13 +476,17 @@ def simplify(
 
         limits = binding_limits(solvable, limits, freedom)
         lifted_fixes = limit_fixes(limits)
-    if infeasible and envs and not structural:  # is it only the envelopes? the smallest growth that admits a design
+    probe = fixes == "probe"  # a fix being tried: whether a design exists, and the binding limits
+    # is it only the envelopes? the smallest growth that admits a design
+    if infeasible and envs and not structural and not probe:
         grown = solve_design(program, solved_reqs, freedom, locked, partial=partial, envelopes=envs, growth=True,
                              **options)  # fmt: skip
         if grown.feasible and grown.growth is not None:
             growth = growth_report(robot, envs, grown.growth, freedom)
             reason = growth["reason"]
-    if infeasible and not structural and growth is None and spring_program is not None:
+    if infeasible and not structural and growth is None and probe:
+        reason = "infeasible (a fix tried: not explained)"
+    elif infeasible and not structural and growth is None and spring_program is not None:
         reason = spring_program.infeasible_reason(freedom)
     elif infeasible and not structural and growth is None:
         reason, blamed = explain(robot, reqs, freedom, locked, partial)
@@ -488,7 +494,11 @@ def simplify(
             names = [robot.links[k].name for k in sorted(locked)]
             names += [f"the {part} of {robot.links[k].name}" for k, part in partial]
             reason += f" (with {', '.join(names)} locked)"
-    if infeasible and limits.binding:
+    if infeasible and not structural and growth is None and not blamed and not probe and spring_program is None:
+        # every requirement holds alone without the limits and envelopes (explain's programs drop
+        # them): what the verdict rests on is the full program's own answer
+        reason = _limits_reason(design.status, limits, freedom, bool(envs))
+    elif infeasible and limits.binding:
         reason += binding_reason(limits)
     if infeasible and best_effort:
         design = solve_design(
@@ -531,7 +541,8 @@ def simplify(
     if payload is not None and modified is not None:
         for mu in payload.masses:
             check = verify(with_payload(modified, mu, payload.position), configurations)
-            payload_checks.append({"mass": mu, "meets": check.meets(goal), **check.to_dict()})
+            payload_checks.append({"mass": mu, "meets": check.meets(goal), **check.to_dict(),
+                                   "targeted": _targeted(check, goal, robot.dof)})
         if not payload.fixed:  # a fixed tool's +-50% is a sensitivity, not a requirement
             feasible = feasible and all(c["meets"] for c in payload_checks)
     broken = []
@@ -572,7 +583,7 @@ def simplify(
         limits=limits,
         spring_balance=spring_balance,
     )
-    if limits.binding and fixes:  # each proved by the program solved again without the limit
+    if limits.binding and fixes and not probe:  # each proved by the program solved again without the limit
         result.fixes.extend(lifted_fixes)
     if not feasible and not structural and fixes and growth and design.status != "already met":
         from .fixes import ROOM_LINKS, room_fixes
@@ -592,6 +603,46 @@ def simplify(
             return simplify(**{**arguments, **again})
 
         result.fixes.extend(room_fixes(robot, envs, blocking, admits, confirm))
+    kinematic_obstacles = structural and (payload is None or payload.fixed) and not goal.elements
+    if not feasible and kinematic_obstacles and fixes is True and design.status != "already met":
+        from dataclasses import replace as replaced
+
+        from .envelopes import resolve_link
+        from .fixes import block_fixes
+
+        def on_block(text: str) -> SimplifyResult:
+            block = replaced(goal, joints=tuple(Goal.parse("invariant", joints=text).joints))
+            # the block's own fixes too (room, freedom, limits), not blocks again; verified on at
+            # most 2,000 states (the verdict with the fix applied has the full count)
+            states = min(configurations, BLOCK_CONFIGURATIONS)
+            # with the masses kept, whether a design exists is the question (one solve; the nearest
+            # one, re-linearized up to four times, is what the user gets with the fix applied)
+            aim = "feasibility" if freedom == "redistribute" and objective in (None, "nearest") else objective
+            # the links outside the block keep their data: their envelopes (meshes) are not needed
+            inside = set(block.joints)
+            given = dict(envelope_overrides or {})
+            named = {resolve_link(robot, str(key)) for key in given}
+            skipped = {k + 1: None for k in range(robot.dof) if k + 1 not in inside and k not in named}
+            return simplify(**{**arguments, "goal": block, "joints": None, "fixes": "inner", "best_effort": False,
+                               "configurations": states, "objective": aim,
+                               "envelope_overrides": {**given, **skipped}})
+
+        result.fixes.extend(block_fixes(goal.joints or tuple(range(1, robot.dof + 1)), [r for r, _ in found],
+                                        on_block))
+    if not feasible and freedom == "redistribute" and (kept_data or not structural) and fixes in (True, "inner") \
+            and design.status != "already met":
+        from .fixes import freedom_fixes
+
+        def with_freedom(other: str, lifted: tuple[str, ...]) -> SimplifyResult:
+            relaxed = {"keep": 0.0, "density": None, "max_added_mass": None}
+            again = {name: relaxed[name] for name in lifted}
+            # a probe first: whether a design exists (one feasibility solve; an infeasible answer
+            # skips the growth program and the explanation), then the design the user would get
+            call = {**arguments, "freedom": other, "best_effort": False, **again}
+            tried = simplify(**{**call, "fixes": "probe", "objective": "feasibility"})
+            return simplify(**{**call, "fixes": "probe"}) if tried.feasible else tried
+
+        result.fixes.extend(freedom_fixes(freedom, with_freedom))
     if not feasible and not structural and fixes is True and not goal.partial and payload is None:
         from .conditions import goal_alternatives  # sympy: only when fixes are sought
         from .fixes import kinematic_fixes
@@ -605,6 +656,22 @@ def simplify(
 
         result.fixes.extend(kinematic_fixes(robot, options_now, solve))
     return result
+
+
+def counterweight_bodies(robot: Robot, counterweights) -> tuple:
+    """The ``extra_bodies`` of :func:`dynsimp.io.urdf.to_urdf` for ``counterweights``: one body
+    per counterweight, its frame at its mass centre along its box's axes (principal inertia)."""
+    from ..model import rpy_matrix
+
+    bodies = []
+    for cw in counterweights:
+        R = rpy_matrix(cw.rpy)
+        pose = np.eye(4)
+        pose[:3, :3], pose[:3, 3] = R, cw.position
+        principal = R.T @ cw.inertial.tensor @ R
+        name = f"{robot.links[cw.link - 1].name}_counterweight"
+        bodies.append((cw.link, name, Inertial.from_tensor(cw.mass, (0.0, 0.0, 0.0), principal), pose, cw.size))
+    return tuple(bodies)
 
 
 def _with_kinematics(arguments: dict) -> SimplifyResult:
@@ -627,6 +694,44 @@ def _with_kinematics(arguments: dict) -> SimplifyResult:
         "workspace_volume": [before["volume"], after["volume"]],
     }
     return replace(result, kinematics=info)
+
+
+#: States a joint-block fix is verified on (a kinematic verdict stays within twice its time)
+BLOCK_CONFIGURATIONS = 2_000
+
+#: what each limit is, in the verdict's words
+LIMIT_WORDS = {"keep": "the structure kept (--keep)", "density": "the density (--density)",
+               "max_added_mass": "the added-mass bound (--max-added-mass)"}
+
+
+def _limits_reason(status: str, limits: Limits, freedom: str, envelopes: bool) -> str:
+    """Why a goal every requirement of which holds alone (without the limits) is infeasible: the
+    binding limits when relaxing them proves it; else what the solver certified."""
+    if limits.binding:
+        names = [LIMIT_WORDS[name] for name in limits.binding]
+        together = " together" if limits.jointly else ""
+        return (f"no design meets the goal within {' and '.join(names)}{together}: the convex program is "
+                f"infeasible with {'them' if len(names) > 1 else 'it'} and has a design without "
+                f"{'them' if len(names) > 1 else 'it'} (solved again)")
+    within = [LIMIT_WORDS[name] for name in limits.active(freedom)] + (["the envelopes"] if envelopes else [])
+    if status in ("infeasible", "infeasible_inaccurate"):
+        return ("no design meets the goal within " + ", ".join(within or ["the realizability of the bodies"]) +
+                " (the solver's certificate of infeasibility); each requirement alone, without them, has one")
+    return f"the solver could not decide (status {status!r}: numerical difficulty, not a certificate)"
+
+
+def _targeted(check: Verification, goal: Goal, n: int) -> dict[str, float]:
+    """What the goal asks of each of its elements, measured: the spread of a constant ``i_rc``,
+    the largest ``|i_rc|`` of a zero one, the largest ``|g_r|`` (the sensitivity of a fixed tool)."""
+    out = {}
+    for kind, row, col in goal.entries(n):
+        if kind == "constant":
+            out[f"spread i_{row}{col}"] = float(check.element_spread[row - 1, col - 1])
+        elif kind == "zero":
+            out[f"max |i_{row}{col}|"] = float(check.element_max[row - 1, col - 1])
+        else:
+            out[f"max |g_{row}|"] = float(check.gravity_max[row - 1])
+    return out
 
 
 def _payload_reason(requirement: Requirement, payload: Payload) -> str:

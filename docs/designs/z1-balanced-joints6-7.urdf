@@ -216,9 +216,9 @@
       <origin rpy="0 1.5707963267948966 0" xyz="0.0255 0 0" />
     </collision>
     <inertial>
-      <origin xyz="0.07224641626776021 -0.0002927547495257148 -0.002118493062097293" rpy="0.0 0.0 0.0" />
-      <mass value="0.81479462" />
-      <inertia ixx="0.0005703230092387275" iyy="0.001868195845425298" izz="0.0018440855472965714" ixy="1.93954597446032e-07" ixz="9.178026233463515e-05" iyz="2.1337591549081808e-06" />
+      <origin rpy="0 0 0" xyz="0.0241569 -0.00017355 -0.00143876" />
+      <mass value="0.28875807" />
+      <inertia ixx="0.00018328" ixy="1.22e-06" ixz="5.4e-07" iyy="0.0001475" iyz="8e-08" izz="0.0001468" />
     </inertial>
   </link>
   <joint name="gripperStator" type="fixed">
@@ -238,7 +238,11 @@
         <mesh filename="package://example-robot-data/robots/z1_description/meshes/collision/z1_GripperStator.STL" scale="1 1 1" />
       </geometry>
     </collision>
-    <!-- inertial data moved into link06 by dynsimp -->
+    <inertial>
+      <origin rpy="0 0 0" xyz="0.04764427 -0.00035819 -0.00249162" />
+      <mass value="0.52603655" />
+      <inertia ixx="0.00038683" ixy="-0.00000359" ixz="0.00007662" iyy="0.00068614" iyz="0.00000209" izz="0.00066293" />
+    </inertial>
   </link>
   <joint name="jointGripper" type="revolute">
     <origin rpy="0 0 0" xyz="0.049 0.0 0" />
@@ -261,9 +265,9 @@
       </geometry>
     </collision>
     <inertial>
-      <origin xyz="0.013136714086278749 0.0047668122009126195 0.003812463187024757" rpy="0.0 0.0 0.0" />
+      <origin rpy="0 0 0" xyz="0.01320633 0.00476708 0.00380534" />
       <mass value="0.27621302" />
-      <inertia ixx="0.00028904607781538396" iyy="0.0002369388885953391" izz="0.0002453938192040812" ixy="1.7296528085672747e-05" ixz="1.3833642654807274e-05" iyz="5.019700981307299e-06" />
+      <inertia ixx="0.00017716" ixy="0.00001683" ixz="-0.00001786" iyy="0.00026787" iyz="0.00000262" izz="0.00035728" />
     </inertial>
   </link>
   <transmission name="JointTrans1">
@@ -326,4 +330,40 @@
       <mechanicalReduction>1</mechanicalReduction>
     </actuator>
   </transmission>
+  <joint name="link06_counterweight_joint" type="fixed">
+    <parent link="link06" />
+    <child link="link06_counterweight" />
+    <origin xyz="0.0009923190018200924 0.0011209845276472 0.03238096399926724" rpy="-0.045042832455815286 -0.035015522705215046 -1.521473419872592" />
+  </joint>
+  <link name="link06_counterweight">
+    <inertial>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0" />
+      <mass value="0.053307145196272554" />
+      <inertia ixx="3.1859920552812206e-06" iyy="3.185992051336664e-06" izz="3.1859920478723136e-06" ixy="4.791967613264091e-24" ixz="1.7369660812122253e-22" iyz="-2.6248665803459983e-24" />
+    </inertial>
+    <visual>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0" />
+      <geometry>
+        <box size="0.018936741734535873 0.01893674175798134 0.018936741778572574" />
+      </geometry>
+    </visual>
+  </link>
+  <joint name="gripperMover_counterweight_joint" type="fixed">
+    <parent link="gripperMover" />
+    <child link="gripperMover_counterweight" />
+    <origin xyz="-0.01988580845371232 -0.006203553650710585 -0.005729999351920635" rpy="-1.588164393171011 -0.12111317583214652 6.083162046272512e-10" />
+  </joint>
+  <link name="gripperMover_counterweight">
+    <inertial>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0" />
+      <mass value="0.18343535295069352" />
+      <inertia ixx="2.903959859909541e-05" iyy="2.7488885904468045e-05" izz="2.653924282782669e-05" ixy="1.480460772768202e-21" ixz="8.887788241761208e-22" iyz="-6.014771858831878e-21" />
+    </inertial>
+    <visual>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0" />
+      <geometry>
+        <box size="0.028589361807323587 0.030311653733937134 0.031319646196807785" />
+      </geometry>
+    </visual>
+  </link>
 </robot>
