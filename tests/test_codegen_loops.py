@@ -29,6 +29,7 @@ from dynsimp.cli import app
 from dynsimp.loops.reduced import State
 from dynsimp.model import ModelError
 from loop_robots import random_loop_arm, three_loop_palletizer
+from no_envelopes import LIFTED
 from test_codegen import count_c
 from test_hostile_outputs import HOSTILE, MARKER, compile_c, import_file, outcome
 from test_loops_ground import fourbar
@@ -172,7 +173,7 @@ def test_a_simplified_five_bar_shows_the_simplification():
     two multiplications, and still the engine's dynamics of the design (to the terms the analysis
     drops as negligible, at most RELATIVE_TOLERANCE of an element's scale)."""
     result = dynsimp.simplify(dynsimp.models.fivebar(), "invariant,balanced", configurations=300,
-                              freedom="counterweights")
+                              freedom="counterweights", **LIFTED)  # the limits lifted: a whole link moves
     assert result.feasible
     design = result.modified
     code = dynsimp.codegen(design, "gim,gravity,id", "python")
