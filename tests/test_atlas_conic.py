@@ -45,7 +45,9 @@ def test_direct_programs_give_the_verdicts_of_simplify(code, goal, freedom, keep
         direct = simplify(robot, goal, **options)
     finally:
         program.DIRECT.reset(token)
-    assert built and all(built)  # every program was built directly
+    # every program was built directly, but counterweights under the density limit (their box
+    # bound is left to cvxpy: conic.solve_direct declines them)
+    assert built and (all(built) or (freedom == "counterweights" and any(built)))
     for name in ("feasible", "structural", "certified", "certificate", "reason", "blamed"):
         assert getattr(direct, name) == getattr(modelled, name), name
     growth = [(direct.envelope_growth or {}).get("links", []), (modelled.envelope_growth or {}).get("links", [])]

@@ -22,7 +22,7 @@ milliseconds of solving. :func:`solve_direct` builds the *same* program row by r
 The answer goes through ``solve_design``'s own post-processing (projection onto the equalities,
 every body keeping half the margin, the growth each link needs), so a design means what it
 means there. What this module does not build (a best effort, partial locks, the ``inertia``
-objective, a payload range) and every outcome of Clarabel other than solved or infeasible
+objective, a payload range, counterweights under a density limit: their box bound) and every outcome of Clarabel other than solved or infeasible
 (iteration limit, numerical trouble) returns ``None``: ``solve_design`` then models the program
 with cvxpy, exactly as without it. :func:`direct_programs` installs it for a block of code
 (the atlas's tasks), through ``solve_design``'s ``DIRECT`` hook.
@@ -197,6 +197,10 @@ def solve_direct(
     build the program or Clarabel gives no clear answer (see the module docstring)."""
     objective = objective or ("mass" if freedom == "counterweights" else "nearest")
     if best_effort or partial or objective not in ("nearest", "mass", "feasibility") or carried_range is not None:
+        return None
+    if freedom == "counterweights" and density is not None:
+        # a counterweight is written as a uniform box, bounded per principal moment (an LMI and
+        # a power cone, program._box_dense_enough), which is not built here: cvxpy solves it
         return None
     n = robot.dof
     phi0 = barycentric_parameters(robot)
