@@ -20,12 +20,13 @@ milliseconds of solving. :func:`solve_direct` builds the *same* program row by r
   least envelope growth, or nothing (feasibility).
 
 The answer goes through ``solve_design``'s own post-processing (projection onto the equalities,
-every body keeping half the margin, the growth each link needs), so a design means what it
-means there. What this module does not build (a best effort, partial locks, the ``inertia``
-objective, a payload range, counterweights under a density limit: their box bound) and every
-outcome of Clarabel other than solved or infeasible (iteration limit, numerical trouble) returns ``None``: ``solve_design`` then models the program
-with cvxpy, exactly as without it. :func:`direct_programs` installs it for a block of code
-(the atlas's tasks), through ``solve_design``'s ``DIRECT`` hook.
+every body keeping half the margin, the growth each link needs), so a design means what it means
+there. What this module does not build (a best effort, partial locks, the ``inertia`` objective, a
+payload range, counterweights under a density limit: their box bound) and every outcome of
+Clarabel other than solved or infeasible (iteration limit, numerical trouble) returns ``None``:
+``solve_design`` then models the program with cvxpy, exactly as without it.
+:func:`direct_programs` installs it for a block of code (the atlas's tasks), through
+``solve_design``'s ``DIRECT`` hook.
 
 Example:
     >>> from dynsimp import models
