@@ -59,18 +59,19 @@ def test_fivebar_counterweights_add_bodies_only():
     # counterweight mu at distance |p| <= L behind the elbow (the program's bound: one reach, the
     # extent of joint points and mass centres at the reference: x from the knee at 0.2 cos 150deg
     # to the forearm's mass centre at 0.5 cos 60deg + 0.2 cos 30deg, L = 0.25 + 0.4 cos 30deg)
-    # A point mass is infinitely dense: no denser than steel (the default), a body of mass mu has
-    # tr(Sigma_c) >= (3/5) mu r_b^2 (the steel ball of that mass, radius r_b), and with its first
-    # moment H = mu |p| it needs tr(Sigma) = H^2 / mu + tr(Sigma_c) <= mu L^2: the least mass solves
-    # mu L^2 = H^2 / mu + (3/5) mu r_b(mu)^2 (a point mass at L, H / L, without the density)
+    # A point mass is infinitely dense. The counterweight is written as a uniform box (one body), and
+    # no denser than steel (the default) each of its principal central moments is at least
+    # c_box mu^(5/3), c_box = rho^(-2/3) / 12 (every side at least (mu / rho)^(1/3)), so
+    # tr(Sigma_c) >= 3 c_box mu^(5/3); with its first moment H = mu |p| it needs
+    # tr(Sigma) = H^2 / mu + tr(Sigma_c) <= mu L^2: the least mass solves
+    # mu L^2 = H^2 / mu + 3 c_box mu^(5/3) (a point mass at L, H / L, without the density)
     from scipy.optimize import brentq
 
     reach = 0.25 + 0.4 * np.cos(np.radians(30))
     needed = 1.6 * 0.2 - 1.0 * 0.25 * 0.2 / 0.5  # m_f c_f - m_c c_c l2 / l1 (examples/fivebar.yaml)
 
     def excess(mu: float) -> float:
-        ball = (3 * mu / (4 * np.pi * 7850.0)) ** (1 / 3)
-        return mu * reach**2 - needed**2 / mu - 0.6 * mu * ball**2
+        return mu * reach**2 - needed**2 / mu - 3 * 7850.0 ** (-2 / 3) / 12 * mu ** (5 / 3)
 
     least = brentq(excess, needed / reach, 2 * needed / reach, xtol=1e-14)
     assert least > needed / reach * (1 + 1e-4)  # the density costs mass

@@ -6,7 +6,8 @@ The serial synthesis is :mod:`dynsimp.synthesis.simplify`, the closed-loop one
 
 Example:
     >>> import dynsimp
-    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights")
+    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights",
+    ...                           envelope_margin=0.02)
     >>> result.feasible, result.verification.configurations
     (True, 10000)
     >>> dynsimp.simplify(dynsimp.models.planar2r(), "decoupled").reason  # doctest: +ELLIPSIS

@@ -6,7 +6,8 @@ the arm's type (:class:`~dynsimp.loops.ClosedLoopRobot` or a serial :class:`~dyn
 Example:
     >>> import io, dynsimp
     >>> from rich.console import Console
-    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights", configurations=500)
+    >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights",
+    ...                           configurations=500, envelope_margin=0.02)
     >>> out = Console(file=io.StringIO(), width=120)
     >>> print_summary(result, None, out)
     >>> "verified" in out.file.getvalue()

@@ -262,7 +262,8 @@ def total_mass(result) -> float | None:
     dynamics that a fix's row does not need)."""
     if result.modified is None:
         return None
-    return float(sum(lk.inertial.mass for lk in result.modified.links))
+    design = getattr(result.modified, "tree", result.modified)  # a closed-loop arm: its tree's links
+    return float(sum(lk.inertial.mass for lk in design.links))
 
 
 #: At most this many joint blocks are reported for a goal the kinematics rules out, of at most
