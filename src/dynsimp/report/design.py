@@ -209,17 +209,11 @@ def verdict_html(result, where: str = "in the last link's frame") -> str:
 def fixes_html(result) -> str:
     """The fixes of an infeasible goal proved by solving again (each with what to type), then
     those tried that were not enough; the envelope growth the goal needs when there is one."""
+    from ..synthesis.summary import fix_price, proved_fixes  # the terminal's order and words
+
     fixes = getattr(result, "fixes", None) or []
-    proved = [f for f in fixes if f["feasible"]]
-    items = []
-    for fix in proved:
-        cost = ""
-        if fix.get("total_mass") is not None:
-            cost = f" (total mass {fix['total_mass']:.4g} kg, added {fix.get('added_mass') or 0:.4g} kg"
-            if fix.get("reach"):
-                cost += f", reach {fix['reach'][0]:.3g} → {fix['reach'][1]:.3g} m"
-            cost += ")"
-        items.append(f"<li>{_e(fix['change'])}{_e(cost)}: <code>{_e(fix['option'])}</code></li>")
+    items = [f"<li>{_e(fix['change'])}{_e(fix_price(fix, '→'))}: <code>{_e(fix['option'])}</code></li>"
+             for fix in proved_fixes(result)]
     growth = getattr(result, "envelope_growth", None)
     if growth and growth.get("links"):
         links = ", ".join(f"link {row['link']} ×{row['scale']:.3g}" for row in growth["links"])

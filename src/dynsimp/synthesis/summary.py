@@ -73,11 +73,39 @@ def print_payload(result, console: Console) -> None:
         console.print(f"tool off by {100 * (check['mass'] / payload.mass - 1):+.0f}% ({check['mass']:g} kg): {said}")
 
 
+def proved_fixes(result) -> list[dict]:
+    """The fixes proved by solving again, cheapest first (added mass); lifting a limit, which
+    has no design of its own, last.
+
+    Example:
+        >>> from types import SimpleNamespace
+        >>> fixes = [{"kind": "limit", "feasible": True}, {"kind": "room", "feasible": True, "added_mass": 0.5},
+        ...          {"kind": "room", "feasible": False}]
+        >>> [f["kind"] for f in proved_fixes(SimpleNamespace(fixes=fixes))]
+        ['room', 'limit']
+    """
+    proved = [fix for fix in getattr(result, "fixes", None) or [] if fix["feasible"]]
+    return sorted(proved, key=lambda fix: (fix["kind"] == "limit", fix.get("added_mass") or 0.0))
+
+
+def fix_price(fix: dict, arrow: str = "->") -> str:
+    """What a proved fix costs, in words (empty when it has no design of its own).
+
+    Example:
+        >>> fix_price({"total_mass": 7.5, "added_mass": 0.5, "reach": (0.8, 0.4)})
+        ' (total mass 7.5 kg, added 0.5 kg, reach 0.8 -> 0.4 m)'
+    """
+    if fix.get("total_mass") is None:
+        return ""
+    price = f" (total mass {fix['total_mass']:.4g} kg, added {fix.get('added_mass') or 0:.4g} kg"
+    if fix.get("reach"):
+        price += f", reach {fix['reach'][0]:.3g} {arrow} {fix['reach'][1]:.3g} m"
+    return price + ")"
+
+
 def print_fixes(result, console: Console) -> None:
     """The fixes tried for an infeasible goal: those proved by solving again, then the others."""
-    proved = [fix for fix in result.fixes if fix["feasible"]]
-    # the cheapest first (added mass); lifting a limit, which has no design of its own, last
-    proved.sort(key=lambda fix: (fix["kind"] == "limit", fix.get("added_mass") or 0.0))
+    proved = proved_fixes(result)
     if not result.fixes:
         if not result.feasible and result.modified is None:
             console.print("no fix proved: none of the fixes dynsimp tries applies here (see docs/synthesis.md, "
@@ -85,14 +113,8 @@ def print_fixes(result, console: Console) -> None:
         return
     if proved:
         console.print("fixes proved by solving again:")
-    for fix in proved:
-        price = ""
-        if fix.get("total_mass") is not None:
-            price = f" (total mass {fix['total_mass']:.4g} kg, added {fix.get('added_mass') or 0:.4g} kg"
-            if fix.get("reach"):
-                price += f", reach {fix['reach'][0]:.3g} -> {fix['reach'][1]:.3g} m"
-            price += ")"
-        console.print(f"  {fix['change']}{price}: {fix['option']}")
+    for fix in proved:  # the words of a fix may hold a model's names: text, not markup
+        console.print(f"  {fix['change']}{fix_price(fix)}: {fix['option']}", markup=False)
     for fix in result.fixes:
         if not fix["feasible"]:
-            console.print(f"  tried, not enough: {fix['change']}")
+            console.print(f"  tried, not enough: {fix['change']}", markup=False)
