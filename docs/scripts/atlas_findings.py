@@ -64,6 +64,13 @@ def _unchanged(row: dict, settings: Settings) -> bool:
     )
 
 
+def _limit_binds(reason: str) -> bool:
+    """Whether a verdict's reason says a limit binds: appended to another reason ("the limit keep
+    binds"), or the whole reason when every requirement holds alone ("no design meets the goal
+    within the structure kept (--keep): ... has a design without it (solved again)")."""
+    return "bind" in reason or "has a design without" in reason
+
+
 def _twists(code: str) -> tuple[int, ...]:
     return tuple(j.twist for j in Architecture.parse(code).joints)
 
@@ -97,7 +104,7 @@ def _header(con, db: Path) -> tuple[list[str], dict]:
         structural = sum(1 for r in rows if not r["feasible"] and r["structural"])
         envelopes = sum(1 for r in rows if not r["feasible"] and not r["structural"] and
                         r["reason"].startswith("the goal needs mass outside the envelopes"))
-        limits = sum(1 for r in rows if not r["feasible"] and not r["structural"] and "bind" in r["reason"] and
+        limits = sum(1 for r in rows if not r["feasible"] and not r["structural"] and _limit_binds(r["reason"]) and
                      not r["reason"].startswith("the goal needs mass outside the envelopes"))
         other = len(rows) - len(ok) - structural - envelopes - limits
         lines.append(f"| {goal} | {freedom} | {len(ok)} | {already} | {structural} | {envelopes} | {limits} | "
