@@ -72,22 +72,8 @@ def simplify_command(
         options.pop("certify", None)  # closed-loop goals have no structural obstacles to certify
         freedom, lock = options.pop("freedom"), options.pop("lock")
         return closed_loop_command(robot, goal, freedom, lock, out, force, as_json, **options)
-    return serial_command(robot, goal, options, out, force, as_json, model=model, conditions=conditions)
-
-
-def serial_command(
-    robot,
-    goal: str,
-    options: dict[str, Any],
-    out: str | None,
-    force: bool,
-    as_json: bool,
-    model: str | None = None,
-    conditions: str = "goal",
-) -> int:
-    """Run :func:`dynsimp.simplify` on a serial arm, print, write ``out`` and its torque figure.
-    The terminal and the JSON show the same conditions from the same analysis: the goal's, and
-    with ``conditions="full"`` the alternatives as well."""
+    # a serial arm: dynsimp.simplify; the terminal and the JSON show the same conditions from the
+    # same analysis, the goal's, and with conditions="full" the alternatives as well
     from .. import synthesis  # looked up on use: the one dispatching entry (tests replace it)
     from ..model import ModelError
 
