@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import hashlib
 import importlib
-import json
 import math
 import time
 from dataclasses import dataclass
@@ -55,7 +54,7 @@ from .formulas import (
     formula_terms,
     mathml,
 )
-from .page import STYLE, Report, _e, _table
+from .page import STYLE, Report, _e, _table, data_identity, file_identity, page_html
 
 __all__ = ["Report", "analysis_html", "report", "result_html"]
 
@@ -545,21 +544,14 @@ def result_html(result, sweeps: bool = True, samples: tuple | None = None, analy
 
 def _input_identity(model, robot: Robot) -> tuple[str, str]:
     """What the page was made from, and its SHA-256."""
-    from ..io import builtin
-
-    if isinstance(model, (str, Path)):
-        path = Path(model)
-        if path.exists():
-            return str(path), hashlib.sha256(path.read_bytes()).hexdigest()
-        if str(model) in builtin.names():
-            file = builtin.path(str(model))
-            return f"built-in model {model} ({file.name})", hashlib.sha256(file.read_bytes()).hexdigest()
+    identity = file_identity(model)
+    if identity is not None:
+        return identity
     if robot.source is not None:
         return f"{robot.source.file} (as read)", hashlib.sha256(robot.source.text.encode()).hexdigest()
     from ..io.modelfile import model_dict
 
-    text = json.dumps(model_dict(robot), sort_keys=True, default=float)
-    return "model given in Python (hash of its model-file data)", hashlib.sha256(text.encode()).hexdigest()
+    return data_identity(model_dict(robot))
 
 
 def report(
@@ -581,7 +573,6 @@ def report(
     the :func:`dynsimp.simplify` part. With ``out`` the page is written there (an existing file
     only with ``overwrite=True``). ``command`` is printed on the page as what produced it.
     """
-    from .._version import __version__
     from ..analysis import analyze, with_values
     from ..core.dynamics import gim, gravity_torques
     from ..io import load
@@ -605,7 +596,7 @@ def report(
 
         return report_closed_loop(robot, goal, model=model, out=out, overwrite=overwrite, command=command,
                                   samples=samples, **simplify_options)  # fmt: skip
-    source, digest = _input_identity(model, robot)
+    source = _input_identity(model, robot)
     if command is None:
         args = [repr(model if not isinstance(model, Robot) else robot.name)]
         args += [f"{k}={v!r}" for k, v in (("tip", tip), ("goal", goal)) if v is not None]
@@ -667,29 +658,13 @@ def report(
         sections.append(("variation", "How the elements vary: original and design",
                          variation_html(robot, analysis, Q, M, g, design=design, design_samples=design_samples)))
     lap("sweeps")
-    provenance = _table(
-        None,
-        [["dynsimp version", _e(__version__)], ["command", f"<code>{_e(command)}</code>"],
-         ["input", _e(source)], ["input SHA-256", f"<code>{digest}</code>"],
-         ["written", _e(time.strftime("%Y-%m-%d %H:%M:%S %Z"))]],
-        text_columns=2,
-    )
-    sections.append(("provenance", "How this page was made", provenance))
     from .design import summary_html
 
-    opening = summary_html(result) if result is not None else ""
-    nav = "".join(f'<li><a href="#{key}">{_e(title)}</a></li>' for key, title, _ in sections)
-    body = "".join(f'<section id="{key}"><h2>{_e(title)}</h2>{content}</section>' for key, title, content in sections)
-    title = f"{robot.name} — dynsimp report" + (f" ({result.goal.label})" if result else "")
-    page = (
-        '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
-        '<meta name="viewport" content="width=device-width, initial-scale=1">'
-        f'<meta name="generator" content="dynsimp {_e(__version__)}">'
-        f"<title>{_e(title)}</title><style>{STYLE}</style></head>"
-        f'<body class="dynsimp"><header><h1>{_e(robot.name)}</h1><p class="note">{robot.dof} joints '
-        f"({_e(''.join('R' if j.is_revolute else 'P' for j in robot.joints))}), "
-        f"{_e(_CONVENTION[robot.convention])}; dynsimp {_e(__version__)}</p></header>"
-        f"{opening}<nav><ol>{nav}</ol></nav>{body}</body></html>\n"
+    kinds = "".join("R" if j.is_revolute else "P" for j in robot.joints)
+    page = page_html(
+        sections, name=robot.name, note=f"{robot.dof} joints ({_e(kinds)}), {_e(_CONVENTION[robot.convention])}",
+        goal=result.goal.label if result is not None else None,
+        opening=summary_html(result) if result is not None else "", command=command, source=source,
     )
     lap("page")
     written = Report(page, robot, analysis, result, None, seconds)

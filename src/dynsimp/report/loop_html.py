@@ -23,8 +23,6 @@ Example:
 
 from __future__ import annotations
 
-import hashlib
-import json
 import time
 from pathlib import Path
 from typing import Any
@@ -35,7 +33,7 @@ from rich.text import Text
 
 from ..loops import ClosedLoopRobot
 from .formulas import TermPrinter, formula_html
-from .page import STYLE, Report, _e, _table
+from .page import STYLE, Report, _e, _table, data_identity, file_identity, page_html
 
 __all__ = ["report_closed_loop"]
 
@@ -169,21 +167,6 @@ def result_fragment(result) -> str:
     return f'<div class="dynsimp"><style>{STYLE}</style>{body}</div>'
 
 
-def _identity(model, robot: ClosedLoopRobot) -> tuple[str, str]:
-    from ..io import builtin
-    from ..io.modelfile import loop_model_dict
-
-    if isinstance(model, (str, Path)):
-        path = Path(model)
-        if path.exists():
-            return str(path), hashlib.sha256(path.read_bytes()).hexdigest()
-        if str(model) in builtin.names():
-            file = builtin.path(str(model))
-            return f"built-in model {model} ({file.name})", hashlib.sha256(file.read_bytes()).hexdigest()
-    text = json.dumps(loop_model_dict(robot), sort_keys=True, default=float)
-    return "model given in Python (hash of its model-file data)", hashlib.sha256(text.encode()).hexdigest()
-
-
 def report_closed_loop(
     robot: ClosedLoopRobot,
     goal: str | None = None,
@@ -198,7 +181,6 @@ def report_closed_loop(
     """Build the page of a closed-loop arm (see the module docstring); ``model`` is what the
     arm was loaded from (for the page's provenance), the other arguments as for
     :func:`dynsimp.report.html.report`, which hands a closed-loop arm here."""
-    from .._version import __version__
     from ..analysis import analyze
     from ..analysis.closed_loop import samples as loop_samples
     from ..core.dynamics import gim, gravity_torques
@@ -218,36 +200,22 @@ def report_closed_loop(
 
         result = simplify(robot, goal, **simplify_options)
         seconds["simplify"] = time.perf_counter() - clock - seconds["analysis"]
-    source, digest = _identity(model if model is not None else robot.name, robot)
     command = command or f"dynsimp.report({robot.name!r}" + (f", goal={goal!r})" if goal else ")")
     sections = [("arm", "The arm", "".join(rich_table_html(t) for t in loop_info_tables(robot)))]
     sections.append(("formulas", "Reduced GIM and gravity torques", analysis_section(robot, analysis, Qa, M, g)))
     if result is not None:
         sections.append(("design", f"Simplification: {result.goal.label}", design_section(robot, result)))
-    provenance = _table(
-        None,
-        [["dynsimp version", _e(__version__)], ["command", f"<code>{_e(command)}</code>"],
-         ["input", _e(source)], ["input SHA-256", f"<code>{digest}</code>"],
-         ["written", _e(time.strftime("%Y-%m-%d %H:%M:%S %Z"))]],
-        text_columns=2,
-    )  # fmt: skip
-    sections.append(("provenance", "How this page was made", provenance))
+    from ..io.modelfile import loop_model_dict
     from .design import summary_html
 
-    opening = summary_html(result, where=f"on {robot.tree.links[-1].name}") if result is not None else ""
-    nav = "".join(f'<li><a href="#{key}">{_e(title)}</a></li>' for key, title, _ in sections)
-    body = "".join(f'<section id="{key}"><h2>{_e(title)}</h2>{content}</section>' for key, title, content in sections)
-    title = f"{robot.name} — dynsimp report" + (f" ({result.goal.label})" if result else "")
     loops = ", ".join(lp.name for lp in robot.loops)
-    page = (
-        '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
-        '<meta name="viewport" content="width=device-width, initial-scale=1">'
-        f'<meta name="generator" content="dynsimp {_e(__version__)}">'
-        f"<title>{_e(title)}</title><style>{STYLE}</style></head>"
-        f'<body class="dynsimp"><header><h1>{_e(robot.name)}</h1><p class="note">closed loop: {robot.dof} actuated '
-        f"coordinates ({_e(', '.join(robot.actuated))}), {robot.tree.dof} tree joints, loops {_e(loops)}; "
-        f"dynsimp {_e(__version__)}</p></header>"
-        f"{opening}<nav><ol>{nav}</ol></nav>{body}</body></html>\n"
+    note = (f"closed loop: {robot.dof} actuated coordinates ({_e(', '.join(robot.actuated))}), {robot.tree.dof} "
+            f"tree joints, loops {_e(loops)}")
+    source = file_identity(model if model is not None else robot.name) or data_identity(loop_model_dict(robot))
+    page = page_html(
+        sections, name=robot.name, note=note, goal=result.goal.label if result is not None else None,
+        opening=summary_html(result, where=f"on {robot.tree.links[-1].name}") if result is not None else "",
+        command=command, source=source,
     )
     written = Report(page, robot, analysis, result, None, seconds)
     if out is not None:

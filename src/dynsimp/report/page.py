@@ -9,7 +9,10 @@ Example:
 
 from __future__ import annotations
 
+import hashlib
 import html
+import json
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -99,6 +102,76 @@ def _table(head: list[str] | None, rows: list[list[str]], text_columns: int = 1,
         out.append("<tr>" + "".join(cells) + "</tr>")
     out.append("</tbody></table>")
     return "".join(out)
+
+
+def file_identity(model: Any) -> tuple[str, str] | None:
+    """What a page was made from and its SHA-256 when ``model`` names a file or a built-in
+    model; ``None`` otherwise (an arm given in Python).
+
+    Example:
+        >>> file_identity("planar2r")[0]
+        'built-in model planar2r (planar2r.yaml)'
+    """
+    from ..io import builtin
+
+    if isinstance(model, (str, Path)):
+        path = Path(model)
+        if path.exists():
+            return str(path), hashlib.sha256(path.read_bytes()).hexdigest()
+        if str(model) in builtin.names():
+            file = builtin.path(str(model))
+            return f"built-in model {model} ({file.name})", hashlib.sha256(file.read_bytes()).hexdigest()
+    return None
+
+
+def data_identity(data: dict) -> tuple[str, str]:
+    """What a page was made from and its SHA-256 for an arm given in Python: the hash of its
+    model-file ``data`` (keys sorted, so equal data hash alike)."""
+    text = json.dumps(data, sort_keys=True, default=float)
+    return "model given in Python (hash of its model-file data)", hashlib.sha256(text.encode()).hexdigest()
+
+
+def page_html(
+    sections: list[tuple[str, str, str]],
+    *,
+    name: str,
+    note: str,
+    goal: str | None,
+    opening: str,
+    command: str,
+    source: tuple[str, str],
+) -> str:
+    """The whole page of the arm ``name``: its header (``note``, HTML, then the version), the
+    ``opening`` summary, a table of contents and the ``sections`` (key, title, HTML content), the
+    last of them how the page was made (``command``, ``source``: the input and its SHA-256).
+
+    Example:
+        >>> page = page_html([("arm", "The arm", "<p>x</p>")], name="a<b", note="2 joints", goal=None,
+        ...                  opening="", command="dynsimp.report('a')", source=("a.yaml", "00"))
+        >>> page.startswith("<!DOCTYPE html>"), "<title>a&lt;b — dynsimp report</title>" in page
+        (True, True)
+    """
+    from .._version import __version__
+
+    provenance = _table(
+        None,
+        [["dynsimp version", _e(__version__)], ["command", f"<code>{_e(command)}</code>"],
+         ["input", _e(source[0])], ["input SHA-256", f"<code>{source[1]}</code>"],
+         ["written", _e(time.strftime("%Y-%m-%d %H:%M:%S %Z"))]],
+        text_columns=2,
+    )  # fmt: skip
+    sections = [*sections, ("provenance", "How this page was made", provenance)]
+    nav = "".join(f'<li><a href="#{key}">{_e(title)}</a></li>' for key, title, _ in sections)
+    body = "".join(f'<section id="{key}"><h2>{_e(title)}</h2>{content}</section>' for key, title, content in sections)
+    title = f"{name} — dynsimp report" + (f" ({goal})" if goal is not None else "")
+    return (
+        '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">'
+        f'<meta name="generator" content="dynsimp {_e(__version__)}">'
+        f"<title>{_e(title)}</title><style>{STYLE}</style></head>"
+        f'<body class="dynsimp"><header><h1>{_e(name)}</h1><p class="note">{note}; dynsimp {_e(__version__)}</p>'
+        f"</header>{opening}<nav><ol>{nav}</ol></nav>{body}</body></html>\n"
+    )
 
 
 @dataclass
