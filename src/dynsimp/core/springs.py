@@ -29,9 +29,11 @@ Example:
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
+
 import numpy as np
 
-from ..model import Robot
+from ..model import Robot, Spring
 
 
 def _motions(axis: np.ndarray, values: np.ndarray, revolute: bool) -> np.ndarray:
@@ -93,6 +95,79 @@ def _batch(robot: Robot, q) -> tuple[bool, np.ndarray]:
     return Q.ndim == 1, np.atleast_2d(Q)
 
 
+# --- the formulas of one set of springs, shared with the spanning tree of a closed-loop arm
+# (dynsimp.loops.tree), which finds the ends and the joints' axes by its own kinematics
+
+
+def tensions(springs: Sequence[Spring], lengths: np.ndarray) -> np.ndarray:
+    """Tension ``k (l - l_0)`` of each of ``springs`` at ``lengths`` (``(..., s)``, m).
+
+    Example:
+        >>> tensions([Spring("s", "base", (0, 0, 0), "l", (0, 0, 0), 100.0, 0.1)], np.array([0.3])).round(9)
+        array([20.])
+    """
+    stiffness = np.array([sp.stiffness for sp in springs])
+    free = np.array([sp.free_length for sp in springs])
+    return stiffness * (lengths - free)
+
+
+def energy(springs: Sequence[Spring], lengths: np.ndarray) -> np.ndarray:
+    """Elastic energy ``sum k (l - l_0)^2 / 2`` (J) of ``springs`` at ``lengths`` (``(..., s)``, m),
+    shape ``(...)``.
+
+    Example:
+        >>> round(float(energy([Spring("s", "base", (0, 0, 0), "l", (0, 0, 0), 100.0)], np.array([0.2]))), 9)
+        2.0
+    """
+    stiffness = np.array([sp.stiffness for sp in springs])
+    free = np.array([sp.free_length for sp in springs])
+    return 0.5 * ((lengths - free) ** 2) @ stiffness
+
+
+def end_force(spring: Spring, xa: np.ndarray, xb: np.ndarray) -> np.ndarray:
+    """The force ``T u`` ``(N, 3)`` (N) that ``spring`` with ends at ``xa``, ``xb`` ``(N, 3)`` exerts
+    on its ``b`` end, ``u = (x_a - x_b) / l`` (on its ``a`` end: the opposite force).
+
+    Example:
+        >>> spring = Spring("s", "base", (0, 0, 0), "l", (0, 0, 0), 100.0, 0.1)
+        >>> end_force(spring, np.array([[0.0, 0.0, 0.3]]), np.zeros((1, 3))).round(9).tolist()   # 100 x 0.2 along +z
+        [[0.0, 0.0, 20.0]]
+    """
+    d = xa - xb
+    if spring.free_length == 0.0:
+        return spring.stiffness * d  # T u, defined even when the ends meet
+    # ends that meet: a real spring pushes in no defined direction, no force
+    length = np.linalg.norm(d, axis=1, keepdims=True)
+    safe = np.where(length > 0.0, length, 1.0)
+    return np.where(length > 0.0, spring.stiffness * (length - spring.free_length) * d / safe, 0.0)
+
+
+def add_end_torques(
+    out: np.ndarray,
+    force: np.ndarray,
+    ends: Iterable[tuple[np.ndarray, Iterable[int]]],
+    points: np.ndarray,
+    axes: np.ndarray,
+    revolute: Sequence[bool],
+) -> None:
+    """Add to the joint torques ``out`` ``(N, n)`` a spring's ``T u^T (J_a - J_b)``: ``force``
+    ``(N, 3)`` is :func:`end_force`, ``ends`` its two ends ``(x_a, joints moving a)``, ``(x_b,
+    joints moving b)``, with the point Jacobians' columns ``e_j x (x - O_j)`` (revolute) or ``e_j``
+    (prismatic) from the joints' ``points`` ``O`` and unit ``axes`` ``e`` ``(N, n, 3)`` (world).
+
+    Example:
+        >>> out = np.zeros((1, 1))   # one revolute joint about z at the origin; end a at (1, 0, 0) on its body
+        >>> add_end_torques(out, np.array([[0.0, 2.0, 0.0]]), [(np.array([[1.0, 0, 0]]), [0]), (np.zeros((1, 3)), [])],
+        ...                 np.zeros((1, 1, 3)), np.array([[[0.0, 0, 1]]]), [True])
+        >>> out.tolist()   # e x (x - O) . T u = (0, 1, 0) . (0, 2, 0)
+        [[2.0]]
+    """
+    for (x, joints), sign in zip(ends, (1.0, -1.0), strict=True):
+        for j in joints:
+            column = np.cross(axes[:, j], x - points[:, j]) if revolute[j] else axes[:, j]
+            out[:, j] += sign * np.einsum("ni,ni->n", force, column)
+
+
 def spring_lengths(robot: Robot, q) -> np.ndarray:
     """Length of each spring (m), shape ``(s,)`` or ``(N, s)``.
 
@@ -115,9 +190,7 @@ def spring_tensions(robot: Robot, q) -> np.ndarray:
         >>> spring_tensions(models.planar2r(), [0.0, 0.0]).shape
         (0,)
     """
-    stiffness = np.array([sp.stiffness for sp in robot.springs])
-    free = np.array([sp.free_length for sp in robot.springs])
-    return stiffness * (spring_lengths(robot, q) - free)
+    return tensions(robot.springs, spring_lengths(robot, q))
 
 
 def spring_energy(robot: Robot, q) -> np.ndarray | float:
@@ -128,11 +201,8 @@ def spring_energy(robot: Robot, q) -> np.ndarray | float:
         >>> spring_energy(models.planar2r(), [0.0, 0.0])
         0.0
     """
-    stiffness = np.array([sp.stiffness for sp in robot.springs])
-    free = np.array([sp.free_length for sp in robot.springs])
-    stretch = spring_lengths(robot, q) - free
-    energy = 0.5 * (stretch**2) @ stiffness if robot.springs else np.zeros(np.shape(stretch)[:-1])
-    return float(energy) if np.ndim(energy) == 0 else energy
+    total = energy(robot.springs, spring_lengths(robot, q))
+    return float(total) if np.ndim(total) == 0 else total
 
 
 def spring_torques(robot: Robot, q) -> np.ndarray:
@@ -156,15 +226,7 @@ def spring_torques(robot: Robot, q) -> np.ndarray:
     frames, O, e = link_frames(robot, Q)
     xa, xb, bodies = _ends(robot, frames)
     for s, (spring, (ia, ib)) in enumerate(zip(robot.springs, bodies, strict=True)):
-        d = xa[:, s] - xb[:, s]
-        if spring.free_length == 0.0:
-            force = spring.stiffness * d  # T u, defined even when the ends meet
-        else:  # ends that meet: a real spring pushes in no defined direction, no force
-            length = np.linalg.norm(d, axis=1, keepdims=True)
-            safe = np.where(length > 0.0, length, 1.0)
-            force = np.where(length > 0.0, spring.stiffness * (length - spring.free_length) * d / safe, 0.0)
-        for x, body, sign in ((xa[:, s], ia, 1.0), (xb[:, s], ib, -1.0)):
-            for j in range(body):  # joints 1..body move this body (index j moves link j + 1)
-                column = np.cross(e[:, j], x - O[:, j]) if revolute[j] else e[:, j]
-                out[:, j] += sign * np.einsum("ni,ni->n", force, column)
+        # joints 1..body move a body (index j moves link j + 1)
+        ends = ((xa[:, s], range(ia)), (xb[:, s], range(ib)))
+        add_end_torques(out, end_force(spring, xa[:, s], xb[:, s]), ends, O, e, revolute)
     return out[0] if single else out

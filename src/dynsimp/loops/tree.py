@@ -38,6 +38,7 @@ from functools import cached_property
 import numpy as np
 
 from ..core import dynamics as serial
+from ..core import springs as elastic  # the formulas of a set of springs
 from ..model import (
     DEFAULT_GRAVITY,
     Convention,
@@ -232,7 +233,7 @@ class Tree:
         return energy + self.spring_energy(Q) if self.springs else energy
 
     # -----------------------------------------------------------------------------------------
-    # springs (numpy, batched): see dynsimp.core.springs for the serial arm's
+    # springs (numpy, batched): the formulas of dynsimp.core.springs at the tree's own kinematics
 
     def _spring_ends(self, kin: Kinematics) -> list[tuple[Spring, int, int, np.ndarray, np.ndarray]]:
         """Per spring: its two bodies (tree link indices, ``-1`` the base) and end positions ``(N, 3)``."""
@@ -270,9 +271,7 @@ class Tree:
             >>> tree.spring_tensions([[0.0, 0.0, 0.0, 0.0]]).round(9).tolist()   # 50 N/m x (0.3 - 0.1) m
             [[10.0]]
         """
-        stiffness = np.array([sp.stiffness for sp in self.springs])
-        free = np.array([sp.free_length for sp in self.springs])
-        return stiffness * (self.spring_lengths(Q) - free)
+        return elastic.tensions(self.springs, self.spring_lengths(Q))
 
     def spring_energy(self, Q) -> np.ndarray:
         """Elastic energy ``sum k (l - l_0)^2 / 2`` of the springs (J), ``(N,)``.
@@ -282,9 +281,7 @@ class Tree:
             >>> models.fivebar().tree.spring_energy([[0.0, 0.0, 0.0, 0.0]]).tolist()   # no springs
             [0.0]
         """
-        stiffness = np.array([sp.stiffness for sp in self.springs])
-        free = np.array([sp.free_length for sp in self.springs])
-        return 0.5 * ((self.spring_lengths(Q) - free) ** 2) @ stiffness.reshape(-1)
+        return elastic.energy(self.springs, self.spring_lengths(Q))
 
     def spring_forces(self, Q) -> np.ndarray:
         """The force ``T u`` ``(N, s, 3)`` (world, N) each spring exerts on its ``b`` end, with
@@ -301,18 +298,9 @@ class Tree:
             ((1, 1, 3), 15.0)
         """
         kin = self.kinematics(Q)
-        return self._spring_forces(self._spring_ends(kin), kin.poses.shape[0])
-
-    def _spring_forces(self, ends, N: int) -> np.ndarray:
-        out = np.zeros((N, len(ends), 3))
-        for s, (spring, _, _, xa, xb) in enumerate(ends):
-            d = xa - xb
-            if spring.free_length == 0.0:
-                out[:, s] = spring.stiffness * d
-                continue
-            length = np.linalg.norm(d, axis=1, keepdims=True)
-            safe = np.where(length > 0.0, length, 1.0)  # ends that meet: no defined direction, no force
-            out[:, s] = np.where(length > 0.0, spring.stiffness * (length - spring.free_length) * d / safe, 0.0)
+        out = np.zeros((kin.poses.shape[0], len(self.springs), 3))
+        for s, (spring, _, _, xa, xb) in enumerate(self._spring_ends(kin)):
+            out[:, s] = elastic.end_force(spring, xa, xb)
         return out
 
     def spring_torques(self, Q) -> np.ndarray:
@@ -335,14 +323,9 @@ class Tree:
         """
         kin = self.kinematics(Q)
         out = np.zeros((kin.poses.shape[0], self.dof))
-        ends = self._spring_ends(kin)
-        forces = self._spring_forces(ends, kin.poses.shape[0])  # T u: defined where zero-length ends meet
-        for s, (_, a, b, xa, xb) in enumerate(ends):
-            force = forces[:, s]
-            for x, body, sign in ((xa, a, 1.0), (xb, b, -1.0)):
-                for j in np.flatnonzero(self.path(body)):
-                    column = np.cross(kin.axes[:, j], x - kin.points[:, j]) if self.revolute[j] else kin.axes[:, j]
-                    out[:, j] += sign * np.einsum("ni,ni->n", force, column)
+        for spring, a, b, xa, xb in self._spring_ends(kin):
+            ends = ((xa, np.flatnonzero(self.path(a))), (xb, np.flatnonzero(self.path(b))))
+            elastic.add_end_torques(out, elastic.end_force(spring, xa, xb), ends, kin.points, kin.axes, self.revolute)
         return out
 
     # -----------------------------------------------------------------------------------------
