@@ -136,17 +136,8 @@ class LoopGraph(ArmGraph):
     ``coriolis``)."""
 
     def __init__(self, robot: ClosedLoopRobot, graph: Graph | None = None, analytic: bool = True) -> None:
-        self.robot = robot
-        self.analytic = analytic  # False: the projections of the recursions only
-        self.n = robot.dof
-        self.g = graph or Graph()
+        self._inputs(robot, graph, analytic)
         g = self.g
-        self.q = [g.input("q", k) for k in range(self.n)]
-        self.qd = [g.input("qd", k) for k in range(self.n)]
-        self.qdd = [g.input("qdd", k) for k in range(self.n)]
-        self.tau = [g.input("tau", k) for k in range(self.n)]
-        self.forms = {}
-        self._products = {}
         self.solution = require_closed_form(robot)
         tree = robot.tree
         self.placements = [_placement(j, tree.convention) for j in tree.joints]
@@ -488,13 +479,7 @@ def _mul(a, b):
 
 
 def _sum(terms):
-    terms = [t for t in terms if not _zero(t)]
-    if not terms:
-        return 0.0
-    out = terms[0]
-    for t in terms[1:]:
-        out = out + t
-    return out
+    return sum_nodes([t for t in terms if not _zero(t)])
 
 
 def _dot(u, v) -> object:

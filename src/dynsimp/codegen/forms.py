@@ -83,17 +83,21 @@ class ArmGraph:
     """The arm's dynamics as graph nodes; inputs are ``q``, ``qd``, ``qdd``, ``tau`` arrays."""
 
     def __init__(self, robot: Robot, graph: Graph | None = None, analytic: bool = True) -> None:
-        self.robot = robot
-        self.analytic = analytic
-        self.n = robot.dof
-        self.g = graph or Graph()
-        g = self.g
-        self.q = [g.input("q", k) for k in range(self.n)]
-        self.qd = [g.input("qd", k) for k in range(self.n)]
-        self.qdd = [g.input("qdd", k) for k in range(self.n)]
-        self.tau = [g.input("tau", k) for k in range(self.n)]
+        self._inputs(robot, graph, analytic)
         self.joints, self.bodies = self._geometry()
         self._motion: dict[int, Mat] = {}
+
+    def _inputs(self, robot, graph: Graph | None, analytic: bool) -> None:
+        """What every arm graph holds (a closed-loop arm's too): the arm, the graph, the input
+        nodes of its ``n`` coordinates and the forms chosen so far."""
+        self.robot = robot
+        self.analytic = analytic  # False: the recursive forms only (no symbolic analysis)
+        self.n = robot.dof
+        self.g = graph or Graph()
+        self.q = [self.g.input("q", k) for k in range(self.n)]
+        self.qd = [self.g.input("qd", k) for k in range(self.n)]
+        self.qdd = [self.g.input("qdd", k) for k in range(self.n)]
+        self.tau = [self.g.input("tau", k) for k in range(self.n)]
         self.forms: dict[str, str] = {}
         self._products: dict[tuple[int, ...], Sym] = {}
 
