@@ -195,9 +195,6 @@ def closed_loop_command(
         f"max {'static torque (gravity + springs)' if result.springs else 'gravity torque'} {v['max_gravity']:.3g}"
     )
     print_price(result, con)
-    for check in result.payload_checks:
-        verdict = "meets the goal" if check["meets"] else "[bold red]misses the goal[/bold red]"
-        con.print(f"with a payload of {check['mass']:g} kg the design {verdict} (verified)")
     print_payload(result, con)
     if result.feasible:
         con.print(
@@ -280,9 +277,6 @@ def print_summary(result, written: str | None, console: Console, conditions: str
     table.add_row(held, _figure(before.max_gravity), _figure(after.max_gravity))
     console.print(table)
     print_price(result, console)
-    for check in result.payload_checks:
-        verdict = "meets the goal" if check["meets"] else "[bold red]misses the goal[/bold red]"
-        console.print(f"with a payload of {check['mass']:g} kg the design {verdict} (verified)")
     print_payload(result, console)
     if result.feasible:
         console.print(

@@ -57,7 +57,11 @@ def print_limits(result, console: Console) -> None:
 
 
 def print_payload(result, console: Console) -> None:
-    """A fixed tool's sensitivity (the goal's figures at 0.5 and 1.5 times its mass)."""
+    """Whether the design meets the goal at each payload it was verified with, then a fixed
+    tool's sensitivity (the goal's figures at 0.5 and 1.5 times its mass)."""
+    for check in result.payload_checks:
+        verdict = "meets the goal" if check["meets"] else "[bold red]misses the goal[/bold red]"
+        console.print(f"with a payload of {check['mass']:g} kg the design {verdict} (verified)")
     payload = result.payload
     if payload is None or not payload.fixed or not result.payload_checks:
         return
