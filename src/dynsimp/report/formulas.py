@@ -140,18 +140,25 @@ class _Printer(MathMLPresentationPrinter):
         space.setAttribute("width", "0.17em")
         return space
 
+    def _name(self, function):
+        name = self.dom.createElement("mi")
+        name.appendChild(self.dom.createTextNode(type(function).__name__))
+        return name
+
+    def _applied(self, head, argument):
+        """``head`` (a function's name, or its power) applied to ``argument``, set as in print."""
+        row = self.dom.createElement("mrow")
+        apply = self.dom.createElement("mo")
+        apply.appendChild(self.dom.createTextNode("\u2061"))  # function application
+        row.appendChild(head)
+        row.appendChild(apply)
+        row.appendChild(self._thin_space())
+        row.appendChild(self._print(argument))
+        return row
+
     def _print_Function(self, e):
         if isinstance(e, (sympy.cos, sympy.sin)) and _simple_argument(e.args[0]):
-            row = self.dom.createElement("mrow")
-            name = self.dom.createElement("mi")
-            name.appendChild(self.dom.createTextNode(type(e).__name__))
-            apply = self.dom.createElement("mo")
-            apply.appendChild(self.dom.createTextNode("\u2061"))  # function application
-            row.appendChild(name)
-            row.appendChild(apply)
-            row.appendChild(self._thin_space())
-            row.appendChild(self._print(e.args[0]))
-            return row
+            return self._applied(self._name(e), e.args[0])
         return super()._print_Function(e)
 
     def _print_Pow(self, e):
@@ -159,19 +166,10 @@ class _Printer(MathMLPresentationPrinter):
         base = e.base
         trig = isinstance(base, (sympy.cos, sympy.sin))
         if trig and e.exp.is_Integer and e.exp > 0 and _simple_argument(base.args[0]):
-            row = self.dom.createElement("mrow")
             sup = self.dom.createElement("msup")
-            name = self.dom.createElement("mi")
-            name.appendChild(self.dom.createTextNode(type(base).__name__))
-            sup.appendChild(name)
+            sup.appendChild(self._name(base))
             sup.appendChild(self._print(e.exp))
-            apply = self.dom.createElement("mo")
-            apply.appendChild(self.dom.createTextNode("\u2061"))
-            row.appendChild(sup)
-            row.appendChild(apply)
-            row.appendChild(self._thin_space())
-            row.appendChild(self._print(base.args[0]))
-            return row
+            return self._applied(sup, base.args[0])
         return super()._print_Pow(e)
 
 
