@@ -199,31 +199,29 @@ def _read_document(text: str, *, file: str) -> tuple[ET.Element, _Tree, dict[str
     if root.tag != "robot":
         raise ModelError(f"not a URDF file: the root element is <{root.tag}>, not <robot>", file=file)
 
-    links: dict[str, _ULink] = {}
     problems: dict[str, ModelError] = {}  # links whose own data is not physical (see _judge)
-    for number, elem in enumerate(root.findall("link"), start=1):
-        name = elem.get("name")
-        if not name:
-            raise ModelError(f"<link> number {number} has no name", file=file, field="name")
-        if name in links:
-            raise ModelError("two links have this name", file=file, link=name, field="name")
-        links[name] = _ULink(name, _read_inertial(elem.find("inertial"), file=file, link=name, problems=problems))
-
-    joints: list[_UJoint] = []
-    names: set[str] = set()
-    for number, elem in enumerate(root.findall("joint"), start=1):
-        name = elem.get("name")
-        if not name:
-            raise ModelError(f"<joint> number {number} has no name", file=file, field="name")
-        if name in names:
-            raise ModelError("two joints have this name", file=file, joint=name, field="name")
-        names.add(name)
-        joints.append(_read_joint(elem, name, links, file=file))
+    links = {name: _ULink(name, _read_inertial(elem.find("inertial"), file=file, link=name, problems=problems))
+             for name, elem in _named(root, "link", file)}  # fmt: skip
+    joints = [_read_joint(elem, name, links, file=file) for name, elem in _named(root, "joint", file)]
 
     hint = "; this looks like an unexpanded xacro file, run xacro first" if _has_xacro(root) else ""
     if not links:
         raise ModelError(f"no <link> in the model{hint}", file=file, field="links")
     return root, _Tree(links, joints, file), problems
+
+
+def _named(root: ET.Element, tag: str, file: str) -> Iterator[tuple[str, ET.Element]]:
+    """Each ``<tag>`` element (``link`` or ``joint``) with its name, in the file's order; an
+    unnamed one, or a second of one name, is an error naming it."""
+    seen: set[str] = set()
+    for number, elem in enumerate(root.findall(tag), start=1):
+        name = elem.get("name")
+        if not name:
+            raise ModelError(f"<{tag}> number {number} has no name", file=file, field="name")
+        if name in seen:
+            raise ModelError(f"two {tag}s have this name", file=file, field="name", **{tag: name})
+        seen.add(name)
+        yield name, elem
 
 
 def _has_xacro(root: ET.Element) -> bool:
