@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit, prange
 
 from .kinematics import forward_kinematics_one, kinematics_lanes, lane_work, scalar_work
-from .lanes import CHUNK_JIT, JIT, LANE_JIT, LANES, lane_width, parallel_and_serial, transpose_in
+from .lanes import CHUNK_JIT, JIT, LANE_JIT, LANES, cross, lane_width, parallel_and_serial, transpose_in
 from .packing import ARMATURE, MASS
 
 
@@ -93,93 +93,116 @@ def gim_single(jtype, P, q):
 
 
 @njit(**LANE_JIT)
-def _shift_composite(S, rn, w):
-    """Eq. (8): carry composite ``i+1`` (``S`` = mt, d, I about ``O_{i+1}``) to ``O_i``."""
-    for l in range(w):
-        mt, dx, dy, dz = S[0, l], S[1, l], S[2, l], S[3, l]
+def _composite_lane(S, rn, m, di, Ji, ei, W, Mii, shift, revolute, l):
+    """One lane of composite body ``i``: eq. (8) carries composite ``i+1`` (``S`` = mt, d, I
+    about ``O_{i+1}``) to ``O_i`` (``shift``: not at the tip), eqs. (10-11) weld body ``i`` on
+    (mass, first moment and inertia about ``O_i``), then the wrench ``M~_i p_i`` about ``O_i``
+    into ``W`` and its projection ``i_ii``."""
+    mt, dx, dy, dz = S[0, l], S[1, l], S[2, l], S[3, l]
+    i00, i11, i22, i01, i02, i12 = S[4, l], S[5, l], S[6, l], S[7, l], S[8, l], S[9, l]
+    if shift:
         rx, ry, rz = rn[0, l], rn[1, l], rn[2, l]
         diag = 2.0 * (rx * dx + ry * dy + rz * dz) + mt * (rx * rx + ry * ry + rz * rz)
-        S[4, l] += diag - 2.0 * dx * rx - mt * rx * rx
-        S[5, l] += diag - 2.0 * dy * ry - mt * ry * ry
-        S[6, l] += diag - 2.0 * dz * rz - mt * rz * rz
-        S[7, l] -= dx * ry + rx * dy + mt * rx * ry
-        S[8, l] -= dx * rz + rx * dz + mt * rx * rz
-        S[9, l] -= dy * rz + ry * dz + mt * ry * rz
-        S[1, l], S[2, l], S[3, l] = dx + mt * rx, dy + mt * ry, dz + mt * rz
-
-
-@njit(**LANE_JIT)
-def _add_body(S, m, di, Ji, w):
-    """Eqs. (10-11): weld body ``i`` (mass, first moment and inertia about ``O_i``) on."""
-    for l in range(w):
-        S[0, l] += m
-        S[1, l] += di[0, l]
-        S[2, l] += di[1, l]
-        S[3, l] += di[2, l]
-        S[4, l] += Ji[0, l]
-        S[5, l] += Ji[1, l]
-        S[6, l] += Ji[2, l]
-        S[7, l] += Ji[3, l]
-        S[8, l] += Ji[4, l]
-        S[9, l] += Ji[5, l]
-
-
-@njit(**LANE_JIT)
-def _wrench_revolute(S, ei, W, Mii, w):
-    """``M~_i p_i`` about ``O_i`` for a revolute joint, and its projection ``i_ii``."""
-    for l in range(w):
-        dx, dy, dz = S[1, l], S[2, l], S[3, l]
-        ex, ey, ez = ei[0, l], ei[1, l], ei[2, l]
-        nx = S[4, l] * ex + S[7, l] * ey + S[8, l] * ez
-        ny = S[7, l] * ex + S[5, l] * ey + S[9, l] * ez
-        nz = S[8, l] * ex + S[9, l] * ey + S[6, l] * ez
-        W[0, l], W[1, l], W[2, l] = nx, ny, nz
-        W[3, l], W[4, l], W[5, l] = ey * dz - ez * dy, ez * dx - ex * dz, ex * dy - ey * dx
+        i00 += diag - 2.0 * dx * rx - mt * rx * rx
+        i11 += diag - 2.0 * dy * ry - mt * ry * ry
+        i22 += diag - 2.0 * dz * rz - mt * rz * rz
+        i01 -= dx * ry + rx * dy + mt * rx * ry
+        i02 -= dx * rz + rx * dz + mt * rx * rz
+        i12 -= dy * rz + ry * dz + mt * ry * rz
+        dx, dy, dz = dx + mt * rx, dy + mt * ry, dz + mt * rz
+    mt += m
+    dx, dy, dz = dx + di[0, l], dy + di[1, l], dz + di[2, l]
+    i00, i11, i22 = i00 + Ji[0, l], i11 + Ji[1, l], i22 + Ji[2, l]
+    i01, i02, i12 = i01 + Ji[3, l], i02 + Ji[4, l], i12 + Ji[5, l]
+    S[0, l], S[1, l], S[2, l], S[3, l] = mt, dx, dy, dz
+    S[4, l], S[5, l], S[6, l], S[7, l], S[8, l], S[9, l] = i00, i11, i22, i01, i02, i12
+    ex, ey, ez = ei[0, l], ei[1, l], ei[2, l]
+    if revolute:  # [I e; -d x e]
+        nx = i00 * ex + i01 * ey + i02 * ez
+        ny = i01 * ex + i11 * ey + i12 * ez
+        nz = i02 * ex + i12 * ey + i22 * ez
+        fx, fy, fz = cross(ex, ey, ez, dx, dy, dz)
         Mii[l] = ex * nx + ey * ny + ez * nz
-
-
-@njit(**LANE_JIT)
-def _wrench_prismatic(S, ei, W, Mii, w):
-    """``M~_i p_i`` about ``O_i`` for a prismatic joint, and its projection ``i_ii``."""
-    for l in range(w):
-        mt, dx, dy, dz = S[0, l], S[1, l], S[2, l], S[3, l]
-        ex, ey, ez = ei[0, l], ei[1, l], ei[2, l]
-        W[0, l], W[1, l], W[2, l] = dy * ez - dz * ey, dz * ex - dx * ez, dx * ey - dy * ex
+    else:  # [d x e; mt e]
+        nx, ny, nz = cross(dx, dy, dz, ex, ey, ez)
         fx, fy, fz = mt * ex, mt * ey, mt * ez
-        W[3, l], W[4, l], W[5, l] = fx, fy, fz
         Mii[l] = ex * fx + ey * fy + ez * fz
+    W[0, l], W[1, l], W[2, l], W[3, l], W[4, l], W[5, l] = nx, ny, nz, fx, fy, fz
 
 
 @njit(**LANE_JIT)
-def _carry_revolute(W, rn, ej, Mij, w):
-    """``A_{j+1,j}^T`` on the wrench (the moment gains ``r_{j+1} x f``), then ``e_j . n``."""
-    for l in range(w):
-        rx, ry, rz = rn[0, l], rn[1, l], rn[2, l]
-        fx, fy, fz = W[3, l], W[4, l], W[5, l]
-        nx = W[0, l] + ry * fz - rz * fy
-        ny = W[1, l] + rz * fx - rx * fz
-        nz = W[2, l] + rx * fy - ry * fx
-        W[0, l], W[1, l], W[2, l] = nx, ny, nz
-        Mij[l] = ej[0, l] * nx + ej[1, l] * ny + ej[2, l] * nz
+def _composite(S, rn, m, di, Ji, ei, W, Mii, shift, revolute, w):
+    """:func:`_composite_lane` over the lanes. Its branches are taken here, outside the loop
+    over the lanes, with constant flags for the inlined lane body (see
+    :func:`dynsimp.core.forward_dynamics._outward`)."""
+    if shift:
+        if revolute:
+            for l in range(w):
+                _composite_lane(S, rn, m, di, Ji, ei, W, Mii, True, True, l)
+        else:
+            for l in range(w):
+                _composite_lane(S, rn, m, di, Ji, ei, W, Mii, True, False, l)
+    elif revolute:
+        for l in range(w):
+            _composite_lane(S, rn, m, di, Ji, ei, W, Mii, False, True, l)
+    else:
+        for l in range(w):
+            _composite_lane(S, rn, m, di, Ji, ei, W, Mii, False, False, l)
 
 
 @njit(**LANE_JIT)
-def _carry_prismatic(W, rn, ej, Mij, w):
-    """``A_{j+1,j}^T`` on the wrench, then ``e_j . f``."""
-    for l in range(w):
-        rx, ry, rz = rn[0, l], rn[1, l], rn[2, l]
-        fx, fy, fz = W[3, l], W[4, l], W[5, l]
-        W[0, l] += ry * fz - rz * fy
-        W[1, l] += rz * fx - rx * fz
-        W[2, l] += rx * fy - ry * fx
-        Mij[l] = ej[0, l] * fx + ej[1, l] * fy + ej[2, l] * fz
+def _carry_lane(nx, ny, nz, fx, fy, fz, rn, ej, revolute, Mij, l):
+    """``A_{j+1,j}^T`` on the wrench (the moment gains ``r_{j+1} x f``), then ``i_ij``: ``e_j . n``
+    (revolute ``j``) or ``e_j . f`` (prismatic); a select, not a branch, in the lane loop."""
+    mx, my, mz = cross(rn[0, l], rn[1, l], rn[2, l], fx, fy, fz)
+    nx, ny, nz = nx + mx, ny + my, nz + mz
+    ex, ey, ez = ej[0, l], ej[1, l], ej[2, l]
+    Mij[l] = ex * nx + ey * ny + ez * nz if revolute else ex * fx + ey * fy + ez * fz
+    return nx, ny, nz
+
+
+@njit(**LANE_JIT)
+def _carry(W, r, e, Mi, jtype, j, steps, w):
+    """``steps`` (1 to 4) joints of eqs. (6-7) in one pass over the lanes: the wrench of
+    composite ``i`` carried from ``O_{j+1}`` to ``O_j``, ``O_{j-1}``, ... and projected into
+    ``Mi[j]``, ``Mi[j-1]``, ...; the wrench stays in registers between the joints."""
+    if steps == 4:
+        ra, rb, rc, rd = jtype[j] == 0, jtype[j - 1] == 0, jtype[j - 2] == 0, jtype[j - 3] == 0
+        for l in range(w):
+            nx, ny, nz, fx, fy, fz = W[0, l], W[1, l], W[2, l], W[3, l], W[4, l], W[5, l]
+            nx, ny, nz = _carry_lane(nx, ny, nz, fx, fy, fz, r[j + 1], e[j], ra, Mi[j], l)
+            nx, ny, nz = _carry_lane(nx, ny, nz, fx, fy, fz, r[j], e[j - 1], rb, Mi[j - 1], l)
+            nx, ny, nz = _carry_lane(nx, ny, nz, fx, fy, fz, r[j - 1], e[j - 2], rc, Mi[j - 2], l)
+            nx, ny, nz = _carry_lane(nx, ny, nz, fx, fy, fz, r[j - 2], e[j - 3], rd, Mi[j - 3], l)
+            W[0, l], W[1, l], W[2, l] = nx, ny, nz
+    elif steps == 3:
+        ra, rb, rc = jtype[j] == 0, jtype[j - 1] == 0, jtype[j - 2] == 0
+        for l in range(w):
+            nx, ny, nz, fx, fy, fz = W[0, l], W[1, l], W[2, l], W[3, l], W[4, l], W[5, l]
+            nx, ny, nz = _carry_lane(nx, ny, nz, fx, fy, fz, r[j + 1], e[j], ra, Mi[j], l)
+            nx, ny, nz = _carry_lane(nx, ny, nz, fx, fy, fz, r[j], e[j - 1], rb, Mi[j - 1], l)
+            nx, ny, nz = _carry_lane(nx, ny, nz, fx, fy, fz, r[j - 1], e[j - 2], rc, Mi[j - 2], l)
+            W[0, l], W[1, l], W[2, l] = nx, ny, nz
+    elif steps == 2:
+        ra, rb = jtype[j] == 0, jtype[j - 1] == 0
+        for l in range(w):
+            nx, ny, nz, fx, fy, fz = W[0, l], W[1, l], W[2, l], W[3, l], W[4, l], W[5, l]
+            nx, ny, nz = _carry_lane(nx, ny, nz, fx, fy, fz, r[j + 1], e[j], ra, Mi[j], l)
+            nx, ny, nz = _carry_lane(nx, ny, nz, fx, fy, fz, r[j], e[j - 1], rb, Mi[j - 1], l)
+            W[0, l], W[1, l], W[2, l] = nx, ny, nz
+    else:
+        ra = jtype[j] == 0
+        for l in range(w):
+            nx, ny, nz, fx, fy, fz = W[0, l], W[1, l], W[2, l], W[3, l], W[4, l], W[5, l]
+            nx, ny, nz = _carry_lane(nx, ny, nz, fx, fy, fz, r[j + 1], e[j], ra, Mi[j], l)
+            W[0, l], W[1, l], W[2, l] = nx, ny, nz
 
 
 @njit(**CHUNK_JIT)
 def _gim_chunk(jtype, P, Q, out, s0):
     """GIM of states ``s0 .. s0 + L - 1`` (fewer at the end), as :func:`gim_one`:
     composite bodies from the tip (eqs. 8-11), each one's wrench ``M~_i p_i`` carried back joint
-    by joint and projected (eqs. 6-7), column ``i`` of the lower triangle for all lanes at once."""
+    by joint and projected (eqs. 6-7), row ``i`` of the lower triangle for all lanes at once."""
     n, L = Q.shape[1], LANES
     # the start of chunk_kinematics written out: called from here, that helper made this chunk
     # function about 17% slower on Panda (LLVM codegen; measured, not understood), unlike ID/FD
@@ -190,18 +213,13 @@ def _gim_chunk(jtype, P, Q, out, s0):
     kinematics_lanes(jtype, P, QT, r, e, d, J, R, CS, w)
     S, W, MT = np.zeros((10, L)), np.empty((6, L)), np.empty((n, n, L))
     for i in range(n - 1, -1, -1):
-        if i < n - 1:
-            _shift_composite(S, r[i + 1], w)
-        _add_body(S, P[i, MASS], d[i], J[i], w)
-        if jtype[i] == 0:
-            _wrench_revolute(S, e[i], W, MT[i, i], w)
-        else:
-            _wrench_prismatic(S, e[i], W, MT[i, i], w)
-        for j in range(i - 1, -1, -1):
-            if jtype[j] == 0:
-                _carry_revolute(W, r[j + 1], e[j], MT[i, j], w)
-            else:
-                _carry_prismatic(W, r[j + 1], e[j], MT[i, j], w)
+        rn = r[i + 1] if i < n - 1 else r[i]  # (not read at the tip)
+        _composite(S, rn, P[i, MASS], d[i], J[i], e[i], W, MT[i, i], i < n - 1, jtype[i] == 0, w)
+        j = i - 1
+        while j >= 0:
+            steps = min(4, j + 1)
+            _carry(W, r, e, MT[i], jtype, j, steps, w)
+            j -= steps
     for l in range(Lc):
         M = out[s0 + l]
         for i in range(n):
