@@ -39,14 +39,28 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
+_LOADAVG: list[int] = []  # /proc/loadavg, opened once: a read at offset 0 regenerates it
+
+
+def _loadavg() -> bytes:
+    """The text of /proc/loadavg now. Kept open and read with ``pread``: 5 us a batch instead of
+    the 30 us of opening it each time (a few percent of a 10,000-state batch on one thread)."""
+    if not _LOADAVG:
+        _LOADAVG.append(os.open("/proc/loadavg", os.O_RDONLY))
+    try:
+        return os.pread(_LOADAVG[0], 128, 0)
+    except OSError:  # the descriptor was closed under us (a program closing them all): reopen it
+        _LOADAVG[0] = os.open("/proc/loadavg", os.O_RDONLY)
+        return os.pread(_LOADAVG[0], 128, 0)
+
+
 def others_running() -> int:
     """Tasks running or runnable now besides the calling thread."""
     try:
         # "0.52 0.58 0.59 3/467 12345": the fourth field counts the runnable tasks now (a short
         # file; /proc/stat's procs_running says the same after a long interrupt line)
-        with open("/proc/loadavg", "rb") as stat:
-            return max(int(stat.read().split()[3].split(b"/")[0]) - 1, 0)
-    except (OSError, ValueError, IndexError):
+        return max(int(_loadavg().split()[3].split(b"/")[0]) - 1, 0)
+    except (OSError, ValueError, IndexError, AttributeError):  # no /proc, or no os.pread (Windows)
         pass
     try:
         return max(round(os.getloadavg()[0]) - 1, 0)
