@@ -229,6 +229,29 @@ def test_batch_equals_single_calls(function: str, seed: int) -> None:
     assert one.shape == (1, *singles.shape[1:])
 
 
+@pytest.mark.parametrize("pattern", ["PRRRPRRRR", "RPRPRRPRR", "RRRRPRRRP"])
+def test_lane_kernels_match_pinocchio_for_each_joint_type_pattern(pattern: str) -> None:
+    """The lane kernels run a separate loop over the lanes for each joint type and place (the tip
+    or not; the GIM carries each wrench up to four joints a pass, selecting the projection per
+    joint type): joint type patterns that put a prismatic joint first, last, and at each place
+    of a pass of four, on a batch of two chunks (the second partial), against Pinocchio."""
+    rng = np.random.default_rng([20261221, zlib.crc32(pattern.encode())])
+    base = random_robot(rng, n=len(pattern), convention="urdf")
+    kinds = {"P": "prismatic", "R": "revolute"}
+    joints = tuple(dataclasses.replace(j, type=kinds[t]) for j, t in zip(base.joints, pattern, strict=True))
+    robot = base.replace(joints=joints)
+    assert "".join(j.type[0].upper() for j in robot.joints) == pattern
+    q, qd, x = random_state(rng, robot, count=70)
+    ref = PinEngine.of(robot)
+    M = dynsimp.gim(robot, q)
+    tau = dynsimp.inverse_dynamics(robot, q, qd, x)
+    qdd = dynsimp.forward_dynamics(robot, q, qd, x)
+    for s in (0, 1, 37, 63, 64, 69):  # both chunks, the first and last lanes of each
+        assert_close(M[s], ref.gim(q[s]), f"{pattern} GIM, state {s}")
+        assert_close(tau[s], ref.rnea(q[s], qd[s], x[s]), f"{pattern} inverse dynamics, state {s}")
+        assert_close(qdd[s], ref.aba(q[s], qd[s], x[s]), f"{pattern} forward dynamics, state {s}")
+
+
 @pytest.mark.parametrize("function", BATCH_FUNCTIONS)
 def test_strided_and_fortran_inputs_give_the_same_results(function: str) -> None:
     """Views a user may pass (a column slice, Fortran order, one row of either) are read correctly."""
