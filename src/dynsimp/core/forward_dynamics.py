@@ -194,9 +194,8 @@ def _outward_lane(Wv, rk, ek, qd, revolute, Zi, Wi, l):
 
 @njit(**LANE_JIT)
 def _outward(Wv, rk, ek, qd, revolute, Zi, Wi, w):
-    """:func:`_outward_lane` over the lanes. Every branch of a lane kernel is taken here, outside
-    the loop over the lanes, with a constant flag for the inlined lane body: a loop with a branch
-    inside is left scalar by LLVM when it is too large to be split in two by the compiler."""
+    """:func:`_outward_lane` over the lanes, the joint type tested outside the loop (see
+    :mod:`dynsimp.core.lanes`: a branch inside a large lane loop leaves it scalar)."""
     if revolute:
         for l in range(w):
             _outward_lane(Wv, rk, ek, qd, True, Zi, Wi, l)
@@ -326,7 +325,7 @@ def _articulate_lane(C, G, Wi, Ji, di, m, Zi, ek, tau, arm, revolute, Ui, Du, rk
 @njit(**LANE_JIT)
 def _articulate(C, G, Wi, Ji, di, m, Zi, ek, tau, arm, revolute, Ui, Du, rk, shift, w):
     """:func:`_articulate_lane` over the lanes, its branches taken outside the loop (see
-    :func:`_outward`)."""
+    :func:`_outward`): this loop, with the branches inside, ran one lane at a time."""
     if revolute:
         if shift:
             for l in range(w):

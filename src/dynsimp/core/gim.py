@@ -134,7 +134,7 @@ def _composite_lane(S, rn, m, di, Ji, ei, W, Mii, shift, revolute, l):
 def _composite(S, rn, m, di, Ji, ei, W, Mii, shift, revolute, w):
     """:func:`_composite_lane` over the lanes. Its branches are taken here, outside the loop
     over the lanes, with constant flags for the inlined lane body (see
-    :func:`dynsimp.core.forward_dynamics._outward`)."""
+    :mod:`dynsimp.core.lanes`)."""
     if shift:
         if revolute:
             for l in range(w):

@@ -98,29 +98,40 @@ def inverse_dynamics_single(jtype, P, gravity, q, qd, qdd):
 
 
 @njit(**LANE_JIT)
+def _accelerate_lane(V, rk, ek, qd, qdd, revolute, l):
+    """Eq. (4) and its rate, one lane: ``V`` = (w, alpha, acceleration of the origin) of body
+    ``i-1`` becomes that of body ``i`` (the origin's acceleration gains ``alpha x r + w x (w x r)``)."""
+    wx, wy, wz, ax, ay, az = V[0, l], V[1, l], V[2, l], V[3, l], V[4, l], V[5, l]
+    lx, ly, lz = V[6, l], V[7, l], V[8, l]
+    rx, ry, rz = rk[0, l], rk[1, l], rk[2, l]
+    wrx, wry, wrz = wy * rz - wz * ry, wz * rx - wx * rz, wx * ry - wy * rx
+    lx += ay * rz - az * ry + wy * wrz - wz * wry
+    ly += az * rx - ax * rz + wz * wrx - wx * wrz
+    lz += ax * ry - ay * rx + wx * wry - wy * wrx
+    ex, ey, ez = ek[0, l], ek[1, l], ek[2, l]
+    a, v = qdd[l], qd[l]
+    if revolute:
+        V[3, l] = ax + ex * a + (wy * ez - wz * ey) * v
+        V[4, l] = ay + ey * a + (wz * ex - wx * ez) * v
+        V[5, l] = az + ez * a + (wx * ey - wy * ex) * v
+        V[0, l], V[1, l], V[2, l] = wx + ex * v, wy + ey * v, wz + ez * v
+        V[6, l], V[7, l], V[8, l] = lx, ly, lz
+    else:
+        V[6, l] = lx + ex * a + 2.0 * (wy * ez - wz * ey) * v
+        V[7, l] = ly + ey * a + 2.0 * (wz * ex - wx * ez) * v
+        V[8, l] = lz + ez * a + 2.0 * (wx * ey - wy * ex) * v
+
+
+@njit(**LANE_JIT)
 def _accelerate(V, rk, ek, qd, qdd, revolute, w):
-    """Eq. (4) and its rate: ``V`` = (w, alpha, acceleration of the origin) of body ``i-1`` becomes
-    that of body ``i`` (the origin's acceleration gains ``alpha x r + w x (w x r)``)."""
-    for l in range(w):
-        wx, wy, wz, ax, ay, az = V[0, l], V[1, l], V[2, l], V[3, l], V[4, l], V[5, l]
-        lx, ly, lz = V[6, l], V[7, l], V[8, l]
-        rx, ry, rz = rk[0, l], rk[1, l], rk[2, l]
-        wrx, wry, wrz = wy * rz - wz * ry, wz * rx - wx * rz, wx * ry - wy * rx
-        lx += ay * rz - az * ry + wy * wrz - wz * wry
-        ly += az * rx - ax * rz + wz * wrx - wx * wrz
-        lz += ax * ry - ay * rx + wx * wry - wy * wrx
-        ex, ey, ez = ek[0, l], ek[1, l], ek[2, l]
-        a, v = qdd[l], qd[l]
-        if revolute:
-            V[3, l] = ax + ex * a + (wy * ez - wz * ey) * v
-            V[4, l] = ay + ey * a + (wz * ex - wx * ez) * v
-            V[5, l] = az + ez * a + (wx * ey - wy * ex) * v
-            V[0, l], V[1, l], V[2, l] = wx + ex * v, wy + ey * v, wz + ez * v
-            V[6, l], V[7, l], V[8, l] = lx, ly, lz
-        else:
-            V[6, l] = lx + ex * a + 2.0 * (wy * ez - wz * ey) * v
-            V[7, l] = ly + ey * a + 2.0 * (wz * ex - wx * ez) * v
-            V[8, l] = lz + ez * a + 2.0 * (wx * ey - wy * ex) * v
+    """:func:`_accelerate_lane` over the lanes, the joint type tested outside the loop (see
+    :mod:`dynsimp.core.lanes`)."""
+    if revolute:
+        for l in range(w):
+            _accelerate_lane(V, rk, ek, qd, qdd, True, l)
+    else:
+        for l in range(w):
+            _accelerate_lane(V, rk, ek, qd, qdd, False, l)
 
 
 @njit(**LANE_JIT)

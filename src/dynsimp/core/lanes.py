@@ -20,6 +20,15 @@ algorithm); what differs is only
 * the 6x6 symmetric articulated inertias of the forward dynamics are kept as 21 numbers and
   shifted between origins in closed form.
 
+A loop over the lanes holds no branch: LLVM vectorizes a loop with a branch inside only if it
+can first split it into one loop per way (loop unswitching), which it does not do for a large
+body; such a loop runs one lane at a time, several times slower (the forward dynamics' backward
+pass did, and its batch took three times as long as now). So a lane kernel that depends on the joint
+type, or on being at the tip, tests that outside the loop and runs a loop per case over a lane
+body inlined with a constant flag (``*_lane`` functions), which the compiler folds away; a choice
+between two values inside the loop is written as a select (``a if flag else b``), not a store
+in a branch.
+
 The lane code is compiled with ``fastmath={"contract"}``: multiplies and adds may fuse into FMA
 instructions (one rounding instead of two); no other fast-math assumption is made, so NaN and
 infinity propagate as usual. So the results equal the reference kernels' up to rounding (~1e-15
