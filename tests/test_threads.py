@@ -53,3 +53,18 @@ def test_batch_agrees_with_the_reference_whatever_the_threads(monkeypatch, chose
     for k in range(0, 300, 37):
         np.testing.assert_allclose(M[k], reference_gim(arm, q[k]), rtol=1e-10, atol=1e-12)
     assert numba.get_num_threads() >= 1
+
+
+def test_the_kept_loadavg_descriptor_is_reopened_when_closed():
+    # the count is read from /proc/loadavg through one descriptor kept open; a program that closes
+    # every descriptor must not turn the count into a guess
+    import os
+
+    if not os.path.exists("/proc/loadavg"):
+        pytest.skip("no /proc/loadavg on this system")
+    kept = threads._loadavg().split()
+    assert len(kept) == 5 and b"/" in kept[3]  # "0.52 0.58 0.59 3/467 12345"
+    os.close(threads._LOADAVG[0])
+    again = threads._loadavg().split()
+    assert len(again) == 5 and b"/" in again[3]
+    assert threads.others_running() >= 0
