@@ -509,6 +509,62 @@ def busy_report(case: Case, rows: dict[str, dict[str, float]], count: int) -> st
     return "\n".join(lines)
 
 
+def one_thread_cpu(case: Case, count: int, repeats: int) -> dict[str, dict[str, float]]:
+    """The batch of ``count`` states on one thread (``DYNSIMP_THREADS=1``) beside Pinocchio's loop,
+    timed in CPU seconds of this process (``time.process_time``), in turns: time the process
+    waits while other processes hold the cores does not count, so on a loaded machine this gives
+    the ratio one core gives when it is free. Per operation: median and fastest ns per state."""
+    from dynsimp.core import threads
+
+    robot, model = case.robot, case.model
+    data = model.createData()
+    q, qd, x = states(case, count)
+    calls = {
+        "GIM": (lambda: dynsimp.gim(robot, q), lambda: [pin.crba(model, data, a) for a in q]),
+        "ID": (
+            lambda: dynsimp.inverse_dynamics(robot, q, qd, x),
+            lambda: [pin.rnea(model, data, a, b, c) for a, b, c in zip(q, qd, x, strict=True)],
+        ),
+        "FD": (
+            lambda: dynsimp.forward_dynamics(robot, q, qd, x),
+            lambda: [pin.aba(model, data, a, b, c) for a, b, c in zip(q, qd, x, strict=True)],
+        ),
+    }
+    saved, threads.FIXED = threads.FIXED, "1"
+    out: dict[str, dict[str, float]] = {}
+    try:
+        for op, (ours, theirs) in calls.items():
+            ours(), theirs()  # warm-up
+            times: dict[str, list[float]] = {"ours": [], "pin": []}
+            for _ in range(repeats):
+                for key, call in (("ours", ours), ("pin", theirs)):
+                    start = time.process_time_ns()
+                    call()
+                    times[key].append((time.process_time_ns() - start) / count)
+            out[op] = {f"{k} median": statistics.median(v) for k, v in times.items()}
+            out[op].update({f"{k} best": min(v) for k, v in times.items()})
+    finally:
+        threads.FIXED = saved
+    return out
+
+
+def one_thread_report(case: Case, rows: dict[str, dict[str, float]], count: int, command: str) -> str:
+    lines = [
+        f"### One thread, CPU time: batch of {count:,} {case.name} states beside Pinocchio's loop",
+        "",
+        "| operation | dynsimp median (us/state) | Pinocchio median | speed-up | dynsimp best | Pinocchio best "
+        "| speed-up best |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for op, r in rows.items():
+        a, b, c, d = r["ours median"], r["pin median"], r["ours best"], r["pin best"]
+        us_a, us_b, us_c, us_d = (f"{v / 1e3:.3f}" for v in (a, b, c, d))
+        cells = (op, us_a, us_b, f"{b / a:.1f}x", us_c, us_d, f"{d / c:.1f}x")
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", f"Load average {os.getloadavg()[0]:.1f} at the end ({os.cpu_count()} cores). Command: `{command}`."]
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=9, help="repeats per figure; medians are reported")
@@ -517,7 +573,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-serial", action="store_true", help="skip the one-thread batch timings")
     parser.add_argument("--no-profile", action="store_true", help="skip the single-call breakdown")
     parser.add_argument("--busy-only", action="store_true", help="only the one-core-busy row (Panda), printed")
+    parser.add_argument(
+        "--one-thread-cpu",
+        action="store_true",
+        help="only Panda's batches on one thread against Pinocchio's loop in CPU time (for a loaded machine), printed",
+    )
     args = parser.parse_args(argv)
+    if args.one_thread_cpu:
+        panda = cases()[-1]
+        again = " ".join([Path(sys.executable).name, "benchmarks/bench_dynamics.py", *(argv or sys.argv[1:])])
+        print(one_thread_report(panda, one_thread_cpu(panda, args.states, args.repeats), args.states, again))
+        return 0
     if args.busy_only:
         panda = cases()[-1]
         busy = busy_report(panda, busy_core(panda, args.states, args.repeats), args.states)
