@@ -143,13 +143,19 @@ def timed_turns(calls: dict[str, Callable[[], object]], per: dict[str, int], rep
     """``repeats`` times per unit (ns) of each call, run in turns.
 
     ``calls[k]()`` does ``per[k]`` units of work (calls or states). Taking turns within every
-    repeat makes a burst of load from other processes hit all contenders alike.
+    repeat makes a burst of load from other processes hit all contenders alike. The order of the
+    turns is shuffled in every repeat (a fixed seed), so that no contender always runs right after
+    the same one: on a loaded machine a short call right after a long one (Pinocchio's loop) was
+    preempted far more often than the same call elsewhere (the busy-core row's *chosen* column,
+    always after Pinocchio's loop, had medians 10x those of *one thread*, the same code).
     """
     times: dict[str, list[float]] = {k: [] for k in calls}
     for call in calls.values():  # warm-up: compiled code, thread pool, output pages
         call()
+    order, rng = list(calls.items()), np.random.default_rng(20)
     for _ in range(repeats):
-        for key, call in calls.items():
+        for index in rng.permutation(len(order)):
+            key, call = order[index]
             start = time.perf_counter_ns()
             call()
             times[key].append((time.perf_counter_ns() - start) / per[key])
