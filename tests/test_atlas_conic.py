@@ -39,15 +39,17 @@ def test_direct_programs_give_the_verdicts_of_simplify(code, goal, freedom, keep
         return design
 
     options = dict(freedom=freedom, configurations=300, keep=keep, fixes=False)
-    modelled = simplify(robot, goal, **options)
-    token = program.DIRECT.set(counted)  # what dynsimp.atlas.conic.direct_programs installs, counted
+    token = program.DIRECT.set(None)  # every program modelled by cvxpy
+    try:
+        modelled = simplify(robot, goal, **options)
+    finally:
+        program.DIRECT.reset(token)
+    token = program.DIRECT.set(counted)  # the default builder, counted
     try:
         direct = simplify(robot, goal, **options)
     finally:
         program.DIRECT.reset(token)
-    # every program was built directly, but counterweights under the density limit (their box
-    # bound is left to cvxpy: conic.solve_direct declines them)
-    assert built and (all(built) or (freedom == "counterweights" and any(built)))
+    assert built and all(built)  # every program was built directly (counterweights' box bound too)
     for name in ("feasible", "structural", "certified", "certificate", "reason", "blamed"):
         assert getattr(direct, name) == getattr(modelled, name), name
     growth = [(direct.envelope_growth or {}).get("links", []), (modelled.envelope_growth or {}).get("links", [])]

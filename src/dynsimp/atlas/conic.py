@@ -1,43 +1,15 @@
-"""The design program of :func:`dynsimp.synthesis.program.solve_design`, built as a conic
-problem and handed to Clarabel directly: the atlas's speed.
+"""The atlas's speed: its programs built for Clarabel directly, and one verification per arm.
 
-An atlas task solves some fifty convex programs (each goal's design, the limits that bind, the
-culprits of an infeasible goal, the envelope growth, the certificates of the counterweights
-freedom). Through cvxpy each costs about a second of modelling (canonicalization) for a few
-milliseconds of solving. :func:`solve_direct` builds the *same* program row by row:
-
-* the variables: each link's ten parameters in natural units ``x`` (and the counterweights'
-  ``added``, the envelope scales ``t`` and their largest, two auxiliaries per density bound);
-* the cones, constraint by constraint as ``solve_design`` writes them: equalities (the
-  requirement's numerical row space, kept and massless links, the masses under
-  ``redistribute``, ``x = x0 + added``), the scaled pseudo-inertias with the realizability
-  margin (4x4 PSD cones), the structure kept (``keep``), the envelopes' ``tr(J Q) >= 0``, the
-  added-mass bound, and the density bound as one second-order cone (``|h|^2 / m <= s``) and one
-  power cone (``c m^(5/3) <= t``);
-* the objective as Clarabel's quadratic ``1/2 z'Pz + q'z``: the distance to the original
-  (re-linearized about the design's mass centres, at most four times, as ``solve_design``
-  does), the least added mass (dropping negligible counterweights and solving again), the
-  least envelope growth, or nothing (feasibility).
-
-The answer goes through ``solve_design``'s own post-processing (projection onto the equalities,
-every body keeping half the margin, the growth each link needs), so a design means what it means
-there. What this module does not build (a best effort, partial locks, the ``inertia`` objective, a
-payload range, counterweights under a density limit: their box bound) and every outcome of
-Clarabel other than solved or infeasible (iteration limit, numerical trouble) returns ``None``:
-``solve_design`` then models the program with cvxpy, exactly as without it.
-:func:`direct_programs` installs it for a block of code (the atlas's tasks), through
-``solve_design``'s ``DIRECT`` hook.
+The builder itself lives below the atlas, in :mod:`dynsimp.synthesis.conic`, and
+``solve_design`` uses it by default (every ``simplify`` gains from it, not only the atlas's
+tasks); :func:`direct_programs` makes sure of it for a block of code, whatever a caller set, and
+:func:`shared_verifications` turns on the memo of :func:`dynsimp.synthesis.verify.verify`.
 
 Example:
-    >>> from dynsimp import models
-    >>> from dynsimp.synthesis.program import solve_design
-    >>> from dynsimp.synthesis.requirements import Goal, requirements
-    >>> arm = models.planar2r()
-    >>> reqs = requirements(arm, Goal.parse("invariant"))
-    >>> fast = solve_direct(arm, reqs, "redistribute", keep=0.5)
-    >>> slow = solve_design(arm, reqs, "redistribute", keep=0.5)
-    >>> fast.feasible, slow.feasible, bool(abs(fast.phi - slow.phi).max() < 1e-6 * abs(slow.phi).max())
-    (True, True, True)
+    >>> from dynsimp import models, simplify
+    >>> with direct_programs(), shared_verifications():
+    ...     simplify(models.planar2r(), "invariant", keep=0.0, fixes=False).feasible
+    True
 """
 
 from __future__ import annotations
@@ -45,39 +17,15 @@ from __future__ import annotations
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-import numpy as np
-
-from ..core.regressor import barycentric_parameters, pseudo_inertia
-from ..model import Robot
-from ..synthesis.limits import density_coefficient
-from ..synthesis.program import (
-    DIRECT,
-    REALIZABILITY_MARGIN,
-    Design,
-    _about_point,
-    _fixed_mask,
-    _project,
-    _realizable,
-    _row_basis,
-)
-from ..synthesis.requirements import Requirement, parameter_scales, reach
+from ..synthesis.conic import solve_direct
 
 __all__ = ["direct_programs", "shared_verifications", "solve_direct"]
-
-#: The tolerances ``program._solve`` gives Clarabel.
-TOLERANCES = {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12, "tol_ktratio": 1e-10}
-
-# a symmetric 4x4 matrix in Clarabel's PSD triangle: upper triangle by columns, off-diagonal
-# entries times sqrt(2)
-_UPPER = [(i, j) for j in range(4) for i in range(j + 1)]
-_ROWS = np.array([i for i, _ in _UPPER])
-_COLS = np.array([j for _, j in _UPPER])
-_SCALE = np.where(_ROWS == _COLS, 1.0, np.sqrt(2.0))
 
 
 @contextmanager
 def direct_programs() -> Iterator[None]:
-    """Within the block, ``solve_design`` builds the programs it can for Clarabel directly.
+    """Within the block, ``solve_design`` builds the programs it can for Clarabel directly
+    (:func:`dynsimp.synthesis.conic.solve_direct`, the default).
 
     Example:
         >>> from dynsimp import models, simplify
@@ -85,6 +33,8 @@ def direct_programs() -> Iterator[None]:
         ...     simplify(models.planar2r(), "invariant", keep=0.0, fixes=False).feasible
         True
     """
+    from ..synthesis.program import DIRECT
+
     token = DIRECT.set(solve_direct)
     try:
         yield
@@ -113,287 +63,3 @@ def shared_verifications() -> Iterator[None]:
         yield
     finally:
         MEMO.reset(token)
-
-
-class _Program:
-    """Affine rows over the variable vector ``z``, grouped by cone (Clarabel: ``A z + s = b``)."""
-
-    def __init__(self, size: int) -> None:
-        self.size = size
-        self.blocks: list[tuple[np.ndarray, np.ndarray, str, float]] = []  # (G, g), s = G z + g
-
-    def add(self, G: np.ndarray, g: np.ndarray, cone: str, parameter: float = 0.0) -> None:
-        self.blocks.append((np.atleast_2d(G), np.atleast_1d(np.asarray(g, dtype=float)), cone, parameter))
-
-    def zero(self, G, g) -> None:
-        """``G z + g = 0``."""
-        self.add(G, g, "zero")
-
-    def nonnegative(self, G, g) -> None:
-        """``G z + g >= 0``."""
-        self.add(G, g, "nonneg")
-
-    def psd(self, M: np.ndarray, M0: np.ndarray) -> None:
-        """``M0 + sum_i z_i M[:, :, i]`` positive semidefinite (4x4, symmetric)."""
-        G = M[_ROWS, _COLS, :] * _SCALE[:, None]
-        self.add(G, M0[_ROWS, _COLS] * _SCALE, "psd")
-
-    def solve(self, P: np.ndarray, q: np.ndarray):
-        import clarabel
-        from scipy import sparse
-
-        make = {
-            "zero": lambda rows, _: clarabel.ZeroConeT(rows),
-            "nonneg": lambda rows, _: clarabel.NonnegativeConeT(rows),
-            "psd": lambda rows, _: clarabel.PSDTriangleConeT(4),
-            "soc": lambda rows, _: clarabel.SecondOrderConeT(rows),
-            "power": lambda rows, alpha: clarabel.PowerConeT(alpha),
-        }
-        cones = [make[kind](len(G), parameter) for G, _, kind, parameter in self.blocks]
-        # s = G z + g = b - A z
-        A = sparse.csc_matrix(-np.vstack([G for G, _, _, _ in self.blocks]))
-        b = np.concatenate([g for _, g, _, _ in self.blocks])
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
-        for name, value in TOLERANCES.items():
-            setattr(settings, name, value)
-        solver = clarabel.DefaultSolver(sparse.triu(sparse.csc_matrix(P), format="csc"), q, A, b, cones, settings)
-        return solver.solve()
-
-
-def _status(solution) -> str | None:
-    """cvxpy's name for Clarabel's outcome; ``None`` for one that cvxpy would treat otherwise
-    (an error, a limit: then cvxpy models the program, as without this module)."""
-    import clarabel
-
-    names = {
-        clarabel.SolverStatus.Solved: "optimal",
-        clarabel.SolverStatus.AlmostSolved: "optimal_inaccurate",
-        clarabel.SolverStatus.PrimalInfeasible: "infeasible",
-        clarabel.SolverStatus.AlmostPrimalInfeasible: "infeasible_inaccurate",
-    }
-    return names.get(solution.status)
-
-
-def solve_direct(
-    robot: Robot,
-    requirements: list[Requirement],
-    freedom: str = "redistribute",
-    locked: frozenset[int] = frozenset(),
-    best_effort: bool = False,
-    partial: tuple = (),
-    objective: str | None = None,
-    max_added_mass: float | None = None,
-    inertia_joints: tuple[int, ...] | None = None,
-    envelopes: tuple | None = None,
-    growth: bool = False,
-    length: float | None = None,
-    keep: float | tuple[float, ...] = 0.0,
-    density: float | None = None,
-    carried: np.ndarray | None = None,
-    carried_range: np.ndarray | None = None,
-    inertia_regressor: np.ndarray | None = None,
-) -> Design | None:
-    """``solve_design(...)`` (same arguments) without cvxpy, or ``None`` where this module does not
-    build the program or Clarabel gives no clear answer (see the module docstring)."""
-    objective = objective or ("mass" if freedom == "counterweights" else "nearest")
-    if best_effort or partial or objective not in ("nearest", "mass", "feasibility") or carried_range is not None:
-        return None
-    if freedom == "counterweights" and density is not None:
-        # a counterweight is written as a uniform box, bounded per principal moment (an LMI and
-        # a power cone, program._box_dense_enough), which is not built here: cvxpy solves it
-        return None
-    n = robot.dof
-    phi0 = barycentric_parameters(robot)
-    scales = parameter_scales(robot)
-    length = reach(robot) if length is None else float(length)
-    x0 = phi0 / scales
-    B = np.vstack([r.rows for r in requirements]) if requirements else np.zeros((0, 10 * n))
-    B_nat = B * scales.ravel()
-    c_nat = np.zeros(10 * n) if carried is None else (np.asarray(carried, dtype=float) / scales).ravel()
-    masses = phi0[:, 0]
-    size = np.linalg.norm(B_nat) if len(B_nat) else 0.0
-    untouched = {k for k in range(n) if np.linalg.norm(B_nat[:, 10 * k : 10 * k + 10]) <= 1e-12 * size}
-    locked = frozenset(locked | untouched)
-    keeps = np.broadcast_to(np.asarray(keep, dtype=float), (n,))
-    counterweights = freedom == "counterweights"
-    stretching = growth and envelopes is not None
-
-    # the variables: x (n x 10), added (n x 10), t (n), largest, then two per density bound
-    X, ADDED = 0, 10 * n
-    T = ADDED + (10 * n if counterweights else 0)
-    LARGEST = T + (n if stretching else 0)
-    AUX = LARGEST + (1 if stretching else 0)
-    dense_bodies = 0 if density is None else n  # one body per link: the moved one, or the counterweight
-    size_z = AUX + 2 * dense_bodies
-    program = _Program(size_z)
-    aux = iter(range(AUX, size_z, 2))
-    eye = np.eye(size_z)
-    D = np.diag([1.0 / length, 1.0 / length, 1.0 / length, 1.0])
-    basis = np.stack([D @ pseudo_inertia(np.eye(10)[p]) @ D for p in range(10)], axis=-1)  # (4, 4, 10)
-
-    def body(start: int, k: int, kept: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-        """SI parameters ``(G, g)`` (10 x z, 10) of ``(v[k] - kept x0[k]) * scales[k]``."""
-        G = eye[start + 10 * k : start + 10 * k + 10] * scales[k][:, None]
-        return G, -kept * x0[k] * scales[k]
-
-    def pseudo(G: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The scaled pseudo-inertia ``D J D`` of the body ``G z + g``: (4, 4, z), (4, 4)."""
-        return np.tensordot(basis, G, axes=([2], [0])), basis @ g
-
-    def inside(J: tuple[np.ndarray, np.ndarray], k: int, mass: np.ndarray) -> None:
-        envelope = None if envelopes is None else envelopes[k]
-        if envelope is None:
-            return
-        from ..synthesis.envelopes import quadrics
-
-        D_inv = np.diag([length, length, length, 1.0])
-        for Q, _ in quadrics(envelope):
-            W = D_inv @ Q @ D_inv
-            G, g = np.einsum("ijz,ij->z", J[0], W), float(np.sum(J[1] * W))
-            if stretching:  # + (t_k - 1) m_k
-                G = G + max(mass[k], 0.0) * eye[T + k]
-                g -= max(mass[k], 0.0)
-            program.nonnegative(G, g)
-
-    def spread(G: np.ndarray, g: np.ndarray, bound: float) -> None:
-        """``tr(Sigma) = (I_xx + I_yy + I_zz) / 2 <= bound * m``."""
-        program.nonnegative(bound * G[0] - G[4:7].sum(axis=0) / 2, bound * g[0] - g[4:7].sum() / 2)
-
-    def dense_enough(G: np.ndarray, g: np.ndarray) -> None:
-        """``tr(Sigma) / L^2 >= |h / L|^2 / m + (c / L^2) m^(5/3)`` as ``tr(Sigma) / L^2 >= s + t``,
-        ``|h / L|^2 <= s m`` (a second-order cone) and ``(c / L^2) m^(5/3) <= t`` (a power cone)."""
-        if density is None:
-            return
-        s = next(aux)
-        t = s + 1
-        L2 = length**2
-        c = density_coefficient(density) / L2
-        program.nonnegative(G[4:7].sum(axis=0) / 2 / L2 - eye[s] - eye[t], g[4:7].sum() / 2 / L2)
-        # (s + m, s - m, 2 h / L): |(s - m, 2 h / L)| <= s + m  <=>  |h / L|^2 <= s m, s, m >= 0
-        rows = np.vstack([eye[s] + G[0], eye[s] - G[0], 2 * G[1:4] / length])
-        program.add(rows, np.concatenate([[g[0], -g[0]], 2 * g[1:4] / length]), "soc")
-        # (t / c)^(3/5) 1^(2/5) >= |m|
-        program.add(np.vstack([eye[t] / c, np.zeros(size_z), G[0]]), np.array([0.0, 1.0, g[0]]), "power", 0.6)
-
-    if counterweights:
-        for k in range(n):
-            if k in locked:
-                program.zero(eye[ADDED + 10 * k : ADDED + 10 * k + 10], np.zeros(10))
-                continue
-            G, g = body(ADDED, k)
-            program.psd(*pseudo(G, g))
-            inside(pseudo(G, g), k, masses)
-            # the counterweight near the link origin: tr(Sigma) <= L^2 m
-            spread(G, g, length**2)
-            dense_enough(G, g)
-        program.zero(eye[X : X + 10 * n] - eye[ADDED : ADDED + 10 * n], -x0.ravel())
-    for k in range(n):
-        rows = eye[X + 10 * k : X + 10 * k + 10]
-        if k in locked or (masses[k] == 0.0 and freedom != "free"):
-            program.zero(rows, -x0[k])
-            continue
-        if freedom == "redistribute":
-            program.zero(rows[0], -x0[k, 0])
-        G, g = body(X, k)
-        M, M0 = pseudo(G, g)
-        program.psd(M, M0 - REALIZABILITY_MARGIN * max(masses[k], 0.0) * np.eye(4))
-        if not counterweights:
-            kept = float(keeps[k])
-            moved = body(X, k, kept)
-            J_moved = pseudo(*moved)
-            if kept > 0:
-                program.psd(*J_moved)
-                spread(*moved, 4 * length**2)
-            moved_mass = (1.0 - kept) * masses if freedom == "redistribute" else masses
-            inside(J_moved, k, moved_mass)
-            dense_enough(*moved)
-    if len(B_nat) and not best_effort:
-        R = _row_basis(B_nat)
-        program.zero(R @ eye[X : X + 10 * n], R @ c_nat)
-    if max_added_mass is not None:
-        growth_row = sum(scales[k, 0] * eye[X + 10 * k] for k in range(n))
-        program.nonnegative(-growth_row, float(max_added_mass) + float(scales[:, 0] @ x0[:, 0]))
-    if stretching:
-        program.nonnegative(eye[T : T + n], -np.ones(n))
-        program.nonnegative(eye[LARGEST] - eye[T : T + n], np.zeros(n))
-
-    centres = np.array([p[1:4] / p[0] if p[0] > 0 else np.zeros(3) for p in phi0])
-    status, z = "not solved", None
-    for _ in range(4):  # re-linearize the central inertia about the design's mass centres
-        P, q = np.zeros((size_z, size_z)), np.zeros(size_z)
-        if stretching:
-            q[LARGEST] = 1.0
-            q[T : T + n] = 1e-3
-        elif objective == "mass" and counterweights:
-            q[[ADDED + 10 * k for k in range(n)]] = 1.0
-            P[ADDED : ADDED + 10 * n, ADDED : ADDED + 10 * n] = 2e-6 * np.eye(10 * n)
-        elif objective in ("nearest", "mass"):
-            P, q = _distance(x0, phi0, scales, centres, size_z, 1e-6 if objective == "mass" else 1.0)
-            if objective == "mass":
-                q[[X + 10 * k for k in range(n)]] += 1.0
-        solution = program.solve(P, q)
-        status = _status(solution)
-        if status is None:
-            return None
-        z = np.asarray(solution.x) if status.startswith("optimal") else None
-        if z is None or objective == "feasibility" or stretching:
-            break
-        if counterweights:
-            # a counterweight of negligible mass is no counterweight: drop it and solve again
-            negligible = [
-                k for k in range(n)
-                if k not in locked and z[ADDED + 10 * k] * scales[k, 0] <= 1e-6 * scales[k, 0]
-            ]
-            if not negligible:
-                break
-            for k in negligible:
-                program.zero(eye[ADDED + 10 * k : ADDED + 10 * k + 10], np.zeros(10))
-            locked = locked | frozenset(negligible)
-            continue
-        if objective != "nearest":
-            break
-        phi_now = z[X : X + 10 * n].reshape(n, 10) * scales
-        moved_centres = np.array([p[1:4] / p[0] if p[0] > 0 else np.zeros(3) for p in phi_now])
-        if np.abs(moved_centres - centres).max() <= 1e-9 * length:
-            break
-        centres = moved_centres
-    if z is None:
-        return Design(status, None, None, float("inf"))
-    fixed = _fixed_mask(n, locked, masses, freedom)
-    empty = np.zeros((0, 10 * n))
-    x_value = _project(z[X : X + 10 * n].reshape(n, 10), B_nat, x0, fixed, empty, np.zeros(0), c_nat)
-    phi = x_value * scales
-    if not _realizable(phi, fixed, masses, length):
-        return Design("not realizable", None, None, float("inf"))
-    residual = float(np.linalg.norm(B_nat @ (x_value.ravel() + c_nat))) if len(B_nat) else 0.0
-    needed = None
-    if stretching:
-        from ..synthesis.envelopes import needed_scale
-
-        designed = phi - phi0 if counterweights else phi
-        needed = np.array(
-            [
-                needed_scale(designed[k], e) if e is not None and not fixed[k].all() else 0.0
-                for k, e in enumerate(envelopes)
-            ]
-        )
-    return Design(status, phi, phi - phi0 if counterweights else None, residual, needed)
-
-
-def _distance(
-    x0: np.ndarray, phi0: np.ndarray, scales: np.ndarray, centres: np.ndarray, size_z: int, weight: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """``weight`` times ``program._design_distance`` as ``1/2 z'Pz + q'z`` (its constant dropped):
-    per link ``|(A_k x_k - target_k) / scales_k|^2``."""
-    n = len(x0)
-    P, q = np.zeros((size_z, size_z)), np.zeros(size_z)
-    for k in range(n):
-        m = phi0[k, 0]
-        original_centre = phi0[k, 1:4] / m if m > 0 else np.zeros(3)
-        target = _about_point(original_centre) @ phi0[k] / scales[k]
-        W = _about_point(centres[k]) * scales[k][None, :] / scales[k][:, None]
-        block = slice(10 * k, 10 * k + 10)
-        P[block, block] = 2 * weight * W.T @ W
-        q[block] = -2 * weight * W.T @ target
-    return P, q

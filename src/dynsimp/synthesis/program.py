@@ -47,10 +47,20 @@ SPARSITY_PASSES = 3
 #: Minimum pseudo-inertia eigenvalue, relative to the body's mass (see the module docstring).
 REALIZABILITY_MARGIN = 1e-6
 
+
+
+def _conic(*args, **kwargs) -> Design | None:
+    """:func:`dynsimp.synthesis.conic.solve_direct` (imported on first use: it imports this module)."""
+    from .conic import solve_direct
+
+    return solve_direct(*args, **kwargs)
+
+
 #: Another construction of the same program, called with :func:`solve_design`'s arguments; it
-#: returns a :class:`Design`, or ``None`` for what it does not build (cvxpy then models it). The
-#: atlas sets one that builds the program for Clarabel directly (:mod:`dynsimp.atlas.conic`).
-DIRECT: ContextVar = ContextVar("DIRECT", default=None)
+#: returns a :class:`Design`, or ``None`` for what it does not build (cvxpy then models it). By
+#: default the program built for Clarabel directly (:mod:`dynsimp.synthesis.conic`); ``None``
+#: models every program with cvxpy (the independent construction the tests compare with).
+DIRECT: ContextVar = ContextVar("DIRECT", default=_conic)
 
 
 @dataclass(frozen=True)
@@ -181,7 +191,7 @@ def solve_design(
     if direct is not None:
         design = direct(
             robot, requirements, freedom, locked, best_effort, partial, objective, max_added_mass, inertia_joints,
-            envelopes, growth, length, keep, density, carried, carried_range, inertia_regressor,
+            envelopes, growth, length, keep, density, carried, carried_range, inertia_regressor, springs,
         )
         if design is not None:
             return design
