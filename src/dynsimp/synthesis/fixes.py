@@ -330,23 +330,29 @@ def block_fixes(joints: tuple[int, ...], obstacles, confirm) -> list[dict]:
     return rows
 
 
-def freedom_fixes(freedom: str, confirm) -> list[dict]:
+def freedom_fixes(freedom: str, confirm, exists=None) -> list[dict]:
     """With the masses kept (``redistribute``) a goal may need mass added: each other freedom,
     confirmed by ``confirm(freedom, lifted)`` (a full, verified simplify; ``lifted``: limit
     names relaxed), and when it binds on a limit, with that limit lifted too (its price says
-    what that costs)."""
-    flags = {"keep": "--keep 0", "density": "--density none", "max_added_mass": "--max-added-mass none"}
+    what that costs). ``exists(freedom, lifted)`` (optional) answers first, by the convex
+    program alone, whether a design exists and if not which limits bind (``(bool, names)``):
+    a freedom it rules out costs no full solve. Without it, the full solve's result decides."""
+    from .limits import LIFT_OPTIONS as flags
+
     rows = []
     for other in ("counterweights", "free"):
         if other == freedom:
             continue
-        result = confirm(other, ())
+        found, binding = exists(other, ()) if exists is not None else (True, ())
+        result = confirm(other, ()) if found else None
+        if result is not None:
+            binding = () if result.limits is None else tuple(result.limits.binding)
         lifted: tuple[str, ...] = ()
-        binding = () if result.limits is None else tuple(result.limits.binding)
-        if not result.feasible and binding:  # the price (added mass) says what lifting them costs
+        if (result is None or not result.feasible) and binding:  # the price says what lifting them costs
             lifted = binding
-            result = confirm(other, lifted)
-        if not result.feasible:
+            found = exists(other, lifted)[0] if exists is not None else True
+            result = confirm(other, lifted) if found else None
+        if result is None or not result.feasible:
             continue
         option = " ".join([f"--freedom {other}", *(flags[name] for name in lifted)])
         also = f", with {' and '.join(lifted)} lifted" if lifted else ""

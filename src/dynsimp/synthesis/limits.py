@@ -284,8 +284,10 @@ def binding_reason(limits: Limits) -> str:
 
 
 def limit_fixes(limits: Limits) -> list[dict]:
-    """The fixes ``binding`` proves: each binding limit lifted (or all together when they bind
-    only jointly), proved by the convex program solved again without it (:func:`binding_limits`).
+    """The fixes ``binding`` suggests: each binding limit lifted (or all together when they bind
+    only jointly). :func:`binding_limits` shows the feasibility program has a design without
+    it; the caller proves each by the full solve without it, its design verified (the fix a user
+    types), and marks it ``feasible`` only then.
 
     Example:
         >>> [fix["option"] for fix in limit_fixes(Limits(binding=("keep", "density")))]
@@ -295,6 +297,6 @@ def limit_fixes(limits: Limits) -> list[dict]:
     return [
         {"kind": "limit", "change": f"lift the limit{'s' if len(names) > 1 else ''} {' and '.join(names)}",
          "option": " ".join(LIFT_OPTIONS[name] for name in names), "feasible": True,
-         "proof": "the convex program, solved again without it"}
+         "proof": "the full program, solved again without it, its design verified"}
         for names in groups
     ]

@@ -62,6 +62,12 @@ def _conic(*args, **kwargs) -> Design | None:
 #: models every program with cvxpy (the independent construction the tests compare with).
 DIRECT: ContextVar = ContextVar("DIRECT", default=_conic)
 
+#: An opt-in memo of :func:`solve_design` (a dict; ``None``: off), keyed by the program's
+#: inputs (the numbers, not the objects): ``simplify`` turns it on for a verdict and the fixes it
+#: tries, which ask some programs twice (a limit relaxed to see whether it binds, then the fix
+#: with that limit lifted).
+SOLVES: ContextVar[dict | None] = ContextVar("SOLVES", default=None)
+
 
 @dataclass(frozen=True)
 class Design:
@@ -187,6 +193,40 @@ def solve_design(
         raise ValueError(f"unknown objective {objective!r}; use one of {', '.join(OBJECTIVES[:3])}")
     if objective == "mass" and freedom == "redistribute":
         raise ValueError("objective mass needs --freedom counterweights or free (redistribute keeps every mass)")
+    arguments = (robot, requirements, freedom, locked, best_effort, partial, objective, max_added_mass, inertia_joints,
+                 envelopes, growth, length, keep, density, carried, carried_range, inertia_regressor, springs)
+    memo = SOLVES.get()
+    key = None
+    if memo is not None and springs is None and inertia_regressor is None and objective != "inertia":
+        key = _memo_key(*arguments[:-2])
+        if key in memo:
+            return memo[key]
+    design = _solve_design(*arguments)
+    if key is not None:
+        memo[key] = design
+    return design
+
+
+def _memo_key(robot, requirements, freedom, locked, best_effort, partial, objective, max_added_mass, inertia_joints,
+              envelopes, growth, length, keep, density, carried, carried_range) -> tuple:
+    """What a program is made of, as numbers (the arm's parameters and reach, the requirement
+    rows, the envelopes' data and every option); ``keep`` does not enter a counterweights
+    program (the link is kept whole)."""
+
+    def data(array) -> tuple | None:
+        return None if array is None else (np.shape(array), np.asarray(array, dtype=float).tobytes())
+
+    rows = tuple(data(r.rows) for r in requirements)
+    keep = 0.0 if freedom == "counterweights" else tuple(np.broadcast_to(np.asarray(keep, dtype=float), (robot.dof,)))
+    return (data(barycentric_parameters(robot)), reach(robot) if length is None else float(length), rows, freedom,
+            tuple(sorted(locked)), best_effort, tuple(partial), objective, max_added_mass, inertia_joints,
+            repr(envelopes), growth, keep, density, data(carried), data(carried_range))
+
+
+def _solve_design(robot, requirements, freedom, locked, best_effort, partial, objective, max_added_mass,
+                  inertia_joints, envelopes, growth, length, keep, density, carried, carried_range, inertia_regressor,
+                  springs) -> Design:
+    """:func:`solve_design` once its arguments are checked and the memo asked."""
     direct = DIRECT.get()
     if direct is not None:
         design = direct(

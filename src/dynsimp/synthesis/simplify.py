@@ -30,11 +30,11 @@ from .parts import locked_parameters, own_bodies
 from .payload import Payload, carried_bodies, unit_point_mass, verify_carrying, with_payload
 from .price import Price, design_price
 from .price import motion_limits as reference_limits
-from .program import FREEDOMS, Design, _fixed_mask, solve_design
+from .program import FREEDOMS, SOLVES, Design, _fixed_mask, solve_design
 from .requirements import Goal, Requirement, parameter_scales, reach, requirements
 from .springs import SPRING_FREEDOMS
 from .structure import kept_data_obstacles, obstacles
-from .verify import Verification, verify
+from .verify import MEMO, Verification, verify
 
 __all__ = ["FREEDOMS", "SPRING_FREEDOMS", "Goal", "Price", "SimplifyResult", "simplify"]
 
@@ -363,6 +363,16 @@ def simplify(
     approximate, and ``spring_balance`` says by how much.
     """
     arguments = dict(locals())  # the call as given, for solving again with a kinematic change
+    if fixes and (MEMO.get() is None or SOLVES.get() is None):
+        # the fixes solve again, each a simplify of its own: the arm as given is verified once,
+        # and a program asked twice (a limit relaxed, then a fix with it lifted) is solved once
+        tokens = (MEMO.set(MEMO.get() if MEMO.get() is not None else {}),
+                  SOLVES.set(SOLVES.get() if SOLVES.get() is not None else {}))
+        try:
+            return simplify(**arguments)
+        finally:
+            SOLVES.reset(tokens[1])
+            MEMO.reset(tokens[0])
     reference_limits(robot, max_joint_speed, max_joint_accel)  # bad values fail before the work
     if kinematics:
         return _with_kinematics(arguments)
@@ -583,8 +593,15 @@ def simplify(
         limits=limits,
         spring_balance=spring_balance,
     )
-    if limits.binding and fixes and not probe:  # each proved by the program solved again without the limit
-        result.fixes.extend(lifted_fixes)
+    if limits.binding and fixes and not probe:
+        # each lifted limit is proved by the full program solved again without it, its design
+        # verified (the feasibility program alone may admit a design the full solve cannot give)
+        groups = [limits.binding] if limits.jointly else [(name,) for name in limits.binding]
+        relaxed = {"keep": 0.0, "density": None, "max_added_mass": None}
+        for names, fix in zip(groups, lifted_fixes, strict=True):
+            lifted = {name: relaxed[name] for name in names}
+            again = simplify(**{**arguments, **lifted, "fixes": "probe", "best_effort": False})
+            result.fixes.append({**fix, "feasible": bool(again.feasible), "reason": "" if again.feasible else again.reason})
     if not feasible and not structural and fixes and growth and design.status != "already met":
         from .fixes import ROOM_LINKS, room_fixes
 
@@ -633,16 +650,37 @@ def simplify(
             and design.status != "already met":
         from .fixes import freedom_fixes
 
-        def with_freedom(other: str, lifted: tuple[str, ...]) -> SimplifyResult:
-            relaxed = {"keep": 0.0, "density": None, "max_added_mass": None}
-            again = {name: relaxed[name] for name in lifted}
-            # a probe first: whether a design exists (one feasibility solve; an infeasible answer
-            # skips the growth program and the explanation), then the design the user would get
-            call = {**arguments, "freedom": other, "best_effort": False, **again}
-            tried = simplify(**{**call, "fixes": "probe", "objective": "feasibility"})
-            return simplify(**{**call, "fixes": "probe"}) if tried.feasible else tried
+        relaxed = {"keep": 0.0, "density": None, "max_added_mass": None}
 
-        result.fixes.extend(freedom_fixes(freedom, with_freedom))
+        def with_freedom(other: str, lifted: tuple[str, ...]) -> SimplifyResult:
+            """The design the user gets with ``--freedom other`` and the ``lifted`` limits lifted."""
+            again = {name: relaxed[name] for name in lifted}
+            return simplify(**{**arguments, "freedom": other, "best_effort": False, **again, "fixes": "probe"})
+
+        def exists(other: str, lifted: tuple[str, ...]) -> tuple[bool, tuple[str, ...]]:
+            """Whether the program has a design with ``--freedom other`` (the ``lifted`` limits
+            lifted), and if not, the limits that bind: feasibility solves only, of the program
+            ``with_freedom``'s simplify would solve (same requirements, locks, envelopes)."""
+            mass = arguments["max_added_mass"]
+            mass = default_added_mass(robot) if mass == "auto" else mass
+            theirs = Limits(keep=keep, density=density, max_added_mass=mass, whole=tuple(redesign_whole))
+            theirs = Limits(**{**theirs.program_options(), **{name: relaxed[name] for name in lifted}},
+                            whole=theirs.whole)
+
+            def solvable(limited: Limits) -> bool:
+                again = {**options, **limited.program_options(robot.dof), "objective": "feasibility"}
+                return solve_design(program, solved_reqs, other, locked, partial=partial, envelopes=envs or None,
+                                    **again).feasible
+
+            if solvable(theirs):
+                return True, ()
+            if lifted or not theirs.active(other):
+                return False, ()
+            return False, binding_limits(solvable, theirs, other).binding
+
+        # the cheap probes stand for simplify's own program only without springs (a spring
+        # freedom's requirements and locks are not the other freedom's)
+        result.fixes.extend(freedom_fixes(freedom, with_freedom, exists if spring_program is None else None))
     if not feasible and not structural and fixes is True and not goal.partial and payload is None:
         from .conditions import goal_alternatives  # sympy: only when fixes are sought
         from .fixes import kinematic_fixes
