@@ -654,7 +654,16 @@ def simplify_closed_loop(
                 reason += f" with {', '.join(kept)} kept as locked"
         if infeasible:
             reason += binding_reason(limits)
-    found = list(lifted) if fixes else []
+    found = []
+    if fixes:
+        # each lifted limit is proved by the full program solved again without it, its design
+        # verified (the feasibility program alone may admit a design the full solve cannot give)
+        groups = [limits.binding] if limits.jointly else [(name,) for name in limits.binding]
+        relaxed_values = {"keep": 0.0, "density": None, "max_added_mass": None}
+        for names, fix in zip(groups, lifted, strict=True):
+            again = simplify_closed_loop(**{**arguments, **{name: relaxed_values[name] for name in names},
+                                            "fixes": False, "best_effort": False})
+            found.append({**fix, "feasible": bool(again.feasible), "reason": "" if again.feasible else again.reason})
     attempts = []  # (the limit lifted too or None, the growth that admits a design, the program's limits)
     if not feasible and infeasible and fixes and envs:
         if growth:

@@ -1,0 +1,68 @@
+"""Every fix a verdict lists as proved, applied as a user would (its option typed), gives a
+verified design: the fix's proof is the full solve with that option, not a relaxed program.
+
+The Panda case is issue 15's: ``balanced --freedom free`` used to list ``--keep 0`` because the
+feasibility program has a design without the limit, while the full solve with ``--keep 0`` drives
+three links to a fraction of a gram and its design leaves link 7's envelope."""
+
+from __future__ import annotations
+
+import shlex
+
+import pytest
+
+import dynsimp
+from dynsimp import models
+from dynsimp.io.geometry import parse_envelope_option
+from robot_data import erd_path
+
+CONF = 1000
+
+
+def applied(option: str) -> dict:
+    """The ``simplify`` keywords a fix's option text stands for (the command-line flags)."""
+    words, out = shlex.split(option), {}
+    for flag, value in zip(words[::2], words[1::2], strict=True):
+        if flag == "--envelope":
+            key, envelope = parse_envelope_option(value)
+            out.setdefault("envelope_overrides", {})[int(key) if key.isdigit() else key] = envelope
+        elif flag in ("--freedom", "--joints", "--kinematics"):
+            out[flag[2:]] = value
+        elif flag == "--keep":
+            out["keep"] = float(value)
+        elif flag in ("--density", "--max-added-mass"):
+            out[flag[2:].replace("-", "_")] = None if value == "none" else float(value)
+        else:
+            raise AssertionError(f"a fix option this test does not know: {option}")
+    return out
+
+
+def check_every_proved_fix(robot, goal: str, freedom: str, fixes) -> list[dict]:
+    result = dynsimp.simplify(robot, goal, freedom=freedom, configurations=CONF, fixes=fixes)
+    assert not result.feasible
+    proved = [fix for fix in result.fixes if fix["feasible"]]
+    for fix in proved:
+        again = dynsimp.simplify(robot, goal, **{"freedom": freedom, **applied(fix["option"])}, configurations=CONF,
+                                 fixes=False)
+        assert again.feasible, (fix["option"], again.reason)
+        assert again.verification.meets(again.goal)
+    return result.fixes
+
+
+@pytest.mark.parametrize(("goal", "freedom"), [("balanced", "free"), ("balanced", "redistribute")])
+def test_planar_arm_every_listed_fix_applied_is_verified(goal, freedom):
+    fixes = check_every_proved_fix(models.planar2r(), goal, freedom, "inner")
+    kinds = {fix["kind"] for fix in fixes if fix["feasible"]}
+    # both paths are exercised: a lifted limit (free) and another freedom (masses kept)
+    assert kinds >= ({"limit"} if freedom == "free" else {"freedom"})
+
+
+def test_panda_keep_zero_is_listed_only_when_its_full_solve_is_verified():
+    robot = dynsimp.load(erd_path("panda_description/urdf/panda.urdf"), tip="panda_link7")
+    fixes = check_every_proved_fix(robot, "balanced", "free", "room")
+    keep = [fix for fix in fixes if fix["option"] == "--keep 0"]
+    # the feasibility program has a design without the limit (it still binds, and is tried) ...
+    assert keep
+    # ... and whether it is listed as proved is the full solve's verdict, which the loop above checked
+    for fix in keep:
+        assert fix["feasible"] or "envelope" in fix["reason"]
