@@ -217,10 +217,14 @@ def _memo_key(robot, requirements, freedom, locked, best_effort, partial, object
         return None if array is None else (np.shape(array), np.asarray(array, dtype=float).tobytes())
 
     rows = tuple(data(r.rows) for r in requirements)
+    # every field that shapes the quadrics (an Envelope's repr leaves its bounding box out)
+    envelope_data = None if envelopes is None else tuple(
+        None if e is None else (e.kind, tuple(e.size), repr(e.origin), repr(e.box)) for e in envelopes
+    )
     keep = 0.0 if freedom == "counterweights" else tuple(np.broadcast_to(np.asarray(keep, dtype=float), (robot.dof,)))
     return (data(barycentric_parameters(robot)), reach(robot) if length is None else float(length), rows, freedom,
             tuple(sorted(locked)), best_effort, tuple(partial), objective, max_added_mass, inertia_joints,
-            repr(envelopes), growth, keep, density, data(carried), data(carried_range))
+            envelope_data, growth, keep, density, data(carried), data(carried_range))
 
 
 def _solve_design(robot, requirements, freedom, locked, best_effort, partial, objective, max_added_mass,
