@@ -663,7 +663,8 @@ def simplify_closed_loop(
         for names, fix in zip(groups, lifted, strict=True):
             again = simplify_closed_loop(**{**arguments, **{name: relaxed_values[name] for name in names},
                                             "fixes": False, "best_effort": False})
-            found.append({**fix, "feasible": bool(again.feasible), "reason": "" if again.feasible else again.reason})
+            tried = {"feasible": False, "reason": again.reason, "proof": ""}
+            found.append({**fix, **({} if again.feasible else tried)})
     attempts = []  # (the limit lifted too or None, the growth that admits a design, the program's limits)
     if not feasible and infeasible and fixes and envs:
         if growth:

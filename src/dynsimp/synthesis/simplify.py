@@ -601,8 +601,8 @@ def simplify(
         for names, fix in zip(groups, lifted_fixes, strict=True):
             lifted = {name: relaxed[name] for name in names}
             again = simplify(**{**arguments, **lifted, "fixes": "probe", "best_effort": False})
-            result.fixes.append({**fix, "feasible": bool(again.feasible),
-                                 "reason": "" if again.feasible else again.reason})
+            tried = {"feasible": False, "reason": again.reason, "proof": ""}
+            result.fixes.append({**fix, **({} if again.feasible else tried)})
     if not feasible and not structural and fixes and growth and design.status != "already met":
         from .fixes import ROOM_LINKS, room_fixes
 
