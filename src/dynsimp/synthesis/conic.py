@@ -53,7 +53,8 @@ import numpy as np
 from ..core.regressor import barycentric_parameters, pseudo_inertia
 from ..model import Robot
 from .limits import box_coefficient, density_coefficient
-from .program import (
+from .requirements import Requirement, parameter_scales, reach
+from .solution import (
     REALIZABILITY_MARGIN,
     Design,
     _about_point,
@@ -63,7 +64,6 @@ from .program import (
     _realizable,
     _row_basis,
 )
-from .requirements import Requirement, parameter_scales, reach
 
 __all__ = ["solve_direct"]
 
