@@ -18,12 +18,21 @@ from typer.testing import CliRunner
 
 from dynsimp import models
 from dynsimp.cli import app
-from dynsimp.synthesis import simplify
+from dynsimp.synthesis import program, simplify
 from dynsimp.synthesis.certify import confirm_infeasible
-from dynsimp.synthesis.program import solve_design
 from dynsimp.synthesis.requirements import Goal, requirements
 
 CONF = 300
+
+
+def solve_design(*args, **kwargs):
+    """``program.solve_design`` with every program modelled through cvxpy (its default builds
+    them for Clarabel directly, :mod:`dynsimp.synthesis.conic`): the independent construction."""
+    token = program.DIRECT.set(None)
+    try:
+        return program.solve_design(*args, **kwargs)
+    finally:
+        program.DIRECT.reset(token)
 
 
 @pytest.fixture
@@ -147,8 +156,11 @@ def test_help_and_uncertified_verdict_do_not_import_cvxpy():
     assert not _imports_cvxpy("simplify", "--help")
     # a structural verdict with --no-certify solves no program
     assert not _imports_cvxpy("simplify", "puma560", "--goal", "invariant", "--no-certify", "--json")
-    # a design does
-    assert _imports_cvxpy("simplify", "planar2r", "--goal", "invariant", "--json", "--no-envelope")
+    # a design's programs are built for Clarabel directly (synthesis/conic.py) ...
+    assert not _imports_cvxpy("simplify", "planar2r", "--goal", "invariant", "--json", "--no-envelope")
+    # ... and one that module leaves to cvxpy (the inertia objective) imports it
+    assert _imports_cvxpy("simplify", "planar2r", "--goal", "invariant", "--json", "--no-envelope",
+                          "--objective", "inertia")
 
 
 @pytest.mark.parametrize(
