@@ -18,6 +18,12 @@ fixed joints' origins:
 The URDF is read again from :attr:`Robot.source`, so loading a URDF never touches its meshes;
 only the synthesis does, when it needs the envelopes.
 
+One command asks for the envelopes many times (every fix it tries solves the program again), so
+the two costly steps are remembered for the life of the process, keyed by what they are computed
+from: a mesh's hull by the hash of the file's bytes (read every time, so a changed file is read
+anew) and its scale, a body's ellipsoid and box by the hash of its points (:data:`CACHE_SIZE`
+entries each, oldest dropped first; :func:`clear_cache` empties them).
+
 Example:
     >>> from dynsimp.io.urdf import parse_urdf
     >>> robot = parse_urdf('''
@@ -36,10 +42,12 @@ Example:
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import io
 import math
 import os
 import xml.etree.ElementTree as ET
+from collections import OrderedDict
 from pathlib import Path
 from typing import Any
 
@@ -48,10 +56,41 @@ import numpy as np
 from ..model import KINDS, MAX_LENGTH, Envelope, ModelError, Origin, Robot, matrix_rpy, rpy_matrix
 from .strict import read_bytes
 
-__all__ = ["collision_envelopes", "minimum_volume_ellipsoid", "resolve_mesh_path"]
+__all__ = ["CACHE_SIZE", "clear_cache", "collision_envelopes", "minimum_volume_ellipsoid", "resolve_mesh_path"]
 
 #: Sides of the polygons that stand for circles when cylinders and spheres enter a union.
 _CIRCLE_SIDES = 32
+
+#: Entries kept by each of the two caches (mesh hulls, bounding ellipsoids); see the module docstring.
+CACHE_SIZE = 256
+
+_HULLS: OrderedDict[tuple, np.ndarray] = OrderedDict()
+_BOUNDS: OrderedDict[tuple, Envelope] = OrderedDict()
+
+
+def clear_cache() -> None:
+    """Forget the mesh hulls and bounding ellipsoids computed so far (see the module docstring).
+
+    Example:
+        >>> clear_cache()
+    """
+    _HULLS.clear()
+    _BOUNDS.clear()
+
+
+def _remember(cache: OrderedDict, key: tuple, value):
+    cache[key] = value
+    while len(cache) > CACHE_SIZE:
+        cache.popitem(last=False)
+    return value
+
+
+def _digest(*parts: bytes) -> bytes:
+    h = hashlib.blake2b(digest_size=20)
+    for part in parts:
+        h.update(len(part).to_bytes(8, "little"))
+        h.update(part)
+    return h.digest()
 
 
 def collision_envelopes(robot: Robot, wanted=None) -> tuple[Envelope | None, ...]:
@@ -203,9 +242,7 @@ def _present(path: Path) -> bool:
 
 
 def _mesh_points(shape: ET.Element, base_dir: Path, where: dict) -> np.ndarray:
-    """The convex-hull vertices of a mesh, scaled, in the collision frame."""
-    import trimesh
-
+    """The convex-hull vertices of a mesh, scaled, in the collision frame (read-only: shared)."""
     filename = shape.get("filename")
     if not filename:
         raise ModelError("<mesh> without a filename", field="collision.geometry.mesh.filename", **where)
@@ -224,20 +261,31 @@ def _mesh_points(shape: ET.Element, base_dir: Path, where: dict) -> np.ndarray:
         data = read_bytes(path)
     except ModelError as exc:
         raise ModelError(f"mesh {str(path)!r}: {exc.message}", field=fld, **where) from None
+    scale = np.ones(3)
+    if shape.get("scale"):
+        scale = np.array(_size(shape, "scale", 3, where, "collision.geometry.mesh.scale"))
+    suffix = path.suffix.lstrip(".").lower()
+    # the file's own bytes, not its name or time stamp: a mesh rewritten in place is read anew
+    key = (suffix, _digest(data), scale.tobytes())
+    hit = _HULLS.get(key)
+    if hit is not None:
+        _HULLS.move_to_end(key)
+        return hit
+    import trimesh
+
     try:
-        mesh = trimesh.load(io.BytesIO(data), file_type=path.suffix.lstrip(".").lower(), force="mesh")
+        mesh = trimesh.load(io.BytesIO(data), file_type=suffix, force="mesh")
         vertices = np.asarray(mesh.vertices, dtype=float)
     except Exception as exc:  # trimesh raises many types for unreadable files
         raise ModelError(f"cannot read mesh {str(path)!r}: {exc}", field=fld, **where) from None
     if len(vertices) < 4 or not np.all(np.isfinite(vertices)):
         raise ModelError(f"mesh {str(path)!r} has no usable vertices", field=fld, **where)
-    scale = np.ones(3)
-    if shape.get("scale"):
-        scale = np.array(_size(shape, "scale", 3, where, "collision.geometry.mesh.scale"))
     vertices = vertices * scale
     with contextlib.suppress(Exception):  # a flat mesh has no 3-D hull; all its vertices then
         vertices = np.asarray(trimesh.convex.convex_hull(vertices).vertices, dtype=float)
-    return vertices
+    vertices = np.array(vertices, dtype=float)  # its own copy, read-only: every later call shares it
+    vertices.flags.writeable = False
+    return _remember(_HULLS, key, vertices)
 
 
 def _polytope(envelope: Envelope) -> np.ndarray:
@@ -312,7 +360,14 @@ def minimum_volume_ellipsoid(points: np.ndarray, tolerance: float = 1e-3) -> tup
 
 
 def _bounding(points: np.ndarray, file: str, link: str) -> Envelope:
-    """The minimum-volume ellipsoid of ``points``, with their oriented bounding box attached."""
+    """The minimum-volume ellipsoid of ``points``, with their oriented bounding box attached
+    (remembered by the points' hash: the same body asked again costs nothing)."""
+    points = np.ascontiguousarray(points, dtype=float)
+    key = (points.shape, _digest(points.tobytes()))
+    hit = _BOUNDS.get(key)
+    if hit is not None:
+        _BOUNDS.move_to_end(key)
+        return hit
     import trimesh
 
     try:
@@ -330,7 +385,7 @@ def _bounding(points: np.ndarray, file: str, link: str) -> Envelope:
     ellipsoid_origin = Origin(tuple(float(v) for v in centre), matrix_rpy(rotation))
     # the rpy round trip must give the same rotation, else the ellipsoid would be turned
     assert np.allclose(rpy_matrix(ellipsoid_origin.rpy), rotation, atol=1e-9)
-    return Envelope("ellipsoid", tuple(float(v) for v in axes), ellipsoid_origin, box)
+    return _remember(_BOUNDS, key, Envelope("ellipsoid", tuple(float(v) for v in axes), ellipsoid_origin, box))
 
 
 # ---------------------------------------------------------------------------------------------
