@@ -20,9 +20,10 @@ only the synthesis does, when it needs the envelopes.
 
 One command asks for the envelopes many times (every fix it tries solves the program again), so
 the two costly steps are remembered for the life of the process, keyed by what they are computed
-from: a mesh's hull by the hash of the file's bytes (read every time, so a changed file is read
-anew) and its scale, a body's ellipsoid and box by the hash of its points (:data:`CACHE_SIZE`
-entries each, oldest dropped first; :func:`clear_cache` empties them).
+from: a mesh's hull by the file (its path, inode, size and time stamp in nanoseconds: a file
+rewritten is read anew) or else the hash of its bytes, and its scale; a body's ellipsoid and box
+by the hash of its points (:data:`CACHE_SIZE` entries each, oldest dropped first;
+:func:`clear_cache` empties them).
 
 Example:
     >>> from dynsimp.io.urdf import parse_urdf
@@ -256,21 +257,27 @@ def _mesh_points(shape: ET.Element, base_dir: Path, where: dict) -> np.ndarray:
             field=fld,
             **where,
         )
+    scale = np.ones(3)
+    if shape.get("scale"):
+        scale = np.array(_size(shape, "scale", 3, where, "collision.geometry.mesh.scale"))
+    suffix = path.suffix.lstrip(".").lower()
+    # the same file, unchanged since it was read (its identity, type, size and time stamp in ns)
+    stat_key = _file_key(path, suffix, scale)
+    seen = _HULLS.get(stat_key) if stat_key is not None else None
+    if seen is not None:
+        _HULLS.move_to_end(stat_key)
+        return seen
     # a regular file of at most 32 MiB, read by us: trimesh would block on a FIFO and read 2 GiB whole
     try:
         data = read_bytes(path)
     except ModelError as exc:
         raise ModelError(f"mesh {str(path)!r}: {exc.message}", field=fld, **where) from None
-    scale = np.ones(3)
-    if shape.get("scale"):
-        scale = np.array(_size(shape, "scale", 3, where, "collision.geometry.mesh.scale"))
-    suffix = path.suffix.lstrip(".").lower()
-    # the file's own bytes, not its name or time stamp: a mesh rewritten in place is read anew
+    # else by its bytes: the same mesh under another name is not read again
     key = (suffix, _digest(data), scale.tobytes())
     hit = _HULLS.get(key)
     if hit is not None:
         _HULLS.move_to_end(key)
-        return hit
+        return hit if stat_key is None else _remember(_HULLS, stat_key, hit)
     import trimesh
 
     try:
@@ -285,7 +292,17 @@ def _mesh_points(shape: ET.Element, base_dir: Path, where: dict) -> np.ndarray:
         vertices = np.asarray(trimesh.convex.convex_hull(vertices).vertices, dtype=float)
     vertices = np.array(vertices, dtype=float)  # its own copy, read-only: every later call shares it
     vertices.flags.writeable = False
+    if stat_key is not None:
+        _remember(_HULLS, stat_key, vertices)
     return _remember(_HULLS, key, vertices)
+
+
+def _file_key(path: Path, suffix: str, scale: np.ndarray) -> tuple | None:
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return (str(path), st.st_dev, st.st_ino, st.st_mode, st.st_size, st.st_mtime_ns, suffix, scale.tobytes())
 
 
 def _polytope(envelope: Envelope) -> np.ndarray:

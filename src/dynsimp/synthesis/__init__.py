@@ -50,7 +50,17 @@ def simplify(
         'invariant (joints 1)'
     """
     if isinstance(robot, Robot):
-        return simplify_serial(robot, goal, **options)
+        from .verify import MEMO
+
+        if MEMO.get() is not None:  # a caller's memo (the atlas) already shares them
+            return simplify_serial(robot, goal, **options)
+        # one verification per arm and state count for the whole call: the fixes it tries solve
+        # again for the same arm, and measured the same states would give the same figures
+        token = MEMO.set({})
+        try:
+            return simplify_serial(robot, goal, **options)
+        finally:
+            MEMO.reset(token)
     from ..loops import ClosedLoopRobot
 
     if not isinstance(robot, ClosedLoopRobot):
