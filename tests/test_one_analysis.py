@@ -59,14 +59,24 @@ def test_simplify_command_derives_once(derive_calls, as_json):
         assert "--conditions full" in result.output  # says what was left out, and how to get it
 
 
-def test_conditions_full_adds_the_alternatives(derive_calls):
-    result = CliRunner().invoke(app, ["simplify", "planar2r", "--goal", "invariant", "--json", "--conditions", "full"])
+@pytest.mark.parametrize("name", ["planar2r", "saha3"])
+def test_conditions_full_adds_the_alternatives(derive_calls, name):
+    args = ["simplify", name, "--goal", "invariant", "--json", "--no-envelope"]
+    result = CliRunner().invoke(app, [*args, "--conditions", "full"])
     assert result.exit_code == 0, result.output
     data = json.loads(result.output)
-    # the alternatives need the kinematics symbolic too: a second derivation, and only then
-    assert len(derive_calls) == 2 and data["conditions_scope"] == "full"
-    texts = [[c["equation"] for c in option] for option in data["alternatives"]]
-    assert ["Eq(a1, 0)"] in texts  # i_21 = a1 (m2 c2x + ...) cos q2: a1 = 0 removes the coupling
+    # the alternatives need the kinematics symbolic too: one derivation with every parameter
+    # symbolic, and the goal's conditions from it (lengths and twists put back as numbers)
+    assert len(derive_calls) == 1 and "a1" in derive_calls[0] and data["conditions_scope"] == "full"
+    if name == "planar2r":
+        texts = [[c["equation"] for c in option] for option in data["alternatives"]]
+        assert ["Eq(a1, 0)"] in texts  # i_21 = a1 (m2 c2x + ...) cos q2: a1 = 0 removes the coupling
+    # the same conditions as the default scope derives on its own, with the kinematics numbers
+    derive_calls.clear()
+    alone = json.loads(CliRunner().invoke(app, args).output)
+    assert len(derive_calls) == 1 and "a1" not in derive_calls[0]
+    assert data["conditions"] == alone["conditions"] and data["conditions"]
+    assert data["element_conditions"] == alone["element_conditions"]
 
 
 def test_conditions_bad_scope_is_one_error_line():
@@ -215,9 +225,9 @@ def test_report_with_a_goal_derives_no_numeric_analysis(derive_calls, tmp_path):
     from dynsimp.report.html import report
 
     report("saha3", None, "invariant", out=tmp_path / "r.html", samples=200, configurations=300, envelopes=False)
-    # the conditions' analysis (inertial symbolic) and the alternatives' (all symbolic); the
-    # formulas come from the first, not from a third derivation with every number
-    assert len(derive_calls) == 2 and all(derive_calls), derive_calls
+    # the alternatives' analysis (all symbolic); the conditions' (inertial symbolic) and the
+    # formulas (every number) come from it, not from a second and third derivation
+    assert len(derive_calls) == 1 and all(derive_calls), derive_calls
 
 
 def test_help_does_not_import_pydantic():

@@ -89,10 +89,12 @@ def analyze(robot: Robot | ClosedLoopRobot, symbolic: str | list[str] | tuple[st
     return Analysis(robot, derivation.derive(robot, names))
 
 
-def with_values(analysis: Analysis) -> Analysis:
-    """``analyze(analysis.robot)`` -- every parameter a number -- from an analysis that keeps
-    inertial parameters symbolic, without a second derivation (the same exact polynomials:
-    :func:`dynsimp.analysis.derive.with_values`); derived again when a kept symbol is an angle.
+def with_values(analysis: Analysis, symbolic: str | list[str] | tuple[str, ...] | None = None) -> Analysis:
+    """``analyze(analysis.robot, symbolic)`` -- the parameters not in ``symbolic`` numbers --
+    from an analysis that keeps more of them symbolic, without a second derivation (the same
+    exact polynomials: :func:`dynsimp.analysis.derive.with_values`); ``symbolic=None``: every
+    parameter a number. Derived again only when ``symbolic`` asks for a parameter the analysis
+    does not keep.
 
     Example:
         >>> from dynsimp import models
@@ -100,12 +102,18 @@ def with_values(analysis: Analysis) -> Analysis:
         >>> with_values(analyze(arm, symbolic="inertial")).element(2, 1).expression == analyze(arm).element(
         ...     2, 1).expression
         True
+        >>> every = analyze(arm, symbolic="all")   # lengths and twists too: the alternatives' analysis
+        >>> with_values(every, "inertial").element(2, 1).expression == analyze(arm, "inertial").element(
+        ...     2, 1).expression
+        True
     """
     from . import derive as derivation
+    from .parameters import resolve_symbolic
     from .result import Analysis
 
-    numeric = derivation.with_values(analysis._derivation, analysis.robot)
-    return analyze(analysis.robot) if numeric is None else Analysis(analysis.robot, numeric)
+    names = resolve_symbolic(analysis.robot, symbolic)
+    numeric = derivation.with_values(analysis._derivation, analysis.robot, names)
+    return analyze(analysis.robot, list(names)) if numeric is None else Analysis(analysis.robot, numeric)
 
 
 __all__ = [

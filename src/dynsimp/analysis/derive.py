@@ -395,16 +395,21 @@ def derive(robot: Robot, symbolic: tuple[str, ...]) -> Derivation:
 
 
 
-def with_values(derivation: Derivation, robot: Robot) -> Derivation | None:
-    """``derivation`` with its symbolic parameters replaced by the model's numbers: exactly what
-    ``derive(robot, ())`` gives, without deriving again (a command that shows the conditions on
-    the inertial parameters and the numeric formulas needs one derivation, not two).
+def with_values(derivation: Derivation, robot: Robot, keep: tuple[str, ...] = ()) -> Derivation | None:
+    """``derivation`` with its symbolic parameters but ``keep`` replaced by the model's numbers:
+    exactly what ``derive(robot, keep)`` gives, without deriving again (a command that shows the
+    conditions on the inertial parameters, their alternatives with the kinematics symbolic and
+    the numeric formulas needs one derivation, not three).
 
     The derivation is exact polynomial arithmetic, and a parameter enters it only through
-    :meth:`_Builder.number` (its exact rational, or its generator), so evaluating the
-    generator at that rational afterwards is the same ring map applied to every result. The
-    square rules touch only the trigonometric and radical generators, which stay. ``None`` when
-    a kept symbol is an angle (its cosine and sine would become radicals: derive again).
+    :meth:`_Builder.number` (its exact rational, or its generator) or, for an angle, through
+    :meth:`_Builder.angle` (its exact cosine and sine, or the generators ``cos``/``sin`` of it).
+    Sending each generator to its value is a ring map that respects the square rules
+    (``s^2 = 1 - c^2``, ``sqrt(r)^2 = r``: the value of a symbolic angle's cosine and sine is an
+    exact cosine and sine), so applied to every result and reduced again it gives the same
+    polynomials the derivation with those numbers from the start gives (the reduced form is
+    unique: at most the first power of each sine and radical). ``None`` when the generators do
+    not match (``keep`` not among the symbolic parameters).
 
     Example:
         >>> from dynsimp import models
@@ -412,34 +417,100 @@ def with_values(derivation: Derivation, robot: Robot) -> Derivation | None:
         >>> numeric = with_values(derive(arm, ("m2", "c2x")), arm)
         >>> numeric.gim == derive(arm, ()).gim, numeric.parameters
         (True, {})
+        >>> every = derive(arm, ("m2", "c2x", "a1", "alpha1"))   # a length and an angle evaluated
+        >>> with_values(every, arm, ("m2", "c2x")).gim == derive(arm, ("m2", "c2x")).gim
+        True
     """
-    if any(p.is_angle for p in derivation.parameters.values()):
+    if any(name not in derivation.parameters for name in keep):
         return None
-    plain = _Builder(robot, ())
-    old, new = derivation.algebra, plain.algebra
-    names = [g.name for g in old.generators]
-    kept = [names.index(g.name) for g in new.generators if g.name in old.index]
-    if len(kept) != len(new.generators) or len(kept) + len(derivation.parameters) != len(names):
-        return None  # not the same generators but for the parameters: derive again
-    values = {old.index[name]: new.constant(exact_rational(p.value)).LC for name, p in derivation.parameters.items()}
-    ring = new.ring
-
-    def evaluate(p: PolyElement) -> PolyElement:
-        out = ring.zero.copy()
-        for monomial, coeff in p.items():
-            for index, value in values.items():
-                if monomial[index]:
-                    coeff = coeff * value ** monomial[index]
-            reduced = tuple(monomial[i] for i in kept) if new.generators else (0,)
-            out[reduced] = out.get(reduced, ring.domain.zero) + coeff
-        out.strip_zero()
-        return out
-
+    target = _Builder(robot, tuple(keep))
+    old, new = derivation.algebra, target.algebra
+    images: list[PolyElement] = []
+    for g in old.generators:
+        if g.name in new.index:  # a joint variable, a radical, a parameter kept
+            images.append(new.gen(g.name))
+        elif g.kind == "param" and g.name in derivation.parameters:
+            p = derivation.parameters[g.name]
+            images.append(target.number(p.joint, p.role, p.component, p.value))
+        elif g.kind in ("pcos", "psin") and g.name[4:] in derivation.parameters:
+            p = derivation.parameters[g.name[4:]]
+            where = f"joint {p.joint + 1} ({robot.joints[p.joint].name}) {p.role}"
+            images.append(target.angle(where)[0 if g.kind == "pcos" else 1])
+        else:
+            return None  # not the same generators but for the parameters: derive again
+    evaluate = _ring_map(images, new)
     return replace(
         derivation,
         algebra=new,
         gim={key: evaluate(p) for key, p in derivation.gim.items()},
         gravity=[evaluate(p) for p in derivation.gravity],
         composite_mass=[evaluate(p) for p in derivation.composite_mass],
-        parameters={},
+        parameters=dict(target.symbolic),
+        snapped=tuple(target.snapped),
     )
+
+
+def _ring_map(images: list[PolyElement], new: Algebra):
+    """The map sending generator ``i`` of a polynomial's ring to ``images[i]`` (of ``new``'s
+    ring), reduced there. A generator whose image is one term (itself, a number) moves its
+    exponent over in one matrix product; the rare image of several terms (``cos 15 deg``, a sum
+    of radicals) is multiplied out for the terms that contain it."""
+    import numpy as np
+
+    ring = new.ring
+    count = len(images)
+    shift = np.zeros((count, ring.ngens), dtype=np.int64)  # old exponents -> new exponents
+    values: dict[int, object] = {}  # generators that go to a number times a monomial: the number
+    vanish, several = [], []
+    for i, image in enumerate(images):
+        if not image:
+            vanish.append(i)
+        elif len(image) == 1:
+            ((monomial, coeff),) = image.items()
+            shift[i] = monomial
+            if coeff != 1:
+                values[i] = coeff
+        else:
+            several.append(i)
+    scaled = sorted(values)
+
+    def evaluate(p: PolyElement) -> PolyElement:
+        if not p:
+            return ring.zero
+        monomials, coeffs = list(p.keys()), list(p.values())
+        exponents = np.array(monomials, dtype=np.int64).reshape(len(monomials), count)
+        moved = (exponents @ shift).tolist()
+        dead = exponents[:, vanish].any(axis=1).tolist() if vanish else [False] * len(monomials)
+        spread = exponents[:, several].any(axis=1).tolist() if several else [False] * len(monomials)
+        powers = exponents[:, scaled].tolist() if scaled else None
+        factors: dict[tuple, object] = {}
+        out = ring.zero.copy()
+        extra = []
+        zero = ring.domain.zero
+        for r, coeff in enumerate(coeffs):
+            if dead[r]:
+                continue
+            if powers is not None:
+                key = tuple(powers[r])
+                factor = factors.get(key)
+                if factor is None:
+                    factor = ring.domain.one
+                    for i, e in zip(scaled, key, strict=True):
+                        if e:
+                            factor = factor * values[i] ** e
+                    factors[key] = factor
+                coeff = coeff * factor
+            target = tuple(moved[r])
+            if not spread[r]:
+                out[target] = out.get(target, zero) + coeff
+                continue
+            term = ring.zero.copy()
+            term[target] = coeff
+            for i in several:
+                if monomials[r][i]:
+                    term = term * images[i] ** monomials[r][i]
+            extra.append(term)
+        out.strip_zero()
+        return new.reduce(out + sum(extra, ring.zero) if extra else out)
+
+    return evaluate

@@ -620,6 +620,8 @@ def report(
     # one derivation: the numeric formulas from the conditions' symbolic analysis when the page
     # shows conditions (not for a structural verdict, which has none, nor a changed kinematics)
     symbolic = result is not None and not result.structural and result.original is robot
+    if symbolic:  # the page shows the alternatives: their analysis (all symbolic) gives the other two
+        result.alternatives  # noqa: B018
     analysis = with_values(result.symbolic_analysis) if symbolic else analyze(robot)
     lap("analysis")
     formulas = _compact_formulas(analysis)

@@ -244,16 +244,19 @@ def print_summary(result, written: str | None, console: Console, conditions: str
     ]
     if varying:
         console.print(f"elements that violate the goal now: {', '.join(varying)}")
+    # the alternatives when asked for, or already derived for the fixes (as the JSON does); first,
+    # so that the conditions come from their analysis rather than a second derivation
+    full = not result.structural and (conditions == "full" or "_alternatives" in vars(result))
+    alternatives = result.alternatives if full else None
     if not result.structural and result.conditions:
         console.print(f"conditions on the inertial parameters ({len(result.conditions)} independent):")
         for c in result.conditions:
             console.print(f"  {_readable(c['equation'])}")
         if result.freedom.startswith("springs"):  # the design meets the energy requirement instead
             console.print("  (for mass alone: with springs, the energy of gravity and springs is kept constant)")
-    if not result.structural and conditions == "full":
-        count = len(result.alternatives)
-        console.print(f"alternatives, kinematics symbolic ({count}; each a set that holds together):")
-        for option in result.alternatives:
+    if full:
+        console.print(f"alternatives, kinematics symbolic ({len(alternatives)}; each a set that holds together):")
+        for option in alternatives:
             console.print(f"  {' and '.join(_readable(c['equation']) for c in option)}")
     elif not result.structural:
         console.print(f"alternatives with the kinematics symbolic: not derived ({ALTERNATIVES_NOTE})")

@@ -144,12 +144,13 @@ def goal_conditions(robot: Robot, goal: Goal, per_element: dict[str, list[Condit
     return _independent(robot, list(unique.values()))
 
 
-def goal_alternatives(robot: Robot, goal: Goal) -> list[list[Condition]]:
+def goal_alternatives(robot: Robot, goal: Goal, analysis=None) -> list[list[Condition]]:
     """Where an element's conditions share a factor: the alternative ways to meet them.
 
     With every kinematic parameter symbolic, an element whose coefficients all contain a common
     factor (say ``a2``) can be met either by that factor vanishing (a kinematic change) or by all
-    the cofactors vanishing. Each alternative is a list of conditions that hold together.
+    the cofactors vanishing. Each alternative is a list of conditions that hold together
+    (``analysis``: ``analyze(robot, symbolic="all")``, if already derived).
 
     Example:
         >>> from dynsimp import models
@@ -157,7 +158,7 @@ def goal_alternatives(robot: Robot, goal: Goal) -> list[list[Condition]]:
         >>> [[c.text for c in alt] for alt in alts]
         [['a1 = 0'], ['c2y = 0', 'a2 + c2x = 0']]
     """
-    analysis = analyze(robot, symbolic="all")
+    analysis = analyze(robot, symbolic="all") if analysis is None else analysis
     table = parameter_table(robot)
     masses = {analysis.symbols[f"m{k}"] for k in range(1, robot.dof + 1)}
 

@@ -92,16 +92,31 @@ class SimplifyResult:
     @cached_property
     def alternatives(self) -> list[list[dict]]:
         """Alternative ways to meet the conditions, kinematics symbolic (computed on first use)."""
+        return [[c.to_dict() for c in option] for option in self._alternatives]
+
+    @cached_property
+    def _alternatives(self):
         from .conditions import goal_alternatives
 
-        return [[c.to_dict() for c in option] for option in goal_alternatives(self.original, self.goal)]
+        return goal_alternatives(self.original, self.goal, self._every_symbolic)
+
+    @cached_property
+    def _every_symbolic(self):
+        """The analysis with every parameter symbolic, kinematic ones too (the alternatives')."""
+        from ..analysis import analyze
+
+        return analyze(self.original, symbolic="all")
 
     @cached_property
     def symbolic_analysis(self):
         """The analysis with the inertial parameters symbolic behind the conditions, derived once
-        (:func:`dynsimp.analysis.with_values` gives the numeric one from it)."""
-        from ..analysis import analyze
+        (:func:`dynsimp.analysis.with_values` gives the numeric one from it); from the
+        alternatives' analysis when that one is already derived (its kinematic parameters put
+        back as numbers: the same polynomials, no second derivation)."""
+        from ..analysis import analyze, with_values
 
+        if "_every_symbolic" in vars(self):
+            return with_values(self._every_symbolic, "inertial")
         return analyze(self.original, symbolic="inertial")
 
     @cached_property
@@ -109,6 +124,7 @@ class SimplifyResult:
         from .conditions import element_conditions
 
         return element_conditions(self.original, self.goal, self.symbolic_analysis)
+
     envelopes: tuple | None = field(default=None, repr=False)  # per link Envelope | None; None: off
     envelope_growth: dict | None = None  # when only bigger envelopes admit the goal (see simplify)
     #: the reference motion's speed and acceleration limits given by the caller (``None``: the model's)
@@ -238,7 +254,9 @@ class SimplifyResult:
         ``"full"`` adds the alternatives, which need a second analysis with every kinematic
         parameter symbolic as well (tens of seconds on a 7-joint arm)."""
         symbolic = not self.structural
-        full = conditions == "full" or "alternatives" in vars(self)
+        full = conditions == "full" or "_alternatives" in vars(self)
+        # the alternatives first: their analysis, kinematics symbolic, then gives the conditions' one
+        alternatives = self.alternatives if symbolic and full else None
         return {
             "goal": self.goal.names,
             "freedom": self.freedom,
@@ -254,7 +272,7 @@ class SimplifyResult:
             "fixes": self.fixes,
             "kinematics": self.kinematics,
             "conditions": self.conditions if symbolic else None,
-            "alternatives": self.alternatives if symbolic and full else None,
+            "alternatives": alternatives,
             "conditions_scope": "full" if full else "goal",
             "changes": self.changes,
             "added_mass": self.added_mass,
@@ -644,12 +662,11 @@ def simplify(
 
         result.fixes.extend(freedom_fixes(freedom, with_freedom))
     if not feasible and not structural and fixes is True and not goal.partial and payload is None:
-        from .conditions import goal_alternatives  # sympy: only when fixes are sought
         from .fixes import kinematic_fixes
 
-        options_now = goal_alternatives(robot, goal)
-        # the result's own attribute would derive them again (seconds of symbolic work)
-        result.__dict__["alternatives"] = [[c.to_dict() for c in option] for option in options_now]
+        # the result's own (sympy: only when fixes are sought): its conditions then come from the
+        # same derivation
+        options_now = result._alternatives
 
         def solve(changes):
             return simplify(**{**arguments, "kinematics": changes, "fixes": "room", "best_effort": False})
