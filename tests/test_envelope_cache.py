@@ -1,5 +1,5 @@
-"""The envelopes from collision meshes are computed once per body and process (issue 20), and a
-mesh changed on disk is read again.
+"""The envelopes from collision meshes are computed once per body and process, and kept on disk
+between runs (issue 20); a mesh changed on disk is read again.
 
 Expected values are independent of the code: the smallest ellipsoid around a box has semi-axes
 ``sqrt(3)`` times the half sizes (by symmetry its centre and axes are the box's, and the volume
@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import os
+import shutil
 
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ import trimesh
 
 import dynsimp
 from dynsimp.io import geometry
+from dynsimp.io.envelope_cache import cache_dir
 from dynsimp.io.geometry import clear_cache, collision_envelopes
 from dynsimp.synthesis.envelopes import link_envelopes
 from robot_data import erd_path
@@ -36,7 +38,9 @@ URDF = """<robot name="boxy">
 
 
 @pytest.fixture(autouse=True)
-def fresh_cache():
+def fresh_cache(tmp_path, monkeypatch):
+    """Empty caches, in memory and on disk (a folder of this test's own)."""
+    monkeypatch.setenv("DYNSIMP_CACHE_DIR", str(tmp_path / "cache"))
     clear_cache()
     yield
     clear_cache()
@@ -79,6 +83,9 @@ def test_the_second_computation_reads_no_mesh_and_equals_a_fresh_one(tmp_path, l
     assert loads == ["stl"]
     again = link_envelopes(robot)  # the synthesis's way in: the same body, not read again
     assert loads == ["stl"] and again[0] == first[0]
+    clear_cache()  # a new process: the envelope is read from disk, not computed
+    assert collision_envelopes(robot) == first and loads == ["stl"]
+    shutil.rmtree(cache_dir())
     clear_cache()
     fresh = collision_envelopes(robot)
     assert len(loads) == 2 and fresh == first
@@ -90,6 +97,7 @@ def test_a_mesh_rewritten_on_disk_is_read_again(tmp_path, loads):
     stamp = os.stat(mesh).st_mtime_ns
     _write_box(mesh, (0.4, 0.1, 0.05))  # same size of file, other contents
     os.utime(mesh, ns=(stamp + 1_000_000, stamp + 1_000_000))  # a later time stamp, even on a coarse clock
+    clear_cache()  # and in a new process: the disk has the old contents' envelope, under another name
     big = collision_envelopes(robot)[0]
     assert len(loads) == 2
     assert sorted(big.size) == pytest.approx(sorted(math.sqrt(3) / 2 * np.array([0.4, 0.1, 0.05])), rel=1e-3)
@@ -122,3 +130,21 @@ def test_panda_envelopes_cached_equal_fresh():
     assert collision_envelopes(robot) == first
     clear_cache()
     assert collision_envelopes(robot) == first
+
+
+def test_a_damaged_stored_envelope_is_computed_again(tmp_path, loads):
+    _, robot = _boxy(tmp_path)
+    first = collision_envelopes(robot)[0]
+    (stored,) = cache_dir().glob("*.json")
+    stored.write_text('{"kind": "ellipsoid", "size": [1, 2], "origin": {}}')  # not an envelope
+    clear_cache()
+    assert collision_envelopes(robot)[0] == first and len(loads) == 2
+
+
+def test_no_cache_on_disk_when_turned_off(tmp_path, monkeypatch, loads):
+    monkeypatch.setenv("DYNSIMP_CACHE_DIR", "off")
+    _, robot = _boxy(tmp_path)
+    first = collision_envelopes(robot)[0]
+    clear_cache()
+    assert collision_envelopes(robot)[0] == first and len(loads) == 2
+    assert not (tmp_path / "cache").exists()

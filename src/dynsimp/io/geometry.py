@@ -23,7 +23,9 @@ the two costly steps are remembered for the life of the process, keyed by what t
 from: a mesh's hull by the file (its path, inode, size and time stamp in nanoseconds: a file
 rewritten is read anew) or else the hash of its bytes, and its scale; a body's ellipsoid and box
 by the hash of its points (:data:`CACHE_SIZE` entries each, oldest dropped first;
-:func:`clear_cache` empties them).
+:func:`clear_cache` empties them). Between runs, a body's bounding ellipsoid and box are kept on
+disk, named by the hash of its shapes, placements and mesh bytes (:mod:`dynsimp.io.envelope_cache`:
+``DYNSIMP_CACHE_DIR=off`` turns that off), so a later run reads no mesh at all.
 
 Example:
     >>> from dynsimp.io.urdf import parse_urdf
@@ -67,6 +69,7 @@ CACHE_SIZE = 256
 
 _HULLS: OrderedDict[tuple, np.ndarray] = OrderedDict()
 _BOUNDS: OrderedDict[tuple, Envelope] = OrderedDict()
+_DIGESTS: OrderedDict[tuple, bytes] = OrderedDict()
 
 
 def clear_cache() -> None:
@@ -77,6 +80,7 @@ def clear_cache() -> None:
     """
     _HULLS.clear()
     _BOUNDS.clear()
+    _DIGESTS.clear()
 
 
 def _remember(cache: OrderedDict, key: tuple, value):
@@ -168,6 +172,16 @@ def _size(elem: ET.Element, attr: str, count: int, where: dict, fld: str) -> tup
 def _body_envelope(parts: list[tuple[str, ET.Element | None, np.ndarray]], base_dir: Path, file: str):
     if not parts:
         return None
+    names = sorted({link for link, _, _ in parts})
+    what = "mesh" if len(parts) == 1 else f"{len(parts)} shapes"
+    source = f"collision {what} of {', '.join(names)}"
+    key = _stored_key(parts, base_dir)  # a body bounded from points: kept on disk between runs
+    if key is not None:
+        from . import envelope_cache
+
+        stored = envelope_cache.load(key)
+        if stored is not None:
+            return _tagged(stored, source)
     points = []
     for link, geometry, pose in parts:
         where = {"file": file, "link": link}
@@ -194,10 +208,52 @@ def _body_envelope(parts: list[tuple[str, ET.Element | None, np.ndarray]], base_
             if len(parts) == 1:
                 return _tagged(envelope, f"collision {tag} of {link}")
             points.append(_polytope(envelope))
-    cloud = np.vstack(points)
-    names = sorted({link for link, _, _ in parts})
-    what = "mesh" if len(parts) == 1 else f"{len(parts)} shapes"
-    return _tagged(_bounding(cloud, file, names[0]), f"collision {what} of {', '.join(names)}")
+    envelope = _bounding(np.vstack(points), file, names[0])
+    if key is not None:
+        from . import envelope_cache
+
+        envelope_cache.store(key, envelope)
+    return _tagged(envelope, source)
+
+
+def _stored_key(parts: list[tuple[str, ET.Element | None, np.ndarray]], base_dir: Path) -> bytes | None:
+    """What a body's bounding ellipsoid is computed from, hashed (:mod:`dynsimp.io.envelope_cache`):
+    per shape its tag, attributes and placement, and a mesh's bytes. ``None`` when the body is one
+    primitive (nothing to compute), when caching on disk is off, or when something is wrong with
+    the geometry: the computation then says what, naming file, link and field."""
+    from .envelope_cache import cache_dir
+
+    if len(parts) == 1 and parts[0][1] is not None and next(iter(parts[0][1]), None) is not None \
+            and next(iter(parts[0][1])).tag in ("box", "cylinder", "sphere"):
+        return None
+    if cache_dir() is None:
+        return None
+    pieces: list[bytes] = []
+    for _, geometry, pose in parts:
+        shape = None if geometry is None else next(iter(geometry), None)
+        if shape is None:
+            return None
+        pieces += [shape.tag.encode(), repr(sorted(shape.attrib.items())).encode(), np.asarray(pose, float).tobytes()]
+        if shape.tag == "mesh":
+            path, _ = resolve_mesh_path(shape.get("filename") or "", base_dir)
+            digest = None if path is None else _file_digest(path)
+            if digest is None:
+                return None
+            pieces.append(digest)
+    return _digest(*pieces)
+
+
+def _file_digest(path: Path) -> bytes | None:
+    """The hash of a file's bytes (remembered by its stat for the process), ``None`` if unreadable."""
+    stat_key = _file_key(path, "digest", np.zeros(0))
+    if stat_key is not None and stat_key in _DIGESTS:
+        return _DIGESTS[stat_key]
+    try:
+        data = read_bytes(path)
+    except ModelError:
+        return None
+    digest = _digest(data)
+    return digest if stat_key is None else _remember(_DIGESTS, stat_key, digest)
 
 
 def _tagged(envelope: Envelope, source: str) -> Envelope:
