@@ -169,6 +169,7 @@ class Algebra:
                 self._square_rules[i] = self.one * g.value
         self._rule_indices = tuple(self._square_rules)
         self.references = tuple(float(g.reference) for g in generators)
+        self._sized = tuple((i, r) for i, r in enumerate(self.references) if r != 1.0)
         self._radicals = {g.value: self.gens[i] for i, g in enumerate(generators) if g.kind == "sqrt"}
 
     def gen(self, name: str) -> PolyElement:
@@ -229,7 +230,9 @@ class Algebra:
 
     def term_size(self, monomial: tuple[int, ...], coeff) -> float:
         size = abs(coeff.numerator / coeff.denominator)
-        for r, e in zip(self.references, monomial, strict=False):
+        # only the generators whose reference is not 1 (a factor 1.0 changes no bit of the product)
+        for i, r in self._sized:
+            e = monomial[i] if i < len(monomial) else 0
             if e:
                 size *= r**e
         return size

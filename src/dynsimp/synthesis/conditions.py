@@ -10,6 +10,7 @@ positive, so a bare mass factor is divided out.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,11 +59,18 @@ def _is_mass(factor: sympy.Expr, masses: set[sympy.Symbol]) -> bool:
     return factor in masses or (factor.is_Pow and factor.base in masses)
 
 
-def _strip(expr: sympy.Expr, masses: set[sympy.Symbol]) -> tuple[sympy.Expr, list[sympy.Expr]]:
-    """``expr`` without numeric and mass factors, and its remaining factors."""
+def _strip(expr: sympy.Expr, masses: set[sympy.Symbol]) -> tuple[sympy.Expr, tuple[sympy.Expr, ...]]:
+    """``expr`` without numeric and mass factors, and its remaining factors (remembered: the same
+    coefficient recurs across elements and terms, a 7-joint arm's gravity has 152 and 21 distinct,
+    and factoring is most of the conditions' work)."""
+    return _stripped(expr, frozenset(masses))
+
+
+@functools.lru_cache(maxsize=4096)
+def _stripped(expr: sympy.Expr, masses: frozenset[sympy.Symbol]) -> tuple[sympy.Expr, tuple[sympy.Expr, ...]]:
     _, factors = sympy.factor_list(sympy.expand(expr))
     kept = [f for f, _ in factors if f.free_symbols and not _is_mass(f, masses)]
-    return sympy.Mul(*kept), kept
+    return sympy.Mul(*kept), tuple(kept)
 
 
 def _readable(expr: sympy.Expr) -> sympy.Expr:
@@ -84,6 +92,7 @@ def _readable(expr: sympy.Expr) -> sympy.Expr:
     )
 
 
+@functools.lru_cache(maxsize=4096)
 def _key(expr: sympy.Expr) -> str:
     """The same text for expressions that differ by a constant factor."""
     symbols = sorted(expr.free_symbols, key=str)
