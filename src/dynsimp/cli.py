@@ -454,7 +454,7 @@ def simplify(
         typer.Option(
             "--conditions",
             help="goal: the exact conditions of the goal (one symbolic analysis); full: also the alternatives "
-            "with the kinematics symbolic (a second, fully symbolic analysis: tens of seconds on a 7-joint arm).",
+            "with the kinematics symbolic (every parameter symbolic: 2-3 times the symbolic work).",
         ),
     ] = "goal",
 ) -> None:

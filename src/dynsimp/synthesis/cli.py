@@ -30,7 +30,7 @@ from .price import price_figure_path, reference_torques_png
 from .summary import print_fixes, print_limits, print_payload
 
 #: Why the alternatives are left out by default, in the terminal and the JSON alike.
-ALTERNATIVES_NOTE = "a second, fully symbolic analysis, tens of seconds on a 7-joint arm: --conditions full"
+ALTERNATIVES_NOTE = "every parameter symbolic, 2-3 times the symbolic work: --conditions full"
 
 
 def console() -> Console:

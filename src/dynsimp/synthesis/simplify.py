@@ -79,7 +79,7 @@ class SimplifyResult:
     @cached_property
     def element_conditions(self) -> dict[str, list[dict]]:
         """Per constrained element, its exact symbolic conditions (computed on first use: the
-        symbolic work takes tens of seconds on a 6-joint arm)."""
+        symbolic work takes seconds on a 6-joint arm)."""
         return {label: [c.to_dict() for c in conds] for label, conds in self._per_element.items()}
 
     @cached_property
@@ -245,14 +245,15 @@ class SimplifyResult:
     def to_dict(self, output: str | None = None, conditions: str = "goal") -> dict:
         """The ``dynsimp simplify --json`` object. When the kinematics rules the goal out
         (``structural``), the symbolic conditions are not computed (they cannot be met, and
-        they take tens of seconds on a 6-joint arm): ``conditions``, ``alternatives`` and
+        they take seconds on a 6-joint arm): ``conditions``, ``alternatives`` and
         ``element_conditions`` are then ``null``; the attributes still compute them.
 
         ``conditions="goal"`` (the default, what the terminal shows too): ``conditions`` and
         ``element_conditions`` come from one symbolic analysis, the goal's elements only;
-        ``alternatives`` is ``null`` unless already computed (``conditions_scope`` says which).
-        ``"full"`` adds the alternatives, which need a second analysis with every kinematic
-        parameter symbolic as well (tens of seconds on a 7-joint arm)."""
+        ``alternatives`` is ``null`` unless already derived (for the kinematic fixes;
+        ``conditions_scope`` says which). ``"full"`` adds the alternatives, which need every
+        kinematic parameter symbolic as well; that analysis then gives the conditions too (one
+        derivation, 2-3 times the symbolic work of the goal's alone)."""
         symbolic = not self.structural
         full = conditions == "full" or "_alternatives" in vars(self)
         # the alternatives first: their analysis, kinematics symbolic, then gives the conditions' one
