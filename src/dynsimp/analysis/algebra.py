@@ -168,6 +168,7 @@ class Algebra:
             elif g.kind == "sqrt":
                 self._square_rules[i] = self.one * g.value
         self._rule_indices = tuple(self._square_rules)
+        self._reduction_factors: dict[tuple, tuple] = {}
         self.references = tuple(float(g.reference) for g in generators)
         self._sized = tuple((i, r) for i, r in enumerate(self.references) if r != 1.0)
         self._radicals = {g.value: self.gens[i] for i, g in enumerate(generators) if g.kind == "sqrt"}
@@ -205,28 +206,36 @@ class Algebra:
         if not any(m[i] > 1 for m in p for i in rules):
             return p
         kept = self.ring.zero.copy()
-        extra = []
+        zero = self.ring.domain.zero
+        square_rules = self._square_rules
+        factors = self._reduction_factors
         for m, coeff in p.items():
-            high = [(i, m[i]) for i in rules if m[i] > 1]
+            high = tuple((i, m[i]) for i in rules if m[i] > 1)
             if not high:
-                kept[m] = kept.get(m, 0) + coeff
+                kept[m] = kept.get(m, zero) + coeff
                 continue
+            # the product of the rules' powers, as (monomial, coefficient) terms: remembered, the
+            # same powers recur in every term
+            factor = factors.get(high)
+            if factor is None:
+                poly = self.ring.one
+                for i, e in high:
+                    poly = poly * square_rules[i] ** (e // 2)
+                factor = factors[high] = tuple(poly.items())
             low = list(m)
-            factor = self.ring.one
             for i, e in high:
                 low[i] = e % 2
-                factor = factor * self._square_rules[i] ** (e // 2)
-            term = self.ring.zero.copy()
-            term[tuple(low)] = coeff
-            extra.append(term * factor)
+            for fm, fc in factor:  # low * factor, added in place (no intermediate polynomials)
+                key = tuple(a + b for a, b in zip(low, fm, strict=True))
+                kept[key] = kept.get(key, zero) + coeff * fc
         kept.strip_zero()
-        for term in extra:
-            kept += term
         return kept
 
     def size(self, p: PolyElement) -> float:
-        """Total size of the terms of ``p`` (see :mod:`dynsimp.analysis.tolerance`)."""
-        return sum(self.term_size(m, c) for m, c in p.items())
+        """Total size of the terms of ``p`` (see :mod:`dynsimp.analysis.tolerance`), summed exactly
+        and rounded once: the same float whatever the order of the terms (the derivation and the
+        evaluation of a more symbolic one give the same polynomials, not the same order)."""
+        return math.fsum(self.term_size(m, c) for m, c in p.items())
 
     def term_size(self, monomial: tuple[int, ...], coeff) -> float:
         size = abs(coeff.numerator / coeff.denominator)
