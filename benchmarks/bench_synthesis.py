@@ -11,6 +11,11 @@ checks that both give the same verdict (``feasible``, ``structural``, ``certifie
 ``certificate``, ``reason``, and the blamed elements); a case without ``--json`` compares the
 verdict line of the terminal output.
 
+The envelopes of collision meshes are kept on disk between runs (:mod:`dynsimp.io.envelope_cache`),
+in a folder of the benchmark's own (``DYNSIMP_CACHE_DIR``, never the user's): ``--cache warm`` (the
+default) times a run after one untimed run of the same case (the meshes read before, as on any
+later run on that arm), ``--cache cold`` gives every run an empty cache (a first run).
+
 Run: ``.venv/bin/python benchmarks/bench_synthesis.py --before /path/to/old/src``
 """
 
@@ -20,9 +25,11 @@ import argparse
 import json
 import os
 import resource
+import shutil
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -62,8 +69,10 @@ def cases() -> list[tuple[str, list[str]]]:
     ]
 
 
-def run(source: str, arguments: list[str]) -> tuple[float, float, dict]:
+def run(source: str, arguments: list[str], cache: str | None = None) -> tuple[float, float, dict]:
     env = {**os.environ, "PYTHONPATH": source}
+    if cache is not None:
+        env["DYNSIMP_CACHE_DIR"] = cache
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run([DYNSIMP, "simplify", *arguments], capture_output=True, text=True, timeout=1800, env=env)
@@ -97,7 +106,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=1, help="runs of each version per case (medians)")
     parser.add_argument("--only", help="run only the cases whose name contains this")
     parser.add_argument("--no-write", action="store_true", help="print only; leave docs/benchmarks.md alone")
+    parser.add_argument("--cache", choices=("warm", "cold"), default="warm",
+                        help="the envelopes kept on disk: after one untimed run (warm) or none (cold)")
     args = parser.parse_args(argv)
+    folder = tempfile.mkdtemp(prefix="bench-synthesis-cache-")
     after_src = str(ROOT / "src")
     rows, same = [], True
     load_start = os.getloadavg()[0]
@@ -106,9 +118,14 @@ def main(argv: list[str] | None = None) -> int:
             continue
         times: dict[str, list[tuple[float, float]]] = {"before": [], "after": []}
         verdicts = {}
+        cache = os.path.join(folder, name.replace(" ", "_"))
+        if args.cache == "warm":
+            run(after_src, arguments, cache)
         for _ in range(args.repeats):
             for label, source in (("before", args.before), ("after", after_src)):
-                wall, cpu, verdict = run(source, arguments)
+                if args.cache == "cold":
+                    shutil.rmtree(cache, ignore_errors=True)
+                wall, cpu, verdict = run(source, arguments, cache)
                 times[label].append((wall, cpu))
                 verdicts[label] = verdict
         equal = verdicts["before"] == verdicts["after"]
@@ -121,9 +138,14 @@ def main(argv: list[str] | None = None) -> int:
         )
         print(rows[-1], flush=True)
     load_end = os.getloadavg()[0]
+    shutil.rmtree(folder, ignore_errors=True)
     command = f"{Path(sys.executable).name} benchmarks/bench_synthesis.py --before {args.before}"
     if args.repeats != 1:
         command += f" --repeats {args.repeats}"
+    if args.cache != "warm":
+        command += f" --cache {args.cache}"
+    caching = ("the collision meshes' envelopes read from the disk cache, filled by one untimed run before"
+               if args.cache == "warm" else "an empty envelope cache for every run (the meshes read each time)")
     text = "\n".join(
         [
             "## Synthesis verdicts (`dynsimp simplify`, one CLI process per case)",
@@ -134,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
             "the run (shared with other work), so the CPU time is the better guide to an idle machine's wall time "
             "and the before/after ratio of the same run the figure to compare. *same verdict*: feasible, "
             "structural, certified, certificate and reason identical (the terminal's verdict lines without "
-            f"`--json`). Regenerate: `{command}`.",
+            f"`--json`). After: {caching}. Regenerate: `{command}`.",
             "",
             "| case | verdict (after) | same verdict | wall before (s) | CPU before (s) | wall after (s) "
             "| CPU after (s) | wall ratio | CPU ratio |",
