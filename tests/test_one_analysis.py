@@ -240,3 +240,24 @@ def test_help_does_not_import_pydantic():
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     assert done.stderr.strip().endswith("False"), done.stderr[-500:]
+
+
+def test_each_arm_is_verified_once_per_call(monkeypatch):
+    # the fixes solve again for the same arm (here the joint blocks of a structural verdict):
+    # measured again on the same states it would give the same figures, so it is measured once
+    import collections
+
+    from dynsimp.synthesis import verify as verification
+
+    measured = collections.Counter()
+    real = verification.gim
+
+    def counted(robot, Q, *args, **kwargs):
+        measured[(id(robot), len(Q))] += 1
+        return real(robot, Q, *args, **kwargs)
+
+    monkeypatch.setattr(verification, "gim", counted)
+    result = simplify(models.planar2r(), "decoupled", configurations=CONF, envelopes=False)
+    assert result.structural and result.fixes  # the blocks were tried
+    assert measured and max(measured.values()) == 1, measured
+    assert verification.MEMO.get() is None  # the memo lives for the call only
