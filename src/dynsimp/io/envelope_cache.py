@@ -21,6 +21,7 @@ Example:
     >>> env = Envelope("ellipsoid", (0.1, 0.2, 0.3), Origin((0.0, 0.0, 0.1)))
     >>> store(b"key", env, folder=folder); load(b"key", folder=folder) == env, load(b"other", folder=folder)
     (True, None)
+    >>> import shutil; shutil.rmtree(folder)
 """
 
 from __future__ import annotations
