@@ -254,7 +254,9 @@ def print_summary(result, written: str | None, console: Console, conditions: str
             console.print(f"  {_readable(c['equation'])}")
         if result.freedom.startswith("springs"):  # the design meets the energy requirement instead
             console.print("  (for mass alone: with springs, the energy of gravity and springs is kept constant)")
-    if full:
+    if full and not alternatives:  # no element's conditions share a factor
+        console.print("alternatives with the kinematics symbolic: none")
+    elif full:
         console.print(f"alternatives, kinematics symbolic ({len(alternatives)}; each a set that holds together):")
         for option in alternatives:
             console.print(f"  {' and '.join(_readable(c['equation']) for c in option)}")
