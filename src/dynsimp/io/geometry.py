@@ -18,6 +18,15 @@ fixed joints' origins:
 The URDF is read again from :attr:`Robot.source`, so loading a URDF never touches its meshes;
 only the synthesis does, when it needs the envelopes.
 
+One command asks for the envelopes many times (every fix it tries solves the program again), so
+the two costly steps are remembered for the life of the process, keyed by what they are computed
+from: a mesh's hull by the file (its path, inode, size and time stamp in nanoseconds: a file
+rewritten is read anew) or else the hash of its bytes, and its scale; a body's ellipsoid and box
+by the hash of its points (:data:`CACHE_SIZE` entries each, oldest dropped first;
+:func:`clear_cache` empties them). Between runs, a body's bounding ellipsoid and box are kept on
+disk, named by the hash of its shapes, placements and mesh bytes (:mod:`dynsimp.io.envelope_cache`:
+``DYNSIMP_CACHE_DIR=off`` turns that off), so a later run reads no mesh at all.
+
 Example:
     >>> from dynsimp.io.urdf import parse_urdf
     >>> robot = parse_urdf('''
@@ -36,10 +45,12 @@ Example:
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import io
 import math
 import os
 import xml.etree.ElementTree as ET
+from collections import OrderedDict
 from pathlib import Path
 from typing import Any
 
@@ -48,10 +59,43 @@ import numpy as np
 from ..model import KINDS, MAX_LENGTH, Envelope, ModelError, Origin, Robot, matrix_rpy, rpy_matrix
 from .strict import read_bytes
 
-__all__ = ["collision_envelopes", "minimum_volume_ellipsoid", "resolve_mesh_path"]
+__all__ = ["CACHE_SIZE", "clear_cache", "collision_envelopes", "minimum_volume_ellipsoid", "resolve_mesh_path"]
 
 #: Sides of the polygons that stand for circles when cylinders and spheres enter a union.
 _CIRCLE_SIDES = 32
+
+#: Entries kept by each of the two caches (mesh hulls, bounding ellipsoids); see the module docstring.
+CACHE_SIZE = 256
+
+_HULLS: OrderedDict[tuple, np.ndarray] = OrderedDict()
+_BOUNDS: OrderedDict[tuple, Envelope] = OrderedDict()
+_DIGESTS: OrderedDict[tuple, bytes] = OrderedDict()
+
+
+def clear_cache() -> None:
+    """Forget the mesh hulls and bounding ellipsoids computed so far (see the module docstring).
+
+    Example:
+        >>> clear_cache()
+    """
+    _HULLS.clear()
+    _BOUNDS.clear()
+    _DIGESTS.clear()
+
+
+def _remember(cache: OrderedDict, key: tuple, value):
+    cache[key] = value
+    while len(cache) > CACHE_SIZE:
+        cache.popitem(last=False)
+    return value
+
+
+def _digest(*parts: bytes) -> bytes:
+    h = hashlib.blake2b(digest_size=20)
+    for part in parts:
+        h.update(len(part).to_bytes(8, "little"))
+        h.update(part)
+    return h.digest()
 
 
 def collision_envelopes(robot: Robot, wanted=None) -> tuple[Envelope | None, ...]:
@@ -128,6 +172,16 @@ def _size(elem: ET.Element, attr: str, count: int, where: dict, fld: str) -> tup
 def _body_envelope(parts: list[tuple[str, ET.Element | None, np.ndarray]], base_dir: Path, file: str):
     if not parts:
         return None
+    names = sorted({link for link, _, _ in parts})
+    what = "mesh" if len(parts) == 1 else f"{len(parts)} shapes"
+    source = f"collision {what} of {', '.join(names)}"
+    key = _stored_key(parts, base_dir)  # a body bounded from points: kept on disk between runs
+    if key is not None:
+        from . import envelope_cache
+
+        stored = envelope_cache.load(key)
+        if stored is not None:
+            return _tagged(stored, source)
     points = []
     for link, geometry, pose in parts:
         where = {"file": file, "link": link}
@@ -154,10 +208,52 @@ def _body_envelope(parts: list[tuple[str, ET.Element | None, np.ndarray]], base_
             if len(parts) == 1:
                 return _tagged(envelope, f"collision {tag} of {link}")
             points.append(_polytope(envelope))
-    cloud = np.vstack(points)
-    names = sorted({link for link, _, _ in parts})
-    what = "mesh" if len(parts) == 1 else f"{len(parts)} shapes"
-    return _tagged(_bounding(cloud, file, names[0]), f"collision {what} of {', '.join(names)}")
+    envelope = _bounding(np.vstack(points), file, names[0])
+    if key is not None:
+        from . import envelope_cache
+
+        envelope_cache.store(key, envelope)
+    return _tagged(envelope, source)
+
+
+def _stored_key(parts: list[tuple[str, ET.Element | None, np.ndarray]], base_dir: Path) -> bytes | None:
+    """What a body's bounding ellipsoid is computed from, hashed (:mod:`dynsimp.io.envelope_cache`):
+    per shape its tag, attributes and placement, and a mesh's bytes. ``None`` when the body is one
+    primitive (nothing to compute), when caching on disk is off, or when something is wrong with
+    the geometry: the computation then says what, naming file, link and field."""
+    from .envelope_cache import cache_dir
+
+    if len(parts) == 1 and parts[0][1] is not None and next(iter(parts[0][1]), None) is not None \
+            and next(iter(parts[0][1])).tag in ("box", "cylinder", "sphere"):
+        return None
+    if cache_dir() is None:
+        return None
+    pieces: list[bytes] = []
+    for _, geometry, pose in parts:
+        shape = None if geometry is None else next(iter(geometry), None)
+        if shape is None:
+            return None
+        pieces += [shape.tag.encode(), repr(sorted(shape.attrib.items())).encode(), np.asarray(pose, float).tobytes()]
+        if shape.tag == "mesh":
+            path, _ = resolve_mesh_path(shape.get("filename") or "", base_dir)
+            digest = None if path is None else _file_digest(path)
+            if digest is None:
+                return None
+            pieces.append(digest)
+    return _digest(*pieces)
+
+
+def _file_digest(path: Path) -> bytes | None:
+    """The hash of a file's bytes (remembered by its stat for the process), ``None`` if unreadable."""
+    stat_key = _file_key(path, "digest", np.zeros(0))
+    if stat_key is not None and stat_key in _DIGESTS:
+        return _DIGESTS[stat_key]
+    try:
+        data = read_bytes(path)
+    except ModelError:
+        return None
+    digest = _digest(data)
+    return digest if stat_key is None else _remember(_DIGESTS, stat_key, digest)
 
 
 def _tagged(envelope: Envelope, source: str) -> Envelope:
@@ -203,9 +299,7 @@ def _present(path: Path) -> bool:
 
 
 def _mesh_points(shape: ET.Element, base_dir: Path, where: dict) -> np.ndarray:
-    """The convex-hull vertices of a mesh, scaled, in the collision frame."""
-    import trimesh
-
+    """The convex-hull vertices of a mesh, scaled, in the collision frame (read-only: shared)."""
     filename = shape.get("filename")
     if not filename:
         raise ModelError("<mesh> without a filename", field="collision.geometry.mesh.filename", **where)
@@ -219,25 +313,52 @@ def _mesh_points(shape: ET.Element, base_dir: Path, where: dict) -> np.ndarray:
             field=fld,
             **where,
         )
+    scale = np.ones(3)
+    if shape.get("scale"):
+        scale = np.array(_size(shape, "scale", 3, where, "collision.geometry.mesh.scale"))
+    suffix = path.suffix.lstrip(".").lower()
+    # the same file, unchanged since it was read (its identity, type, size and time stamp in ns)
+    stat_key = _file_key(path, suffix, scale)
+    seen = _HULLS.get(stat_key) if stat_key is not None else None
+    if seen is not None:
+        _HULLS.move_to_end(stat_key)
+        return seen
     # a regular file of at most 32 MiB, read by us: trimesh would block on a FIFO and read 2 GiB whole
     try:
         data = read_bytes(path)
     except ModelError as exc:
         raise ModelError(f"mesh {str(path)!r}: {exc.message}", field=fld, **where) from None
+    # else by its bytes: the same mesh under another name is not read again
+    key = (suffix, _digest(data), scale.tobytes())
+    hit = _HULLS.get(key)
+    if hit is not None:
+        _HULLS.move_to_end(key)
+        return hit if stat_key is None else _remember(_HULLS, stat_key, hit)
+    import trimesh
+
     try:
-        mesh = trimesh.load(io.BytesIO(data), file_type=path.suffix.lstrip(".").lower(), force="mesh")
+        mesh = trimesh.load(io.BytesIO(data), file_type=suffix, force="mesh")
         vertices = np.asarray(mesh.vertices, dtype=float)
     except Exception as exc:  # trimesh raises many types for unreadable files
         raise ModelError(f"cannot read mesh {str(path)!r}: {exc}", field=fld, **where) from None
     if len(vertices) < 4 or not np.all(np.isfinite(vertices)):
         raise ModelError(f"mesh {str(path)!r} has no usable vertices", field=fld, **where)
-    scale = np.ones(3)
-    if shape.get("scale"):
-        scale = np.array(_size(shape, "scale", 3, where, "collision.geometry.mesh.scale"))
     vertices = vertices * scale
     with contextlib.suppress(Exception):  # a flat mesh has no 3-D hull; all its vertices then
         vertices = np.asarray(trimesh.convex.convex_hull(vertices).vertices, dtype=float)
-    return vertices
+    vertices = np.array(vertices, dtype=float)  # its own copy, read-only: every later call shares it
+    vertices.flags.writeable = False
+    if stat_key is not None:
+        _remember(_HULLS, stat_key, vertices)
+    return _remember(_HULLS, key, vertices)
+
+
+def _file_key(path: Path, suffix: str, scale: np.ndarray) -> tuple | None:
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return (str(path), st.st_dev, st.st_ino, st.st_mode, st.st_size, st.st_mtime_ns, suffix, scale.tobytes())
 
 
 def _polytope(envelope: Envelope) -> np.ndarray:
@@ -312,7 +433,14 @@ def minimum_volume_ellipsoid(points: np.ndarray, tolerance: float = 1e-3) -> tup
 
 
 def _bounding(points: np.ndarray, file: str, link: str) -> Envelope:
-    """The minimum-volume ellipsoid of ``points``, with their oriented bounding box attached."""
+    """The minimum-volume ellipsoid of ``points``, with their oriented bounding box attached
+    (remembered by the points' hash: the same body asked again costs nothing)."""
+    points = np.ascontiguousarray(points, dtype=float)
+    key = (points.shape, _digest(points.tobytes()))
+    hit = _BOUNDS.get(key)
+    if hit is not None:
+        _BOUNDS.move_to_end(key)
+        return hit
     import trimesh
 
     try:
@@ -330,7 +458,7 @@ def _bounding(points: np.ndarray, file: str, link: str) -> Envelope:
     ellipsoid_origin = Origin(tuple(float(v) for v in centre), matrix_rpy(rotation))
     # the rpy round trip must give the same rotation, else the ellipsoid would be turned
     assert np.allclose(rpy_matrix(ellipsoid_origin.rpy), rotation, atol=1e-9)
-    return Envelope("ellipsoid", tuple(float(v) for v in axes), ellipsoid_origin, box)
+    return _remember(_BOUNDS, key, Envelope("ellipsoid", tuple(float(v) for v in axes), ellipsoid_origin, box))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -30,7 +30,7 @@ from .price import price_figure_path, reference_torques_png
 from .summary import print_fixes, print_limits, print_payload
 
 #: Why the alternatives are left out by default, in the terminal and the JSON alike.
-ALTERNATIVES_NOTE = "a second, fully symbolic analysis, tens of seconds on a 7-joint arm: --conditions full"
+ALTERNATIVES_NOTE = "every parameter symbolic, 2-3 times the symbolic work: --conditions full"
 
 
 def console() -> Console:
@@ -227,16 +227,21 @@ def print_summary(result, written: str | None, console: Console, conditions: str
     ]
     if varying:
         console.print(f"elements that violate the goal now: {', '.join(varying)}")
+    # the alternatives when asked for, or already derived for the fixes (as the JSON does); first,
+    # so that the conditions come from their analysis rather than a second derivation
+    full = not result.structural and (conditions == "full" or "_alternatives" in vars(result))
+    alternatives = result.alternatives if full else None
     if not result.structural and result.conditions:
         console.print(f"conditions on the inertial parameters ({len(result.conditions)} independent):")
         for c in result.conditions:
             console.print(f"  {_readable(c['equation'])}")
         if result.freedom.startswith("springs"):  # the design meets the energy requirement instead
             console.print("  (for mass alone: with springs, the energy of gravity and springs is kept constant)")
-    if not result.structural and conditions == "full":
-        count = len(result.alternatives)
-        console.print(f"alternatives, kinematics symbolic ({count}; each a set that holds together):")
-        for option in result.alternatives:
+    if full and not alternatives:  # no element's conditions share a factor
+        console.print("alternatives with the kinematics symbolic: none")
+    elif full:
+        console.print(f"alternatives, kinematics symbolic ({len(alternatives)}; each a set that holds together):")
+        for option in alternatives:
             console.print(f"  {' and '.join(_readable(c['equation']) for c in option)}")
     elif not result.structural:
         console.print(f"alternatives with the kinematics symbolic: not derived ({ALTERNATIVES_NOTE})")

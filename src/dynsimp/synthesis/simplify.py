@@ -79,7 +79,7 @@ class SimplifyResult:
     @cached_property
     def element_conditions(self) -> dict[str, list[dict]]:
         """Per constrained element, its exact symbolic conditions (computed on first use: the
-        symbolic work takes tens of seconds on a 6-joint arm)."""
+        symbolic work takes seconds on a 6-joint arm)."""
         return {label: [c.to_dict() for c in conds] for label, conds in self._per_element.items()}
 
     @cached_property
@@ -92,16 +92,31 @@ class SimplifyResult:
     @cached_property
     def alternatives(self) -> list[list[dict]]:
         """Alternative ways to meet the conditions, kinematics symbolic (computed on first use)."""
+        return [[c.to_dict() for c in option] for option in self._alternatives]
+
+    @cached_property
+    def _alternatives(self):
         from .conditions import goal_alternatives
 
-        return [[c.to_dict() for c in option] for option in goal_alternatives(self.original, self.goal)]
+        return goal_alternatives(self.original, self.goal, self._every_symbolic)
+
+    @cached_property
+    def _every_symbolic(self):
+        """The analysis with every parameter symbolic, kinematic ones too (the alternatives')."""
+        from ..analysis import analyze
+
+        return analyze(self.original, symbolic="all")
 
     @cached_property
     def symbolic_analysis(self):
         """The analysis with the inertial parameters symbolic behind the conditions, derived once
-        (:func:`dynsimp.analysis.with_values` gives the numeric one from it)."""
-        from ..analysis import analyze
+        (:func:`dynsimp.analysis.with_values` gives the numeric one from it); from the
+        alternatives' analysis when that one is already derived (its kinematic parameters put
+        back as numbers: the same polynomials, no second derivation)."""
+        from ..analysis import analyze, with_values
 
+        if "_every_symbolic" in vars(self):
+            return with_values(self._every_symbolic, "inertial")
         return analyze(self.original, symbolic="inertial")
 
     @cached_property
@@ -109,6 +124,7 @@ class SimplifyResult:
         from .conditions import element_conditions
 
         return element_conditions(self.original, self.goal, self.symbolic_analysis)
+
     envelopes: tuple | None = field(default=None, repr=False)  # per link Envelope | None; None: off
     envelope_growth: dict | None = None  # when only bigger envelopes admit the goal (see simplify)
     #: the reference motion's speed and acceleration limits given by the caller (``None``: the model's)
@@ -229,16 +245,19 @@ class SimplifyResult:
     def to_dict(self, output: str | None = None, conditions: str = "goal") -> dict:
         """The ``dynsimp simplify --json`` object. When the kinematics rules the goal out
         (``structural``), the symbolic conditions are not computed (they cannot be met, and
-        they take tens of seconds on a 6-joint arm): ``conditions``, ``alternatives`` and
+        they take seconds on a 6-joint arm): ``conditions``, ``alternatives`` and
         ``element_conditions`` are then ``null``; the attributes still compute them.
 
         ``conditions="goal"`` (the default, what the terminal shows too): ``conditions`` and
         ``element_conditions`` come from one symbolic analysis, the goal's elements only;
-        ``alternatives`` is ``null`` unless already computed (``conditions_scope`` says which).
-        ``"full"`` adds the alternatives, which need a second analysis with every kinematic
-        parameter symbolic as well (tens of seconds on a 7-joint arm)."""
+        ``alternatives`` is ``null`` unless already derived (for the kinematic fixes;
+        ``conditions_scope`` says which). ``"full"`` adds the alternatives, which need every
+        kinematic parameter symbolic as well; that analysis then gives the conditions too (one
+        derivation, 2-3 times the symbolic work of the goal's alone)."""
         symbolic = not self.structural
-        full = conditions == "full" or "alternatives" in vars(self)
+        full = conditions == "full" or "_alternatives" in vars(self)
+        # the alternatives first: their analysis, kinematics symbolic, then gives the conditions' one
+        alternatives = self.alternatives if symbolic and full else None
         return {
             "goal": self.goal.names,
             "freedom": self.freedom,
@@ -254,7 +273,7 @@ class SimplifyResult:
             "fixes": self.fixes,
             "kinematics": self.kinematics,
             "conditions": self.conditions if symbolic else None,
-            "alternatives": self.alternatives if symbolic and full else None,
+            "alternatives": alternatives,
             "conditions_scope": "full" if full else "goal",
             "changes": self.changes,
             "added_mass": self.added_mass,
@@ -683,12 +702,11 @@ def simplify(
         # freedom's requirements and locks are not the other freedom's)
         result.fixes.extend(freedom_fixes(freedom, with_freedom, exists if spring_program is None else None))
     if not feasible and not structural and fixes is True and not goal.partial and payload is None:
-        from .conditions import goal_alternatives  # sympy: only when fixes are sought
         from .fixes import kinematic_fixes
 
-        options_now = goal_alternatives(robot, goal)
-        # the result's own attribute would derive them again (seconds of symbolic work)
-        result.__dict__["alternatives"] = [[c.to_dict() for c in option] for option in options_now]
+        # the result's own (sympy: only when fixes are sought): its conditions then come from the
+        # same derivation
+        options_now = result._alternatives
 
         def solve(changes):
             return simplify(**{**arguments, "kinematics": changes, "fixes": "room", "best_effort": False})
