@@ -36,13 +36,16 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import null_space
 
 import dynsimp
 from dynsimp.io.geometry import parse_envelope_option
 from dynsimp.io.urdf import to_urdf
+from dynsimp.model import rpy_matrix
 from dynsimp.synthesis.requirements import sample_configurations
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
 from real_arm_verdicts import envelope_quadrics, erd, pin_config, pin_model, pseudo_inertia
 
 ARMS = {
@@ -50,6 +53,7 @@ ARMS = {
     "UR5": ("ur_description/urdf/ur5_robot.urdf", "tool0"),
     "Panda": ("panda_description/urdf/panda.urdf", "panda_hand"),
     "Kinova": ("kinova_description/robots/kinova.urdf", None),
+    "palletizer": (None, None),  # closed loop: checked by tests/pin_loops.py's Pinocchio reference
 }
 GOALS = ("invariant", "decoupled", "balanced", "invariant,balanced")
 FREEDOMS = ("redistribute", "counterweights", "free")
@@ -128,6 +132,37 @@ def counterweight_boxes(path: Path, density: float | None) -> list[str]:
     return problems
 
 
+CORNERS = np.array([[sx, sy, sz] for sx in (-0.5, 0.5) for sy in (-0.5, 0.5) for sz in (-0.5, 0.5)])
+
+
+def corners_outside(corners: np.ndarray, env) -> float:
+    """The largest 1 - [x;1]^T Q [x;1] over the corners and the envelope's quadrics (built here):
+    > 0 means a corner is outside (for a box or cylinder envelope: outside the shape itself)."""
+    points = np.column_stack([corners, np.ones(len(corners))])
+    return max(float(np.max(-np.einsum("pi,ij,pj->p", points, Q, points))) for Q in envelope_quadrics(env))
+
+
+def file_box_corners(path: Path, robot) -> dict[int, np.ndarray]:
+    """Each counterweight's eight corners (dynsimp's link frame, 0-based link), from the file's
+    fixed joint (its pose in the parent's URDF frame) and its visual box."""
+    root = ET.parse(path).getroot()
+    links = {lk.get("name"): lk for lk in root.findall("link")}
+    found = {}
+    for joint in root.findall("joint"):
+        child = joint.find("child").get("link")
+        if not child.endswith("_counterweight"):
+            continue
+        k = robot.link_names.index(joint.find("parent").get("link"))
+        origin = joint.find("origin")
+        xyz = np.array([float(v) for v in origin.get("xyz").split()])
+        R = rpy_matrix(tuple(float(v) for v in origin.get("rpy").split()))
+        size = np.array([float(v) for v in links[child].find("visual/geometry/box").get("size").split()])
+        in_joint = xyz + (CORNERS * size) @ R.T
+        back = np.linalg.inv(robot.placements[k][2])  # x_link = post^-1 x_joint
+        found[k] = (np.column_stack([in_joint, np.ones(8)]) @ back.T)[:, :3]
+    return found
+
+
 def check_design(result, relative: str | None, out: Path) -> list[str]:
     """Write the design, read it with Pinocchio, check the goal and every limit on its numbers."""
     robot = result.original  # the arm designed (its kinematics changed when a fix said so)
@@ -168,7 +203,85 @@ def check_design(result, relative: str | None, out: Path) -> list[str]:
         if limits.density is not None and denser_than(moved, limits.density):
             problems.append(f"{where}: the moved body is denser than {limits.density:g}")
     problems += counterweight_boxes(design_path, limits.density)
+    for k, corners in file_box_corners(design_path, robot).items():
+        env = result.envelopes[k] if result.envelopes else None
+        if env is not None and corners_outside(corners, env) > INSIDE:
+            problems.append(f"link {k + 1}: a corner of its counterweight box is outside its envelope")
     added = sum(i.mass for i in design.inertias) - sum(i.mass for i in original.inertias)
+    if limits.max_added_mass is not None and added > limits.max_added_mass * (1 + 1e-6) + 1e-9:
+        problems.append(f"adds {added:.4g} kg, more than the bound {limits.max_added_mass:.4g}")
+    return problems
+
+
+def body_J(inertial) -> np.ndarray:
+    """J = sum m [x;1][x;1]^T of a body given by its mass, mass centre and central inertia."""
+    m, c = inertial.mass, np.asarray(inertial.com, dtype=float)
+    sigma = (np.trace(inertial.tensor) / 2.0) * np.eye(3) - inertial.tensor + m * np.outer(c, c)
+    return np.block([[sigma, (m * c)[:, None]], [(m * c)[None, :], np.array([[m]])]])
+
+
+def check_loop_design(result, out: Path) -> list[str]:
+    """A closed-loop design: written (the model file), read back, its reduced GIM and gravity by
+    Pinocchio (tests/pin_loops.py: CRBA and generalized gravity on the null space of Pinocchio's
+    constraint Jacobian), then the limits on the numbers read back."""
+    from pin_loops import PinLoops
+
+    path = out / "design.yaml"
+    result.save(path, overwrite=True)
+    arm, original = dynsimp.load(path), result.original
+    ref = PinLoops(arm)
+    Qa = arm.reference_actuated + np.random.default_rng(3).uniform(-0.3, 0.3, (60, arm.dof))
+    Ms, gs = [], []
+    for q in arm.assemble(Qa):
+        J = ref.constraint_jacobian(q)
+        N = null_space(J, rcond=1e-9)
+        G = N @ np.linalg.inv(N[arm.active_index])
+        Ms.append(G.T @ ref.tree_gim(q) @ G)
+        gs.append(G.T @ ref.from_pin(pin.computeGeneralizedGravity(ref.model, ref.data, ref.to_pin(q))))
+    Ms, gs = np.array(Ms), np.array(gs)
+    problems = []
+    block = np.array(result.goal.joints or range(1, arm.dof + 1)) - 1
+    B = Ms[:, block][:, :, block]
+    scale = np.abs(np.diagonal(Ms, axis1=1, axis2=2)).max()
+    goal = "+".join(result.goal.names)
+    if ("invariant" in goal or "decoupled" in goal) and np.ptp(B, axis=0).max() > TOL * scale:
+        problems.append(f"Pinocchio: the reduced GIM block varies by {np.ptp(B, axis=0).max():.3g}")
+    off = B[:, ~np.eye(len(block), dtype=bool)]
+    if "decoupled" in goal and off.size and np.abs(off).max() > TOL * scale:
+        problems.append("Pinocchio: coupling left")
+    weight = 9.81 * sum(lk.inertial.mass for lk in arm.tree.links)
+    if "balanced" in goal and np.abs(gs[:, block]).max() > TOL * weight:
+        problems.append(f"Pinocchio: gravity torque {np.abs(gs[:, block]).max():.3g} N m left")
+    limits, length = result.limits, max(np.linalg.norm(j.origin.xyz) for j in arm.tree.joints) * arm.tree.dof
+    whole = set(limits.whole)
+    for k, (old, new) in enumerate(zip(original.tree.links, arm.tree.links, strict=True)):
+        Jo, Jd = body_J(old.inertial), body_J(new.inertial)
+        if np.abs(Jd - Jo).max() <= 1e-12 * max(np.abs(Jo).max(), 1e-300):
+            continue
+        keep = 1.0 if result.freedom == "counterweights" else (0.0 if k in whole else limits.keep)
+        moved = Jd - keep * Jo
+        m, where = moved[3, 3], f"tree link {k + 1} ({new.name})"
+        if m < -INSIDE * max(Jo[3, 3], 1.0):
+            problems.append(f"{where}: the moved body has negative mass {m:.3g}")
+            continue
+        if m <= 1e-9 * max(Jo[3, 3], 1.0):
+            continue
+        D = np.diag([1 / length] * 3 + [1.0])
+        if np.linalg.eigvalsh(D @ moved @ D).min() < -INSIDE * max(m, Jo[3, 3]):
+            problems.append(f"{where}: the moved body is not physical")
+        env = result.envelopes[k] if result.envelopes else None
+        if env is not None and min(float(np.sum(moved * Q)) for Q in envelope_quadrics(env)) / m < -INSIDE:
+            problems.append(f"{where}: the moved body leaves its envelope")
+        if limits.density is not None and denser_than(moved, limits.density):
+            problems.append(f"{where}: the moved body is denser than {limits.density:g}")
+    for c in result.counterweights:  # each one uniform box: its corners, its density
+        corners = np.asarray(c.position) + (CORNERS * np.asarray(c.size)) @ rpy_matrix(c.rpy).T
+        env = result.envelopes[c.link - 1] if result.envelopes else None
+        if env is not None and corners_outside(corners, env) > INSIDE:
+            problems.append(f"tree link {c.link}: a corner of its counterweight box is outside its envelope")
+        if limits.density is not None and c.mass / np.prod(c.size) > limits.density * (1 + 1e-5):
+            problems.append(f"tree link {c.link}: its counterweight box is denser than {limits.density:g}")
+    added = sum(lk.inertial.mass for lk in arm.tree.links) - sum(lk.inertial.mass for lk in original.tree.links)
     if limits.max_added_mass is not None and added > limits.max_added_mass * (1 + 1e-6) + 1e-9:
         problems.append(f"adds {added:.4g} kg, more than the bound {limits.max_added_mass:.4g}")
     return problems
@@ -180,22 +293,26 @@ def main(names: list[str]) -> None:
     for name in names:
         start = time.perf_counter()
         relative, tip = ARMS[name]
-        robot = dynsimp.models.saha3() if relative is None else dynsimp.load(erd(relative), tip=tip)
+        robot = (getattr(dynsimp.models, name)() if relative is None else dynsimp.load(erd(relative), tip=tip))
+        loop = not isinstance(robot, dynsimp.Robot)
         for goal in GOALS:
             for freedom in FREEDOMS:
                 case = f"{name} | {goal} | {freedom}"
                 result = dynsimp.simplify(robot, goal, freedom=freedom, configurations=2000)
                 if result.feasible:
                     counts["feasible"] += 1
-                    problems = check_design(result, relative, out)
+                    problems = check_loop_design(result, out) if loop else check_design(result, relative, out)
                     print(f"{case} | feasible; {problems or 'checked'}", flush=True)
                     failures += [f"{case}: {p}" for p in problems]
                     continue
                 counts["infeasible"] += 1
                 proved = [fix for fix in result.fixes if fix["feasible"]]
-                why = ("kinematics" if result.structural else f"binding {list(result.limits.binding)}"
+                structural = getattr(result, "structural", False)
+                why = ("kinematics" if structural else f"binding {list(result.limits.binding)}"
                        if result.limits.binding else "envelopes" if result.envelope_growth else
-                       "limits and envelopes together" if "certificate of infeasibility" in result.reason else "?")
+                       "counterweight box" if "counterweight's box" in result.reason else
+                       "limits and envelopes together" if "certificate of infeasibility" in result.reason
+                       or "the program is infeasible" in result.reason else "?")
                 print(f"{case} | infeasible ({why}): {result.reason[:140]}", flush=True)
                 if "numerical" in result.reason or why == "?":
                     failures.append(f"{case}: the reason names nothing that binds: {result.reason}")
@@ -206,7 +323,7 @@ def main(names: list[str]) -> None:
                                              configurations=2000, fixes=False)
                     counts["fixes applied"] += 1
                     problems = ["the fix does not give a feasible design: " + again.reason] if not again.feasible \
-                        else check_design(again, relative, out)
+                        else check_loop_design(again, out) if loop else check_design(again, relative, out)
                     print(f"    fix {fix['option']}: {problems or 'checked'}", flush=True)
                     failures += [f"{case} with {fix['option']}: {p}" for p in problems]
         print(f"{name}: {time.perf_counter() - start:.0f} s", flush=True)

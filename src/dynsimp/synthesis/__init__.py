@@ -7,7 +7,7 @@ The serial synthesis is :mod:`dynsimp.synthesis.simplify`, the closed-loop one
 Example:
     >>> import dynsimp
     >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights",
-    ...                           envelope_margin=0.02)
+    ...                           envelope_margin=0.1)
     >>> result.feasible, result.verification.configurations
     (True, 10000)
     >>> dynsimp.simplify(dynsimp.models.planar2r(), "decoupled").reason  # doctest: +ELLIPSIS

@@ -7,7 +7,7 @@ Example:
     >>> import io, dynsimp
     >>> from rich.console import Console
     >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights",
-    ...                           configurations=500, envelope_margin=0.02)
+    ...                           configurations=500, envelope_margin=0.1)
     >>> out = Console(file=io.StringIO(), width=120)
     >>> print_summary(result, None, out)
     >>> "verified" in out.file.getvalue()

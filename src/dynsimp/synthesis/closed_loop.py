@@ -47,6 +47,7 @@ from ..core.regressor import (
 from ..loops.reduced import State
 from ..loops.robot import ClosedLoopRobot
 from ..model import Robot
+from .boxfit import OUTSIDE
 from .design import Counterweight, design_inertials, growth_report, locks, realize_counterweights
 from .limits import (
     DENSITY,
@@ -646,6 +647,9 @@ def simplify_closed_loop(
                 "the inertia it reflects constant (the convex program is infeasible)"
                 for name, spread in varying
             )
+        elif design.status == OUTSIDE:
+            reason = ("no design found with every counterweight's box inside its envelope (the corner "
+                      "condition is sufficient, not necessary: docs/synthesis.md)")
         else:
             reason = "no physically realizable mass distribution meets these equations (the program is infeasible)"
             kept = [robot.tree.links[k].name for k in sorted(locked)]

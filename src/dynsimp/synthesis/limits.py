@@ -230,6 +230,12 @@ def violations(
             found.append(f"link {k + 1}: the {what} is not a physical body")
         if envelopes is not None and envelopes[k] is not None and needed_scale(body, envelopes[k]) > 1.0 + 1e-5:
             found.append(f"link {k + 1}: the moved body leaves the envelope")
+        elif envelopes is not None and envelopes[k] is not None and added is not None:
+            from .boxfit import corner_scale, fits
+
+            if not fits(body, envelopes[k]):  # written as one uniform box: all of it must be inside
+                found.append(f"link {k + 1}: the counterweight's box sticks out of its envelope (a corner at "
+                             f"{corner_scale(body, envelopes[k]):.4g} times the envelope's size)")
         if limits.density is not None and added is not None:  # written as one uniform box
             from .design import box_of
 

@@ -183,8 +183,8 @@ def solve_design(
             robot, requirements, freedom, locked, best_effort, partial, objective, max_added_mass, inertia_joints,
             envelopes, growth, length, keep, density, carried, carried_range, inertia_regressor,
         )
-        if design is not None:
-            return design
+        if design is not None and (design.added is None or envelopes is None or _boxes_fit(design.added, envelopes)):
+            return design  # (a counterweight box sticking out: cvxpy solves it with the corner condition)
     n = robot.dof
     phi0 = barycentric_parameters(robot)
     scales = parameter_scales(robot)
@@ -331,6 +331,36 @@ def solve_design(
             if z.value is None:
                 break
             status = again
+    if added is not None and envelopes is not None and largest is None and not best_effort and x.value is not None:
+        # each counterweight is written as one uniform box: solve again until its corners are
+        # inside the envelope (boxfit: a sufficient LMI per quadric, at references from the last answer)
+        from .boxfit import OUTSIDE, fit_counterweights
+
+        final_cost, final_constraints = cost, list(constraints)
+
+        def again(extra: list) -> tuple[str, float]:
+            problem = cp.Problem(cp.Minimize(final_cost), final_constraints + extra)
+            return _solve(problem), problem.value
+
+        def alone(k: int) -> tuple[np.ndarray, np.ndarray]:
+            """Link k's counterweight alone (SI): the requirement rows with the others as they are."""
+            if violation is None:
+                return np.zeros((0, 10)), np.zeros(0)
+            now = np.concatenate([x.value.ravel(), [] if z is None else z.value])
+            cols = slice(10 * k, 10 * k + 10)
+            rest = R @ now - R[:, cols] @ now[cols]
+            return R[:, cols] / scales[k], -(R @ c_nat) - rest - R[:, cols] @ x0[k]
+
+        status = fit_counterweights(
+            again,
+            lambda: None if added.value is None else added.value * scales,
+            lambda k: _pseudo_inertia(cp.multiply(added[k], scales[k]), 1.0),
+            envelopes, [k for k in range(n) if k not in locked], scales[:, 0], status,
+            [v for v in (x, added, z) if v is not None], refine=objective != "feasibility", alone=alone,
+            density=density,
+        )  # fmt: skip
+        if status == OUTSIDE:
+            return Design(status, None, None, float("inf"))
     if x.value is None or (z is not None and z.value is None):
         return Design(status, None, None, float("inf"))
     fixed = _fixed_mask(n, locked, masses, freedom)
@@ -358,8 +388,21 @@ def solve_design(
         scales_needed = np.array(
             [needed_scale(body[k], e) if e is not None and not fixed[k].all() else 0.0 for k, e in enumerate(envelopes)]
         )
+        if added is not None:  # a counterweight is written as a box: the scale its corners need
+            from .boxfit import corner_scale
+
+            pairs = enumerate(zip(scales_needed, envelopes, strict=True))
+            scales_needed = np.array([max(s, corner_scale(body[k], e)) if s > 0 and body[k, 0] > 0 else s
+                                      for k, (s, e) in pairs])  # fmt: skip
     sprung = None if z is None else (z_value * springs.scales).reshape(-1, 4)
     return Design(status, phi, phi - phi0 if added is not None else None, residual, scales_needed, sprung)
+
+
+def _boxes_fit(added: np.ndarray, envelopes) -> bool:
+    """Whether every counterweight's box (:mod:`dynsimp.synthesis.boxfit`) is inside its envelope."""
+    from .boxfit import fits
+
+    return all(e is None or p[0] <= 0 or fits(p, e) for p, e in zip(added, envelopes, strict=True))
 
 
 def _widened(rows: np.ndarray, width: int) -> np.ndarray:

@@ -4,7 +4,7 @@ balanced arm, the nearest realizable design that does it, and its numerical veri
 Example:
     >>> import dynsimp
     >>> result = dynsimp.simplify(dynsimp.models.planar2r(), "invariant", freedom="counterweights",
-    ...                           envelope_margin=0.02)   # room for a steel counterweight
+    ...                           envelope_margin=0.1)    # room for a steel counterweight
     >>> result.feasible, result.verification.configurations
     (True, 10000)
     >>> result.limits.keep, result.limits.density     # half of each link kept, no denser than steel
@@ -23,6 +23,7 @@ import numpy as np
 from ..analysis.tolerance import RELATIVE_TOLERANCE
 from ..core.regressor import barycentric_parameters
 from ..model import INERTIA_KEYS, Inertial, Robot
+from .boxfit import OUTSIDE
 from .design import Counterweight, design_inertials, growth_report, locks, realize_counterweights
 from .explain import explain
 from .limits import DENSITY, KEEP, Limits, binding_limits, binding_reason, default_added_mass, limit_fixes, violations
@@ -714,6 +715,9 @@ def _limits_reason(status: str, limits: Limits, freedom: str, envelopes: bool) -
                 f"infeasible with {'them' if len(names) > 1 else 'it'} and has a design without "
                 f"{'them' if len(names) > 1 else 'it'} (solved again)")
     within = [LIMIT_WORDS[name] for name in limits.active(freedom)] + (["the envelopes"] if envelopes else [])
+    if status == OUTSIDE:
+        return ("no design found with every counterweight's box inside its envelope, within " +
+                ", ".join(within) + " (the corner condition is sufficient, not necessary: docs/synthesis.md)")
     if status in ("infeasible", "infeasible_inaccurate"):
         return ("no design meets the goal within " + ", ".join(within or ["the realizability of the bodies"]) +
                 " (the solver's certificate of infeasibility); each requirement alone, without them, has one")
