@@ -55,14 +55,18 @@ Example:
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from ..core.regressor import pseudo_inertia
+from .chatter import captured_stdout
 from .design import box_of
 from .envelopes import quadrics
 
 __all__ = [
-    "BOX_PASSES", "OUTSIDE", "box_corners", "box_lmis", "corner_scale", "fit_counterweights", "fits", "references", "seek",
+    "BOX_PASSES", "OUTSIDE", "box_corners", "box_lmis", "corner_scale", "fit_counterweights", "fits", "references",
+    "seek",
 ]
 
 #: Solves again with the corner condition, at most: the first that fits, then better ones.
@@ -267,7 +271,9 @@ def seek(rows: np.ndarray, rhs: np.ndarray, envelope, phi, density: float | None
         splits = [min(max(1.0 - u, 0.02), 0.98) for u in offsets]
         problem = cp.Problem(cp.Minimize(a[0] / mass_scale), base + box_lmis(J, envelope, (point, splits), mass_scale))
         try:
-            problem.solve(solver="CLARABEL")
+            with warnings.catch_warnings(), captured_stdout():  # (the caller checks the answer)
+                warnings.simplefilter("ignore", UserWarning)
+                problem.solve(solver="CLARABEL")
         except cp.SolverError:
             continue
         if problem.status in ("optimal", "optimal_inaccurate") and a.value is not None and a.value[0] > 0:

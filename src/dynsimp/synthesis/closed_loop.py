@@ -695,6 +695,17 @@ def simplify_closed_loop(
             row.update({"change": f"lift the limit {name}, and {row['change']}",
                         "option": f"{LIFT_OPTIONS[name]} {row['option']}", "lifted": name})  # fmt: skip
         found += rows
+    other_freedom = freedom in ("redistribute", "counterweights") and spring_program is None
+    if not feasible and infeasible and fixes and other_freedom:  # another freedom, verified in full
+        from .fixes import freedom_fixes
+
+        def with_freedom(other: str, lifted: tuple[str, ...]) -> LoopSimplifyResult:
+            """Another freedom (the limits ``lifted`` lifted), solved and verified in full."""
+            relaxed = {"keep": 0.0, "density": None, "max_added_mass": None}
+            again = {"freedom": other, "fixes": False, "best_effort": False, **{name: relaxed[name] for name in lifted}}
+            return simplify_closed_loop(**{**arguments, **again})
+
+        found += freedom_fixes(freedom, with_freedom)
     return finish(feasible, reason, modified, changes, after, counterweights, growth, effort, checks, found,
                   spring_balance)  # fmt: skip
 

@@ -630,8 +630,10 @@ def simplify(
 
         result.fixes.extend(block_fixes(goal.joints or tuple(range(1, robot.dof + 1)), [r for r, _ in found],
                                         on_block))
-    if not feasible and freedom == "redistribute" and (kept_data or not structural) and fixes in (True, "inner") \
-            and design.status != "already met":
+    # with the masses kept, or counterweights that do not fit (a box with the goal's inertia, inside
+    # its envelope): another freedom may do it
+    if not feasible and freedom in ("redistribute", "counterweights") and (kept_data or not structural) \
+            and fixes in (True, "inner") and design.status != "already met":
         from .fixes import freedom_fixes
 
         def with_freedom(other: str, lifted: tuple[str, ...]) -> SimplifyResult:
