@@ -119,8 +119,9 @@ def pin_gim_spread(path, q_samples: int = 200, robot=None) -> tuple[float, float
 
 def test_counterweight_is_one_box_no_denser_than_steel_and_pinocchio_agrees(tmp_path):
     arm = models.planar2r()
-    # the default forearm envelope is 14 cm thick: 2 cm more lets a steel counterweight do it
-    result = dynsimp.simplify(arm, "invariant", freedom="counterweights", configurations=CONF, envelope_margin=0.02,
+    # the default forearm envelope is 14 cm thick: 10 cm more lets a steel box do it, all of the box
+    # inside the envelope (2 cm more was enough for its moments only: its corners stuck out)
+    result = dynsimp.simplify(arm, "invariant", freedom="counterweights", configurations=CONF, envelope_margin=0.1,
                               fixes=False)
     assert result.feasible, result.reason
     assert result.limits.keep == 0.5 and result.limits.density == STEEL
