@@ -28,7 +28,8 @@ SIGNS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1
 
 def rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """URDF rpy: R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
+    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
     Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
     Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
     Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
@@ -44,8 +45,8 @@ def box_parameters(m: float, sides, R: np.ndarray, p) -> np.ndarray:
     return np.array([m, *(m * p), I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])
 
 
-def inside_ellipsoid(points: np.ndarray, semi, centre, R=np.eye(3)) -> np.ndarray:
-    local = (np.asarray(points) - np.asarray(centre)) @ R
+def inside_ellipsoid(points: np.ndarray, semi, centre, R: np.ndarray | None = None) -> np.ndarray:
+    local = (np.asarray(points) - np.asarray(centre)) @ (np.eye(3) if R is None else R)
     return np.sum((local / np.asarray(semi)) ** 2, axis=1) <= 1 + 1e-9
 
 

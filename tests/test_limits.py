@@ -150,11 +150,13 @@ def test_counterweight_is_one_box_no_denser_than_steel_and_pinocchio_agrees(tmp_
 
 
 def test_counterweight_box_bound_names_density_and_a_proved_room_fix():
-    # in the default envelope, a steel box that does it does not fit: density binds, and room
-    # behind joint 2 is proved by solving again
+    # in the default envelope, a steel box that does it does not fit: density binds (with the added
+    # mass: lifting the density alone leaves only a point mass at the 3 kg bound at the envelope's
+    # very tip, which the corner condition does not admit), and room behind joint 2 is proved by
+    # solving again
     result = dynsimp.simplify(models.planar2r(), "invariant", freedom="counterweights", configurations=CONF,
                               fixes="room")
-    assert not result.feasible and result.limits.binding == ("density",)
+    assert not result.feasible and result.limits.binding == ("density", "max_added_mass") and result.limits.jointly
     assert "density" in result.reason and "numerical" not in result.reason
     proved = [f for f in result.fixes if f["feasible"]]
     assert {f["kind"] for f in proved} == {"limit", "room"}
@@ -165,14 +167,18 @@ def test_counterweight_box_bound_names_density_and_a_proved_room_fix():
 
 
 def test_seed_counterweights_no_longer_add_a_ton():
-    # 1,719 kg without the limits; with them: infeasible, and the binding limits are named
+    # 1,719 kg without the limits (inside the envelopes' moment bound); with them: infeasible, and
+    # with the limits lifted too, since the box of such a counterweight does not fit in the
+    # envelopes (its moments did); without envelopes a design exists
     result = dynsimp.simplify(models.saha3(), "invariant", freedom="counterweights", configurations=CONF, fixes=False)
     assert not result.feasible
-    assert set(result.limits.binding) <= {"density", "max_added_mass"} and result.limits.binding
-    assert "bind" in result.reason
+    assert "envelope" in result.reason and "numerical" not in result.reason
     lifted = dynsimp.simplify(models.saha3(), "invariant", freedom="counterweights", configurations=CONF,
                               density=None, max_added_mass=None, fixes=False)
-    assert lifted.feasible and lifted.added_mass > 100
+    assert not lifted.feasible and "envelope" in lifted.reason
+    unbounded = dynsimp.simplify(models.saha3(), "invariant", freedom="counterweights", configurations=CONF,
+                                 density=None, max_added_mass=None, envelopes=False, fixes=False)
+    assert unbounded.feasible  # (6.5 kg at the program's distance bound, one reach)
 
 
 def test_keep_one_freezes_and_keep_zero_is_free_redistribution():

@@ -17,8 +17,16 @@ passed to :func:`dynsimp.simplify` again), which is how feasible designs on the 
   (``tr(J Q) >= 0`` for quadrics built here from the envelope's own numbers), and no denser than
   the density (``tr(Sigma_c) >= (3/5) m r^2``, the ball of that mass and density, written out
   here); each counterweight is, in the file, one link whose inertia is that of its ``<visual>``
-  box (``m (b^2 + c^2) / 12``) and whose mass over the box's volume is within the density; and
+  box (``m (b^2 + c^2) / 12``) and whose mass over the box's volume is within the density, and
+  whose eight corners (from its fixed joint's pose and the box's size in the file) are inside
+  the envelope (every quadric, built here: for a box or cylinder envelope, the shape itself); and
   the added mass is within the bound.
+
+The closed-loop arm (``palletizer``) is checked the same way on what its writer writes (the model
+file, read back): the reduced GIM and gravity by Pinocchio (``tests/pin_loops.py``: CRBA and
+generalized gravity on the null space of Pinocchio's own constraint Jacobian) over 60 assembled
+states, the limits on the tree links read back, and each counterweight's box (its corners from
+the result's position, orientation and sides) inside its tree link's envelope.
 
 Run: ``.venv/bin/python docs/scripts/limits_check.py [ARM ...]`` (minutes per arm; the times are
 printed).

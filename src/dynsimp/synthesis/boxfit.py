@@ -282,7 +282,8 @@ def seek(rows: np.ndarray, rhs: np.ndarray, envelope, phi, density: float | None
 
 
 def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status: str, variables=(),
-                       refine: bool = True, alone=None, density: float | None = None) -> str:  # fmt: skip
+                       refine: bool = True, alone=None, density: float | None = None,
+                       interior=None) -> str:  # fmt: skip
     """Solve again until every counterweight's box is inside its envelope; returns the solver
     status, or :data:`OUTSIDE` when no pass found one that fits.
 
@@ -291,7 +292,14 @@ def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status
     (``None``: none found); ``body(k)`` link ``k``'s counterweight pseudo-inertia (a cvxpy
     expression, SI); ``links`` the links that may carry one; ``variables`` the cvxpy variables the
     caller reads (put back to the best fitting answer when a later pass is worse or fails);
-    ``alone(k)`` the rows and right-hand side of link ``k``'s counterweight alone (:func:`seek`).
+    ``alone(k)`` the rows and right-hand side of link ``k``'s counterweight alone (:func:`seek`);
+    ``interior(extra)`` solves the program without its objective (a feasibility problem: the
+    solver's answer lies inside the feasible set, its boxes usually well inside their envelopes).
+
+    When no pass fits and ``interior`` is given, the program is solved for any design (with the
+    corner condition at the safe split for the links that stuck out, then without it); a design
+    whose boxes fit gives the references (its own, where it stays feasible) of one last pass with
+    the objective: so the objective's program finds a design whenever the feasibility one does.
 
     The links whose box sticks out get :func:`box_lmis`: first at the references :func:`seek`
     finds (else :func:`references` of the answer); if that admits nothing, at :data:`SAFE_SPLIT`
@@ -346,8 +354,41 @@ def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status
         current, safe = found, False
         if not refine or not improved:
             break
+    if best is None and interior is not None:
+        best = _from_interior(solve, value, body, envelopes, links, mass_scales, variables, interior, chosen)
     if best is None:
         return OUTSIDE
     for variable, saved in zip(variables, best[2], strict=True):
         variable.value = saved
     return best[1]
+
+
+def _from_interior(solve, value, body, envelopes, links, mass_scales, variables, interior, chosen):
+    """The last resort of :func:`fit_counterweights`: a design of the feasibility problem (its
+    boxes inside), then the objective at that design's own references; ``None`` if none."""
+    def carrying(phi: np.ndarray) -> list[int]:
+        return [k for k in links if envelopes[k] is not None and phi[k, 0] > 1e-9 * mass_scales[k]]
+
+    safe = [c for k in sorted(chosen) for c in box_lmis(body(k), envelopes[k],
+            (envelopes[k].centre, [SAFE_SPLIT] * len(quadrics(envelopes[k]))), mass_scales[k])]  # fmt: skip
+    for extra in ([], safe):
+        status, _ = interior(extra)
+        found = value() if status in ("optimal", "optimal_inaccurate") else None
+        if found is not None and all(_ellipsoid_fits(found[k], envelopes[k]) for k in carrying(found)):
+            break
+    else:
+        return None
+    refs = {k: references(found[k], envelopes[k]) for k in carrying(found)}
+    lmis = [c for k, ref in refs.items() for c in box_lmis(body(k), envelopes[k], ref, mass_scales[k])]
+    again, objective = solve(lmis)
+    found = value() if again in ("optimal", "optimal_inaccurate") else None
+    if found is None or not all(fits(found[k], envelopes[k]) for k in carrying(found)):
+        return None
+    return objective, again, [None if v.value is None else np.array(v.value) for v in variables]
+
+
+def _ellipsoid_fits(phi, envelope) -> bool:
+    """Whether ``E_c`` of ``phi`` (the ellipsoid through its box's corners) is inside ``envelope``:
+    then the LMIs at its own :func:`references` admit it."""
+    centre, M = _spread(np.asarray(phi, dtype=float))
+    return all(_split(V, M, centre - e)[1] <= 1.0 for V, e in _forms(envelope))

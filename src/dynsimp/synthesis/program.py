@@ -342,6 +342,10 @@ def solve_design(
             problem = cp.Problem(cp.Minimize(final_cost), final_constraints + extra)
             return _solve(problem), problem.value
 
+        def interior(extra: list) -> tuple[str, float]:
+            problem = cp.Problem(cp.Minimize(cp.Constant(0.0)), final_constraints + extra)
+            return _solve(problem), problem.value
+
         def alone(k: int) -> tuple[np.ndarray, np.ndarray]:
             """Link k's counterweight alone (SI): the requirement rows with the others as they are."""
             if violation is None:
@@ -357,7 +361,7 @@ def solve_design(
             lambda k: _pseudo_inertia(cp.multiply(added[k], scales[k]), 1.0),
             envelopes, [k for k in range(n) if k not in locked], scales[:, 0], status,
             [v for v in (x, added, z) if v is not None], refine=objective != "feasibility", alone=alone,
-            density=density,
+            density=density, interior=interior if objective != "feasibility" else None,
         )  # fmt: skip
         if status == OUTSIDE:
             return Design(status, None, None, float("inf"))

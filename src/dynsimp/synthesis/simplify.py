@@ -465,6 +465,8 @@ def simplify(
         certified = True
     reason, blamed = "", []
     infeasible = not design.feasible
+    if design.status == OUTSIDE:  # a convex relaxation admits a design: no certificate of infeasibility
+        certificate = "none: no counterweight box was found inside its envelope (a sufficient condition, not necessary)"
     growth = None
     lifted_fixes: list[dict] = []
     if structural:
