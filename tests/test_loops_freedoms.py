@@ -106,7 +106,9 @@ def test_fivebar_partial_locks_keep_their_part():
     whole = simplify_closed_loop(arm, "decoupled", lock="forearm", configurations=500, envelopes=False)  # one name
     assert not whole.feasible and whole.limits.binding == ("keep",), whole.reason
     assert "the limit keep binds" in whole.reason
-    assert [fix["option"] for fix in whole.fixes] == ["--keep 0"]
+    # the limit lifted, then (proved by a full solve each) the other freedoms
+    assert [fix["option"] for fix in whole.fixes if fix["kind"] == "limit"] == ["--keep 0"]
+    assert all(fix["kind"] in ("limit", "freedom") and fix["feasible"] for fix in whole.fixes)
     whole = simplify_closed_loop(arm, "decoupled", lock="forearm", configurations=500, envelopes=False, keep=0.0)
     assert whole.feasible and whole.modified.tree.links[1] == arm.tree.links[1]
 
@@ -165,4 +167,5 @@ def test_cli_refuses_bad_partial_goals_and_bounds_added_mass():
     assert not tight["feasible"] and loose["feasible"] and loose["added_mass"] <= 0.5
     assert tight["reason"].endswith("the limit max_added_mass binds (without it a design exists)")
     assert tight["limits"]["binding"] == ["max_added_mass"] and tight["limits"]["max_added_mass"] == 0.3
-    assert [fix["option"] for fix in tight["fixes"]] == ["--max-added-mass none"]
+    assert [fix["option"] for fix in tight["fixes"] if fix["kind"] == "limit"] == ["--max-added-mass none"]
+    assert all(fix["kind"] in ("limit", "freedom") and fix["feasible"] for fix in tight["fixes"])

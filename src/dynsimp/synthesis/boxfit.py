@@ -296,10 +296,11 @@ def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status
     ``interior(extra)`` solves the program without its objective (a feasibility problem: the
     solver's answer lies inside the feasible set, its boxes usually well inside their envelopes).
 
-    When no pass fits and ``interior`` is given, the program is solved for any design (with the
-    corner condition at the safe split for the links that stuck out, then without it); a design
-    whose boxes fit gives the references (its own, where it stays feasible) of one last pass with
-    the objective: so the objective's program finds a design whenever the feasibility one does.
+    When no pass fits and ``interior`` is given, the same passes are made on the feasibility
+    problem from its own answer; a design of it whose boxes fit is kept (a design, if not the
+    objective's best) unless one last pass with the objective, at that design's own references
+    (where it stays feasible), fits too: so the objective's program finds a design whenever the
+    feasibility one (the binding limits' and the fixes' test) does.
 
     The links whose box sticks out get :func:`box_lmis`: first at the references :func:`seek`
     finds (else :func:`references` of the answer); if that admits nothing, at :data:`SAFE_SPLIT`
@@ -313,7 +314,8 @@ def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status
         return status
 
     def sticking_out(phi: np.ndarray) -> list[int]:
-        return [k for k in links if envelopes[k] is not None and phi[k, 0] > 1e-9 * mass_scales[k]
+        # any body written as a counterweight (design.realize_counterweights' threshold)
+        return [k for k in links if envelopes[k] is not None and phi[k, 0] > 1e-12 * max(1.0, np.abs(phi[k]).max())
                 and not fits(phi[k], envelopes[k])]  # fmt: skip
 
     if not sticking_out(current):
@@ -330,7 +332,7 @@ def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status
         refs = {}
         for k in sorted(chosen):
             n_forms = len(quadrics(envelopes[k]))
-            if safe or current[k, 0] <= 0:
+            if safe or current[k, 0] <= 1e-12 * max(1.0, np.abs(current[k]).max()):
                 refs[k] = (envelopes[k].centre, [SAFE_SPLIT] * n_forms)
             else:
                 refs[k] = sought.pop(k, None) or references(current[k], envelopes[k])
@@ -355,7 +357,7 @@ def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status
         if not refine or not improved:
             break
     if best is None and interior is not None:
-        best = _from_interior(solve, value, body, envelopes, links, mass_scales, variables, interior, chosen)
+        best = _from_interior(solve, value, body, envelopes, links, mass_scales, variables, interior, alone, density)
     if best is None:
         return OUTSIDE
     for variable, saved in zip(variables, best[2], strict=True):
@@ -363,28 +365,35 @@ def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status
     return best[1]
 
 
-def _from_interior(solve, value, body, envelopes, links, mass_scales, variables, interior, chosen):
-    """The last resort of :func:`fit_counterweights`: a design of the feasibility problem (its
-    boxes inside), then the objective at that design's own references; ``None`` if none."""
+def _from_interior(solve, value, body, envelopes, links, mass_scales, variables, interior, alone, density):
+    """The last resort of :func:`fit_counterweights`: a design of the feasibility problem whose
+    boxes fit (the same passes, from its answer), then the objective at that design's own
+    references when they admit it (its ellipsoids ``E_c`` inside too); ``None`` if none."""
     def carrying(phi: np.ndarray) -> list[int]:
-        return [k for k in links if envelopes[k] is not None and phi[k, 0] > 1e-9 * mass_scales[k]]
+        return [k for k in links if envelopes[k] is not None and phi[k, 0] > 1e-12 * max(1.0, np.abs(phi[k]).max())]
 
-    safe = [c for k in sorted(chosen) for c in box_lmis(body(k), envelopes[k],
-            (envelopes[k].centre, [SAFE_SPLIT] * len(quadrics(envelopes[k]))), mass_scales[k])]  # fmt: skip
-    for extra in ([], safe):
-        status, _ = interior(extra)
-        found = value() if status in ("optimal", "optimal_inaccurate") else None
-        if found is not None and all(_ellipsoid_fits(found[k], envelopes[k]) for k in carrying(found)):
-            break
-    else:
+    def saved() -> list:
+        return [None if v.value is None else np.array(v.value) for v in variables]
+
+    status, _ = interior([])
+    if status not in ("optimal", "optimal_inaccurate") or value() is None:
         return None
+    # the same passes on the feasibility problem, from its own answer (the first box that fits)
+    status = fit_counterweights(lambda extra: interior(extra), value, body, envelopes, links, mass_scales, status,
+                                variables, refine=False, alone=alone, density=density)  # fmt: skip
+    found = value()
+    if status == OUTSIDE or found is None or not all(fits(found[k], envelopes[k]) for k in carrying(found)):
+        return None
+    fallback = (float("inf"), status, saved())
+    if not all(_ellipsoid_fits(found[k], envelopes[k]) for k in carrying(found)):
+        return fallback
     refs = {k: references(found[k], envelopes[k]) for k in carrying(found)}
     lmis = [c for k, ref in refs.items() for c in box_lmis(body(k), envelopes[k], ref, mass_scales[k])]
     again, objective = solve(lmis)
-    found = value() if again in ("optimal", "optimal_inaccurate") else None
-    if found is None or not all(fits(found[k], envelopes[k]) for k in carrying(found)):
-        return None
-    return objective, again, [None if v.value is None else np.array(v.value) for v in variables]
+    better = value() if again in ("optimal", "optimal_inaccurate") else None
+    if better is None or not all(fits(better[k], envelopes[k]) for k in carrying(better)):
+        return fallback
+    return objective, again, saved()
 
 
 def _ellipsoid_fits(phi, envelope) -> bool:
