@@ -169,6 +169,7 @@ def test_written_counterweight_box_lies_in_its_envelope_and_a_sticking_out_one_i
     monkeypatch.undo()
     # with it, no design with 2 cm (a steel cube of the first moment needed does not fit there):
     # infeasible, and the room it needs is a proved fix
-    now = dynsimp.simplify(arm, "invariant", freedom="counterweights", configurations=CONF, envelope_margin=0.02)
+    now = dynsimp.simplify(arm, "invariant", freedom="counterweights", configurations=CONF, envelope_margin=0.02,
+                           fixes="room")
     assert not now.feasible
     assert any(fix["feasible"] and fix["kind"] == "room" for fix in now.fixes), now.fixes

@@ -344,10 +344,8 @@ def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status
             current = found
             continue
         if found is None:
-            if best is not None:
+            if best is not None or safe:
                 break
-            if safe:
-                return OUTSIDE
             safe = True  # the answer's references admit nothing: the safe split, then refine
             continue
         improved = best is None or objective < best[0] - 1e-3 * abs(best[0])

@@ -278,6 +278,8 @@ def solve_design(
     if stretch is not None:
         largest = cp.Variable()
         constraints += [stretch >= 1, stretch <= largest]
+    # (the program before negligible counterweights are dropped: the box fit's last resort uses it)
+    constraints_before, locked_before = len(constraints), locked
     for _ in range(4):  # re-linearize the central inertia about the design's mass centres
         distance = _design_distance(x, x0, phi0, scales, centres) if objective != "feasibility" else None
         if objective == "feasibility":
@@ -343,7 +345,7 @@ def solve_design(
             return _solve(problem), problem.value
 
         def interior(extra: list) -> tuple[str, float]:
-            problem = cp.Problem(cp.Minimize(cp.Constant(0.0)), final_constraints + extra)
+            problem = cp.Problem(cp.Minimize(cp.Constant(0.0)), final_constraints[:constraints_before] + extra)
             return _solve(problem), problem.value
 
         def alone(k: int) -> tuple[np.ndarray, np.ndarray]:
@@ -359,7 +361,7 @@ def solve_design(
             again,
             lambda: None if added.value is None else added.value * scales,
             lambda k: _pseudo_inertia(cp.multiply(added[k], scales[k]), 1.0),
-            envelopes, [k for k in range(n) if k not in locked], scales[:, 0], status,
+            envelopes, [k for k in range(n) if k not in locked_before], scales[:, 0], status,
             [v for v in (x, added, z) if v is not None], refine=objective != "feasibility", alone=alone,
             density=density, interior=interior if objective != "feasibility" else None,
         )  # fmt: skip
