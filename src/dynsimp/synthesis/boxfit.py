@@ -237,7 +237,7 @@ SAFE_SPLIT = 0.9
 SEEK_POINTS = 16
 
 
-def seek(rows: np.ndarray, rhs: np.ndarray, envelope, phi, density: float | None, mass_scale: float):
+def seek(rows: np.ndarray, rhs: np.ndarray, envelope, phi, box: float | None, mass_scale: float):
     """References (:func:`references`) from which the program can find a box that fits, for a
     counterweight ``phi`` whose box sticks out, or ``None``. The linearization of
     :func:`box_lmis` only lets the centre move a little from its point, and a box sticking out
@@ -245,10 +245,9 @@ def seek(rows: np.ndarray, rhs: np.ndarray, envelope, phi, density: float | None
     requirements with the other links as they are, ``a`` its SI parameters; its mass least) with
     the point tried at :data:`SEEK_POINTS` places from the box's centre towards the envelope's,
     the split leaving the spread the room the point leaves, and returns the references of the
-    first that fits (a small program each)."""
+    first that fits (a small program each). ``box``: the density limit's ``c_box``
+    (:func:`dynsimp.synthesis.limits.box_coefficient`; ``None``: no density limit)."""
     import cvxpy as cp
-
-    from .limits import box_coefficient
 
     phi = np.asarray(phi, dtype=float)
     centre, middle = phi[1:4] / phi[0], envelope.centre
@@ -259,10 +258,10 @@ def seek(rows: np.ndarray, rhs: np.ndarray, envelope, phi, density: float | None
     base = [0.5 * (J + J.T) >> 0, a[0] >= 0]
     if len(rows):
         base.append(rows @ a == rhs)
-    if density is not None:
+    if box is not None:
         t = cp.Variable(nonneg=True)
         base += [0.5 * (J + J.T) - t * np.diag([1.0, 1.0, 1.0, 0.0]) >> 0,
-                 t >= box_coefficient(density) * cp.power(a[0], 5.0 / 3.0)]  # fmt: skip
+                 t >= box * cp.power(a[0], 5.0 / 3.0)]  # fmt: skip
     for fraction in np.linspace(1.0, 0.0, SEEK_POINTS, endpoint=False):
         point = middle + fraction * (centre - middle)
         offsets = [float(np.linalg.norm(V.T @ (point - e))) for V, e in forms]
@@ -282,7 +281,7 @@ def seek(rows: np.ndarray, rhs: np.ndarray, envelope, phi, density: float | None
 
 
 def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status: str, variables=(),
-                       refine: bool = True, alone=None, density: float | None = None,
+                       refine: bool = True, alone=None, box: float | None = None,
                        interior=None) -> str:  # fmt: skip
     """Solve again until every counterweight's box is inside its envelope; returns the solver
     status, or :data:`OUTSIDE` when no pass found one that fits.
@@ -292,7 +291,8 @@ def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status
     (``None``: none found); ``body(k)`` link ``k``'s counterweight pseudo-inertia (a cvxpy
     expression, SI); ``links`` the links that may carry one; ``variables`` the cvxpy variables the
     caller reads (put back to the best fitting answer when a later pass is worse or fails);
-    ``alone(k)`` the rows and right-hand side of link ``k``'s counterweight alone (:func:`seek`);
+    ``alone(k)`` the rows and right-hand side of link ``k``'s counterweight alone (:func:`seek`,
+    with ``box``, the density limit's ``c_box``);
     ``interior(extra)`` solves the program without its objective (a feasibility problem: the
     solver's answer lies inside the feasible set, its boxes usually well inside their envelopes).
 
@@ -323,7 +323,7 @@ def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status
     chosen = set(sticking_out(current))
     sought = {}
     for k in sorted(chosen) if alone is not None else ():
-        found = seek(*alone(k), envelopes[k], current[k], density, mass_scales[k])
+        found = seek(*alone(k), envelopes[k], current[k], box, mass_scales[k])
         if found is not None:
             sought[k] = found
     best = None  # (objective, status, the variables' values) of the best fitting answer
@@ -355,7 +355,7 @@ def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status
         if not refine or not improved:
             break
     if best is None and interior is not None:
-        best = _from_interior(solve, value, body, envelopes, links, mass_scales, variables, interior, alone, density)
+        best = _from_interior(solve, value, body, envelopes, links, mass_scales, variables, interior, alone, box)
     if best is None:
         return OUTSIDE
     for variable, saved in zip(variables, best[2], strict=True):
@@ -363,7 +363,7 @@ def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status
     return best[1]
 
 
-def _from_interior(solve, value, body, envelopes, links, mass_scales, variables, interior, alone, density):
+def _from_interior(solve, value, body, envelopes, links, mass_scales, variables, interior, alone, box):
     """The last resort of :func:`fit_counterweights`: a design of the feasibility problem whose
     boxes fit (the same passes, from its answer), then the objective at that design's own
     references when they admit it (its ellipsoids ``E_c`` inside too); ``None`` if none."""
@@ -378,7 +378,7 @@ def _from_interior(solve, value, body, envelopes, links, mass_scales, variables,
         return None
     # the same passes on the feasibility problem, from its own answer (the first box that fits)
     status = fit_counterweights(lambda extra: interior(extra), value, body, envelopes, links, mass_scales, status,
-                                variables, refine=False, alone=alone, density=density)  # fmt: skip
+                                variables, refine=False, alone=alone, box=box)  # fmt: skip
     found = value()
     if status == OUTSIDE or found is None or not all(fits(found[k], envelopes[k]) for k in carrying(found)):
         return None

@@ -363,7 +363,8 @@ def solve_design(
             lambda k: _pseudo_inertia(cp.multiply(added[k], scales[k]), 1.0),
             envelopes, [k for k in range(n) if k not in locked_before], scales[:, 0], status,
             [v for v in (x, added, z) if v is not None], refine=objective != "feasibility", alone=alone,
-            density=density, interior=interior if objective != "feasibility" else None,
+            box=None if density is None else box_coefficient(density),
+            interior=interior if objective != "feasibility" else None,
         )  # fmt: skip
         if status == OUTSIDE:
             return Design(status, None, None, float("inf"))
