@@ -216,8 +216,11 @@ def test_design_inside_a_box_is_checked_by_pinocchio(tmp_path):
 
 def test_counterweights_stay_in_their_envelope():
     arm = models.saha3()
-    link, box = parse_envelope_option(LINK2_BOX)
-    result = simplify(arm, "invariant", freedom="counterweights", configurations=CONF, envelope_overrides={link: box})
+    # each counterweight is written as one uniform box, all of it inside the envelope: with link
+    # 3's default envelope (a 0.215 m ellipsoid) the boxes the goal needs stick out (issue 15), so
+    # link 3 gets room behind joint 3 too
+    overrides = dict(parse_envelope_option(text) for text in (LINK2_BOX, "3:ellipsoid:0.6,0.3,0.3:-0.15,0,0"))
+    result = simplify(arm, "invariant", freedom="counterweights", configurations=CONF, envelope_overrides=overrides)
     assert result.feasible, result.reason
     assert {c.link for c in result.counterweights} == {2, 3}
     for k in (2, 3):
@@ -229,6 +232,14 @@ def test_counterweights_stay_in_their_envelope():
         env = result.envelopes[k - 1]
         assert ellipsoid_distance(mass, mean, cov, env) <= 1 + 1e-6, k
         R = rpy_matrix(env.origin.rpy)
+        # the box written (uniform: half sides sqrt(3 s_i) along the principal axes of cov), corner by corner
+        spread, axes = np.linalg.eigh(cov)
+        half_sides = np.sqrt(3 * np.clip(spread, 0.0, None))
+        for signs in np.array(np.meshgrid(*[[-1.0, 1.0]] * 3)).T.reshape(-1, 3):
+            local = R.T @ (mean + axes @ (signs * half_sides) - np.asarray(env.origin.xyz))
+            reach = np.abs(local) / (np.asarray(env.size) / 2) if env.kind == "box" else None
+            inside = reach.max() if reach is not None else np.linalg.norm(local / np.asarray(env.size))
+            assert inside <= 1 + 1e-6, (k, signs, inside)
         for axis in range(3):  # link 2's box: its slabs too
             if env.kind == "box":
                 half = env.size[axis] / 2
