@@ -70,6 +70,8 @@ def _statements(program: Program, lanes: bool, prefix: str) -> list[str]:
             lines.append(f"const double t{i} = {x[0]} {symbol[op]} {x[1]};")
         elif op == "neg":
             lines.append(f"const double t{i} = -{x[0]};")
+        elif op == "ratio":  # a spring's T / l: zero where its ends meet (a select, vectorizable)
+            lines.append(f"const double t{i} = {x[1]} > 0.0 ? {x[0]} / {x[1]} : 0.0;")
         elif op in ("sqrt", "atan2"):  # a closed loop's assembly (the C library's, in both forms)
             lines.append(f"const double t{i} = {op}({', '.join(x)});")
         elif not lanes:  # sin, cos

@@ -51,7 +51,7 @@ import numpy as np
 from ..loops import ClosedLoopRobot
 from ..loops.closed_form import ClosedForm
 from ..model import ModelError, Robot
-from .forms import ArmGraph, _cos_sin, _rot, _rpy, sum_nodes
+from .forms import ArmGraph, _cos_sin, _rot, _rpy, spring_gradient, sum_nodes
 from .graph import Graph, Sym
 
 
@@ -308,6 +308,16 @@ class LoopGraph(ArmGraph):
         if self.analysis is not None:
             candidates["analytic"] = [self._harmonic(e.expression) for e in self.analysis.gravity]
         return self.cheapest("gravity", candidates)
+
+    @cached_property
+    def spring_torques(self) -> list[Sym]:
+        """The springs' ``dV/dq_a``: their energy at the assembled tree (ends in the base's frame)
+        differentiated in the actuated coordinates, ``G^T dV/dq`` by the chain rule."""
+        tree, frames = self.robot.tree, _Frames(self, self.Q, -1)
+        ends = [(frames.point(tree.link_index(sp.link_a), sp.point_a), frames.point(tree.link_index(sp.link_b),
+                                                                                    sp.point_b))
+                for sp in self.robot.springs]
+        return spring_gradient(self.g, self.robot.springs, ends, self.q)
 
     @property
     def analytic_allowed(self) -> bool:  # the serial analysis' polynomials are not used here

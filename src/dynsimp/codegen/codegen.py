@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING
 from ..model import ModelError, Robot
 from .c import c_files
 from .forms import ArmGraph
-from .program import FUNCTIONS, Program
+from .program import FUNCTIONS, SPRUNG_DESCRIPTIONS, Program
 from .python import load_module, python_module
 
 if TYPE_CHECKING:
@@ -123,7 +123,7 @@ class Generated:
         torque = np.abs(D.inverse_dynamics(m, q, qd, x)).max()
         engine = {
             "gim": lambda: (namespace["gim"](q), D.gim(m, q), None),
-            "gravity": lambda: (namespace["gravity"](q), D.gravity_torques(m, q), torque),
+            "gravity": lambda: (namespace["gravity"](q), D.static_torques(m, q), torque),
             "id": lambda: (namespace["inverse_dynamics"](q, qd, x), D.inverse_dynamics(m, q, qd, x), torque),
             "fd": lambda: (namespace["forward_dynamics"](q, qd, x), D.forward_dynamics(m, q, qd, x), None),
             "coriolis": lambda: (namespace["coriolis"](q, qd), D.coriolis_matrix(m, q, qd), torque / np.pi),
@@ -227,14 +227,6 @@ def codegen(robot: Robot | ClosedLoopRobot, what: str | list[str] | tuple[str, .
     from ..loops import ClosedLoopRobot
 
     items = parse_what(what)
-    springy = [w for w in items if w in ("gravity", "id", "fd")]
-    if getattr(robot, "springs", ()) and springy:  # the GIM and the Coriolis matrix do not see springs
-        raise ModelError(
-            f"{robot.name} has springs, and the generated {', '.join(springy)} would leave their torques out; "
-            "generate gim and coriolis only, or add the springs' torques (dynsimp.core.springs) yourself",
-            spring=robot.springs[0].name,
-            field="springs",
-        )
     if lang not in LANGS:
         raise ValueError(f"--lang: unknown {lang!r}; choose from {', '.join(LANGS)}")
     prefix = check_prefix(c_identifier(robot.name) if prefix is None else prefix)
@@ -259,14 +251,24 @@ def codegen(robot: Robot | ClosedLoopRobot, what: str | list[str] | tuple[str, .
 
 
 def _program(arm: ArmGraph, what: str) -> Program:
+    program = _rigid_or_sprung(arm, what)
+    if arm.robot.springs:
+        program.description = SPRUNG_DESCRIPTIONS.get(what, "")
+    return program
+
+
+def _rigid_or_sprung(arm: ArmGraph, what: str) -> Program:
+    """The program of ``what``; gravity, inverse and forward dynamics with the springs' ``dV/dq``
+    (the GIM and the Coriolis matrix do not see springs)."""
     n, g = arm.n, arm.g
     if what == "gim":
         M = arm.gim
         return Program(what, g, ("q",), "M", (n, n), [x for row in M for x in row], arm.form_of("gim"))
     if what == "gravity":
-        return Program(what, g, ("q",), "g", (n,), arm.gravity, arm.form_of("gravity"))
+        return Program(what, g, ("q",), "g", (n,), arm.static_torques, arm.form_of("gravity"))
     if what == "id":
-        return Program(what, g, ("q", "qd", "qdd"), "tau", (n,), arm.inverse_dynamics(), arm.form_of("id"))
+        tau = arm.with_springs(arm.inverse_dynamics())
+        return Program(what, g, ("q", "qd", "qdd"), "tau", (n,), tau, arm.form_of("id"))
     if what == "fd":
         try:
             qdd = arm.forward_dynamics()

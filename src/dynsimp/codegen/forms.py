@@ -107,6 +107,7 @@ class ArmGraph:
         robot = self.robot
         previous_R, previous_p = _rpy(robot.base.rpy), np.asarray(robot.base.xyz, dtype=float)
         joints, bodies = [], []
+        self._posts = []  # each link frame in its joint's frame F_k (where springs' points are given)
         for joint, link in zip(robot.joints, robot.links, strict=True):
             offset = 0.0
             if robot.convention == "urdf":
@@ -145,6 +146,7 @@ class ArmGraph:
             inertia_c = post_R @ inertial.tensor @ post_R.T
             inertia_o = inertia_c + m * (com @ com * np.eye(3) - np.outer(com, com))
             bodies.append((m, m * com, inertia_o))
+            self._posts.append((post_R, post_p))
             previous_R, previous_p = post_R, post_p
         return joints, bodies
 
@@ -336,6 +338,37 @@ class ArmGraph:
                 moments[k - 1] = add(moments[k - 1], mo)
         return tau
 
+    # --- springs ------------------------------------------------------------------------
+
+    def point(self, link: str, local) -> Vec:
+        """A point ``local`` of the link ``link`` (its link frame; the base link too) in the world
+        frame ``F_0``."""
+        robot = self.robot
+        if link == robot.base_link:
+            return [self.g.const(x) for x in _rpy(robot.base.rpy) @ np.asarray(local, dtype=float)
+                    + np.asarray(robot.base.xyz, dtype=float)]
+        k = robot.link_names.index(link)
+        post_R, post_p = self._posts[k]
+        v = [self.g.const(x) for x in post_R @ np.asarray(local, dtype=float) + post_p]
+        for j in range(k, -1, -1):
+            v = add(self.to_parent(j, v), self.origin(j))
+        return v
+
+    @cached_property
+    def spring_torques(self) -> list[Sym]:
+        """The springs' ``dV/dq`` (:mod:`dynsimp.core.springs`), zeros without springs."""
+        ends = [(self.point(sp.link_a, sp.point_a), self.point(sp.link_b, sp.point_b)) for sp in self.robot.springs]
+        return spring_gradient(self.g, self.robot.springs, ends, self.q)
+
+    def with_springs(self, torques: list[Sym]) -> list[Sym]:
+        """``torques + dV/dq``: what holds or moves the arm against its springs too."""
+        return [t + s for t, s in zip(torques, self.spring_torques, strict=True)]
+
+    @property
+    def static_torques(self) -> list[Sym]:
+        """Gravity plus springs: the torques that hold the arm still."""
+        return self.with_springs(self.gravity)
+
     # --- the analytic form ---------------------------------------------------------------
 
     @cached_property
@@ -514,9 +547,9 @@ class ArmGraph:
         return self.cheapest(key, {"recursive": recursive, "assembled": assembled})
 
     def bias(self) -> list[Sym]:
-        """``C qd + g``: the torques at zero acceleration."""
+        """``C qd + g + dV/dq``: the torques at zero acceleration."""
         zero = self.g.const(0.0)
-        return self.inverse_dynamics([zero] * self.n)
+        return self.with_springs(self.inverse_dynamics([zero] * self.n))
 
     def forward_dynamics(self) -> list[Sym]:
         """``qdd = I^{-1} (tau - C qd - g)`` by a generated LDL^T factorization of ``I``."""
@@ -577,6 +610,37 @@ def model_angles(robot: Robot) -> list[float]:
 
 #: The analytic (expanded) forms are tried up to this many joints; beyond, the recursions win.
 ANALYTIC_MAX_DOF = 7
+
+
+def spring_gradient(g: Graph, springs, ends: list[tuple[Vec, Vec]], q: list[Sym]) -> list[Sym]:
+    """``dV/dq`` of ``springs`` with ends at ``ends`` (``(x_a, x_b)`` per spring: nodes or floats in
+    one frame, as functions of ``q``): ``sum_s (T_s / l_s) d_s^T dd_s/dq`` with ``d = x_a - x_b``.
+    A zero free length makes ``T / l`` the stiffness (the energy ``k |d|^2 / 2`` is a polynomial:
+    no square root); otherwise ``T / l = k (l - l_0) / l`` is zero where the ends meet, as
+    :func:`dynsimp.core.springs.end_force` has it.
+
+    Example:
+        >>> from dynsimp.model import Spring
+        >>> g = Graph()
+        >>> x = g.input("q", 0)
+        >>> spring = Spring("s", "base", (0, 0, 0), "l", (0, 0, 0), 10.0)
+        >>> [t.op for t in spring_gradient(g, [spring], [([x, 0.0, 0.0], [0.0, 0.0, 0.0])], [x])]   # 10 x
+        ['mul']
+    """
+    out: list[list[Sym]] = [[] for _ in q]
+    for spring, (xa, xb) in zip(springs, ends, strict=True):
+        d = [a - b if isinstance(a, Sym) or isinstance(b, Sym) else g.const(a - b) for a, b in zip(xa, xb, strict=True)]
+        d = [x if isinstance(x, Sym) else g.const(x) for x in d]
+        if spring.free_length == 0.0:
+            per_length: Sym | float = float(spring.stiffness)
+        else:
+            length = g.sqrt(sum_nodes([x * x for x in d]))
+            per_length = g.ratio((length - float(spring.free_length)) * float(spring.stiffness), length)
+        for j, qj in enumerate(q):
+            stretch = sum_nodes([x * g.diff(x, qj) for x in d if not x.is_const])
+            if isinstance(stretch, Sym) and not stretch.is_zero():
+                out[j].append(stretch * per_length)
+    return [sum_nodes(terms) if terms else g.const(0.0) for terms in out]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -661,4 +725,4 @@ def sandwich(R, S):
     return out
 
 
-__all__ = ["ANALYTIC_MAX_DOF", "ArmGraph"]
+__all__ = ["ANALYTIC_MAX_DOF", "ArmGraph", "spring_gradient"]

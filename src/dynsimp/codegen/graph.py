@@ -205,6 +205,15 @@ class Graph:
             return a
         return self._node("div", (a.id, b.id))
 
+    def ratio(self, a: Sym, b: Sym) -> Sym:
+        """``a / b`` where ``b > 0``, else 0: a spring's tension per unit length ``T / l``, which
+        pushes in no direction when its ends meet (``l = 0``), as :mod:`dynsimp.core.springs` has it."""
+        if b.is_const:
+            return self.mul(self.const(1.0 / b.value), a) if b.value > 0.0 else self.const(0.0)
+        if a.is_zero():
+            return a
+        return self._node("ratio", (a.id, b.id))
+
     def sin(self, a: Sym) -> Sym:
         return self.const(math.sin(a.value)) if a.is_const else self._node("sin", (a.id,))
 
@@ -260,6 +269,8 @@ class Graph:
                 out = da[0] * x[1] + x[0] * da[1]
             elif op == "div":
                 out = (da[0] * x[1] - x[0] * da[1]) / (x[1] * x[1])
+            elif op == "ratio":  # the quotient rule, guarded as the quotient is
+                out = self.ratio(da[0] * x[1] - x[0] * da[1], x[1] * x[1])
             elif op == "sin":
                 out = self.cos(x[0]) * da[0]
             elif op == "cos":
@@ -290,11 +301,11 @@ class Graph:
 
     def count(self, outputs: Iterable[Sym]) -> dict[str, int]:
         """Operations to compute ``outputs``: multiplications, additions and subtractions,
-        sines, cosines and arc tangents (``trig``), divisions and square roots (``div``: about
-        the same cost in hardware); sign changes are free, as in the counts of SYMORO."""
+        sines, cosines and arc tangents (``trig``), divisions (guarded ones too) and square roots
+        (``div``: about the same cost in hardware); sign changes are free, as in the counts of SYMORO."""
         tally = {"mul": 0, "add": 0, "trig": 0, "div": 0}
         kind = {"mul": "mul", "add": "add", "sub": "add", "sin": "trig", "cos": "trig", "atan2": "trig",
-                "div": "div", "sqrt": "div"}
+                "div": "div", "sqrt": "div", "ratio": "div"}
         for i in self.reached(outputs):
             k = kind.get(self.ops[i])
             if k:

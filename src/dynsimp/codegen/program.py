@@ -32,6 +32,13 @@ DESCRIPTIONS = {
     "coriolis": "Coriolis matrix C(q, qd)",
 }
 
+#: What the functions of an arm with springs compute (``dV/dq``: the springs' torques).
+SPRUNG_DESCRIPTIONS = {
+    "gravity": "static torques g(q) + dV/dq (gravity and springs)",
+    "id": "inverse dynamics tau = I qdd + C qd + g + dV/dq (springs included)",
+    "fd": "forward dynamics qdd = I^-1 (tau - C qd - g - dV/dq) (springs included)",
+}
+
 
 @dataclass
 class Program:
@@ -44,6 +51,7 @@ class Program:
     shape: tuple[int, ...]
     outputs: list[Sym]
     form: str = "recursive"
+    description: str = ""  # instead of DESCRIPTIONS[what] (an arm with springs)
     counts: dict[str, int] = field(init=False)
 
     def __post_init__(self) -> None:
@@ -53,7 +61,7 @@ class Program:
     @property
     def title(self) -> str:
         """What the function computes, in words."""
-        return DESCRIPTIONS[self.what]
+        return self.description or DESCRIPTIONS[self.what]
 
     @property
     def function(self) -> str:

@@ -58,6 +58,8 @@ def python_function(program: Program, n: int) -> str:
             expr = f"{x[0]} {symbol[op]} {x[1]}"
         elif op == "neg":
             expr = f"-{x[0]}"
+        elif op == "ratio":  # a / b where b > 0, else 0 (no division by zero, no warning)
+            expr = f"np.where({x[1]} > 0.0, {x[0]} / np.where({x[1]} > 0.0, {x[1]}, 1.0), 0.0)"
         elif op == "atan2":
             expr = f"np.arctan2({x[0]}, {x[1]})"
         else:  # sin, cos, sqrt
