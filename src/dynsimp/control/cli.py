@@ -288,7 +288,7 @@ def _print_tables(result: dict, runs, written) -> None:
     )
     if any(arm["controller_ops"] is None for arm in result["arms"]):
         console.print(
-            "An arm with springs, or a closed-loop arm with a loop that has no closed form, has no generated model "
+            "A closed-loop arm with a loop that has no closed form has no generated model "
             "code (dynsimp codegen refuses it): its ops are not counted, and its time is that of the engine's "
             "dynamics (a closed loop's: its reduced dynamics, median of 3×20 calls, the state its actuated "
             "coordinates)."

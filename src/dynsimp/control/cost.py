@@ -159,8 +159,6 @@ def controller_cost(robot: Robot, controller: Controller) -> Cost:
     if isinstance(robot, ClosedLoopRobot) and controller.name != "pd" and robot.closed_form is None:
         # no generated code without a closed-form assembly: time the engine's, fewer calls (each assembles)
         return Cost(**law, time_us=time_per_call(robot, controller, calls=20, repeats=3), counted=False)
-    if robot.springs and isinstance(controller.model, FullModel):  # no generated code of spring torques
-        return Cost(**law, time_us=time_per_call(robot, controller), counted=False)
     model = model_counts(robot, controller)
     timed = controller
     if isinstance(controller.model, FullModel):
