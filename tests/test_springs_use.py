@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
-import pytest
 from typer.testing import CliRunner
 
 import dynsimp
@@ -19,7 +18,7 @@ from dynsimp.cli import app
 from dynsimp.control import FullModel, make_controller, simulate
 from dynsimp.control.controllers import Controller
 from dynsimp.control.trajectory import hold
-from dynsimp.model import ModelError, Spring
+from dynsimp.model import Spring
 from dynsimp.synthesis.payload import with_payload
 from dynsimp.synthesis.price import design_price
 from dynsimp.synthesis.spring_loads import spring_loads
@@ -113,15 +112,19 @@ def test_compensating_the_springs_holds_the_arm_still():
     assert np.abs(sagged.error[-1]).max() > 1e-3  # the springs pull it away
 
 
-def test_info_lists_and_codegen_refuses_springs(tmp_path):
+def test_info_lists_and_codegen_includes_springs(tmp_path):
     arm = sprung_planar()
     path = tmp_path / "arm.yaml"
     dynsimp.save(arm, path)
     result = CliRunner().invoke(app, ["info", str(path)])
     assert result.exit_code == 0 and "lift" in result.output and "tension" in result.output, result.output
-    result = CliRunner().invoke(app, ["codegen", str(path), "--what", "gravity", "--out", str(tmp_path / "c")])
-    assert result.exit_code == 2 and "spring lift: springs: planar2r has springs" in result.output, result.output
+    result = CliRunner().invoke(app, ["codegen", str(path), "--what", "gravity", "--lang", "python",
+                                      "--out", str(tmp_path / "py")])
+    assert result.exit_code == 0, result.output
+    namespace: dict = {}
+    exec((tmp_path / "py" / "planar2r.py").read_text(), namespace)
+    q = np.array([0.4, -0.6])  # the generated gravity holds the springs too: the static torques
+    assert np.allclose(namespace["gravity"](q), dynsimp.static_torques(arm, q), rtol=1e-12, atol=1e-12)
+    assert not np.allclose(namespace["gravity"](q), dynsimp.gravity_torques(arm, q), rtol=1e-3)
     code = dynsimp.codegen(arm, ["gim"], "python")  # the GIM does not see springs
-    assert code.functions[0].what == "gim"
-    with pytest.raises(ModelError, match="would leave their torques out"):
-        dynsimp.codegen(arm, ["id"], "python")
+    assert code.verify()["gim"] < 1e-12
