@@ -340,9 +340,9 @@ class ArmGraph:
 
     # --- springs ------------------------------------------------------------------------
 
-    def point(self, link: str, local) -> Vec:
-        """A point ``local`` of the link ``link`` (its link frame; the base link too) in the world
-        frame ``F_0``."""
+    def point(self, link: str, local, frame: int = -1) -> Vec:
+        """A point ``local`` of the link ``link`` (its link frame; the base link too) in the frame
+        ``F_{frame + 1}`` of link ``frame`` (``-1``: the world ``F_0``), ``link`` at or above it."""
         robot = self.robot
         if link == robot.base_link:
             return [self.g.const(x) for x in _rpy(robot.base.rpy) @ np.asarray(local, dtype=float)
@@ -350,15 +350,20 @@ class ArmGraph:
         k = robot.link_names.index(link)
         post_R, post_p = self._posts[k]
         v = [self.g.const(x) for x in post_R @ np.asarray(local, dtype=float) + post_p]
-        for j in range(k, -1, -1):
+        for j in range(k, frame, -1):
             v = add(self.to_parent(j, v), self.origin(j))
         return v
 
     @cached_property
     def spring_torques(self) -> list[Sym]:
-        """The springs' ``dV/dq`` (:mod:`dynsimp.core.springs`), zeros without springs."""
-        ends = [(self.point(sp.link_a, sp.point_a), self.point(sp.link_b, sp.point_b)) for sp in self.robot.springs]
-        return spring_gradient(self.g, self.robot.springs, ends, self.q)
+        """The springs' ``dV/dq`` (:mod:`dynsimp.core.springs`), zeros without springs. Each spring's
+        ends are taken in the frame of its lower body: ``d^T dd/dq = d|d|^2/dq / 2`` is the same in
+        any frame, and the joints below both bodies drop out of the code (they do no work on it)."""
+        robot, ends = self.robot, []
+        for sp in robot.springs:
+            lower = min(-1 if x == robot.base_link else robot.link_names.index(x) for x in (sp.link_a, sp.link_b))
+            ends.append((self.point(sp.link_a, sp.point_a, lower), self.point(sp.link_b, sp.point_b, lower)))
+        return spring_gradient(self.g, robot.springs, ends, self.q)
 
     def with_springs(self, torques: list[Sym]) -> list[Sym]:
         """``torques + dV/dq``: what holds or moves the arm against its springs too."""
