@@ -216,7 +216,9 @@ def codegen(robot: Robot | ClosedLoopRobot, what: str | list[str] | tuple[str, .
     to ``ANALYTIC_MAX_DOF`` joints and the cheaper program kept. A
     :class:`~dynsimp.loops.ClosedLoopRobot` gives its reduced dynamics in the actuated
     coordinates, the loops' assembly written out (:mod:`dynsimp.codegen.closed_loop`; a loop
-    without a closed form is a :class:`~dynsimp.model.ModelError` naming it).
+    without a closed form is a :class:`~dynsimp.model.ModelError` naming it). An arm with springs
+    gets their ``dV/dq`` in ``gravity`` (then the static torques, as
+    :func:`dynsimp.static_torques`), ``id`` and ``fd`` (:func:`~dynsimp.codegen.forms.spring_gradient`).
 
     Example:
         >>> import dynsimp
