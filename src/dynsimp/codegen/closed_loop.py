@@ -311,12 +311,15 @@ class LoopGraph(ArmGraph):
 
     @cached_property
     def spring_torques(self) -> list[Sym]:
-        """The springs' ``dV/dq_a``: their energy at the assembled tree (ends in the base's frame)
-        differentiated in the actuated coordinates, ``G^T dV/dq`` by the chain rule."""
-        tree, frames = self.robot.tree, _Frames(self, self.Q, -1)
-        ends = [(frames.point(tree.link_index(sp.link_a), sp.point_a), frames.point(tree.link_index(sp.link_b),
-                                                                                    sp.point_b))
-                for sp in self.robot.springs]
+        """The springs' ``dV/dq_a``: their energy at the assembled tree differentiated in the actuated
+        coordinates, ``G^T dV/dq`` by the chain rule. Each spring's ends are taken in the frame of
+        the lowest link that carries both (``d^T dd/dq`` is the same in any frame: the joints below
+        it drop out)."""
+        tree, ends = self.robot.tree, []
+        for sp in self.robot.springs:
+            a, b = tree.link_index(sp.link_a), tree.link_index(sp.link_b)
+            frames = _Frames(self, self.Q, _common_ancestor(tree.parents, a, b))
+            ends.append((frames.point(a, sp.point_a), frames.point(b, sp.point_b)))
         return spring_gradient(self.g, self.robot.springs, ends, self.q)
 
     @property
@@ -462,6 +465,17 @@ def _from_sympy(g: Graph, expression, q: list[Sym]):
         argument = argument if isinstance(argument, Sym) else g.const(float(argument))
         return g.cos(argument) if isinstance(e, sympy.cos) else g.sin(argument)
     raise ValueError(f"unexpected term {e} in the analysis of a closed loop")
+
+
+def _common_ancestor(parents, a: int, b: int) -> int:
+    """The lowest tree link at or below which both links ``a`` and ``b`` hang (``-1``: the base)."""
+    chain = [a]
+    while chain[-1] >= 0:
+        chain.append(int(parents[chain[-1]]))
+    k = b
+    while k not in chain:
+        k = int(parents[k])
+    return k
 
 
 def _strictly_below(tree, joint: int, link: int) -> list[int]:
