@@ -237,3 +237,20 @@ def test_hostile_spring_names_never_become_code(tmp_path, monkeypatch):
     assert not (tmp_path / MARKER).exists()
     q = np.array([0.3, -0.5])
     assert np.allclose(namespace["gravity"](q), dynsimp.static_torques(robot, q), rtol=1e-12, atol=1e-12)
+
+
+def test_controllers_of_a_sprung_arm_are_counted_on_its_generated_code():
+    """The full-model controllers of ``dynsimp simulate`` evaluate (and count) the generated code:
+    with springs, its gravity is the static torques the engine's controller compensates."""
+    from dynsimp.control import make_controller
+    from dynsimp.control.cost import GeneratedModel, controller_cost
+
+    robot = serial_arms()[0]
+    q = np.random.default_rng(9).uniform(-np.pi, np.pi, (5, robot.dof))
+    generated = GeneratedModel(robot)
+    assert np.allclose(generated.gravity(q), dynsimp.static_torques(robot, q), rtol=1e-12, atol=1e-12)
+    cost = controller_cost(robot, make_controller("pd-gravity", robot))
+    rigid = controller_cost(robot.replace(springs=()), make_controller("pd-gravity", robot.replace(springs=())))
+    gravity = dynsimp.codegen(robot, "gravity", "python").function("gravity")
+    assert cost.counted and cost.ops - rigid.ops == gravity.total - dynsimp.codegen(
+        robot.replace(springs=()), "gravity", "python").function("gravity").total
