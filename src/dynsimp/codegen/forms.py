@@ -634,8 +634,7 @@ def spring_gradient(g: Graph, springs, ends: list[tuple[Vec, Vec]], q: list[Sym]
     """
     out: list[list[Sym]] = [[] for _ in q]
     for spring, (xa, xb) in zip(springs, ends, strict=True):
-        d = [a - b if isinstance(a, Sym) or isinstance(b, Sym) else g.const(a - b) for a, b in zip(xa, xb, strict=True)]
-        d = [x if isinstance(x, Sym) else g.const(x) for x in d]
+        d = [x if isinstance(x, Sym) else g.const(x) for x in (a - b for a, b in zip(xa, xb, strict=True))]
         if spring.free_length == 0.0:
             per_length: Sym | float = float(spring.stiffness)
         else:
