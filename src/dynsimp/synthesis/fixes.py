@@ -331,7 +331,8 @@ def block_fixes(joints: tuple[int, ...], obstacles, confirm) -> list[dict]:
 
 
 def freedom_fixes(freedom: str, confirm, exists=None) -> list[dict]:
-    """With the masses kept (``redistribute``) a goal may need mass added: each other freedom,
+    """With the masses kept (``redistribute``) a goal may need mass added, and a free design may be
+    held by the structure it keeps (``--keep``) where counterweights, which keep it whole, are not: each other freedom,
     confirmed by ``confirm(freedom, lifted)`` (a full, verified simplify; ``lifted``: limit
     names relaxed), and when it binds on a limit, with that limit lifted too (its price says
     what that costs). ``exists(freedom, lifted)`` (optional) answers first, by the convex
@@ -356,9 +357,11 @@ def freedom_fixes(freedom: str, confirm, exists=None) -> list[dict]:
             continue
         option = " ".join([f"--freedom {other}", *(flags[name] for name in lifted)])
         also = f", with {' and '.join(lifted)} lifted" if lifted else ""
+        # from a free design, counterweights change nothing of a link's own body
+        what = "keep every link's body whole and add counterweights" if freedom == "free" else "let the masses change"
         rows.append({
             "kind": "freedom",
-            "change": f"let the masses change ({other}{also})",
+            "change": f"{what} ({other}{also})",
             "option": option,
             "feasible": True,
             "reason": "",

@@ -669,9 +669,9 @@ def simplify(
 
         result.fixes.extend(block_fixes(goal.joints or tuple(range(1, robot.dof + 1)), [r for r, _ in found],
                                         on_block))
-    # with the masses kept, or counterweights that do not fit (a box with the goal's inertia, inside
-    # its envelope): another freedom may do it
-    if not feasible and freedom in ("redistribute", "counterweights") and (kept_data or not structural) \
+    # with the masses kept, counterweights that do not fit (a box with the goal's inertia, inside
+    # its envelope), or a free design held by the structure it keeps: another freedom may do it
+    if not feasible and freedom in ("redistribute", "counterweights", "free") and (kept_data or not structural) \
             and fixes in (True, "inner") and design.status != "already met":
         from .fixes import freedom_fixes
 
