@@ -89,6 +89,38 @@ def analyze(robot: Robot | ClosedLoopRobot, symbolic: str | list[str] | tuple[st
     return Analysis(robot, derivation.derive(robot, names))
 
 
+def analyze_gravity(robot: Robot, symbolic: str | list[str] | tuple[str, ...] | None = None) -> Analysis:
+    """The gravity torques of ``analyze(robot, symbolic)`` -- the same polynomials, terms and
+    classes -- without its GIM elements (``gim`` is empty): what a goal on the gravity torques
+    alone (``balanced``) needs, a fraction of the symbolic work with every parameter symbolic.
+
+    A gravity torque's tolerance scale uses the size of the diagonal GIM element (see
+    :mod:`dynsimp.analysis.tolerance`), which this derivation bounds from above instead of
+    deriving (:func:`dynsimp.analysis.derive.derive_gravity`): when every term of every torque
+    is larger than the tolerance times the scale that bound gives, the full analysis keeps every
+    term too and the two agree; otherwise (a term near the tolerance) the full analysis is
+    derived and returned. The gravity elements' ``scale`` is then the bound's, not the exact one.
+
+    Example:
+        >>> from dynsimp import models
+        >>> arm = models.saha3()
+        >>> [g.expression for g in analyze_gravity(arm, "all").gravity] == [
+        ...     g.expression for g in analyze(arm, "all").gravity]
+        True
+    """
+    from . import derive as derivation
+    from .parameters import resolve_symbolic
+    from .result import Analysis
+
+    if not isinstance(robot, Robot):  # a closed-loop arm: its own analysis
+        return analyze(robot, symbolic)
+    names = resolve_symbolic(robot, symbolic)
+    result = Analysis(robot, derivation.derive_gravity(robot, names))
+    if any(g.residual or len(g.polynomial) != len(g.full_polynomial) for g in result.gravity):
+        return analyze(robot, list(names))  # a term at the bound's tolerance: the exact scale decides
+    return result
+
+
 def with_values(analysis: Analysis, symbolic: str | list[str] | tuple[str, ...] | None = None) -> Analysis:
     """``analyze(analysis.robot, symbolic)`` -- the parameters not in ``symbolic`` numbers --
     from an analysis that keeps more of them symbolic, without a second derivation (the same
@@ -123,6 +155,7 @@ __all__ = [
     "Element",
     "SnappedAngle",
     "analyze",
+    "analyze_gravity",
     "parameter_table",
     "resolve_symbolic",
     "with_values",

@@ -96,6 +96,10 @@ class Derivation:
     parameters: dict[str, Parameter]
     snapped: tuple[SnappedAngle, ...]
     gravity_norm: float
+    #: a gravity-only derivation (:func:`derive_gravity`): ``gim`` is empty and this holds, per
+    #: joint, an upper bound of the size of the diagonal element ``i_ii`` the full derivation
+    #: gives (``None``: the full derivation, the sizes are those of ``gim``)
+    diagonal_bound: list[float] | None = None
 
 
 class _Builder:
@@ -279,7 +283,7 @@ class _Builder:
 
     # --- the recursion -------------------------------------------------------------------
 
-    def run(self) -> Derivation:
+    def run(self, gravity_only: bool = False) -> Derivation:
         robot, n, A = self.robot, self.robot.dof, self.algebra
         previous_post = self.base()
         steps, posts, axes = [], [], []
@@ -289,6 +293,8 @@ class _Builder:
             posts.append(post)
             axes.append(axis)
             previous_post = post
+        if gravity_only:
+            return self._run_gravity(steps, posts, axes)
         # composite bodies from the tip (eq. 8)
         composite: list = [None] * n
         for i in range(n - 1, -1, -1):
@@ -331,12 +337,103 @@ class _Builder:
             gravity_norm=math.sqrt(sum(float(g) ** 2 for g in robot.gravity)),
         )
 
+    def _run_gravity(self, steps, posts, axes) -> Derivation:
+        """The gravity torques alone: composite masses and first moments carried down the chain
+        (no second moments), and an upper bound of each diagonal GIM element's size for their
+        tolerance scale, the composite inertias carried as bounds of their entries' sizes."""
+        robot, n, A = self.robot, self.robot.dof, self.algebra
+        bound = _Bounds(A)
+        composite: list = [None] * n
+        for i in range(n - 1, -1, -1):
+            m, h, inertia = self.body(i, posts[i])
+            inertia = [[bound.of(v) for v in row] for row in inertia]
+            if i < n - 1:
+                R, p = steps[i + 1]
+                mc, hc, Ic = composite[i + 1]
+                hy = [A.reduce(v) for v in alg.matvec(R, hc)]
+                Rb = [[bound.of(v) for v in row] for row in R]
+                pb, hb, mb = [bound.of(v) for v in p], [bound.of(v) for v in hy], bound.of(mc)
+                for r in range(3):
+                    for c in range(r, 3):
+                        # R I R^T, then the parallel-axis terms of :meth:`shift`
+                        v = bound.add(*(bound.mul(bound.mul(Rb[r][a], Ic[a][b]), Rb[c][b])
+                                        for a in range(3) for b in range(3)))
+                        v = bound.add(v, bound.mul(hb[r], pb[c]), bound.mul(pb[r], hb[c]),
+                                      bound.mul(mb, bound.mul(pb[r], pb[c])))
+                        if r == c:
+                            v = bound.add(v, *(bound.mul(bound.mul(pb[a], hb[a]), (2.0, frozenset()))
+                                               for a in range(3)),
+                                          *(bound.mul(mb, bound.mul(pb[a], pb[a])) for a in range(3)))
+                        inertia[r][c] = bound.add(inertia[r][c], v)
+                        if r != c:
+                            inertia[c][r] = bound.add(inertia[c][r], v)
+                m = m + mc
+                h = alg.add(h, [A.reduce(a + alg._mul(mc, b)) for a, b in zip(hy, p, strict=True)])
+            composite[i] = (m, h, inertia)
+        gravity = [A.constant(exact_rational(v)) for v in robot.gravity]
+        torques, diagonal = [], []
+        z = A.zero
+        for i in range(n):
+            R, _ = steps[i]
+            gravity = [A.reduce(x) for x in alg.matTvec(R, gravity)]
+            w_i, v_i = (axes[i], [z, z, z]) if robot.joints[i].is_revolute else ([z, z, z], axes[i])
+            m, h, inertia = composite[i]
+            lin = alg.add(alg.scale(m, v_i), alg.cross(w_i, h))
+            torques.append(A.reduce(-alg.dot(gravity, lin)))
+            # i_ii = v.A + w.(I w + h x v): all exact but the inertia's part, bounded
+            exact = A.reduce(alg.dot(v_i, lin) + alg.dot(w_i, alg.cross(h, v_i)))
+            wb = [bound.of(x) for x in w_i]
+            part = bound.add(bound.of(exact), *(bound.mul(bound.mul(wb[a], inertia[a][b]), wb[b])
+                                                for a in range(3) for b in range(3)))
+            armature = abs(float(exact_rational(robot.joints[i].armature))) if robot.joints[i].armature else 0.0
+            # a margin over the rounding of the float sums (the bound only needs to be one)
+            diagonal.append((part[0] + armature) * (1 + 1e-9))
+        return Derivation(
+            algebra=A,
+            gim={},
+            gravity=torques,
+            composite_mass=[c[0] for c in composite],
+            parameters=self.symbolic,
+            snapped=tuple(self.snapped),
+            gravity_norm=math.sqrt(sum(float(g) ** 2 for g in robot.gravity)),
+            diagonal_bound=diagonal,
+        )
+
     def _carry(self, R: Matrix, p: Vector, w: Vector, v: Vector) -> tuple[Vector, Vector]:
         """A twist given in ``F_{i-1}`` expressed in ``F_i`` (``x_{i-1} = R x_i + p``)."""
         reduce = self.algebra.reduce
         w_new = [reduce(x) for x in alg.matTvec(R, w)]
         v_new = [reduce(x) for x in alg.matTvec(R, alg.add(v, alg.cross(w, p)))]
         return w_new, v_new
+
+
+class _Bounds:
+    """Upper bounds of the size (:meth:`Algebra.size`) of reduced polynomials, with the sines
+    they may contain: a pair ``(bound, sines)``. Reduction is a ring map, so the reduced sum or
+    product of two polynomials is that of their reduced forms: the size of a sum is at most the
+    sum of the sizes, that of a product at most the product of the sizes (a term's size is
+    multiplicative), and reducing the product turns ``s^2`` of a sine both factors hold into
+    ``1 - c^2``, at most doubling it; a radical's square keeps its size (``sqrt(r)^2 = r``)."""
+
+    def __init__(self, algebra: Algebra) -> None:
+        self.algebra = algebra
+        self._sines = tuple(i for i, g in enumerate(algebra.generators) if g.kind in ("sin", "psin"))
+
+    def of(self, p: PolyElement) -> tuple[float, frozenset]:
+        """The exact size of ``p`` reduced, and its sines."""
+        p = self.algebra.reduce(p)
+        sines = frozenset(i for i in self._sines if any(m[i] for m in p))
+        return self.algebra.size(p), sines
+
+    @staticmethod
+    def add(*terms: tuple[float, frozenset]) -> tuple[float, frozenset]:
+        return sum(t[0] for t in terms), frozenset().union(*(t[1] for t in terms))
+
+    @staticmethod
+    def mul(a: tuple[float, frozenset], b: tuple[float, frozenset]) -> tuple[float, frozenset]:
+        if not a[0] or not b[0]:
+            return 0.0, frozenset()
+        return a[0] * b[0] * 2.0 ** len(a[1] & b[1]), a[1] | b[1]
 
 
 def compose(first: tuple[Matrix, Vector], second: tuple[Matrix, Vector]) -> tuple[Matrix, Vector]:
@@ -392,6 +489,22 @@ def derive(robot: Robot, symbolic: tuple[str, ...]) -> Derivation:
     """Exact polynomials of the GIM and the gravity torques of ``robot``, keeping the resolved
     parameter names ``symbolic`` (see :func:`dynsimp.analysis.parameters.resolve_symbolic`)."""
     return _Builder(robot, symbolic).run()
+
+
+def derive_gravity(robot: Robot, symbolic: tuple[str, ...]) -> Derivation:
+    """The gravity torques of ``robot`` alone, the same polynomials :func:`derive` gives, without
+    the GIM (no second moments carried: a fraction of the work with every parameter symbolic).
+    ``gim`` is empty; ``diagonal_bound`` bounds the size of each diagonal GIM element from above,
+    so a gravity term larger than the tolerance times the scale it gives is kept by
+    :func:`derive`'s scale too (see :func:`dynsimp.analysis.analyze_gravity`).
+
+    Example:
+        >>> from dynsimp import models
+        >>> arm = models.saha3()
+        >>> derive_gravity(arm, ("m2", "a2")).gravity == derive(arm, ("m2", "a2")).gravity
+        True
+    """
+    return _Builder(robot, symbolic).run(gravity_only=True)
 
 
 

@@ -180,7 +180,8 @@ class Analysis(ClassifiedGIM):
         self.symbols: dict[str, sympy.Symbol] = {name: sympy.Symbol(name) for name in self.parameters}
         self.snapped: tuple[SnappedAngle, ...] = derivation.snapped
         algebra = derivation.algebra
-        diag_size = [algebra.size(derivation.gim[(i, i)]) for i in range(n)]
+        # a gravity-only derivation: bounds of the diagonal's sizes (see analyze_gravity)
+        diag_size = derivation.diagonal_bound or [algebra.size(derivation.gim[(i, i)]) for i in range(n)]
         self.gim: dict[tuple[int, int], Element] = {}
         for (i, j), poly in sorted(derivation.gim.items()):
             scale = math.sqrt(diag_size[i] * diag_size[j])

@@ -98,7 +98,23 @@ class SimplifyResult:
     def _alternatives(self):
         from .conditions import goal_alternatives
 
-        return goal_alternatives(self.original, self.goal, self._every_symbolic)
+        return goal_alternatives(self.original, self.goal, self._alternatives_analysis)
+
+    @property
+    def _gravity_goal(self) -> bool:
+        """Whether the goal constrains the gravity torques alone (``balanced``): its conditions
+        then need the symbolic gravity torques only, not the GIM."""
+        return all(kind == "balanced" for kind, _, _ in self.goal.entries(self.original.dof))
+
+    @cached_property
+    def _alternatives_analysis(self):
+        """The alternatives' analysis: every parameter symbolic; for a goal on the gravity
+        torques alone, those torques only (the same polynomials: :func:`analyze_gravity`)."""
+        from ..analysis import analyze_gravity
+
+        if self._gravity_goal and "_every_symbolic" not in vars(self):
+            return analyze_gravity(self.original, "all")
+        return self._every_symbolic
 
     @cached_property
     def _every_symbolic(self):
@@ -123,6 +139,10 @@ class SimplifyResult:
     def _per_element(self):
         from .conditions import element_conditions
 
+        if self._gravity_goal and "symbolic_analysis" not in vars(self):
+            from ..analysis import analyze_gravity  # the gravity torques' conditions need no GIM
+
+            return element_conditions(self.original, self.goal, analyze_gravity(self.original, "inertial"))
         return element_conditions(self.original, self.goal, self.symbolic_analysis)
 
     envelopes: tuple | None = field(default=None, repr=False)  # per link Envelope | None; None: off
