@@ -144,10 +144,13 @@ CORNERS = np.array([[sx, sy, sz] for sx in (-0.5, 0.5) for sy in (-0.5, 0.5) for
 
 
 def corners_outside(corners: np.ndarray, env) -> float:
-    """The largest 1 - [x;1]^T Q [x;1] over the corners and the envelope's quadrics (built here):
-    > 0 means a corner is outside (for a box or cylinder envelope: outside the shape itself)."""
+    """How far the farthest corner lies beyond the envelope, as a fraction of its size: each
+    quadric (built here) is ``1 - d(x)^2`` with ``d`` the normalized distance, so the largest
+    ``d - 1`` over the corners and quadrics; > 0 means a corner is outside (for a box or cylinder
+    envelope: outside the shape itself). Compared with INSIDE, a micrometre per metre."""
     points = np.column_stack([corners, np.ones(len(corners))])
-    return max(float(np.max(-np.einsum("pi,ij,pj->p", points, Q, points))) for Q in envelope_quadrics(env))
+    worst = max(float(np.max(-np.einsum("pi,ij,pj->p", points, Q, points))) for Q in envelope_quadrics(env))
+    return math.sqrt(max(1.0 + worst, 0.0)) - 1.0
 
 
 def file_box_corners(path: Path, robot) -> dict[int, np.ndarray]:
