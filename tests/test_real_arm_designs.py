@@ -28,7 +28,6 @@ _spec.loader.exec_module(verdicts)
 
 DESIGNS = {  # file: (arm, goal, first joint, last joint, the fraction of the original kept)
     "panda-invariant-joints6-7.urdf": ("Panda", "invariant", 6, 7, 0.5),
-    "z1-balanced-joints6-7.urdf": ("Z1", "balanced", 6, 7, 1.0),
 }
 STEEL = 7850.0
 

@@ -143,6 +143,28 @@ def counterweight_boxes(path: Path, density: float | None) -> list[str]:
 CORNERS = np.array([[sx, sy, sz] for sx in (-0.5, 0.5) for sy in (-0.5, 0.5) for sz in (-0.5, 0.5)])
 
 
+def moved_body_problems(where: str, moved: np.ndarray, Jo: np.ndarray, length: float, env, density) -> list[str]:
+    """What is wrong with a link's moved body (pseudo-inertia ``moved``: the design minus the
+    structure kept; ``Jo`` the original's): negative mass, not physical, outside the envelope,
+    denser than ``density``."""
+    m = moved[3, 3]
+    if m < -INSIDE * max(Jo[3, 3], 1.0):
+        return [f"{where}: the moved body has negative mass {m:.3g}"]
+    if m <= 1e-9 * max(Jo[3, 3], 1.0):
+        return []
+    problems = []
+    D = np.diag([1 / length] * 3 + [1.0])
+    if np.linalg.eigvalsh(D @ moved @ D).min() < -INSIDE * max(m, Jo[3, 3]):
+        problems.append(f"{where}: the moved body is not physical")
+    if env is not None:
+        worst = min(float(np.sum(moved * Q)) for Q in envelope_quadrics(env)) / m
+        if worst < -INSIDE:
+            problems.append(f"{where}: the moved body leaves its envelope (tr(JQ)/m = {worst:.3g})")
+    if density is not None and denser_than(moved, density):
+        problems.append(f"{where}: the moved body is denser than {density:g}")
+    return problems
+
+
 def corners_outside(corners: np.ndarray, env) -> float:
     """How far the farthest corner lies beyond the envelope, as a fraction of its size: each
     quadric (built here) is ``1 - d(x)^2`` with ``d`` the normalized distance, so the largest
@@ -195,24 +217,9 @@ def check_design(result, relative: str | None, out: Path) -> list[str]:
         if np.abs(Jd - Jo).max() <= 1e-12 * max(np.abs(Jo).max(), 1e-300):
             continue
         keep = 1.0 if result.freedom == "counterweights" else (0.0 if k in whole else limits.keep)
-        moved = Jd - keep * Jo
-        m = moved[3, 3]
-        where = f"link {k + 1} ({robot.links[k].name})"
-        if m < -INSIDE * max(Jo[3, 3], 1.0):
-            problems.append(f"{where}: the moved body has negative mass {m:.3g}")
-            continue
-        if m <= 1e-9 * max(Jo[3, 3], 1.0):
-            continue
-        D = np.diag([1 / length] * 3 + [1.0])
-        if np.linalg.eigvalsh(D @ moved @ D).min() < -INSIDE * max(m, Jo[3, 3]):
-            problems.append(f"{where}: the moved body is not physical")
         env = result.envelopes[k] if result.envelopes else None
-        if env is not None:
-            worst = min(float(np.sum(moved * Q)) for Q in envelope_quadrics(env)) / m
-            if worst < -INSIDE:
-                problems.append(f"{where}: the moved body leaves its envelope (tr(JQ)/m = {worst:.3g})")
-        if limits.density is not None and denser_than(moved, limits.density):
-            problems.append(f"{where}: the moved body is denser than {limits.density:g}")
+        problems += moved_body_problems(f"link {k + 1} ({robot.links[k].name})", Jd - keep * Jo, Jo, length, env,
+                                        limits.density)
     problems += counterweight_boxes(design_path, limits.density)
     for k, corners in file_box_corners(design_path, robot).items():
         env = result.envelopes[k] if result.envelopes else None
@@ -270,21 +277,9 @@ def check_loop_design(result, out: Path) -> list[str]:
         if np.abs(Jd - Jo).max() <= 1e-12 * max(np.abs(Jo).max(), 1e-300):
             continue
         keep = 1.0 if result.freedom == "counterweights" else (0.0 if k in whole else limits.keep)
-        moved = Jd - keep * Jo
-        m, where = moved[3, 3], f"tree link {k + 1} ({new.name})"
-        if m < -INSIDE * max(Jo[3, 3], 1.0):
-            problems.append(f"{where}: the moved body has negative mass {m:.3g}")
-            continue
-        if m <= 1e-9 * max(Jo[3, 3], 1.0):
-            continue
-        D = np.diag([1 / length] * 3 + [1.0])
-        if np.linalg.eigvalsh(D @ moved @ D).min() < -INSIDE * max(m, Jo[3, 3]):
-            problems.append(f"{where}: the moved body is not physical")
         env = result.envelopes[k] if result.envelopes else None
-        if env is not None and min(float(np.sum(moved * Q)) for Q in envelope_quadrics(env)) / m < -INSIDE:
-            problems.append(f"{where}: the moved body leaves its envelope")
-        if limits.density is not None and denser_than(moved, limits.density):
-            problems.append(f"{where}: the moved body is denser than {limits.density:g}")
+        problems += moved_body_problems(f"tree link {k + 1} ({new.name})", Jd - keep * Jo, Jo, length, env,
+                                        limits.density)
     for c in result.counterweights:  # each one uniform box: its corners, its density
         corners = np.asarray(c.position) + (CORNERS * np.asarray(c.size)) @ rpy_matrix(c.rpy).T
         env = result.envelopes[c.link - 1] if result.envelopes else None
