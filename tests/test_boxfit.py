@@ -9,9 +9,6 @@ from the URDF file (its fixed joint's pose and its visual's size).
 
 from __future__ import annotations
 
-import math
-import xml.etree.ElementTree as ET
-
 import numpy as np
 import pytest
 
@@ -21,19 +18,9 @@ from dynsimp.core.regressor import pseudo_inertia
 from dynsimp.model import Envelope, Origin
 from dynsimp.synthesis import boxfit
 from dynsimp.synthesis.limits import Limits, violations
+from urdf_boxes import SIGNS, rotation, written_boxes
 
 CONF = 300
-SIGNS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
-
-
-def rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """URDF rpy: R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
-    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
-    return Rz @ Ry @ Rx
 
 
 def box_parameters(m: float, sides, R: np.ndarray, p) -> np.ndarray:
@@ -119,25 +106,6 @@ def env_forms(env: Envelope) -> list:
     from dynsimp.synthesis.envelopes import quadrics
 
     return quadrics(env)
-
-
-def written_boxes(path, robot) -> dict[int, np.ndarray]:
-    """The eight corners (dynsimp's link frame) of each counterweight box in a URDF file."""
-    root = ET.parse(path).getroot()
-    links = {lk.get("name"): lk for lk in root.findall("link")}
-    out = {}
-    for joint in root.findall("joint"):
-        child = joint.find("child").get("link")
-        if not child.endswith("_counterweight"):
-            continue
-        k = robot.link_names.index(joint.find("parent").get("link"))
-        xyz = np.array([float(v) for v in joint.find("origin").get("xyz").split()])
-        R = rotation(*(float(v) for v in joint.find("origin").get("rpy").split()))
-        size = np.array([float(v) for v in links[child].find("visual/geometry/box").get("size").split()])
-        in_joint = xyz + (SIGNS * size / 2) @ R.T
-        back = np.linalg.inv(robot.placements[k][2])  # the URDF (joint) frame -> dynsimp's link frame
-        out[k] = (np.column_stack([in_joint, np.ones(8)]) @ back.T)[:, :3]
-    return out
 
 
 def test_written_counterweight_box_lies_in_its_envelope_and_a_sticking_out_one_is_never_verified(tmp_path, monkeypatch):

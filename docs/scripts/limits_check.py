@@ -56,6 +56,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
 from real_arm_verdicts import envelope_quadrics, erd, pin_config, pin_model, pseudo_inertia
 
+from urdf_boxes import written_boxes
+
 ARMS = {
     "saha3": (None, None),
     "UR5": ("ur_description/urdf/ur5_robot.urdf", "tool0"),
@@ -175,27 +177,6 @@ def corners_outside(corners: np.ndarray, env) -> float:
     return math.sqrt(max(1.0 + worst, 0.0)) - 1.0
 
 
-def file_box_corners(path: Path, robot) -> dict[int, np.ndarray]:
-    """Each counterweight's eight corners (dynsimp's link frame, 0-based link), from the file's
-    fixed joint (its pose in the parent's URDF frame) and its visual box."""
-    root = ET.parse(path).getroot()
-    links = {lk.get("name"): lk for lk in root.findall("link")}
-    found = {}
-    for joint in root.findall("joint"):
-        child = joint.find("child").get("link")
-        if not child.endswith("_counterweight"):
-            continue
-        k = robot.link_names.index(joint.find("parent").get("link"))
-        origin = joint.find("origin")
-        xyz = np.array([float(v) for v in origin.get("xyz").split()])
-        R = rpy_matrix(tuple(float(v) for v in origin.get("rpy").split()))
-        size = np.array([float(v) for v in links[child].find("visual/geometry/box").get("size").split()])
-        in_joint = xyz + (CORNERS * size) @ R.T
-        back = np.linalg.inv(robot.placements[k][2])  # x_link = post^-1 x_joint
-        found[k] = (np.column_stack([in_joint, np.ones(8)]) @ back.T)[:, :3]
-    return found
-
-
 def check_design(result, relative: str | None, out: Path) -> list[str]:
     """Write the design, read it with Pinocchio, check the goal and every limit on its numbers."""
     robot = result.original  # the arm designed (its kinematics changed when a fix said so)
@@ -221,7 +202,7 @@ def check_design(result, relative: str | None, out: Path) -> list[str]:
         problems += moved_body_problems(f"link {k + 1} ({robot.links[k].name})", Jd - keep * Jo, Jo, length, env,
                                         limits.density)
     problems += counterweight_boxes(design_path, limits.density)
-    for k, corners in file_box_corners(design_path, robot).items():
+    for k, corners in written_boxes(design_path, robot).items():
         env = result.envelopes[k] if result.envelopes else None
         if env is not None and corners_outside(corners, env) > INSIDE:
             problems.append(f"link {k + 1}: a corner of its counterweight box is outside its envelope")
