@@ -145,10 +145,18 @@ def counterweight_boxes(path: Path, density: float | None) -> list[str]:
 CORNERS = np.array([[sx, sy, sz] for sx in (-0.5, 0.5) for sy in (-0.5, 0.5) for sz in (-0.5, 0.5)])
 
 
-def moved_body_problems(where: str, moved: np.ndarray, Jo: np.ndarray, length: float, env, density) -> list[str]:
-    """What is wrong with a link's moved body (pseudo-inertia ``moved``: the design minus the
-    structure kept; ``Jo`` the original's): negative mass, not physical, outside the envelope,
-    denser than ``density``."""
+def moved_body_problems(where: str, k: int, Jd: np.ndarray, Jo: np.ndarray, result, length: float) -> list[str]:
+    """What is wrong with link ``k``'s (0-based) moved body, the design's pseudo-inertia ``Jd`` less
+    the structure kept of the original's ``Jo`` (all of it with counterweights, none of a link
+    redesigned whole): negative mass, not physical, outside the envelope, denser than the
+    density. An unchanged link has nothing moved."""
+    if np.abs(Jd - Jo).max() <= 1e-12 * max(np.abs(Jo).max(), 1e-300):
+        return []
+    limits = result.limits
+    keep = 1.0 if result.freedom == "counterweights" else (0.0 if k in set(limits.whole) else limits.keep)
+    env = result.envelopes[k] if result.envelopes else None
+    density = limits.density
+    moved = Jd - keep * Jo
     m = moved[3, 3]
     if m < -INSIDE * max(Jo[3, 3], 1.0):
         return [f"{where}: the moved body has negative mass {m:.3g}"]
@@ -189,18 +197,12 @@ def check_design(result, relative: str | None, out: Path) -> list[str]:
     if left:
         problems.append(f"Pinocchio: {left}")
     limits = result.limits
-    whole = set(limits.whole)
     length = dynsimp.synthesis.requirements.reach(robot)
     for k in range(robot.dof):
         post = robot.placements[k][2]
         Jd = pseudo_inertia(design.inertias[k + 1], post)
         Jo = pseudo_inertia(original.inertias[k + 1], post)
-        if np.abs(Jd - Jo).max() <= 1e-12 * max(np.abs(Jo).max(), 1e-300):
-            continue
-        keep = 1.0 if result.freedom == "counterweights" else (0.0 if k in whole else limits.keep)
-        env = result.envelopes[k] if result.envelopes else None
-        problems += moved_body_problems(f"link {k + 1} ({robot.links[k].name})", Jd - keep * Jo, Jo, length, env,
-                                        limits.density)
+        problems += moved_body_problems(f"link {k + 1} ({robot.links[k].name})", k, Jd, Jo, result, length)
     problems += counterweight_boxes(design_path, limits.density)
     for k, corners in written_boxes(design_path, robot).items():
         env = result.envelopes[k] if result.envelopes else None
@@ -252,15 +254,9 @@ def check_loop_design(result, out: Path) -> list[str]:
     if "balanced" in goal and np.abs(gs[:, block]).max() > TOL * weight:
         problems.append(f"Pinocchio: gravity torque {np.abs(gs[:, block]).max():.3g} N m left")
     limits, length = result.limits, max(np.linalg.norm(j.origin.xyz) for j in arm.tree.joints) * arm.tree.dof
-    whole = set(limits.whole)
     for k, (old, new) in enumerate(zip(original.tree.links, arm.tree.links, strict=True)):
-        Jo, Jd = body_J(old.inertial), body_J(new.inertial)
-        if np.abs(Jd - Jo).max() <= 1e-12 * max(np.abs(Jo).max(), 1e-300):
-            continue
-        keep = 1.0 if result.freedom == "counterweights" else (0.0 if k in whole else limits.keep)
-        env = result.envelopes[k] if result.envelopes else None
-        problems += moved_body_problems(f"tree link {k + 1} ({new.name})", Jd - keep * Jo, Jo, length, env,
-                                        limits.density)
+        problems += moved_body_problems(f"tree link {k + 1} ({new.name})", k, body_J(new.inertial),
+                                        body_J(old.inertial), result, length)
     for c in result.counterweights:  # each one uniform box: its corners, its density
         corners = np.asarray(c.position) + (CORNERS * np.asarray(c.size)) @ rpy_matrix(c.rpy).T
         env = result.envelopes[c.link - 1] if result.envelopes else None
