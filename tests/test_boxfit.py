@@ -74,8 +74,6 @@ def test_corners_of_a_turned_box_and_a_box_the_moment_bound_accepts_that_sticks_
 def test_the_corner_condition_is_sufficient_on_bodies_it_accepts():
     """Every body the LMIs accept (at any references) has its box inside: random boxes in a turned
     box envelope, the LMIs evaluated at each, the corners of those accepted checked here."""
-    import cvxpy as cp
-
     rng = np.random.default_rng(5)
     env = Envelope("box", (0.3, 0.2, 0.15), Origin((0.1, 0.0, 0.05), (0.2, 0.0, 0.4)))
     R_env = rotation(0.2, 0.0, 0.4)
@@ -89,11 +87,8 @@ def test_the_corner_condition_is_sufficient_on_bodies_it_accepts():
         point, splits = boxfit.references(phi, env)
         reference = (point + rng.uniform(-0.01, 0.01, 3), [min(max(s + rng.uniform(-0.1, 0.1), 0.01), 0.99)
                                                            for s in splits])  # fmt: skip
-        a = cp.Variable(10)
-        a.value = phi
-        unit = np.column_stack([pseudo_inertia(v).ravel() for v in np.eye(10)])
-        J = cp.reshape(unit @ a, (4, 4), order="C")
-        ok = all(np.linalg.eigvalsh(c.args[0].value).min() >= -1e-12 for c in boxfit.box_lmis(J, env, reference, 1.0))
+        # the linear maps a program is given, at this body
+        ok = all(np.linalg.eigvalsh(B @ phi).min() >= -1e-12 for B in boxfit.box_blocks(env, reference, 1.0))
         if ok:
             accepted += 1
             corners = centre + (SIGNS * sides / 2) @ R.T
@@ -126,7 +121,7 @@ def test_written_counterweight_box_lies_in_its_envelope_and_a_sticking_out_one_i
     # without the corner condition (the program as it was) the design of 2 cm more room is a 2.7 kg
     # cube whose corners stick out although its moments meet the envelope bound; the verification
     # reports it, never "verified"
-    monkeypatch.setattr(boxfit, "fit_counterweights", lambda *args, **kwargs: args[6])
+    monkeypatch.setattr(boxfit, "fit_counterweights", lambda *args, **kwargs: (args[6], args[2]))
     old = dynsimp.simplify(arm, "invariant", freedom="counterweights", configurations=CONF, envelope_margin=0.02,
                            fixes=False)  # fmt: skip
     assert not old.feasible and "sticks out" in old.reason

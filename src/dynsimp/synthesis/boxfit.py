@@ -55,18 +55,17 @@ Example:
 
 from __future__ import annotations
 
-import warnings
+import functools
 
 import numpy as np
 
 from ..core.regressor import pseudo_inertia
-from .chatter import captured_stdout
 from .design import box_of
 from .envelopes import quadrics
 
 __all__ = [
-    "BOX_PASSES", "OUTSIDE", "box_corners", "box_lmis", "corner_scale", "fit_counterweights", "fits", "references",
-    "seek",
+    "BOX_PASSES", "OUTSIDE", "box_blocks", "box_corners", "box_matrices", "corner_scale", "fit_counterweights", "fits",
+    "references", "seek",
 ]
 
 #: Solves again with the corner condition, at most: the first that fits, then better ones.
@@ -112,16 +111,29 @@ def fits(phi, envelope) -> bool:
     return corner_scale(phi, envelope) <= 1.0 + CORNER_TOLERANCE
 
 
-def _forms(envelope) -> list[tuple[np.ndarray, np.ndarray]]:
-    """``(V, e)`` of each quadric ``1 - (x - e)^T V V^T (x - e)`` of the envelope."""
+def _forms(envelope) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+    """``(V, e)`` of each quadric ``1 - (x - e)^T V V^T (x - e)`` of the envelope (kept per
+    envelope, as the box fit asks for them at every pass, unless its data is not hashable)."""
+    try:
+        return _kept_forms(envelope)
+    except TypeError:
+        return _forms_of(envelope)
+
+
+def _forms_of(envelope) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
     out = []
     for Q, _ in quadrics(envelope):
         A = -Q[:3, :3]
         w, U = np.linalg.eigh(A)
         keep = w > 1e-12 * w.max()
         V = U[:, keep] * np.sqrt(w[keep])
-        out.append((V, np.linalg.pinv(A) @ Q[:3, 3]))  # A e = Q[:3, 3]; e off the range of A does not matter
-    return out
+        e = np.linalg.pinv(A) @ Q[:3, 3]  # A e = Q[:3, 3]; e off the range of A does not matter
+        V.flags.writeable = e.flags.writeable = False  # (shared by every caller)
+        out.append((V, e))
+    return tuple(out)
+
+
+_kept_forms = functools.lru_cache(maxsize=256)(_forms_of)
 
 
 def _split(V: np.ndarray, M: np.ndarray, d: np.ndarray) -> tuple[float, float]:
@@ -152,13 +164,11 @@ def _spread(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return centre, 9.0 * (J[:3, :3] - m * np.outer(centre, centre)) / m
 
 
-def references(phi, envelope, pull: float = 1.0) -> tuple[np.ndarray, list[float]]:
-    """The reference point ``p`` and the split ``lambda`` per quadric of :func:`box_lmis`, from a
+def references(phi, envelope) -> tuple[np.ndarray, list[float]]:
+    """The reference point ``p`` and the split ``lambda`` per quadric of :func:`box_matrices`, from a
     solution's counterweight ``phi``: its box's centre when ``E_c`` fits; else the farthest point
     towards it from the envelope's centre at which ``E_c`` (same shape) fits, or the centre itself
     when it fits nowhere (the program must then shrink the box); each ``lambda`` the best split there.
-    ``pull`` (``< 1``) moves a point found so towards the envelope's centre (after a pass that
-    found nothing).
 
     Example:
         >>> from dynsimp.model import Envelope
@@ -169,62 +179,120 @@ def references(phi, envelope, pull: float = 1.0) -> tuple[np.ndarray, list[float
     phi = np.asarray(phi, dtype=float)
     centre, M = _spread(phi)
     forms = _forms(envelope)
-
-    def worst(p: np.ndarray) -> float:
-        return max(_split(V, M, p - e)[1] for V, e in forms)
-
     p = centre
-    if worst(centre) > 1.0:
+    if not _fits_at(centre[None], M, forms)[0]:
         middle = envelope.centre
-        if worst(middle) > 1.0:
+        if not _fits_at(middle[None], M, forms)[0]:
             p = middle
-        else:  # bisect on the segment from the envelope's centre to the box's
+        else:  # the last point that fits before the first that does not, on the segment from the middle
             lo, hi = 0.0, 1.0
-            for _ in range(30):
-                t = 0.5 * (lo + hi)
-                lo, hi = (t, hi) if worst(middle + t * (centre - middle)) <= 1.0 else (lo, t)
-            p = middle + pull * lo * (centre - middle)
+            for _ in range(2):  # (to 1 / SCAN_POINTS^2 of the segment)
+                t = np.linspace(lo, hi, SCAN_POINTS + 1)
+                inside = _fits_at(middle + t[:, None] * (centre - middle), M, forms)
+                first_out = int(np.argmin(inside)) if not inside.all() else len(t) - 1
+                lo, hi = t[max(first_out - 1, 0)], t[first_out]
+            p = middle + lo * (centre - middle)
     return p, [_split(V, M, p - e)[0] for V, e in forms]
 
 
-def box_lmis(J, envelope, reference: tuple[np.ndarray, list[float]], mass_scale: float) -> list:
-    """The corner condition on one counterweight: for each quadric ``(V, e)`` of ``envelope`` with
-    the split ``lambda`` of ``reference = (c0, splits)`` (:func:`references`; ``c0`` the centre
-    it is linearized at), ``kappa = 9 / lambda - 1 / (1 - lambda)`` and
+#: Points of each of the two scans of :func:`references` along a segment, and splits tried per
+#: point and scan by :func:`_fits_at`.
+SCAN_POINTS = 64
 
-    * ``kappa <= 0`` (``lambda >= 0.9``): ``[[m I - (9 / lambda) V^T Sigma_e V, g], [g^T, m]] >= 0``
+
+def _fits_at(points: np.ndarray, M: np.ndarray, forms) -> np.ndarray:
+    """Whether ``E_c`` of shape ``M`` centred at each of ``points`` ``(N, 3)`` lies inside every
+    quadric: some split ``lambda`` gives a value ``<= 1`` (:func:`_split`), looked for on a grid of
+    splits and a finer one around its best. A grid's least value is no less than the least one, so
+    a point said to fit does."""
+    ok = np.ones(len(points), dtype=bool)
+    for V, e in forms:
+        A, b = V.T @ M @ V, (points - e) @ V  # (r, r), (N, r)
+        if V.shape[1] == 1:  # a slab: least (sqrt(a) + |b|)^2 (see _split)
+            ok &= (np.sqrt(max(float(A[0, 0]), 0.0)) + np.abs(b[:, 0])) ** 2 <= 1.0
+            continue
+        lo, hi = np.full(len(points), LAMBDA_MIN), np.full(len(points), 1.0 - LAMBDA_MIN)
+        for _ in range(2):
+            lam = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, SCAN_POINTS)[None, :]  # (N, K)
+            matrices = (A[None, None] / lam[:, :, None, None]
+                        + (b[:, None, :, None] * b[:, None, None, :]) / (1.0 - lam)[:, :, None, None])  # fmt: skip
+            sizes = np.linalg.eigvalsh(matrices)[..., -1]
+            best = np.argmin(sizes, axis=1)
+            step = (hi - lo) / (SCAN_POINTS - 1)
+            lo = np.maximum(lam[np.arange(len(points)), best] - step, LAMBDA_MIN)
+            hi = np.minimum(lam[np.arange(len(points)), best] + step, 1.0 - LAMBDA_MIN)
+        ok &= sizes.min(axis=1) <= 1.0
+    return ok
+
+
+def box_matrices(phi, envelope, reference: tuple[np.ndarray, list[float]], mass_scale: float) -> list[np.ndarray]:
+    """The corner condition on one counterweight, evaluated at its SI parameters ``phi``: one
+    symmetric matrix per quadric ``(V, e)`` of ``envelope``, each to be positive semidefinite.
+    With the split ``lambda`` of ``reference = (c0, splits)`` (:func:`references`; ``c0`` the
+    centre it is linearized at), ``kappa = 9 / lambda - 1 / (1 - lambda)`` and
+
+    * ``kappa <= 0`` (``lambda >= 0.9``): ``[[m I - (9 / lambda) V^T Sigma_e V, g], [g^T, m]]``
       with ``g = sqrt(|kappa|) V^T h_e``, the exact condition for that split (no linearization);
-    * ``kappa > 0``: ``m I - V^T ((9 / lambda) Sigma_e - kappa T) V >= 0`` with
+    * ``kappa > 0``: ``m I - V^T ((9 / lambda) Sigma_e - kappa T) V`` with
       ``T = h_e c^T + c h_e^T - m c c^T``, ``c = c0 - e``: the tangent of ``h_e h_e^T / m`` at
       ``c0``, below it, so the condition is sufficient, exact for a body centred at ``c0``.
 
-    ``J`` is the body's 4x4 pseudo-inertia (a cvxpy expression, SI); everything is divided by
-    ``mass_scale`` (kg) to be of order one."""
-    import cvxpy as cp
+    Every entry is linear in ``phi`` (:func:`box_blocks` gives the maps), divided by
+    ``mass_scale`` (kg) to be of order one.
 
+    Example:
+        >>> from dynsimp.model import Envelope
+        >>> phi = np.array([1.0, 0.0, 0, 0, *(2e-4,) * 3, 0, 0, 0])   # a 49 mm cube at the centre
+        >>> room = Envelope("sphere", (0.1,))
+        >>> [float(np.linalg.eigvalsh(M).min()) >= 0 for M in box_matrices(phi, room, references(phi, room), 1.0)]
+        [True]
+    """
+    return [block[0] for block in _blocks(pseudo_inertia(np.asarray(phi, dtype=float))[None], envelope, reference,
+                                          mass_scale)]  # fmt: skip
+
+
+def box_blocks(envelope, reference: tuple[np.ndarray, list[float]], mass_scale: float) -> list[np.ndarray]:
+    """The linear maps of :func:`box_matrices`: per quadric an array ``B`` ``(r, r, 10)`` with
+    ``box_matrices(phi, ...)[i] = B @ phi``, for a program to write ``B @ phi >= 0``.
+
+    Example:
+        >>> from dynsimp.model import Envelope
+        >>> room, phi = Envelope("sphere", (0.1,)), np.array([1.0, 0.01, 0, 0, 2e-4, 3e-4, 3e-4, 0, 0, 0])
+        >>> reference = references(phi, room)
+        >>> [B.shape for B in box_blocks(room, reference, 1.0)]
+        [(3, 3, 10)]
+        >>> bool(np.allclose(box_blocks(room, reference, 1.0)[0] @ phi, box_matrices(phi, room, reference, 1.0)[0]))
+        True
+    """
+    return [np.moveaxis(block, 0, -1) for block in _blocks(_UNIT_BODIES, envelope, reference, mass_scale)]
+
+
+#: The pseudo-inertias of the ten unit parameter vectors ``(10, 4, 4)``: a linear map's columns.
+_UNIT_BODIES = np.stack([pseudo_inertia(unit) for unit in np.eye(10)])
+
+
+def _blocks(J: np.ndarray, envelope, reference: tuple[np.ndarray, list[float]], mass_scale: float) -> list[np.ndarray]:
+    """:func:`box_matrices` of the pseudo-inertias ``J`` ``(N, 4, 4)`` at once: per quadric ``(N, r, r)``."""
     c0, splits = reference
-    m = J[3, 3]
+    m = J[:, 3, 3]
     out = []
     for (V, e), lam in zip(_forms(envelope), splits, strict=True):
         r = V.shape[1]
-        about_e = np.hstack([np.eye(3), -e[:, None]])  # [Sigma_e, h_e; h_e^T, m] = T J T^T
-        sigma_e = V.T @ (about_e @ J @ about_e.T) @ V
-        h_e = V.T @ (about_e @ J[:, 3])
+        about_e = V.T @ np.hstack([np.eye(3), -e[:, None]])  # [Sigma_e, h_e; h_e^T, m] = T J T^T, T = [I, -e]
+        sigma_e = np.einsum("ai,nij,bj->nab", about_e, J, about_e)
+        h_e = np.einsum("ai,ni->na", about_e, J[:, :, 3])
         kappa = 9.0 / lam - 1.0 / (1.0 - lam)
-        top = m * np.eye(r) - (9.0 / lam) * sigma_e
+        block = m[:, None, None] * np.eye(r) - (9.0 / lam) * sigma_e
         if kappa > 0:
             c = V.T @ (np.asarray(c0, dtype=float) - e)
-            tangent = cp.reshape(h_e, (r, 1), order="C") @ c[None, :]
-            top = top + kappa * (tangent + tangent.T - m * np.outer(c, c))
-            block = top
-        elif kappa < -1e-9:  # top - |kappa| h_e h_e^T / m >= 0, by Schur's complement
+            tangent = h_e[:, :, None] * c[None, None, :]
+            block = block + kappa * (tangent + np.swapaxes(tangent, 1, 2) - m[:, None, None] * np.outer(c, c))
+        elif kappa < -1e-9:  # block - |kappa| h_e h_e^T / m >= 0, by Schur's complement
             g = np.sqrt(-kappa) * h_e
-            block = cp.bmat([[top, cp.reshape(g, (r, 1), order="C")],
-                             [cp.reshape(g, (1, r), order="C"), cp.reshape(m, (1, 1), order="C")]])  # fmt: skip
-        else:
-            block = top
+            block = np.concatenate([np.concatenate([block, g[:, :, None]], axis=2),
+                                    np.concatenate([g[:, None, :], m[:, None, None]], axis=2)], axis=1)  # fmt: skip
         block = block / mass_scale
-        out.append(0.5 * (block + block.T) >> 0)
+        out.append(0.5 * (block + np.swapaxes(block, 1, 2)))
     return out
 
 
@@ -240,59 +308,65 @@ SEEK_POINTS = 16
 def seek(rows: np.ndarray, rhs: np.ndarray, envelope, phi, box: float | None, mass_scale: float):
     """References (:func:`references`) from which the program can find a box that fits, for a
     counterweight ``phi`` whose box sticks out, or ``None``. The linearization of
-    :func:`box_lmis` only lets the centre move a little from its point, and a box sticking out
+    :func:`box_matrices` only lets the centre move a little from its point, and a box sticking out
     must move in: so this solves the link's counterweight alone (``rows @ a = rhs``: the
     requirements with the other links as they are, ``a`` its SI parameters; its mass least) with
     the point tried at :data:`SEEK_POINTS` places from the box's centre towards the envelope's,
     the split leaving the spread the room the point leaves, and returns the references of the
-    first that fits (a small program each). ``box``: the density limit's ``c_box``
-    (:func:`dynsimp.synthesis.limits.box_coefficient`; ``None``: no density limit)."""
-    import cvxpy as cp
+    first that fits (a small conic program each, :class:`~dynsimp.synthesis.cones.ConicProgram`).
+    ``box``: the density limit's ``c_box`` (:func:`dynsimp.synthesis.limits.box_coefficient`;
+    ``None``: no density limit)."""
+    from .cones import ConicProgram, status
 
     phi = np.asarray(phi, dtype=float)
     centre, middle = phi[1:4] / phi[0], envelope.centre
     forms = _forms(envelope)
-    a = cp.Variable(10)
-    unit = np.column_stack([pseudo_inertia(v).ravel() for v in np.eye(10)])  # vec(J) = unit @ a
-    J = cp.reshape(unit @ a, (4, 4), order="C")
-    base = [0.5 * (J + J.T) >> 0, a[0] >= 0]
+    size = 10 if box is None else 11  # a, then the density bound's t
+    eye = np.eye(size)
+    unit = np.stack([pseudo_inertia(v) for v in np.eye(10)], axis=-1)  # J = unit @ a
+    J = np.concatenate([unit, np.zeros((4, 4, size - 10))], axis=-1)
+    base = ConicProgram(size)
+    base.psd(J, np.zeros((4, 4)))
+    base.nonnegative(eye[0], np.zeros(1))
     if len(rows):
-        base.append(rows @ a == rhs)
-    if box is not None:
-        t = cp.Variable(nonneg=True)
-        base += [0.5 * (J + J.T) - t * np.diag([1.0, 1.0, 1.0, 0.0]) >> 0,
-                 t >= box * cp.power(a[0], 5.0 / 3.0)]  # fmt: skip
+        base.zero(np.hstack([rows, np.zeros((len(rows), size - 10))]), -np.asarray(rhs, dtype=float))
+    if box is not None:  # J - t diag(1, 1, 1, 0) >= 0 and t >= c_box m^(5/3): (t / c_box)^(3/5) >= m
+        spread = J.copy()
+        spread[:, :, 10] -= np.diag([1.0, 1.0, 1.0, 0.0])
+        base.psd(spread, np.zeros((4, 4)))
+        base.add(np.vstack([eye[10] / box, np.zeros(size), eye[0]]), np.array([0.0, 1.0, 0.0]), "power", 0.6)
+    q = eye[0] / mass_scale
     for fraction in np.linspace(1.0, 0.0, SEEK_POINTS, endpoint=False):
         point = middle + fraction * (centre - middle)
         offsets = [float(np.linalg.norm(V.T @ (point - e))) for V, e in forms]
         if max(offsets) >= 1.0:
             continue
         splits = [min(max(1.0 - u, 0.02), 0.98) for u in offsets]
-        problem = cp.Problem(cp.Minimize(a[0] / mass_scale), base + box_lmis(J, envelope, (point, splits), mass_scale))
-        try:
-            with warnings.catch_warnings(), captured_stdout():  # (the caller checks the answer)
-                warnings.simplefilter("ignore", UserWarning)
-                problem.solve(solver="CLARABEL")
-        except cp.SolverError:
-            continue
-        if problem.status in ("optimal", "optimal_inaccurate") and a.value is not None and a.value[0] > 0:
-            return references(a.value, envelope)
+        corners = ConicProgram(size)
+        for B in box_blocks(envelope, (point, splits), mass_scale):
+            corners.psd(np.concatenate([B, np.zeros((*B.shape[:2], size - 10))], axis=-1), np.zeros(B.shape[:2]))
+        solution = base.solve(np.zeros((size, size)), q, corners.blocks, tolerances={})  # Clarabel's defaults
+        a = np.asarray(solution.x)[:10]
+        if status(solution) in ("optimal", "optimal_inaccurate") and a[0] > 0:
+            return references(a, envelope)
     return None
 
 
-def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status: str, variables=(),
+def fit_counterweights(solve, counterweights, answer, envelopes, links, mass_scales, status: str,
                        refine: bool = True, alone=None, box: float | None = None,
-                       interior=None) -> str:  # fmt: skip
+                       interior=None) -> tuple[str, object]:  # fmt: skip
     """Solve again until every counterweight's box is inside its envelope; returns the solver
-    status, or :data:`OUTSIDE` when no pass found one that fits.
+    status and the answer chosen, or :data:`OUTSIDE` (and ``None``) when no pass found one that
+    fits.
 
-    ``solve(extra)`` solves the program with the constraints ``extra`` added and returns its
-    status and objective value; ``value()`` is the counterweights' SI parameters ``(n, 10)``
-    (``None``: none found); ``body(k)`` link ``k``'s counterweight pseudo-inertia (a cvxpy
-    expression, SI); ``links`` the links that may carry one; ``variables`` the cvxpy variables the
-    caller reads (put back to the best fitting answer when a later pass is worse or fails);
-    ``alone(k)`` the rows and right-hand side of link ``k``'s counterweight alone (:func:`seek`,
-    with ``box``, the density limit's ``c_box``);
+    ``solve(extra)`` solves the program with the corner conditions ``extra`` added, a list of
+    ``(k, blocks)`` (link ``k``'s counterweight's SI parameters ``a`` with ``B @ a >= 0`` for each
+    ``B`` of ``blocks``, :func:`box_blocks`), and returns its status, objective value and answer
+    (``None``: none found; what the caller keeps of a solve, its variables' values: this returns
+    the one chosen); ``counterweights(answer)`` is the answer's counterweights' SI
+    parameters ``(n, 10)``; ``answer`` the program's answer so far (with its ``status``);
+    ``links`` the links that may carry one; ``alone(k, answer)`` the rows and right-hand side of
+    link ``k``'s counterweight alone (:func:`seek`, with ``box``, the density limit's ``c_box``);
     ``interior(extra)`` solves the program without its objective (a feasibility problem: the
     solver's answer lies inside the feasible set, its boxes usually well inside their envelopes).
 
@@ -302,16 +376,16 @@ def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status
     (where it stays feasible), fits too: so the objective's program finds a design whenever the
     feasibility one (the binding limits' and the fixes' test) does.
 
-    The links whose box sticks out get :func:`box_lmis`: first at the references :func:`seek`
+    The links whose box sticks out get :func:`box_blocks`: first at the references :func:`seek`
     finds (else :func:`references` of the answer); if that admits nothing, at :data:`SAFE_SPLIT`
     (no linearization). Once a box fits,
     with ``refine``, passes at the fitting answer's own references (where it stays feasible: each
     no worse) while the objective improves by more than ``1e-3`` (relative), :data:`BOX_PASSES`
     solves in all.
     """
-    current = value()
-    if current is None:
-        return status
+    if answer is None:
+        return status, answer
+    current = counterweights(answer)
 
     def sticking_out(phi: np.ndarray) -> list[int]:
         # any body written as a counterweight (design.realize_counterweights' threshold)
@@ -319,26 +393,26 @@ def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status
                 and not fits(phi[k], envelopes[k])]  # fmt: skip
 
     if not sticking_out(current):
-        return status
+        return status, answer
     chosen = set(sticking_out(current))
     sought = {}
     for k in sorted(chosen) if alone is not None else ():
-        found = seek(*alone(k), envelopes[k], current[k], box, mass_scales[k])
+        found = seek(*alone(k, answer), envelopes[k], current[k], box, mass_scales[k])
         if found is not None:
             sought[k] = found
-    best = None  # (objective, status, the variables' values) of the best fitting answer
+    best = None  # (objective, status, answer) of the best fitting answer
     safe = False
     for _ in range(BOX_PASSES):
         refs = {}
         for k in sorted(chosen):
-            n_forms = len(quadrics(envelopes[k]))
+            n_forms = len(_forms(envelopes[k]))
             if safe or current[k, 0] <= 1e-12 * max(1.0, np.abs(current[k]).max()):
                 refs[k] = (envelopes[k].centre, [SAFE_SPLIT] * n_forms)
             else:
                 refs[k] = sought.pop(k, None) or references(current[k], envelopes[k])
-        extra = [c for k, ref in refs.items() for c in box_lmis(body(k), envelopes[k], ref, mass_scales[k])]
-        again, objective = solve(extra)
-        found = value() if again in ("optimal", "optimal_inaccurate") else None
+        extra = [(k, box_blocks(envelopes[k], ref, mass_scales[k])) for k, ref in refs.items()]
+        again, objective, solved = solve(extra)
+        found = counterweights(solved) if again in ("optimal", "optimal_inaccurate") and solved is not None else None
         if found is not None and sticking_out(found):  # (the solver's tolerance): constrain those too
             chosen |= set(sticking_out(found))
             current = found
@@ -350,48 +424,45 @@ def fit_counterweights(solve, value, body, envelopes, links, mass_scales, status
             continue
         improved = best is None or objective < best[0] - 1e-3 * abs(best[0])
         if improved:
-            best = (objective, again, [None if v.value is None else np.array(v.value) for v in variables])
+            best = (objective, again, solved)
         current, safe = found, False
         if not refine or not improved:
             break
     if best is None and interior is not None:
-        best = _from_interior(solve, value, body, envelopes, links, mass_scales, variables, interior, alone, box)
+        best = _from_interior(solve, counterweights, envelopes, links, mass_scales, interior, alone, box)
     if best is None:
-        return OUTSIDE
-    for variable, saved in zip(variables, best[2], strict=True):
-        variable.value = saved
-    return best[1]
+        return OUTSIDE, None
+    return best[1], best[2]
 
 
-def _from_interior(solve, value, body, envelopes, links, mass_scales, variables, interior, alone, box):
+def _from_interior(solve, counterweights, envelopes, links, mass_scales, interior, alone, box):
     """The last resort of :func:`fit_counterweights`: a design of the feasibility problem whose
     boxes fit (the same passes, from its answer), then the objective at that design's own
     references when they admit it (its ellipsoids ``E_c`` inside too); ``None`` if none."""
     def carrying(phi: np.ndarray) -> list[int]:
         return [k for k in links if envelopes[k] is not None and phi[k, 0] > 1e-12 * max(1.0, np.abs(phi[k]).max())]
 
-    def saved() -> list:
-        return [None if v.value is None else np.array(v.value) for v in variables]
-
-    status, _ = interior([])
-    if status not in ("optimal", "optimal_inaccurate") or value() is None:
+    status, _, answer = interior([])
+    if status not in ("optimal", "optimal_inaccurate") or answer is None:
         return None
     # the same passes on the feasibility problem, from its own answer (the first box that fits)
-    status = fit_counterweights(lambda extra: interior(extra), value, body, envelopes, links, mass_scales, status,
-                                variables, refine=False, alone=alone, box=box)  # fmt: skip
-    found = value()
-    if status == OUTSIDE or found is None or not all(fits(found[k], envelopes[k]) for k in carrying(found)):
+    status, answer = fit_counterweights(interior, counterweights, answer, envelopes, links, mass_scales, status,
+                                        refine=False, alone=alone, box=box)  # fmt: skip
+    if status == OUTSIDE or answer is None:
         return None
-    fallback = (float("inf"), status, saved())
+    found = counterweights(answer)
+    if not all(fits(found[k], envelopes[k]) for k in carrying(found)):
+        return None
+    fallback = (float("inf"), status, answer)
     if not all(_ellipsoid_fits(found[k], envelopes[k]) for k in carrying(found)):
         return fallback
-    refs = {k: references(found[k], envelopes[k]) for k in carrying(found)}
-    lmis = [c for k, ref in refs.items() for c in box_lmis(body(k), envelopes[k], ref, mass_scales[k])]
-    again, objective = solve(lmis)
-    better = value() if again in ("optimal", "optimal_inaccurate") else None
+    extra = [(k, box_blocks(envelopes[k], references(found[k], envelopes[k]), mass_scales[k])) for k in carrying(found)]
+    again, objective, better_answer = solve(extra)
+    ok = again in ("optimal", "optimal_inaccurate") and better_answer is not None
+    better = counterweights(better_answer) if ok else None
     if better is None or not all(fits(better[k], envelopes[k]) for k in carrying(better)):
         return fallback
-    return objective, again, saved()
+    return objective, again, better_answer
 
 
 def _ellipsoid_fits(phi, envelope) -> bool:

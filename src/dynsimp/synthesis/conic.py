@@ -52,6 +52,8 @@ import numpy as np
 
 from ..core.regressor import barycentric_parameters, pseudo_inertia
 from ..model import Robot
+from .cones import ConicProgram
+from .cones import status as status_of
 from .limits import box_coefficient, density_coefficient
 from .requirements import Requirement, parameter_scales, reach
 from .solution import (
@@ -60,83 +62,13 @@ from .solution import (
     _about_point,
     _fixed_mask,
     _lock_rows,
+    _needed_scales,
     _project,
     _realizable,
     _row_basis,
 )
 
 __all__ = ["solve_direct"]
-
-#: The tolerances ``program._solve`` gives Clarabel.
-TOLERANCES = {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12, "tol_ktratio": 1e-10}
-
-# a symmetric 4x4 matrix in Clarabel's PSD triangle: upper triangle by columns, off-diagonal
-# entries times sqrt(2)
-_UPPER = [(i, j) for j in range(4) for i in range(j + 1)]
-_ROWS = np.array([i for i, _ in _UPPER])
-_COLS = np.array([j for _, j in _UPPER])
-_SCALE = np.where(_ROWS == _COLS, 1.0, np.sqrt(2.0))
-
-
-class _Program:
-    """Affine rows over the variable vector ``z``, grouped by cone (Clarabel: ``A z + s = b``)."""
-
-    def __init__(self, size: int) -> None:
-        self.size = size
-        self.blocks: list[tuple[np.ndarray, np.ndarray, str, float]] = []  # (G, g), s = G z + g
-
-    def add(self, G: np.ndarray, g: np.ndarray, cone: str, parameter: float = 0.0) -> None:
-        self.blocks.append((np.atleast_2d(G), np.atleast_1d(np.asarray(g, dtype=float)), cone, parameter))
-
-    def zero(self, G, g) -> None:
-        """``G z + g = 0``."""
-        self.add(G, g, "zero")
-
-    def nonnegative(self, G, g) -> None:
-        """``G z + g >= 0``."""
-        self.add(G, g, "nonneg")
-
-    def psd(self, M: np.ndarray, M0: np.ndarray) -> None:
-        """``M0 + sum_i z_i M[:, :, i]`` positive semidefinite (4x4, symmetric)."""
-        G = M[_ROWS, _COLS, :] * _SCALE[:, None]
-        self.add(G, M0[_ROWS, _COLS] * _SCALE, "psd")
-
-    def solve(self, P: np.ndarray, q: np.ndarray):
-        import clarabel
-        from scipy import sparse
-
-        make = {
-            "zero": lambda rows, _: clarabel.ZeroConeT(rows),
-            "nonneg": lambda rows, _: clarabel.NonnegativeConeT(rows),
-            "psd": lambda rows, _: clarabel.PSDTriangleConeT(4),
-            "soc": lambda rows, _: clarabel.SecondOrderConeT(rows),
-            "power": lambda rows, alpha: clarabel.PowerConeT(alpha),
-        }
-        cones = [make[kind](len(G), parameter) for G, _, kind, parameter in self.blocks]
-        # s = G z + g = b - A z
-        A = sparse.csc_matrix(-np.vstack([G for G, _, _, _ in self.blocks]))
-        b = np.concatenate([g for _, g, _, _ in self.blocks])
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
-        for name, value in TOLERANCES.items():
-            setattr(settings, name, value)
-        solver = clarabel.DefaultSolver(sparse.triu(sparse.csc_matrix(P), format="csc"), q, A, b, cones, settings)
-        return solver.solve()
-
-
-def _status(solution) -> str | None:
-    """cvxpy's name for Clarabel's outcome; ``None`` for one that cvxpy would treat otherwise
-    (an error, a limit: then cvxpy models the program, as without this module)."""
-    import clarabel
-
-    names = {
-        clarabel.SolverStatus.Solved: "optimal",
-        clarabel.SolverStatus.AlmostSolved: "optimal_inaccurate",
-        clarabel.SolverStatus.PrimalInfeasible: "infeasible",
-        clarabel.SolverStatus.AlmostPrimalInfeasible: "infeasible_inaccurate",
-    }
-    return names.get(solution.status)
-
 
 def solve_direct(
     robot: Robot,
@@ -188,7 +120,7 @@ def solve_direct(
     AUX = LARGEST + (1 if stretching else 0)
     dense_bodies = 0 if density is None else n  # one body per link: the moved one, or the counterweight
     size_z = AUX + 2 * dense_bodies
-    program = _Program(size_z)
+    program = ConicProgram(size_z)
     aux = iter(range(AUX, size_z, 2))
     eye = np.eye(size_z)
     D = np.diag([1.0 / length, 1.0 / length, 1.0 / length, 1.0])
@@ -244,10 +176,12 @@ def solve_direct(
     def box_dense_enough(G: np.ndarray, g: np.ndarray) -> None:
         """A counterweight (written as one uniform box) no denser than ``density``, as
         ``program._box_dense_enough`` writes it: ``D J D - diag(t, t, t, 0) >= 0`` and
-        ``t >= (c_box / L^2) m^(5/3)``; without a density, ``D J D >= 0``."""
+        ``t >= (c_box / L^2) m^(5/3)``; without a density, ``D J D >= margin m I``."""
         M, M0 = pseudo(G, g)
-        if density is None:
-            program.psd(M, M0)
+        if density is None:  # J >= margin m I, as program._box_dense_enough writes it
+            eye4 = np.eye(4)
+            program.psd(M - REALIZABILITY_MARGIN * eye4[:, :, None] * M[3, 3][None, None, :],
+                        M0 - REALIZABILITY_MARGIN * M0[3, 3] * eye4)  # fmt: skip
             return
         t = next(aux)
         program.zero(eye[t + 1], np.zeros(1))  # the pair's second slot is unused here
@@ -303,8 +237,10 @@ def solve_direct(
 
     centres = np.array([p[1:4] / p[0] if p[0] > 0 else np.zeros(3) for p in phi0])
     status, z, kept_status = "not solved", None, "not solved"
+    # (the program before negligible counterweights are dropped: the box fit's last resort uses it)
+    blocks_before, locked_before = len(program.blocks), locked
     for _ in range(4):  # re-linearize the central inertia about the design's mass centres
-        P, q = np.zeros((size_z, size_z)), np.zeros(size_z)
+        P, q, constant = np.zeros((size_z, size_z)), np.zeros(size_z), 0.0
         if stretching:
             q[LARGEST] = 1.0
             q[T : T + n] = 1e-3
@@ -312,11 +248,11 @@ def solve_direct(
             q[[ADDED + 10 * k for k in range(n)]] = 1.0
             P[ADDED : ADDED + 10 * n, ADDED : ADDED + 10 * n] = 2e-6 * np.eye(10 * n)
         elif objective in ("nearest", "mass"):
-            P, q = _distance(x0, phi0, scales, centres, size_z, 1e-6 if objective == "mass" else 1.0)
+            P, q, constant = _distance(x0, phi0, scales, centres, size_z, 1e-6 if objective == "mass" else 1.0)
             if objective == "mass":
                 q[[X + 10 * k for k in range(n)]] += 1.0
         solution = program.solve(P, q)
-        status = _status(solution)
+        status = status_of(solution)
         if status is None and z is not None and objective == "nearest":
             # a re-linearization Clarabel stalls on (insufficient progress where the optimum is
             # degenerate: the Panda's balanced --freedom free --keep 0 drives three links' masses
@@ -350,6 +286,12 @@ def solve_direct(
         if np.abs(moved_centres - centres).max() <= 1e-9 * length:
             break
         centres = moved_centres
+    if z is not None and counterweights and envelopes is not None and not stretching:
+        # each counterweight is written as one uniform box: solve again until its corners are inside
+        # the envelope (boxfit, as program.solve_design does it)
+        status, z = _fit_boxes(program, P, q, constant, status, z, envelopes, blocks_before, ADDED,
+                               [k for k in range(n) if k not in locked_before], scales, x0, c_nat,
+                               R if len(B_nat) else None, X, density, objective == "feasibility")  # fmt: skip
     if z is None:
         return Design(status, None, None, float("inf"))
     fixed = _fixed_mask(n, locked, masses, freedom)
@@ -360,25 +302,71 @@ def solve_direct(
     residual = float(np.linalg.norm(B_nat @ (x_value.ravel() + c_nat))) if len(B_nat) else 0.0
     needed = None
     if stretching:
-        from ..synthesis.envelopes import needed_scale
-
-        designed = phi - phi0 if counterweights else phi
-        needed = np.array(
-            [
-                needed_scale(designed[k], e) if e is not None and not fixed[k].all() else 0.0
-                for k, e in enumerate(envelopes)
-            ]
-        )
+        needed = _needed_scales(phi - phi0 if counterweights else phi, envelopes, fixed, counterweights)
     return Design(status, phi, phi - phi0 if counterweights else None, residual, needed)
+
+
+def _fit_boxes(program: ConicProgram, P: np.ndarray, q: np.ndarray, constant: float, status: str, z: np.ndarray,
+               envelopes: tuple, blocks_before: int, added: int, links: list[int], scales: np.ndarray,
+               x0: np.ndarray, c_nat: np.ndarray, R: np.ndarray | None, X: int,
+               density: float | None, feasibility: bool) -> tuple[str, np.ndarray | None]:  # fmt: skip
+    """:func:`dynsimp.synthesis.boxfit.fit_counterweights` on the program built: its status and
+    answer ``z``, or ``boxfit.OUTSIDE`` and ``None``. ``added``: where the counterweights'
+    natural parameters start in ``z``; ``R``: the requirement rows (``R x + R c = 0``);
+    ``feasibility``: the program has no objective (no refining passes, no last resort)."""
+    from .boxfit import OUTSIDE, fit_counterweights
+
+    n = len(x0)
+    size_z = program.size
+
+    def corners(extra: list) -> list:
+        rows = ConicProgram(size_z)
+        for k, blocks in extra:
+            G = np.zeros((10, size_z))  # the SI parameters a = scales[k] * z[added + 10 k : ...]
+            G[:, added + 10 * k : added + 10 * k + 10] = np.diag(scales[k])
+            for B in blocks:
+                rows.psd(np.tensordot(B, G, axes=([2], [0])), np.zeros(B.shape[:2]))
+        return rows.blocks
+
+    def solved(solution) -> tuple[str, float, np.ndarray | None]:
+        outcome = status_of(solution) or "solver_error"
+        if not outcome.startswith("optimal"):
+            return outcome, float("inf"), None
+        return outcome, float(solution.obj_val) + constant, np.asarray(solution.x)
+
+    def again(extra: list) -> tuple[str, float, np.ndarray | None]:
+        return solved(program.solve(P, q, corners(extra)))
+
+    def interior(extra: list) -> tuple[str, float, np.ndarray | None]:
+        before = ConicProgram(size_z)
+        before.blocks = program.blocks[:blocks_before]
+        outcome, _, answer = solved(before.solve(np.zeros((size_z, size_z)), np.zeros(size_z), corners(extra)))
+        return outcome, 0.0, answer
+
+    def alone(k: int, answer: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Link k's counterweight alone (SI): the requirement rows with the others as they are."""
+        if R is None:
+            return np.zeros((0, 10)), np.zeros(0)
+        now = answer[X : X + 10 * n]
+        cols = slice(10 * k, 10 * k + 10)
+        rest = R @ now - R[:, cols] @ now[cols]
+        return R[:, cols] / scales[k], -(R @ c_nat) - rest - R[:, cols] @ x0[k]
+
+    status, z = fit_counterweights(
+        again, lambda answer: answer[added : added + 10 * n].reshape(n, 10) * scales, z, envelopes, links,
+        scales[:, 0], status, refine=not feasibility, alone=alone,
+        box=None if density is None else box_coefficient(density), interior=None if feasibility else interior,
+    )  # fmt: skip
+    return status, None if status == OUTSIDE else z
 
 
 def _distance(
     x0: np.ndarray, phi0: np.ndarray, scales: np.ndarray, centres: np.ndarray, size_z: int, weight: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """``weight`` times ``program._design_distance`` as ``1/2 z'Pz + q'z`` (its constant dropped):
-    per link ``|(A_k x_k - target_k) / scales_k|^2``."""
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """``weight`` times ``program._design_distance`` as ``1/2 z'Pz + q'z + constant``: per link
+    ``|(A_k x_k - target_k) / scales_k|^2``."""
     n = len(x0)
-    P, q = np.zeros((size_z, size_z)), np.zeros(size_z)
+    P, q, constant = np.zeros((size_z, size_z)), np.zeros(size_z), 0.0
     for k in range(n):
         m = phi0[k, 0]
         original_centre = phi0[k, 1:4] / m if m > 0 else np.zeros(3)
@@ -387,4 +375,5 @@ def _distance(
         block = slice(10 * k, 10 * k + 10)
         P[block, block] = 2 * weight * W.T @ W
         q[block] = -2 * weight * W.T @ target
-    return P, q
+        constant += weight * float(target @ target)
+    return P, q, constant

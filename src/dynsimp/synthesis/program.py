@@ -19,6 +19,7 @@ import numpy as np
 from ..core.regressor import barycentric_parameters, pseudo_inertia
 from ..model import Robot
 from .chatter import captured_stdout
+from .cones import TOLERANCES
 from .limits import box_coefficient, density_coefficient
 from .requirements import Requirement, parameter_scales, reach
 from .solution import (  # re-exported: the answer and its checks, shared with the direct construction
@@ -27,6 +28,7 @@ from .solution import (  # re-exported: the answer and its checks, shared with t
     _about_point,
     _fixed_mask,
     _lock_rows,
+    _needed_scales,
     _project,
     _realizable,
     _row_basis,
@@ -225,8 +227,8 @@ def _solve_design(robot, requirements, freedom, locked, best_effort, partial, ob
             robot, requirements, freedom, locked, best_effort, partial, objective, max_added_mass, inertia_joints,
             envelopes, growth, length, keep, density, carried, carried_range, inertia_regressor, springs,
         )
-        if design is not None and (design.added is None or envelopes is None or _boxes_fit(design.added, envelopes)):
-            return design  # (a counterweight box sticking out: cvxpy solves it with the corner condition)
+        if design is not None:
+            return design
     n = robot.dof
     phi0 = barycentric_parameters(robot)
     scales = parameter_scales(robot)
@@ -381,35 +383,43 @@ def _solve_design(robot, requirements, freedom, locked, best_effort, partial, ob
         from .boxfit import OUTSIDE, fit_counterweights
 
         final_cost, final_constraints = cost, list(constraints)
+        kept = [v for v in (x, added, z) if v is not None]  # what an answer is: their values
 
-        def again(extra: list) -> tuple[str, float]:
-            problem = cp.Problem(cp.Minimize(final_cost), final_constraints + extra)
-            return _solve(problem), problem.value
+        def corners(extra: list) -> list[cp.Constraint]:
+            return [_psd(cp.reshape(B.reshape(-1, 10) @ cp.multiply(added[k], scales[k]), B.shape[:2], order="C"))
+                    for k, blocks in extra for B in blocks]  # fmt: skip
 
-        def interior(extra: list) -> tuple[str, float]:
-            problem = cp.Problem(cp.Minimize(cp.Constant(0.0)), final_constraints[:constraints_before] + extra)
-            return _solve(problem), problem.value
+        def answer() -> list | None:
+            return None if any(v.value is None for v in kept) else [np.array(v.value) for v in kept]
 
-        def alone(k: int) -> tuple[np.ndarray, np.ndarray]:
+        def again(extra: list) -> tuple[str, float, list | None]:
+            problem = cp.Problem(cp.Minimize(final_cost), final_constraints + corners(extra))
+            return _solve(problem), problem.value, answer()
+
+        def interior(extra: list) -> tuple[str, float, list | None]:
+            problem = cp.Problem(cp.Minimize(cp.Constant(0.0)), final_constraints[:constraints_before] + corners(extra))
+            return _solve(problem), problem.value, answer()
+
+        def alone(k: int, values: list) -> tuple[np.ndarray, np.ndarray]:
             """Link k's counterweight alone (SI): the requirement rows with the others as they are."""
             if violation is None:
                 return np.zeros((0, 10)), np.zeros(0)
-            now = np.concatenate([x.value.ravel(), [] if z is None else z.value])
+            now = np.concatenate([values[0].ravel(), [] if z is None else values[2]])
             cols = slice(10 * k, 10 * k + 10)
             rest = R @ now - R[:, cols] @ now[cols]
             return R[:, cols] / scales[k], -(R @ c_nat) - rest - R[:, cols] @ x0[k]
 
-        status = fit_counterweights(
-            again,
-            lambda: None if added.value is None else added.value * scales,
-            lambda k: _pseudo_inertia(cp.multiply(added[k], scales[k]), 1.0),
+        status, chosen = fit_counterweights(
+            again, lambda values: values[1] * scales, answer(),
             envelopes, [k for k in range(n) if k not in locked_before], scales[:, 0], status,
-            [v for v in (x, added, z) if v is not None], refine=objective != "feasibility", alone=alone,
+            refine=objective != "feasibility", alone=alone,
             box=None if density is None else box_coefficient(density),
             interior=interior if objective != "feasibility" else None,
         )  # fmt: skip
         if status == OUTSIDE:
             return Design(status, None, None, float("inf"))
+        for variable, value in zip(kept, chosen or (), strict=False):  # (None: the answer as it is)
+            variable.value = value
     if x.value is None or (z is not None and z.value is None):
         return Design(status, None, None, float("inf"))
     fixed = _fixed_mask(n, locked, masses, freedom)
@@ -431,27 +441,9 @@ def _solve_design(robot, requirements, freedom, locked, best_effort, partial, ob
     residual = float(np.linalg.norm(B_nat @ (solution + c_nat))) if len(B_nat) else 0.0
     scales_needed = None
     if stretch is not None:
-        from .envelopes import needed_scale
-
-        body = phi - phi0 if added is not None else phi
-        scales_needed = np.array(
-            [needed_scale(body[k], e) if e is not None and not fixed[k].all() else 0.0 for k, e in enumerate(envelopes)]
-        )
-        if added is not None:  # a counterweight is written as a box: the scale its corners need
-            from .boxfit import corner_scale
-
-            pairs = enumerate(zip(scales_needed, envelopes, strict=True))
-            scales_needed = np.array([max(s, corner_scale(body[k], e)) if s > 0 and body[k, 0] > 0 else s
-                                      for k, (s, e) in pairs])  # fmt: skip
+        scales_needed = _needed_scales(phi - phi0 if added is not None else phi, envelopes, fixed, added is not None)
     sprung = None if z is None else (z_value * springs.scales).reshape(-1, 4)
     return Design(status, phi, phi - phi0 if added is not None else None, residual, scales_needed, sprung)
-
-
-def _boxes_fit(added: np.ndarray, envelopes) -> bool:
-    """Whether every counterweight's box (:mod:`dynsimp.synthesis.boxfit`) is inside its envelope."""
-    from .boxfit import fits
-
-    return all(e is None or p[0] <= 0 or fits(p, e) for p, e in zip(added, envelopes, strict=True))
 
 
 def _widened(rows: np.ndarray, width: int) -> np.ndarray:
@@ -482,10 +474,13 @@ def _box_dense_enough(body, density: float | None, length: float) -> list[cp.Con
     """A physical body whose uniform box (same mass, mass centre and inertia) is no denser than
     ``density``: ``Sigma_c >= t I`` with ``t >= c_box m^(5/3)``
     (:func:`~dynsimp.synthesis.limits.box_coefficient`), i.e. the LMI ``J - diag(t, t, t, 0) >= 0``
-    (Schur: ``Sigma - t I - h h^T / m >= 0``) and a power cone; without a density, ``J >= 0``."""
+    (Schur: ``Sigma - t I - h h^T / m >= 0``) and a power cone; without a density,
+    ``J >= margin m I`` (scaled, with the links' realizability margin: a body of finite thickness,
+    not a rod or a plate at the cone's edge, which the answer's projection onto the equalities
+    could push out of it)."""
     J = _pseudo_inertia(body, length)
     if density is None:
-        return [_psd(J)]
+        return [_psd(J - REALIZABILITY_MARGIN * J[3, 3] * np.eye(4))]
     t = cp.Variable(nonneg=True)  # t / L^2, the smallest principal second moment allowed
     c = box_coefficient(density) / length**2
     return [_psd(J - cp.multiply(t, np.diag([1.0, 1.0, 1.0, 0.0]))), t >= c * cp.power(body[0], 5.0 / 3.0)]
@@ -547,9 +542,8 @@ def _design_distance(x, x0: np.ndarray, phi0: np.ndarray, scales: np.ndarray, ce
 def _solve(problem: cp.Problem) -> str:
     """Clarabel first (interior point, accurate); SCS, at tight tolerances, if Clarabel fails
     outright. The caller checks realizability of whatever comes back."""
-    tight_clarabel = {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12, "tol_ktratio": 1e-10}
     tight_scs = {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iters": 200_000}
-    for solver, options in (("CLARABEL", tight_clarabel), ("SCS", tight_scs)):
+    for solver, options in (("CLARABEL", TOLERANCES), ("SCS", tight_scs)):
         try:
             # "may be inaccurate": the caller checks the answer itself; the solvers' own printing
             # (SCS's C code writes to descriptor 1) must not reach a --json stdout

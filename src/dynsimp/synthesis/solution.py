@@ -36,6 +36,25 @@ class Design:
         return self.phi is not None and self.status in ("optimal", "optimal_inaccurate", "already met")
 
 
+def _needed_scales(bodies: np.ndarray, envelopes, fixed: np.ndarray, counterweights: bool) -> np.ndarray:
+    """Per link, the scale its envelope needs about its centre for the designed body (the moved
+    body, or the counterweight, SI) to fit: the moment bound's
+    (:func:`~dynsimp.synthesis.envelopes.needed_scale`), and for a counterweight, written as a box,
+    the scale its corners need (:func:`~dynsimp.synthesis.boxfit.corner_scale`); 0 for a link
+    without an envelope or kept whole."""
+    from .boxfit import corner_scale
+    from .envelopes import needed_scale
+
+    needed = np.zeros(len(bodies))
+    for k, envelope in enumerate(envelopes):
+        if envelope is None or fixed[k].all():
+            continue
+        needed[k] = needed_scale(bodies[k], envelope)
+        if counterweights and needed[k] > 0 and bodies[k, 0] > 0:
+            needed[k] = max(needed[k], corner_scale(bodies[k], envelope))
+    return needed
+
+
 def _row_basis(B: np.ndarray, cutoff: float = 1e-9) -> np.ndarray:
     """Orthonormal rows spanning the row space of ``B``, directions with a singular value below
     ``cutoff`` times the largest dropped (the cutoff :func:`_project` uses too): ``B x = 0`` and
