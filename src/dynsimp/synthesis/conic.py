@@ -57,6 +57,7 @@ from .cones import status as status_of
 from .limits import box_coefficient, density_coefficient
 from .requirements import Requirement, parameter_scales, reach
 from .solution import (
+    GROWTH_TIE,
     REALIZABILITY_MARGIN,
     Design,
     _about_point,
@@ -244,6 +245,8 @@ def solve_direct(
         if stretching:
             q[LARGEST] = 1.0
             q[T : T + n] = 1e-3
+            if counterweights:
+                P[ADDED : ADDED + 10 * n, ADDED : ADDED + 10 * n] = 2 * GROWTH_TIE * np.eye(10 * n)
         elif objective == "mass" and counterweights:
             q[[ADDED + 10 * k for k in range(n)]] = 1.0
             P[ADDED : ADDED + 10 * n, ADDED : ADDED + 10 * n] = 2e-6 * np.eye(10 * n)

@@ -23,6 +23,7 @@ from .cones import TOLERANCES
 from .limits import box_coefficient, density_coefficient
 from .requirements import Requirement, parameter_scales, reach
 from .solution import (  # re-exported: the answer and its checks, shared with the direct construction
+    GROWTH_TIE,
     REALIZABILITY_MARGIN,
     Design,
     _about_point,
@@ -343,6 +344,8 @@ def _solve_design(robot, requirements, freedom, locked, best_effort, partial, ob
             cost = 1e6 * worst + cost
         if largest is not None:  # the smallest growth of the envelopes that admits a design
             cost = largest + 1e-3 * cp.sum(stretch)
+            if added is not None:  # one counterweight of the many as good (the scale its box needs is its own)
+                cost = cost + GROWTH_TIE * cp.sum_squares(added)
         plain = cost
         if z is not None and objective != "feasibility":  # among equal designs, the softest springs
             cost = cost + springs.cost(z, cp)

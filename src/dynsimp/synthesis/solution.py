@@ -16,6 +16,12 @@ from ..core.regressor import pseudo_inertia
 #: Minimum pseudo-inertia eigenvalue, relative to the body's mass (see :mod:`dynsimp.synthesis.program`).
 REALIZABILITY_MARGIN = 1e-6
 
+#: The weight of the counterweights' squared natural parameters in the envelope-growth objective:
+#: a strictly convex tie-break, so that the program has one answer whichever way it is built and
+#: the scale a counterweight's box needs (:func:`~dynsimp.synthesis.boxfit.corner_scale`, beyond
+#: the moments' scale the objective sets) is that answer's.
+GROWTH_TIE = 1e-6
+
 
 @dataclass(frozen=True)
 class Design:
