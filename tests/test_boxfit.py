@@ -14,7 +14,6 @@ import pytest
 
 import dynsimp
 from dynsimp import models
-from dynsimp.core.regressor import pseudo_inertia
 from dynsimp.model import Envelope, Origin
 from dynsimp.synthesis import boxfit
 from dynsimp.synthesis.limits import Limits, violations
@@ -136,3 +135,27 @@ def test_written_counterweight_box_lies_in_its_envelope_and_a_sticking_out_one_i
                            fixes="room")
     assert not now.feasible
     assert any(fix["feasible"] and fix["kind"] == "room" for fix in now.fixes), now.fixes
+
+
+def test_a_counterweight_without_a_density_limit_is_a_body_of_finite_thickness():
+    """With the density lifted nothing bounds a counterweight's thinness but realizability, and
+    the cone's edge is a rod or a plate: the Panda's balanced counterweights, density and added
+    mass lifted, were a 1,147 kg counterweight on link 2 of about 10 um thickness. The program
+    holds each counterweight to ``J >= margin m diag(L^2, L^2, L^2, 1)``; then its box's sides,
+    ``sqrt(12 s_i / m)`` of its central second moments, are at least about ``sqrt(12 margin) L``
+    (``Sigma_c >= margin m L^2 I - h h^T margin / ((1 - margin) m)``, Schur's complement), checked
+    here from the written box of every design found (or there is none)."""
+    from dynsimp.synthesis.requirements import reach
+    from dynsimp.synthesis.solution import REALIZABILITY_MARGIN
+    from robot_data import erd_path
+
+    robot = dynsimp.load(erd_path("panda_description/urdf/panda.urdf"), tip="panda_link7")
+    result = dynsimp.simplify(robot, "balanced", freedom="counterweights", density=None, max_added_mass=None,
+                              configurations=CONF, fixes=False)  # fmt: skip
+    L = reach(robot)
+    for cw in result.counterweights if result.feasible else ():
+        offset = float(np.linalg.norm(cw.position))  # |h| / m: the Schur term's share
+        floor = max(REALIZABILITY_MARGIN * (L**2 - offset**2 / (1 - REALIZABILITY_MARGIN)), 0.0)
+        assert min(cw.size) >= 0.99 * np.sqrt(12 * floor), (cw.link, cw.size)
+    # the lines above ran on a design, or the verdict says why none is real
+    assert result.feasible or result.reason

@@ -45,19 +45,6 @@ from ..model import Robot
 from .program import REALIZABILITY_MARGIN, _fixed_mask, _lock_rows, _project, _realizable, _row_basis, solve_design
 from .requirements import Requirement, parameter_scales, reach
 
-#: The solver tolerances ``program._solve`` gives Clarabel.
-TOLERANCES = {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12, "tol_ktratio": 1e-10}
-
-# where each entry of a symmetric 4x4 matrix goes in Clarabel's scaled triangle (upper
-# triangle, column by column, off-diagonal entries times sqrt(2))
-_TRIANGLE = [(i, j) for j in range(4) for i in range(j + 1)]
-_WEIGHTS = np.array([1.0 if i == j else np.sqrt(2.0) for i, j in _TRIANGLE])
-
-
-def _svec(matrix: np.ndarray) -> np.ndarray:
-    rows, cols = zip(*_TRIANGLE, strict=True)
-    return matrix[list(rows), list(cols)] * _WEIGHTS
-
 
 def confirm_infeasible(robot: Robot, requirement: Requirement, freedom: str = "redistribute") -> bool:
     """Whether the convex program finds no realizable design meeting ``requirement`` alone:
@@ -100,8 +87,7 @@ def _clarabel_verdict(
 ) -> bool | None:
     """``True`` (a realizable design exists), ``False`` (none) or ``None`` (Clarabel gave no
     clear answer)."""
-    import clarabel
-    from scipy import sparse
+    from .cones import ConicProgram, status
 
     n = robot.dof
     phi0 = barycentric_parameters(robot)
@@ -120,12 +106,10 @@ def _clarabel_verdict(
     R = _row_basis(B_nat)
     L_rows, L_rhs = _lock_rows(partial, phi0, scales)
     flat0 = x0.ravel()
-    blocks_A, blocks_b, cones = [], [], []
+    program = ConicProgram(len(columns))
     for E, e in ((R, np.zeros(len(R))), (L_rows, L_rhs)):
         if len(E):  # E x = e with the fixed parameters moved to the right-hand side
-            blocks_A.append(E[:, free])
-            blocks_b.append(e - E[:, ~free] @ flat0[~free])
-            cones.append(clarabel.ZeroConeT(len(E)))
+            program.zero(E[:, free], -(e - E[:, ~free] @ flat0[~free]))
     D = np.diag([1.0 / length, 1.0 / length, 1.0 / length, 1.0])
     index = {c: i for i, c in enumerate(columns)}
     for k in range(n):
@@ -135,34 +119,17 @@ def _clarabel_verdict(
         # per free parameter
         constant = np.where(fixed[k], x0[k], 0.0) * scales[k]
         M0 = D @ pseudo_inertia(constant) @ D - REALIZABILITY_MARGIN * max(masses[k], 0.0) * np.eye(4)
-        A = np.zeros((len(_TRIANGLE), len(columns)))
+        M = np.zeros((4, 4, len(columns)))
         for p in range(10):
-            if fixed[k, p]:
-                continue
-            unit = np.zeros(10)
-            unit[p] = scales[k, p]
-            A[:, index[10 * k + p]] = -_svec(D @ pseudo_inertia(unit) @ D)
-        blocks_A.append(A)
-        blocks_b.append(_svec(M0))
-        cones.append(clarabel.PSDTriangleConeT(4))
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    for name, value in TOLERANCES.items():
-        setattr(settings, name, value)
+            if not fixed[k, p]:
+                M[:, :, index[10 * k + p]] = D @ pseudo_inertia(np.eye(10)[p] * scales[k, p]) @ D
+        program.psd(M, M0)
     m = len(columns)
-    solver = clarabel.DefaultSolver(
-        sparse.csc_matrix((m, m)),
-        np.zeros(m),
-        sparse.csc_matrix(np.vstack(blocks_A)),
-        np.concatenate(blocks_b),
-        cones,
-        settings,
-    )
-    solution = solver.solve()
-    status = solution.status
-    if status in (clarabel.SolverStatus.PrimalInfeasible, clarabel.SolverStatus.AlmostPrimalInfeasible):
+    solution = program.solve(np.zeros((m, m)), np.zeros(m))
+    outcome = status(solution)
+    if outcome in ("infeasible", "infeasible_inaccurate"):
         return False
-    if status not in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved):
+    if outcome not in ("optimal", "optimal_inaccurate"):
         return None
     x = x0.copy().ravel()
     x[columns] = np.asarray(solution.x)
