@@ -139,21 +139,37 @@ _kept_forms = functools.lru_cache(maxsize=256)(_forms_of)
 def _split(V: np.ndarray, M: np.ndarray, d: np.ndarray) -> tuple[float, float]:
     """The split ``lambda`` minimizing ``lambda_max(V^T (M / lambda + d d^T / (1 - lambda)) V)``
     (convex in ``lambda``) and that value (``<= 1``: ``E_c`` inside the quadric)."""
-    from scipy.optimize import minimize_scalar
+    lam, size = _best_splits(V.T @ M @ V, (V.T @ d)[None])
+    return float(lam[0]), float(size[0])
 
-    A, b = V.T @ M @ V, V.T @ d
 
-    def size(lam: float) -> float:
-        return float(np.linalg.eigvalsh(A / lam + np.outer(b, b) / (1.0 - lam)).max())
+#: Splits tried per round of :func:`_best_splits`, and its rounds (each on the two steps around
+#: the last one's best): ``lambda`` to about ``4 / 47^3 = 4e-5``.
+SPLIT_GRID, SPLIT_ROUNDS = 48, 3
 
-    if V.shape[1] == 1:  # a slab: a / lambda + b^2 / (1 - lambda) is least at sqrt(a) / (sqrt(a) + |b|)
-        ra, rb = np.sqrt(max(float(A[0, 0]), 0.0)), abs(float(b[0]))
-        lam = ra / (ra + rb) if ra + rb > 0 else 0.5
-    else:
-        lam = float(minimize_scalar(size, bounds=(LAMBDA_MIN, 1.0 - LAMBDA_MIN), method="bounded",
-                                    options={"xatol": 1e-6}).x)  # fmt: skip
-    lam = min(max(lam, LAMBDA_MIN), 1.0 - LAMBDA_MIN)
-    return lam, size(lam)
+
+def _best_splits(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_split` for ``N`` centres at once, ``A = V^T M V`` ``(r, r)`` and ``b = (c - e) V``
+    ``(N, r)``: the best splits ``(N,)`` and their values ``(N,)``. A slab's is closed-form
+    (``a / lambda + b^2 / (1 - lambda)`` is least at ``sqrt(a) / (sqrt(a) + |b|)``); otherwise
+    a grid refined in rounds (the function is convex: its least value on a grid brackets the
+    minimizer between the grid's neighbours), every value a true one, no less than the least."""
+    count = len(b)
+    if A.shape[0] == 1:
+        ra, rb = np.sqrt(max(float(A[0, 0]), 0.0)), np.abs(b[:, 0])
+        lam = np.clip(np.where(ra + rb > 0, ra / np.maximum(ra + rb, 1e-300), 0.5), LAMBDA_MIN, 1.0 - LAMBDA_MIN)
+        return lam, A[0, 0] / lam + b[:, 0] ** 2 / (1.0 - lam)
+    lo, hi = np.full(count, LAMBDA_MIN), np.full(count, 1.0 - LAMBDA_MIN)
+    outer = b[:, None, :, None] * b[:, None, None, :]  # (N, 1, r, r)
+    rows = np.arange(count)
+    for _ in range(SPLIT_ROUNDS):
+        lam = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, SPLIT_GRID)[None, :]  # (N, K)
+        sizes = np.linalg.eigvalsh(A / lam[:, :, None, None] + outer / (1.0 - lam)[:, :, None, None])[..., -1]
+        best = np.argmin(sizes, axis=1)
+        step = (hi - lo) / (SPLIT_GRID - 1)
+        chosen, value = lam[rows, best], sizes[rows, best]
+        lo, hi = np.maximum(chosen - step, LAMBDA_MIN), np.minimum(chosen + step, 1.0 - LAMBDA_MIN)
+    return chosen, value
 
 
 def _spread(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -195,33 +211,17 @@ def references(phi, envelope) -> tuple[np.ndarray, list[float]]:
     return p, [_split(V, M, p - e)[0] for V, e in forms]
 
 
-#: Points of each of the two scans of :func:`references` along a segment, and splits tried per
-#: point and scan by :func:`_fits_at`.
+#: Points of each of the two scans of :func:`references` along a segment.
 SCAN_POINTS = 64
 
 
 def _fits_at(points: np.ndarray, M: np.ndarray, forms) -> np.ndarray:
     """Whether ``E_c`` of shape ``M`` centred at each of ``points`` ``(N, 3)`` lies inside every
-    quadric: some split ``lambda`` gives a value ``<= 1`` (:func:`_split`), looked for on a grid of
-    splits and a finer one around its best. A grid's least value is no less than the least one, so
-    a point said to fit does."""
+    quadric: its best split's value ``<= 1`` (:func:`_best_splits`; a value found is a true one,
+    so a point said to fit does)."""
     ok = np.ones(len(points), dtype=bool)
     for V, e in forms:
-        A, b = V.T @ M @ V, (points - e) @ V  # (r, r), (N, r)
-        if V.shape[1] == 1:  # a slab: least (sqrt(a) + |b|)^2 (see _split)
-            ok &= (np.sqrt(max(float(A[0, 0]), 0.0)) + np.abs(b[:, 0])) ** 2 <= 1.0
-            continue
-        lo, hi = np.full(len(points), LAMBDA_MIN), np.full(len(points), 1.0 - LAMBDA_MIN)
-        for _ in range(2):
-            lam = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, SCAN_POINTS)[None, :]  # (N, K)
-            matrices = (A[None, None] / lam[:, :, None, None]
-                        + (b[:, None, :, None] * b[:, None, None, :]) / (1.0 - lam)[:, :, None, None])  # fmt: skip
-            sizes = np.linalg.eigvalsh(matrices)[..., -1]
-            best = np.argmin(sizes, axis=1)
-            step = (hi - lo) / (SCAN_POINTS - 1)
-            lo = np.maximum(lam[np.arange(len(points)), best] - step, LAMBDA_MIN)
-            hi = np.minimum(lam[np.arange(len(points)), best] + step, 1.0 - LAMBDA_MIN)
-        ok &= sizes.min(axis=1) <= 1.0
+        ok &= _best_splits(V.T @ M @ V, (points - e) @ V)[1] <= 1.0
     return ok
 
 
