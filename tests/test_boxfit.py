@@ -159,3 +159,25 @@ def test_a_counterweight_without_a_density_limit_is_a_body_of_finite_thickness()
         assert min(cw.size) >= 0.99 * np.sqrt(12 * floor), (cw.link, cw.size)
     # the lines above ran on a design, or the verdict says why none is real
     assert result.feasible or result.reason
+
+
+def test_the_best_split_is_the_minimum_of_the_s_lemma_size():
+    """The split of the S-lemma condition (``lambda_max(A / lambda + b b^T / (1 - lambda))``, convex
+    in ``lambda``) against SciPy's bounded scalar minimization of the same function written here,
+    on random ellipsoids and offsets; and E_c said to fit does (its value is a true one)."""
+    from scipy.optimize import minimize_scalar
+
+    rng = np.random.default_rng(3)
+    for _ in range(100):
+        r = int(rng.integers(2, 4))
+        V, X, d = rng.normal(size=(3, r)), rng.normal(size=(3, 3)), rng.normal(size=3) * 0.3
+        M = 0.01 * X @ X.T
+        A, b = V.T @ M @ V, V.T @ d
+
+        def size(lam: float, A=A, b=b) -> float:
+            return float(np.linalg.eigvalsh(A / lam + np.outer(b, b) / (1 - lam)).max())
+
+        best = minimize_scalar(size, bounds=(1e-3, 1 - 1e-3), method="bounded", options={"xatol": 1e-10}).fun
+        lam, value = boxfit._split(V, M, d)
+        assert value == pytest.approx(size(lam), rel=1e-12)  # the value is that of its split
+        assert best * (1 - 1e-12) <= value <= best * (1 + 1e-6)
