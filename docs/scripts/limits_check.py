@@ -7,7 +7,8 @@ then **every fix each infeasible verdict lists as proved, applied** (its option 
 passed to :func:`dynsimp.simplify` again), which is how feasible designs on the real arms arise:
 
 * **infeasible**: the reason names what binds (the kinematics, a limit, or the envelopes), never
-  "numerical difficulty"; and at least one fix is listed as proved by solving again;
+  "numerical difficulty"; and at least one fix is listed as proved by solving again, or else the
+  fixes tried are listed ("tried, not enough"), and each, applied, gives no design either;
 * **feasible** (each applied fix must be): the design is written to URDF and read by Pinocchio's
   own parser; over 200 random configurations the goal's GIM block is constant (``invariant``),
   also diagonal (``decoupled``), or its gravity torques vanish (``balanced``) within 1e-8 of the
@@ -272,7 +273,7 @@ def check_loop_design(result, out: Path) -> list[str]:
 
 def main(names: list[str]) -> None:
     out = Path(tempfile.mkdtemp())
-    failures, counts = [], {"feasible": 0, "infeasible": 0, "fixes applied": 0}
+    failures, counts = [], {"feasible": 0, "infeasible": 0, "fixes applied": 0, "tried fixes applied": 0}
     for name in names:
         start = time.perf_counter()
         relative, tip = ARMS[name]
@@ -299,8 +300,17 @@ def main(names: list[str]) -> None:
                 print(f"{case} | infeasible ({why}): {result.reason[:140]}", flush=True)
                 if "numerical" in result.reason or why == "?":
                     failures.append(f"{case}: the reason names nothing that binds: {result.reason}")
-                if not proved:
-                    failures.append(f"{case}: no fix proved")
+                tried = [fix for fix in result.fixes if not fix["feasible"] and fix.get("option")]
+                if not proved and not tried:
+                    failures.append(f"{case}: no fix proved, none listed as tried")
+                for fix in tried if not proved else ():  # each as the user would type it: none may work
+                    again = dynsimp.simplify(robot, goal, **{"freedom": freedom, **fix_arguments(fix["option"])},
+                                             configurations=2000, fixes=False)
+                    counts["tried fixes applied"] += 1
+                    print(f"    tried {fix['option']}: {'infeasible, as listed' if not again.feasible else 'FEASIBLE'}",
+                          flush=True)
+                    if again.feasible:
+                        failures.append(f"{case}: {fix['option']} is listed as tried, not enough, but gives a design")
                 for fix in proved:
                     again = dynsimp.simplify(robot, goal, **{"freedom": freedom, **fix_arguments(fix["option"])},
                                              configurations=2000, fixes=False)

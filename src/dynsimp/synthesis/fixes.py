@@ -337,7 +337,9 @@ def freedom_fixes(freedom: str, confirm, exists=None) -> list[dict]:
     names relaxed), and when it binds on a limit, with that limit lifted too (its price says
     what that costs). ``exists(freedom, lifted)`` (optional) answers first, by the convex
     program alone, whether a design exists and if not which limits bind (``(bool, names)``):
-    a freedom it rules out costs no full solve. Without it, the full solve's result decides."""
+    a freedom it rules out costs no full solve. Without it, the full solve's result decides. A
+    freedom that gives no verified design is a row too (``feasible`` false, with what stood in
+    the way: the full solve's reason, or the convex program's "no design exists")."""
     from .limits import LIFT_OPTIONS as flags
 
     rows = []
@@ -353,19 +355,15 @@ def freedom_fixes(freedom: str, confirm, exists=None) -> list[dict]:
             lifted = binding
             found = exists(other, lifted)[0] if exists is not None else True
             result = confirm(other, lifted) if found else None
-        if result is None or not result.feasible:
-            continue
         option = " ".join([f"--freedom {other}", *(flags[name] for name in lifted)])
         also = f", with {' and '.join(lifted)} lifted" if lifted else ""
         # from a free design, counterweights change nothing of a link's own body
         what = "keep every link's body whole and add counterweights" if freedom == "free" else "let the masses change"
-        rows.append({
-            "kind": "freedom",
-            "change": f"{what} ({other}{also})",
-            "option": option,
-            "feasible": True,
-            "reason": "",
-            "added_mass": result.added_mass,
-            "total_mass": total_mass(result),
-        })
+        row = {"kind": "freedom", "change": f"{what} ({other}{also})", "option": option}
+        if result is None or not result.feasible:  # tried: what stood in the way
+            reason = result.reason if result is not None else "no design exists (the convex program)"
+            rows.append({**row, "feasible": False, "reason": reason})
+            continue
+        rows.append({**row, "feasible": True, "reason": "", "added_mass": result.added_mass,
+                     "total_mass": total_mass(result)})  # fmt: skip
     return rows

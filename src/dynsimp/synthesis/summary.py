@@ -117,6 +117,8 @@ def print_fixes(result, console: Console) -> None:
         return
     if proved:
         console.print("fixes proved by solving again:")
+    elif not result.feasible:
+        console.print("no fix proved: each fix tried was solved again, and none gives a verified design")
     for fix in proved:  # the words of a fix may hold a model's names: text, not markup
         console.print(f"  {fix['change']}{fix_price(fix)}: {fix['option']}", markup=False)
     for fix in result.fixes:
