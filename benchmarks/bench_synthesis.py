@@ -54,18 +54,21 @@ def cases() -> list[tuple[str, list[str]]]:
     ur5 = [erd("ur_description/urdf/ur5_robot.urdf"), "--tip", "tool0"]
     kinova = [erd("kinova_description/robots/kinova.urdf")]
     so101 = [erd("so_arm_description/urdf/so101.urdf"), "--tip", "gripper_link"]
+    # Each arm's verdict with and without --json (the JSON derives the conditions and alternatives too).
+    arms = [
+        ("Panda", panda, ("invariant", "balanced")),
+        ("xArm7", xarm, ("invariant", "balanced")),
+        ("Baxter left arm", baxter, ("invariant",)),
+        ("UR5", ur5, ("invariant",)),
+        ("Kinova", kinova, ("invariant",)),
+        ("PUMA 560", ["puma560"], ("invariant",)),
+        ("so101", so101, ("invariant",)),
+    ]
     return [
-        ("Panda invariant --json", [*panda, "--goal", "invariant", "--json"]),
-        ("Panda balanced --json", [*panda, "--goal", "balanced", "--json"]),
-        ("xArm7 invariant", [*xarm, "--goal", "invariant"]),
-        ("xArm7 invariant --json", [*xarm, "--goal", "invariant", "--json"]),
-        ("xArm7 balanced", [*xarm, "--goal", "balanced"]),
-        ("xArm7 balanced --json", [*xarm, "--goal", "balanced", "--json"]),
-        ("Baxter left arm invariant --json", [*baxter, "--goal", "invariant", "--json"]),
-        ("UR5 invariant --json", [*ur5, "--goal", "invariant", "--json"]),
-        ("Kinova invariant --json", [*kinova, "--goal", "invariant", "--json"]),
-        ("PUMA 560 invariant --json", ["puma560", "--goal", "invariant", "--json"]),
-        ("so101 invariant --json", [*so101, "--goal", "invariant", "--json"]),
+        (f"{name} {goal}{suffix}", [*model, "--goal", goal, *flags])
+        for name, model, goals in arms
+        for goal in goals
+        for suffix, flags in (("", []), (" --json", ["--json"]))
     ]
 
 
