@@ -330,19 +330,20 @@ def block_fixes(joints: tuple[int, ...], obstacles, confirm) -> list[dict]:
     return rows
 
 
-def freedom_fixes(freedom: str, confirm, exists=None) -> list[dict]:
+def freedom_fixes(freedom: str, confirm, exists=None, first: bool = False) -> list[dict]:
     """With the masses kept (``redistribute``) a goal may need mass added, and a free design may be
     held by the structure it keeps (``--keep``) where counterweights, which keep it whole, are not: each other freedom,
     confirmed by ``confirm(freedom, lifted)`` (a full, verified simplify; ``lifted``: limit
     names relaxed), and when it binds on a limit, with that limit lifted too (its price says
     what that costs). ``exists(freedom, lifted)`` (optional) answers first, by the convex
     program alone, whether a design exists and if not which limits bind (``(bool, names)``):
-    a freedom it rules out costs no full solve. Without it, the full solve's result decides."""
+    a freedom it rules out costs no full solve. Without it, the full solve's result decides.
+    With ``first``, the rows end at the first one (every row is a proved fix)."""
     from .limits import LIFT_OPTIONS as flags
 
     rows = []
     for other in ("counterweights", "free"):
-        if other == freedom:
+        if other == freedom or (first and rows):
             continue
         found, binding = exists(other, ()) if exists is not None else (True, ())
         result = confirm(other, ()) if found else None

@@ -391,7 +391,8 @@ def simplify(
     tries the smallest directed room per blocking link, the kinematic alternatives the
     conditions admit, the goal on the joint blocks the kinematics leaves possible, and (masses
     kept) the other freedoms (``"room"``: the room only; ``"inner"``: no blocks or kinematic
-    alternatives; ``"probe"``: none, and an infeasible verdict is not explained), each proved by
+    alternatives; ``"first"``: those of ``"inner"`` up to the first proved feasible, in the same
+    order; ``"probe"``: none, and an infeasible verdict is not explained), each proved by
     solving again (:mod:`dynsimp.synthesis.fixes`).
 
     ``freedom="springs"`` (or ``"springs+counterweights"``) balances gravity with zero-free-length
@@ -635,17 +636,24 @@ def simplify(
         limits=limits,
         spring_balance=spring_balance,
     )
+
+    def settled() -> bool:
+        """With ``fixes="first"``: a fix is proved feasible already, so the later ones are not sought."""
+        return fixes == "first" and any(fix["feasible"] for fix in result.fixes)
+
     if limits.binding and fixes and not probe:
         # each lifted limit is proved by the full program solved again without it, its design
         # verified (the feasibility program alone may admit a design the full solve cannot give)
         groups = [limits.binding] if limits.jointly else [(name,) for name in limits.binding]
         relaxed = {"keep": 0.0, "density": None, "max_added_mass": None}
         for names, fix in zip(groups, lifted_fixes, strict=True):
+            if settled():
+                break
             lifted = {name: relaxed[name] for name in names}
             again = simplify(**{**arguments, **lifted, "fixes": "probe", "best_effort": False})
             tried = {"feasible": False, "reason": again.reason, "proof": ""}
             result.fixes.append({**fix, **({} if again.feasible else tried)})
-    if not feasible and not structural and fixes and growth and design.status != "already met":
+    if not feasible and not structural and fixes and growth and design.status != "already met" and not settled():
         from .fixes import ROOM_LINKS, room_fixes
 
         # room where the envelopes are what blocks (the growth program found a design with them
@@ -683,7 +691,8 @@ def simplify(
             given = dict(envelope_overrides or {})
             named = {resolve_link(robot, str(key)) for key in given}
             skipped = {k + 1: None for k in range(robot.dof) if k + 1 not in inside and k not in named}
-            return simplify(**{**arguments, "goal": block, "joints": None, "fixes": "inner", "best_effort": False,
+            # (the block's first feasible fix is all block_fixes takes: "first" stops there)
+            return simplify(**{**arguments, "goal": block, "joints": None, "fixes": "first", "best_effort": False,
                                "configurations": states, "objective": aim,
                                "envelope_overrides": {**given, **skipped}})
 
@@ -692,7 +701,7 @@ def simplify(
     # with the masses kept, counterweights that do not fit (a box with the goal's inertia, inside
     # its envelope), or a free design held by the structure it keeps: another freedom may do it
     if not feasible and freedom in ("redistribute", "counterweights", "free") and (kept_data or not structural) \
-            and fixes in (True, "inner") and design.status != "already met":
+            and fixes in (True, "inner", "first") and design.status != "already met" and not settled():
         from .fixes import freedom_fixes
 
         relaxed = {"keep": 0.0, "density": None, "max_added_mass": None}
@@ -725,7 +734,8 @@ def simplify(
 
         # the cheap probes stand for simplify's own program only without springs (a spring
         # freedom's requirements and locks are not the other freedom's)
-        result.fixes.extend(freedom_fixes(freedom, with_freedom, exists if spring_program is None else None))
+        result.fixes.extend(freedom_fixes(freedom, with_freedom, exists if spring_program is None else None,
+                                          first=fixes == "first"))
     if not feasible and not structural and fixes is True and not goal.partial and payload is None:
         from .fixes import kinematic_fixes
 
