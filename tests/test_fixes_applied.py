@@ -66,3 +66,15 @@ def test_panda_keep_zero_is_listed_only_when_its_full_solve_is_verified():
     # ... and whether it is listed as proved is the full solve's verdict, which the loop above checked
     for fix in keep:
         assert fix["feasible"] or "envelope" in fix["reason"]
+
+
+@pytest.mark.parametrize(("goal", "freedom"), [("invariant", "redistribute"), ("balanced", "redistribute")])
+def test_first_fix_search_is_the_inner_search_up_to_its_first_proved_fix(goal, freedom):
+    # a joint block's confirmation seeks its fixes only up to the first proved one (the one
+    # block_fixes takes): the rows must be the full search's, in its order, up to that one
+    arm = models.planar2r()
+    whole = dynsimp.simplify(arm, goal, freedom=freedom, configurations=CONF, fixes="inner").fixes
+    first = dynsimp.simplify(arm, goal, freedom=freedom, configurations=CONF, fixes="first").fixes
+    end = next(i for i, fix in enumerate(whole) if fix["feasible"]) + 1
+    assert end < len(whole)  # the full search goes on past it: the shortcut is taken
+    assert first == whole[:end]
