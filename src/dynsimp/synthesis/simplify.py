@@ -391,9 +391,9 @@ def simplify(
     tries the smallest directed room per blocking link, the kinematic alternatives the
     conditions admit, the goal on the joint blocks the kinematics leaves possible, and (masses
     kept) the other freedoms (``"room"``: the room only; ``"inner"``: no blocks or kinematic
-    alternatives; ``"first"``: those of ``"inner"`` up to the first proved feasible, in the same
-    order; ``"probe"``: none, and an infeasible verdict is not explained), each proved by
-    solving again (:mod:`dynsimp.synthesis.fixes`).
+    alternatives; ``"first"``: those of ``"inner"``, in the same order, none sought once one is
+    proved feasible (a joint block's confirmation takes that one); ``"probe"``: none, and an
+    infeasible verdict is not explained), each proved by solving again (:mod:`dynsimp.synthesis.fixes`).
 
     ``freedom="springs"`` (or ``"springs+counterweights"``) balances gravity with zero-free-length
     springs (:mod:`dynsimp.synthesis.springs`): the goal must include ``balanced`` (whole, not
