@@ -330,7 +330,7 @@ def block_fixes(joints: tuple[int, ...], obstacles, confirm) -> list[dict]:
     return rows
 
 
-def freedom_fixes(freedom: str, confirm, exists=None) -> list[dict]:
+def freedom_fixes(freedom: str, confirm, exists=None, first: bool = False) -> list[dict]:
     """With the masses kept (``redistribute``) a goal may need mass added, and a free design may be
     held by the structure it keeps (``--keep``) where counterweights, which keep it whole, are not: each other freedom,
     confirmed by ``confirm(freedom, lifted)`` (a full, verified simplify; ``lifted``: limit
@@ -339,12 +339,13 @@ def freedom_fixes(freedom: str, confirm, exists=None) -> list[dict]:
     program alone, whether a design exists and if not which limits bind (``(bool, names)``):
     a freedom it rules out costs no full solve. Without it, the full solve's result decides. A
     freedom that gives no verified design is a row too (``feasible`` false, with what stood in
-    the way: the full solve's reason, or the convex program's "no design exists")."""
+    the way: the full solve's reason, or the convex program's "no design exists"). With
+    ``first``, the rows end at the first proved fix."""
     from .limits import LIFT_OPTIONS as flags
 
     rows = []
     for other in ("counterweights", "free"):
-        if other == freedom:
+        if other == freedom or (first and any(row["feasible"] for row in rows)):
             continue
         found, binding = exists(other, ()) if exists is not None else (True, ())
         result = confirm(other, ()) if found else None
