@@ -323,8 +323,7 @@ def seek(rows: np.ndarray, rhs: np.ndarray, envelope, phi, box: float | None, ma
     forms = _forms(envelope)
     size = 10 if box is None else 11  # a, then the density bound's t
     eye = np.eye(size)
-    unit = np.stack([pseudo_inertia(v) for v in np.eye(10)], axis=-1)  # J = unit @ a
-    J = np.concatenate([unit, np.zeros((4, 4, size - 10))], axis=-1)
+    J = np.concatenate([np.moveaxis(_UNIT_BODIES, 0, -1), np.zeros((4, 4, size - 10))], axis=-1)  # J = unit @ a
     base = ConicProgram(size)
     base.psd(J, np.zeros((4, 4)))
     base.nonnegative(eye[0], np.zeros(1))
