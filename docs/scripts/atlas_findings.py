@@ -9,7 +9,8 @@ Asserted (a failed assertion stops the script before anything is written):
 * every infeasible result has a certificate and a reason, every feasible one was verified on the
   run's number of states, and no task failed;
 * 2 joints, default limits: every feasible design is the arm as built (nothing that needs a
-  design gets one inside the default limits); 3 joints: likewise for redistribution, and no arm
+  design gets one inside the default limits); 3 joints: likewise (redistribution, and counterweights
+  each a whole box inside its envelope), and no arm
   is both decoupled and balanced (each by a structural certificate);
 * 3 joints: no all-revolute arm decouples, each by a structural certificate; an all-revolute arm
   with ``alpha_1`` and ``alpha_2`` both +-90 deg is never invariant, by a structural certificate;
@@ -178,8 +179,8 @@ def findings3(db: Path, top: int = 5) -> str:
         results = _rows(con, "SELECT r.*, a.types FROM results r JOIN architectures a USING (code)")
         typed = _settings(settings)
         for r in results:
-            if r["feasible"] and r["freedom"] == "redistribute" and typed.keep > 0:
-                assert _unchanged(r, typed), ("a redistribution inside the default limits", r["code"], r["goal"])
+            if r["feasible"] and typed.keep > 0:  # redistribution, and counterweights whose boxes fit whole
+                assert _unchanged(r, typed), (f"a {r['freedom']} design in the default limits", r["code"], r["goal"])
             if r["goal"] == "decoupled+balanced":
                 assert not r["feasible"] and r["structural"], r["code"]
         revolute = [r for r in results if r["types"] == "RRR"]
