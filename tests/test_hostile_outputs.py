@@ -375,13 +375,18 @@ def test_a_link_made_while_writing_is_not_followed(tmp_path):
 # --- failed writes: the old file stays whole ------------------------------------------------------
 
 
+#: The batch kernels' driver fixed (one thread): left to choose by the load, a run could take the
+#: other driver than the warm-up run and compile it anew, and Numba's cache of it is a write too.
+ONE_THREAD = {**os.environ, "DYNSIMP_THREADS": "1"}
+
+
 def limited_run(args: list[str], cwd: Path, limit: int) -> subprocess.CompletedProcess:
     """``dynsimp ARGS`` with files limited to ``limit`` bytes (``ulimit -f``: a full disk)."""
     def cap() -> None:
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
 
     return subprocess.run([str(DYNSIMP), *args], cwd=cwd, capture_output=True, text=True, preexec_fn=cap,
-                          timeout=600)
+                          timeout=600, env=ONE_THREAD)
 
 
 def snapshot(folder: Path) -> dict[str, bytes]:
@@ -401,6 +406,14 @@ def snapshot(folder: Path) -> dict[str, bytes]:
      ["keep.xml", "keep-torques.png"]),  # an MJCF design written back into its document
 ])
 def test_a_full_disk_leaves_the_old_files(tmp_path, command, files):
+    # the same command once without the limit, elsewhere: what the libraries keep between runs
+    # (Numba's compiled kernels, Matplotlib's font list) is then on disk, so that under the limit
+    # only the command's own outputs are written (a kernel compiled in the limited run failed to
+    # save its cache: "File too large", no file named)
+    warm = tmp_path / "warm"
+    (warm / "out").mkdir(parents=True)
+    (warm / "arm.xml").write_text(mjcf_text())
+    subprocess.run([str(DYNSIMP), *command], cwd=warm, capture_output=True, timeout=600, check=True, env=ONE_THREAD)
     (tmp_path / "arm.xml").write_text(mjcf_text())
     out = tmp_path / "out"
     out.mkdir()
