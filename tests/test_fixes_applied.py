@@ -7,34 +7,14 @@ three links to a fraction of a gram and its design leaves link 7's envelope."""
 
 from __future__ import annotations
 
-import shlex
-
 import pytest
 
 import dynsimp
 from dynsimp import models
-from dynsimp.io.geometry import parse_envelope_option
+from fix_options import fix_arguments
 from robot_data import erd_path
 
 CONF = 1000
-
-
-def applied(option: str) -> dict:
-    """The ``simplify`` keywords a fix's option text stands for (the command-line flags)."""
-    words, out = shlex.split(option), {}
-    for flag, value in zip(words[::2], words[1::2], strict=True):
-        if flag == "--envelope":
-            key, envelope = parse_envelope_option(value)
-            out.setdefault("envelope_overrides", {})[int(key) if key.isdigit() else key] = envelope
-        elif flag in ("--freedom", "--joints", "--kinematics"):
-            out[flag[2:]] = value
-        elif flag == "--keep":
-            out["keep"] = float(value)
-        elif flag in ("--density", "--max-added-mass"):
-            out[flag[2:].replace("-", "_")] = None if value == "none" else float(value)
-        else:
-            raise AssertionError(f"a fix option this test does not know: {option}")
-    return out
 
 
 def check_every_proved_fix(robot, goal: str, freedom: str, fixes) -> list[dict]:
@@ -42,8 +22,8 @@ def check_every_proved_fix(robot, goal: str, freedom: str, fixes) -> list[dict]:
     assert not result.feasible
     proved = [fix for fix in result.fixes if fix["feasible"]]
     for fix in proved:
-        again = dynsimp.simplify(robot, goal, **{"freedom": freedom, **applied(fix["option"])}, configurations=CONF,
-                                 fixes=False)
+        options = {"freedom": freedom, **fix_arguments(fix["option"])}
+        again = dynsimp.simplify(robot, goal, **options, configurations=CONF, fixes=False)
         assert again.feasible, (fix["option"], again.reason)
         assert again.verification.meets(again.goal)
     return result.fixes

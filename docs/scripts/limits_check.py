@@ -36,7 +36,6 @@ printed).
 from __future__ import annotations
 
 import math
-import shlex
 import sys
 import tempfile
 import time
@@ -48,7 +47,6 @@ import pinocchio as pin
 from scipy.linalg import null_space
 
 import dynsimp
-from dynsimp.io.geometry import parse_envelope_option
 from dynsimp.io.urdf import to_urdf
 from dynsimp.model import rpy_matrix
 from dynsimp.synthesis.requirements import sample_configurations
@@ -57,6 +55,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
 from real_arm_verdicts import envelope_quadrics, erd, pin_config, pin_model, pseudo_inertia
 
+from fix_options import fix_arguments
 from urdf_boxes import written_boxes
 
 ARMS = {
@@ -71,28 +70,6 @@ FREEDOMS = ("redistribute", "counterweights", "free")
 TOL = 1e-8
 #: tr(J Q) >= -INSIDE m, J >= -INSIDE m L^2: the program keeps its constraints to the solver's tolerance
 INSIDE = 1e-6
-
-
-def fix_arguments(option: str) -> dict:
-    """The :func:`dynsimp.simplify` keywords of a fix's ``--option`` text."""
-    words, out = shlex.split(option), {}
-    for flag, value in zip(words[::2], words[1::2], strict=True):
-        if flag == "--kinematics":
-            out["kinematics"] = value
-        elif flag == "--envelope":
-            key, env = parse_envelope_option(value)
-            out.setdefault("envelope_overrides", {})[int(key) if key.isdigit() else key] = env
-        elif flag == "--joints":
-            out["joints"] = value
-        elif flag == "--freedom":
-            out["freedom"] = value
-        elif flag == "--keep":
-            out["keep"] = float(value)
-        elif flag in ("--density", "--max-added-mass"):
-            out[flag[2:].replace("-", "_")] = None if value == "none" else float(value)
-        else:
-            raise SystemExit(f"a fix with an option this script does not know: {option}")
-    return out
 
 
 def goal_holds(model: pin.Model, robot, goal: str, joints: tuple[int, ...]) -> str:
@@ -271,6 +248,12 @@ def check_loop_design(result, out: Path) -> list[str]:
     return problems
 
 
+def applied(robot, goal: str, freedom: str, fix: dict):
+    """The verdict with a listed fix's options, as the user would type them."""
+    return dynsimp.simplify(robot, goal, **{"freedom": freedom, **fix_arguments(fix["option"])}, configurations=2000,
+                            fixes=False)
+
+
 def main(names: list[str]) -> None:
     out = Path(tempfile.mkdtemp())
     failures, counts = [], {"feasible": 0, "infeasible": 0, "fixes applied": 0, "tried fixes applied": 0}
@@ -304,16 +287,14 @@ def main(names: list[str]) -> None:
                 if not proved and not tried:
                     failures.append(f"{case}: no fix proved, none listed as tried")
                 for fix in tried if not proved else ():  # each as the user would type it: none may work
-                    again = dynsimp.simplify(robot, goal, **{"freedom": freedom, **fix_arguments(fix["option"])},
-                                             configurations=2000, fixes=False)
+                    again = applied(robot, goal, freedom, fix)
                     counts["tried fixes applied"] += 1
                     print(f"    tried {fix['option']}: {'infeasible, as listed' if not again.feasible else 'FEASIBLE'}",
                           flush=True)
                     if again.feasible:
                         failures.append(f"{case}: {fix['option']} is listed as tried, not enough, but gives a design")
                 for fix in proved:
-                    again = dynsimp.simplify(robot, goal, **{"freedom": freedom, **fix_arguments(fix["option"])},
-                                             configurations=2000, fixes=False)
+                    again = applied(robot, goal, freedom, fix)
                     counts["fixes applied"] += 1
                     problems = ["the fix does not give a feasible design: " + again.reason] if not again.feasible \
                         else check_loop_design(again, out) if loop else check_design(again, relative, out)

@@ -64,8 +64,8 @@ from .design import box_of
 from .envelopes import quadrics
 
 __all__ = [
-    "BOX_PASSES", "OUTSIDE", "box_blocks", "box_corners", "box_matrices", "corner_scale", "fit_counterweights", "fits",
-    "references", "seek",
+    "BOX_PASSES", "OUTSIDE", "box_blocks", "box_corners", "corner_scale", "counterweight_alone", "fit_counterweights",
+    "fits", "references", "seek",
 ]
 
 #: Solves again with the corner condition, at most: the first that fits, then better ones.
@@ -181,7 +181,7 @@ def _spread(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def references(phi, envelope) -> tuple[np.ndarray, list[float]]:
-    """The reference point ``p`` and the split ``lambda`` per quadric of :func:`box_matrices`, from a
+    """The reference point ``p`` and the split ``lambda`` per quadric of :func:`box_blocks`, from a
     solution's counterweight ``phi``: its box's centre when ``E_c`` fits; else the farthest point
     towards it from the envelope's centre at which ``E_c`` (same shape) fits, or the centre itself
     when it fits nowhere (the program must then shrink the box); each ``lambda`` the best split there.
@@ -225,11 +225,11 @@ def _fits_at(points: np.ndarray, M: np.ndarray, forms) -> np.ndarray:
     return ok
 
 
-def box_matrices(phi, envelope, reference: tuple[np.ndarray, list[float]], mass_scale: float) -> list[np.ndarray]:
-    """The corner condition on one counterweight, evaluated at its SI parameters ``phi``: one
-    symmetric matrix per quadric ``(V, e)`` of ``envelope``, each to be positive semidefinite.
-    With the split ``lambda`` of ``reference = (c0, splits)`` (:func:`references`; ``c0`` the
-    centre it is linearized at), ``kappa = 9 / lambda - 1 / (1 - lambda)`` and
+def box_blocks(envelope, reference: tuple[np.ndarray, list[float]], mass_scale: float) -> list[np.ndarray]:
+    """The corner condition on one counterweight, as linear maps of its SI parameters ``a``: per
+    quadric ``(V, e)`` of ``envelope`` an array ``B`` ``(r, r, 10)`` with ``B @ a`` to be positive
+    semidefinite. With the split ``lambda`` of ``reference = (c0, splits)`` (:func:`references`;
+    ``c0`` the centre it is linearized at), ``kappa = 9 / lambda - 1 / (1 - lambda)`` and
 
     * ``kappa <= 0`` (``lambda >= 0.9``): ``[[m I - (9 / lambda) V^T Sigma_e V, g], [g^T, m]]``
       with ``g = sqrt(|kappa|) V^T h_e``, the exact condition for that split (no linearization);
@@ -237,32 +237,14 @@ def box_matrices(phi, envelope, reference: tuple[np.ndarray, list[float]], mass_
       ``T = h_e c^T + c h_e^T - m c c^T``, ``c = c0 - e``: the tangent of ``h_e h_e^T / m`` at
       ``c0``, below it, so the condition is sufficient, exact for a body centred at ``c0``.
 
-    Every entry is linear in ``phi`` (:func:`box_blocks` gives the maps), divided by
-    ``mass_scale`` (kg) to be of order one.
-
-    Example:
-        >>> from dynsimp.model import Envelope
-        >>> phi = np.array([1.0, 0.0, 0, 0, *(2e-4,) * 3, 0, 0, 0])   # a 49 mm cube at the centre
-        >>> room = Envelope("sphere", (0.1,))
-        >>> [float(np.linalg.eigvalsh(M).min()) >= 0 for M in box_matrices(phi, room, references(phi, room), 1.0)]
-        [True]
-    """
-    return [block[0] for block in _blocks(pseudo_inertia(np.asarray(phi, dtype=float))[None], envelope, reference,
-                                          mass_scale)]  # fmt: skip
-
-
-def box_blocks(envelope, reference: tuple[np.ndarray, list[float]], mass_scale: float) -> list[np.ndarray]:
-    """The linear maps of :func:`box_matrices`: per quadric an array ``B`` ``(r, r, 10)`` with
-    ``box_matrices(phi, ...)[i] = B @ phi``, for a program to write ``B @ phi >= 0``.
+    Every entry is divided by ``mass_scale`` (kg) to be of order one.
 
     Example:
         >>> from dynsimp.model import Envelope
         >>> room, phi = Envelope("sphere", (0.1,)), np.array([1.0, 0.01, 0, 0, 2e-4, 3e-4, 3e-4, 0, 0, 0])
-        >>> reference = references(phi, room)
-        >>> [B.shape for B in box_blocks(room, reference, 1.0)]
-        [(3, 3, 10)]
-        >>> bool(np.allclose(box_blocks(room, reference, 1.0)[0] @ phi, box_matrices(phi, room, reference, 1.0)[0]))
-        True
+        >>> blocks = box_blocks(room, references(phi, room), 1.0)    # a 1 kg body 1 cm off the centre
+        >>> [B.shape for B in blocks], [bool(np.linalg.eigvalsh(B @ phi).min() >= 0) for B in blocks]
+        ([(3, 3, 10)], [True])
     """
     return [np.moveaxis(block, 0, -1) for block in _blocks(_UNIT_BODIES, envelope, reference, mass_scale)]
 
@@ -272,7 +254,7 @@ _UNIT_BODIES = np.stack([pseudo_inertia(unit) for unit in np.eye(10)])
 
 
 def _blocks(J: np.ndarray, envelope, reference: tuple[np.ndarray, list[float]], mass_scale: float) -> list[np.ndarray]:
-    """:func:`box_matrices` of the pseudo-inertias ``J`` ``(N, 4, 4)`` at once: per quadric ``(N, r, r)``."""
+    """The matrices of :func:`box_blocks` at the pseudo-inertias ``J`` ``(N, 4, 4)``: per quadric ``(N, r, r)``."""
     c0, splits = reference
     m = J[:, 3, 3]
     out = []
@@ -308,7 +290,7 @@ SEEK_POINTS = 16
 def seek(rows: np.ndarray, rhs: np.ndarray, envelope, phi, box: float | None, mass_scale: float):
     """References (:func:`references`) from which the program can find a box that fits, for a
     counterweight ``phi`` whose box sticks out, or ``None``. The linearization of
-    :func:`box_matrices` only lets the centre move a little from its point, and a box sticking out
+    :func:`box_blocks` only lets the centre move a little from its point, and a box sticking out
     must move in: so this solves the link's counterweight alone (``rows @ a = rhs``: the
     requirements with the other links as they are, ``a`` its SI parameters; its mass least) with
     the point tried at :data:`SEEK_POINTS` places from the box's centre towards the envelope's,
@@ -349,6 +331,19 @@ def seek(rows: np.ndarray, rhs: np.ndarray, envelope, phi, box: float | None, ma
         if status(solution) in ("optimal", "optimal_inaccurate") and a[0] > 0:
             return references(a, envelope)
     return None
+
+
+def counterweight_alone(R: np.ndarray | None, c: np.ndarray, unknowns: np.ndarray, k: int, x0_k: np.ndarray,
+                        scales_k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Link ``k``'s counterweight alone, as :func:`seek` takes it: the requirement rows
+    ``R u + R c = 0`` (``R``: their orthonormal basis, ``None``: no requirement) with every other
+    unknown of ``u`` held at ``unknowns`` (natural units), as rows and a right-hand side on the
+    counterweight's SI parameters ``a`` (link ``k``'s ``x = x0_k + a / scales_k``)."""
+    if R is None:
+        return np.zeros((0, 10)), np.zeros(0)
+    cols = slice(10 * k, 10 * k + 10)
+    rest = R @ unknowns - R[:, cols] @ unknowns[cols]
+    return R[:, cols] / scales_k, -(R @ c) - rest - R[:, cols] @ x0_k
 
 
 def fit_counterweights(solve, counterweights, answer, envelopes, links, mass_scales, status: str,

@@ -317,7 +317,7 @@ def _fit_boxes(program: ConicProgram, P: np.ndarray, q: np.ndarray, constant: fl
     answer ``z``, or ``boxfit.OUTSIDE`` and ``None``. ``added``: where the counterweights'
     natural parameters start in ``z``; ``R``: the requirement rows (``R x + R c = 0``);
     ``feasibility``: the program has no objective (no refining passes, no last resort)."""
-    from .boxfit import OUTSIDE, fit_counterweights
+    from .boxfit import OUTSIDE, counterweight_alone, fit_counterweights
 
     n = len(x0)
     size_z = program.size
@@ -347,13 +347,7 @@ def _fit_boxes(program: ConicProgram, P: np.ndarray, q: np.ndarray, constant: fl
         return outcome, 0.0, answer
 
     def alone(k: int, answer: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Link k's counterweight alone (SI): the requirement rows with the others as they are."""
-        if R is None:
-            return np.zeros((0, 10)), np.zeros(0)
-        now = answer[X : X + 10 * n]
-        cols = slice(10 * k, 10 * k + 10)
-        rest = R @ now - R[:, cols] @ now[cols]
-        return R[:, cols] / scales[k], -(R @ c_nat) - rest - R[:, cols] @ x0[k]
+        return counterweight_alone(R, c_nat, answer[X : X + 10 * n], k, x0[k], scales[k])
 
     status, z = fit_counterweights(
         again, lambda answer: answer[added : added + 10 * n].reshape(n, 10) * scales, z, envelopes, links,

@@ -383,7 +383,7 @@ def _solve_design(robot, requirements, freedom, locked, best_effort, partial, ob
     if added is not None and envelopes is not None and largest is None and not best_effort and x.value is not None:
         # each counterweight is written as one uniform box: solve again until its corners are
         # inside the envelope (boxfit: a sufficient LMI per quadric, at references from the last answer)
-        from .boxfit import OUTSIDE, fit_counterweights
+        from .boxfit import OUTSIDE, counterweight_alone, fit_counterweights
 
         final_cost, final_constraints = cost, list(constraints)
         kept = [v for v in (x, added, z) if v is not None]  # what an answer is: their values
@@ -404,13 +404,8 @@ def _solve_design(robot, requirements, freedom, locked, best_effort, partial, ob
             return _solve(problem), problem.value, answer()
 
         def alone(k: int, values: list) -> tuple[np.ndarray, np.ndarray]:
-            """Link k's counterweight alone (SI): the requirement rows with the others as they are."""
-            if violation is None:
-                return np.zeros((0, 10)), np.zeros(0)
             now = np.concatenate([values[0].ravel(), [] if z is None else values[2]])
-            cols = slice(10 * k, 10 * k + 10)
-            rest = R @ now - R[:, cols] @ now[cols]
-            return R[:, cols] / scales[k], -(R @ c_nat) - rest - R[:, cols] @ x0[k]
+            return counterweight_alone(R if violation is not None else None, c_nat, now, k, x0[k], scales[k])
 
         status, chosen = fit_counterweights(
             again, lambda values: values[1] * scales, answer(),
