@@ -318,7 +318,7 @@ class LoopGraph(ArmGraph):
         tree, ends = self.robot.tree, []
         for sp in self.robot.springs:
             a, b = tree.link_index(sp.link_a), tree.link_index(sp.link_b)
-            frames = _Frames(self, self.Q, _common_ancestor(tree.parents, a, b))
+            frames = _Frames(self, self.Q, _common_ancestor(tree, a, b))
             ends.append((frames.point(a, sp.point_a), frames.point(b, sp.point_b)))
         return spring_gradient(self.g, self.robot.springs, ends, self.q)
 
@@ -467,15 +467,11 @@ def _from_sympy(g: Graph, expression, q: list[Sym]):
     raise ValueError(f"unexpected term {e} in the analysis of a closed loop")
 
 
-def _common_ancestor(parents, a: int, b: int) -> int:
-    """The lowest tree link at or below which both links ``a`` and ``b`` hang (``-1``: the base)."""
-    chain = [a]
-    while chain[-1] >= 0:
-        chain.append(int(parents[chain[-1]]))
-    k = b
-    while k not in chain:
-        k = int(parents[k])
-    return k
+def _common_ancestor(tree, a: int, b: int) -> int:
+    """The lowest tree link at or below which both links ``a`` and ``b`` hang (``-1``: the base):
+    the last link on both paths (a link comes after its parent, as ``tree.ancestors`` needs)."""
+    common = np.flatnonzero(tree.path(a) & tree.path(b))
+    return int(common[-1]) if common.size else -1
 
 
 def _strictly_below(tree, joint: int, link: int) -> list[int]:

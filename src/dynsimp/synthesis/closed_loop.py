@@ -57,6 +57,7 @@ from .limits import (
     binding_limits,
     binding_reason,
     default_added_mass,
+    lifted,
     limit_fixes,
     violations,
 )
@@ -575,7 +576,7 @@ def simplify_closed_loop(
     if design is None:
         design = solve_design(serial, solved, freedom, locked, envelopes=envs or None, **options)
     infeasible = not design.feasible
-    lifted: list[dict] = []
+    lift_fixes: list[dict] = []
     if infeasible and limits.active(freedom):  # which limit binds: solve again without it
 
         def solvable(relaxed: Limits) -> bool:
@@ -583,7 +584,7 @@ def simplify_closed_loop(
             return solve_design(serial, solved, freedom, locked, envelopes=envs or None, **again).feasible
 
         limits = binding_limits(solvable, limits, freedom)
-        lifted = limit_fixes(limits)
+        lift_fixes = limit_fixes(limits)
     growth = None
     if infeasible and envs:  # is it only the envelopes? the smallest growth that admits a design
         grown = solve_design(serial, solved, freedom, locked, envelopes=envs, growth=True, **options)
@@ -663,10 +664,8 @@ def simplify_closed_loop(
         # each lifted limit is proved by the full program solved again without it, its design
         # verified (the feasibility program alone may admit a design the full solve cannot give)
         groups = [limits.binding] if limits.jointly else [(name,) for name in limits.binding]
-        relaxed_values = {"keep": 0.0, "density": None, "max_added_mass": None}
-        for names, fix in zip(groups, lifted, strict=True):
-            again = simplify_closed_loop(**{**arguments, **{name: relaxed_values[name] for name in names},
-                                            "fixes": False, "best_effort": False})
+        for names, fix in zip(groups, lift_fixes, strict=True):
+            again = simplify_closed_loop(**{**arguments, **lifted(names), "fixes": False, "best_effort": False})
             tried = {"feasible": False, "reason": again.reason, "proof": ""}
             found.append({**fix, **({} if again.feasible else tried)})
     attempts = []  # (the limit lifted too or None, the growth that admits a design, the program's limits)
@@ -696,7 +695,7 @@ def simplify_closed_loop(
             overrides = {**dict(envelope_overrides or {}), k + 1: envelope}
             again = {"envelope_overrides": overrides, "fixes": False, "best_effort": False, "envelopes": True}
             if name is not None:
-                again[name] = {"keep": 0.0, "density": None, "max_added_mass": None}[name]
+                again.update(lifted((name,)))
             return simplify_closed_loop(**{**arguments, **again})
 
         rows = room_fixes(serial, envs, blocking, admits, confirm, segments=tree_segments(robot),
@@ -709,10 +708,9 @@ def simplify_closed_loop(
     if not feasible and infeasible and fixes and other_freedom:  # another freedom, verified in full
         from .fixes import freedom_fixes
 
-        def with_freedom(other: str, lifted: tuple[str, ...]) -> LoopSimplifyResult:
-            """Another freedom (the limits ``lifted`` lifted), solved and verified in full."""
-            relaxed = {"keep": 0.0, "density": None, "max_added_mass": None}
-            again = {"freedom": other, "fixes": False, "best_effort": False, **{name: relaxed[name] for name in lifted}}
+        def with_freedom(other: str, names: tuple[str, ...]) -> LoopSimplifyResult:
+            """Another freedom (the limits ``names`` lifted), solved and verified in full."""
+            again = {"freedom": other, "fixes": False, "best_effort": False, **lifted(names)}
             return simplify_closed_loop(**{**arguments, **again})
 
         found += freedom_fixes(freedom, with_freedom)

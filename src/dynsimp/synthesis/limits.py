@@ -152,8 +152,7 @@ class Limits:
 
     def relaxed(self, name: str) -> Limits:
         """These limits with ``name`` (``keep``, ``density``, ``max_added_mass``) lifted."""
-        lifted = {"keep": 0.0, "density": None, "max_added_mass": None}
-        return Limits(**{**self.program_options(), name: lifted[name]}, whole=self.whole)
+        return Limits(**{**self.program_options(), **lifted((name,))}, whole=self.whole)
 
     def active(self, freedom: str) -> tuple[str, ...]:
         """The limits that constrain a design with this freedom at all."""
@@ -231,11 +230,12 @@ def violations(
         if envelopes is not None and envelopes[k] is not None and needed_scale(body, envelopes[k]) > 1.0 + 1e-5:
             found.append(f"link {k + 1}: the moved body leaves the envelope")
         elif envelopes is not None and envelopes[k] is not None and added is not None:
-            from .boxfit import corner_scale, fits
+            from .boxfit import CORNER_TOLERANCE, corner_scale
 
-            if not fits(body, envelopes[k]):  # written as one uniform box: all of it must be inside
+            scale = corner_scale(body, envelopes[k])
+            if scale > 1.0 + CORNER_TOLERANCE:  # written as one uniform box: all of it must be inside (boxfit.fits)
                 found.append(f"link {k + 1}: the counterweight's box sticks out of its envelope (a corner at "
-                             f"{corner_scale(body, envelopes[k]):.4g} times the envelope's size)")
+                             f"{scale:.4g} times the envelope's size)")
         if limits.density is not None and added is not None:  # written as one uniform box
             from .design import box_of
 
@@ -271,6 +271,17 @@ def binding_limits(solve, limits: Limits, freedom: str) -> Limits:
 
 
 #: The command-line option that lifts each limit.
+def lifted(names) -> dict:
+    """The :func:`~dynsimp.synthesis.simplify.simplify` (and ``solve_design``) keywords that lift
+    the limits ``names``: keep 0, no density, no added-mass bound.
+
+    Example:
+        >>> lifted(("keep", "density"))
+        {'keep': 0.0, 'density': None}
+    """
+    return {name: {"keep": 0.0, "density": None, "max_added_mass": None}[name] for name in names}
+
+
 LIFT_OPTIONS = {"keep": "--keep 0", "density": "--density none", "max_added_mass": "--max-added-mass none"}
 
 

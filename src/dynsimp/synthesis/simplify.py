@@ -26,7 +26,17 @@ from ..model import INERTIA_KEYS, Inertial, Robot
 from .boxfit import OUTSIDE
 from .design import Counterweight, design_inertials, growth_report, locks, realize_counterweights
 from .explain import explain
-from .limits import DENSITY, KEEP, Limits, binding_limits, binding_reason, default_added_mass, limit_fixes, violations
+from .limits import (
+    DENSITY,
+    KEEP,
+    Limits,
+    binding_limits,
+    binding_reason,
+    default_added_mass,
+    lifted,
+    limit_fixes,
+    violations,
+)
 from .parts import locked_parameters, own_bodies
 from .payload import Payload, carried_bodies, unit_point_mass, verify_carrying, with_payload
 from .price import Price, design_price
@@ -645,12 +655,10 @@ def simplify(
         # each lifted limit is proved by the full program solved again without it, its design
         # verified (the feasibility program alone may admit a design the full solve cannot give)
         groups = [limits.binding] if limits.jointly else [(name,) for name in limits.binding]
-        relaxed = {"keep": 0.0, "density": None, "max_added_mass": None}
         for names, fix in zip(groups, lifted_fixes, strict=True):
             if settled():
                 break
-            lifted = {name: relaxed[name] for name in names}
-            again = simplify(**{**arguments, **lifted, "fixes": "probe", "best_effort": False})
+            again = simplify(**{**arguments, **lifted(names), "fixes": "probe", "best_effort": False})
             tried = {"feasible": False, "reason": again.reason, "proof": ""}
             result.fixes.append({**fix, **({} if again.feasible else tried)})
     if not feasible and not structural and fixes and growth and design.status != "already met" and not settled():
@@ -704,22 +712,18 @@ def simplify(
             and fixes in (True, "inner", "first") and design.status != "already met" and not settled():
         from .fixes import freedom_fixes
 
-        relaxed = {"keep": 0.0, "density": None, "max_added_mass": None}
+        def with_freedom(other: str, names: tuple[str, ...]) -> SimplifyResult:
+            """The design the user gets with ``--freedom other`` and the limits ``names`` lifted."""
+            return simplify(**{**arguments, "freedom": other, "best_effort": False, **lifted(names), "fixes": "probe"})
 
-        def with_freedom(other: str, lifted: tuple[str, ...]) -> SimplifyResult:
-            """The design the user gets with ``--freedom other`` and the ``lifted`` limits lifted."""
-            again = {name: relaxed[name] for name in lifted}
-            return simplify(**{**arguments, "freedom": other, "best_effort": False, **again, "fixes": "probe"})
-
-        def exists(other: str, lifted: tuple[str, ...]) -> tuple[bool, tuple[str, ...]]:
-            """Whether the program has a design with ``--freedom other`` (the ``lifted`` limits
+        def exists(other: str, names: tuple[str, ...]) -> tuple[bool, tuple[str, ...]]:
+            """Whether the program has a design with ``--freedom other`` (the limits ``names``
             lifted), and if not, the limits that bind: feasibility solves only, of the program
             ``with_freedom``'s simplify would solve (same requirements, locks, envelopes)."""
             mass = arguments["max_added_mass"]
             mass = default_added_mass(robot) if mass == "auto" else mass
             theirs = Limits(keep=keep, density=density, max_added_mass=mass, whole=tuple(redesign_whole))
-            theirs = Limits(**{**theirs.program_options(), **{name: relaxed[name] for name in lifted}},
-                            whole=theirs.whole)
+            theirs = Limits(**{**theirs.program_options(), **lifted(names)}, whole=theirs.whole)
 
             def solvable(limited: Limits) -> bool:
                 again = {**options, **limited.program_options(robot.dof), "objective": "feasibility"}
@@ -728,7 +732,7 @@ def simplify(
 
             if solvable(theirs):
                 return True, ()
-            if lifted or not theirs.active(other):
+            if names or not theirs.active(other):
                 return False, ()
             return False, binding_limits(solvable, theirs, other).binding
 
